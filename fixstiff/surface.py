@@ -1,0 +1,85 @@
+"""Local surface geometry at a contact: the common currency of shapes, meshes and files.
+
+Analytic shapes (:mod:`fixstiff.shapes`), meshes (:mod:`fixstiff.mesh`) and explicitly
+described contacts all produce a :class:`SurfacePoint`; the stiffness core only ever sees
+these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SurfacePoint:
+    """Contact geometry of the part at one point.
+
+    Attributes
+    ----------
+    point : (3,) float [m]
+        The point on the part's surface, in the body frame (before subtracting the origin).
+    normal : (3,) float
+        Inward unit normal N of the part (points into the part, Section II).
+    radii : (2,) float [m]
+        Signed principal radii of curvature of the part: positive where convex, negative
+        where concave, ``inf`` where flat (NOTES.md sign conventions).
+    directions : (2, 3) float
+        Unit principal directions belonging to ``radii``; orthogonal to ``normal`` and to
+        each other.
+    distance : float [m]
+        Distance from the requested point to the surface (0 for explicit geometry).
+    source : str
+        Where the geometry came from: ``explicit``, ``shape:<type>`` or ``mesh``.
+    fit : dict
+        Diagnostics of how the geometry was obtained (mesh fits: residual, neighbourhood
+        radius, vertex count, degree); empty for exact geometry.
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    radii: np.ndarray
+    directions: np.ndarray
+    distance: float = 0.0
+    source: str = "explicit"
+    fit: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def curvature_matrix(self) -> np.ndarray:
+        """L : (3, 3) float [1/m] -- the curvature matrix (Weingarten map) of Section III-B,
+        ``sum_k (1/r_k) d_k d_k^T``; zero along the normal."""
+        return curvature_matrix(self.radii, self.directions)
+
+
+def curvature_matrix(radii: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Curvature matrix from signed principal radii and directions.
+
+    Parameters
+    ----------
+    radii : (2,) float [m]
+        Signed principal radii (``inf`` for flat).
+    directions : (2, 3) float
+        Orthonormal principal directions on the tangent plane.
+
+    Returns
+    -------
+    L : (3, 3) float [1/m]
+        ``sum_k d_k d_k^T / r_k`` (Section III-B).
+    """
+    kappa = 1.0 / np.asarray(radii, dtype=float)
+    d = np.asarray(directions, dtype=float)
+    return (d.T * kappa) @ d
+
+
+def tangent_basis(normal: np.ndarray) -> np.ndarray:
+    """Two unit vectors (2, 3) spanning the plane orthogonal to ``normal``, right-handed
+    with it (t1 x t2 = normal)."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(helper, n)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return np.vstack([t1, t2])

@@ -1,0 +1,60 @@
+"""Every numerical tolerance fixstiff uses, in one documented place.
+
+All tolerances are *relative*: they compare dimensionless numbers (scaled stiffness
+matrices of Section V of the paper, normalised forces, lengths over a part size) so they
+do not depend on units or on the size of the part.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Tolerances of the analysis.
+
+    Attributes
+    ----------
+    eig_zero : float
+        An eigenvalue of a scaled stiffness matrix (K~ or K~1, Section V-A) counts as zero
+        when its magnitude is at most ``eig_zero * max(1, ||K~1||)``.  Curvature terms
+        are of order delta_c / l_c (>= 1e-8 for any real preload), round-off of order
+        1e-15, so 1e-11 separates the two by three decades on each side.
+    marginal : float
+        A stable grasp whose smallest scaled eigenvalue is below ``marginal`` is reported
+        as near-marginal (a warning, not a different class).
+    rank : float
+        Relative singular-value threshold for the rank and null space of the (scaled)
+        unit-wrench matrix in the preload distribution (Lemma 4.2).
+    force_positive : float
+        A normalised force gamma_i at or below ``force_positive`` is not a positive
+        contact force: the grasp has no equilibrium with all fingers pushing.
+    equilibrium_residual_warn, equilibrium_residual_error : float
+        Measured forces: residual wrench ``||W F + w_g||`` (torques over l_c) relative
+        to the sum of forces.  Above ``warn`` a warning, above ``error`` an error.
+    on_surface : float
+        A fixel point may be at most ``on_surface * l_c`` from the part's surface
+        (analytic shapes and meshes); farther is refused with the distance named.
+    unit_normal : float
+        A normal given in a fixture file must have ``| |N| - 1 | <= unit_normal``.
+    hertz_size_ratio : float
+        Hertz validity: the major semi-axis ``a`` must be at most this fraction of every
+        principal radius of both bodies and of ``l_c`` (Section V-C uses a/r_A <= 0.08).
+    eccentricity_xtol : float
+        Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
+    """
+
+    eig_zero: float = 1e-11
+    marginal: float = 1e-3
+    rank: float = 1e-9
+    force_positive: float = 1e-9
+    equilibrium_residual_warn: float = 1e-6
+    equilibrium_residual_error: float = 1e-2
+    on_surface: float = 1e-3
+    unit_normal: float = 1e-3
+    hertz_size_ratio: float = 0.1
+    eccentricity_xtol: float = 1e-14
+
+
+DEFAULT = Tolerances()
