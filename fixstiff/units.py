@@ -1,0 +1,250 @@
+"""Quantities with units, as written in fixture files: ``"5 mm"``, ``"73 GPa"``, ``0.005``.
+
+Every number fixstiff computes with is SI (m, N, Pa, kg, N/m, m/s^2, N*m, rad).  A bare
+number is taken as SI; a string carries its unit.  The parser is deliberately small: a
+number followed by one unit from a fixed table per dimension.  Compound units are
+spelled as in the table (``N/mm``, ``N*m``, ``m/s^2``); ``·``, ``**`` and ``²`` are
+accepted as spellings of ``*``, ``^`` and ``^2``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from fixstiff.errors import UnitError
+
+#: Unit spelling (normalised, see :func:`_normalise_unit`) -> factor to SI, per dimension.
+UNITS: dict[str, dict[str, float]] = {
+    "length": {
+        "m": 1.0, "km": 1e3, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "micron": 1e-6,
+        "nm": 1e-9, "in": 0.0254, "inch": 0.0254, "ft": 0.3048,
+    },
+    "force": {
+        "N": 1.0, "mN": 1e-3, "kN": 1e3, "MN": 1e6, "lbf": 4.4482216152605,
+    },
+    "pressure": {
+        "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "psi": 6894.757293168,
+        "ksi": 6894757.293168, "N/m^2": 1.0, "N/mm^2": 1e6, "bar": 1e5,
+    },
+    "mass": {"kg": 1.0, "g": 1e-3, "mg": 1e-6, "t": 1e3, "lb": 0.45359237},
+    "stiffness": {
+        "N/m": 1.0, "N/mm": 1e3, "N/um": 1e6, "kN/m": 1e3, "kN/mm": 1e6, "MN/m": 1e6,
+        "lbf/in": 175.126835246,
+    },
+    "acceleration": {"m/s^2": 1.0, "mm/s^2": 1e-3, "g0": 9.80665},
+    "torque": {
+        "N*m": 1.0, "Nm": 1.0, "N*mm": 1e-3, "Nmm": 1e-3, "N*cm": 1e-2, "kN*m": 1e3,
+        "kNm": 1e3, "mN*m": 1e-3, "lbf*in": 0.112984829, "lbf*ft": 1.3558179483,
+    },
+    "angle": {"rad": 1.0, "mrad": 1e-3, "deg": math.pi / 180.0, "°": math.pi / 180.0},
+    "dimensionless": {"": 1.0, "%": 1e-2},
+}
+
+#: What to show in error messages as an acceptable value, per dimension.
+EXAMPLES: dict[str, str] = {
+    "length": "a length such as 5 mm or 0.005",
+    "force": "a force such as 2 kN or 2000",
+    "pressure": "a pressure or modulus such as 73 GPa or 7.3e10",
+    "mass": "a mass such as 400 g or 0.4",
+    "stiffness": "a stiffness such as 2e6 N/m or 2 kN/mm",
+    "acceleration": "an acceleration such as 9.81 m/s^2",
+    "torque": "a torque such as 0.5 N*m or 500 N*mm",
+    "angle": "an angle such as 3 deg or 0.05 (rad)",
+    "dimensionless": "a plain number such as 0.3",
+}
+
+_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_INF = r"[+-]?\.?(?:infinity|inf)"
+_QUANTITY = re.compile(rf"^\s*(?P<num>{_NUMBER}|{_INF})\s*(?P<unit>.*?)\s*$", re.IGNORECASE)
+
+_PREFIXES = [(-12, "p"), (-9, "n"), (-6, "µ"), (-3, "m"), (0, ""), (3, "k"), (6, "M"),
+             (9, "G"), (12, "T")]
+
+
+def _normalise_unit(unit: str) -> str:
+    """One spelling per unit: no blanks, ``*`` for products, ``^`` for powers, ``u`` for µ."""
+    u = unit.strip()
+    for a, b in (("·", "*"), ("⋅", "*"), ("×", "*"), ("**", "^"), ("²", "^2"),
+                 ("µ", "u"), ("μ", "u")):
+        u = u.replace(a, b)
+    return re.sub(r"\s+", "", u)
+
+
+def _check_dimension(dimension: str) -> dict[str, float]:
+    try:
+        return UNITS[dimension]
+    except KeyError:
+        raise ValueError(f"unknown dimension {dimension!r}; one of {sorted(UNITS)}") from None
+
+
+def _dimension_of(unit: str) -> str | None:
+    """The dimension a (normalised) unit belongs to, if any."""
+    for dim, table in UNITS.items():
+        if unit in table:
+            return dim
+    return None
+
+
+def _number(value: Any, dimension: str, field: str, allow_inf: bool) -> float:
+    """Validate a bare number (taken as SI)."""
+    x = float(value)
+    if math.isnan(x):
+        raise UnitError("NaN is not a quantity", field=field, value=value,
+                        expected=EXAMPLES[dimension])
+    if math.isinf(x) and not allow_inf:
+        raise UnitError("an infinite value is not allowed here", field=field, value=value,
+                        expected=f"a finite value: {EXAMPLES[dimension]}")
+    return x
+
+
+def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> float:
+    table = UNITS[dimension]
+    m = _QUANTITY.match(text)
+    if m is None:
+        raise UnitError(f"cannot read {text!r} as a quantity", field=field, value=text,
+                        expected=EXAMPLES[dimension])
+    num, unit = m.group("num"), _normalise_unit(m.group("unit"))
+    factor = 1.0 if unit == "" else table.get(unit)  # a bare number is SI
+    if factor is None:  # "gpa", "MM": accept a case slip when it is unambiguous
+        folded = [f for u, f in table.items() if u.lower() == unit.lower()]
+        factor = folded[0] if len(folded) == 1 else None
+    if factor is None:
+        other = _dimension_of(unit)
+        if other is not None:
+            msg = f"{text!r} is {_article(other)} {other}, not {_article(dimension)} {dimension}"
+        else:
+            msg = f"unknown unit {m.group('unit')!r} in {text!r}"
+        raise UnitError(msg, field=field, value=text, expected=EXAMPLES[dimension],
+                        hint=f"units accepted here: {', '.join(u or '(none)' for u in table)}")
+    x = math.copysign(math.inf, -1.0 if num.startswith("-") else 1.0) \
+        if "inf" in num.lower() else float(num)
+    return _number(x, dimension, field, allow_inf) * factor
+
+
+def _article(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
+def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = False) -> float:
+    """Read one quantity and return it in SI units.
+
+    Parameters
+    ----------
+    value : int, float or str
+        A number (taken as SI) or a string such as ``"5 mm"``, ``"73 GPa"``, ``"inf"``.
+    dimension : str
+        One of ``length``, ``force``, ``pressure``, ``mass``, ``stiffness``,
+        ``acceleration``, ``torque``, ``angle`` (returned in rad), ``dimensionless``.
+    field : str
+        Path of the value in the fixture description, for error messages.
+    allow_inf : bool
+        Whether ``inf`` / ``.inf`` / ``-inf`` (and infinite floats) are accepted.
+
+    Returns
+    -------
+    x : float [SI]
+
+    Raises
+    ------
+    UnitError
+        Wrong dimension, unknown unit, unreadable text, bool, NaN, or inf where not allowed.
+    """
+    _check_dimension(dimension)
+    if isinstance(value, (bool, np.bool_)):
+        raise UnitError("a true/false value is not a quantity", field=field, value=value,
+                        expected=EXAMPLES[dimension])
+    if isinstance(value, numbers.Real):
+        return _number(value, dimension, field, allow_inf)
+    if isinstance(value, str):
+        return _parse_string(value, dimension, field, allow_inf)
+    raise UnitError(f"a {type(value).__name__} is not a quantity", field=field, value=value,
+                    expected=EXAMPLES[dimension])
+
+
+def parse_vector(value: Any, n: int | None, dimension: str, *, field: str,
+                 allow_inf: bool = False) -> np.ndarray:
+    """Read a list of quantities (each item a number or a unit string) into SI.
+
+    Parameters
+    ----------
+    value : sequence of (int, float or str)
+        E.g. ``[10, "5 mm", 0]`` or ``["10 mm", "0 mm", "5 mm"]``.  Bare numbers are SI,
+        so mixing ``"10 mm"`` with ``5`` means 5 m: write the unit on every item.
+    n : int or None
+        Required length; ``None`` accepts any non-empty length.
+    dimension : str
+        As for :func:`parse_quantity`.
+    field : str
+        Path of the list; items are reported as ``field[i]``.
+    allow_inf : bool
+        Whether infinite items are accepted.
+
+    Returns
+    -------
+    x : (n,) float [SI]
+    """
+    _check_dimension(dimension)
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        want = f"a list of {n} items" if n else "a list"
+        raise UnitError(f"expected a list, got {type(value).__name__} {value!r}", field=field,
+                        value=value, expected=f"{want}, each {EXAMPLES[dimension]}")
+    if (n is not None and len(value) != n) or len(value) == 0:
+        raise UnitError(f"expected {n or 'at least one'} items, got {len(value)}", field=field,
+                        value=value, expected=f"a list of {n or 'one or more'} items, "
+                        f"each {EXAMPLES[dimension]}")
+    return np.array([parse_quantity(v, dimension, field=f"{field}[{i}]", allow_inf=allow_inf)
+                     for i, v in enumerate(value)], dtype=float)
+
+
+def format_quantity(x: float, unit: str, *, digits: int = 3) -> str:
+    """Format an SI value with an SI prefix for reports: ``"3.21 kN"``, ``"12.4 µm"``.
+
+    Parameters
+    ----------
+    x : float [SI]
+        The value, in the SI unit ``unit``.
+    unit : str
+        The SI unit (``m``, ``N``, ``Pa``, ``N/m``, ``N*m``, ``kg``, ...).  ``kg`` is
+        prefixed as grams; ``rad`` and ``""`` get no prefix.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    text : str
+    """
+    if unit == "kg":
+        x, unit = x * 1e3, "g"
+    if not math.isfinite(x) or x == 0.0:
+        return f"{x:g} {unit}".rstrip()
+    if unit in ("", "rad", "%", "deg"):
+        return f"{_digits(x, digits)} {unit}".rstrip()
+    exp3 = 3 * math.floor(math.log10(abs(x)) / 3)
+    mantissa = x / 10.0**exp3
+    rounded = float(_digits(mantissa, digits))
+    if abs(rounded) >= 1000.0:  # rounding carried into the next prefix (999.96 -> 1.00 k)
+        exp3 += 3
+        mantissa = rounded / 1000.0
+    prefix = dict(_PREFIXES).get(exp3)
+    if prefix is None:
+        return f"{x:.{digits - 1}e} {unit}"
+    return f"{_digits(mantissa, digits)} {prefix}{unit}"
+
+
+def _digits(x: float, digits: int) -> str:
+    """``x`` with ``digits`` significant digits in fixed notation (keeps trailing zeros)."""
+    if x == 0.0:
+        return "0"
+    decimals = max(0, digits - 1 - math.floor(math.log10(abs(x))))
+    text = f"{x:.{decimals}f}"
+    if abs(x) >= 10.0 ** (digits + 4) or abs(x) < 10.0 ** (-digits - 4):
+        text = f"{x:.{digits - 1}e}"
+    return text
