@@ -111,7 +111,8 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
                         expected=EXAMPLES[dimension])
     num, unit = m.group("num"), _normalise_unit(m.group("unit"))
     factor = 1.0 if unit == "" else table.get(unit)  # a bare number is SI
-    if factor is None:  # "gpa", "MM": accept a case slip when it is unambiguous
+    if factor is None and _dimension_of(unit) is None:
+        # "gpa", "MM": accept a case slip when it is unambiguous ("Nm" is a torque, not nm)
         folded = [f for u, f in table.items() if u.lower() == unit.lower()]
         factor = folded[0] if len(folded) == 1 else None
     if factor is None:

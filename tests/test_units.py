@@ -81,6 +81,13 @@ def test_garbage(bad):
     assert err.value.expected
 
 
+def test_case_slip_does_not_change_dimension():
+    with pytest.raises(UnitError):
+        parse_quantity("5 Nm", "length", field="x")
+    with pytest.raises(UnitError):
+        parse_quantity("5 mn", "force", field="x")  # mN or MN: ambiguous
+
+
 def test_unit_error_is_value_error():
     with pytest.raises(ValueError):
         parse_quantity("5 N", "length", field="x")
