@@ -43,6 +43,15 @@ class Tolerances:
         principal radius of both bodies and of ``l_c`` (Section V-C uses a/r_A <= 0.08).
     eccentricity_xtol : float
         Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
+    mesh_flat : float
+        A principal curvature fitted on a mesh with ``|kappa| * l_c <= mesh_flat`` (a radius
+        beyond 1000 part sizes) is reported as flat (radius ``inf``).
+    mesh_sharp_angle : float [deg]
+        Mesh edges whose two faces' normals differ by more than this are sharp edges
+        (a circle needs at least 12 facets to count as smooth).
+    mesh_edge_clearance : float
+        A mesh contact closer than ``mesh_edge_clearance * l_c`` to a sharp edge, a corner
+        or an open edge is refused: a Hertz contact there is not smooth.
     """
 
     eig_zero: float = 1e-11
@@ -55,6 +64,9 @@ class Tolerances:
     unit_normal: float = 1e-3
     hertz_size_ratio: float = 0.1
     eccentricity_xtol: float = 1e-14
+    mesh_flat: float = 1e-3
+    mesh_sharp_angle: float = 30.0
+    mesh_edge_clearance: float = 1e-2
 
 
 DEFAULT = Tolerances()
