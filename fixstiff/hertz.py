@@ -1,0 +1,218 @@
+"""Hertz point-contact geometry: eqs. (3)-(4) of the paper with the NOTES.md errata.
+
+Given the relative curvature of two bodies at a contact and their materials, this module
+finds the eccentricity of the contact ellipse (eq. 3), beta(e) (eq. 4, corrected), the
+force law coefficient ``c`` of ``F = c delta^(3/2)``, the semi-axes and their directions,
+and the peak pressure.
+
+Elliptic integrals follow scipy's convention: they take the *parameter* ``m = e^2``, and
+near ``e -> 1`` (closely matched concave/convex surfaces) the complementary parameter
+``m1 = 1 - m`` is carried separately (``ellipkm1``) so precision is kept (NOTES.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .errors import ContactError
+from .surface import tangent_basis
+from .tolerances import DEFAULT
+
+# Below this parameter the 0/0 forms (K - E)/m and (E/(1-m) - K)/m use their series.
+_SERIES_M = 0.05
+# Ratios r1/r2 above this are solved for log(m1) instead of m (e very near 1).
+_LARGE_RATIO = 50.0
+
+
+@lru_cache(maxsize=1)
+def _series_coefficients(n: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of (K - E)/m and (E/(1-m) - K)/m as power series in m, times 2/pi.
+
+    K(m) = pi/2 sum a_n m^n and E(m) = pi/2 sum -a_n m^n / (2n - 1), with
+    a_n = ((2n)! / (4^n n!^2))^2 (Abramowitz & Stegun 17.3.11-12).
+    """
+    k = np.arange(n + 2)
+    a = np.ones(n + 2)
+    for j in range(1, n + 2):
+        a[j] = a[j - 1] * ((2 * j - 1) / (2 * j)) ** 2
+    e = -a / (2 * k - 1)
+    k_minus_e = (a - e)[1:]                      # coefficient of m^(j+1), j = 0..
+    e_over_1m = np.cumsum(e)                     # E/(1-m) = sum_j (sum_{n<=j} e_n) m^j
+    d_minus_k = (e_over_1m - a)[1:]
+    return k_minus_e[: n + 1], d_minus_k[: n + 1]
+
+
+def _elliptic_parts(m: float, m1: float) -> tuple[float, float, float]:
+    """Return K(m), (K - E)/m and (E/(1-m) - K)/m without cancellation (m1 = 1 - m)."""
+    from scipy.special import ellipe, ellipk, ellipkm1
+
+    if m < _SERIES_M:
+        ke, dk = _series_coefficients()
+        powers = m ** np.arange(ke.size)
+        return float(ellipk(m)), float(np.pi / 2 * ke @ powers), float(np.pi / 2 * dk @ powers)
+    big_k = float(ellipkm1(m1)) if m > 0.5 else float(ellipk(m))
+    big_e = float(ellipe(m))
+    return big_k, (big_k - big_e) / m, (big_e / m1 - big_k) / m
+
+
+def radius_ratio(m: float, m1: float) -> float:
+    """Left-hand side of eq. (3): r_rel^1 / r_rel^2 as a function of the parameter m = e^2."""
+    _, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
+    return d_minus_k / k_minus_e
+
+
+def eccentricity(ratio: float) -> tuple[float, float]:
+    """Solve eq. (3) for the contact ellipse's eccentricity.
+
+    Parameters
+    ----------
+    ratio : float
+        ``r_rel^1 / r_rel^2 >= 1``, the ratio of the larger to the smaller principal radius
+        of relative curvature.
+
+    Returns
+    -------
+    m, m1 : float
+        ``m = e^2`` and ``m1 = 1 - e^2 = (b/a)^2``, each to full relative precision.
+    """
+    from scipy.optimize import brentq
+
+    if not np.isfinite(ratio) or ratio < 1.0:
+        raise ContactError("radius ratio must be finite and >= 1", value=ratio)
+    if ratio - 1.0 <= 4 * np.finfo(float).eps:
+        return 0.0, 1.0
+    xtol = DEFAULT.eccentricity_xtol
+    if ratio < _LARGE_RATIO:
+        # bracket: radius_ratio is 1 at m = 0 and grows without bound as m -> 1
+        m = brentq(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9,
+                   xtol=1e-300, rtol=xtol, maxiter=500)
+        return m, 1.0 - m
+    # e -> 1: unknown s = log(m1) keeps b/a precise down to m1 ~ 1e-300
+    s = brentq(lambda s: np.log(radius_ratio(-np.expm1(s), np.exp(s))) - np.log(ratio),
+               np.log(1e-300), np.log(0.5), xtol=1e-14, rtol=xtol, maxiter=500)
+    return -np.expm1(s), float(np.exp(s))
+
+
+def beta(m: float, m1: float) -> float:
+    """beta(e) of eq. (4), corrected (NOTES.md): ``pi Phi^(1/4) / (sqrt(2) e K^(3/2))``,
+    ``Phi = (K - E)(E/(1 - e^2) - K)``; beta(0) = 1 (circular contact)."""
+    big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
+    phi4_over_e = (k_minus_e * d_minus_k) ** 0.25        # Phi^(1/4) / e, finite at e = 0
+    return float(np.pi * phi4_over_e / (np.sqrt(2.0) * big_k**1.5))
+
+
+def _axes_factor(m: float, m1: float) -> float:
+    """``Phi^(1/4) / (sqrt(K) e)`` of Johnson's semi-axis formula (NOTES.md)."""
+    big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
+    return float((k_minus_e * d_minus_k) ** 0.25 / np.sqrt(big_k))
+
+
+@dataclass(frozen=True)
+class HertzGeometry:
+    """Hertz point contact between a fingertip and the part at one contact.
+
+    Attributes
+    ----------
+    radii : (2,) float [m]
+        Principal radii of relative curvature ``r_rel^1 >= r_rel^2`` (Section III-B).
+    directions : (2, 3) float
+        Their directions on the tangent plane; the major semi-axis ``a`` lies along
+        ``directions[0]``, the minor ``b`` along ``directions[1]``.
+    m, m1 : float
+        ``e^2`` and ``1 - e^2`` from eq. (3).
+    beta : float
+        beta(e) of eq. (4).
+    E_star : float [Pa]
+        Effective modulus, ``1/E* = (1 - nu_A^2)/E_A + (1 - nu_B^2)/E_B``.
+    """
+
+    radii: np.ndarray
+    directions: np.ndarray
+    m: float
+    m1: float
+    beta: float
+    E_star: float
+
+    @property
+    def r_e(self) -> float:
+        """r_e : float [m] -- equivalent radius ``sqrt(r_rel^1 r_rel^2)`` (eq. 4)."""
+        return float(np.sqrt(self.radii[0] * self.radii[1]))
+
+    @property
+    def eccentricity(self) -> float:
+        """e = sqrt(1 - b^2/a^2) of the contact ellipse."""
+        return float(np.sqrt(self.m))
+
+    @property
+    def c(self) -> float:
+        """c : float [N/m^1.5] -- ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
+        return 4.0 / 3.0 * self.beta * self.E_star * np.sqrt(self.r_e)
+
+    def semi_axes(self, delta: np.ndarray) -> np.ndarray:
+        """(a, b) : (..., 2) float [m] -- contact semi-axes at overlap delta (Johnson ch. 4):
+        ``a = sqrt(2 r_e delta) Phi^(1/4) / (sqrt(K) e)``, ``b = a sqrt(1 - e^2)``."""
+        a = np.sqrt(2.0 * self.r_e * np.asarray(delta, dtype=float)) * _axes_factor(self.m, self.m1)
+        return np.stack([a, a * np.sqrt(self.m1)], axis=-1)
+
+    def max_pressure(self, delta: np.ndarray) -> np.ndarray:
+        """p0 : float [Pa] -- peak pressure ``3F / (2 pi a b)`` at overlap delta."""
+        d = np.asarray(delta, dtype=float)
+        ab = self.semi_axes(d)
+        return 3.0 * self.c * d**1.5 / (2.0 * np.pi * ab[..., 0] * ab[..., 1])
+
+
+def relative_curvature(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray,
+                       *, field: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Principal radii and directions of ``L_rel = L_A + L_B`` on the tangent plane.
+
+    Parameters
+    ----------
+    L_A, L_B : (3, 3) float [1/m]
+        Curvature matrices of finger and part at the contact (zero along the normal).
+    normal : (3,) float
+        The contact normal.
+
+    Returns
+    -------
+    radii : (2,) float [m]
+        ``r_rel^1 >= r_rel^2 > 0``.
+    directions : (2, 3) float
+        Corresponding unit directions.
+
+    Raises
+    ------
+    ContactError
+        When L_rel is not positive definite: the bodies do not touch at an isolated point
+        (flat on flat, a line contact, or a concave surface tighter than the convex one).
+    """
+    T = tangent_basis(normal)
+    L2 = T @ (L_A + L_B) @ T.T
+    kappa, vec = np.linalg.eigh(0.5 * (L2 + L2.T))
+    scale = max(np.abs(T @ L_A @ T.T).max(), np.abs(T @ L_B @ T.T).max(), 1e-300)
+    if kappa[0] <= 1e-12 * scale:
+        if abs(kappa[0]) <= 1e-12 * scale:
+            what = ("the relative curvature vanishes along one direction: a line or area "
+                    "contact (e.g. a flat pad on a flat face or on a cylinder's axis), "
+                    "which Hertz point-contact theory does not cover")
+        else:
+            what = ("the relative curvature is not positive definite: a concave surface is "
+                    "tighter than the convex body pressed into it, so they do not touch at a "
+                    "single point")
+        raise ContactError(what, field=field, value=1.0 / kappa,
+                           expected="positive radii of relative curvature",
+                           hint="give the fingertip a finite radius smaller than any concave "
+                                "part radius, or use a linear/power model for flat pads")
+    directions = (T.T @ vec).T
+    return 1.0 / kappa, directions
+
+
+def hertz_geometry(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, E_star: float,
+                   *, field: str | None = None) -> HertzGeometry:
+    """Hertz contact of finger and part from their curvature matrices and E* (eqs. 3-4)."""
+    radii, directions = relative_curvature(L_A, L_B, normal, field=field)
+    m, m1 = eccentricity(radii[0] / radii[1])
+    return HertzGeometry(radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1),
+                         E_star=float(E_star))

@@ -1,0 +1,64 @@
+"""Small linear-algebra helpers shared by the stiffness core."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def hat(v: np.ndarray) -> np.ndarray:
+    """v_hat : (..., 3, 3) float -- the skew matrix with ``hat(v) @ u == cross(v, u)``."""
+    v = np.asarray(v, dtype=float)
+    z = np.zeros(v.shape[:-1])
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], axis=-1),
+            np.stack([v[..., 2], z, -v[..., 0]], axis=-1),
+            np.stack([-v[..., 1], v[..., 0], z], axis=-1),
+        ],
+        axis=-2,
+    )
+
+
+def sym(a: np.ndarray) -> np.ndarray:
+    """(A)_s = (A + A^T) / 2 over the last two axes (notation of eq. 9)."""
+    return 0.5 * (a + np.swapaxes(a, -1, -2))
+
+
+def tangent_projector(normal: np.ndarray) -> np.ndarray:
+    """I - N N^T : (..., 3, 3) float -- projection onto the tangent plane of unit N."""
+    n = np.asarray(normal, dtype=float)
+    return np.eye(3) - n[..., :, None] * n[..., None, :]
+
+
+def tangent_inverse(L: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Inverse of a curvature-like matrix on the tangent plane (NOTES.md: the inverse of
+    ``L_rel`` in eq. 9 is taken on the tangent plane; the normal is its null direction).
+
+    Parameters
+    ----------
+    L : (..., 3, 3) float
+        Symmetric matrix acting on the tangent plane of ``normal``.
+    normal : (..., 3) float
+        Unit normals.
+
+    Returns
+    -------
+    (..., 3, 3) float
+        ``T^T (T L T^T)^-1 T`` with T an orthonormal tangent basis.
+    """
+    n = np.asarray(normal, dtype=float)
+    # (L + N N^T)^-1 - N N^T inverts L on the tangent plane and is zero along N
+    nn = n[..., :, None] * n[..., None, :]
+    return np.linalg.inv(L + nn) - nn
+
+
+def dof_indices(planar: bool) -> np.ndarray:
+    """Indices of the analysed DOF within (x, y, z, rx, ry, rz): planar uses (x, y, theta)."""
+    return np.array([0, 1, 5]) if planar else np.arange(6)
+
+
+def length_scaling(planar: bool, l_c: float) -> np.ndarray:
+    """diag(I, I/l_c) of Section V-A as a vector over the analysed DOF."""
+    if planar:
+        return np.array([1.0, 1.0, 1.0 / l_c])
+    return np.r_[np.ones(3), np.full(3, 1.0 / l_c)]

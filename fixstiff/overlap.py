@@ -1,0 +1,147 @@
+"""Overlap gradients and Hessians: eq. (8), eqs. (9)-(10) in 3-D and eq. (11) in the plane.
+
+All functions are vectorised over k contacts.  Twists are ordered (v, omega) =
+(x, y, z, rx, ry, rz); the planar functions use (x, y, theta).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ContactError
+from .linalg import hat, sym, tangent_inverse, tangent_projector
+
+
+def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """Overlap gradients, eq. (8): ``grad delta_i = (-N_i, p_i x (-N_i))``.
+
+    Parameters
+    ----------
+    p : (k, 3) float [m]
+        Contact points relative to the body origin (``p_i = R z_i``).
+    N : (k, 3) float
+        Inward unit normals of the part.
+
+    Returns
+    -------
+    (k, 6) float [1, m]
+        One gradient per row; ``-grad delta_i`` is the unit contact wrench.
+    """
+    return -np.hstack([N, np.cross(p, N)])
+
+
+def finger_curvature_under_load(L_A: np.ndarray, N: np.ndarray, delta: np.ndarray,
+                                *, exact: bool = True) -> np.ndarray:
+    """Curvature of the compressed finger: ``L_Abar = L_A (I - delta L_A)^-1`` (Sec. IV-C).
+
+    With ``exact=False`` returns ``L_A`` itself: Howard and Kumar's approximation [19],
+    which neglects the change of the finger's curvature under the local deformation.
+
+    Parameters
+    ----------
+    L_A : (..., k, 3, 3) float [1/m]
+        Undeformed fingertip curvature matrices (tangent-plane operators).
+    N : (k, 3) float
+        Contact normals.
+    delta : (..., k) float [m]
+        Overlaps.
+    """
+    if not exact:
+        return np.broadcast_to(L_A, np.broadcast_shapes(L_A.shape, np.shape(delta) + (3, 3)))
+    d = np.asarray(delta, dtype=float)[..., None, None]
+    P = tangent_projector(N)
+    # (I - delta L_A) restricted to the tangent plane; the normal direction is kept at 1
+    # so the inverse exists, and L_A kills it again on multiplication.
+    M = np.eye(3) - d * L_A
+    if np.any(np.linalg.eigvalsh(sym(P @ M @ P) + (np.eye(3) - P)) <= 0):
+        raise ContactError("overlap exceeds the fingertip's radius of curvature",
+                           expected="delta much smaller than the tip radius")
+    return L_A @ np.linalg.inv(M)
+
+
+def hess_delta(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray) -> np.ndarray:
+    """Overlap Hessians in 3-D, Proposition 4.4: ``D^2 delta_i = P_i^T Q_i P_i``.
+
+    ``Q_i`` is eq. (9) and ``P_i`` eq. (10); ``Lbar_rel^-1`` is the inverse on the tangent
+    plane (NOTES.md).
+
+    Parameters
+    ----------
+    p : (k, 3) float [m]
+        Contact points relative to the body origin.
+    N : (k, 3) float
+        Inward unit normals.
+    L_Abar : (..., k, 3, 3) float [1/m]
+        Curvature of the compressed fingers (:func:`finger_curvature_under_load`).
+    L_B : (k, 3, 3) float [1/m]
+        Curvature matrices of the part at the contacts.
+
+    Returns
+    -------
+    (..., k, 6, 6) float [1/m, 1, m]
+        Symmetric Hessians (blocks: translation-translation [1/m], mixed [1],
+        rotation-rotation [m]).
+    """
+    p_hat, N_hat = hat(p), hat(N)
+    L_B = np.broadcast_to(L_B, L_Abar.shape)
+    Lrel_inv = tangent_inverse(L_Abar + L_B, np.broadcast_to(N, L_Abar.shape[:-1]))
+    A_Linv = L_Abar @ Lrel_inv
+    inner = np.block([[-A_Linv @ L_B, A_Linv], [np.swapaxes(A_Linv, -1, -2), Lrel_inv]])
+
+    eye, zero = np.broadcast_to(np.eye(3), p_hat.shape), np.zeros_like(p_hat)
+    M = np.block([[eye, -p_hat], [zero, N_hat]])
+    nn = N[..., :, None] * N[..., None, :]
+    P = np.block([[eye - nn, nn @ p_hat], [zero, eye]])
+    extra = np.block([[zero, zero], [zero, sym(np.swapaxes(N_hat, -1, -2) @ p_hat)]])
+
+    Mt = np.swapaxes(M, -1, -2)
+    Q = Mt @ inner @ M + extra
+    H = np.swapaxes(P, -1, -2) @ Q @ P
+    return sym(H)
+
+
+def hess_delta_planar(p: np.ndarray, N: np.ndarray, kappa_Abar: np.ndarray,
+                      kappa_B: np.ndarray) -> np.ndarray:
+    """Overlap Hessians of a planar grasp, Corollary 4.5 (eq. 11), in curvature form.
+
+    Eq. (11) multiplied through by ``kappa_Abar kappa_B`` so that flat bodies
+    (curvature 0, radius inf) need no limits::
+
+        D^2 delta = 1/(kA + kB) [[kA kB (N N^T - I),       kA (1 - kB rho) J N        ],
+                                  [kA (1 - kB rho) (J N)^T, (1 + kA rho)(1 - kB rho)]]
+
+    with ``kA = 1/r_Abar``, ``kB = 1/r_B``, ``rho = -p.N``, ``J = [[0, 1], [-1, 0]]``.
+
+    Parameters
+    ----------
+    p, N : (k, 2) float
+        In-plane contact points [m] relative to the origin and inward unit normals.
+    kappa_Abar : (..., k) float [1/m]
+        In-plane curvature of the compressed fingers, ``1/(r_A - delta)``.
+    kappa_B : (k,) float [1/m]
+        In-plane curvature of the part (0 where flat).
+
+    Returns
+    -------
+    (..., k, 3, 3) float
+        Hessians over (x, y, theta).
+    """
+    kA = np.asarray(kappa_Abar, dtype=float)
+    kB = np.broadcast_to(np.asarray(kappa_B, dtype=float), kA.shape)
+    s = kA + kB
+    if np.any(s <= 0):
+        raise ContactError("relative curvature is not positive: a concave surface is tighter "
+                           "than the body pressed into it, or flat on flat",
+                           expected="1/r_A + 1/r_B > 0")
+    rho = -np.einsum("ki,ki->k", p, N)
+    JN = np.stack([N[:, 1], -N[:, 0]], axis=-1)
+    nn_minus_i = N[:, :, None] * N[:, None, :] - np.eye(2)
+    c11 = kA * kB / s
+    c12 = kA * (1.0 - kB * rho) / s
+    c22 = (1.0 + kA * rho) * (1.0 - kB * rho) / s
+    H = np.zeros(kA.shape + (3, 3))
+    H[..., :2, :2] = c11[..., None, None] * nn_minus_i
+    H[..., :2, 2] = c12[..., None] * JN
+    H[..., 2, :2] = H[..., :2, 2]
+    H[..., 2, 2] = c22
+    return H

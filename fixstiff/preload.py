@@ -1,0 +1,235 @@
+"""Preload distribution: Lemma 4.2, Example 2 and gravity (Section IV-D).
+
+The contact forces of an essential equilibrium grasp are fixed up to a common scale by the
+unit contact wrenches: the normalised forces gamma_i are the barycentric coordinates of
+the zero wrench, i.e. the positive null vector of the unit-wrench matrix W scaled to sum
+1.  The total preload f_T fixes the scale.  Gravity adds the part's weight as a further
+"finger" whose force is known.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import EquilibriumError
+from .tolerances import DEFAULT, Tolerances
+
+
+@dataclass(frozen=True)
+class Preload:
+    """Contact forces of an equilibrium grasp.
+
+    Attributes
+    ----------
+    forces : (k,) float [N]
+        F_i, all > 0.
+    gamma : (k,) float
+        Normalised forces ``F_i / f_T`` (Section V-A).
+    total : float [N]
+        f_T, the sum of the contact forces (gravity not included).
+    source : str
+        ``geometry`` (Lemma 4.2), ``gravity`` (weight fixes the forces) or ``measured``.
+    residual : float
+        Relative residual wrench ``||W F + w_g|| / f_T`` (torques over l_c).
+    nullity : int
+        Dimension of the null space of the scaled unit-wrench matrix.
+    """
+
+    forces: np.ndarray
+    gamma: np.ndarray
+    total: float
+    source: str
+    residual: float
+    nullity: int
+
+
+def unit_wrenches(p: np.ndarray, N: np.ndarray, dof: np.ndarray) -> np.ndarray:
+    """W : (n, k) float [1, m] -- generating wrenches ``(N_i, p_i x N_i)`` as columns,
+    restricted to the analysed DOF (Lemma 4.2)."""
+    return np.hstack([N, np.cross(p, N)])[:, dof].T
+
+
+def _null_space(Ws: np.ndarray, tol: Tolerances) -> np.ndarray:
+    u, s, vt = np.linalg.svd(Ws)
+    smax = s[0] if s.size else 1.0
+    rank = int(np.sum(s > tol.rank * smax))
+    return vt[rank:].T
+
+
+def _positive_equilibrium_exists(Ws: np.ndarray, rhs: np.ndarray) -> bool:
+    """Is there F > 0 with ``Ws F = rhs``? (LP: maximise t with F >= t, sum F = 1.)"""
+    from scipy.optimize import linprog
+
+    n, k = Ws.shape
+    # variables (F, t); minimise -t
+    c = np.r_[np.zeros(k), -1.0]
+    A_ub = np.hstack([-np.eye(k), np.ones((k, 1))])
+    A_eq = np.hstack([Ws, np.zeros((n, 1))])
+    b_eq = rhs
+    if not np.any(rhs):
+        A_eq = np.vstack([A_eq, np.r_[np.ones(k), 0.0]])
+        b_eq = np.r_[rhs, 1.0]
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(k), A_eq=A_eq, b_eq=b_eq,
+                  bounds=[(None, None)] * (k + 1), method="highs")
+    return bool(res.status == 0 and -res.fun > 0) or res.status == 3
+
+
+def _check_positive(forces: np.ndarray, total: float, names: list[str], tol: Tolerances) -> None:
+    bad = [i for i, f in enumerate(forces) if f <= tol.force_positive * total]
+    if bad:
+        listed = ", ".join(f"{names[i]} ({forces[i] / total:+.3g} f_T)" for i in bad)
+        raise EquilibriumError(
+            f"no equilibrium with all contact forces positive: {listed} would have to pull "
+            "on the part",
+            value=forces,
+            expected="contact wrenches that positively span the origin",
+            hint="move or add fixels so that their normals oppose each other",
+        )
+
+
+def distribute(
+    W: np.ndarray,
+    l_c: float,
+    names: list[str],
+    *,
+    total: float | None = None,
+    gravity: np.ndarray | None = None,
+    tol: Tolerances = DEFAULT,
+) -> Preload:
+    """Contact forces from geometry and the total preload (Lemma 4.2, Section IV-D).
+
+    Parameters
+    ----------
+    W : (n, k) float [1, m]
+        Unit contact wrenches (:func:`unit_wrenches`).
+    l_c : float [m]
+        Characteristic length; torque rows are divided by it so the rank test is
+        unit-free.
+    names : list of str
+        Fixel names, for messages.
+    total : float [N], optional
+        f_T, the sum of the contact forces.  Needed unless gravity fixes the forces.
+    gravity : (n,) float [N, N·m], optional
+        Wrench of the part's weight about the origin (restricted to the analysed DOF).
+
+    Raises
+    ------
+    EquilibriumError
+        No equilibrium with positive forces; forces not fixed by geometry (non-essential
+        grasp); or no preload given where one is needed.
+    """
+    n, k = W.shape
+    scale = np.ones(n)
+    scale[n // 2:] = 1.0 / l_c
+    Ws = W * scale[:, None]
+    null = _null_space(Ws, tol)
+    nullity = null.shape[1]
+    rhs = np.zeros(n) if gravity is None else -np.asarray(gravity, dtype=float) * scale
+
+    if gravity is None or not np.any(gravity):
+        if nullity == 0:
+            raise EquilibriumError(
+                f"no equilibrium: the {k} contact wrenches are linearly independent, so only "
+                "zero forces balance",
+                value=k,
+                expected="contacts whose wrenches positively span the origin",
+                hint="add fixels whose normals oppose the existing ones",
+            )
+        if nullity > 1:
+            raise _non_essential(Ws, rhs, nullity)
+        v = null[:, 0]
+        v = v / v.sum()
+        if total is None:
+            raise EquilibriumError("no total preload given", field="preload",
+                                   expected="preload: f_T in N, or preload: {forces: [...]}")
+        forces = total * v
+        _check_positive(forces, total, names, tol)
+        return Preload(forces, v.copy(), float(total), "geometry", 0.0, nullity)
+
+    # with gravity: W F = -w_g, plus sum F = f_T where the null space leaves freedom
+    particular, *_ = np.linalg.lstsq(Ws, rhs, rcond=None)
+    residual = np.linalg.norm(Ws @ particular - rhs) / max(np.linalg.norm(rhs), 1e-300)
+    if residual > 1e-8:
+        raise EquilibriumError(
+            "no equilibrium: the contacts cannot balance the part's weight (its wrench is not "
+            "in the span of the contact wrenches)",
+            field="part.mass", value=gravity,
+            hint="add fixels that can push against gravity",
+        )
+    if nullity == 0:
+        forces = particular
+        source = "gravity"
+    elif nullity == 1:
+        if total is None:
+            raise EquilibriumError("no total preload given: the weight alone does not fix the "
+                                   "contact forces", field="preload",
+                                   expected="preload: f_T in N")
+        v = null[:, 0]
+        if abs(v.sum()) < tol.rank:
+            raise EquilibriumError("the total preload does not fix the forces: the free "
+                                   "force pattern sums to zero", field="preload",
+                                   hint="give measured forces: preload: {forces: [...]}")
+        s = (total - particular.sum()) / v.sum()
+        forces = particular + s * v
+        source = "geometry"
+    else:
+        raise _non_essential(Ws, rhs, nullity)
+    f_T = float(forces.sum())
+    _check_positive(forces, max(f_T, 1e-300), names, tol)
+    return Preload(forces, forces / f_T, f_T, source, 0.0, nullity)
+
+
+def _non_essential(Ws: np.ndarray, rhs: np.ndarray, nullity: int) -> EquilibriumError:
+    if _positive_equilibrium_exists(Ws, rhs):
+        return EquilibriumError(
+            f"the grasp is not essential: the contact forces are not fixed by the geometry "
+            f"({nullity} independent force patterns balance the part)",
+            field="preload", value=nullity,
+            expected="an essential grasp (at most 4 fixels in 2-D, 7 in 3-D, generically)",
+            hint="give measured forces, preload: {forces: [F1, F2, ...]} in fixel order",
+        )
+    return EquilibriumError(
+        "no equilibrium with all contact forces positive exists for these contacts",
+        field="fixels", expected="contact wrenches that positively span the origin",
+        hint="move or add fixels so that their normals oppose each other",
+    )
+
+
+def measured(
+    W: np.ndarray,
+    l_c: float,
+    forces: np.ndarray,
+    names: list[str],
+    *,
+    gravity: np.ndarray | None = None,
+    tol: Tolerances = DEFAULT,
+) -> tuple[Preload, list[str]]:
+    """Check measured contact forces against equilibrium (eq. 1); returns warnings too."""
+    n, k = W.shape
+    F = np.asarray(forces, dtype=float)
+    if F.shape != (k,):
+        raise EquilibriumError(f"{F.size} forces given for {k} fixels", field="preload.forces",
+                               value=F.size, expected=f"{k} forces, one per fixel in order")
+    if np.any(F <= 0):
+        i = int(np.argmin(F))
+        raise EquilibriumError(f"measured force of {names[i]} is {F[i]:g} N",
+                               field=f"preload.forces[{i}]", value=F[i], expected="> 0 N")
+    scale = np.ones(n)
+    scale[n // 2:] = 1.0 / l_c
+    wrench = (W @ F + (0.0 if gravity is None else gravity)) * scale
+    residual = float(np.linalg.norm(wrench) / F.sum())
+    warnings = []
+    if residual > tol.equilibrium_residual_error:
+        raise EquilibriumError(
+            f"measured forces are not in equilibrium: residual wrench is {residual:.3g} of the "
+            "total force",
+            field="preload.forces", value=F,
+            expected=f"a residual below {tol.equilibrium_residual_error:g}",
+        )
+    if residual > tol.equilibrium_residual_warn:
+        warnings.append(f"measured forces are off equilibrium by {residual:.2g} of the total "
+                        "force; K assumes equilibrium (Theorem 4.1)")
+    null = _null_space(W * scale[:, None], tol)
+    return Preload(F, F / F.sum(), float(F.sum()), "measured", residual, null.shape[1]), warnings

@@ -1,0 +1,107 @@
+"""Stability classes of Section IV and V from the scaled stiffness matrices.
+
+* ``first-order-stable``: K~1 and K~ positive definite;
+* ``second-order-stable``: K~1 singular, K~ positive definite (curvature stabilises);
+* ``unstable``: K~ has a negative eigenvalue;
+* ``neutral``: K~ singular -- a free motion (e.g. a sphere held by frictionless points
+  can spin about its centre).
+
+Eigenvalues count as zero within ``Tolerances.eig_zero * max(1, ||K~1||)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .tolerances import DEFAULT, Tolerances
+
+CLASSES = ("first-order-stable", "second-order-stable", "unstable", "neutral")
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Verdict on a grasp.
+
+    Attributes
+    ----------
+    cls : str
+        One of :data:`CLASSES`.
+    reason : str
+        One line in words.
+    eigenvalues : (n,) float
+        Eigenvalues of K~ (ascending, dimensionless).
+    eigenvectors : (n, n) float
+        Matching unit eigenvectors of K~ (columns), in scaled coordinates.
+    eigenvalues_K1 : (n,) float
+        Eigenvalues of K~1 (ascending).
+    zero_tol : float
+        The threshold used for "zero".
+    curvature_destabilised : bool
+        Stable to first order but curvature makes it unstable (Example 7).
+    near_marginal : bool
+        Stable but with smallest eigenvalue below ``Tolerances.marginal``.
+    """
+
+    cls: str
+    reason: str
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    eigenvalues_K1: np.ndarray
+    zero_tol: float
+    curvature_destabilised: bool
+    near_marginal: bool
+
+    @property
+    def stable(self) -> bool:
+        return self.cls in ("first-order-stable", "second-order-stable")
+
+
+def zero_threshold(K1_scaled: np.ndarray, tol: Tolerances = DEFAULT) -> float:
+    """Magnitude below which a scaled eigenvalue counts as zero."""
+    return tol.eig_zero * max(1.0, float(np.linalg.norm(K1_scaled, 2)))
+
+
+def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> np.ndarray:
+    """Vectorised class index (into :data:`CLASSES`) from min eigenvalues of K~ and K~1.
+
+    Parameters
+    ----------
+    lam : (...,) float
+        Smallest eigenvalue of K~ per case.
+    lam1_min : (...,) float
+        Smallest eigenvalue of K~1 per case.
+    """
+    lam = np.asarray(lam)
+    out = np.where(lam < -zero, 2, np.where(lam <= zero, 3, np.where(lam1_min > zero, 0, 1)))
+    return out
+
+
+def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT,
+             describe=None) -> Stability:
+    """Classify a grasp from K~1 and K~ = K~1 + K~2 (both (n, n), dimensionless).
+
+    ``describe`` maps a scaled eigenvector to words (for the reason line).
+    """
+    lam, vec = np.linalg.eigh(K_scaled)
+    lam1 = np.linalg.eigvalsh(K1_scaled)
+    zero = zero_threshold(K1_scaled, tol)
+    cls = CLASSES[int(classify_eigenvalues(lam[0], lam1[0], zero))]
+    words = describe(vec[:, 0]) if describe else "the softest mode"
+    n_null = int(np.sum(np.abs(lam1) <= zero))
+    destabilised = cls == "unstable" and lam1[0] > zero
+    if cls == "first-order-stable":
+        reason = "K1 is positive definite: the contacts' first-order geometry alone holds the part"
+    elif cls == "second-order-stable":
+        reason = (f"K1 is singular ({n_null} free first-order motion{'s' * (n_null > 1)}); "
+                  f"curvature effects (K2) make K positive definite")
+    elif cls == "neutral":
+        reason = f"K is singular: {words} is free (zero stiffness)"
+    elif destabilised:
+        reason = (f"stable to first order, but curvature destabilises it: K has a negative "
+                  f"eigenvalue along {words}")
+    else:
+        reason = f"K has a negative eigenvalue: the part escapes by {words}"
+    near = cls in ("first-order-stable", "second-order-stable") and lam[0] < tol.marginal
+    return Stability(cls, reason, lam, vec, lam1, zero, destabilised, bool(near))
