@@ -1,0 +1,777 @@
+"""Analytic part shapes: exact closest points, normals and principal curvatures.
+
+Shapes are axis-aligned in the body frame and centred on ``center`` (default the body
+origin).  3-D shapes: :class:`Sphere`, :class:`Ellipsoid`, :class:`Box`, :class:`Cylinder`
+(axis z).  Planar shapes are slabs in the x-y plane, flat across the slab (Section V-C):
+:class:`Disk`, :class:`Ellipse`, :class:`ArcPolygon`; they return points with z = 0,
+normals (nx, ny, 0) and radii ``(r_inplane, inf)`` with directions (in-plane tangent, ez).
+
+Closeness criteria of :meth:`Shape.locate`:
+
+* a point farther than ``max_distance`` (default ``DEFAULT.on_surface *
+  characteristic_length``) from the surface is refused (planar shapes: in-plane distance;
+  the z coordinate of the point is ignored);
+* a point whose closest surface point lies within ``edge_margin`` (default: the same
+  ``DEFAULT.on_surface * characteristic_length``) of an edge, corner, rim or polygon
+  vertex is refused, because the normal or the curvature is not defined there.  For the box
+  and the cylinder this distance is measured along the surface to the edge; for a polygon
+  it is the straight distance to the vertex.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+
+from fixstiff.errors import FixtureFileError, GeometryError
+from fixstiff.surface import SurfacePoint, tangent_basis
+from fixstiff.tolerances import DEFAULT
+from fixstiff.units import parse_quantity, parse_vector
+
+_EX, _EY, _EZ = np.eye(3)
+_INF2 = np.array([math.inf, math.inf])
+_N_SAMPLES = 4096  # dense samples for smooth shapes: the max-deflection error is ~1e-6 l_c
+_N_ARC = 1025  # samples per polygon arc (odd: includes the midpoint); error ~1e-6 r
+_MAX_BISECT = 2200  # enough for bisection of doubles to reach adjacent floats
+
+
+def _mm(x: float) -> str:
+    return f"{x * 1e3:.3g} mm"
+
+
+def _mm_point(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v * 1e3:.4g}" for v in p) + ") mm"
+
+
+def _positive_length(value: Any, field: str) -> float:
+    x = parse_quantity(value, "length", field=field)
+    if not x > 0.0:
+        raise GeometryError(f"must be positive, got {_mm(x)}", field=field, value=value,
+                            expected="a positive length such as 5 mm")
+    return x
+
+
+def _positive_lengths(value: Any, n: int, field: str) -> np.ndarray:
+    v = parse_vector(value, n, "length", field=field)
+    for i, x in enumerate(v):
+        if not x > 0.0:
+            raise GeometryError(f"must be positive, got {_mm(x)}", field=f"{field}[{i}]",
+                                value=value, expected="a positive length such as 5 mm")
+    return v
+
+
+class Shape(ABC):
+    """An analytic part surface.
+
+    Attributes
+    ----------
+    center : (3,) float [m]
+        Centre of the shape in the body frame (z = 0 for planar shapes).
+    planar : bool
+        True for slabs in the x-y plane (planar fixtures).
+    type_name : str
+        The ``type`` of the shape in fixture files.
+    """
+
+    type_name: ClassVar[str]
+    planar: ClassVar[bool]
+    center: np.ndarray
+
+    @property
+    @abstractmethod
+    def characteristic_length(self) -> float:
+        """l : float [m] -- half the bounding-box diagonal (planar shapes: in-plane)."""
+
+    @abstractmethod
+    def sample_points(self) -> np.ndarray:
+        """Points on the surface (M, 3) [m] whose largest displacement under a small rigid
+        motion bounds that of any point of the part (the part's maximal deflection)."""
+
+    @abstractmethod
+    def _closest(self, p: np.ndarray, field: str) -> tuple[np.ndarray, np.ndarray,
+                                                           np.ndarray, np.ndarray]:
+        """Closest surface point of local point ``p``: (q, inward normal, radii, dirs)."""
+
+    @abstractmethod
+    def _feature(self, q: np.ndarray, margin: float) -> str | None:
+        """Name of the edge/corner/vertex within ``margin`` of local surface point ``q``."""
+
+    def _local(self, point: Any, field: str) -> np.ndarray:
+        try:
+            p = None if isinstance(point, str) else np.asarray(point, dtype=float)
+        except (TypeError, ValueError):
+            p = None
+        sizes = (2, 3) if self.planar else (3,)
+        if p is None or p.shape not in [(n,) for n in sizes] or not np.all(np.isfinite(p)):
+            raise GeometryError("not a point", field=field, value=point,
+                                expected=f"{' or '.join(map(str, sizes))} finite coordinates "
+                                "[m]")
+        p3 = np.zeros(3)
+        p3[: p.size] = p
+        p3 -= self.center
+        if self.planar:
+            p3[2] = 0.0  # a slab is flat across its thickness: z does not matter
+        return p3
+
+    def locate(self, point: Any, *, field: str, max_distance: float | None = None,
+               edge_margin: float | None = None) -> SurfacePoint:
+        """Project a point onto the surface and return the local contact geometry.
+
+        Parameters
+        ----------
+        point : (3,) float [m]
+            A point in the body frame (planar shapes also accept (2,)).
+        field : str
+            Path of the point in the fixture description, for error messages.
+        max_distance : float [m], optional
+            Largest accepted distance from the surface; default
+            ``DEFAULT.on_surface * characteristic_length``.
+        edge_margin : float [m], optional
+            Points whose projection is this close to an edge, corner, rim or vertex are
+            refused; default ``DEFAULT.on_surface * characteristic_length``.
+
+        Returns
+        -------
+        SurfacePoint
+            Closest surface point, inward unit normal, signed principal radii (sorted by
+            magnitude, smallest first) and directions, distance, ``source="shape:<type>"``.
+
+        Raises
+        ------
+        GeometryError
+            Bad point, too far from the surface, near an edge/corner/vertex, or at a point
+            with no unique closest surface point (a sphere's centre, a cylinder's axis).
+        """
+        tol = DEFAULT.on_surface * self.characteristic_length
+        max_distance = tol if max_distance is None else max_distance
+        edge_margin = tol if edge_margin is None else edge_margin
+        p = self._local(point, field)
+        q, normal, radii, dirs = self._closest(p, field)
+        dist = float(np.linalg.norm(p - q))
+        if dist > max_distance:
+            raise GeometryError(
+                f"point is {_mm(dist)} from the surface of the {self.type_name}", field=field,
+                value=point, expected=f"a point on the surface (within {_mm(max_distance)})",
+                hint=f"the nearest surface point is {_mm_point(q + self.center)}")
+        feature = self._feature(q, edge_margin)
+        if feature is not None:
+            raise GeometryError(
+                f"point is {feature} of the {self.type_name}", field=field, value=point,
+                expected=f"a point at least {_mm(edge_margin)} from any edge, corner or "
+                "vertex", hint="the normal or the curvature is not defined there; move the "
+                "contact onto a smooth part of the surface")
+        return SurfacePoint(point=q + self.center, normal=normal, radii=radii,
+                            directions=dirs, distance=dist, source=f"shape:{self.type_name}")
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self._params().items())
+        return f"{type(self).__name__}({args})"
+
+    def _params(self) -> dict[str, Any]:
+        return {"center": self.center.tolist()}
+
+
+def _center(center: Any, planar: bool) -> np.ndarray:
+    if center is None:
+        return np.zeros(3)
+    n = 2 if planar and hasattr(center, "__len__") and len(center) == 2 else 3
+    c = np.zeros(3)
+    c[:n] = parse_vector(center, n, "length", field="center")
+    if planar and c[2] != 0.0:
+        raise GeometryError("a planar shape lies in the plane z = 0", field="center[2]",
+                            value=center, expected="z = 0 or an (x, y) centre")
+    return c
+
+
+# ---------------------------------------------------------------------------- 3-D shapes
+
+
+class Sphere(Shape):
+    """Sphere of ``radius`` [m] about ``center``."""
+
+    type_name = "sphere"
+    planar = False
+
+    def __init__(self, radius: Any, center: Any = None) -> None:
+        self.radius = _positive_length(radius, "radius")
+        self.center = _center(center, False)
+
+    @property
+    def characteristic_length(self) -> float:
+        return math.sqrt(3.0) * self.radius
+
+    def sample_points(self) -> np.ndarray:
+        return self.center + self.radius * _fibonacci_sphere(_N_SAMPLES)
+
+    def _closest(self, p, field):
+        d = np.linalg.norm(p)
+        if d == 0.0:
+            raise GeometryError("point is at the centre of the sphere: no unique closest "
+                                "surface point", field=field, value=p + self.center)
+        u = p / d
+        normal = -u
+        return self.radius * u, normal, np.full(2, self.radius), tangent_basis(normal)
+
+    def _feature(self, q, margin):
+        return None
+
+    def _params(self):
+        return {"radius": self.radius, **super()._params()}
+
+
+class Ellipsoid(Shape):
+    """Ellipsoid ``sum (x_i / a_i)^2 = 1`` with ``semi_axes`` a (3,) [m] about ``center``."""
+
+    type_name = "ellipsoid"
+    planar = False
+
+    def __init__(self, semi_axes: Any, center: Any = None) -> None:
+        self.semi_axes = _positive_lengths(semi_axes, 3, "semi_axes")
+        self.center = _center(center, False)
+
+    @property
+    def characteristic_length(self) -> float:
+        return float(np.linalg.norm(self.semi_axes))
+
+    def sample_points(self) -> np.ndarray:
+        return self.center + self.semi_axes * _fibonacci_sphere(_N_SAMPLES)
+
+    def _closest(self, p, field):
+        a = self.semi_axes
+        q = _closest_on_ellipsoid(a, p)
+        grad = q / a**2  # half the gradient of sum x^2/a^2 - 1: outward
+        g = np.linalg.norm(grad)
+        normal = -grad / g
+        radii, dirs = _principal(np.diag(1.0 / a**2) / g, normal)
+        return q, normal, radii, dirs
+
+    def _feature(self, q, margin):
+        return None
+
+    def _params(self):
+        return {"semi_axes": self.semi_axes.tolist(), **super()._params()}
+
+
+def _principal(shape_op: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Principal radii and directions from a 3x3 shape operator (restricted to the tangent
+    plane of ``normal``); sorted by curvature magnitude, largest first."""
+    t = tangent_basis(normal)
+    m = t @ shape_op @ t.T
+    kappa, vecs = np.linalg.eigh(0.5 * (m + m.T))
+    order = np.argsort(-np.abs(kappa))
+    kappa, vecs = kappa[order], vecs[:, order]
+    with np.errstate(divide="ignore"):
+        radii = np.where(kappa == 0.0, math.inf, 1.0 / kappa)
+    dirs = vecs.T @ t
+    if np.dot(np.cross(dirs[0], dirs[1]), normal) < 0.0:  # right-handed with the normal
+        dirs[1] = -dirs[1]
+    return radii, dirs
+
+
+class Box(Shape):
+    """Rectangular box with full edge lengths ``size`` (3,) [m] about ``center``."""
+
+    type_name = "box"
+    planar = False
+
+    def __init__(self, size: Any, center: Any = None) -> None:
+        self.size = _positive_lengths(size, 3, "size")
+        self.center = _center(center, False)
+
+    @property
+    def characteristic_length(self) -> float:
+        return 0.5 * float(np.linalg.norm(self.size))
+
+    def sample_points(self) -> np.ndarray:
+        # |displacement| is convex in position, so its maximum is at a corner
+        h = 0.5 * self.size
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return self.center + signs * h
+
+    def _closest(self, p, field):
+        h = 0.5 * self.size
+        if np.all(np.abs(p) <= h):
+            i = int(np.argmin(h - np.abs(p)))
+            q = p.copy()
+            q[i] = math.copysign(h[i], p[i])
+        else:
+            q = np.clip(p, -h, h)
+        i = int(np.argmin(h - np.abs(q)))
+        normal = -math.copysign(1.0, q[i]) * np.eye(3)[i]
+        d1, d2 = np.delete(np.eye(3), i, axis=0)
+        if np.dot(np.cross(d1, d2), normal) < 0.0:  # right-handed with the normal
+            d2 = -d2
+        return q, normal, _INF2.copy(), np.vstack([d1, d2])
+
+    def _feature(self, q, margin):
+        h = 0.5 * self.size
+        faces = [f"{'+' if q[i] >= 0 else '-'}{'xyz'[i]}" for i in range(3)
+                 if h[i] - abs(q[i]) <= margin]
+        if len(faces) == 2:
+            return f"on the edge between faces {faces[0]} and {faces[1]}"
+        if len(faces) == 3:
+            return f"on the corner where faces {faces[0]}, {faces[1]} and {faces[2]} meet"
+        return None
+
+    def _params(self):
+        return {"size": self.size.tolist(), **super()._params()}
+
+
+class Cylinder(Shape):
+    """Solid cylinder of ``radius`` and ``height`` [m] with flat caps, axis z, about
+    ``center``."""
+
+    type_name = "cylinder"
+    planar = False
+
+    def __init__(self, radius: Any, height: Any, center: Any = None) -> None:
+        self.radius = _positive_length(radius, "radius")
+        self.height = _positive_length(height, "height")
+        self.center = _center(center, False)
+
+    @property
+    def characteristic_length(self) -> float:
+        return math.sqrt(2.0 * self.radius**2 + 0.25 * self.height**2)
+
+    def sample_points(self) -> np.ndarray:
+        # the rims are the extreme points of the cylinder
+        t = np.linspace(0.0, 2.0 * math.pi, _N_SAMPLES // 2, endpoint=False)
+        ring = np.column_stack([self.radius * np.cos(t), self.radius * np.sin(t)])
+        hz = 0.5 * self.height
+        top = np.column_stack([ring, np.full(len(t), hz)])
+        bottom = np.column_stack([ring, np.full(len(t), -hz)])
+        return self.center + np.vstack([top, bottom])
+
+    def _closest(self, p, field):
+        r, hz = self.radius, 0.5 * self.height
+        s = math.hypot(p[0], p[1])
+        if s <= r and abs(p[2]) <= hz:  # inside: nearest of side and caps
+            on_side = r - s <= hz - abs(p[2])
+            qs, qz = (r, p[2]) if on_side else (s, math.copysign(hz, p[2]))
+        else:
+            qs, qz = min(s, r), float(np.clip(p[2], -hz, hz))
+            on_side = qs == r and abs(qz) < hz
+        if on_side:
+            if s == 0.0:
+                raise GeometryError("point is on the axis of the cylinder: no unique closest "
+                                    "surface point", field=field, value=p + self.center)
+            u = np.array([p[0] / s, p[1] / s, 0.0])
+            q = np.array([r * u[0], r * u[1], qz])
+            dirs = np.vstack([[u[1], -u[0], 0.0], _EZ])  # circumferential, axial
+            return q, -u, np.array([r, math.inf]), dirs
+        scale = qs / s if s > 0.0 else 0.0
+        q = np.array([p[0] * scale, p[1] * scale, qz])
+        normal = -math.copysign(1.0, qz) * _EZ
+        d2 = _EY if normal[2] > 0 else -_EY
+        return q, normal, _INF2.copy(), np.vstack([_EX, d2])
+
+    def _feature(self, q, margin):
+        s = math.hypot(q[0], q[1])
+        if self.radius - s <= margin and 0.5 * self.height - abs(q[2]) <= margin:
+            cap = "+z" if q[2] >= 0 else "-z"
+            return f"on the rim between the side and the {cap} cap"
+        return None
+
+    def _params(self):
+        return {"radius": self.radius, "height": self.height, **super()._params()}
+
+
+# ------------------------------------------------------------------------- planar shapes
+
+
+class PlanarShape(Shape):
+    """A slab in the x-y plane, flat across its thickness."""
+
+    planar = True
+
+    @abstractmethod
+    def _closest2(self, p: np.ndarray, field: str) -> tuple[np.ndarray, np.ndarray, float]:
+        """Closest boundary point of in-plane local point ``p`` (2,): (q, inward normal
+        (2,), signed in-plane radius)."""
+
+    def _closest(self, p, field):
+        q2, n2, r = self._closest2(p[:2], field)
+        normal = np.array([n2[0], n2[1], 0.0])
+        tangent = np.array([-n2[1], n2[0], 0.0])
+        return (np.array([q2[0], q2[1], 0.0]), normal, np.array([r, math.inf]),
+                np.vstack([tangent, _EZ]))
+
+    @property
+    def characteristic_length(self) -> float:
+        s = self.sample_points()[:, :2]
+        return 0.5 * float(np.linalg.norm(s.max(axis=0) - s.min(axis=0)))
+
+    def _feature(self, q, margin):
+        return None
+
+
+class Disk(PlanarShape):
+    """Planar disk of ``radius`` [m] about ``center``."""
+
+    type_name = "disk"
+
+    def __init__(self, radius: Any, center: Any = None) -> None:
+        self.radius = _positive_length(radius, "radius")
+        self.center = _center(center, True)
+
+    @property
+    def characteristic_length(self) -> float:
+        return math.sqrt(2.0) * self.radius
+
+    def sample_points(self) -> np.ndarray:
+        t = np.linspace(0.0, 2.0 * math.pi, _N_SAMPLES, endpoint=False)
+        return self.center + self.radius * np.column_stack([np.cos(t), np.sin(t),
+                                                            np.zeros_like(t)])
+
+    def _closest2(self, p, field):
+        d = np.linalg.norm(p)
+        if d == 0.0:
+            raise GeometryError("point is at the centre of the disk: no unique closest "
+                                "boundary point", field=field, value=p)
+        u = p / d
+        return self.radius * u, -u, self.radius
+
+    def _params(self):
+        return {"radius": self.radius, **super()._params()}
+
+
+class Ellipse(PlanarShape):
+    """Planar ellipse ``(x/a)^2 + (y/b)^2 = 1`` with ``semi_axes`` (a, b) [m]."""
+
+    type_name = "ellipse"
+
+    def __init__(self, semi_axes: Any, center: Any = None) -> None:
+        self.semi_axes = _positive_lengths(semi_axes, 2, "semi_axes")
+        self.center = _center(center, True)
+
+    @property
+    def characteristic_length(self) -> float:
+        return float(np.linalg.norm(self.semi_axes))
+
+    def sample_points(self) -> np.ndarray:
+        t = np.linspace(0.0, 2.0 * math.pi, _N_SAMPLES, endpoint=False)
+        a, b = self.semi_axes
+        return self.center + np.column_stack([a * np.cos(t), b * np.sin(t), np.zeros_like(t)])
+
+    def _closest2(self, p, field):
+        a = self.semi_axes
+        q = _closest_on_ellipsoid(a, p)
+        grad = q / a**2
+        g = np.linalg.norm(grad)
+        # curvature of the ellipse: 1 / (a^2 b^2 |grad|^3), with grad = (x/a^2, y/b^2)
+        radius = (a[0] * a[1]) ** 2 * g**3
+        return q, -grad / g, float(radius)
+
+    def _params(self):
+        return {"semi_axes": self.semi_axes.tolist(), **super()._params()}
+
+
+class ArcPolygon(PlanarShape):
+    """Planar polygon whose edges are straight segments or circular arcs.
+
+    Parameters
+    ----------
+    vertices : (n, 2) float [m]
+        Vertices relative to ``center``, n >= 3, in either orientation.
+    edge_radii : (n,) float [m], optional
+        Signed radius of edge i, from vertex i to vertex i+1 (mod n): ``inf`` straight,
+        positive an arc bulging outward (convex), negative an arc bulging inward
+        (concave).  Each arc is the shorter one through its two vertices (at most a
+        semicircle), so ``|r| >= chord / 2``.  Default: all straight.
+    center : (2,) float [m], optional
+    """
+
+    type_name = "arc_polygon"
+
+    def __init__(self, vertices: Any, edge_radii: Any = None, center: Any = None) -> None:
+        self.center = _center(center, True)
+        self.vertices = _vertices(vertices)
+        n = len(self.vertices)
+        if edge_radii is None:
+            edge_radii = [math.inf] * n
+        elif isinstance(edge_radii, (int, float, str)):
+            edge_radii = [edge_radii] * n
+        self.edge_radii = parse_vector(edge_radii, n, "length", field="edge_radii",
+                                       allow_inf=True)
+        x, y = self.vertices.T
+        area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+        if area2 == 0.0:
+            raise GeometryError("the vertices enclose no area", field="vertices",
+                                value=vertices, expected="a polygon with non-zero area")
+        self._orientation = 1.0 if area2 > 0 else -1.0  # +1 counter-clockwise
+        self._edges = [self._edge(i) for i in range(n)]
+        s = self.sample_points()[:, :2]
+        self._lc = 0.5 * float(np.linalg.norm(s.max(axis=0) - s.min(axis=0)))
+
+    @property
+    def characteristic_length(self) -> float:
+        return self._lc
+
+    def _edge(self, i: int) -> dict[str, Any]:
+        a = self.vertices[i]
+        b = self.vertices[(i + 1) % len(self.vertices)]
+        r = float(self.edge_radii[i])
+        chord = float(np.linalg.norm(b - a))
+        if chord == 0.0:
+            raise GeometryError(f"vertices {i} and {(i + 1) % len(self.vertices)} coincide",
+                                field="vertices", value=self.vertices.tolist())
+        t = (b - a) / chord
+        n_out = self._orientation * np.array([t[1], -t[0]])
+        edge = {"a": a, "b": b, "r": r, "t": t, "n_out": n_out, "chord": chord}
+        if math.isinf(r):
+            return edge
+        if r == 0.0 or abs(r) < 0.5 * chord * (1.0 - 1e-12):
+            raise GeometryError(f"an arc of radius {_mm(abs(r))} cannot join vertices "
+                                f"{_mm(chord)} apart", field=f"edge_radii[{i}]", value=r,
+                                expected=f"|r| >= {_mm(0.5 * chord)} (half the chord) or inf")
+        mid = 0.5 * (a + b)
+        w = math.copysign(1.0, r) * n_out  # from the chord towards the arc
+        h = math.sqrt(max(r * r - 0.25 * chord * chord, 0.0))
+        edge.update(mid=mid, w=w, c=mid - h * w, R=abs(r))
+        return edge
+
+    def sample_points(self) -> np.ndarray:
+        pts = [self.vertices]
+        for e in self._edges:
+            if "c" in e:
+                # the arc's midpoint is in direction w from its centre: half the sweep is
+                # the angle from a to w (robust for semicircles, where a and b are opposite)
+                ua, w = (e["a"] - e["c"]) / e["R"], e["w"]
+                sweep = 2.0 * math.atan2(ua[0] * w[1] - ua[1] * w[0], float(np.dot(ua, w)))
+                start = math.atan2(ua[1], ua[0])
+                ang = start + np.linspace(0.0, sweep, _N_ARC)
+                pts.append(e["c"] + e["R"] * np.column_stack([np.cos(ang), np.sin(ang)]))
+        p = np.vstack(pts)
+        return self.center + np.column_stack([p, np.zeros(len(p))])
+
+    def _closest2(self, p, field):
+        best = None
+        for e in self._edges:
+            q, n, r = _closest_on_arc(e, p) if "c" in e else _closest_on_segment(e, p)
+            d = float(np.linalg.norm(p - q))
+            if best is None or d < best[0]:
+                best = (d, q, n, r)
+        return best[1], best[2], best[3]
+
+    def _feature(self, q, margin):
+        d = np.linalg.norm(self.vertices - q[:2], axis=1)
+        i = int(np.argmin(d))
+        if d[i] <= margin:
+            n = len(self.vertices)
+            return (f"at vertex {i} {_mm_point(self.vertices[i] + self.center[:2])}, where "
+                    f"edges {(i - 1) % n} and {i} meet")
+        return None
+
+    def _params(self):
+        return {"vertices": self.vertices.tolist(), "edge_radii": self.edge_radii.tolist(),
+                **super()._params()}
+
+
+def _vertices(value: Any) -> np.ndarray:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 3:
+        raise GeometryError("a polygon needs at least 3 vertices", field="vertices",
+                            value=value, expected="a list of [x, y] points")
+    return np.array([parse_vector(v, 2, "length", field=f"vertices[{i}]")
+                     for i, v in enumerate(value)])
+
+
+def _closest_on_segment(e: dict[str, Any], p: np.ndarray):
+    s = float(np.clip(np.dot(p - e["a"], e["t"]), 0.0, e["chord"]))
+    return e["a"] + s * e["t"], -e["n_out"], math.inf
+
+
+def _closest_on_arc(e: dict[str, Any], p: np.ndarray):
+    v = p - e["c"]
+    d = float(np.linalg.norm(v))
+    u = v / d if d > 0.0 else e["w"]  # the arc's centre: every arc point is equally far
+    q = e["c"] + e["R"] * u
+    if np.dot(q - e["mid"], e["w"]) < 0.0:  # off the (minor) arc: nearest end
+        da, db = np.linalg.norm(p - e["a"]), np.linalg.norm(p - e["b"])
+        q = e["a"] if da <= db else e["b"]
+        u = (q - e["c"]) / e["R"]
+    # convex: centre inside, inward normal towards it; concave: centre outside
+    return q, -math.copysign(1.0, e["r"]) * u, e["r"]
+
+
+# ------------------------------------------------------------- closest point on ellipsoid
+
+
+def _robust_length(v: np.ndarray) -> float:
+    m = float(np.max(np.abs(v)))
+    return 0.0 if m == 0.0 else m * float(np.linalg.norm(v / m))
+
+
+def _bisect_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
+    """Root s of ``sum (r_i z_i / (s + r_i))^2 = 1`` (Eberly 2013, GetRoot), by bisection
+    down to adjacent floats; ``r`` ends with 1 (the smallest axis)."""
+    n = r * z
+    s0 = z[-1] - 1.0
+    s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
+    s = 0.0
+    for _ in range(_MAX_BISECT):
+        s = 0.5 * (s0 + s1)
+        if s in (s0, s1):
+            break
+        g = float(np.sum((n / (s + r)) ** 2)) - 1.0
+        if g > 0.0:
+            s0 = s
+        elif g < 0.0:
+            s1 = s
+        else:
+            break
+    return s
+
+
+def _closest_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Closest point to ``y >= 0`` on the ellipsoid/ellipse with semi-axes ``e``, sorted
+    descending (Eberly, "Distance from a point to an ellipse, an ellipsoid, or a
+    hyperellipsoid", 2013): reduces to lower dimension where coordinates vanish."""
+    k = len(e)
+    if k == 1:
+        return e.copy()
+    if y[-1] > 0.0:
+        zero = np.flatnonzero(y[:-1] == 0.0)
+        if zero.size:  # the closest point keeps that coordinate 0 (e sorted descending)
+            keep = np.delete(np.arange(k), zero[0])
+            x = np.zeros(k)
+            x[keep] = _closest_sorted(e[keep], y[keep])
+            return x
+        z = y / e
+        g = float(np.sum(z * z)) - 1.0
+        if g == 0.0:
+            return y.copy()
+        r = (e / e[-1]) ** 2
+        s = _bisect_root(r, z, g)
+        return r * y / (s + r)
+    # y[-1] == 0: the closest point may leave the plane (interior points near the centre)
+    denom = e[:-1] ** 2 - e[-1] ** 2
+    numer = e[:-1] * y[:-1]
+    if np.all(numer < denom):
+        xde = numer / denom
+        discr = 1.0 - float(np.sum(xde * xde))
+        if discr > 0.0:
+            return np.append(e[:-1] * xde, e[-1] * math.sqrt(discr))
+    return np.append(_closest_sorted(e[:-1], y[:-1]), 0.0)
+
+
+def _closest_on_ellipsoid(a: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Exact closest point on ``sum (x_i/a_i)^2 = 1`` to ``p`` (any dimension 2 or 3)."""
+    p = np.asarray(p, dtype=float)[: len(a)]
+    order = np.argsort(-a, kind="stable")
+    x_sorted = _closest_sorted(a[order], np.abs(p[order]))
+    x = np.empty_like(x_sorted)
+    x[order] = x_sorted
+    return np.where(p < 0.0, -x, x)
+
+
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` nearly uniform unit vectors (n, 3) (Fibonacci lattice), including the poles'
+    neighbourhoods and, by construction, dense enough for max-deflection bounds."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * i
+    s = np.sqrt(1.0 - z * z)
+    pts = np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
+    return np.vstack([pts, np.eye(3), -np.eye(3)])  # the axis points are extreme points
+
+
+# ------------------------------------------------------------------------------- factory
+
+_TYPES: dict[str, tuple[type[Shape], tuple[str, ...], tuple[str, ...]]] = {
+    "sphere": (Sphere, ("radius",), ("center",)),
+    "ellipsoid": (Ellipsoid, ("semi_axes",), ("center",)),
+    "box": (Box, ("size",), ("center",)),
+    "cylinder": (Cylinder, ("radius", "height"), ("center",)),
+    "disk": (Disk, ("radius",), ("center",)),
+    "ellipse": (Ellipse, ("semi_axes",), ("center",)),
+    "arc_polygon": (ArcPolygon, ("vertices",), ("edge_radii", "center")),
+}
+_TYPE_ALIASES = {"arcpolygon": "arc_polygon", "polygon": "arc_polygon", "disc": "disk",
+                 "cuboid": "box"}
+
+
+def shape_from_spec(spec: Mapping[str, Any], *, planar: bool,
+                    field: str = "part.shape") -> Shape:
+    """Build a shape from its fixture-file description.
+
+    Parameters
+    ----------
+    spec : mapping
+        ``{type: ellipsoid, semi_axes: [40 mm, 30 mm, 20 mm], center: [...]}``; values
+        may be unit strings.  Types and keys: ``sphere`` (radius), ``ellipsoid``
+        (semi_axes), ``box`` (size), ``cylinder`` (radius, height), and planar ``disk``
+        (radius), ``ellipse`` (semi_axes), ``arc_polygon`` (vertices, edge_radii); all
+        take an optional ``center``.
+    planar : bool
+        Whether the fixture is planar; a shape of the other kind is refused.
+    field : str
+        Path of the spec, for error messages.
+
+    Returns
+    -------
+    Shape
+
+    Raises
+    ------
+    FixtureFileError
+        Not a mapping, unknown type or key (with did-you-mean), missing key, or a planar
+        shape in a 3-D fixture (or vice versa).
+    GeometryError, UnitError
+        Impossible or unreadable dimensions (field paths below ``field``).
+    """
+    if not isinstance(spec, Mapping):
+        raise FixtureFileError("a shape must be a mapping", field=field, value=spec,
+                               expected="{type: ellipsoid, semi_axes: [...]}")
+    if "type" not in spec:
+        raise FixtureFileError("a shape needs a 'type'", field=field, value=dict(spec),
+                               expected=f"type: one of {', '.join(_TYPES)}")
+    cls, required, optional = _shape_type(spec["type"], field)
+    _check_keys(spec, required, optional, field, cls.type_name)
+    if cls.planar != planar:
+        kind = "planar" if cls.planar else "3-D"
+        other = "a planar" if planar else "a 3-D"
+        fits = [n for n, (c, _, _) in _TYPES.items() if c.planar == planar]
+        raise FixtureFileError(f"a {cls.type_name} is a {kind} shape, but this is {other} "
+                               "fixture", field=f"{field}.type", value=spec["type"],
+                               expected=f"one of {', '.join(fits)}")
+    kwargs = {k: spec[k] for k in (*required, *optional) if k in spec}
+    try:
+        return cls(**kwargs)
+    except (GeometryError, FixtureFileError, ValueError) as err:
+        if getattr(err, "field", None) is not None:
+            err.field = f"{field}.{err.field}"  # locate the error in the file
+        raise
+
+
+def _shape_type(value: Any, field: str) -> tuple[type[Shape], tuple[str, ...], tuple[str, ...]]:
+    key = str(value).strip().lower().replace("-", "_").replace(" ", "_")
+    key = _TYPE_ALIASES.get(key, key)
+    if key in _TYPES:
+        return _TYPES[key]
+    close = difflib.get_close_matches(key, list(_TYPES), n=1)
+    raise FixtureFileError(f"unknown shape type {value!r}", field=f"{field}.type", value=value,
+                           expected=f"one of {', '.join(_TYPES)}",
+                           hint=f"did you mean {close[0]!r}?" if close else None)
+
+
+def _check_keys(spec: Mapping[str, Any], required: tuple[str, ...],
+                optional: tuple[str, ...], field: str, type_name: str) -> None:
+    allowed = ("type", *required, *optional)
+    for key in spec:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            raise FixtureFileError(f"unknown key {key!r} for a {type_name}",
+                                   field=f"{field}.{key}", value=key,
+                                   expected=f"one of {', '.join(allowed)}",
+                                   hint=f"did you mean {close[0]!r}?" if close else None)
+    for key in required:
+        if key not in spec:
+            raise FixtureFileError(f"a {type_name} needs {key!r}", field=field,
+                                   value=dict(spec), expected=f"keys {', '.join(required)}")
