@@ -1,0 +1,379 @@
+"""The whole analysis of one fixture: contacts -> preload -> overlaps, gradients and
+Hessians -> K = K1 + K2 (+ gravity) -> scaling, stability and deflections.
+
+:func:`analyze` returns a frozen :class:`Analysis`; :func:`stiffness_at` is the batched,
+preload-dependent kernel that :mod:`fixstiff.sweep` reuses.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import contacts as contacts_mod
+from . import preload as preload_mod
+from .contacts import ContactSet
+from .deflection import Deflection, deflect, describe_motion
+from .errors import ContactError
+from .linalg import dof_indices
+from .model import Fixture
+from .overlap import finger_curvature_under_load, grad_delta, hess_delta, hess_delta_planar
+from .preload import Preload
+from .scaling import Margins, Scaling, curvature_indicator, margins, psi, psi_split
+from .stability import Stability, classify
+from .stiffness import K1 as assemble_K1
+from .stiffness import K2 as assemble_K2
+from .stiffness import gravity_hessian, gravity_wrench
+from .tolerances import DEFAULT, Tolerances
+
+log = logging.getLogger(__name__)
+
+DOF_NAMES_3D = ("x", "y", "z", "rx", "ry", "rz")
+DOF_NAMES_PLANAR = ("x", "y", "theta")
+# Johnson, Contact Mechanics, sec. 6.2: first yield of a point contact at p0 = 1.60 Y
+# (nu = 0.3, Tresca); used as the pressure limit of the softer body.
+POINT_CONTACT_YIELD_FACTOR = 1.60
+
+
+@dataclass(frozen=True)
+class ContactResult:
+    """One contact after preloading.
+
+    Attributes
+    ----------
+    name : str
+    point, normal : (3,) float [m], [1]
+    part_radii : (2,) float [m]
+    tip_radii : (2,) float [m]
+    force : float [N]
+    gamma : float
+        Normalised force ``F_i / f_T``.
+    overlap : float [m]
+        delta_i = f_i^-1(F_i).
+    stiffness : float [N/m]
+        f'_i(delta_i).
+    semi_axes : (2,) float [m] or None
+        Hertz contact ellipse (a >= b).
+    axis_directions : (2, 3) float or None
+        Directions of a and b.
+    max_pressure : float [Pa] or None
+        Hertz peak pressure p0.
+    yield_pressure : float [Pa] or None
+        p0 at first yield of the softer body (1.60 Y).
+    chi : float or None
+        Curvature-effect indicator (planar, Definition 5.1 as Table I computes it).
+    source : str
+    fit : dict
+    """
+
+    name: str
+    point: np.ndarray
+    normal: np.ndarray
+    part_radii: np.ndarray
+    tip_radii: np.ndarray
+    force: float
+    gamma: float
+    overlap: float
+    stiffness: float
+    semi_axes: np.ndarray | None
+    axis_directions: np.ndarray | None
+    max_pressure: float | None
+    yield_pressure: float | None
+    chi: float | None
+    source: str
+    fit: dict
+
+    @property
+    def pressure_ratio(self) -> float | None:
+        """p0 over the first-yield pressure of the softer body (None when unknown)."""
+        if self.max_pressure is None or not self.yield_pressure:
+            return None
+        return self.max_pressure / self.yield_pressure
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything :func:`analyze` found.  Matrices are in SI over :attr:`dof`.
+
+    Attributes
+    ----------
+    fixture : Fixture
+    dof : tuple of str
+        ``(x, y, z, rx, ry, rz)`` or planar ``(x, y, theta)``.
+    contacts : tuple of ContactResult
+    preload : Preload
+    K, K1, K2, K_gravity : (n, n) float [N/m, N, N·m/rad]
+        ``K = K1 + K2 + K_gravity`` (eq. 7, Lemma 4.6).
+    scaling : Scaling
+    K_scaled, K1_scaled, K2_scaled : (n, n) float
+        ``S^T K S`` etc. (Section V-A).
+    psi : (k, n, n) float
+        Psi_i of eq. (13).
+    stability : Stability
+    softest_mode : str
+        The smallest-eigenvalue mode of K~ in words.
+    loads : tuple of Deflection
+    margins : Margins
+    warnings : tuple of str
+    """
+
+    fixture: Fixture
+    dof: tuple[str, ...]
+    contacts: tuple[ContactResult, ...]
+    preload: Preload
+    K: np.ndarray
+    K1: np.ndarray
+    K2: np.ndarray
+    K_gravity: np.ndarray
+    scaling: Scaling
+    K_scaled: np.ndarray
+    K1_scaled: np.ndarray
+    K2_scaled: np.ndarray
+    psi: np.ndarray
+    stability: Stability
+    softest_mode: str
+    loads: tuple[Deflection, ...]
+    margins: Margins
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def worst_load(self) -> Deflection | None:
+        """The load case with the largest maximal point deflection."""
+        if not self.loads:
+            return None
+        return max(self.loads, key=lambda d: d.max_point_deflection)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (the ``--json`` contract of issue 3)."""
+        from .report import analysis_to_dict
+
+        return analysis_to_dict(self)
+
+
+def stiffness_at(cs: ContactSet, forces: np.ndarray, *, exact: bool = True,
+                 grad: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+    """Preload-dependent part of eq. (7), batched over leading axes of ``forces``.
+
+    Parameters
+    ----------
+    cs : ContactSet
+    forces : (..., k) float [N]
+        Contact forces F_i > 0.
+    exact : bool
+        Use ``L_Abar`` (True) or Howard-Kumar's ``L_A`` (False).
+
+    Returns
+    -------
+    K1, K2 : (..., n, n) float [N/m, N, N·m/rad]
+    delta, df : (..., k) float [m], [N/m]
+    hess : (..., k, n, n) float
+        Overlap Hessians over the analysed DOF.
+    """
+    dof = dof_indices(cs.planar)
+    if grad is None:
+        grad = grad_delta(cs.p, cs.N)[:, dof]
+    delta = cs.law.finv(forces)
+    df = cs.law.df(delta)
+    hess = hessians(cs, delta, exact=exact)
+    return assemble_K1(df, grad), assemble_K2(forces, hess), delta, df, hess
+
+
+def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.ndarray:
+    """Overlap Hessians over the analysed DOF: eq. (11) for planar fixtures, eqs. (9)-(10)
+    in 3-D.  ``delta`` : (..., k) float [m]."""
+    if cs.planar:
+        kA = cs.kappa_A_inplane
+        kAbar = kA / (1.0 - np.asarray(delta) * kA) if exact else np.broadcast_to(kA, np.shape(delta))
+        if np.any(kAbar < 0) and np.any(kA > 0):
+            raise ContactError("overlap exceeds the fingertip's radius", field="fixels")
+        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
+    L_Abar = finger_curvature_under_load(cs.L_A, cs.N, delta, exact=exact)
+    return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
+
+
+def default_length(fixture: Fixture, cs: ContactSet) -> float:
+    """l_c default: the part's characteristic length (shape or mesh), else the largest
+    distance of a contact from the origin (Section V-A leaves the choice open)."""
+    for source in (fixture.part.mesh, fixture.part.shape):
+        if source is not None:
+            return float(source.characteristic_length)
+    return float(np.max(np.linalg.norm(cs.p, axis=1)))
+
+
+def solve_preload(fixture: Fixture, cs: ContactSet, l_c: float,
+                  tol: Tolerances = DEFAULT) -> tuple[Preload, list[str]]:
+    """Contact forces: measured, or from geometry and f_T (Lemma 4.2), with gravity."""
+    dof = dof_indices(fixture.planar)
+    W = preload_mod.unit_wrenches(cs.p, cs.N, dof)
+    g = gravity_load(fixture)
+    g = None if g is None else g[dof]
+    names = list(cs.names)
+    if fixture.forces is not None:
+        return preload_mod.measured(W, l_c, fixture.forces, names, gravity=g, tol=tol)
+    pre = preload_mod.distribute(W, l_c, names, total=fixture.preload, gravity=g, tol=tol)
+    warnings = []
+    if pre.source == "gravity" and fixture.preload is not None:
+        warnings.append(f"preload {fixture.preload:g} N ignored: with these contacts the weight "
+                        f"alone fixes the forces (f_T = {pre.total:.4g} N)")
+    return pre, warnings
+
+
+def gravity_load(fixture: Fixture) -> np.ndarray | None:
+    """Gravity wrench (6,) about the origin, or None."""
+    part = fixture.part
+    if fixture.gravity is None or not part.mass:
+        return None
+    return gravity_wrench(part.mass, fixture.gravity, _p_cm(fixture))
+
+
+def _p_cm(fixture: Fixture) -> np.ndarray:
+    part = fixture.part
+    cm = part.origin if part.center_of_mass is None else part.center_of_mass
+    return np.asarray(cm, float) - np.asarray(part.origin, float)
+
+
+def deflection_points(fixture: Fixture, cs: ContactSet) -> np.ndarray:
+    """Points (M, 3) [m] over which the maximal deflection is taken."""
+    part = fixture.part
+    if part.points is not None:
+        return np.asarray(part.points, float)
+    pts = [cs.p + np.asarray(part.origin, float)]
+    for source in (part.mesh, part.shape):
+        if source is not None:
+            pts.append(np.asarray(source.sample_points(), float))
+            break
+    return np.vstack(pts)
+
+
+def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResult, ...]:
+    chi = None
+    if cs.planar:
+        with np.errstate(divide="ignore"):
+            r_A = 1.0 / cs.kappa_A_inplane
+            r_B = 1.0 / cs.kappa_B_inplane
+        chi = curvature_indicator(r_A, r_B, scaling)
+    out = []
+    for i, sp in enumerate(cs.surface):
+        axes = dirs = p0 = py = None
+        if cs.hertz is not None:
+            hz = cs.hertz[i]
+            axes = hz.semi_axes(delta[i])
+            dirs = hz.directions
+            p0 = float(hz.max_pressure(delta[i]))
+            py = _yield_pressure(fixture.fixels[i].material, fixture.part.material)
+        out.append(ContactResult(
+            name=cs.names[i], point=sp.point, normal=sp.normal, part_radii=sp.radii,
+            tip_radii=cs.tip_radii[i], force=float(pre.forces[i]), gamma=float(pre.gamma[i]),
+            overlap=float(delta[i]), stiffness=float(df[i]), semi_axes=axes,
+            axis_directions=dirs, max_pressure=p0, yield_pressure=py,
+            chi=None if chi is None or np.isnan(chi[i]) else float(chi[i]),
+            source=sp.source, fit=dict(sp.fit)))
+    return tuple(out)
+
+
+def _yield_pressure(a, b) -> float | None:
+    """First-yield peak pressure of the softer of two bodies (None if unknown)."""
+    ys = [m.yield_strength for m in (a, b) if not np.isinf(m.E)]
+    if any(y is None for y in ys) or not ys:
+        return None
+    return POINT_CONTACT_YIELD_FACTOR * min(ys)
+
+
+def _warnings(results, stability, scaling) -> list[str]:
+    out = []
+    tol = DEFAULT.hertz_size_ratio
+    for c in results:
+        if c.semi_axes is not None:
+            radii = np.abs(np.r_[c.part_radii, c.tip_radii])
+            limit = tol * min(radii.min(), scaling.l_c)
+            if c.semi_axes[0] > limit:
+                out.append(f"{c.name}: Hertz assumptions violated: contact semi-axis "
+                           f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {tol:g} x the smallest "
+                           f"radius or l_c ({limit * 1e3:.3g} mm)")
+        ratio = c.pressure_ratio
+        if ratio is not None and ratio > 1.0:
+            out.append(f"{c.name}: peak pressure {c.max_pressure / 1e6:.4g} MPa exceeds the "
+                       f"first-yield pressure {c.yield_pressure / 1e6:.4g} MPa of the softer "
+                       f"body ({ratio:.2f} x): the contact yields")
+    if stability.near_marginal:
+        out.append(f"near-marginal grasp: smallest scaled eigenvalue "
+                   f"{stability.eigenvalues[0]:.3g} < {DEFAULT.marginal:g}")
+    return out
+
+
+def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
+    """Analyse a fixture: stiffness matrix (Theorem 4.1), stability and deflections.
+
+    Parameters
+    ----------
+    fixture : Fixture
+        In-memory description (see :mod:`fixstiff.model`, or
+        :func:`fixstiff.fixture_file.load_fixture` for YAML files).
+
+    Returns
+    -------
+    Analysis
+    """
+    cs = contacts_mod.build(fixture)
+    planar = fixture.planar
+    dof = dof_indices(planar)
+    l_c = fixture.l_c or default_length(fixture, cs)
+    pre, warnings = solve_preload(fixture, cs, l_c, tol)
+    exact = fixture.curvature == "exact"
+    grad = grad_delta(cs.p, cs.N)[:, dof]
+    K1, K2, delta, df, hess = stiffness_at(cs, pre.forces, exact=exact, grad=grad)
+    K_g = np.zeros_like(K1)
+    if gravity_load(fixture) is not None:
+        K_g = gravity_hessian(fixture.part.mass, fixture.gravity, _p_cm(fixture))[np.ix_(dof, dof)]
+    K = K1 + K2 + K_g
+
+    k_c = fixture.k_c or float(np.mean(df))
+    scaling = Scaling(k_c=k_c, l_c=l_c, delta_c=pre.total / k_c)
+    K_s, K1_s, K2_s = (scaling.scale(m, planar) for m in (K, K1, K2))
+    origin = np.asarray(fixture.part.origin, float)
+
+    def words(vec):
+        s = np.r_[np.ones(3), np.full(3, 1 / l_c)][dof] if not planar else np.array([1, 1, 1 / l_c])
+        return describe_motion(vec * s, planar, origin, l_c)
+
+    stability = classify(K1_s, K_s, tol, describe=words)
+    softest = words(stability.eigenvectors[:, 0])
+
+    # Proposition 7.2 uses K~2 with delta_i = 0 (L_A for L_Abar)
+    if exact:
+        K2_0 = assemble_K2(pre.forces, hessians(cs, delta, exact=False))
+    else:
+        K2_0 = K2
+    psi_i = psi(hess, scaling, planar)
+    margins_ = margins(grad, df, np.abs(np.linalg.eigvalsh(cs.L_A)).max(axis=1),
+                       np.abs(np.linalg.eigvalsh(cs.L_B)).max(axis=1),
+                       scaling.scale(K2_0, planar), scaling, planar, tol.rank)
+
+    results = _contact_results(fixture, cs, pre, delta, df, scaling)
+    loads: list[Deflection] = []
+    if fixture.loads:
+        if stability.stable:
+            pts = deflection_points(fixture, cs)
+            for ld in fixture.loads:
+                loads.append(deflect(K, ld.wrench, pts, origin, planar, ld.name))
+        else:
+            warnings.append(f"deflections not computed: the grasp is {stability.cls}, so K has "
+                            "no positive-definite inverse")
+    warnings += _warnings(results, stability, scaling)
+    if pre.source == "measured" and pre.nullity > 1:
+        warnings.append(f"non-essential grasp ({pre.nullity} independent force patterns): "
+                        "the measured forces are used as given")
+    for msg in warnings:
+        log.info("%s", msg)
+    return Analysis(
+        fixture=fixture, dof=DOF_NAMES_PLANAR if planar else DOF_NAMES_3D, contacts=results,
+        preload=pre, K=K, K1=K1, K2=K2, K_gravity=K_g, scaling=scaling, K_scaled=K_s,
+        K1_scaled=K1_s, K2_scaled=K2_s, psi=psi_i, stability=stability, softest_mode=softest,
+        loads=tuple(loads), margins=margins_, warnings=tuple(warnings),
+    )
+
+
+__all__ = ["Analysis", "ContactResult", "analyze", "stiffness_at", "hessians", "psi_split"]

@@ -1,0 +1,232 @@
+"""Contact geometry of a fixture: locate each fixel on the part and build the arrays the
+stiffness core works on (points, normals, curvature matrices, stiffness laws).
+
+This is the preload-independent half of the pipeline; :mod:`fixstiff.analysis` and
+:mod:`fixstiff.sweep` evaluate it at one or many preloads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import contact_models
+from .errors import ContactError, GeometryError
+from .hertz import HertzGeometry, hertz_geometry
+from .materials import effective_modulus
+from .model import Fixel, Fixture
+from .surface import SurfacePoint, curvature_matrix, tangent_basis
+from .tolerances import DEFAULT
+
+
+@dataclass(frozen=True)
+class ContactSet:
+    """Preload-independent data of k contacts.
+
+    Attributes
+    ----------
+    names : tuple of str
+    surface : tuple of SurfacePoint
+        Part geometry at each contact (after per-fixel overrides).
+    p : (k, 3) float [m]
+        Contact points relative to the body origin.
+    N : (k, 3) float
+        Inward unit normals.
+    L_A : (k, 3, 3) float [1/m]
+        Undeformed fingertip curvature matrices.
+    L_B : (k, 3, 3) float [1/m]
+        Part curvature matrices.
+    tip_radii : (k, 2) float [m]
+        Fingertip principal radii.
+    law : contact_models.StiffnessLaw
+    hertz : tuple of HertzGeometry or None
+        Hertz geometry per contact (model ``hertz`` only).
+    model : str
+    planar : bool
+    """
+
+    names: tuple[str, ...]
+    surface: tuple[SurfacePoint, ...]
+    p: np.ndarray
+    N: np.ndarray
+    L_A: np.ndarray
+    L_B: np.ndarray
+    tip_radii: np.ndarray
+    law: contact_models.StiffnessLaw
+    hertz: tuple[HertzGeometry, ...] | None
+    model: str
+    planar: bool
+
+    @property
+    def k(self) -> int:
+        return len(self.names)
+
+    @property
+    def kappa_A_inplane(self) -> np.ndarray:
+        """(k,) float [1/m] -- fingertip curvature in the plane of a planar fixture."""
+        return np.einsum("ki,kij,kj->k", self.tangents, self.L_A, self.tangents)
+
+    @property
+    def kappa_B_inplane(self) -> np.ndarray:
+        """(k,) float [1/m] -- part curvature in the plane of a planar fixture."""
+        return np.einsum("ki,kij,kj->k", self.tangents, self.L_B, self.tangents)
+
+    @property
+    def tangents(self) -> np.ndarray:
+        """(k, 3) in-plane unit tangents ``ez x N`` (planar fixtures)."""
+        return np.cross(np.array([0.0, 0.0, 1.0]), self.N)
+
+
+def _orthonormal_directions(directions: np.ndarray, normal: np.ndarray, field: str) -> np.ndarray:
+    d = np.asarray(directions, dtype=float)
+    if d.shape != (2, 3):
+        raise GeometryError("principal directions must be two 3-vectors", field=field,
+                            value=d.tolist(), expected="[[dx, dy, dz], [dx, dy, dz]]")
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    off = np.abs([d[0] @ normal, d[1] @ normal, d[0] @ d[1]])
+    if off.max() > 1e-3:
+        raise GeometryError("principal directions must be orthogonal to each other and to the "
+                            "normal", field=field, value=d.tolist(),
+                            expected=f"|dot products| <= 1e-3 (got {off.max():.3g})")
+    # re-orthonormalise exactly: keep the first direction's tangent part
+    t1 = d[0] - (d[0] @ normal) * normal
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(normal, t1)
+    return np.vstack([t1, t2 if t2 @ d[1] >= 0 else -t2])
+
+
+def explicit_surface(fixel: Fixel, planar: bool, field: str) -> SurfacePoint:
+    """SurfacePoint from a fixel's own ``normal`` and ``part_radii`` (no shape or mesh)."""
+    if fixel.normal is None or fixel.part_radii is None:
+        missing = "normal" if fixel.normal is None else ("part_radius" if planar else "part_radii")
+        raise GeometryError(f"{missing} is needed when the part has no shape or mesh",
+                            field=f"{field}.{missing}",
+                            expected="a normal and the part's radii at the contact, or "
+                                     "part.shape / part.mesh")
+    return _with_overrides(SurfacePoint(np.asarray(fixel.point, float), np.zeros(3), np.zeros(2),
+                                        np.zeros((2, 3))), fixel, planar, field, explicit=True)
+
+
+def _with_overrides(sp: SurfacePoint, fixel: Fixel, planar: bool, field: str,
+                    explicit: bool = False) -> SurfacePoint:
+    """Apply a fixel's ``normal`` / ``part_radii`` over the located geometry (a designer
+    knows that a locator sits on a flat)."""
+    normal, radii, dirs = sp.normal, sp.radii, sp.directions
+    source = sp.source
+    if fixel.normal is not None:
+        normal = np.asarray(fixel.normal, float)
+        normal = normal / np.linalg.norm(normal)
+        if not explicit:
+            source += "+normal"
+            dirs = None if fixel.part_directions is None else dirs
+    if fixel.part_radii is not None:
+        radii = np.asarray(fixel.part_radii, float)
+        dirs = None
+        if not explicit:
+            source += "+radii"
+    if planar:
+        tangent = np.cross([0.0, 0.0, 1.0], normal)
+        dirs = np.vstack([tangent / np.linalg.norm(tangent), [0.0, 0.0, 1.0]])
+        radii = np.array([radii[0], np.inf])
+    elif fixel.part_directions is not None:
+        dirs = _orthonormal_directions(fixel.part_directions, normal, f"{field}.part_directions")
+    elif dirs is None or explicit:
+        if radii[0] != radii[1] and not (np.isinf(radii[0]) and np.isinf(radii[1])):
+            raise GeometryError("part_directions are needed when the two part radii differ",
+                                field=f"{field}.part_directions",
+                                expected="two principal directions orthogonal to the normal")
+        dirs = tangent_basis(normal)
+    return SurfacePoint(sp.point, normal, np.asarray(radii, float), dirs, sp.distance, source,
+                        sp.fit)
+
+
+def locate(fixture: Fixture) -> list[SurfacePoint]:
+    """The part's geometry at every fixel: located on the shape or mesh, or explicit."""
+    part = fixture.part
+    locator = part.mesh if part.mesh is not None else part.shape
+    out = []
+    for i, fixel in enumerate(fixture.fixels):
+        field = f"fixels[{i}]"
+        if locator is None:
+            out.append(explicit_surface(fixel, fixture.planar, field))
+            continue
+        sp = locator.locate(np.asarray(fixel.point, float), field=f"{field}.point")
+        out.append(_with_overrides(sp, fixel, fixture.planar, field))
+    return out
+
+
+def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
+    radii = np.asarray(fixel.tip.radii, float)
+    if np.any(radii == 0) or np.any(np.isnan(radii)):
+        raise ContactError("tip radius must be non-zero", field=f"{field}.tip.radius",
+                           value=radii.tolist(), expected="a radius > 0, or .inf for a flat pad")
+    if fixel.tip.directions is None:
+        dirs = sp.directions
+    else:
+        dirs = _orthonormal_directions(fixel.tip.directions, sp.normal, f"{field}.tip.directions")
+    return curvature_matrix(radii, dirs)
+
+
+def _law(fixture: Fixture, surfaces, L_A, L_B):
+    k = len(fixture.fixels)
+    if fixture.model == "hertz":
+        geoms = []
+        for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
+            E_star = effective_modulus(fx.material, fixture.part.material)
+            geoms.append(hertz_geometry(L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]"))
+        law = contact_models.StiffnessLaw(np.array([g.c for g in geoms]), np.full(k, 1.5))
+        return law, tuple(geoms)
+    c, p = np.empty(k), np.empty(k)
+    for i, fx in enumerate(fixture.fixels):
+        s = fx.stiffness
+        field = f"fixels[{i}].stiffness"
+        if s is None:
+            want = "kappa in N/m" if fixture.model == "linear" else "{c: ..., p: ...}"
+            raise ContactError(f"model {fixture.model} needs a stiffness for every fixel",
+                               field=field, expected=want)
+        if fixture.model == "linear":
+            if not np.isscalar(s):
+                raise ContactError("model linear takes one spring stiffness", field=field,
+                                   value=s, expected="kappa in N/m, e.g. 2e6 or '2 N/um'")
+            c[i], p[i] = float(s), 1.0
+        else:
+            if np.isscalar(s):
+                raise ContactError("model power takes {c, p}", field=field, value=s,
+                                   expected="{c: coefficient in N/m^p, p: exponent >= 1}")
+            c[i], p[i] = s
+        if not (c[i] > 0 and np.isfinite(c[i])):
+            raise ContactError("stiffness must be finite and > 0", field=field, value=c[i])
+        if not p[i] >= 1:
+            raise ContactError("power-law exponent must be >= 1", field=field, value=p[i])
+    return contact_models.StiffnessLaw(c, p), None
+
+
+def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> ContactSet:
+    """Contact set of a fixture (geometry located, curvature matrices and laws built)."""
+    if len(fixture.fixels) == 0:
+        raise GeometryError("a fixture needs fixels", field="fixels", expected="a list of fixels")
+    surfaces = locate(fixture) if surfaces is None else surfaces
+    origin = np.asarray(fixture.part.origin, float)
+    p = np.array([sp.point for sp in surfaces]) - origin
+    N = np.array([sp.normal for sp in surfaces])
+    if fixture.planar and (np.any(np.abs(N[:, 2]) > DEFAULT.unit_normal) or
+                           np.any(np.abs(p[:, 2]) > 0)):
+        raise GeometryError("planar fixtures need in-plane points and normals", field="fixels")
+    L_B = np.array([sp.curvature_matrix for sp in surfaces])
+    L_A = np.array([_tip_curvature(fx, sp, f"fixels[{i}]")
+                    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))])
+    law, hz = _law(fixture, surfaces, L_A, L_B)
+    return ContactSet(
+        names=tuple(fx.name for fx in fixture.fixels),
+        surface=tuple(surfaces),
+        p=p,
+        N=N,
+        L_A=L_A,
+        L_B=L_B,
+        tip_radii=np.array([fx.tip.radii for fx in fixture.fixels], float),
+        law=law,
+        hertz=hz,
+        model=fixture.model,
+        planar=fixture.planar,
+    )

@@ -1,0 +1,84 @@
+"""Hertz point contact (eqs. 3-4, NOTES.md errata) against closed forms and Johnson's
+elliptical-contact relations (Contact Mechanics, 1985, sec. 4.2)."""
+
+import numpy as np
+import pytest
+from scipy.special import ellipe, ellipk
+
+from fixstiff.hertz import beta, eccentricity, hertz_geometry, radius_ratio
+from fixstiff.surface import curvature_matrix, tangent_basis
+
+N = np.array([0.0, 0.0, 1.0])
+
+
+def sphere(r):
+    return curvature_matrix([r, r], tangent_basis(N))
+
+
+def test_beta_is_one_for_circular_contact():
+    assert beta(0.0, 1.0) == pytest.approx(1.0, abs=1e-15)
+    m, m1 = eccentricity(1.0 + 1e-9)
+    assert beta(m, m1) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_sphere_on_sphere_force_law():
+    # F = 4/3 E* sqrt(R) delta^1.5 with 1/R = 1/R1 + 1/R2 (Johnson eq. 4.22)
+    E_star, R1, R2, delta = 100e9, 0.01, 0.03, 2e-6
+    hz = hertz_geometry(sphere(R1), sphere(R2), N, E_star)
+    R = 1 / (1 / R1 + 1 / R2)
+    assert hz.c * delta**1.5 == pytest.approx(4 / 3 * E_star * np.sqrt(R) * delta**1.5, rel=1e-14)
+    a, b = hz.semi_axes(delta)
+    assert a == pytest.approx(np.sqrt(R * delta), rel=1e-14) and b == pytest.approx(a, rel=1e-14)
+    F = hz.c * delta**1.5
+    assert hz.max_pressure(delta) == pytest.approx(3 * F / (2 * np.pi * a * a), rel=1e-14)
+
+
+def johnson_ellipse(m: float, b: float, p0: float, E_star: float):
+    """Johnson sec. 4.2 for a given ellipse (e^2 = m, minor semi-axis b, peak pressure p0):
+    curvatures A = 1/(2R'), B = 1/(2R''), approach delta and load P:
+    A = p0 b (K - E) / (E* e^2 a^2), B = p0 b ((a/b)^2 E - K) / (E* e^2 a^2),
+    delta = p0 b K / E*, P = 2/3 pi a b p0."""
+    K, E = ellipk(m), ellipe(m)
+    a = b / np.sqrt(1 - m)
+    A = p0 * b * (K - E) / (E_star * m * a**2)
+    B = p0 * b * ((a / b) ** 2 * E - K) / (E_star * m * a**2)
+    return 1 / (2 * A), 1 / (2 * B), p0 * b * K / E_star, 2 / 3 * np.pi * a * b * p0, a
+
+
+@pytest.mark.parametrize("m", [0.05, 0.3, 0.6, 0.9, 0.99, 0.999, 0.99999])
+def test_against_johnson_elliptical_contact(m):
+    E_star, b, p0 = 80e9, 1e-4, 1.2e9
+    R1, R2, delta, P, a = johnson_ellipse(m, b, p0, E_star)
+    assert R1 > R2
+    t = tangent_basis(N)
+    L_rel = curvature_matrix([R1, R2], t)   # all curvature on one body, the other flat
+    hz = hertz_geometry(L_rel, np.zeros((3, 3)), N, E_star)
+    assert hz.m == pytest.approx(m, rel=1e-10)
+    assert hz.c * delta**1.5 == pytest.approx(P, rel=1e-10)
+    axes = hz.semi_axes(delta)
+    assert axes[0] == pytest.approx(a, rel=1e-10) and axes[1] == pytest.approx(b, rel=1e-10)
+    assert hz.max_pressure(delta) == pytest.approx(p0, rel=1e-10)
+    # the major axis lies along the larger relative radius
+    assert abs(hz.directions[0] @ t[0]) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [1.5, 2.0, 10.0, 49.9, 50.1, 100.0, 1e3, 1e6, 1e10])
+def test_eccentricity_solves_eq3(ratio):
+    m, m1 = eccentricity(ratio)
+    assert m + m1 == pytest.approx(1.0, abs=1e-15)
+    assert radius_ratio(m, m1) == pytest.approx(ratio, rel=1e-12)
+
+
+def test_eccentricity_near_one_keeps_precision():
+    # Johnson's asymptote for very elongated ellipses: b/a -> 0 as the ratio grows;
+    # m1 = (b/a)^2 must stay positive and monotone far beyond double-precision 1 - m.
+    m1s = [eccentricity(r)[1] for r in (1e8, 1e10, 1e12)]
+    assert all(x > 0 for x in m1s) and m1s[0] > m1s[1] > m1s[2]
+    assert m1s[2] < 1e-12
+
+
+def test_greenwood_approximation_at_moderate_ratios():
+    # b/a ~ (R''/R')^(2/3) (Johnson eq. 4.33, accurate to a few per cent)
+    for ratio in (2.0, 5.0, 10.0):
+        m, m1 = eccentricity(ratio)
+        assert np.sqrt(m1) == pytest.approx(ratio ** (-2 / 3), rel=0.05)
