@@ -186,7 +186,8 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
     in 3-D.  ``delta`` : (..., k) float [m]."""
     if cs.planar:
         kA = cs.kappa_A_inplane
-        kAbar = kA / (1.0 - np.asarray(delta) * kA) if exact else np.broadcast_to(kA, np.shape(delta))
+        d = np.asarray(delta)
+        kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
         if np.any(kAbar < 0) and np.any(kA > 0):
             raise ContactError("overlap exceeds the fingertip's radius", field="fixels")
         return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
