@@ -1,0 +1,818 @@
+"""Fixture files: read the YAML format of ``docs/fixture-format.md`` into a :class:`Fixture`.
+
+The parser composes the YAML into PyYAML nodes first, so every field path
+(``fixels[2].tip.radius``) has a line and column; a :class:`SourceMap` keeps them.  Every
+:class:`~fixstiff.errors.FixstiffError` raised while reading a file -- by this module or by
+:mod:`fixstiff.units`, :mod:`fixstiff.materials`, :mod:`fixstiff.shapes` and
+:mod:`fixstiff.mesh`, which know the field but not the file -- leaves :func:`parse_fixture`
+located: ``part.yaml:12:5: fixels[2].tip.radius: must be nonzero``.
+
+Everything is converted to SI.  Planar fixtures give 2-D points, normals, origins and
+gravity; they are stored 3-D with z = 0 (wrenches stay ``[Fx, Fy, Tz]``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from . import schema
+from .contact_models import MODELS
+from .errors import FixstiffError, FixtureFileError, Location, MeshError
+from .materials import RIGID, get_material
+from .model import Fixel, Fixture, Load, Part, Tip
+from .tolerances import DEFAULT
+from .units import parse_quantity, parse_vector
+
+#: Values of ``requirements.stability``: ``stable`` accepts either stable class.
+STABILITY_CLASSES = ("stable", "first-order-stable", "second-order-stable", "unstable",
+                     "neutral")
+CURVATURE_OPTIONS = ("exact", "undeformed")
+#: Keys :func:`load_fixture` accepts in ``overrides`` (CLI flags).
+OVERRIDE_KEYS = ("model", "preload", "forces", "k_c", "l_c", "curvature")
+COMMAND_LINE = "<command line>"
+
+_PATH_TOKEN = re.compile(r"\[\d+\]|\.?[^.\[]+")
+
+
+# ----------------------------------------------------------------------------- source map
+
+class SourceMap:
+    """Line and column of every field of a fixture file.
+
+    Parameters
+    ----------
+    file : str
+        File name shown in messages.
+    values : dict of str -> (int, int)
+        Field path -> 1-based (line, column) of its value.
+    keys : dict of str -> (int, int)
+        Field path -> 1-based (line, column) of its key (mapping entries only).
+    """
+
+    def __init__(self, file: str, values: dict[str, tuple[int, int]] | None = None,
+                 keys: dict[str, tuple[int, int]] | None = None) -> None:
+        self.file = file
+        self.values = dict(values or {})
+        self.keys = dict(keys or {})
+        self.overridden: set[str] = set()
+
+    def location(self, field_path: str | None) -> Location:
+        """Location of a field's value, or of the longest known prefix of its path.
+
+        ``"fixels[2].point[1]"`` falls back to ``fixels[2].point``, then ``fixels[2]``, ...;
+        ``""`` (or an unknown top-level field) gives the file alone.  A field replaced by
+        an override (CLI flag) is located at ``<command line>``.
+        """
+        return self._find(self.values, field_path)
+
+    def key_location(self, field_path: str | None) -> Location:
+        """Location of a mapping entry's key (falls back like :meth:`location`)."""
+        return self._find({**self.values, **self.keys}, field_path)
+
+    def _find(self, table: dict[str, tuple[int, int]], field_path: str | None) -> Location:
+        tokens = _PATH_TOKEN.findall(field_path or "")
+        for n in range(len(tokens), 0, -1):
+            path = "".join(tokens[:n]).lstrip(".")
+            if path in self.overridden:
+                return Location(COMMAND_LINE)
+            hit = table.get(path)
+            if hit is not None:
+                return Location(self.file, *hit)
+        return Location(self.file)
+
+    def override(self, field_path: str) -> None:
+        """Mark a top-level field as given on the command line instead of in the file."""
+        for table in (self.values, self.keys):
+            for path in [p for p in table if _PATH_TOKEN.findall(p)[0] == field_path]:
+                del table[path]
+        self.overridden.add(field_path)
+
+    def __contains__(self, field_path: str) -> bool:
+        return field_path in self.values
+
+
+@dataclass(frozen=True)
+class FixtureDocument:
+    """A parsed fixture file.
+
+    Attributes
+    ----------
+    fixture : Fixture
+        The in-memory fixture, SI units.
+    requirements : dict
+        The ``requirements:`` section of ``fixstiff check`` (issue 6), SI values, only the
+        keys given: ``stability`` (str), ``min_scaled_eigenvalue`` (float),
+        ``max_deflection`` (float [m] or dict load name -> float [m]),
+        ``max_pressure_ratio`` (float), ``hertz_valid`` (bool), ``stable_over_preload``
+        ((2,) float [N]), ``model_independent`` (list of model names).
+    path : str
+        The file name (``"<string>"`` for text).
+    source_map : SourceMap
+    warnings : list of str
+    """
+
+    fixture: Fixture
+    requirements: dict
+    path: str
+    source_map: SourceMap
+    warnings: list[str] = field(default_factory=list)
+
+    def location(self, field_path: str | None) -> Location:
+        """Shortcut for ``source_map.location(field_path)``."""
+        return self.source_map.location(field_path)
+
+
+def _mark(mark: yaml.Mark) -> tuple[int, int]:
+    return mark.line + 1, mark.column + 1
+
+
+def _walk(node: yaml.Node, path: str, smap: SourceMap) -> None:
+    """Record the location of every field below ``node``; refuse duplicate keys."""
+    smap.values.setdefault(path, _mark(node.start_mark))
+    if isinstance(node, yaml.MappingNode):
+        seen: set[str] = set()
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise FixtureFileError("a key must be a plain name", field=path or None,
+                                       expected="name: value").located(
+                    Location(smap.file, *_mark(key_node.start_mark)))
+            key = str(key_node.value)
+            child = f"{path}.{key}" if path else key
+            if key in seen:
+                raise FixtureFileError(f"duplicate key {key!r}", field=child, value=key,
+                                       hint="each key may appear once in a mapping").located(
+                    Location(smap.file, *_mark(key_node.start_mark)))
+            seen.add(key)
+            smap.keys[child] = _mark(key_node.start_mark)
+            _walk(value_node, child, smap)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _walk(item, f"{path}[{i}]", smap)
+
+
+def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
+    """YAML text -> (plain Python data, source map)."""
+    smap = SourceMap(filename)
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise FixtureFileError("the fixture file is empty",
+                                   expected="a mapping with part: and fixels:").located(
+                Location(filename))
+        _walk(node, "", smap)
+        data = loader.construct_document(node)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        loc = Location(filename, *_mark(mark)) if mark else Location(filename)
+        what = " ".join(str(s) for s in (err.context, err.problem) if s)
+        raise FixtureFileError(f"malformed YAML: {what}", expected="valid YAML",
+                               hint="check the indentation and the brackets").located(
+            loc) from None
+    except yaml.YAMLError as err:
+        raise FixtureFileError(f"malformed YAML: {err}", expected="valid YAML").located(
+            Location(filename)) from None
+    finally:
+        loader.dispose()
+    smap.values.pop("", None)  # the document itself: the file, no line
+    return data, smap
+
+
+# ------------------------------------------------------------------------ small readers
+
+def _type_name(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    return {dict: "a mapping", list: "a list", str: "a string", bool: "true/false",
+            int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+
+
+def _wrong_type(value: Any, field: str, expected: str) -> FixtureFileError:
+    return FixtureFileError(f"expected {expected}, got {_type_name(value)} {value!r}",
+                            field=field, value=value, expected=expected)
+
+
+class _Reader:
+    """State of one parse: the source map (for unknown keys), mode and warnings."""
+
+    def __init__(self, smap: SourceMap, base_dir: Path) -> None:
+        self.smap = smap
+        self.base_dir = base_dir
+        self.planar = False
+        self.warnings: list[str] = []
+
+    @property
+    def n(self) -> int:
+        """Length of points and normals in the file: 2 (planar) or 3."""
+        return 2 if self.planar else 3
+
+    # -- structure ------------------------------------------------------------------
+    def mapping(self, value: Any, field: str, section: str) -> dict:
+        """A mapping whose keys are those of ``section`` in :mod:`fixstiff.schema`."""
+        if not isinstance(value, Mapping):
+            raise _wrong_type(value, field or "(document)", "a mapping of keys")
+        allowed = schema.section_keys(section)
+        for key in value:
+            if key not in allowed:
+                self._unknown_key(key, allowed, f"{field}.{key}" if field else str(key))
+        return dict(value)
+
+    def _unknown_key(self, key: Any, allowed: frozenset[str], path: str) -> None:
+        close = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]!r}?" if close else None
+        err = FixtureFileError(f"unknown key {key!r}", field=path, value=key,
+                               expected=f"one of {', '.join(sorted(allowed))}", hint=hint)
+        raise err.located(self.smap.key_location(path))
+
+    @staticmethod
+    def require(mapping: dict, key: str, field: str, expected: str) -> Any:
+        if key not in mapping or mapping[key] is None:
+            where = f"{field}.{key}" if field else key
+            raise FixtureFileError(f"missing field {key!r}", field=where, expected=expected)
+        return mapping[key]
+
+    @staticmethod
+    def sequence(value: Any, field: str, expected: str) -> list:
+        if not isinstance(value, list):
+            raise _wrong_type(value, field, expected)
+        return value
+
+    @staticmethod
+    def string(value: Any, field: str) -> str:
+        if not isinstance(value, str) or not value.strip():
+            raise _wrong_type(value, field, "a non-empty string")
+        return value.strip()
+
+    @staticmethod
+    def boolean(value: Any, field: str) -> bool:
+        if not isinstance(value, bool):
+            raise _wrong_type(value, field, "true or false")
+        return value
+
+    @staticmethod
+    def choice(value: Any, field: str, options: tuple[str, ...]) -> str:
+        if not isinstance(value, str):
+            raise _wrong_type(value, field, " | ".join(options))
+        key = value.strip().lower()
+        if key not in options:
+            close = difflib.get_close_matches(key, options, n=1)
+            raise FixtureFileError(f"unknown value {value!r}", field=field, value=value,
+                                   expected=" | ".join(options),
+                                   hint=f"did you mean {close[0]!r}?" if close else None)
+        return key
+
+    # -- quantities -----------------------------------------------------------------
+    @staticmethod
+    def positive(value: Any, dimension: str, field: str, *, allow_zero: bool = False) -> float:
+        """A finite quantity > 0 (or >= 0)."""
+        x = parse_quantity(value, dimension, field=field)
+        if x < 0 or (x == 0 and not allow_zero):
+            raise FixtureFileError(f"must be {'>=' if allow_zero else '>'} 0, got {value!r}",
+                                   field=field, value=value,
+                                   expected=f"a {'non-negative' if allow_zero else 'positive'} "
+                                   f"{dimension}")
+        return x
+
+    @staticmethod
+    def radius(value: Any, field: str) -> float:
+        """A signed radius: nonzero, ``inf`` allowed (flat)."""
+        r = parse_quantity(value, "length", field=field, allow_inf=True)
+        if r == 0:
+            raise FixtureFileError("must be nonzero, got 0", field=field, value=value,
+                                   expected="a radius: > 0 convex, < 0 concave, .inf flat")
+        return r
+
+    def radii(self, value: Any, field: str) -> np.ndarray:
+        v = parse_vector(value, 2, "length", field=field, allow_inf=True)
+        for i in range(2):
+            self.radius(v[i], f"{field}[{i}]")
+        return v
+
+    def point(self, value: Any, field: str) -> np.ndarray:
+        """A point of the file's dimension, returned 3-D (z = 0 when planar)."""
+        return _to3(parse_vector(value, self.n, "length", field=field))
+
+    def points(self, value: Any, field: str) -> np.ndarray:
+        items = self.sequence(value, field, f"a list of [{'x, y' if self.planar else 'x, y, z'}]"
+                              " points")
+        if not items:
+            raise FixtureFileError("needs at least one point", field=field, value=value)
+        return np.array([self.point(p, f"{field}[{i}]") for i, p in enumerate(items)])
+
+    def unit_vector(self, value: Any, field: str, n: int | None = None) -> np.ndarray:
+        """A unit vector (checked to ``DEFAULT.unit_normal``, then normalised), 3-D."""
+        v = parse_vector(value, n or self.n, "dimensionless", field=field)
+        length = float(np.linalg.norm(v))
+        if abs(length - 1.0) > DEFAULT.unit_normal:
+            raise FixtureFileError(f"must be a unit vector, but its length is {length:.6g}",
+                                   field=field, value=value,
+                                   expected=f"|v| = 1 within {DEFAULT.unit_normal:g}",
+                                   hint="divide it by its length" if length > 0 else None)
+        return _to3(v / length)
+
+
+def _to3(v: np.ndarray) -> np.ndarray:
+    return np.append(v, 0.0) if v.shape == (2,) else v
+
+
+# ------------------------------------------------------------------------- the sections
+
+def _read_model(r: _Reader, data: dict) -> tuple[str, bool, str]:
+    model = r.choice(data.get("model", "hertz"), "model", MODELS)
+    planar = r.boolean(data.get("planar", False), "planar")
+    curvature = r.choice(data.get("curvature", "exact"), "curvature", CURVATURE_OPTIONS)
+    return model, planar, curvature
+
+
+def _read_preload(r: _Reader, value: Any, k: int) -> tuple[float | None, np.ndarray | None]:
+    """``preload``: f_T, or ``{forces: [...]}`` in fixel order."""
+    if value is None:
+        return None, None
+    if isinstance(value, Mapping):
+        spec = r.mapping(value, "preload", "preload")
+        raw = r.require(spec, "forces", "preload", "forces: [F1, F2, ...] in fixel order")
+        forces = parse_vector(raw, None, "force", field="preload.forces")
+        if len(forces) != k:
+            raise FixtureFileError(f"{len(forces)} forces for {k} fixels", field="preload.forces",
+                                   value=raw, expected=f"one force per fixel ({k}), in order")
+        for i, f in enumerate(forces):
+            if not f > 0:
+                raise FixtureFileError(f"must be > 0, got {raw[i]!r}",
+                                       field=f"preload.forces[{i}]", value=raw[i],
+                                       expected="a pushing contact force > 0")
+        return None, forces
+    return r.positive(value, "force", "preload"), None
+
+
+def _read_gravity(r: _Reader, data: dict, part: dict) -> np.ndarray | None:
+    """``gravity`` (canonical, top level) or ``part.gravity`` (accepted)."""
+    if "gravity" in data and "gravity" in part:
+        raise FixtureFileError("gravity is given twice", field="part.gravity",
+                               hint="keep the top-level gravity: and remove part.gravity")
+    key = "gravity" if "gravity" in data else "part.gravity"
+    raw = data.get("gravity", part.get("gravity"))
+    if raw is None:
+        return None
+    return _to3(parse_vector(raw, r.n, "acceleration", field=key))
+
+
+def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict]:
+    spec = r.mapping(r.require({"part": value}, "part", "", "part: {material, shape}"),
+                     "part", "part")
+    if needs_material:
+        material = get_material(r.require(spec, "material", "part", "a material name or "
+                                          "{E, nu}"), field="part.material")
+    else:
+        material = get_material(spec.get("material", RIGID), field="part.material")
+    if "shape" in spec and "mesh" in spec:
+        raise FixtureFileError("give part.shape or part.mesh, not both", field="part.mesh")
+    if "scale" in spec and "mesh" not in spec:
+        raise FixtureFileError("part.scale applies to a mesh only", field="part.scale",
+                               hint="add part.mesh or remove scale")
+    shape = None
+    if spec.get("shape") is not None:
+        from .shapes import shape_from_spec
+
+        shape = shape_from_spec(spec["shape"], planar=r.planar, field="part.shape")
+    mesh = _read_mesh(r, spec) if spec.get("mesh") is not None else None
+    mass = None if spec.get("mass") is None else r.positive(spec["mass"], "mass", "part.mass")
+    part = Part(
+        material=material, shape=shape, mesh=mesh,
+        origin=np.zeros(3) if spec.get("origin") is None
+        else r.point(spec["origin"], "part.origin"),
+        mass=mass,
+        center_of_mass=None if spec.get("center_of_mass") is None
+        else r.point(spec["center_of_mass"], "part.center_of_mass"),
+        points=None if spec.get("points") is None else r.points(spec["points"], "part.points"),
+    )
+    return part, spec
+
+
+def _read_mesh(r: _Reader, spec: dict) -> Any:
+    if r.planar:
+        raise FixtureFileError("a mesh needs a 3-D fixture (planar: false)", field="part.mesh",
+                               hint="describe a planar part with part.shape")
+    name = r.string(spec["mesh"], "part.mesh")
+    path = Path(name).expanduser()
+    path = path if path.is_absolute() else r.base_dir / path
+    if not path.is_file():
+        raise MeshError(f"mesh file not found: {path}", field="part.mesh", value=name,
+                        expected="a mesh file (STL, OBJ, PLY, ...) relative to the "
+                        "fixture file's directory")
+    scale = 1.0
+    if spec.get("scale") is not None:
+        raw = spec["scale"]
+        dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else \
+            "dimensionless"
+        scale = r.positive(raw, dim, "part.scale")
+    from .mesh import load_mesh
+
+    mesh = load_mesh(path, scale, field="part.mesh")
+    r.warnings.extend(f"part.mesh: {w}" for w in getattr(mesh, "warnings", ()) or ())
+    return mesh
+
+
+def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
+    spec = r.mapping(value, field, "tip")
+    if "radius" in spec and "radii" in spec:
+        raise FixtureFileError("give tip.radius or tip.radii, not both", field=f"{field}.radii")
+    if "radius" in spec:
+        if "directions" in spec:
+            raise FixtureFileError("directions go with tip.radii", field=f"{field}.directions",
+                                   hint="a spherical tip has no principal directions")
+        return Tip.sphere(r.radius(spec["radius"], f"{field}.radius"))
+    radii = r.radii(r.require(spec, "radii", field, "radius: r, or radii: [r1, r2]"),
+                    f"{field}.radii")
+    directions = None
+    if spec.get("directions") is not None:
+        if r.planar:
+            raise FixtureFileError("tip.directions are 3-D only", field=f"{field}.directions",
+                                   hint="planar tips take radii [in-plane, across the slab]")
+        directions = _directions(r, spec["directions"], f"{field}.directions", None)
+    elif not r.planar and radii[0] != radii[1]:
+        r.warnings.append(f"{field}: radii differ but no directions given; they are aligned "
+                          "with the part's principal directions")
+    return Tip((float(radii[0]), float(radii[1])), directions)
+
+
+def _directions(r: _Reader, value: Any, field: str, normal: np.ndarray | None) -> np.ndarray:
+    """Two 3-D unit directions, orthogonal to each other (and to ``normal`` if known)."""
+    items = r.sequence(value, field, "two directions [[dx, dy, dz], [dx, dy, dz]]")
+    if len(items) != 2:
+        raise FixtureFileError(f"expected 2 directions, got {len(items)}", field=field,
+                               value=value, expected="[[dx, dy, dz], [dx, dy, dz]]")
+    d = np.array([r.unit_vector(items[i], f"{field}[{i}]", 3) for i in range(2)])
+    checks = [(d[0] @ d[1], "to each other")]
+    if normal is not None:
+        checks += [(d[i] @ normal, f"direction {i} to the normal") for i in range(2)]
+    for dot, what in checks:
+        if abs(dot) > DEFAULT.unit_normal:
+            raise FixtureFileError(f"directions must be orthogonal {what} (dot product "
+                                   f"{dot:.3g})", field=field, value=value,
+                                   expected="two orthogonal unit tangents")
+    return d
+
+
+def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
+    field = f"fixels[{i}]"
+    spec = r.mapping(value, field, "fixel")
+    name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None \
+        else f"F{i + 1}"
+    point = r.point(r.require(spec, "point", field, "the contact point [x, y(, z)]"),
+                    f"{field}.point")
+    explicit = not ctx["located"]
+    _mode_keys(r, spec, field)
+    normal = None
+    if spec.get("normal") is not None or explicit:
+        normal = r.unit_vector(r.require(spec, "normal", field, "the part's inward unit "
+                                         "normal (needed without part.shape / part.mesh)"),
+                               f"{field}.normal")
+    radii_key = "part_radius" if r.planar else "part_radii"
+    part_radii = None
+    if spec.get(radii_key) is not None or explicit:
+        raw = r.require(spec, radii_key, field, "the part's signed radii at the contact "
+                        "(needed without part.shape / part.mesh)")
+        part_radii = np.array([r.radius(raw, f"{field}.part_radius"), math.inf]) if r.planar \
+            else r.radii(raw, f"{field}.part_radii")
+    directions = None
+    if spec.get("part_directions") is not None:
+        directions = _directions(r, spec["part_directions"], f"{field}.part_directions", normal)
+    elif part_radii is not None and not r.planar and part_radii[0] != part_radii[1]:
+        raise FixtureFileError("part_directions are needed when the two part radii differ",
+                               field=f"{field}.part_directions",
+                               expected="[[dx, dy, dz], [dx, dy, dz]] along part_radii")
+    tip = _read_tip(r, r.require(spec, "tip", field, "{radius: r} or {radii: [r1, r2]}"),
+                    f"{field}.tip")
+    if ctx["needs_material"]:
+        material = get_material(r.require(spec, "material", field, "a material name, rigid "
+                                          "or {E, nu}"), field=f"{field}.material")
+    else:
+        material = get_material(spec.get("material", RIGID), field=f"{field}.material")
+    stiffness = _read_stiffness(r, spec.get("stiffness"), f"{field}.stiffness", ctx["models"])
+    return Fixel(name=name, point=point, tip=tip, material=material, normal=normal,
+                 part_radii=part_radii, part_directions=directions, stiffness=stiffness)
+
+
+def _mode_keys(r: _Reader, spec: dict, field: str) -> None:
+    """Refuse the 3-D-only keys in a planar fixture and the planar-only ones in 3-D."""
+    wrong = ("part_radii", "part_directions") if r.planar else ("part_radius",)
+    for key in wrong:
+        if key in spec:
+            use = "part_radius (one number)" if r.planar else "part_radii: [r1, r2]"
+            mode = "a planar" if r.planar else "a 3-D"
+            raise FixtureFileError(f"{key} is not used in {mode} fixture", field=f"{field}.{key}",
+                                   value=spec[key], expected=use)
+
+
+def _read_stiffness(r: _Reader, value: Any, field: str,
+                    models: tuple[str, ...]) -> float | tuple[float, float] | None:
+    """Linear: kappa [N/m]; power: ``{c, p}``. Checked against every model in use."""
+    needs = [m for m in models if m != "hertz"]
+    if value is None:
+        if needs:
+            want = "kappa in N/m" if needs[0] == "linear" else "{c: ..., p: ...}"
+            raise FixtureFileError(f"missing field 'stiffness' (model {needs[0]})", field=field,
+                                   expected=want)
+        return None
+    if isinstance(value, Mapping):
+        spec = r.mapping(value, field, "power_stiffness")
+        c = r.positive(r.require(spec, "c", field, "c: coefficient in N/m^p"), "dimensionless",
+                       f"{field}.c")
+        p = parse_quantity(r.require(spec, "p", field, "p: exponent >= 1"), "dimensionless",
+                           field=f"{field}.p")
+        if not p >= 1:
+            raise FixtureFileError(f"must be >= 1, got {spec['p']!r}", field=f"{field}.p",
+                                   value=spec["p"], expected="an exponent p >= 1")
+        out: float | tuple[float, float] = (c, p)
+    else:
+        out = r.positive(value, "stiffness", field)
+    for m in needs:
+        if (m == "linear") != (not isinstance(out, tuple)):
+            want = "a spring stiffness kappa in N/m" if m == "linear" else "{c: ..., p: ...}"
+            raise FixtureFileError(f"model {m} takes {want}", field=field, value=value,
+                                   expected=want)
+    return out
+
+
+def _read_loads(r: _Reader, value: Any) -> tuple[Load, ...]:
+    if value is None:
+        return ()
+    items = r.sequence(value, "loads", "a list of {name, wrench}")
+    n = 3 if r.planar else 6
+    dims = ("force", "force", "torque") if r.planar else ("force",) * 3 + ("torque",) * 3
+    loads = []
+    for i, item in enumerate(items):
+        field = f"loads[{i}]"
+        spec = r.mapping(item, field, "load")
+        name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None \
+            else f"load{i + 1}"
+        raw = r.require(spec, "wrench", field, "[Fx, Fy, Tz]" if r.planar else
+                        "[Fx, Fy, Fz, Tx, Ty, Tz]")
+        if not isinstance(raw, list) or len(raw) != n:
+            parse_vector(raw, n, "force", field=f"{field}.wrench")  # raises: shape is wrong
+        wrench = np.array([parse_quantity(x, d, field=f"{field}.wrench[{j}]")
+                           for j, (x, d) in enumerate(zip(raw, dims))])
+        loads.append(Load(name, wrench))
+    _unique([ld.name for ld in loads], "loads", "load")
+    return tuple(loads)
+
+
+def _unique(names: list[str], field: str, what: str) -> None:
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in seen:
+            raise FixtureFileError(f"duplicate {what} name {name!r} (also {field}[{seen[name]}])",
+                                   field=f"{field}[{i}].name", value=name,
+                                   expected=f"a unique name per {what}")
+        seen[name] = i
+
+
+# -------------------------------------------------------------------------- requirements
+
+def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | None = None,
+                       field: str = "requirements", source_map: SourceMap | None = None
+                       ) -> dict:
+    """Read the ``requirements:`` section of ``fixstiff check`` (issue 6).
+
+    Parameters
+    ----------
+    value : mapping
+        The raw section (values may be unit strings).
+    load_names : sequence of str, optional
+        Names of the fixture's load cases; per-load ``max_deflection`` keys must be
+        among them.
+    field : str
+        Path of the section, for error messages.
+    source_map : SourceMap, optional
+        Used to locate unknown keys.
+
+    Returns
+    -------
+    dict
+        Only the keys given, SI values: ``stability`` str, ``min_scaled_eigenvalue``
+        float, ``max_deflection`` float [m] or dict load -> float [m],
+        ``max_pressure_ratio`` float, ``hertz_valid`` bool, ``stable_over_preload``
+        (2,) float [N], ``model_independent`` list of str.
+    """
+    r = _Reader(source_map or SourceMap("<input>"), Path.cwd())
+    spec = r.mapping(value, field, "requirements")
+    out: dict[str, Any] = {}
+    for key, raw in spec.items():
+        out[key] = _REQUIREMENT_READERS[key](r, raw, f"{field}.{key}", load_names)
+    return out
+
+
+def _req_stability(r: _Reader, raw: Any, field: str, _loads: Any) -> str:
+    return r.choice(raw, field, STABILITY_CLASSES)
+
+
+def _req_min_eig(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    return r.positive(raw, "dimensionless", field, allow_zero=True)
+
+
+def _req_deflection(r: _Reader, raw: Any, field: str, loads: Any) -> float | dict:
+    if not isinstance(raw, Mapping):
+        return r.positive(raw, "length", field)
+    if not raw:
+        raise FixtureFileError("needs at least one load name", field=field,
+                               expected="{load name: limit}")
+    out = {}
+    for name, limit in raw.items():
+        if loads is not None and name not in loads:
+            close = difflib.get_close_matches(str(name), list(loads), n=1)
+            err = FixtureFileError(f"no load case named {name!r}", field=f"{field}.{name}",
+                                   value=name, expected=f"one of {', '.join(loads) or '(none)'}",
+                                   hint=f"did you mean {close[0]!r}?" if close else None)
+            raise err.located(r.smap.key_location(f"{field}.{name}"))
+        out[str(name)] = r.positive(limit, "length", f"{field}.{name}")
+    return out
+
+
+def _req_pressure(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    if raw is True:
+        return 1.0
+    return r.positive(raw, "dimensionless", field)
+
+
+def _req_hertz(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
+    return r.boolean(raw, field)
+
+
+def _req_preload_range(r: _Reader, raw: Any, field: str, _loads: Any) -> np.ndarray:
+    f = parse_vector(raw, 2, "force", field=field)
+    if not 0 < f[0] < f[1]:
+        raise FixtureFileError(f"expected 0 < f_min < f_max, got {raw!r}", field=field,
+                               value=raw, expected="[f_min, f_max] with 0 < f_min < f_max")
+    return f
+
+
+def _req_models(r: _Reader, raw: Any, field: str, _loads: Any) -> list[str]:
+    items = r.sequence(raw, field, f"a list of models ({' | '.join(MODELS)})")
+    models = [r.choice(m, f"{field}[{i}]", MODELS) for i, m in enumerate(items)]
+    if not models or len(set(models)) != len(models):
+        raise FixtureFileError("expected distinct model names", field=field, value=raw,
+                               expected=f"e.g. [hertz, linear]; models: {', '.join(MODELS)}")
+    return models
+
+
+_REQUIREMENT_READERS = {
+    "stability": _req_stability,
+    "min_scaled_eigenvalue": _req_min_eig,
+    "max_deflection": _req_deflection,
+    "max_pressure_ratio": _req_pressure,
+    "hertz_valid": _req_hertz,
+    "stable_over_preload": _req_preload_range,
+    "model_independent": _req_models,
+}
+
+
+# ------------------------------------------------------------------------------- top level
+
+def _apply_overrides(data: dict, overrides: Mapping[str, Any] | None, smap: SourceMap) -> dict:
+    if not overrides:
+        return data
+    data = dict(data)
+    for key, value in overrides.items():
+        if key not in OVERRIDE_KEYS:
+            raise FixtureFileError(f"unknown override {key!r}", field=key, value=value,
+                                   expected=f"one of {', '.join(OVERRIDE_KEYS)}").located(
+                Location(COMMAND_LINE))
+        if value is None:
+            continue
+        if key == "forces":
+            data["preload"] = {"forces": list(np.atleast_1d(value).tolist())}
+            smap.override("preload")
+        else:
+            data[key] = value
+            smap.override(key)
+    return data
+
+
+def _used_models(r: _Reader, data: dict, model: str) -> tuple[str, ...]:
+    """The fixture's model plus those of ``requirements.model_independent``."""
+    req = data.get("requirements")
+    extra: list[str] = []
+    if isinstance(req, Mapping) and req.get("model_independent") is not None:
+        extra = _req_models(r, req["model_independent"], "requirements.model_independent", None)
+    return tuple(dict.fromkeys([model, *extra]))
+
+
+def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
+    data = r.mapping(data, "", "fixture")
+    model, r.planar, curvature = _read_model(r, data)
+    models = _used_models(r, data, model)
+    part_spec = data.get("part")
+    part, part_raw = _read_part(r, part_spec, "hertz" in models)
+    located = part.shape is not None or part.mesh is not None
+    ctx = {"located": located, "needs_material": "hertz" in models, "models": models}
+    fixels_raw = r.sequence(r.require(data, "fixels", "", "a list of fixels"), "fixels",
+                            "a list of fixels")
+    fixels = tuple(_read_fixel(r, fx, i, ctx) for i, fx in enumerate(fixels_raw))
+    _unique([fx.name for fx in fixels], "fixels", "fixel")
+    gravity = _read_gravity(r, data, part_raw)
+    _check_counts(r, fixels, part, gravity)
+    preload, forces = _read_preload(r, data.get("preload"), len(fixels))
+    loads = _read_loads(r, data.get("loads"))
+    requirements = {} if data.get("requirements") is None else parse_requirements(
+        data["requirements"], load_names=[ld.name for ld in loads], source_map=r.smap)
+    fixture = Fixture(
+        part=part, fixels=fixels, model=model, planar=r.planar, preload=preload, forces=forces,
+        gravity=gravity, loads=loads,
+        name=r.string(data["name"], "name") if data.get("name") is not None else name,
+        k_c=None if data.get("k_c") is None else r.positive(data["k_c"], "stiffness", "k_c"),
+        l_c=None if data.get("l_c") is None else r.positive(data["l_c"], "length", "l_c"),
+        curvature=curvature,
+    )
+    return fixture, requirements
+
+
+def _check_counts(r: _Reader, fixels: tuple[Fixel, ...], part: Part,
+                  gravity: np.ndarray | None) -> None:
+    if gravity is not None and part.mass is None:
+        raise FixtureFileError("gravity needs the part's mass", field="part.mass",
+                               expected="part.mass in kg")
+    if gravity is None and part.mass is not None:
+        r.warnings.append("part.mass is given without gravity: no gravity terms are added")
+    least = 1 if gravity is not None and np.any(gravity) else 2
+    if len(fixels) < least:
+        raise FixtureFileError(f"{len(fixels)} fixel(s) cannot hold the part in equilibrium",
+                               field="fixels", expected=f"at least {least} fixels"
+                               + ("" if least == 1 else " (one contact force cannot balance)"))
+
+
+def parse_fixture(text: str, *, filename: str = "<string>", base_dir: str | Path | None = None,
+                  overrides: Mapping[str, Any] | None = None) -> FixtureDocument:
+    """Parse fixture-file text.
+
+    Parameters
+    ----------
+    text : str
+        The YAML text.
+    filename : str
+        Name used in error messages (and the default fixture name, its stem).
+    base_dir : str or Path, optional
+        Directory that relative mesh paths refer to (default: the current directory).
+    overrides : mapping, optional
+        Values that replace the file's (CLI flags): ``model``, ``preload``, ``forces``,
+        ``k_c``, ``l_c``, ``curvature``; numbers are SI, strings may carry units.
+
+    Returns
+    -------
+    FixtureDocument
+
+    Raises
+    ------
+    FixstiffError
+        :class:`~fixstiff.errors.FixtureFileError` (or a more specific subclass:
+        ``UnitError``, ``MaterialError``, ``GeometryError``, ``MeshError``), always with a
+        location in the file.
+    """
+    data, smap = _compose(text, filename)
+    r = _Reader(smap, Path(base_dir) if base_dir is not None else Path.cwd())
+    stem = "" if filename.startswith("<") else Path(filename).stem
+    try:
+        data = _apply_overrides(data, overrides, smap) if isinstance(data, dict) else data
+        fixture, requirements = _build(data, r, stem)
+    except FixstiffError as err:
+        if err.location is None:
+            err.located(smap.location(err.field))
+        raise
+    return FixtureDocument(fixture, requirements, filename, smap, r.warnings)
+
+
+def load_fixture(path: str | Path, *, overrides: Mapping[str, Any] | None = None
+                 ) -> FixtureDocument:
+    """Read a fixture file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file; relative mesh paths refer to its directory.
+    overrides : mapping, optional
+        As for :func:`parse_fixture`.
+
+    Returns
+    -------
+    FixtureDocument
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FixtureFileError(f"no such fixture file: {p}", value=str(p),
+                               expected="a YAML fixture file").located(Location(str(p))) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise FixtureFileError(f"cannot read the fixture file: {err}", value=str(p)).located(
+            Location(str(p))) from None
+    return parse_fixture(text, filename=str(path), base_dir=p.parent, overrides=overrides)
