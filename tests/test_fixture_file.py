@@ -831,3 +831,32 @@ def test_schema_keys_are_the_parser_keys():
             "power_stiffness": {"c", "p"}}
     for section, keys in used.items():
         assert schema.section_keys(section) == keys, section
+
+
+def test_anchors_and_merge_keys():
+    text = """\
+    preload: 10
+    part: {material: aluminium-6061}
+    fixels:
+      - &finger
+        name: a
+        point: [0, 0, 0.01]
+        normal: [0, 0, -1]
+        part_radii: [0.05, 0.05]
+        tip: {radius: 0.005}
+        material: rigid
+      - <<: *finger
+        name: b
+        point: [0, 0, -0.01]
+        normal: [0, 0, 1]
+    """
+    a, b = parse(text).fixture.fixels
+    assert b.name == "b" and b.tip.radii == a.tip.radii and b.normal[2] == 1.0
+    err = error_of(text.replace("normal: [0, 0, 1]", "normal: [0, 0, 1]\n        tipp: {}"))
+    assert err.field == "fixels[1].tipp"
+
+
+def test_yaml_1_1_exponent_strings_are_numbers():
+    # PyYAML reads 1e6 (no dot) as a string; it is still a number here
+    text = edit(EXPLICIT, "preload: 10", "preload: 1e1")
+    assert parse(text).fixture.preload == 10.0
