@@ -595,7 +595,8 @@ def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | 
     field : str
         Path of the section, for error messages.
     source_map : SourceMap, optional
-        Used to locate unknown keys.
+        Used to locate unknown keys; default: they are reported at ``<command line>``
+        (the rules given as flags).
 
     Returns
     -------
@@ -605,7 +606,7 @@ def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | 
         ``max_pressure_ratio`` float, ``hertz_valid`` bool, ``stable_over_preload``
         (2,) float [N], ``model_independent`` list of str.
     """
-    r = _Reader(source_map or SourceMap("<input>"), Path.cwd())
+    r = _Reader(source_map or SourceMap(COMMAND_LINE), Path.cwd())
     spec = r.mapping(value, field, "requirements")
     out: dict[str, Any] = {}
     for key, raw in spec.items():

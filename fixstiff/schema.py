@@ -11,7 +11,7 @@ import copy
 from functools import cache
 from typing import Any
 
-SCHEMA_ID = "https://fixstiff.readthedocs.io/schema/fixture.json"
+SCHEMA_ID = "urn:fixstiff:fixture-file"
 
 _QUANTITY = {"$ref": "#/$defs/quantity"}
 _POINT = {"$ref": "#/$defs/point"}
