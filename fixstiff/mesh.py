@@ -80,6 +80,10 @@ _KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
 def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh") -> PartMesh:
     """Read a part mesh, clean and orient it.
 
+    Vertices closer than ``MERGE_RELATIVE`` of the part size are merged (STL stores three
+    per triangle), degenerate and duplicate faces dropped, the winding made consistent and,
+    for a closed mesh, the normals turned out of the part.
+
     Parameters
     ----------
     path : str or Path
@@ -100,23 +104,39 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
         Missing or empty file, not a mesh, only degenerate faces, a bad ``scale``, or a
         winding that cannot be made consistent (non-orientable surface).
     """
+    import trimesh
+
     if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
         raise MeshError("mesh scale must be a positive number", field=field.rsplit(".", 1)[0]
                         + ".scale", value=scale, expected="a positive factor to metres")
-    mesh = _read(Path(path), field)
-    if scale != 1.0:
-        mesh.apply_scale(float(scale))
+    vertices, faces, merged = _read(Path(path), field)
+    vertices = vertices * float(scale)
+    if not merged:
+        vertices, faces = _merge_vertices(vertices, faces)
     warnings: list[str] = []
-    _clean(mesh, field, warnings)
-    _orient(mesh, field, warnings)
-    _check_units(mesh, scale, warnings)
+    faces, data = _drop_degenerate(vertices, faces, field, warnings)
+    topo = _Topology(faces)
+    n_faces = len(faces)
+    faces, topo = _drop_duplicates(faces, topo, warnings)
+    faces, topo, flipped = _orient(vertices, faces, topo, field, warnings)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True
+    if not used.all():  # unreferenced vertices would distort neighbourhoods
+        remap = np.cumsum(used) - 1
+        vertices, faces = vertices[used], remap[faces]
+        topo = _Topology(faces)
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    _check_units(vertices, scale, warnings)
     for text in warnings:  # callers show PartMesh.warnings; log for library users
         log.info("%s: %s", path, text)
-    return PartMesh(mesh, warnings=warnings, field=field)
+    reuse = len(faces) == n_faces and not flipped  # else PartMesh recomputes face data
+    return PartMesh(mesh, warnings=warnings, field=field, topology=topo,
+                    _face_data=data if reuse else None)
 
 
-def _read(path: Path, field: str):
-    """trimesh.Trimesh from a file, or MeshError saying why not."""
+def _read(path: Path, field: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Vertices (n, 3) float, faces (m, 3) int of a file and whether duplicate vertices
+    are already merged; MeshError saying why not."""
     import trimesh
 
     expected = "a mesh file (STL, OBJ, PLY, ...)"
@@ -124,64 +144,244 @@ def _read(path: Path, field: str):
         raise MeshError("mesh file not found", field=field, value=str(path), expected=expected)
     if path.stat().st_size == 0:
         raise MeshError("mesh file is empty", field=field, value=str(path), expected=expected)
+    raw = _read_binary_stl(path)
+    if raw is not None:
+        return (*raw, True)
     try:
-        # process=True merges duplicate vertices (STL stores three per triangle)
-        loaded = trimesh.load(str(path), force="mesh", process=True)
+        loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise MeshError(f"cannot read mesh file: {exc}", field=field, value=str(path),
                         expected=expected) from exc
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
         raise MeshError("file holds no triangles", field=field, value=str(path),
                         expected=expected)
-    if not np.all(np.isfinite(loaded.vertices)):
+    vertices = np.asarray(loaded.vertices, dtype=float)
+    if not np.all(np.isfinite(vertices)):
         raise MeshError("mesh has non-finite vertex coordinates", field=field, value=str(path))
-    return loaded
+    return vertices, np.asarray(loaded.faces, dtype=np.int64), False
 
 
-def _clean(mesh, field: str, warnings: list[str]) -> None:
-    """Drop degenerate and duplicate faces (in place); refuse a mesh with nothing left."""
-    tri = mesh.vertices[mesh.faces]
-    twice_area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    longest = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
-    # height = 2 area / longest edge; relative, so the test does not depend on units
-    good = twice_area > DEGENERATE_HEIGHT * longest**2
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def _read_binary_stl(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """Binary STL read straight into arrays (trimesh's reader is ~5x slower), or None if
+    the file is not a well-formed binary STL (trimesh then reads it)."""
+    if path.suffix.lower() != ".stl":
+        return None
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        head = fh.read(84)
+    if len(head) < 84:
+        return None
+    count = int(np.frombuffer(head, dtype="<u4", count=1, offset=80)[0])
+    if count == 0 or size != 84 + 50 * count:
+        return None
+    records = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
+    corners = records["v"].reshape(-1, 3) + np.float32(0.0)  # -0.0 -> 0.0: one bit pattern
+    if not np.all(np.isfinite(corners)):
+        return None
+    # STL repeats each shared vertex with identical floats: merge the float32 bit patterns
+    # here, converting only the unique vertices to float64
+    bits = np.ascontiguousarray(corners).view(np.uint32).astype(np.uint64)
+    key = _mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ _mix(bits[:, 2] + np.uint64(1))
+    first, inverse = _group(key, corners)
+    return corners[first].astype(float), inverse.reshape(-1, 3)
+
+
+#: Vertices closer than this fraction of the part size are one vertex.
+MERGE_RELATIVE = 1e-10
+
+
+def _mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64 finaliser: a well-spread 64-bit hash of uint64 keys."""
+    x = x ^ (x >> np.uint64(30))
+    x = x * np.uint64(0xBF58476D1CE4E5B9)
+    x = x ^ (x >> np.uint64(27))
+    x = x * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def _group(key: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Group equal ``rows`` (n, 3) through their 64-bit hashes ``key`` (n,).
+
+    Sorting one uint64 is several times faster than sorting rows; a hash collision is
+    detected and falls back to sorting rows.
+
+    Returns
+    -------
+    first : (u,) int
+        One row index per group.
+    inverse : (n,) int
+        Group of every row.
+    """
+    order = np.argsort(key)
+    ks = key[order]
+    new = np.empty(len(ks), dtype=bool)
+    new[0], new[1:] = True, ks[1:] != ks[:-1]
+    inverse = np.empty(len(ks), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    first = order[new]
+    if not np.array_equal(rows[first][inverse], rows):
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    return first, inverse.ravel()
+
+
+def _merge_vertices(vertices: np.ndarray, faces: np.ndarray):
+    """Merge vertices equal on a grid of MERGE_RELATIVE times the part size."""
+    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0))) or 1.0
+    grid = np.round(vertices / (size * MERGE_RELATIVE)).astype(np.int64)
+    key = grid.view(np.uint64)
+    first, inverse = _group(_mix(_mix(_mix(key[:, 0]) ^ key[:, 1]) ^ key[:, 2]), grid)
+    if len(first) == len(vertices):
+        return vertices, faces
+    return vertices[first], inverse[faces]
+
+
+def _drop_degenerate(vertices: np.ndarray, faces: np.ndarray, field: str,
+                     warnings: list[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
+    does not depend on units) and their :func:`_face_data`; MeshError if there are none."""
+    data = _face_data(vertices, faces)
+    cross = data["cross"]
+    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data["longest_sq"]**2
     if not good.any():
         raise MeshError("mesh has only degenerate (zero-area) faces", field=field,
                         value=f"{len(good)} faces", expected="triangles with area")
     if not good.all():
         warnings.append(f"removed {int((~good).sum())} degenerate (zero-area) faces")
-        mesh.update_faces(good)
-    unique = mesh.unique_faces()
-    if len(unique) < len(mesh.faces):
-        warnings.append(f"removed {len(mesh.faces) - len(unique)} duplicate faces")
-        mesh.update_faces(unique)
-    mesh.remove_unreferenced_vertices()
+        faces = faces[good]
+        data = {k: v[good] for k, v in data.items()}
+    return faces, data
 
 
-def _orient(mesh, field: str, warnings: list[str]) -> None:
-    """Consistent winding, normals out of the part (in place)."""
+def _face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:
+    """Per face (m faces): ``cross`` (m, 3) [m^2] = e0 x e1 (twice the area, along the
+    outward normal), ``longest_sq`` (m,) [m^2], ``centroid`` (m, 3) [m] and ``circum``
+    (m,) [m], the farthest vertex from the centroid."""
+    v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
+    e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
+    longest_sq = np.maximum.reduce([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)])
+    centroid = (v0 + v1 + v2) / 3.0
+    circum_sq = np.maximum.reduce([np.einsum("ij,ij->i", d, d)
+                                   for d in (v0 - centroid, v1 - centroid, v2 - centroid)])
+    return {"cross": np.cross(e0, e1), "longest_sq": longest_sq, "centroid": centroid,
+            "circum": np.sqrt(circum_sq)}
+
+
+_face_data_of = _face_data  # PartMesh's keyword of the same name shadows it
+
+
+class _Topology:
+    """Edges of a triangle mesh, from one sort of the face edges.
+
+    Attributes
+    ----------
+    face_edges : (3m, 2) int
+        Directed edges; face ``f`` owns rows ``3f, 3f+1, 3f+2``.
+    edges : (e, 2) int
+        Unique undirected edges (lower vertex first).
+    counts : (e,) int
+        Faces per edge: 1 open, 2 manifold, more non-manifold.
+    pair_a, pair_b : (k,) int
+        The two face-edge rows of each manifold edge ``pairs``.
+    pairs : (k,) int
+        Ids of the manifold edges.
+    """
+
+    def __init__(self, faces: np.ndarray) -> None:
+        fe = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+        lo, hi = fe.min(axis=1), fe.max(axis=1)
+        key = lo * (int(faces.max()) + 1) + hi
+        order = np.argsort(key)
+        ks = key[order]
+        new = np.empty(len(ks), dtype=bool)
+        new[0], new[1:] = True, ks[1:] != ks[:-1]
+        start = np.flatnonzero(new)
+        self.face_edges = fe
+        self.edges = np.column_stack([lo[order[start]], hi[order[start]]])
+        self.counts = np.diff(np.append(start, len(ks)))
+        self.pairs = np.flatnonzero(self.counts == 2)
+        self.pair_a = order[start[self.pairs]]
+        self.pair_b = order[start[self.pairs] + 1]
+        self.order, self.start = order, start
+
+    @property
+    def winding_consistent(self) -> bool:
+        """Each manifold edge is walked in opposite directions by its two faces."""
+        return bool(np.all(self.face_edges[self.pair_a, 0] == self.face_edges[self.pair_b, 1]))
+
+    @property
+    def watertight(self) -> bool:
+        return bool(np.all(self.counts == 2))
+
+    def faces_on(self, edge_ids: np.ndarray) -> np.ndarray:
+        """Faces that own any of the given edges."""
+        rows = [self.order[self.start[e]:self.start[e] + self.counts[e]] for e in edge_ids]
+        return np.unique(np.concatenate(rows) // 3) if rows else np.empty(0, dtype=np.int64)
+
+
+def _drop_duplicates(faces: np.ndarray, topo: _Topology, warnings: list[str]):
+    """Remove faces on the same three vertices.  Such faces sit on edges with more than two
+    faces, or are the two faces of a manifold edge, so only those are examined."""
+    flat = faces.ravel()
+    # the two faces of an edge are twins when their third vertices coincide
+    third_a = flat[3 * (topo.pair_a // 3) + (topo.pair_a % 3 + 2) % 3]
+    third_b = flat[3 * (topo.pair_b // 3) + (topo.pair_b % 3 + 2) % 3]
+    twin = third_a == third_b
+    suspects = np.union1d(topo.faces_on(np.flatnonzero(topo.counts > 2)),
+                          np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3)
+    if len(suspects) == 0:
+        return faces, topo
+    _, keep = np.unique(np.sort(faces[suspects], axis=1), axis=0, return_index=True)
+    drop = np.setdiff1d(suspects, suspects[keep])
+    if len(drop) == 0:
+        return faces, topo
+    warnings.append(f"removed {len(drop)} duplicate faces")
+    faces = np.delete(faces, drop, axis=0)
+    return faces, _Topology(faces)
+
+
+def _signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Volume enclosed by a closed mesh [m^3], negative when its normals point inward."""
+    v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
+    return float(np.einsum("ij,ij->", v0, np.cross(v1, v2))) / 6.0
+
+
+def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str,
+            warnings: list[str]):
+    """Consistent winding, normals out of the part; returns (faces, topology, whether any
+    face was flipped)."""
     import trimesh
 
-    if not mesh.is_winding_consistent:
-        trimesh.repair.fix_winding(mesh)  # slow BFS, only run when needed
-        if not mesh.is_winding_consistent:
+    flipped = False
+    if not topo.winding_consistent:
+        flipped = True
+        mesh = trimesh.Trimesh(vertices, faces, process=False)
+        trimesh.repair.fix_winding(mesh)  # slow BFS over faces, only when needed
+        faces = np.asarray(mesh.faces, dtype=np.int64)
+        topo = _Topology(faces)
+        if not topo.winding_consistent:
             raise MeshError(
                 "face winding cannot be made consistent (non-orientable surface): the "
                 "inside of the part is undefined", field=field,
                 expected="an orientable (closed) surface")
         warnings.append("face winding was inconsistent: fixed")
-    if mesh.is_watertight:
-        if mesh.volume < 0:
-            mesh.invert()
+    if topo.watertight:
+        if _signed_volume(vertices, faces) < 0:
+            faces = faces[:, ::-1].copy()
+            topo = _Topology(faces)
+            flipped = True
             warnings.append("face normals pointed into the part: inverted")
     else:
         warnings.append("mesh is not watertight: the inside is taken from the face winding; "
                         "contacts at open edges are refused")
+    return faces, topo, flipped
 
 
-def _check_units(mesh, scale: float, warnings: list[str]) -> None:
+def _check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> None:
     """Warn when the part size [m] looks like the wrong unit."""
-    size = float(np.max(mesh.extents))
+    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
     low, high = PLAUSIBLE_SIZE
     if size > high:
         hint = "set part.scale: 0.001" if scale == 1.0 else "check part.scale"
@@ -218,7 +418,9 @@ class _BoundedTree:
         order = np.argsort(level, kind="stable")
         splits = np.flatnonzero(np.diff(level[order])) + 1
         for ids in np.split(order, splits):
-            self.bins.append((cKDTree(centres[ids]), ids, float(radii[ids].max())))
+            # unbalanced trees build ~2x faster; queries are few
+            tree = cKDTree(centres[ids], balanced_tree=False, compact_nodes=False)
+            self.bins.append((tree, ids, float(radii[ids].max())))
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
         """Ids of every primitive that may have a point within ``distance`` of ``point``."""
@@ -268,53 +470,48 @@ class PartMesh:
     """
 
     def __init__(self, mesh, *, warnings: list[str] | None = None,
-                 tol: _tolerances.Tolerances | None = None, field: str = "part.mesh") -> None:
+                 tol: _tolerances.Tolerances | None = None, field: str = "part.mesh",
+                 topology: _Topology | None = None,
+                 _face_data: dict[str, np.ndarray] | None = None) -> None:
         self.mesh = mesh
         self.warnings = list(warnings or [])
         self.tol = tol or _tolerances.DEFAULT
         self.field = field
-        bounds = np.asarray(mesh.bounds, dtype=float)
-        self.characteristic_length = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))
         self._vertices = np.asarray(mesh.vertices, dtype=float)
         self._faces = np.asarray(mesh.faces, dtype=np.int64)
-        self._triangles = self._vertices[self._faces]
-        self._normals = np.asarray(mesh.face_normals, dtype=float)  # outward
-        centroids = self._triangles.mean(axis=1)
-        circum = np.linalg.norm(self._triangles - centroids[:, None, :], axis=2).max(axis=1)
+        lo, hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
+        self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
+        data = _face_data or _face_data_of(self._vertices, self._faces)
+        normals = data["cross"]
+        self._normals = normals / np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
+        centroids, circum = data["centroid"], data["circum"]
         self._face_tree = _BoundedTree(centroids, circum)
         self._centroids, self._circum = centroids, circum
-        self._build_edges()
+        self._build_edges(topology or _Topology(self._faces))
         self._mask = np.zeros(len(self._faces), dtype=bool)  # BFS scratch, kept all-False
 
     # ---------------------------------------------------------------- topology
 
-    def _build_edges(self) -> None:
+    def _build_edges(self, topo: _Topology) -> None:
         """Per face-edge neighbour across smooth edges, and the tree of feature edges."""
         nf = len(self._faces)
-        face_edges = self._faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-        key = np.sort(face_edges, axis=1)
-        unique, inverse, counts = np.unique(key, axis=0, return_inverse=True,
-                                            return_counts=True)
-        inverse = inverse.ravel()
-        order = np.argsort(inverse, kind="stable")
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        kind = np.full(len(unique), _KIND_OPEN, dtype=np.int8)
+        counts = topo.counts
+        kind = np.full(len(counts), _KIND_OPEN, dtype=np.int8)
         kind[counts > 2] = _KIND_NONMANIFOLD
-        angle = np.full(len(unique), np.nan)
-        pair = np.flatnonzero(counts == 2)
-        fe_a, fe_b = order[first[pair]], order[first[pair] + 1]
+        angle = np.full(len(counts), np.nan)
+        fe_a, fe_b = topo.pair_a, topo.pair_b
         fa, fb = fe_a // 3, fe_b // 3
         cosang = np.einsum("ij,ij->i", self._normals[fa], self._normals[fb])
-        angle[pair] = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
-        smooth = angle[pair] <= self.tol.mesh_sharp_angle
-        kind[pair] = np.where(smooth, _KIND_SMOOTH, _KIND_SHARP)
+        smooth = cosang >= math.cos(math.radians(self.tol.mesh_sharp_angle))
+        kind[topo.pairs] = np.where(smooth, _KIND_SMOOTH, _KIND_SHARP)
+        angle[topo.pairs[~smooth]] = np.degrees(np.arccos(np.clip(cosang[~smooth], -1, 1)))
         neighbour = np.full(3 * nf, -1, dtype=np.int64)
         neighbour[fe_a[smooth]] = fb[smooth]
         neighbour[fe_b[smooth]] = fa[smooth]
         self._neighbour = neighbour.reshape(nf, 3)
         feature = np.flatnonzero(kind != _KIND_SMOOTH)
-        self._feat_ends = self._vertices[unique[feature]]  # (k, 2, 3)
-        self._feat_vertices = unique[feature]
+        self._feat_vertices = topo.edges[feature]
+        self._feat_ends = self._vertices[self._feat_vertices]  # (k, 2, 3)
         self._feat_kind = kind[feature]
         self._feat_angle = angle[feature]
         mid = self._feat_ends.mean(axis=1)
@@ -417,7 +614,7 @@ class PartMesh:
     def _exact(self, ids: np.ndarray, p: np.ndarray):
         from trimesh.triangles import closest_point
 
-        pts = closest_point(self._triangles[ids], np.broadcast_to(p, (len(ids), 3)))
+        pts = closest_point(self._vertices[self._faces[ids]], np.broadcast_to(p, (len(ids), 3)))
         return ids, pts, np.linalg.norm(pts - p, axis=1)
 
     # ---------------------------------------------------------------- sharp features
@@ -525,7 +722,7 @@ class PartMesh:
 
     def _base_radius(self, face: int, x: np.ndarray) -> float:
         """Smallest neighbourhood: MIN_VERTICES vertices, and MIN_EDGES shortest edges."""
-        tri = self._triangles[face]
+        tri = self._vertices[self._faces[face]]
         shortest = float(np.linalg.norm(tri - np.roll(tri, 1, axis=0), axis=1).min())
         k = min(MIN_VERTICES, len(self._vertices))
         r_k = float(np.atleast_1d(self._vertex_tree.query(x, k=k)[0])[-1])
@@ -552,7 +749,7 @@ class PartMesh:
     def _vertex_tree(self):
         from scipy.spatial import cKDTree
 
-        return cKDTree(self._vertices)
+        return cKDTree(self._vertices, balanced_tree=False, compact_nodes=False)
 
     def _surface_point(self, fit: dict, fits: list[dict], frame: np.ndarray, n_out: np.ndarray,
                        face: int, x: np.ndarray, dist: float) -> SurfacePoint:
