@@ -1,7 +1,43 @@
 """fixstiff -- stiffness, stability and deflection of fixtures and grasps.
 
 Implements Lin, Burdick and Rimon, "Computation and Analysis of Natural Compliance in
-Fixturing and Grasping Arrangements" (IEEE T-RO 2004).
+Fixturing and Grasping Arrangements" (IEEE T-RO 2004).  The public API::
+
+    from fixstiff import analyze, load_fixture
+    result = analyze(load_fixture("part.yaml").fixture)
+
+Submodules are imported on first use so that ``import fixstiff`` stays cheap.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 __version__ = "0.1.0"
+
+_LAZY = {
+    "analyze": ("fixstiff.analysis", "analyze"),
+    "Analysis": ("fixstiff.analysis", "Analysis"),
+    "load_fixture": ("fixstiff.fixture_file", "load_fixture"),
+    "parse_fixture": ("fixstiff.fixture_file", "parse_fixture"),
+    "Fixture": ("fixstiff.model", "Fixture"),
+    "Fixel": ("fixstiff.model", "Fixel"),
+    "Part": ("fixstiff.model", "Part"),
+    "Tip": ("fixstiff.model", "Tip"),
+    "Load": ("fixstiff.model", "Load"),
+    "Material": ("fixstiff.materials", "Material"),
+    "FixstiffError": ("fixstiff.errors", "FixstiffError"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    try:
+        module, attr = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'fixstiff' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), attr)
+    globals()[name] = value
+    return value

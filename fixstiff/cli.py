@@ -1,0 +1,206 @@
+"""The ``fixstiff`` command line: a thin layer over the library.
+
+Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  Every
+:class:`~fixstiff.errors.FixstiffError` becomes one located message on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from .errors import FixstiffError
+
+app = typer.Typer(
+    name="fixstiff",
+    help="Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def plain_output(stream=None) -> bool:
+    """Plain text (no colour, ASCII tables) when the stream is not a terminal or NO_COLOR."""
+    stream = stream or sys.stdout
+    return bool(os.environ.get("NO_COLOR")) or not stream.isatty()
+
+
+def console(stderr: bool = False):
+    from rich.console import Console
+
+    stream = sys.stderr if stderr else sys.stdout
+    plain = plain_output(stream)
+    return Console(file=stream, no_color=plain, highlight=False, soft_wrap=plain,
+                   width=160 if plain else None, force_terminal=False if plain else None)
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    sys.stderr.write(f"fixstiff: error: {message}\n")
+    return typer.Exit(code)
+
+
+def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
+    """Run ``fn``; turn FixstiffError and I/O errors into a located message and exit 2."""
+    try:
+        return fn()
+    except FixstiffError as err:
+        if err.location is None:
+            from .errors import Location
+
+            err.location = doc.location(err.field) if doc is not None else Location(path)
+        raise fail(err.format()) from None
+    except OSError as err:
+        raise fail(f"{path or ''}: {err.strerror or err}") from None
+
+
+def example_path(name: str) -> Path:
+    """Path of a shipped example by name (with or without ``.yaml``)."""
+    from importlib.resources import files
+
+    root = Path(str(files("fixstiff") / "examples"))
+    stem = name[:-5] if name.endswith(".yaml") else name
+    p = root / f"{stem}.yaml"
+    if not p.exists():
+        import difflib
+
+        names = sorted(x.stem for x in root.glob("*.yaml"))
+        close = difflib.get_close_matches(stem, names, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise fail(f"no shipped example named {name!r}{hint} (see `fixstiff examples`)")
+    return p
+
+
+def load_document(file: Path | None, example: str | None, overrides: dict | None = None):
+    """Read a fixture file (or a shipped example), exiting 2 with a located message."""
+    from .fixture_file import load_fixture
+
+    if (file is None) == (example is None):
+        raise fail("give a fixture FILE or --example NAME (not both)")
+    path = example_path(example) if example else file
+    if not path.exists():
+        raise fail(f"{path}: no such file")
+    return guarded(lambda: load_fixture(path, overrides=overrides), path=str(path)), str(path)
+
+
+def overrides_from(model: str | None, preload: str | None) -> dict:
+    out: dict[str, Any] = {}
+    if model is not None:
+        out["model"] = model
+    if preload is not None:
+        from .units import parse_quantity
+
+        out["preload"] = guarded(lambda: parse_quantity(preload, "force", field="--preload"))
+    return out
+
+
+def write_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+FileArg = Annotated[Path | None, typer.Argument(help="Fixture file (YAML).", show_default=False)]
+ExampleOpt = Annotated[str | None, typer.Option("--example", "-e",
+                                                help="Run a shipped example by name.")]
+ModelOpt = Annotated[str | None, typer.Option("--model", "-m",
+                                              help="Contact model: hertz | linear | power.")]
+PreloadOpt = Annotated[str | None, typer.Option("--preload", "-p",
+                                                help="Total preload f_T, e.g. 50 or '2 kN'.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (SI units).")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Only the verdict line.")]
+VerboseOpt = Annotated[bool, typer.Option("--verbose", "-v",
+                                          help="Also K1, K2, scaled K and Section V margins.")]
+
+
+@app.command()
+def analyze(file: FileArg = None, example: ExampleOpt = None, model: ModelOpt = None,
+            preload: PreloadOpt = None, json_out: JsonOpt = False, quiet: QuietOpt = False,
+            verbose: VerboseOpt = False) -> None:
+    """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
+    from .analysis import analyze as run
+    from .report import analysis_to_dict, render
+    from .units import format_quantity as q
+
+    doc, path = load_document(file, example, overrides_from(model, preload))
+    an = guarded(lambda: run(doc.fixture), doc=doc)
+    warnings = list(doc.warnings) + list(an.warnings)
+    if json_out:
+        out = analysis_to_dict(an)
+        out["file"] = path
+        out["warnings"] = warnings
+        write_json(out)
+        return
+    con = console()
+    if quiet:
+        worst = an.worst_load
+        tail = ("" if worst is None else
+                f"; max deflection {q(worst.max_point_deflection, 'm')} ({worst.name})")
+        con.print(f"{path}: {an.stability.cls}{tail}")
+        return
+    render(an, con, source=path, verbose=verbose, plain=plain_output())
+    for w in doc.warnings:
+        con.print(f"warning: {w}")
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the fixture-file format (for editors)."""
+    from .schema import fixture_schema
+
+    write_json(fixture_schema())
+
+
+@app.command()
+def materials(json_out: JsonOpt = False) -> None:
+    """List the material library (E, nu, yield strength, source)."""
+    from rich.table import Table
+
+    from .materials import list_materials
+    from .units import format_quantity as q
+
+    mats = list_materials()
+    if json_out:
+        write_json([{"name": m.name, "E": None if m.rigid else m.E, "nu": m.nu,
+                     "yield_strength": m.yield_strength, "source": m.source} for m in mats])
+        return
+    t = Table(title="Materials (name them in a fixture file, e.g. material: steel-1045)")
+    for col in ("name", "E", "nu", "yield", "source"):
+        t.add_column(col, justify="right" if col in ("E", "nu", "yield") else "left")
+    for m in mats:
+        t.add_row(m.name, "rigid" if m.rigid else q(m.E, "Pa"), f"{m.nu:g}",
+                  "-" if m.yield_strength is None else q(m.yield_strength, "Pa"), m.source)
+    console().print(t)
+
+
+@app.command()
+def examples() -> None:
+    """List the shipped example fixtures (run one with `fixstiff analyze --example NAME`)."""
+    from importlib.resources import files
+
+    import yaml
+
+    root = Path(str(files("fixstiff") / "examples"))
+    con = console()
+    for p in sorted(root.glob("*.yaml")):
+        with open(p, encoding="utf-8") as fh:
+            first = fh.readline().lstrip("# ").strip()
+        try:
+            name = (yaml.safe_load(p.read_text(encoding="utf-8")) or {}).get("name", "")
+        except yaml.YAMLError:
+            name = ""
+        con.print(f"{p.stem:32s} {name or first}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        raise SystemExit(130) from None

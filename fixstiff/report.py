@@ -1,0 +1,251 @@
+"""Reports of an :class:`~fixstiff.analysis.Analysis`: the ``--json`` dictionary and the
+human report (rich tables on a terminal, plain ASCII text when piped or NO_COLOR is set).
+
+Nothing here prints: :func:`render` writes to the rich console it is given.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .units import format_quantity as q
+
+UNIT_NOTE = ("units: translation rows/cols in N/m, rotation-rotation in N·m/rad, "
+             "mixed entries in N (= N·m/m)")
+
+
+def _num(x: Any) -> Any:
+    """JSON-safe number: inf -> None (documented: null means infinite, e.g. a flat face)."""
+    if x is None:
+        return None
+    x = float(x)
+    return None if not math.isfinite(x) else x
+
+
+def _arr(a: Any) -> Any:
+    if a is None:
+        return None
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        return _num(a)
+    return [_arr(x) for x in a]
+
+
+def contact_to_dict(c) -> dict[str, Any]:
+    """One entry of ``contacts`` in the JSON report."""
+    return {
+        "name": c.name,
+        "point": _arr(c.point),
+        "normal": _arr(c.normal),
+        "part_radii": _arr(c.part_radii),
+        "tip_radii": _arr(c.tip_radii),
+        "force": _num(c.force),
+        "gamma": _num(c.gamma),
+        "overlap": _num(c.overlap),
+        "stiffness": _num(c.stiffness),
+        "semi_axes": _arr(c.semi_axes),
+        "axis_directions": _arr(c.axis_directions),
+        "max_pressure": _num(c.max_pressure),
+        "yield_pressure": _num(c.yield_pressure),
+        "pressure_ratio": _num(c.pressure_ratio),
+        "chi": _num(c.chi),
+        "geometry_source": c.source,
+        "fit": {k: (_arr(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
+                for k, v in c.fit.items()},
+    }
+
+
+def deflection_to_dict(d) -> dict[str, Any]:
+    return {
+        "name": d.name,
+        "wrench": _arr(d.wrench),
+        "twist": _arr(d.twist),
+        "max_point_deflection": _num(d.max_point_deflection),
+        "max_point": _arr(d.max_point),
+    }
+
+
+def analysis_to_dict(an) -> dict[str, Any]:
+    """The ``--json`` object of ``fixstiff analyze`` (issue 3 contract; SI units)."""
+    st, sc, m = an.stability, an.scaling, an.margins
+    worst = an.worst_load
+    return {
+        "name": an.fixture.name,
+        "model": an.fixture.model,
+        "planar": an.fixture.planar,
+        "curvature": an.fixture.curvature,
+        "dof": list(an.dof),
+        "units": {"length": "m", "force": "N", "pressure": "Pa", "angle": "rad",
+                  "K": "N/m (translation), N (mixed), N*m/rad (rotation)"},
+        "K": _arr(an.K),
+        "K1": _arr(an.K1),
+        "K2": _arr(an.K2),
+        "K_gravity": _arr(an.K_gravity),
+        "preload": {
+            "total": _num(an.preload.total),
+            "forces": _arr(an.preload.forces),
+            "gamma": _arr(an.preload.gamma),
+            "source": an.preload.source,
+            "residual": _num(an.preload.residual),
+        },
+        "contacts": [contact_to_dict(c) for c in an.contacts],
+        "scaled": {
+            "k_c": _num(sc.k_c),
+            "l_c": _num(sc.l_c),
+            "delta_c": _num(sc.delta_c),
+            "eigenvalues": _arr(st.eigenvalues),
+            "eigenvalues_K1": _arr(st.eigenvalues_K1),
+            "K": _arr(an.K_scaled),
+            "K1": _arr(an.K1_scaled),
+            "K2": _arr(an.K2_scaled),
+        },
+        "stability": {
+            "class": st.cls,
+            "reason": st.reason,
+            "stable": st.stable,
+            "curvature_destabilised": st.curvature_destabilised,
+            "near_marginal": st.near_marginal,
+            "softest_mode": an.softest_mode,
+            "zero_tolerance": _num(st.zero_tol),
+        },
+        "margins": {
+            "condition_15_lhs": _num(m.first_order_lhs),
+            "condition_15_rhs": _num(m.first_order_rhs),
+            "condition_15_ratio": _num(m.condition_15),
+            "condition_19_lhs": _num(m.second_order_lhs),
+            "condition_19_rhs": _num(m.second_order_rhs),
+            "condition_19_ratio": _num(m.condition_19),
+            "prop_7_2_lambda_min": _num(m.null_curvature),
+            "prop_7_2_threshold": _num((sc.delta_c / sc.l_c) ** 2),
+        },
+        "loads": [deflection_to_dict(d) for d in an.loads],
+        "worst_load": None if worst is None else worst.name,
+        "max_point_deflection": None if worst is None else _num(worst.max_point_deflection),
+        "warnings": list(an.warnings),
+    }
+
+
+# ------------------------------------------------------------------------ human report
+def _fmt_radii(r) -> str:
+    return ", ".join("flat" if not math.isfinite(x) else q(x, "m") for x in r)
+
+
+def _angle(x: float) -> str:
+    """A small rotation in µrad (deflections under load are micro-radians)."""
+    return f"{x * 1e6:.3g} µrad"
+
+
+def _stability_style(cls: str) -> str:
+    return {"first-order-stable": "bold green", "second-order-stable": "bold green",
+            "unstable": "bold red", "neutral": "bold yellow"}[cls]
+
+
+def render(an, console, *, source: str = "", verbose: bool = False, plain: bool = False) -> None:
+    """Write the report of an analysis to a rich console.
+
+    Parameters
+    ----------
+    an : Analysis
+    console : rich.console.Console
+    source : str
+        File the fixture came from (shown in the header).
+    verbose : bool
+        Also show K1, K2, scaled matrices and the Section V margins.
+    plain : bool
+        ASCII tables without colour (pipes, NO_COLOR).
+    """
+    from rich import box
+    from rich.table import Table
+
+    bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
+    fx, sc, st = an.fixture, an.scaling, an.stability
+    title = fx.name or source or "fixture"
+    console.print(f"[bold]{title}[/bold]" + (f"  ({source})" if source and fx.name else ""))
+    console.print(
+        f"model {fx.model}, {'planar (x, y, theta)' if fx.planar else '3-D (6 DOF)'}, "
+        f"{len(an.contacts)} fixels, preload f_T = {q(an.preload.total, 'N')} "
+        f"({an.preload.source}), curvature {fx.curvature}")
+
+    t = Table(title="Contacts", box=bx, title_justify="left")
+    for col in ("fixel", "force", "overlap", "stiffness f'", "contact ellipse a x b",
+                "peak pressure p0", "p0 / yield", "geometry"):
+        t.add_column(col, justify="left" if col in ("fixel", "geometry") else "right")
+    for c in an.contacts:
+        ellipse = ("-" if c.semi_axes is None
+                   else f"{q(c.semi_axes[0], 'm')} x {q(c.semi_axes[1], 'm')}")
+        p0 = "-" if c.max_pressure is None else q(c.max_pressure, "Pa")
+        ratio = c.pressure_ratio
+        rtxt = "-" if ratio is None else f"{ratio:.2f}"
+        if ratio is not None and ratio > 1 and not plain:
+            rtxt = f"[red]{rtxt}[/red]"
+        t.add_row(c.name, q(c.force, "N"), q(c.overlap, "m"), q(c.stiffness, "N/m"), ellipse,
+                  p0, rtxt, c.source)
+    console.print(t)
+
+    style = "" if plain else _stability_style(st.cls)
+    verdict = f"[{style}]{st.cls}[/{style}]" if style else st.cls
+    console.print(f"Stability: {verdict} -- {st.reason}")
+    console.print(f"Softest motion: {an.softest_mode} (scaled eigenvalue {st.eigenvalues[0]:.4g})")
+
+    km = Table(title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
+               box=bx, title_justify="left", caption=UNIT_NOTE, caption_justify="left")
+    km.add_column("")
+    for name in an.dof:
+        km.add_column(name, justify="right")
+    for name, row in zip(an.dof, an.K):
+        km.add_row(name, *(f"{x:.4g}" for x in row))
+    console.print(km)
+    console.print("Scaled eigenvalues of K~ = S^T K S: "
+                  + ", ".join(f"{x:.4g}" for x in st.eigenvalues)
+                  + f"   (k_c = {q(sc.k_c, 'N/m')}, l_c = {q(sc.l_c, 'm')}, "
+                  f"delta_c = {q(sc.delta_c, 'm')})")
+    if verbose:
+        _render_verbose(an, console, bx)
+
+    if an.loads:
+        lt = Table(title="Load cases (twist = K^-1 w about the origin)", box=bx,
+                   title_justify="left")
+        for col in ("load", "translation", "rotation", "max point deflection", "at point"):
+            lt.add_column(col, justify="left" if col == "load" else "right")
+        worst = an.worst_load
+        for d in an.loads:
+            tw = np.asarray(d.twist)
+            v, w = (tw[:2], tw[2:]) if fx.planar else (tw[:3], tw[3:])
+            vt = "(" + ", ".join(q(x, "m") for x in v) + ")"
+            wt = "(" + ", ".join(_angle(x) for x in w) + ")"
+            mark = " (worst)" if d is worst and len(an.loads) > 1 else ""
+            pt = "(" + ", ".join(q(x, "m") for x in d.max_point[: 2 if fx.planar else 3]) + ")"
+            lt.add_row(d.name + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
+        console.print(lt)
+    for w in an.warnings:
+        console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + w)
+
+
+def _render_verbose(an, console, bx) -> None:
+    from rich.table import Table
+
+    for label, M in (("K1 (first order)", an.K1), ("K2 (curvature)", an.K2),
+                     ("K~ scaled", an.K_scaled)):
+        t = Table(title=label, box=bx, title_justify="left")
+        t.add_column("")
+        for name in an.dof:
+            t.add_column(name, justify="right")
+        for name, row in zip(an.dof, M):
+            t.add_row(name, *(f"{x:.4g}" for x in row))
+        console.print(t)
+    m = an.margins
+    console.print(f"Condition (15)/(17): LHS {m.first_order_lhs:.3g} vs RHS {m.first_order_rhs:.3g}"
+                  f" (ratio {m.condition_15:.3g}; >> 1 means first-order stability implies "
+                  "stability, Prop. 5.2)")
+    console.print(f"Condition (19): LHS {m.second_order_lhs:.3g} vs RHS {m.second_order_rhs:.3g} "
+                  f"(ratio {m.condition_19:.3g})")
+    if m.null_curvature is not None:
+        console.print(f"Prop. 7.2: lambda_min(U^T K~2^0 U) = {m.null_curvature:.3g} vs "
+                      f"(delta_c/l_c)^2 = {(an.scaling.delta_c / an.scaling.l_c) ** 2:.3g}")
+    chis = [(c.name, c.chi) for c in an.contacts if c.chi is not None]
+    if chis:
+        console.print("Curvature-effect indicator chi (Definition 5.1, as Table I computes it): "
+                      + ", ".join(f"{n} {x:.3g}" for n, x in chis))
