@@ -283,17 +283,28 @@ def _yield_pressure(a, b) -> float | None:
     return POINT_CONTACT_YIELD_FACTOR * min(ys)
 
 
+def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
+    """Hertz validity measure: the major semi-axis ``a`` over the smallest principal radius
+    of both bodies and ``l_c``; valid while at most ``Tolerances.hertz_size_ratio``.
+
+    Returns None when the contact has no Hertz ellipse (linear and power models).
+    """
+    if contact.semi_axes is None:
+        return None
+    radii = np.abs(np.r_[contact.part_radii, contact.tip_radii])
+    return float(contact.semi_axes[0] / min(radii.min(), l_c))
+
+
 def _warnings(results, stability, scaling) -> list[str]:
     out = []
     tol = DEFAULT.hertz_size_ratio
     for c in results:
-        if c.semi_axes is not None:
-            radii = np.abs(np.r_[c.part_radii, c.tip_radii])
-            limit = tol * min(radii.min(), scaling.l_c)
-            if c.semi_axes[0] > limit:
-                out.append(f"{c.name}: Hertz assumptions violated: contact semi-axis "
-                           f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {tol:g} x the smallest "
-                           f"radius or l_c ({limit * 1e3:.3g} mm)")
+        ratio_a = hertz_size_ratio(c, scaling.l_c)
+        if ratio_a is not None and ratio_a > tol:
+            limit = tol * c.semi_axes[0] / ratio_a
+            out.append(f"{c.name}: Hertz assumptions violated: contact semi-axis "
+                       f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {tol:g} x the smallest "
+                       f"radius or l_c ({limit * 1e3:.3g} mm)")
         ratio = c.pressure_ratio
         if ratio is not None and ratio > 1.0:
             out.append(f"{c.name}: peak pressure {c.max_pressure / 1e6:.4g} MPa exceeds the "
@@ -377,4 +388,5 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
     )
 
 
-__all__ = ["Analysis", "ContactResult", "analyze", "stiffness_at", "hessians", "psi_split"]
+__all__ = ["Analysis", "ContactResult", "analyze", "hertz_size_ratio", "stiffness_at", "hessians",
+           "psi_split"]
