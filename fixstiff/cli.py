@@ -201,6 +201,12 @@ def examples() -> None:
 def main() -> None:
     """Console-script entry point."""
     try:
-        app()
+        app(standalone_mode=True)
     except KeyboardInterrupt:
         raise SystemExit(130) from None
+    except Exception as err:  # a bug, not bad input: still no traceback unless asked
+        if os.environ.get("FIXSTIFF_DEBUG"):
+            raise
+        sys.stderr.write(f"fixstiff: internal error: {type(err).__name__}: {err}\n"
+                         "  (a bug in fixstiff; set FIXSTIFF_DEBUG=1 for the traceback)\n")
+        raise SystemExit(EXIT_BAD_INPUT) from None

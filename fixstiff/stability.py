@@ -90,7 +90,7 @@ def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFA
     cls = CLASSES[int(classify_eigenvalues(lam[0], lam1[0], zero))]
     words = describe(vec[:, 0]) if describe else "the softest mode"
     n_null = int(np.sum(np.abs(lam1) <= zero))
-    destabilised = cls == "unstable" and lam1[0] > zero
+    destabilised = bool(cls == "unstable" and lam1[0] > zero)
     if cls == "first-order-stable":
         reason = "K1 is positive definite: the contacts' first-order geometry alone holds the part"
     elif cls == "second-order-stable":

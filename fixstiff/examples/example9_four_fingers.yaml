@@ -15,9 +15,9 @@ part:
   material: steel-4140
   points: [[-30 mm, 0], [30 mm, 0], [0, 46 mm], [0, -46 mm]]
 fixels:
-  - {name: F1, point: [-29.996393 mm, 0.600571 mm], normal: [0.99992786, -0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.76487e7}
-  - {name: F2, point: [-29.996393 mm, -0.600571 mm], normal: [0.99992786, 0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.76487e7}
-  - {name: F3, point: [29.996393 mm, 0.600571 mm], normal: [-0.99992786, -0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.76487e7}
-  - {name: F4, point: [29.996393 mm, -0.600571 mm], normal: [-0.99992786, 0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.76487e7}
+  - {name: F1, point: [-29.996393 mm, 0.600571 mm], normal: [0.99992786, -0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
+  - {name: F2, point: [-29.996393 mm, -0.600571 mm], normal: [0.99992786, 0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
+  - {name: F3, point: [29.996393 mm, 0.600571 mm], normal: [-0.99992786, -0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
+  - {name: F4, point: [29.996393 mm, -0.600571 mm], normal: [-0.99992786, 0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
 loads:
   - {name: side-push, wrench: [0, 10 N, 0]}
