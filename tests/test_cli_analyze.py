@@ -88,8 +88,10 @@ def test_materials_and_schema_commands():
     ("part: [1, 2\n", "t.yaml:"),                                   # malformed YAML
     ("planar: true\nfixelz: []\n", "did you mean"),                 # unknown key
     ("planar: true\npreload: -5\npart: {material: steel-1045}\nfixels:\n"
-     "  - {point: [0, 0], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: rigid}\n"
-     "  - {point: [1, 0], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: rigid}\n",
+     "  - {point: [0, 0], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm},"
+     " material: rigid}\n"
+     "  - {point: [1, 0], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm},"
+     " material: rigid}\n",
      "t.yaml:2:10: preload"),
 ])
 def test_bad_input_exit_2_located(tmp_path, text, needle):
