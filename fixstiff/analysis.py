@@ -295,6 +295,16 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
     return float(contact.semi_axes[0] / min(radii.min(), l_c))
 
 
+def _lift_off(d: Deflection, names: tuple[str, ...]) -> list[str]:
+    """Fixels whose contact force the load would take to zero or below."""
+    lost = [i for i, f in enumerate(d.contact_forces) if f <= 0]
+    if not lost:
+        return []
+    listed = ", ".join(f"{names[i]} ({d.contact_forces[i]:.3g} N)" for i in lost)
+    return [f"load {d.name!r} exceeds what the preload holds: {listed} would lift off, so "
+            "the linearised deflection is not valid; raise the preload"]
+
+
 def _warnings(results, stability, scaling) -> list[str]:
     out = []
     tol = DEFAULT.hertz_size_ratio
@@ -370,7 +380,10 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
         if stability.stable:
             pts = deflection_points(fixture, cs)
             for ld in fixture.loads:
-                loads.append(deflect(K, ld.wrench, pts, origin, planar, ld.name))
+                d = deflect(K, ld.wrench, pts, origin, planar, ld.name, forces=pre.forces,
+                            df=df, grad=grad)
+                loads.append(d)
+                warnings += _lift_off(d, cs.names)
         else:
             warnings.append(f"deflections not computed: the grasp is {stability.cls}, so K has "
                             "no positive-definite inverse")

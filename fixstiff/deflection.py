@@ -28,6 +28,10 @@ class Deflection:
         Largest displacement over the part's points.
     max_point : (3,) float [m]
         Where it occurs (body frame).
+    contact_forces : (k,) float [N] or None
+        Contact forces under the load, to first order: ``F_i + f'_i grad delta_i . qdot``.
+        A force at or below zero means the fixel lifts off and the linearised answer no
+        longer holds.
     """
 
     name: str
@@ -35,6 +39,7 @@ class Deflection:
     twist: np.ndarray
     max_point_deflection: float
     max_point: np.ndarray
+    contact_forces: np.ndarray | None = None
 
 
 def full_twist(twist: np.ndarray, planar: bool) -> np.ndarray:
@@ -55,12 +60,19 @@ def point_displacements(twist6: np.ndarray, points: np.ndarray, origin: np.ndarr
 
 
 def deflect(K: np.ndarray, wrench: np.ndarray, points: np.ndarray, origin: np.ndarray,
-            planar: bool, name: str = "") -> Deflection:
-    """Twist and maximal point deflection under one wrench; K must be positive definite."""
+            planar: bool, name: str = "", *, forces: np.ndarray | None = None,
+            df: np.ndarray | None = None, grad: np.ndarray | None = None) -> Deflection:
+    """Twist and maximal point deflection under one wrench; K must be positive definite.
+
+    With the preload ``forces`` (k,) [N], contact stiffnesses ``df`` (k,) [N/m] and overlap
+    gradients ``grad`` (k, n), also the contact forces under the load (to first order).
+    """
     twist = np.linalg.solve(K, wrench)
     u = np.linalg.norm(point_displacements(full_twist(twist, planar), points, origin), axis=-1)
     i = int(np.argmax(u))
-    return Deflection(name, np.asarray(wrench, float), twist, float(u[i]), np.asarray(points[i]))
+    loaded = None if forces is None else forces + df * (grad @ twist)
+    return Deflection(name, np.asarray(wrench, float), twist, float(u[i]), np.asarray(points[i]),
+                      loaded)
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:

@@ -65,6 +65,7 @@ def deflection_to_dict(d) -> dict[str, Any]:
         "twist": _arr(d.twist),
         "max_point_deflection": _num(d.max_point_deflection),
         "max_point": _arr(d.max_point),
+        "contact_forces": _arr(d.contact_forces),
     }
 
 
@@ -133,6 +134,10 @@ def _fmt_radii(r) -> str:
     return ", ".join("flat" if not math.isfinite(x) else q(x, "m") for x in r)
 
 
+def _opt(x, unit: str) -> str:
+    return "-" if x is None else q(float(x), unit)
+
+
 def _angle(x: float) -> str:
     """A small rotation in µrad (deflections under load are micro-radians)."""
     return f"{x * 1e6:.3g} µrad"
@@ -184,6 +189,20 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         t.add_row(c.name, q(c.force, "N"), q(c.overlap, "m"), q(c.stiffness, "N/m"), ellipse,
                   p0, rtxt, c.source)
     console.print(t)
+
+    fitted = [c for c in an.contacts if c.fit]
+    if fitted:
+        ft = Table(title="Contact geometry from the mesh (fit quality)", box=bx,
+                   title_justify="left")
+        for col in ("fixel", "source", "part radii", "fit residual", "neighbourhood",
+                    "vertices", "degree"):
+            ft.add_column(col, justify="left" if col in ("fixel", "source") else "right")
+        for c in fitted:
+            f = c.fit
+            ft.add_row(c.name, c.source, _fmt_radii(c.part_radii),
+                       _opt(f.get("residual"), "m"), _opt(f.get("radius"), "m"),
+                       str(f.get("n_vertices", "-")), str(f.get("degree", "-")))
+        console.print(ft)
 
     style = "" if plain else _stability_style(st.cls)
     verdict = f"[{style}]{st.cls}[/{style}]" if style else st.cls

@@ -41,7 +41,8 @@ class Stability:
     curvature_destabilised : bool
         Stable to first order but curvature makes it unstable (Example 7).
     near_marginal : bool
-        Stable but with smallest eigenvalue below ``Tolerances.marginal``.
+        First-order stable but with smallest eigenvalue below ``Tolerances.marginal``
+        (Section VI: curvature may then destabilise it as the preload grows).
     """
 
     cls: str
@@ -103,5 +104,7 @@ def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFA
                   f"eigenvalue along {words}")
     else:
         reason = f"K has a negative eigenvalue: the part escapes by {words}"
-    near = cls in ("first-order-stable", "second-order-stable") and lam[0] < tol.marginal
+    # Section VI: a first-order stable grasp is close to marginal when its smallest
+    # eigenvalue is small; second-order stable grasps are soft by nature (curvature only).
+    near = cls == "first-order-stable" and lam[0] < tol.marginal
     return Stability(cls, reason, lam, vec, lam1, zero, destabilised, bool(near))

@@ -52,7 +52,7 @@ def test_json_contract():
         assert key in c
     assert set(d["scaled"]) >= {"k_c", "l_c", "eigenvalues"}
     assert d["stability"]["class"] == "first-order-stable"
-    assert [ld["name"] for ld in d["loads"]] == ["milling", "probe"]
+    assert [ld["name"] for ld in d["loads"]] == ["finishing", "probe"]
     assert set(d["loads"][0]) >= {"name", "twist", "max_point_deflection"}
     assert isinstance(d["warnings"], list)
 

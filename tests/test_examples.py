@@ -109,7 +109,8 @@ def test_housing_against_finite_differences():
     p = np.array([c.point for c in an.contacts])
     N = np.array([c.normal for c in an.contacts])
     delta = np.array([c.overlap for c in an.contacts])
-    r = np.full(7, 0.005)
+    r = np.array([c.tip_radii[0] for c in an.contacts])
+    assert r == pytest.approx(np.full(7, 0.015))
     law = contacts.build(an.fixture).law
     h = 0.05 * delta.min()
     H = fd_hessian(lambda q: energy(q, p - N * (r - delta)[:, None], r, axes, law.c, law.p),

@@ -34,5 +34,5 @@ fixels:
   # clamp on the chamfer
   - {name: clamp, point: [42.4 mm, 24.3 mm, 18.3 mm], normal: [-0.5773502692, -0.5773502692, -0.5773502692], part_radii: [.inf, .inf], tip: {radius: 40 mm}, material: steel-4140}
 loads:
-  - {name: face-milling, wrench: [120 N, 40 N, -200 N, 0, 0, 1.5 N*m]}
-  - {name: drilling, wrench: [0, 0, -350 N, 0, 0, 2.5 N*m]}
+  - {name: face-milling, wrench: [40 N, 12 N, -60 N, 0, 0, 0.5 N*m]}
+  - {name: drilling, wrench: [0, 0, -100 N, 0, 0, 0.6 N*m]}

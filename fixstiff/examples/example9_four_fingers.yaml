@@ -20,4 +20,4 @@ fixels:
   - {name: F3, point: [29.996393 mm, 0.600571 mm], normal: [-0.99992786, -0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
   - {name: F4, point: [29.996393 mm, -0.600571 mm], normal: [-0.99992786, 0.012011419], part_radius: 50 mm, tip: {radius: 10 mm}, material: steel-4140, stiffness: 4.668779e7}
 loads:
-  - {name: side-push, wrench: [0, 10 N, 0]}
+  - {name: side-push, wrench: [0, 0.1 N, 0]}     # near-marginal in y: keep it small
