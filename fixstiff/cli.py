@@ -210,3 +210,6 @@ def main() -> None:
         sys.stderr.write(f"fixstiff: internal error: {type(err).__name__}: {err}\n"
                          "  (a bug in fixstiff; set FIXSTIFF_DEBUG=1 for the traceback)\n")
         raise SystemExit(EXIT_BAD_INPUT) from None
+
+
+from . import cli_check  # noqa: E402,F401  (registers the command)

@@ -1,0 +1,518 @@
+"""Fixture design rules for CI pipelines: ``fixstiff check`` (issue 6).
+
+A fixture file's ``requirements:`` section (see ``docs/fixture-format.md``), or the same
+rules given as flags, is evaluated against :func:`fixstiff.analysis.analyze`:
+
+========================  ==============================================================
+rule                      passes when
+========================  ==============================================================
+``stability``             the grasp has this class (``stable``: either stable class)
+``min_scaled_eigenvalue`` the smallest eigenvalue of the scaled K~ is at least the limit
+``max_deflection``        every (or the named) load case's largest point deflection is at
+                          most the limit [m]
+``max_pressure_ratio``    every contact's peak Hertz pressure over the first-yield
+                          pressure of the softer body is at most the limit
+``hertz_valid``           every contact's semi-axis over the smallest radius (and l_c) is
+                          at most ``Tolerances.hertz_size_ratio``
+``stable_over_preload``   no critical preload in ``[f_min, f_max]``
+                          (:func:`fixstiff.sweep.critical_preloads`)
+``model_independent``     the same stability class under every listed contact model
+========================  ==============================================================
+
+Everything here returns data (:class:`RuleResult`, :class:`FileReport`,
+:class:`CheckReport`); :mod:`fixstiff.check_report` formats it and
+:mod:`fixstiff.cli_check` is the command.
+"""
+
+from __future__ import annotations
+
+import glob
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import FixstiffError
+from .fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
+from .tolerances import DEFAULT, Tolerances
+from .units import format_quantity as _q
+
+#: Requirement keys, in the order they are reported.
+RULES = ("stability", "min_scaled_eigenvalue", "max_deflection", "max_pressure_ratio",
+         "hertz_valid", "stable_over_preload", "model_independent")
+#: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
+NO_REQUIREMENTS = "requirements"
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+# --------------------------------------------------------------------------- results
+
+@dataclass(frozen=True)
+class RuleResult:
+    """Outcome of one requirement on one fixture.
+
+    Attributes
+    ----------
+    rule : str
+        The requirement key; per-load deflection limits are ``max_deflection.<load>``.
+    passed : bool
+    measured : float, str, list, dict or None
+        The measured value, SI (None when it could not be measured; see ``message``).
+    limit : float, str, bool or list
+        The required value, SI.
+    unit : str
+        SI unit of ``measured`` and ``limit`` (``""`` for dimensionless or words).
+    message : str
+        One line in words: what was measured against what, or why it fails.
+    line : int
+        Line of the requirement's key in the file; 1 for a rule given as a flag.
+    from_flag : bool
+        The rule was given on the command line.
+    """
+
+    rule: str
+    passed: bool
+    measured: Any
+    limit: Any
+    unit: str = ""
+    message: str = ""
+    line: int = 1
+    from_flag: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (SI values; null: not measured, or infinite)."""
+        return {"rule": self.rule, "passed": self.passed, "measured": _jsonable(self.measured),
+                "limit": _jsonable(self.limit), "unit": self.unit, "message": self.message,
+                "line": self.line, "source": "flag" if self.from_flag else "file"}
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """All requirements of one fixture file.
+
+    Attributes
+    ----------
+    path : str
+    results : tuple of RuleResult
+    error : str or None
+        Bad input (the file does not parse or cannot be analysed): the located message.
+    error_line : int
+        Line of the error (1 when unknown).
+    warnings : tuple of str
+        The parser's and the analysis' warnings, and "no requirements".
+    """
+
+    path: str
+    results: tuple[RuleResult, ...] = ()
+    error: str | None = None
+    error_line: int = 1
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def passed(self) -> bool:
+        """No bad input and every requirement met."""
+        return self.error is None and all(r.passed for r in self.results)
+
+    @property
+    def status(self) -> str:
+        """``"error"`` (bad input), ``"fail"`` or ``"pass"``."""
+        if self.error is not None:
+            return "error"
+        return "pass" if self.passed else "fail"
+
+    @property
+    def failures(self) -> tuple[RuleResult, ...]:
+        return tuple(r for r in self.results if not r.passed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary."""
+        return {"file": self.path, "status": self.status,
+                "results": [r.to_dict() for r in self.results], "error": self.error,
+                "error_line": self.error_line if self.error is not None else None,
+                "warnings": list(self.warnings)}
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """The outcome of ``fixstiff check`` over several files.
+
+    Attributes
+    ----------
+    files : tuple of FileReport
+    """
+
+    files: tuple[FileReport, ...]
+
+    @property
+    def exit_code(self) -> int:
+        """2 if any file is bad input, else 1 if any requirement fails, else 0."""
+        if any(f.error is not None for f in self.files):
+            return EXIT_BAD_INPUT
+        return EXIT_OK if all(f.passed for f in self.files) else EXIT_FAILED
+
+    def counts(self) -> dict[str, int]:
+        """Numbers of files, requirements checked, passed, failed and bad-input files."""
+        results = [r for f in self.files for r in f.results]
+        failed = sum(not r.passed for r in results)
+        return {"files": len(self.files), "requirements": len(results),
+                "passed": len(results) - failed, "failed": failed,
+                "errors": sum(f.error is not None for f in self.files)}
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (the ``--format json`` output)."""
+        return {"files": [f.to_dict() for f in self.files], "summary": self.counts(),
+                "exit_code": self.exit_code}
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (float, np.floating, int, np.integer)):
+        x = float(value)
+        return x if np.isfinite(x) else None
+    return value
+
+
+# ----------------------------------------------------------------------------- rules
+
+def _stability(an, required: str, **_: Any) -> list[RuleResult]:
+    cls = an.stability.cls
+    ok = an.stability.stable if required == "stable" else cls == required
+    verb = "is" if ok else "is not"
+    want = "stable (either stable class)" if required == "stable" else required
+    return [RuleResult("stability", ok, cls, required,
+                       message=f"the grasp is {cls}, which {verb} {want}")]
+
+
+def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
+    lam = float(an.stability.eigenvalues[0])
+    ok = lam >= limit
+    rel = ">=" if ok else "<"
+    return [RuleResult("min_scaled_eigenvalue", ok, lam, limit,
+                       message=f"smallest scaled eigenvalue {lam:.4g} {rel} {limit:.4g}")]
+
+
+def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
+    by_name = {d.name: d for d in an.loads}
+    why = _no_deflection(an)
+    if isinstance(limit, Mapping):
+        return [_deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
+                for name, lim in limit.items()]
+    worst = an.worst_load
+    return [_deflection_one("max_deflection", worst, float(limit), why)]
+
+
+def _no_deflection(an) -> str:
+    """Why a load case has no deflection (when it has none)."""
+    if not an.fixture.loads:
+        return "the fixture has no load cases (add loads: to the file)"
+    return f"deflections not computed: the grasp is {an.stability.cls}"
+
+
+def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
+    if d is None:
+        return RuleResult(rule, False, None, limit, "m", why)
+    x = float(d.max_point_deflection)
+    ok = x <= limit
+    rel = "<=" if ok else ">"
+    return RuleResult(rule, ok, x, limit, "m",
+                      f"max deflection {_q(x, 'm')} ({d.name}) {rel} {_q(limit, 'm')}")
+
+
+def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
+    rule = "max_pressure_ratio"
+    unknown = [c.name for c in an.contacts if c.pressure_ratio is None]
+    if unknown:
+        why = ("no Hertz pressure under model " + an.fixture.model
+               if an.fixture.model != "hertz" else "yield strength of the softer body unknown")
+        return [RuleResult(rule, False, None, limit,
+                           message=f"cannot be checked at {', '.join(unknown)}: {why}")]
+    worst = max(an.contacts, key=lambda c: c.pressure_ratio)
+    x = float(worst.pressure_ratio)
+    ok = x <= limit
+    rel = "<=" if ok else ">"
+    return [RuleResult(rule, ok, x, limit,
+                       message=f"peak pressure / first-yield pressure {x:.3g} at "
+                       f"{worst.name} ({_q(worst.max_pressure, 'Pa')} against "
+                       f"{_q(worst.yield_pressure, 'Pa')}) {rel} {limit:.3g}")]
+
+
+def _hertz(an, required: bool, *, tol: Tolerances, **_: Any) -> list[RuleResult]:
+    from .analysis import hertz_size_ratio
+
+    rule, limit = "hertz_valid", tol.hertz_size_ratio
+    ratios = {c.name: hertz_size_ratio(c, an.scaling.l_c) for c in an.contacts}
+    known = {k: v for k, v in ratios.items() if v is not None}
+    if not known:
+        return [RuleResult(rule, not required, None, limit,
+                           message=f"no Hertz contacts under model {an.fixture.model}")]
+    name = max(known, key=known.get)
+    x = known[name]
+    ok = x <= limit or not required
+    rel = "<=" if x <= limit else ">"
+    tail = "" if required else " (not required)"
+    return [RuleResult(rule, ok, x, limit,
+                       message=f"contact semi-axis / smallest radius or l_c {x:.3g} at {name} "
+                       f"{rel} {limit:g}{tail}")]
+
+
+def _preload_range(an, limits: np.ndarray, **_: Any) -> list[RuleResult]:
+    from .sweep import critical_preloads
+
+    rule = "stable_over_preload"
+    f_min, f_max = (float(x) for x in limits)
+    span = f"[{_q(f_min, 'N')}, {_q(f_max, 'N')}]"
+    lim = [f_min, f_max]
+    try:
+        found = critical_preloads(an.fixture, f_min, f_max)
+    except FixstiffError as err:
+        return [RuleResult(rule, False, None, lim, "N", f"cannot sweep the preload: {err}")]
+    values = [float(c.preload) for c in found]
+    if not found:
+        return [RuleResult(rule, True, values, lim, "N", f"no critical preload in {span}")]
+    c = found[0]
+    more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+    return [RuleResult(rule, False, values, lim, "N",
+                       f"critical preload {_q(c.preload, 'N')} in {span}: {c.before} -> "
+                       f"{c.after}; {c.description}{more}")]
+
+
+def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleResult]:
+    from .analysis import analyze
+
+    verdicts: dict[str, str] = {}
+    problems: list[str] = []
+    for m in models:
+        if m == an.fixture.model:
+            verdicts[m] = an.stability.cls
+            continue
+        try:
+            verdicts[m] = analyze(an.fixture.replace(model=m), tol=tol).stability.cls
+        except FixstiffError as err:
+            verdicts[m] = "error"
+            problems.append(f"model {m} cannot be analysed: {err}")
+    classes = set(verdicts.values())
+    ok = not problems and len(classes) == 1
+    text = ", ".join(f"{m}: {c}" for m, c in verdicts.items())
+    msg = "; ".join(problems) if problems else (
+        f"same verdict under every model ({text})" if ok else f"verdicts differ ({text})")
+    return [RuleResult("model_independent", ok, verdicts, list(models), message=msg)]
+
+
+_RULE_FUNCTIONS = {
+    "stability": _stability,
+    "min_scaled_eigenvalue": _min_eig,
+    "max_deflection": _deflection,
+    "max_pressure_ratio": _pressure,
+    "hertz_valid": _hertz,
+    "stable_over_preload": _preload_range,
+    "model_independent": _models,
+}
+
+
+# ------------------------------------------------------------------------ evaluation
+
+def evaluate(analysis, requirements: Mapping[str, Any], *, tol: Tolerances = DEFAULT
+             ) -> tuple[RuleResult, ...]:
+    """Evaluate parsed requirements against an analysis.
+
+    Parameters
+    ----------
+    analysis : fixstiff.analysis.Analysis
+        ``analyze(fixture)`` of the fixture the requirements belong to.
+    requirements : mapping
+        Parsed rules, SI (``FixtureDocument.requirements`` or
+        :func:`parse_flag_rules`), keys among :data:`RULES`.
+    tol : Tolerances
+        ``hertz_size_ratio`` is the Hertz-validity limit.
+
+    Returns
+    -------
+    tuple of RuleResult
+        In :data:`RULES` order, with ``line`` 1 (see :func:`check_document` for lines).
+    """
+    out: list[RuleResult] = []
+    for key in RULES:
+        if key in requirements:
+            out += _RULE_FUNCTIONS[key](analysis, requirements[key], tol=tol)
+    return tuple(out)
+
+
+def parse_flag_rules(raw: Mapping[str, Any] | None, *,
+                     load_names: Iterable[str] | None = None) -> dict:
+    """Read rules given as flags (unit strings allowed), as the ``requirements:`` section.
+
+    Parameters
+    ----------
+    raw : mapping
+        Requirement key -> raw value (``None`` values are dropped).
+    load_names : iterable of str, optional
+        The fixture's load names, checked against per-load ``max_deflection`` keys.
+
+    Returns
+    -------
+    dict
+        As :attr:`FixtureDocument.requirements`.
+
+    Raises
+    ------
+    FixtureFileError
+        Located at ``<command line>``, the field named as the flag (``--max-deflection``).
+    """
+    names = None if load_names is None else list(load_names)
+    out: dict[str, Any] = {}
+    for key, value in (raw or {}).items():
+        if value is None:
+            continue
+        try:
+            out.update(parse_requirements({key: value}, load_names=names))
+        except FixstiffError as err:
+            flag = "--" + key.replace("_", "-")
+            err.field = flag + (err.field or "").removeprefix(f"requirements.{key}")
+            raise
+    return out
+
+
+def _key_line(doc: FixtureDocument, rule: str) -> int:
+    loc = doc.source_map.key_location(f"requirements.{rule}")
+    return loc.line or 1
+
+
+def _located(results: Iterable[RuleResult], doc: FixtureDocument,
+             flags: Mapping[str, Any]) -> tuple[RuleResult, ...]:
+    from dataclasses import replace
+
+    out = []
+    for r in results:
+        key = r.rule.split(".", 1)[0]
+        if key in flags:
+            out.append(replace(r, line=1, from_flag=True))
+        else:
+            out.append(replace(r, line=_key_line(doc, r.rule)))
+    return tuple(out)
+
+
+def check_document(doc: FixtureDocument, flags: Mapping[str, Any] | None = None, *,
+                   strict: bool = False, tol: Tolerances = DEFAULT) -> FileReport:
+    """Check a parsed fixture file against its requirements and the flag rules.
+
+    Parameters
+    ----------
+    doc : FixtureDocument
+    flags : mapping, optional
+        Parsed flag rules (:func:`parse_flag_rules`); each replaces the file's rule of the
+        same key.
+    strict : bool
+        A file without any requirement fails (instead of passing with a warning).
+    tol : Tolerances
+
+    Returns
+    -------
+    FileReport
+        With ``error`` set when the fixture cannot be analysed.
+    """
+    from .analysis import analyze
+
+    flags = dict(flags or {})
+    rules = {**doc.requirements, **flags}
+    warnings = list(doc.warnings)
+    if not rules:
+        return _no_requirements(doc.path, warnings, strict)
+    try:
+        an = analyze(doc.fixture, tol=tol)
+        results = evaluate(an, rules, tol=tol)
+    except FixstiffError as err:
+        return _error_report(doc.path, err, doc, warnings)
+    warnings += an.warnings
+    return FileReport(doc.path, _located(results, doc, flags), warnings=tuple(warnings))
+
+
+def _no_requirements(path: str, warnings: list[str], strict: bool) -> FileReport:
+    msg = "no requirements: add a requirements: section or give rule flags"
+    if strict:
+        fail = RuleResult(NO_REQUIREMENTS, False, None, "at least one requirement",
+                          message=msg + " (--strict)")
+        return FileReport(path, (fail,), warnings=tuple(warnings))
+    return FileReport(path, warnings=(*warnings, msg))
+
+
+def _error_report(path: str, err: FixstiffError, doc: FixtureDocument | None = None,
+                  warnings: Iterable[str] = ()) -> FileReport:
+    if err.location is None and doc is not None:
+        err.located(doc.location(err.field))
+    line = err.location.line if err.location is not None else None
+    if err.location is not None and err.location.file == COMMAND_LINE:
+        line = None
+    return FileReport(path, error=err.format(), error_line=line or 1,
+                      warnings=tuple(warnings))
+
+
+def check_file(path: str, flags: Mapping[str, Any] | None = None, *, strict: bool = False,
+               tol: Tolerances = DEFAULT) -> FileReport:
+    """Read and check one fixture file; never raises :class:`FixstiffError`.
+
+    Parameters
+    ----------
+    path : str
+    flags : mapping, optional
+        *Raw* flag rules (as for :func:`parse_flag_rules`), parsed against this file's
+        load names.
+    strict : bool
+    tol : Tolerances
+
+    Returns
+    -------
+    FileReport
+        ``error`` set when the file does not parse, a flag does not fit it (a load name
+        it lacks) or the fixture cannot be analysed.
+    """
+    try:
+        doc = load_fixture(path)
+        names = [ld.name for ld in doc.fixture.loads]
+        parsed = parse_flag_rules(flags, load_names=names)
+    except FixstiffError as err:
+        return _error_report(str(path), err)
+    return check_document(doc, parsed, strict=strict, tol=tol)
+
+
+def expand_paths(patterns: Iterable[str]) -> list[str]:
+    """Expand glob patterns (``**`` recursive), keeping plain names; no duplicates.
+
+    A pattern that matches nothing is kept as given, so it is reported as a missing file.
+    """
+    out: dict[str, None] = {}
+    for p in patterns:
+        hits = sorted(glob.glob(p, recursive=True)) if glob.has_magic(p) else []
+        for name in hits or [p]:
+            out.setdefault(str(name), None)
+    return list(out)
+
+
+def check_paths(patterns: Iterable[str], flags: Mapping[str, Any] | None = None, *,
+                strict: bool = False, tol: Tolerances = DEFAULT) -> CheckReport:
+    """Check every file a list of names and glob patterns gives.
+
+    Parameters
+    ----------
+    patterns : iterable of str
+        File names and glob patterns (:func:`expand_paths`).
+    flags : mapping, optional
+        Raw flag rules applied to every file.
+    strict : bool
+    tol : Tolerances
+
+    Returns
+    -------
+    CheckReport
+    """
+    return CheckReport(tuple(check_file(p, flags, strict=strict, tol=tol)
+                             for p in expand_paths(patterns)))
+
+
+__all__ = ["RULES", "CheckReport", "FileReport", "RuleResult", "check_document",
+           "check_file", "check_paths", "evaluate", "expand_paths", "parse_flag_rules"]
