@@ -210,13 +210,14 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
     console.print(f"Softest motion: {an.softest_mode} (scaled eigenvalue {st.eigenvalues[0]:.4g})")
 
     km = Table(title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
-               box=bx, title_justify="left", caption=UNIT_NOTE, caption_justify="left")
+               box=bx, title_justify="left")
     km.add_column("")
     for name in an.dof:
         km.add_column(name, justify="right")
     for name, row in zip(an.dof, an.K):
         km.add_row(name, *(f"{x:.4g}" for x in row))
     console.print(km)
+    console.print(UNIT_NOTE)
     console.print("Scaled eigenvalues of K~ = S^T K S: "
                   + ", ".join(f"{x:.4g}" for x in st.eigenvalues)
                   + f"   (k_c = {q(sc.k_c, 'N/m')}, l_c = {q(sc.l_c, 'm')}, "

@@ -100,3 +100,23 @@ def test_proposition_7_2_number_for_example4():
     assert an.margins.null_curvature == pytest.approx(dc * (rho + r_A) / (4 * rho**2),
                                                       rel=1e-9)
     assert an.margins.null_curvature > (dc / (2 * rho)) ** 2      # Prop. 7.2 holds
+
+
+def test_example2_three_finger_forces():
+    """Example 2: gamma_i proportional to N_{i+1} x N_{i+2} (2-D cross product), for
+    three fingers whose normals meet at one point."""
+    from builders import planar, unit
+
+    angles = np.array([80.0, 200.0, 310.0])
+    centre = np.array([0.004, -0.002])
+    pts = [centre - 0.03 * unit(a) for a in angles]
+    N = np.array([unit(a) for a in angles])
+    an = analyze(planar(pts, N, np.inf, 0.005, preload=12.0, part_material=STEEL,
+                        tip_material=STEEL))
+    a, b = N[[1, 2, 0]], N[[2, 0, 1]]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    assert an.preload.gamma == pytest.approx(cross / cross.sum(), rel=1e-12)
+    assert an.preload.forces.sum() == pytest.approx(12.0, rel=1e-14)
+    two = analyze(planar([[-0.01, 0], [0.01, 0]], [[1, 0], [-1, 0]], 0.02, 0.005,
+                         preload=8.0, part_material=STEEL, tip_material=STEEL))
+    assert two.preload.gamma == pytest.approx([0.5, 0.5], rel=1e-14)
