@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FixstiffError
+from .errors import FixstiffError, Location
 from .fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
 from .tolerances import DEFAULT, Tolerances
 from .units import format_quantity as _q
@@ -374,6 +374,8 @@ def parse_flag_rules(raw: Mapping[str, Any] | None, *,
         except FixstiffError as err:
             flag = "--" + key.replace("_", "-")
             err.field = flag + (err.field or "").removeprefix(f"requirements.{key}")
+            if err.location is None:
+                err.located(Location(COMMAND_LINE))
             raise
     return out
 

@@ -87,7 +87,8 @@ def _details(report: CheckReport) -> list[str]:
     lines = []
     for f in report.files:
         if f.error is not None:
-            lines.append(f"ERROR {f.error}")
+            where = "" if f.error.startswith(f.path) else f"{f.path}: "
+            lines.append(f"ERROR {where}{f.error}")
         for r in f.failures:
             flag = " (flag)" if r.from_flag else ""
             lines.append(f"FAIL {f.path}:{r.line}: {r.rule}{flag}: {r.message}")
