@@ -7,7 +7,9 @@ and the peak pressure.
 
 Elliptic integrals follow scipy's convention: they take the *parameter* ``m = e^2``, and
 near ``e -> 1`` (closely matched concave/convex surfaces) the complementary parameter
-``m1 = 1 - m`` is carried separately (``ellipkm1``) so precision is kept (NOTES.md).
+``m1 = 1 - m`` is carried separately (as ``scipy.special.ellipkm1`` does) so precision is
+kept (NOTES.md).  They are computed by :mod:`fixstiff.numerics` (AGM), not scipy, to keep
+start-up fast.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import ContactError
+from .numerics import bracketed_root, elliptic_ke
 from .surface import tangent_basis
 from .tolerances import DEFAULT
 
@@ -47,14 +50,11 @@ def _series_coefficients(n: int = 40) -> tuple[np.ndarray, np.ndarray]:
 
 def _elliptic_parts(m: float, m1: float) -> tuple[float, float, float]:
     """Return K(m), (K - E)/m and (E/(1-m) - K)/m without cancellation (m1 = 1 - m)."""
-    from scipy.special import ellipe, ellipk, ellipkm1
-
+    big_k, big_e = elliptic_ke(m, m1)
     if m < _SERIES_M:
         ke, dk = _series_coefficients()
         powers = m ** np.arange(ke.size)
-        return float(ellipk(m)), float(np.pi / 2 * ke @ powers), float(np.pi / 2 * dk @ powers)
-    big_k = float(ellipkm1(m1)) if m > 0.5 else float(ellipk(m))
-    big_e = float(ellipe(m))
+        return big_k, float(np.pi / 2 * ke @ powers), float(np.pi / 2 * dk @ powers)
     return big_k, (big_k - big_e) / m, (big_e / m1 - big_k) / m
 
 
@@ -78,8 +78,6 @@ def eccentricity(ratio: float) -> tuple[float, float]:
     m, m1 : float
         ``m = e^2`` and ``m1 = 1 - e^2 = (b/a)^2``, each to full relative precision.
     """
-    from scipy.optimize import brentq
-
     if not np.isfinite(ratio) or ratio < 1.0:
         raise ContactError("radius ratio must be finite and >= 1", value=ratio)
     if ratio - 1.0 <= 4 * np.finfo(float).eps:
@@ -87,13 +85,13 @@ def eccentricity(ratio: float) -> tuple[float, float]:
     xtol = DEFAULT.eccentricity_xtol
     if ratio < _LARGE_RATIO:
         # bracket: radius_ratio is 1 at m = 0 and grows without bound as m -> 1
-        m = brentq(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9,
-                   xtol=1e-300, rtol=xtol, maxiter=500)
+        m = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9,
+                           rtol=xtol)
         return m, 1.0 - m
     # e -> 1: unknown s = log(m1) keeps b/a precise down to m1 ~ 1e-300
-    s = brentq(lambda s: np.log(radius_ratio(-np.expm1(s), np.exp(s))) - np.log(ratio),
-               np.log(1e-300), np.log(0.5), xtol=1e-14, rtol=xtol, maxiter=500)
-    return -np.expm1(s), float(np.exp(s))
+    s = bracketed_root(lambda s: np.log(radius_ratio(-np.expm1(s), np.exp(s))) - np.log(ratio),
+                       np.log(1e-300), np.log(0.5), rtol=xtol)
+    return float(-np.expm1(s)), float(np.exp(s))
 
 
 def beta(m: float, m1: float) -> float:

@@ -1,0 +1,98 @@
+"""Small numerical kernels kept free of scipy so that start-up stays fast.
+
+``import scipy.special`` / ``scipy.optimize`` cost 0.3-0.5 s here, more than the whole
+analysis of a fixture; the two things the Hertz model needs from them -- complete
+elliptic integrals and a bracketed root finder -- are a few lines each.  The tests
+compare both with scipy.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+
+def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
+    """Complete elliptic integrals K(m) and E(m) by the arithmetic-geometric mean.
+
+    Parameters
+    ----------
+    m : float
+        The parameter ``m = e^2`` (scipy's convention, NOTES.md), ``0 <= m < 1``.
+    m1 : float
+        ``1 - m``, given separately so that ``m -> 1`` keeps full precision (as
+        ``scipy.special.ellipkm1`` does).
+
+    Returns
+    -------
+    K, E : float
+        Abramowitz & Stegun 17.6: ``a0 = 1, b0 = sqrt(m1), c0^2 = m``;
+        ``K = pi / (2 a_N)``, ``E = K (1 - sum 2^(n-1) c_n^2)``.
+    """
+    a, b = 1.0, math.sqrt(m1)
+    c2 = m                      # c_n^2, updated as c_{n+1} = c_n^2 / (4 a_{n+1})
+    s = 0.5 * c2
+    weight = 0.5
+    for _ in range(64):
+        a, b = 0.5 * (a + b), math.sqrt(a * b)
+        c2 = c2 * c2 / (16.0 * a * a) if c2 else 0.0
+        weight *= 2.0
+        s += weight * c2
+        if abs(a - b) <= 1e-16 * a and weight * c2 <= 1e-17:
+            break
+    K = math.pi / (2.0 * a)
+    return K, K * (1.0 - s)
+
+
+def bracketed_root(f: Callable[[float], float], a: float, b: float, *, rtol: float = 1e-14,
+                   maxiter: int = 200) -> float:
+    """Root of ``f`` in ``[a, b]`` by Brent's method (f(a) and f(b) of opposite sign).
+
+    Converges to ``|x - root| <= 2 eps |x| + rtol |x|`` (Brent 1973, zero()).
+
+    Raises
+    ------
+    ValueError
+        When the bracket holds no sign change or the iteration does not converge.
+    """
+    fa, fb = f(a), f(b)
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    if (fa > 0) == (fb > 0):
+        raise ValueError(f"no sign change in [{a}, {b}]")
+    c, fc, d = a, fa, b - a
+    e = d
+    for _ in range(maxiter):
+        if (fb > 0) == (fc > 0):
+            c, fc = a, fa
+            d = e = b - a
+        if abs(fc) < abs(fb):
+            a, b, c = b, c, b
+            fa, fb, fc = fb, fc, fb
+        tol = 2.0 * 2.2e-16 * abs(b) + 0.5 * rtol * abs(b) + 1e-300
+        half = 0.5 * (c - b)
+        if abs(half) <= tol or fb == 0.0:
+            return b
+        if abs(e) >= tol and abs(fa) > abs(fb):
+            s = fb / fa
+            if a == c:                      # secant
+                p, q = 2.0 * half * s, 1.0 - s
+            else:                           # inverse quadratic interpolation
+                q_, r = fa / fc, fb / fc
+                p = s * (2.0 * half * q_ * (q_ - r) - (b - a) * (r - 1.0))
+                q = (q_ - 1.0) * (r - 1.0) * (s - 1.0)
+            if p > 0:
+                q = -q
+            p = abs(p)
+            if 2.0 * p < min(3.0 * half * q - abs(tol * q), abs(e * q)):
+                e, d = d, p / q
+            else:
+                d = e = half
+        else:
+            d = e = half
+        a, fa = b, fb
+        b += d if abs(d) > tol else math.copysign(tol, half)
+        fb = f(b)
+    raise ValueError("root finder did not converge")
