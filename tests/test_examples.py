@@ -117,3 +117,12 @@ def test_housing_against_finite_differences():
                    np.zeros(6), np.r_[np.full(3, h), np.full(3, h / 0.06)])
     d = np.sqrt(np.outer(np.diag(an.K), np.diag(an.K)))
     assert np.max(np.abs(an.K - H) / d) < 1e-4
+
+
+def test_shipped_requirements_pass():
+    from fixstiff.check import check_paths
+
+    report = check_paths([str(EXAMPLES / n) for n in
+                          ("block_321_clamp.yaml", "housing_7fixel.yaml", "housing_mesh.yaml")])
+    assert report.exit_code == 0
+    assert sum(len(f.results) for f in report.files) == 16

@@ -36,3 +36,10 @@ fixels:
 loads:
   - {name: face-milling, wrench: [40 N, 12 N, -60 N, 0, 0, 0.5 N*m]}
   - {name: drilling, wrench: [0, 0, -100 N, 0, 0, 0.6 N*m]}
+requirements:                   # `fixstiff check` fails a CI run when a change breaks these
+  stability: first-order-stable
+  min_scaled_eigenvalue: 0.05
+  max_deflection: 5 um
+  max_pressure_ratio: 1.0       # no yield at first loading (p0 < 1.6 Y of the softer body)
+  hertz_valid: true
+  stable_over_preload: [100 N, 2 kN]

@@ -23,3 +23,8 @@ fixels:
 loads:
   - {name: finishing, wrench: [0.8 N, -0.5 N, -1.2 N, 0.008 N*m, -0.004 N*m, 0.025 N*m]}
   - {name: probe, wrench: [0, 0, -2 N, 0, 0, 0]}
+requirements:
+  stability: stable
+  max_deflection: {finishing: 2 um, probe: 0.5 um}
+  max_pressure_ratio: 1.0
+  hertz_valid: true
