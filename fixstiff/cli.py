@@ -213,3 +213,4 @@ def main() -> None:
 
 
 from . import cli_check  # noqa: E402,F401  (registers the command)
+from . import cli_sweep as cli_sweep  # noqa: E402,F401  (registers the command)
