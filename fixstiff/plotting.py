@@ -71,6 +71,18 @@ def _eigen_scale(ax, results: dict[str, SweepResult]) -> None:
         ax.set_yscale("symlog", linthresh=float(max(np.percentile(nz, 5), 1e-12)))
 
 
+def _legend(ax, names: list[str]) -> None:
+    """Model lines (lambda_1 of each) plus the verdict colours of the bands and strips."""
+    from matplotlib.patches import Patch
+
+    first = [h for h in ax.get_lines() if h.get_label().endswith(" λ1")]
+    labels = [f"{h.get_label()[:-3]} (λ1 solid, others faint)" for h in first]
+    strips = ", ".join(names) + " from the bottom" if len(names) > 1 else names[0]
+    bands = [Patch(color=BAND["stable"], alpha=0.6), Patch(color=BAND["unstable"], alpha=0.6)]
+    ax.legend(first + bands, labels + [f"stable (strips: {strips})", "unstable"], fontsize=7,
+              loc="lower left", bbox_to_anchor=(0.0, 0.08))
+
+
 def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: str = ""):
     """Two panels over total preload f_T: scaled eigenvalues of K~ (verdict bands shaded,
     critical preloads marked and labelled) and the maximal point deflection per model and
@@ -107,11 +119,8 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
     top.axhline(0.0, color="k", lw=0.6)
     _eigen_scale(top, results)
     top.set_ylabel("scaled eigenvalues of K~ = S^T K S [-]")
-    top.set_title((title + ": " if title else "") + "green stable, red unstable (strips: one "
-                  "per model, first at the bottom)", fontsize=10)
-    first = [h for h in top.get_lines() if h.get_label().endswith(" λ1")]
-    top.legend(first, [f"{h.get_label()[:-3]} (λ1 solid, λ2.. faint)" for h in first],
-               fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 0.08))
+    top.set_title(title or "Preload sweep", fontsize=10)
+    _legend(top, list(results))
     bottom.set_ylabel("max point deflection [µm]")
     bottom.set_xlabel("total preload f_T [N]")
     if bottom.get_lines():
