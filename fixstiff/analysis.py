@@ -227,10 +227,11 @@ def gravity_load(fixture: Fixture) -> np.ndarray | None:
     part = fixture.part
     if fixture.gravity is None or not part.mass:
         return None
-    return gravity_wrench(part.mass, fixture.gravity, _p_cm(fixture))
+    return gravity_wrench(part.mass, fixture.gravity, center_of_mass_offset(fixture))
 
 
-def _p_cm(fixture: Fixture) -> np.ndarray:
+def center_of_mass_offset(fixture: Fixture) -> np.ndarray:
+    """p_cm : (3,) float [m] -- centre of mass relative to the body origin (Lemma 4.6)."""
     part = fixture.part
     cm = part.origin if part.center_of_mass is None else part.center_of_mass
     return np.asarray(cm, float) - np.asarray(part.origin, float)
@@ -349,7 +350,8 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
     K1, K2, delta, df, hess = stiffness_at(cs, pre.forces, exact=exact, grad=grad)
     K_g = np.zeros_like(K1)
     if gravity_load(fixture) is not None:
-        K_g = gravity_hessian(fixture.part.mass, fixture.gravity, _p_cm(fixture))[np.ix_(dof, dof)]
+        D2U = gravity_hessian(fixture.part.mass, fixture.gravity, center_of_mass_offset(fixture))
+        K_g = D2U[np.ix_(dof, dof)]
     K = K1 + K2 + K_g
 
     k_c = fixture.k_c or float(np.mean(df))

@@ -45,7 +45,7 @@ from .analysis import (
     solve_preload,
     stiffness_at,
 )
-from .analysis import _p_cm as p_cm
+from .analysis import center_of_mass_offset as p_cm
 from .contacts import ContactSet
 from .deflection import describe_motion, full_twist
 from .errors import EquilibriumError, FixtureFileError
