@@ -17,10 +17,16 @@ from . import contacts as contacts_mod
 from . import preload as preload_mod
 from .contacts import ContactSet
 from .deflection import Deflection, deflect, describe_motion
-from .errors import ContactError
+from .errors import ContactError, GeometryError
 from .linalg import dof_indices
 from .model import Fixture
-from .overlap import finger_curvature_under_load, grad_delta, hess_delta, hess_delta_planar
+from .overlap import (
+    finger_curvature_under_load,
+    grad_delta,
+    hess_delta,
+    hess_delta_planar,
+    max_tip_curvature,
+)
 from .preload import Preload
 from .scaling import Margins, Scaling, curvature_indicator, margins, psi, psi_split
 from .stability import Stability, classify
@@ -184,12 +190,20 @@ def stiffness_at(cs: ContactSet, forces: np.ndarray, *, exact: bool = True,
 def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.ndarray:
     """Overlap Hessians over the analysed DOF: eq. (11) for planar fixtures, eqs. (9)-(10)
     in 3-D.  ``delta`` : (..., k) float [m]."""
+    d = np.asarray(delta, dtype=float)
+    reach = d * max_tip_curvature(cs.L_A)
+    if np.any(reach >= 1.0):
+        i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
+        r = 1.0 / max_tip_curvature(cs.L_A)[i]
+        raise ContactError(
+            f"{cs.names[i]}: the overlap ({np.max(d.reshape(-1, cs.k)[:, i]):.3g} m) reaches the "
+            f"fingertip's radius ({r:.3g} m): no Hertz/overlap contact is possible at this "
+            "preload", field=f"fixels[{i}].tip", value=r,
+            expected="an overlap much smaller than the tip radius",
+            hint="lower the preload or use a larger, stiffer tip")
     if cs.planar:
         kA = cs.kappa_A_inplane
-        d = np.asarray(delta)
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
-        if np.any(kAbar < 0) and np.any(kA > 0):
-            raise ContactError("overlap exceeds the fingertip's radius", field="fixels")
         return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
     L_Abar = finger_curvature_under_load(cs.L_A, cs.N, delta, exact=exact)
     return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
@@ -201,7 +215,11 @@ def default_length(fixture: Fixture, cs: ContactSet) -> float:
     for source in (fixture.part.mesh, fixture.part.shape):
         if source is not None:
             return float(source.characteristic_length)
-    return float(np.max(np.linalg.norm(cs.p, axis=1)))
+    l_c = float(np.max(np.linalg.norm(cs.p, axis=1)))
+    if not (l_c > 0 and np.isfinite(l_c)):
+        raise GeometryError("no characteristic length: every contact is at the body origin",
+                            field="l_c", value=l_c, expected="l_c: the part's size, e.g. 50 mm")
+    return l_c
 
 
 def solve_preload(fixture: Fixture, cs: ContactSet, l_c: float,
@@ -339,7 +357,22 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
     Returns
     -------
     Analysis
+
+    Raises
+    ------
+    FixstiffError
+        Geometry, contact, equilibrium or numerical trouble, named.
     """
+    try:
+        with np.errstate(all="ignore"):
+            return _analyze(fixture, tol)
+    except np.linalg.LinAlgError as err:
+        raise ContactError(f"the stiffness computation failed numerically ({err}): some "
+                           "quantity is far out of range", field="",
+                           expected="masses, moduli, radii and loads of real fixtures") from None
+
+
+def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     cs = contacts_mod.build(fixture)
     planar = fixture.planar
     dof = dof_indices(planar)
@@ -353,6 +386,9 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
         D2U = gravity_hessian(fixture.part.mass, fixture.gravity, center_of_mass_offset(fixture))
         K_g = D2U[np.ix_(dof, dof)]
     K = K1 + K2 + K_g
+    if not np.all(np.isfinite(K)):
+        raise ContactError("the stiffness matrix is not finite: a mass, modulus, radius or "
+                           "preload is far out of range", field="", value=float(np.abs(K).max()))
 
     k_c = fixture.k_c or float(np.mean(df))
     scaling = Scaling(k_c=k_c, l_c=l_c, delta_c=pre.total / k_c)

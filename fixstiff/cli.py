@@ -26,6 +26,22 @@ app = typer.Typer(
 )
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+COMMAND_LINE = "<command line>"
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        sys.stdout.write(f"fixstiff {__version__}\n")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                                help="Print the version and exit.")] = False
+          ) -> None:
+    """Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004)."""
 
 
 def plain_output(stream=None) -> bool:
@@ -83,9 +99,13 @@ def load_document(file: Path | None, example: str | None, overrides: dict | None
     """Read a fixture file (or a shipped example), exiting 2 with a located message."""
     from .fixture_file import load_fixture
 
-    if (file is None) == (example is None):
-        raise fail("give a fixture FILE or --example NAME (not both)")
-    path = example_path(example) if example else file
+    if file is None and example is None:
+        raise fail("give a fixture FILE or --example NAME")
+    if file is not None and example is not None:
+        raise fail("give a fixture FILE or --example NAME, not both")
+    path = example_path(example) if example is not None else file
+    if path.is_dir():
+        raise fail(f"{path}: is a directory, not a fixture file")
     if not path.exists():
         raise fail(f"{path}: no such file")
     return guarded(lambda: load_fixture(path, overrides=overrides), path=str(path)), str(path)
@@ -98,7 +118,8 @@ def overrides_from(model: str | None, preload: str | None) -> dict:
     if preload is not None:
         from .units import parse_quantity
 
-        out["preload"] = guarded(lambda: parse_quantity(preload, "force", field="--preload"))
+        out["preload"] = guarded(lambda: parse_quantity(preload, "force", field="--preload"),
+                                 path=COMMAND_LINE)
     return out
 
 
@@ -200,6 +221,11 @@ def examples() -> None:
 
 def main() -> None:
     """Console-script entry point."""
+    import warnings
+
+    # numerical warnings (inf radii of flat faces, 0/0 limits) are handled by the code and
+    # checked for after; they must not clutter the one-message error contract
+    warnings.simplefilter("ignore", RuntimeWarning)
     try:
         app(standalone_mode=True)
     except KeyboardInterrupt:

@@ -114,4 +114,7 @@ def check(files: FilesArg, fmt: FormatOpt = "text", output: OutputOpt = None,
                 path=str(output))
         if fmt != "text":
             sys.stdout.write(format_report(report, "text", color=not plain_output()))
+    for f in report.files:     # bad input is also said on stderr, one line per file
+        if f.error is not None:
+            sys.stderr.write(f"fixstiff: error: {f.error}\n")
     raise typer.Exit(report.exit_code)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import contact_models
-from .errors import ContactError, GeometryError
+from .errors import ContactError, GeometryError, MaterialError
 from .hertz import HertzGeometry, hertz_geometry
 from .materials import effective_modulus
 from .model import Fixel, Fixture
@@ -78,6 +78,11 @@ class ContactSet:
         return np.cross(np.array([0.0, 0.0, 1.0]), self.N)
 
 
+# An override corrects a located normal (a designer knows a locator sits on a flat); one
+# more than this far off contradicts the part's surface rather than refining it.
+MAX_NORMAL_OVERRIDE_DEG = 30.0
+
+
 def _orthonormal_directions(directions: np.ndarray, normal: np.ndarray, field: str) -> np.ndarray:
     d = np.asarray(directions, dtype=float)
     if d.shape != (2, 3):
@@ -117,6 +122,14 @@ def _with_overrides(sp: SurfacePoint, fixel: Fixel, planar: bool, field: str,
     if fixel.normal is not None:
         normal = np.asarray(fixel.normal, float)
         normal = normal / np.linalg.norm(normal)
+        if not explicit and normal @ sp.normal < np.cos(np.radians(MAX_NORMAL_OVERRIDE_DEG)):
+            angle = np.degrees(np.arccos(np.clip(normal @ sp.normal, -1, 1)))
+            raise GeometryError(
+                f"the given normal is {angle:.1f} deg from the surface's inward normal "
+                f"{np.round(sp.normal, 4).tolist()}", field=f"{field}.normal",
+                value=fixel.normal,
+                expected=f"an inward normal within {MAX_NORMAL_OVERRIDE_DEG:g} deg of the "
+                         "located one (normals point into the part)")
         if not explicit:
             source += "+normal"
             dirs = None if fixel.part_directions is None else dirs
@@ -173,8 +186,18 @@ def _law(fixture: Fixture, surfaces, L_A, L_B):
     if fixture.model == "hertz":
         geoms = []
         for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
-            E_star = effective_modulus(fx.material, fixture.part.material)
-            geoms.append(hertz_geometry(L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]"))
+            try:
+                E_star = effective_modulus(fx.material, fixture.part.material)
+            except MaterialError as err:
+                err.field = err.field or f"fixels[{i}].material"
+                raise
+            g = hertz_geometry(L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]")
+            if not (np.isfinite(g.c) and g.c > 0):
+                raise ContactError(f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
+                                   f"{g.c:.3g} is not a usable stiffness (radii or moduli out "
+                                   "of range)", field=f"fixels[{i}]", value=g.c,
+                                   expected="radii and moduli of real bodies")
+            geoms.append(g)
         law = contact_models.StiffnessLaw(np.array([g.c for g in geoms]), np.full(k, 1.5))
         return law, tuple(geoms)
     c, p = np.empty(k), np.empty(k)

@@ -164,8 +164,9 @@ def _walk(node: yaml.Node, path: str, smap: SourceMap) -> None:
 def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
     """YAML text -> (plain Python data, source map)."""
     smap = SourceMap(filename)
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)
         node = loader.get_single_node()
         if node is None:
             raise FixtureFileError("the fixture file is empty",
@@ -180,11 +181,22 @@ def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
         raise FixtureFileError(f"malformed YAML: {what}", expected="valid YAML",
                                hint="check the indentation and the brackets").located(
             loc) from None
+    except yaml.reader.ReaderError as err:
+        line = text.count("\n", 0, err.position) + 1
+        col = err.position - (text.rfind("\n", 0, err.position) + 1) + 1
+        raise FixtureFileError(f"malformed YAML: unacceptable character #x{err.character:04x}",
+                               expected="printable UTF-8 text").located(
+            Location(filename, line, col)) from None
     except yaml.YAMLError as err:
         raise FixtureFileError(f"malformed YAML: {err}", expected="valid YAML").located(
             Location(filename)) from None
+    except RecursionError:
+        raise FixtureFileError("the YAML nests too deeply or an alias refers to itself",
+                               expected="a fixture description of ordinary depth").located(
+            Location(filename)) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     smap.values.pop("", None)  # the document itself: the file, no line
     return data, smap
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ContactError
-from .linalg import hat, sym, tangent_inverse, tangent_projector
+from .linalg import hat, sym, tangent_inverse
 
 
 def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -48,15 +48,21 @@ def finger_curvature_under_load(L_A: np.ndarray, N: np.ndarray, delta: np.ndarra
     """
     if not exact:
         return np.broadcast_to(L_A, np.broadcast_shapes(L_A.shape, np.shape(delta) + (3, 3)))
-    d = np.asarray(delta, dtype=float)[..., None, None]
-    P = tangent_projector(N)
-    # (I - delta L_A) restricted to the tangent plane; the normal direction is kept at 1
-    # so the inverse exists, and L_A kills it again on multiplication.
-    M = np.eye(3) - d * L_A
-    if np.any(np.linalg.eigvalsh(sym(P @ M @ P) + (np.eye(3) - P)) <= 0):
+    d = np.asarray(delta, dtype=float)
+    if np.any(d * max_tip_curvature(L_A) >= 1.0):
         raise ContactError("overlap exceeds the fingertip's radius of curvature",
                            expected="delta much smaller than the tip radius")
+    # (I - delta L_A) is 1 along the normal, where L_A vanishes: invertible, and L_A kills
+    # that direction again on multiplication.
+    M = np.eye(3) - d[..., None, None] * L_A
     return L_A @ np.linalg.inv(M)
+
+
+def max_tip_curvature(L_A: np.ndarray) -> np.ndarray:
+    """(k,) float [1/m] -- largest principal curvature of each fingertip (0 if none is
+    convex); an overlap delta with ``delta * kappa_max >= 1`` reaches the tip's centre of
+    curvature and L_Abar does not exist."""
+    return np.maximum(np.linalg.eigvalsh(L_A)[..., -1], 0.0)
 
 
 def hess_delta(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray) -> np.ndarray:

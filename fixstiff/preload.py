@@ -76,6 +76,18 @@ def _positive_equilibrium_exists(Ws: np.ndarray, rhs: np.ndarray) -> bool:
     return bool(res.status == 0 and -res.fun > 0) or res.status == 3
 
 
+def _pulling(v: np.ndarray, names: list[str]) -> EquilibriumError:
+    """The only force pattern that balances the part needs some fixels to pull."""
+    bad = [i for i in range(v.size) if v[i] <= 0]
+    listed = ", ".join(f"{names[i]} ({v[i]:+.3g})" for i in bad)
+    return EquilibriumError(
+        "no equilibrium with all contact forces positive: the only force pattern that "
+        f"balances the part needs {listed} to pull (relative to the largest push, +1)",
+        field="fixels", value=v,
+        expected="contact wrenches that positively span the origin",
+        hint="move or add fixels so that their normals oppose each other")
+
+
 def _check_positive(forces: np.ndarray, total: float, names: list[str], tol: Tolerances) -> None:
     bad = [i for i, f in enumerate(forces) if f <= tol.force_positive * total]
     if bad:
@@ -140,13 +152,15 @@ def distribute(
         if nullity > 1:
             raise _non_essential(Ws, rhs, nullity)
         v = null[:, 0]
-        v = v / v.sum()
+        v = v / v[np.argmax(np.abs(v))]          # largest component +1: signs are meaningful
+        if v.min() <= tol.force_positive:
+            raise _pulling(v, names)
         if total is None:
             raise EquilibriumError("no total preload given", field="preload",
                                    expected="preload: f_T in N, or preload: {forces: [...]}")
-        forces = total * v
-        _check_positive(forces, total, names, tol)
-        return Preload(forces, v.copy(), float(total), "geometry", 0.0, nullity)
+        gamma = v / v.sum()
+        forces = total * gamma
+        return Preload(forces, gamma, float(total), "geometry", 0.0, nullity)
 
     # with gravity: W F = -w_g, plus sum F = f_T where the null space leaves freedom
     particular, *_ = np.linalg.lstsq(Ws, rhs, rcond=None)

@@ -122,7 +122,11 @@ def analysis_to_dict(an) -> dict[str, Any]:
             "prop_7_2_lambda_min": _num(m.null_curvature),
             "prop_7_2_threshold": _num((sc.delta_c / sc.l_c) ** 2),
         },
-        "loads": [deflection_to_dict(d) for d in an.loads],
+        "loads": [deflection_to_dict(d) for d in an.loads] or [
+            # not computed (K not positive definite): every load case, with null values
+            {"name": ld.name, "wrench": _arr(ld.wrench), "twist": None,
+             "max_point_deflection": None, "max_point": None, "contact_forces": None}
+            for ld in an.fixture.loads],
         "worst_load": None if worst is None else worst.name,
         "max_point_deflection": None if worst is None else _num(worst.max_point_deflection),
         "warnings": list(an.warnings),
@@ -163,12 +167,14 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         ASCII tables without colour (pipes, NO_COLOR).
     """
     from rich import box
+    from rich.markup import escape
     from rich.table import Table
 
     bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
     fx, sc, st = an.fixture, an.scaling, an.stability
-    title = fx.name or source or "fixture"
-    console.print(f"[bold]{title}[/bold]" + (f"  ({source})" if source and fx.name else ""))
+    title = escape(fx.name or source or "fixture")
+    console.print(f"[bold]{title}[/bold]" + (f"  ({escape(source)})" if source and fx.name
+                                             else ""))
     console.print(
         f"model {fx.model}, {'planar (x, y, theta)' if fx.planar else '3-D (6 DOF)'}, "
         f"{len(an.contacts)} fixels, preload f_T = {q(an.preload.total, 'N')} "
@@ -186,8 +192,8 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         rtxt = "-" if ratio is None else f"{ratio:.2f}"
         if ratio is not None and ratio > 1 and not plain:
             rtxt = f"[red]{rtxt}[/red]"
-        t.add_row(c.name, q(c.force, "N"), q(c.overlap, "m"), q(c.stiffness, "N/m"), ellipse,
-                  p0, rtxt, c.source)
+        t.add_row(escape(c.name), q(c.force, "N"), q(c.overlap, "m"), q(c.stiffness, "N/m"),
+                  ellipse, p0, rtxt, escape(c.source))
     console.print(t)
 
     fitted = [c for c in an.contacts if c.fit]
@@ -199,15 +205,16 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             ft.add_column(col, justify="left" if col in ("fixel", "source") else "right")
         for c in fitted:
             f = c.fit
-            ft.add_row(c.name, c.source, _fmt_radii(c.part_radii),
+            ft.add_row(escape(c.name), escape(c.source), _fmt_radii(c.part_radii),
                        _opt(f.get("residual"), "m"), _opt(f.get("radius"), "m"),
                        str(f.get("n_vertices", "-")), str(f.get("degree", "-")))
         console.print(ft)
 
     style = "" if plain else _stability_style(st.cls)
     verdict = f"[{style}]{st.cls}[/{style}]" if style else st.cls
-    console.print(f"Stability: {verdict} -- {st.reason}")
-    console.print(f"Softest motion: {an.softest_mode} (scaled eigenvalue {st.eigenvalues[0]:.4g})")
+    console.print(f"Stability: {verdict} -- {escape(st.reason)}")
+    console.print(f"Softest motion: {escape(an.softest_mode)} "
+                  f"(scaled eigenvalue {st.eigenvalues[0]:.4g})")
 
     km = Table(title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
                box=bx, title_justify="left")
@@ -238,13 +245,14 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             wt = "(" + ", ".join(_angle(x) for x in w) + ")"
             mark = " (worst)" if d is worst and len(an.loads) > 1 else ""
             pt = "(" + ", ".join(q(x, "m") for x in d.max_point[: 2 if fx.planar else 3]) + ")"
-            lt.add_row(d.name + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
+            lt.add_row(escape(d.name) + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
         console.print(lt)
     for w in an.warnings:
-        console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + w)
+        console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + escape(w))
 
 
 def _render_verbose(an, console, bx) -> None:
+    from rich.markup import escape
     from rich.table import Table
 
     for label, M in (("K1 (first order)", an.K1), ("K2 (curvature)", an.K2),
@@ -268,4 +276,4 @@ def _render_verbose(an, console, bx) -> None:
     chis = [(c.name, c.chi) for c in an.contacts if c.chi is not None]
     if chis:
         console.print("Curvature-effect indicator chi (Definition 5.1, as Table I computes it): "
-                      + ", ".join(f"{n} {x:.3g}" for n, x in chis))
+                      + ", ".join(f"{escape(n)} {x:.3g}" for n, x in chis))

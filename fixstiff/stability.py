@@ -6,7 +6,8 @@
 * ``neutral``: K~ singular -- a free motion (e.g. a sphere held by frictionless points
   can spin about its centre).
 
-Eigenvalues count as zero within ``Tolerances.eig_zero * max(1, ||K~1||)``.
+Eigenvalues count as zero within ``Tolerances.eig_zero * max(||K~1||, ||K~||)``: relative
+to the matrices themselves, so the verdict does not depend on the choice of k_c or l_c.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ContactError
 from .tolerances import DEFAULT, Tolerances
 
 CLASSES = ("first-order-stable", "second-order-stable", "unstable", "neutral")
@@ -59,9 +61,21 @@ class Stability:
         return self.cls in ("first-order-stable", "second-order-stable")
 
 
-def zero_threshold(K1_scaled: np.ndarray, tol: Tolerances = DEFAULT) -> float:
-    """Magnitude below which a scaled eigenvalue counts as zero."""
-    return tol.eig_zero * max(1.0, float(np.linalg.norm(K1_scaled, 2)))
+def zero_threshold(lam1: np.ndarray, lam: np.ndarray, tol: Tolerances = DEFAULT) -> np.ndarray:
+    """Magnitude below which a scaled eigenvalue counts as zero.
+
+    Parameters
+    ----------
+    lam1, lam : (..., n) float
+        Eigenvalues of K~1 and of K~.
+
+    Returns
+    -------
+    (...,) float
+        ``eig_zero * max(|lam1|, |lam|)`` -- scale-free (a change of k_c multiplies both).
+    """
+    scale = np.maximum(np.abs(lam1).max(axis=-1), np.abs(lam).max(axis=-1))
+    return tol.eig_zero * scale
 
 
 def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> np.ndarray:
@@ -87,7 +101,13 @@ def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFA
     """
     lam, vec = np.linalg.eigh(K_scaled)
     lam1 = np.linalg.eigvalsh(K1_scaled)
-    zero = zero_threshold(K1_scaled, tol)
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(lam1))):
+        raise ContactError("the scaled stiffness matrix is not finite: k_c or l_c is out of "
+                           "range for this fixture", field="l_c",
+                           value=(float(np.abs(K_scaled).max()),),
+                           expected="k_c of the order of the contact stiffnesses and l_c of "
+                                    "the part's size")
+    zero = float(zero_threshold(lam1, lam, tol))
     cls = CLASSES[int(classify_eigenvalues(lam[0], lam1[0], zero))]
     words = describe(vec[:, 0]) if describe else "the softest mode"
     n_null = int(np.sum(np.abs(lam1) <= zero))

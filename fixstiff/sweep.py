@@ -52,7 +52,7 @@ from .errors import EquilibriumError, FixtureFileError
 from .linalg import dof_indices, length_scaling
 from .model import Fixture
 from .overlap import grad_delta
-from .stability import CLASSES, classify_eigenvalues
+from .stability import CLASSES, classify_eigenvalues, zero_threshold
 from .stiffness import gravity_hessian
 from .tolerances import DEFAULT, Tolerances
 
@@ -194,7 +194,7 @@ class _Kernel:
         K, Ks, K1s, _ = self.matrices(f)
         lam = np.linalg.eigvalsh(Ks)
         lam1 = np.linalg.eigvalsh(K1s)
-        zero = self.tol.eig_zero * np.maximum(1.0, np.abs(lam1).max(axis=-1))
+        zero = zero_threshold(lam1, lam, self.tol)
         cls = classify_eigenvalues(lam[:, 0], lam1[:, 0], zero)
         out = {"lam": lam, "lam1": lam1, "zero": zero, "cls": cls, "defl": {}}
         if deflections and self.loads:
@@ -488,8 +488,8 @@ def _crossing(kern: _Kernel, which: str, offset: float):
     def g(x, vector=False):
         _, Ks, K1s, _ = kern.matrices(np.array([x]))
         M = (Ks if which == "K" else K1s)[0]
-        lam1 = np.linalg.eigvalsh(K1s[0])
-        zero = kern.tol.eig_zero * max(1.0, float(np.abs(lam1).max()))
+        zero = float(zero_threshold(np.linalg.eigvalsh(K1s[0]), np.linalg.eigvalsh(Ks[0]),
+                                    kern.tol))
         if vector:
             lam, vec = np.linalg.eigh(M)
             return vec[:, int(np.argmin(np.abs(lam - offset * zero)))]

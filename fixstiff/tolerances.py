@@ -18,7 +18,7 @@ class Tolerances:
     ----------
     eig_zero : float
         An eigenvalue of a scaled stiffness matrix (K~ or K~1, Section V-A) counts as zero
-        when its magnitude is at most ``eig_zero * max(1, ||K~1||)``.  Curvature terms
+        when its magnitude is at most ``eig_zero * max(||K~1||, ||K~||)``.  Curvature terms
         are of order delta_c / l_c (>= 1e-8 for any real preload), round-off of order
         1e-15, so 1e-11 separates the two by three decades on each side.
     marginal : float

@@ -93,7 +93,11 @@ def _dimension_of(unit: str) -> str | None:
 
 def _number(value: Any, dimension: str, field: str, allow_inf: bool) -> float:
     """Validate a bare number (taken as SI)."""
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise UnitError("the number is too large for a float", field=field,
+                        value=str(value)[:20] + "...", expected=EXAMPLES[dimension]) from None
     if math.isnan(x):
         raise UnitError("NaN is not a quantity", field=field, value=value,
                         expected=EXAMPLES[dimension])
