@@ -14,6 +14,7 @@ from typing import Annotated, Any
 import typer
 
 from .cli import (
+    COMMAND_LINE,
     ExampleOpt,
     FileArg,
     JsonOpt,
@@ -352,7 +353,10 @@ def sweep(file: FileArg = None, example: ExampleOpt = None, preload: RangeOpt = 
     if nominal is not None:
         from .units import parse_quantity
 
-        nominal_n = guarded(lambda: parse_quantity(nominal, "force", field="--nominal"))
+        nominal_n = guarded(lambda: parse_quantity(nominal, "force", field="--nominal"),
+                            path=COMMAND_LINE)
+        if not nominal_n > 0:
+            raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
     doc, path = load_document(file, example)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
@@ -360,7 +364,8 @@ def sweep(file: FileArg = None, example: ExampleOpt = None, preload: RangeOpt = 
     from .sweep import compare_models, resolve_models
     from .sweep import sweep as run
 
-    models = guarded(lambda: resolve_models(doc.fixture, model), doc=doc)
+    models = guarded(lambda: resolve_models(doc.fixture, model),
+                     doc=None if model is not None else doc, path=COMMAND_LINE)
     bar = _Progress(not (json_out or quiet) and sys.stdout.isatty() and sys.stderr.isatty())
     try:
         results = guarded(lambda: run(doc.fixture, preloads, models=models,

@@ -129,3 +129,12 @@ def test_version_and_empty_example():
     assert v.exit_code == 0 and v.stdout.startswith("fixstiff ")
     e = runner.invoke(app, ["analyze", "--example", ""])
     assert e.exit_code == 2 and "internal error" not in e.stderr
+
+
+def test_sweep_command_line_errors_are_located_there():
+    ex9 = str(Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
+              "example9_four_fingers.yaml")
+    r = runner.invoke(app, ["sweep", ex9, "--model", "foo", "-q"])
+    assert r.exit_code == 2 and r.stderr.startswith("fixstiff: error: <command line>: model")
+    r = runner.invoke(app, ["sweep", ex9, "--model", "hertz,linear", "--nominal", "-5", "-q"])
+    assert r.exit_code == 2 and "--nominal: must be > 0" in r.stderr
