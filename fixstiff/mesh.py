@@ -588,17 +588,13 @@ class PartMesh:
         return [self.locate(p, field=f) for p, f in zip(pts, fields, strict=True)]
 
     def sample_points(self) -> np.ndarray:
-        """Points (M, 3) [m] of the part for maximal deflection: its convex-hull vertices
-        (the farthest point in any direction is one of them)."""
-        return self._hull_vertices.copy()
+        """Points (M, 3) [m] of the part for maximal deflection: all its vertices.
 
-    @cached_property
-    def _hull_vertices(self) -> np.ndarray:
-        try:
-            return np.asarray(self.mesh.convex_hull.vertices, dtype=float)
-        except Exception:  # qhull fails on flat parts: every vertex is then a candidate
-            log.debug("convex hull failed; using all vertices", exc_info=True)
-            return self._vertices
+        A point's displacement ``|v + omega x r|`` is convex in r, so its maximum over the
+        part is at a vertex of the convex hull -- one of the mesh's vertices.  Taking them
+        all is exact and, at ~2 ms a load, much cheaper than building the hull (0.5 s at
+        100k faces)."""
+        return self._vertices.copy()
 
     # ---------------------------------------------------------------- closest point
 
