@@ -622,6 +622,8 @@ def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | 
     spec = r.mapping(value, field, "requirements")
     out: dict[str, Any] = {}
     for key, raw in spec.items():
+        if raw is None:            # optional fields may be written as null: rule not given
+            continue
         out[key] = _REQUIREMENT_READERS[key](r, raw, f"{field}.{key}", load_names)
     return out
 

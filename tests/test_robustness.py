@@ -138,3 +138,9 @@ def test_sweep_command_line_errors_are_located_there():
     assert r.exit_code == 2 and r.stderr.startswith("fixstiff: error: <command line>: model")
     r = runner.invoke(app, ["sweep", ex9, "--model", "hertz,linear", "--nominal", "-5", "-q"])
     assert r.exit_code == 2 and "--nominal: must be > 0" in r.stderr
+
+
+def test_null_requirement_means_not_given():
+    from fixstiff.fixture_file import parse_requirements
+
+    assert parse_requirements({"stability": None, "hertz_valid": True}) == {"hertz_valid": True}
