@@ -295,11 +295,10 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
 
 
 def _yield_pressure(a, b) -> float | None:
-    """First-yield peak pressure of the softer of two bodies (None if unknown)."""
-    ys = [m.yield_strength for m in (a, b) if not np.isinf(m.E)]
-    if any(y is None for y in ys) or not ys:
-        return None
-    return POINT_CONTACT_YIELD_FACTOR * min(ys)
+    """First-yield peak pressure of the two bodies: 1.60 x the smallest known yield
+    strength of a deformable body (rigid bodies never yield; None when none is known)."""
+    ys = [m.yield_strength for m in (a, b) if not np.isinf(m.E) and m.yield_strength]
+    return POINT_CONTACT_YIELD_FACTOR * min(ys) if ys else None
 
 
 def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
@@ -337,8 +336,8 @@ def _warnings(results, stability, scaling) -> list[str]:
         ratio = c.pressure_ratio
         if ratio is not None and ratio > 1.0:
             out.append(f"{c.name}: peak pressure {c.max_pressure / 1e6:.4g} MPa exceeds the "
-                       f"first-yield pressure {c.yield_pressure / 1e6:.4g} MPa of the softer "
-                       f"body ({ratio:.2f} x): the contact yields")
+                       f"first-yield pressure {c.yield_pressure / 1e6:.4g} MPa (1.6 Y of the "
+                       f"body that yields first) ({ratio:.2f} x): the contact yields")
     if stability.near_marginal:
         out.append(f"near-marginal grasp: smallest scaled eigenvalue "
                    f"{stability.eigenvalues[0]:.3g} < {DEFAULT.marginal:g}")
@@ -372,12 +371,35 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
                            expected="masses, moduli, radii and loads of real fixtures") from None
 
 
+def _check_vectors(fixture: Fixture) -> list[str]:
+    """Gravity and load wrenches must match the DOF (library users build these by hand)."""
+    n = 3 if fixture.planar else 6
+    order = "(Fx, Fy, Tz)" if fixture.planar else "(Fx, Fy, Fz, Tx, Ty, Tz)"
+    for i, ld in enumerate(fixture.loads):
+        if np.shape(ld.wrench) != (n,):
+            raise GeometryError(f"load {ld.name!r} has {np.size(ld.wrench)} components",
+                                field=f"loads[{i}].wrench", value=np.size(ld.wrench),
+                                expected=f"{n} components {order}")
+    if fixture.gravity is None:
+        return []
+    if np.shape(fixture.gravity) != (3,):
+        raise GeometryError("gravity must be a 3-vector in the model (planar files give 2-D)",
+                            field="gravity", value=np.shape(fixture.gravity),
+                            expected="(gx, gy, gz) [m/s^2]")
+    if fixture.planar and fixture.gravity[2] != 0:
+        return ["gravity's component across the slab is carried by the supporting plane and "
+                "ignored (planar analysis)"]
+    return []
+
+
 def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
+    notes = _check_vectors(fixture)
     cs = contacts_mod.build(fixture)
     planar = fixture.planar
     dof = dof_indices(planar)
     l_c = fixture.l_c or default_length(fixture, cs)
     pre, warnings = solve_preload(fixture, cs, l_c, tol)
+    warnings = notes + warnings
     exact = fixture.curvature == "exact"
     grad = grad_delta(cs.p, cs.N)[:, dof]
     K1, K2, delta, df, hess = stiffness_at(cs, pre.forces, exact=exact, grad=grad)

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import contact_models
 from .errors import ContactError, GeometryError, MaterialError
-from .hertz import HertzGeometry, hertz_geometry
+from .hertz import HertzGeometry, hertz_geometry, relative_curvature
 from .materials import effective_modulus
 from .model import Fixel, Fixture
 from .surface import SurfacePoint, curvature_matrix, tangent_basis
@@ -225,6 +225,20 @@ def _law(fixture: Fixture, surfaces, L_A, L_B):
     return contact_models.StiffnessLaw(c, p), None
 
 
+def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
+    """The 3-D overlap Hessian (eq. 9) needs L_rel positive definite on the tangent plane,
+    whatever the stiffness law; Hertz checks it in :func:`hertz.relative_curvature`."""
+    for i, sp in enumerate(surfaces):
+        try:
+            relative_curvature(L_A[i], L_B[i], sp.normal, field=f"fixels[{i}]")
+        except ContactError as err:
+            err.message = f"{fixture.fixels[i].name}: {err.message}"
+            err.hint = ("eq. (9) needs the two bodies to touch at an isolated point: crown the "
+                        "pad (a finite tip radius) or make the concave side wider than the "
+                        "convex one")
+            raise
+
+
 def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> ContactSet:
     """Contact set of a fixture (geometry located, curvature matrices and laws built)."""
     if len(fixture.fixels) == 0:
@@ -239,6 +253,8 @@ def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> Conta
     L_B = np.array([sp.curvature_matrix for sp in surfaces])
     L_A = np.array([_tip_curvature(fx, sp, f"fixels[{i}]")
                     for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))])
+    if not fixture.planar and fixture.model != "hertz":
+        _check_point_contacts(fixture, surfaces, L_A, L_B)
     law, hz = _law(fixture, surfaces, L_A, L_B)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import EquilibriumError
+from .linalg import length_scaling
 from .tolerances import DEFAULT, Tolerances
 
 
@@ -115,7 +116,8 @@ def distribute(
     Parameters
     ----------
     W : (n, k) float [1, m]
-        Unit contact wrenches (:func:`unit_wrenches`).
+        Unit contact wrenches (:func:`unit_wrenches`); n = 3 for a planar fixture
+        (Fx, Fy, Tz), 6 in 3-D.
     l_c : float [m]
         Characteristic length; torque rows are divided by it so the rank test is
         unit-free.
@@ -133,8 +135,7 @@ def distribute(
         grasp); or no preload given where one is needed.
     """
     n, k = W.shape
-    scale = np.ones(n)
-    scale[n // 2:] = 1.0 / l_c
+    scale = length_scaling(n == 3, l_c)
     Ws = W * scale[:, None]
     null = _null_space(Ws, tol)
     nullity = null.shape[1]
@@ -230,8 +231,7 @@ def measured(
         i = int(np.argmin(F))
         raise EquilibriumError(f"measured force of {names[i]} is {F[i]:g} N",
                                field=f"preload.forces[{i}]", value=F[i], expected="> 0 N")
-    scale = np.ones(n)
-    scale[n // 2:] = 1.0 / l_c
+    scale = length_scaling(n == 3, l_c)
     wrench = (W @ F + (0.0 if gravity is None else gravity)) * scale
     residual = float(np.linalg.norm(wrench) / F.sum())
     warnings = []

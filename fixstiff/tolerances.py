@@ -40,7 +40,9 @@ class Tolerances:
         A normal given in a fixture file must have ``| |N| - 1 | <= unit_normal``.
     hertz_size_ratio : float
         Hertz validity: the major semi-axis ``a`` must be at most this fraction of every
-        principal radius of both bodies and of ``l_c`` (Section V-C uses a/r_A <= 0.08).
+        principal radius of both bodies and of ``l_c``.  Stricter than the paper, whose
+        Table I accepts ``sqrt(ab)/r_A <= 0.08`` and ``sqrt(ab)/l_c <= 0.24`` (NOTES.md: its
+        "a" is sqrt(ab)); the major axis is what runs into an edge or a change of curvature.
     eccentricity_xtol : float
         Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
     mesh_flat : float

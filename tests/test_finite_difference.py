@@ -57,7 +57,10 @@ def test_seven_contact_first_order_grasp(model):
     an = analyze(ellipsoid_fixture(SEVEN, r_A, 50.0, model=model, stiffness=3e7))
     assert an.stability.cls == "first-order-stable"
     H = fd_stiffness(an, r_A)
-    assert compare(an.K, H) <= 1e-4
+    # K1 dominates here (K2 ~ 1e-4 of K): K to 1e-6 (achieved 3e-8 Hertz, 4e-7 linear), and
+    # the curvature part H - K1 against K2 to 5 % (FD noise; a 20 % error in K2 fails)
+    assert compare(an.K, H) <= 1e-6
+    assert np.abs(an.K2 - (H - an.K1)).max() <= 5e-2 * np.abs(an.K2).max()
 
 
 def test_antipodal_grasp_where_K2_dominates():

@@ -88,6 +88,15 @@ def test_margin_bounds_lambda_min_of_K1():
         lam1 = np.linalg.eigvalsh(an.K1_scaled)[0]
         assert lam1 > 0
         assert an.margins.first_order_lhs <= lam1 * (1 + 1e-12) + 1e-15
+        # the value itself: sigma_min^2(Gamma) min f'_i / k_c, Gamma = diag(I, I/l_c) grad^T
+        l_c = an.scaling.l_c
+        grads = np.array([np.r_[-c.normal[:2], -(c.point[0] * c.normal[1]
+                                                 - c.point[1] * c.normal[0]) / l_c]
+                          for c in an.contacts]).T
+        s_min = np.linalg.svd(grads, compute_uv=False)[-1]
+        f_min = min(c.stiffness for c in an.contacts)
+        assert an.margins.first_order_lhs == pytest.approx(s_min**2 * f_min / an.scaling.k_c,
+                                                           rel=1e-12)
 
 
 def test_proposition_7_2_number_for_example4():
@@ -120,3 +129,49 @@ def test_example2_three_finger_forces():
     two = analyze(planar([[-0.01, 0], [0.01, 0]], [[1, 0], [-1, 0]], 0.02, 0.005,
                          preload=8.0, part_material=STEEL, tip_material=STEEL))
     assert two.preload.gamma == pytest.approx([0.5, 0.5], rel=1e-14)
+
+
+def test_library_vectors_are_checked():
+    from fixstiff.errors import GeometryError
+    from fixstiff.model import Load
+
+    fx = triangle(0.02, 0.005, 30.0)
+    with pytest.raises(GeometryError, match="3 components"):
+        analyze(fx.replace(loads=(Load("bad", np.zeros(6)),)))
+    with pytest.raises(GeometryError, match="gravity"):
+        analyze(fx.replace(gravity=np.array([0.0, -9.81])))
+    part = replace(fx.part, mass=1.0)
+    an = analyze(fx.replace(part=part, gravity=np.array([0.0, 0.0, -9.81])))
+    assert any("carried by the supporting plane" in w for w in an.warnings)
+    assert not an.K_gravity.any()
+
+
+def test_planar_measured_forces_weigh_x_and_y_alike():
+    """A 0.2 N imbalance along x or along y is the same residual (torques alone over l_c)."""
+    from test_paper_examples import four_finger
+
+    base = four_finger(np.radians(20), 0.05, 0.01, 0.02, 40.0)
+    F = analyze(base).preload.forces
+    res = []
+    for axis in (0, 1):
+        W = np.array([f.normal[:2] for f in base.fixels]).T
+        dF = np.linalg.lstsq(W, 0.2 * np.eye(2)[axis], rcond=None)[0]
+        an = analyze(base.replace(preload=None, forces=F + dF))
+        res.append(an.preload.residual)
+    assert res[0] == pytest.approx(res[1], rel=1e-9)
+
+
+@pytest.mark.parametrize("tip, part, needle", [
+    (0.01, -0.005, "not positive definite"),    # a 10 mm tip in a 5 mm cavity
+    (np.inf, np.inf, "line or area contact"),
+])
+def test_3d_linear_model_needs_point_contacts(tip, part, needle):
+    """Eq. (9) needs positive-definite relative curvature whatever the stiffness law."""
+    pts = [[-0.01, 0, 0], [0.01, 0, 0]]
+    N = [[1.0, 0, 0], [-1.0, 0, 0]]
+    dirs = [[[0, 1, 0], [0, 0, 1]]] * 2
+    fx = spatial(pts, N, [[part, part]] * 2, dirs, 0.01, model="linear", stiffness=1e7,
+                 part_material=STEEL, tip_material=STEEL)
+    fx = fx.replace(fixels=tuple(replace(f, tip=Tip.sphere(tip)) for f in fx.fixels))
+    with pytest.raises(ContactError, match=needle):
+        analyze(fx)
