@@ -3,9 +3,13 @@
 Writes torus meshes in millimetres as binary STL (as CAD exports them), then times
 ``load_mesh(path, scale=0.001)`` and 7 fixels located on the surface (closest point,
 feature check, curvature fit).  Prints a table, the fitted growth exponent of the total
-time and the peak memory of the mesh step (tracemalloc, in a separate run so that
-tracing does not slow the timed run).  Targets: 100k faces <= 1 s, 1M faces <= 5 s,
-per fixel after load <= 5 ms, memory a few times the mesh's own arrays.
+time and the peak memory of the mesh step: tracemalloc (in a separate run so that
+tracing does not slow the timed run) and the maximum resident set size of a child
+process that only loads and locates (minus that of a child that only imports), both
+also as a multiple of the mesh's own arrays ("mesh MB": float64 vertices + int64 faces,
+as trimesh holds them; PartMesh keeps int32 faces, "held MB").  Targets: 100k faces
+<= 1 s, 1M faces <= 5 s, per fixel after load <= 5 ms, memory a few times the mesh's
+own arrays.
 
 Run: ``python benchmarks/bench_mesh.py [--max-faces 1000000]``
 """
@@ -14,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import subprocess
 import sys
 import tempfile
 import time
@@ -66,9 +71,10 @@ def run(path: Path, points: np.ndarray) -> dict:
         for p in points:
             part.locate(p, max_distance=1e-3)
     t3 = time.perf_counter()
-    own = part.mesh.vertices.nbytes + part.mesh.faces.nbytes
+    own = 24 * (part.n_vertices + part.n_faces)  # float64 (n, 3) + int64 (m, 3)
+    held = part.sample_points().nbytes + part._faces.nbytes
     return {"load": t1 - t0, "first": t2 - t1, "per_fixel": (t3 - t2) / (reps * len(points)),
-            "total": t2 - t0, "own_mb": own / 2**20}
+            "total": t2 - t0, "own_mb": own / 2**20, "held_mb": held / 2**20}
 
 
 def peak_memory(path: Path, points: np.ndarray) -> float:
@@ -79,6 +85,28 @@ def peak_memory(path: Path, points: np.ndarray) -> float:
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak / 2**20
+
+
+_CHILD = """
+import sys
+import numpy as np, scipy.linalg, scipy.spatial
+from fixstiff.mesh import load_mesh
+if len(sys.argv) > 1:
+    part = load_mesh(sys.argv[1], scale=0.001)
+    part.locate_many(np.array(eval(sys.argv[2])))
+    assert "trimesh" not in sys.modules
+# VmHWM, not ru_maxrss: that keeps the forked parent's size across exec
+print([ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")][0].split()[1])
+"""
+
+
+def max_rss_mb(path: Path | None = None, points: np.ndarray | None = None) -> float:
+    """Maximum resident set size [MB] of a fresh process loading ``path`` and locating
+    ``points`` (without a path: only the imports)."""
+    args = [] if path is None else [str(path), repr(points.tolist())]
+    out = subprocess.run([sys.executable, "-c", _CHILD, *args], check=True,
+                         capture_output=True, text=True).stdout
+    return int(out.split()[-1]) / 1024
 
 
 def say(text: str) -> None:
@@ -93,6 +121,7 @@ def main() -> None:
              if n <= args.max_faces]
     points = fixel_points()
     rows = []
+    rss_base = max_rss_mb()
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             path = Path(tmp) / f"torus_{n}.stl"
@@ -102,13 +131,20 @@ def main() -> None:
             best = min((run(path, points) for _ in range(2)), key=lambda r: r["total"])
             best["faces"] = len(mesh.faces)
             best["peak_mb"] = peak_memory(path, points)
+            best["rss_mb"] = max_rss_mb(path, points) - rss_base
             rows.append(best)
             path.unlink()
     say(f"{'faces':>9} {'load s':>8} {'7 fixels s':>10} {'total s':>8} {'ms/fixel':>9} "
-          f"{'peak MB':>8} {'mesh MB':>8}")
+        f"{'peak MB':>8} {'x mesh':>7} {'x held':>7} {'RSS MB':>7} {'x mesh':>7} "
+        f"{'mesh MB':>8} {'held MB':>8}")
     for r in rows:
         say(f"{r['faces']:>9} {r['load']:>8.3f} {r['first']:>10.3f} {r['total']:>8.3f} "
-              f"{1e3 * r['per_fixel']:>9.2f} {r['peak_mb']:>8.0f} {r['own_mb']:>8.1f}")
+            f"{1e3 * r['per_fixel']:>9.2f} {r['peak_mb']:>8.0f} "
+            f"{r['peak_mb'] / r['own_mb']:>7.1f} {r['peak_mb'] / r['held_mb']:>7.1f} "
+            f"{r['rss_mb']:>7.0f} {r['rss_mb'] / r['own_mb']:>7.1f} "
+            f"{r['own_mb']:>8.1f} {r['held_mb']:>8.1f}")
+    say(f"RSS MB = maximum resident set size minus {rss_base:.0f} MB of a process that "
+        "only imports numpy, scipy and fixstiff.mesh")
     faces = np.array([r["faces"] for r in rows], dtype=float)
     total = np.array([r["total"] for r in rows])
     big = faces >= 1e5

@@ -74,6 +74,24 @@ PLAUSIBLE_SIZE = (1e-3, 5.0)
 _KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
 
 
+#: Faces (or face-edge rows) per block when large per-face arrays are computed block by
+#: block: the temporaries of a block stay small (~1 MB) instead of several copies of the
+#: whole mesh.
+_BLOCK = 1 << 15
+#: Face-edge rows sorted at a time when the edge topology is built: a bucket of this size
+#: sorts ~2x faster than one sort of all rows (cache), and its temporaries stay small.
+_ROWS_PER_BUCKET = 1 << 18
+#: Vertex and face indices are stored as int32 (half the bytes of int64).
+_INDEX = np.int32
+
+
+def _blocks(n: int, size: int | None = None):
+    """Slices covering range(n) in blocks of ``size`` (default ``_BLOCK``)."""
+    size = size or _BLOCK
+    for start in range(0, n, size):
+        yield slice(start, min(start + size, n))
+
+
 # --------------------------------------------------------------------------- loading
 
 
@@ -83,6 +101,9 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
     Vertices closer than ``MERGE_RELATIVE`` of the part size are merged (STL stores three
     per triangle), degenerate and duplicate faces dropped, the winding made consistent and,
     for a closed mesh, the normals turned out of the part.
+
+    A binary STL is read without trimesh (and trimesh is not imported unless the winding
+    needs repair or :attr:`PartMesh.mesh` is used); other formats are read by trimesh.
 
     Parameters
     ----------
@@ -104,8 +125,6 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
         Missing or empty file, not a mesh, only degenerate faces, a bad ``scale``, or a
         winding that cannot be made consistent (non-orientable surface).
     """
-    import trimesh
-
     if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
         raise MeshError("mesh scale must be a positive number", field=field.rsplit(".", 1)[0]
                         + ".scale", value=scale, expected="a positive factor to metres")
@@ -113,6 +132,7 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
     vertices = vertices * float(scale)
     if not merged:
         vertices, faces = _merge_vertices(vertices, faces)
+    faces = np.ascontiguousarray(faces, dtype=_INDEX)
     warnings: list[str] = []
     faces, data = _drop_degenerate(vertices, faces, field, warnings)
     topo = _Topology(faces)
@@ -122,23 +142,25 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
     used = np.zeros(len(vertices), dtype=bool)
     used[faces] = True
     if not used.all():  # unreferenced vertices would distort neighbourhoods
-        remap = np.cumsum(used) - 1
+        # the renumbering keeps the vertex order, hence the edge order and the topology
+        remap = (np.cumsum(used) - 1).astype(_INDEX)
         vertices, faces = vertices[used], remap[faces]
-        topo = _Topology(faces)
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    del used
     _check_units(vertices, scale, warnings)
     for text in warnings:  # callers show PartMesh.warnings; log for library users
         log.info("%s: %s", path, text)
-    reuse = len(faces) == n_faces and not flipped  # else PartMesh recomputes face data
-    return PartMesh(mesh, warnings=warnings, field=field, topology=topo,
-                    _face_data=data if reuse else None)
+    if len(faces) != n_faces or flipped:
+        data = None  # PartMesh recomputes the face data
+    # handed over in a dict that PartMesh empties, so that the topology (only needed to
+    # build the edge tables) is freed before the search trees are built
+    parts = {"topology": topo, "face_data": data}
+    del topo, data
+    return PartMesh._from_arrays(vertices, faces, parts, warnings=warnings, field=field)
 
 
 def _read(path: Path, field: str) -> tuple[np.ndarray, np.ndarray, bool]:
     """Vertices (n, 3) float, faces (m, 3) int of a file and whether duplicate vertices
     are already merged; MeshError saying why not."""
-    import trimesh
-
     expected = "a mesh file (STL, OBJ, PLY, ...)"
     if not path.is_file():
         raise MeshError("mesh file not found", field=field, value=str(path), expected=expected)
@@ -147,6 +169,8 @@ def _read(path: Path, field: str) -> tuple[np.ndarray, np.ndarray, bool]:
     raw = _read_binary_stl(path)
     if raw is not None:
         return (*raw, True)
+    import trimesh  # ~0.3 s on top of scipy: only for what the fast reader does not read
+
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
@@ -162,31 +186,87 @@ def _read(path: Path, field: str) -> tuple[np.ndarray, np.ndarray, bool]:
 
 
 _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+#: Hash buckets (top bits of the corner hash) sorted one at a time by the STL reader.
+_STL_BUCKET_BITS = 4
 
 
 def _read_binary_stl(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     """Binary STL read straight into arrays (trimesh's reader is ~5x slower), or None if
-    the file is not a well-formed binary STL (trimesh then reads it)."""
+    the file is not a well-formed binary STL (trimesh then reads it).
+
+    STL repeats each shared vertex with identical floats, so corners are merged on their
+    float32 bit patterns (through a 64-bit hash, collisions checked) and only the unique
+    vertices are converted to float64.  The file is read in blocks into the corner array
+    and the hashes; the hashes are then sorted bucket by bucket (their top bits), which
+    numbers the vertices in hash order as one sort would, with small temporaries.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+    faces : (m, 3) int32
+    """
     if path.suffix.lower() != ".stl":
         return None
     size = path.stat().st_size
     with path.open("rb") as fh:
         head = fh.read(84)
-    if len(head) < 84:
-        return None
-    count = int(np.frombuffer(head, dtype="<u4", count=1, offset=80)[0])
-    if count == 0 or size != 84 + 50 * count:
-        return None
-    records = np.fromfile(path, dtype=_STL_RECORD, count=count, offset=84)
-    corners = records["v"].reshape(-1, 3) + np.float32(0.0)  # -0.0 -> 0.0: one bit pattern
-    if not np.all(np.isfinite(corners)):
-        return None
-    # STL repeats each shared vertex with identical floats: merge the float32 bit patterns
-    # here, converting only the unique vertices to float64
-    bits = np.ascontiguousarray(corners).view(np.uint32).astype(np.uint64)
-    key = _mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ _mix(bits[:, 2] + np.uint64(1))
-    first, inverse = _group(key, corners)
-    return corners[first].astype(float), inverse.reshape(-1, 3)
+        if len(head) < 84:
+            return None
+        count = int(np.frombuffer(head, dtype="<u4", count=1, offset=80)[0])
+        if count == 0 or size != 84 + 50 * count:
+            return None
+        corners = np.empty((3 * count, 3), dtype=np.float32)
+        key = np.empty(3 * count, dtype=np.uint64)
+        per_block = _BLOCK
+        buf = bytearray(per_block * _STL_RECORD.itemsize)
+        for block in _blocks(count, per_block):
+            n = block.stop - block.start
+            view = memoryview(buf)[:n * _STL_RECORD.itemsize]
+            if fh.readinto(view) != len(view):
+                return None
+            records = np.frombuffer(buf, dtype=_STL_RECORD, count=n)
+            rows = slice(3 * block.start, 3 * block.stop)
+            c = corners[rows]
+            np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
+            if not np.all(np.isfinite(c)):
+                return None
+            key[rows] = _corner_key(c)
+        del buf, records, view
+    top = (key >> np.uint64(64 - _STL_BUCKET_BITS)).astype(np.uint8)
+    inverse = np.empty(len(key), dtype=_INDEX)
+    first, n_groups = [], 0
+    for bucket in range(1 << _STL_BUCKET_BITS):
+        rows = np.flatnonzero(top == bucket)
+        if len(rows) == 0:
+            continue
+        kb = key[rows]
+        order = np.argsort(kb)
+        kb, rows = kb[order], rows[order]
+        del order
+        new = np.empty(len(kb), dtype=bool)
+        new[0] = True
+        np.not_equal(kb[1:], kb[:-1], out=new[1:])
+        inverse[rows] = np.cumsum(new, dtype=_INDEX) + (n_groups - 1)
+        first.append(rows[new])
+        n_groups += int(np.count_nonzero(new))
+        del kb, rows, new
+    del key, top
+    unique = corners[np.concatenate(first)]
+    del first
+    for block in _blocks(len(corners), 8 * _BLOCK):  # a 64-bit hash collision: sort rows
+        if not np.array_equal(unique[inverse[block]], corners[block]):
+            _, first_row, inv = np.unique(corners, axis=0, return_index=True,
+                                          return_inverse=True)
+            unique, inverse = corners[first_row], inv.ravel().astype(_INDEX)
+            break
+    del corners
+    return unique.astype(float), inverse.reshape(-1, 3)
+
+
+def _corner_key(corners: np.ndarray) -> np.ndarray:
+    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns."""
+    bits = corners.view(np.uint32).astype(np.uint64)
+    return _mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ _mix(bits[:, 2] + np.uint64(1))
 
 
 #: Vertices closer than this fraction of the part size are one vertex.
@@ -241,10 +321,11 @@ def _merge_vertices(vertices: np.ndarray, faces: np.ndarray):
 def _drop_degenerate(vertices: np.ndarray, faces: np.ndarray, field: str,
                      warnings: list[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
-    does not depend on units) and their :func:`_face_data`; MeshError if there are none."""
+    does not depend on units) and their :func:`_face_data` (without ``longest_sq``);
+    MeshError if there are none."""
     data = _face_data(vertices, faces)
     cross = data["cross"]
-    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data["longest_sq"]**2
+    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq")**2
     if not good.any():
         raise MeshError("mesh has only degenerate (zero-area) faces", field=field,
                         value=f"{len(good)} faces", expected="triangles with area")
@@ -257,68 +338,151 @@ def _drop_degenerate(vertices: np.ndarray, faces: np.ndarray, field: str,
 
 def _face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:
     """Per face (m faces): ``cross`` (m, 3) [m^2] = e0 x e1 (twice the area, along the
-    outward normal), ``longest_sq`` (m,) [m^2], ``centroid`` (m, 3) [m] and ``circum``
-    (m,) [m], the farthest vertex from the centroid."""
-    v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
-    e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
-    longest_sq = np.maximum.reduce([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)])
-    centroid = (v0 + v1 + v2) / 3.0
-    circum_sq = np.maximum.reduce([np.einsum("ij,ij->i", d, d)
-                                   for d in (v0 - centroid, v1 - centroid, v2 - centroid)])
-    return {"cross": np.cross(e0, e1), "longest_sq": longest_sq, "centroid": centroid,
-            "circum": np.sqrt(circum_sq)}
+    outward normal), ``longest_sq`` (m,) [m^2] and ``circum`` (m,) [m], the farthest
+    vertex from the centroid (:func:`_centroids`; not kept: the face tree holds them).
+    Computed block by block (the temporaries would otherwise be ~12 face arrays)."""
+    m = len(faces)
+    out = {"cross": np.empty((m, 3)), "longest_sq": np.empty(m), "circum": np.empty(m)}
+    for b in _blocks(m):
+        f = faces[b]
+        v0, v1, v2 = (vertices[f[:, k]] for k in range(3))
+        e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
+        out["longest_sq"][b] = np.maximum.reduce([np.einsum("ij,ij->i", e, e)
+                                                  for e in (e0, e1, e2)])
+        centroid = (v0 + v1 + v2) / 3.0
+        circum_sq = np.maximum.reduce([np.einsum("ij,ij->i", d, d)
+                                       for d in (v0 - centroid, v1 - centroid, v2 - centroid)])
+        out["cross"][b] = np.cross(e0, e1)
+        out["circum"][b] = np.sqrt(circum_sq)
+    return out
 
 
-_face_data_of = _face_data  # PartMesh's keyword of the same name shadows it
+def _centroids(vertices: np.ndarray, faces: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Centroids (k, 3) [m] of faces ``ids``, block by block."""
+    out = np.empty((len(ids), 3))
+    for b in _blocks(len(ids)):
+        f = faces[ids[b]]
+        out[b] = (vertices[f[:, 0]] + vertices[f[:, 1]] + vertices[f[:, 2]]) / 3.0
+    return out
+
+
+def _row_vertex(flat: np.ndarray, rows: np.ndarray, shift: int) -> np.ndarray:
+    """Vertex ``shift`` corners after the start of face-edge rows ``rows`` (0: the
+    edge's start, 1: its end, 2: the face's third vertex); ``flat`` = faces.ravel()."""
+    k = rows % 3
+    return flat[rows - k + (k + shift) % 3]
 
 
 class _Topology:
-    """Edges of a triangle mesh, from one sort of the face edges.
+    """Edges of a triangle mesh, from a sort of the face edges.
+
+    Face-edge row ``r = 3f + k`` is the directed edge ``faces[f, k] -> faces[f, (k+1) % 3]``.
+    Edge ids number the unique undirected edges by (lower vertex, higher vertex).  Only
+    compact int32 tables are kept (no per-row copy of the edges): the rows are sorted in
+    buckets of lower-vertex ranges, which gives the same edge order as one sort.
 
     Attributes
     ----------
-    face_edges : (3m, 2) int
-        Directed edges; face ``f`` owns rows ``3f, 3f+1, 3f+2``.
-    edges : (e, 2) int
-        Unique undirected edges (lower vertex first).
-    counts : (e,) int
-        Faces per edge: 1 open, 2 manifold, more non-manifold.
-    pair_a, pair_b : (k,) int
-        The two face-edge rows of each manifold edge ``pairs``.
-    pairs : (k,) int
-        Ids of the manifold edges.
+    n_edges : int
+    pairs : (k,) int32
+        Ids of the manifold edges (two faces), ascending.
+    pair_a, pair_b : (k,) int32
+        The two face-edge rows of each manifold edge.
+    others : (j,) int32
+        Ids of the other edges, ascending: open (one face) or non-manifold (more).
+    other_counts : (j,) int32
+        Faces on each of them.
+    other_rows : (sum(other_counts),) int32
+        Their face-edge rows, edge after edge.
     """
 
     def __init__(self, faces: np.ndarray) -> None:
-        fe = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-        lo, hi = fe.min(axis=1), fe.max(axis=1)
-        key = lo * (int(faces.max()) + 1) + hi
-        order = np.argsort(key)
-        ks = key[order]
-        new = np.empty(len(ks), dtype=bool)
-        new[0], new[1:] = True, ks[1:] != ks[:-1]
-        start = np.flatnonzero(new)
-        self.face_edges = fe
-        self.edges = np.column_stack([lo[order[start]], hi[order[start]]])
-        self.counts = np.diff(np.append(start, len(ks)))
-        self.pairs = np.flatnonzero(self.counts == 2)
-        self.pair_a = order[start[self.pairs]]
-        self.pair_b = order[start[self.pairs] + 1]
-        self.order, self.start = order, start
+        m = len(faces)
+        n_vertices = int(faces.max()) + 1
+        n_buckets = max(1, min(255, (3 * m) // _ROWS_PER_BUCKET))
+        # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
+        # made bucket by bucket (holding them all would double this method's memory)
+        bucket = np.empty((m, 3), dtype=np.uint8)
+        for b in _blocks(m):
+            f = faces[b].astype(np.int64)
+            for k in range(3):
+                bucket[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
+        bucket = bucket.ravel()
+        flat = faces.ravel()
+        parts: dict[str, list[np.ndarray]] = {name: [] for name in (
+            "pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")}
 
-    @property
-    def winding_consistent(self) -> bool:
+        def add(name: str, values: np.ndarray) -> None:
+            parts[name].append(values.astype(_INDEX))
+
+        n_edges = 0
+        for b in range(n_buckets):
+            rows = np.flatnonzero(bucket == b)
+            if len(rows) == 0:
+                continue
+            start_v = _row_vertex(flat, rows, 0).astype(np.int64)
+            end_v = _row_vertex(flat, rows, 1).astype(np.int64)
+            kb = np.minimum(start_v, end_v) * n_vertices + np.maximum(start_v, end_v)
+            del start_v, end_v
+            order = np.argsort(kb)
+            kb, rows = kb[order], rows[order]
+            new = np.empty(len(kb), dtype=bool)
+            new[0] = True
+            np.not_equal(kb[1:], kb[:-1], out=new[1:])
+            start = np.flatnonzero(new)
+            counts = np.diff(np.append(start, len(kb)))
+            two = counts == 2
+            add("pairs", n_edges + np.flatnonzero(two))
+            add("pair_a", rows[start[two]])
+            add("pair_b", rows[start[two] + 1])
+            if not two.all():
+                ids = np.flatnonzero(~two)
+                add("others", n_edges + ids)
+                add("other_counts", counts[ids])
+                add("other_rows", rows[np.repeat(~two, counts)])
+            n_edges += len(start)
+            del kb, rows, order, new, start, counts, two
+        del bucket
+        self.n_edges = n_edges
+        for name, values in parts.items():
+            setattr(self, name, np.concatenate(values) if values else np.empty(0, _INDEX))
+            values.clear()
+
+    def winding_consistent(self, faces: np.ndarray) -> bool:
         """Each manifold edge is walked in opposite directions by its two faces."""
-        return bool(np.all(self.face_edges[self.pair_a, 0] == self.face_edges[self.pair_b, 1]))
+        flat = faces.ravel()
+        return all(np.array_equal(_row_vertex(flat, self.pair_a[b], 0),
+                                  _row_vertex(flat, self.pair_b[b], 1))
+                   for b in _blocks(len(self.pair_a), 8 * _BLOCK))
 
     @property
     def watertight(self) -> bool:
-        return bool(np.all(self.counts == 2))
+        return len(self.others) == 0
 
-    def faces_on(self, edge_ids: np.ndarray) -> np.ndarray:
-        """Faces that own any of the given edges."""
-        rows = [self.order[self.start[e]:self.start[e] + self.counts[e]] for e in edge_ids]
-        return np.unique(np.concatenate(rows) // 3) if rows else np.empty(0, dtype=np.int64)
+    def other_first_rows(self) -> np.ndarray:
+        """One face-edge row of each of ``others``."""
+        return self.other_rows[np.cumsum(self.other_counts) - self.other_counts]
+
+    def nonmanifold_faces(self) -> np.ndarray:
+        """Faces on the edges shared by more than two faces."""
+        member = np.repeat(self.other_counts > 2, self.other_counts)
+        return np.unique(self.other_rows[member] // 3)
+
+    def flip(self) -> _Topology:
+        """The topology after every face ``(a, b, c)`` became ``(c, b, a)``: the same edges;
+        row ``k`` of a face becomes row ``(1, 0, 2)[k]`` (``(a, b)`` is now ``(b, a)``)."""
+        new_k = np.array([1, 0, 2], dtype=_INDEX)
+        for rows in (self.pair_a, self.pair_b, self.other_rows):
+            k = rows % 3
+            rows += new_k[k] - k
+        return self
+
+
+def _edge_vertices(faces: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(lower, higher) vertex (k, 2) of the edges of face-edge rows ``rows``."""
+    flat = faces.ravel()
+    a, b = _row_vertex(flat, rows, 0), _row_vertex(flat, rows, 1)
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)])
 
 
 def _drop_duplicates(faces: np.ndarray, topo: _Topology, warnings: list[str]):
@@ -326,10 +490,10 @@ def _drop_duplicates(faces: np.ndarray, topo: _Topology, warnings: list[str]):
     faces, or are the two faces of a manifold edge, so only those are examined."""
     flat = faces.ravel()
     # the two faces of an edge are twins when their third vertices coincide
-    third_a = flat[3 * (topo.pair_a // 3) + (topo.pair_a % 3 + 2) % 3]
-    third_b = flat[3 * (topo.pair_b // 3) + (topo.pair_b % 3 + 2) % 3]
-    twin = third_a == third_b
-    suspects = np.union1d(topo.faces_on(np.flatnonzero(topo.counts > 2)),
+    twin = np.empty(len(topo.pair_a), dtype=bool)
+    for b in _blocks(len(twin), 8 * _BLOCK):
+        twin[b] = _row_vertex(flat, topo.pair_a[b], 2) == _row_vertex(flat, topo.pair_b[b], 2)
+    suspects = np.union1d(topo.nonmanifold_faces(),
                           np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3)
     if len(suspects) == 0:
         return faces, topo
@@ -339,29 +503,34 @@ def _drop_duplicates(faces: np.ndarray, topo: _Topology, warnings: list[str]):
         return faces, topo
     warnings.append(f"removed {len(drop)} duplicate faces")
     faces = np.delete(faces, drop, axis=0)
+    del topo
     return faces, _Topology(faces)
 
 
 def _signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed mesh [m^3], negative when its normals point inward."""
-    v0, v1, v2 = (vertices[faces[:, k]] for k in range(3))
-    return float(np.einsum("ij,ij->", v0, np.cross(v1, v2))) / 6.0
+    total = 0.0
+    for b in _blocks(len(faces)):
+        v0, v1, v2 = (vertices[faces[b, k]] for k in range(3))
+        total += float(np.einsum("ij,ij->", v0, np.cross(v1, v2)))
+    return total / 6.0
 
 
 def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str,
             warnings: list[str]):
     """Consistent winding, normals out of the part; returns (faces, topology, whether any
     face was flipped)."""
-    import trimesh
-
     flipped = False
-    if not topo.winding_consistent:
+    if not topo.winding_consistent(faces):
+        import trimesh
+
         flipped = True
         mesh = trimesh.Trimesh(vertices, faces, process=False)
         trimesh.repair.fix_winding(mesh)  # slow BFS over faces, only when needed
-        faces = np.asarray(mesh.faces, dtype=np.int64)
+        faces = np.ascontiguousarray(mesh.faces, dtype=_INDEX)
+        del mesh
         topo = _Topology(faces)
-        if not topo.winding_consistent:
+        if not topo.winding_consistent(faces):
             raise MeshError(
                 "face winding cannot be made consistent (non-orientable surface): the "
                 "inside of the part is undefined", field=field,
@@ -370,7 +539,7 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str
     if topo.watertight:
         if _signed_volume(vertices, faces) < 0:
             faces = faces[:, ::-1].copy()
-            topo = _Topology(faces)
+            topo = topo.flip()
             flipped = True
             warnings.append("face normals pointed into the part: inverted")
     else:
@@ -398,29 +567,51 @@ class _BoundedTree:
     """Primitives with centres and bounding radii; finds all that can lie within a distance.
 
     Radii are binned by powers of two and each bin has its own k-d tree, so that a few
-    huge CAD triangles do not widen every query.
+    huge CAD triangles do not widen every query.  The centres are held once, sorted by
+    bin (each tree is built on a slice of them, without a copy); :meth:`centres_of` looks
+    them up by primitive id.
 
     Parameters
     ----------
-    centres : (n, 3) float [m]
+    centres : (n, 3) float [m], or a function of primitive ids (k,) giving their centres
+        (called once for all primitives, in bin order: no unsorted copy is ever held)
     radii : (n,) float [m]
         Every point of primitive ``i`` is within ``radii[i]`` of ``centres[i]``.
     """
 
-    def __init__(self, centres: np.ndarray, radii: np.ndarray) -> None:
+    def __init__(self, centres, radii: np.ndarray) -> None:
         from scipy.spatial import cKDTree
 
         self.bins: list[tuple[Any, np.ndarray, float]] = []
+        self._pos = None
         if len(radii) == 0:
+            self._centres = np.empty((0, 3))
             return
         top = float(radii.max())
-        level = np.floor(np.log2(top / np.maximum(radii, top * 1e-12))).astype(int)
-        order = np.argsort(level, kind="stable")
+        scratch = np.maximum(radii, top * 1e-12)
+        np.divide(top, scratch, out=scratch)
+        np.log2(scratch, out=scratch)
+        level = np.floor(scratch, out=scratch).astype(np.int16)
+        del scratch
+        order = np.argsort(level, kind="stable").astype(_INDEX)
         splits = np.flatnonzero(np.diff(level[order])) + 1
-        for ids in np.split(order, splits):
+        del level
+        if callable(centres):
+            self._centres = centres(order)
+        else:
+            self._centres = centres[order] if len(splits) else centres
+        if len(splits):  # with one bin the ids are in order: no lookup table
+            self._pos = np.empty(len(order), dtype=_INDEX)
+            self._pos[order] = np.arange(len(order), dtype=_INDEX)
+        for lo, hi in zip(np.r_[0, splits], np.r_[splits, len(order)], strict=True):
+            ids = order[lo:hi]
             # unbalanced trees build ~2x faster; queries are few
-            tree = cKDTree(centres[ids], balanced_tree=False, compact_nodes=False)
+            tree = cKDTree(self._centres[lo:hi], balanced_tree=False, compact_nodes=False)
             self.bins.append((tree, ids, float(radii[ids].max())))
+
+    def centres_of(self, ids: np.ndarray) -> np.ndarray:
+        """Centres (k, 3) of primitives ``ids``."""
+        return self._centres[ids if self._pos is None else self._pos[ids]]
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
         """Ids of every primitive that may have a point within ``distance`` of ``point``."""
@@ -462,58 +653,101 @@ class PartMesh:
     Attributes
     ----------
     mesh : trimesh.Trimesh
-        The mesh after scale, merge and winding fix; normals point out of the part.
+        The mesh after scale, merge and winding fix; normals point out of the part.  For a
+        mesh from :func:`load_mesh` it is made (and trimesh imported) on first access.
     warnings : list of str
         E.g. ``"mesh size 120 m looks like millimetres: set part.scale: 0.001"``.
     characteristic_length : float [m]
         Half the bounding-box diagonal.
+    n_vertices, n_faces : int
     """
 
     def __init__(self, mesh, *, warnings: list[str] | None = None,
                  tol: _tolerances.Tolerances | None = None, field: str = "part.mesh",
                  topology: _Topology | None = None,
                  _face_data: dict[str, np.ndarray] | None = None) -> None:
-        self.mesh = mesh
+        self.mesh = mesh  # an instance attribute: the lazy property below is not used
+        faces = np.ascontiguousarray(mesh.faces, dtype=_INDEX)
+        self._setup(np.asarray(mesh.vertices, dtype=float), faces,
+                    {"topology": topology, "face_data": _face_data}, warnings, tol, field)
+
+    @classmethod
+    def _from_arrays(cls, vertices: np.ndarray, faces: np.ndarray, parts: dict, *,
+                     warnings: list[str] | None = None,
+                     tol: _tolerances.Tolerances | None = None,
+                     field: str = "part.mesh") -> PartMesh:
+        """A PartMesh of cleaned arrays, without trimesh; ``parts`` may hold the
+        ``topology`` and ``face_data`` of these faces (taken out of the dict)."""
+        self = cls.__new__(cls)
+        self._setup(vertices, faces, parts, warnings, tol, field)
+        return self
+
+    def _setup(self, vertices: np.ndarray, faces: np.ndarray, parts: dict,
+               warnings: list[str] | None, tol: _tolerances.Tolerances | None,
+               field: str) -> None:
         self.warnings = list(warnings or [])
         self.tol = tol or _tolerances.DEFAULT
         self.field = field
-        self._vertices = np.asarray(mesh.vertices, dtype=float)
-        self._faces = np.asarray(mesh.faces, dtype=np.int64)
-        lo, hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
+        self._vertices, self._faces = vertices, faces
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
-        data = _face_data or _face_data_of(self._vertices, self._faces)
-        normals = data["cross"]
-        self._normals = normals / np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
-        centroids, circum = data["centroid"], data["circum"]
-        self._face_tree = _BoundedTree(centroids, circum)
-        self._centroids, self._circum = centroids, circum
-        self._build_edges(topology or _Topology(self._faces))
-        self._mask = np.zeros(len(self._faces), dtype=bool)  # BFS scratch, kept all-False
+        data = parts.pop("face_data", None) or _face_data(vertices, faces)
+        normals = data["cross"]  # normalised in place: no second (m, 3) array
+        normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
+        self._normals, self._circum = normals, data["circum"]
+        del data
+        self._build_edges(parts.pop("topology", None) or _Topology(faces))
+        self._face_tree = _BoundedTree(lambda ids: _centroids(vertices, faces, ids),
+                                       self._circum)
+        self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
+
+    @cached_property
+    def mesh(self):
+        """The cleaned mesh as a ``trimesh.Trimesh`` (made on first access)."""
+        import trimesh
+
+        return trimesh.Trimesh(self._vertices.copy(), self._faces, process=False)
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self._vertices)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self._faces)
 
     # ---------------------------------------------------------------- topology
 
     def _build_edges(self, topo: _Topology) -> None:
         """Per face-edge neighbour across smooth edges, and the tree of feature edges."""
         nf = len(self._faces)
-        counts = topo.counts
-        kind = np.full(len(counts), _KIND_OPEN, dtype=np.int8)
-        kind[counts > 2] = _KIND_NONMANIFOLD
-        angle = np.full(len(counts), np.nan)
-        fe_a, fe_b = topo.pair_a, topo.pair_b
-        fa, fb = fe_a // 3, fe_b // 3
-        cosang = np.einsum("ij,ij->i", self._normals[fa], self._normals[fb])
-        smooth = cosang >= math.cos(math.radians(self.tol.mesh_sharp_angle))
-        kind[topo.pairs] = np.where(smooth, _KIND_SMOOTH, _KIND_SHARP)
-        angle[topo.pairs[~smooth]] = np.degrees(np.arccos(np.clip(cosang[~smooth], -1, 1)))
-        neighbour = np.full(3 * nf, -1, dtype=np.int64)
-        neighbour[fe_a[smooth]] = fb[smooth]
-        neighbour[fe_b[smooth]] = fa[smooth]
+        cos_sharp = math.cos(math.radians(self.tol.mesh_sharp_angle))
+        neighbour = np.full(3 * nf, -1, dtype=_INDEX)
+        sharp_ids, sharp_rows, sharp_angle = [], [], []
+        for b in _blocks(len(topo.pairs), 8 * _BLOCK):
+            fe_a, fe_b = topo.pair_a[b], topo.pair_b[b]
+            fa, fb = fe_a // 3, fe_b // 3
+            cosang = np.einsum("ij,ij->i", self._normals[fa], self._normals[fb])
+            smooth = cosang >= cos_sharp
+            neighbour[fe_a[smooth]] = fb[smooth]
+            neighbour[fe_b[smooth]] = fa[smooth]
+            sharp = ~smooth
+            sharp_ids.append(topo.pairs[b][sharp])
+            sharp_rows.append(fe_a[sharp])
+            sharp_angle.append(np.degrees(np.arccos(np.clip(cosang[sharp], -1, 1))))
         self._neighbour = neighbour.reshape(nf, 3)
-        feature = np.flatnonzero(kind != _KIND_SMOOTH)
-        self._feat_vertices = topo.edges[feature]
+        n_other = len(topo.others)
+        ids = np.concatenate(sharp_ids + [topo.others])
+        rows = np.concatenate(sharp_rows + [topo.other_first_rows()])
+        kind = np.concatenate([np.full(len(ids) - n_other, _KIND_SHARP, dtype=np.int8),
+                               np.where(topo.other_counts > 2, _KIND_NONMANIFOLD,
+                                        _KIND_OPEN).astype(np.int8)])
+        angle = np.concatenate(sharp_angle + [np.full(n_other, np.nan)])
+        order = np.argsort(ids, kind="stable")  # feature edges in edge order
+        self._feat_vertices = _edge_vertices(self._faces, rows[order])
         self._feat_ends = self._vertices[self._feat_vertices]  # (k, 2, 3)
-        self._feat_kind = kind[feature]
-        self._feat_angle = angle[feature]
+        self._feat_kind = kind[order]
+        self._feat_angle = angle[order]
         mid = self._feat_ends.mean(axis=1)
         half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
         self._feat_tree = _BoundedTree(mid, half)
@@ -608,9 +842,8 @@ class PartMesh:
         return int(ids[best]), pts[best], float(dist[best])
 
     def _exact(self, ids: np.ndarray, p: np.ndarray):
-        from trimesh.triangles import closest_point
-
-        pts = closest_point(self._vertices[self._faces[ids]], np.broadcast_to(p, (len(ids), 3)))
+        pts = _closest_points(self._vertices[self._faces[ids]],
+                              np.broadcast_to(p, (len(ids), 3)))
         return ids, pts, np.linalg.norm(pts - p, axis=1)
 
     # ---------------------------------------------------------------- sharp features
@@ -678,7 +911,7 @@ class PartMesh:
                 nb = nb[~mask[nb]]
                 mask[nb] = True  # visited, whether kept or not
                 visited.append(nb)
-                near = (np.linalg.norm(self._centroids[nb] - x, axis=1)
+                near = (np.linalg.norm(self._face_tree.centres_of(nb) - x, axis=1)
                         - self._circum[nb]) <= radius
                 facing = self._normals[nb] @ n0 >= cos_window
                 frontier = nb[near & facing]
@@ -784,6 +1017,71 @@ class PartMesh:
         log.debug("mesh fit at %s: %s", x, info)
         return SurfacePoint(point=x.copy(), normal=inward, radii=radii, directions=dirs,
                             distance=dist, source="mesh", fit=info)
+
+
+def _closest_points(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Closest point (n, 3) of each triangle (n, 3, 3) to each point (n, 3).
+
+    Ericson, *Real-Time Collision Detection*, ClosestPtPointTriangle, vectorised: the same
+    operations as ``trimesh.triangles.closest_point`` (trimesh 4.x, MIT licence), so the
+    results are identical, without importing trimesh for it.
+    """
+    result = np.zeros_like(points, dtype=np.float64)
+    remain = np.ones(len(points), dtype=bool)
+    ones = [1.0, 1.0, 1.0]  # x @ ones: a faster row sum
+    a, b, c = triangles[:, 0, :], triangles[:, 1, :], triangles[:, 2, :]
+    ab, ac, ap = b - a, c - a, points - a
+    d1, d2 = np.dot(ab * ap, ones), np.dot(ac * ap, ones)
+    is_a = (d1 <= 0.0) & (d2 <= 0.0)  # vertex region of A
+    if is_a.any():
+        result[is_a] = a[is_a]
+        remain[is_a] = False
+    collapsed_ab = np.all(ab == 0.0, axis=1)  # A = B: the segment AC (or a point)
+    if collapsed_ab.any():
+        segment = ac[collapsed_ab]
+        length_squared = np.sum(segment**2, axis=1)
+        factor = np.zeros(len(segment), dtype=np.float64)
+        np.divide(np.sum(ap[collapsed_ab] * segment, axis=1), length_squared, out=factor,
+                  where=length_squared > 0)
+        result[collapsed_ab] = a[collapsed_ab] + np.clip(factor, 0, 1)[:, None] * segment
+        remain[collapsed_ab] = False
+    bp = points - b
+    d3, d4 = np.dot(ab * bp, ones), np.dot(ac * bp, ones)
+    is_b = (d3 >= 0.0) & (d4 <= d3) & remain  # vertex region of B
+    if is_b.any():
+        result[is_b] = b[is_b]
+        remain[is_b] = False
+    vc = (d1 * d4) - (d3 * d2)
+    is_ab = (vc <= 0.0) & (d1 >= 0.0) & (d3 <= 0.0) & remain  # edge region of AB
+    if is_ab.any():
+        v = (d1[is_ab] / (d1[is_ab] - d3[is_ab])).reshape((-1, 1))
+        result[is_ab] = a[is_ab] + (v * ab[is_ab])
+        remain[is_ab] = False
+    cp = points - c
+    d5, d6 = np.dot(ab * cp, ones), np.dot(ac * cp, ones)
+    is_c = (d6 >= 0.0) & (d5 <= d6) & remain  # vertex region of C
+    if is_c.any():
+        result[is_c] = c[is_c]
+        remain[is_c] = False
+    vb = (d5 * d2) - (d1 * d6)
+    is_ac = (vb <= 0.0) & (d2 >= 0.0) & (d6 <= 0.0) & remain  # edge region of AC
+    if is_ac.any():
+        w = (d2[is_ac] / (d2[is_ac] - d6[is_ac])).reshape((-1, 1))
+        result[is_ac] = a[is_ac] + w * ac[is_ac]
+        remain[is_ac] = False
+    va = (d3 * d6) - (d5 * d4)
+    is_bc = (va <= 0.0) & ((d4 - d3) >= 0.0) & ((d5 - d6) >= 0.0) & remain  # edge BC
+    if is_bc.any():
+        d43 = d4[is_bc] - d3[is_bc]
+        w = (d43 / (d43 + (d5[is_bc] - d6[is_bc]))).reshape((-1, 1))
+        result[is_bc] = b[is_bc] + w * (c[is_bc] - b[is_bc])
+        remain[is_bc] = False
+    if remain.any():  # inside the face: barycentric coordinates
+        denom = 1.0 / (va[remain] + vb[remain] + vc[remain])
+        v = (vb[remain] * denom).reshape((-1, 1))
+        w = (vc[remain] * denom).reshape((-1, 1))
+        result[remain] = a[remain] + (ab[remain] * v) + (ac[remain] * w)
+    return result
 
 
 # --------------------------------------------------------------------------- fit helpers

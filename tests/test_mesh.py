@@ -277,3 +277,125 @@ def test_open_mesh_edge_refused():
     with pytest.raises(MeshError, match="open"):
         part.locate(rim)
     np.testing.assert_allclose(part.locate([0, 0, -R_SPHERE]).radii, R_SPHERE, rtol=5e-3)
+
+
+# ------------------------------------------------------------------ fast STL path, memory
+
+
+def _curvature_tensor(sp):
+    """sum of kappa_i d_i d_i^T [1/m]: well defined where the directions are not (umbilic
+    points of a sphere)."""
+    return sum(d[:, None] * d[None, :] / r for r, d in zip(sp.radii, sp.directions,
+                                                            strict=True) if np.isfinite(r))
+
+
+def _same_geometry(a, b):
+    """Two located contacts agree in every discrete choice and to the fits' conditioning:
+    the vertex numbering differs, so the fits' sums run in another order, and a degree-4
+    fit amplifies that rounding to ~1e-9."""
+    for key in ("face", "degree", "n_vertices", "candidates"):
+        assert a.fit[key] == b.fit[key]
+    np.testing.assert_allclose(a.point, b.point, rtol=0, atol=1e-13)
+    assert a.distance == pytest.approx(b.distance, rel=1e-9, abs=1e-14)
+    assert _angle_deg(a.normal, b.normal) <= 1e-5
+    np.testing.assert_array_equal(np.isfinite(a.radii), np.isfinite(b.radii))
+    np.testing.assert_allclose(a.radii, b.radii, rtol=1e-6)
+    ka, kb = _curvature_tensor(a), _curvature_tensor(b)
+    np.testing.assert_allclose(ka, kb, rtol=0, atol=1e-6 * np.abs(ka).max() + 1e-12)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: trimesh.creation.icosphere(subdivisions=4, radius=50.0),
+    lambda: trimesh.creation.cylinder(radius=20.0, height=60.0, sections=64),
+])
+def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
+    """The binary-STL reader (no trimesh) and trimesh's reader with the grid merge clean
+    the file into the same mesh and locate the same geometry."""
+    import fixstiff.mesh as mesh_module
+
+    path = tmp_path / "part.stl"
+    make().export(path)
+    fast = load_mesh(path, scale=0.001)
+    monkeypatch.setattr(mesh_module, "_read_binary_stl", lambda p: None)
+    slow = load_mesh(path, scale=0.001)
+    assert (fast.n_vertices, fast.n_faces) == (slow.n_vertices, slow.n_faces)
+    np.testing.assert_array_equal(np.unique(fast.sample_points(), axis=0),
+                                  np.unique(slow.sample_points(), axis=0))
+    assert (fast.n_sharp_edges, fast.warnings) == (slow.n_sharp_edges, slow.warnings)
+    points = list(_directions(8, 7) * 0.05) + [[0.02, 0.0, 0.0], [0.0, -0.02, 0.01]]
+    for p in points:
+        try:
+            a = fast.locate(p, max_distance=0.03)
+        except (GeometryError, MeshError) as exc:
+            with pytest.raises(type(exc)):
+                slow.locate(p, max_distance=0.03)
+            continue
+        _same_geometry(a, slow.locate(p, max_distance=0.03))
+
+
+def test_block_and_bucket_sizes_change_nothing(tmp_path, monkeypatch):
+    """The block-wise face data and the bucketed sorts give bit-identical results with
+    many small blocks and buckets (as on a big mesh) and with one of each."""
+    import fixstiff.mesh as mesh_module
+
+    path = tmp_path / "ellipsoid.stl"
+    ico = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    trimesh.Trimesh(ico.vertices * [60.0, 40.0, 30.0], ico.faces[:, ::-1]).export(path)
+    ref = load_mesh(path, scale=0.001)  # inside out: the flipped topology is used too
+    monkeypatch.setattr(mesh_module, "_BLOCK", 700)
+    monkeypatch.setattr(mesh_module, "_ROWS_PER_BUCKET", 1000)
+    small = load_mesh(path, scale=0.001)
+    assert any("inverted" in w for w in small.warnings)
+    np.testing.assert_array_equal(small.sample_points(), ref.sample_points())
+    np.testing.assert_array_equal(small._faces, ref._faces)
+    np.testing.assert_array_equal(small._neighbour, ref._neighbour)
+    for p in _directions(5, 9) * [0.06, 0.04, 0.03]:
+        p = p / np.sqrt(np.sum(p**2 / np.array([0.06, 0.04, 0.03]) ** 2))
+        a, b = ref.locate(p), small.locate(p)
+        for x, y in ((a.point, b.point), (a.normal, b.normal), (a.radii, b.radii)):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_topology_against_unique_edges(monkeypatch):
+    """Bucketed edge sort against np.unique of the sorted face edges; flip() against a
+    rebuild of the reversed faces."""
+    import fixstiff.mesh as mesh_module
+
+    monkeypatch.setattr(mesh_module, "_ROWS_PER_BUCKET", 500)
+    ico = trimesh.creation.icosphere(subdivisions=3)
+    faces = np.vstack([ico.faces, ico.faces[:3]])  # three non-manifold (doubled) faces
+    faces = np.ascontiguousarray(faces[1:], dtype=np.int32)  # and an open edge or two
+    topo = mesh_module._Topology(faces)
+    rows = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    edges, counts = np.unique(rows, axis=0, return_counts=True)
+    assert topo.n_edges == len(edges)
+    np.testing.assert_array_equal(topo.pairs, np.flatnonzero(counts == 2))
+    np.testing.assert_array_equal(topo.others, np.flatnonzero(counts != 2))
+    np.testing.assert_array_equal(topo.other_counts, counts[counts != 2])
+    np.testing.assert_array_equal(mesh_module._edge_vertices(faces, topo.pair_a),
+                                  edges[counts == 2])
+    np.testing.assert_array_equal(mesh_module._edge_vertices(faces, topo.pair_b),
+                                  edges[counts == 2])
+    flipped = np.ascontiguousarray(faces[:, ::-1])
+    rebuilt, moved = mesh_module._Topology(flipped), topo.flip()
+    for name in ("pairs", "others", "other_counts"):
+        np.testing.assert_array_equal(getattr(moved, name), getattr(rebuilt, name))
+    np.testing.assert_array_equal(np.sort(np.c_[moved.pair_a, moved.pair_b], axis=1),
+                                  np.sort(np.c_[rebuilt.pair_a, rebuilt.pair_b], axis=1))
+
+
+def test_binary_stl_loads_without_trimesh(tmp_path):
+    """The binary-STL path neither reads nor locates with trimesh; PartMesh.mesh makes the
+    trimesh.Trimesh on first use."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "sphere.stl"
+    trimesh.creation.icosphere(subdivisions=3, radius=R_SPHERE).export(path)
+    code = ("import sys\n"
+            "from fixstiff.mesh import load_mesh\n"
+            "part = load_mesh(sys.argv[1])\n"
+            "part.locate([0.0, 0.0, 0.05])\n"
+            "assert 'trimesh' not in sys.modules, 'trimesh imported'\n"
+            "assert part.mesh.is_watertight and len(part.mesh.faces) == part.n_faces\n")
+    subprocess.run([sys.executable, "-c", code, str(path)], check=True)
