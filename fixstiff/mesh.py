@@ -24,8 +24,13 @@ normals point out of the part, and warns when the size looks like the wrong unit
    and second fundamental forms).  Vertex normals are not used: on CAD-style faceted
    cylinders they are ~20 degrees off.
 
-trimesh is imported only inside this module's functions; importing :mod:`fixstiff` does
-not import this module.
+trimesh is imported only inside this module's functions, and not at all for a binary
+STL (read here; closest points computed here) unless the winding needs repair or
+:attr:`PartMesh.mesh` is used; importing :mod:`fixstiff` does not import this module.
+
+Memory: indices are int32, the STL is read in blocks, sorts run bucket by bucket and
+per-face arrays are computed block by block, so that loading and locating on a 1M-face
+STL peaks at ~3x the mesh's own arrays (float64 vertices + int64 faces; BENCHMARKS.md).
 """
 
 from __future__ import annotations
