@@ -123,20 +123,17 @@ class _Progress:
 
 
 # ------------------------------------------------------------------------ output
+# report's JSON helpers, imported on use: report imports numpy, which `--help` must not pay
 def _num(x) -> Any:
-    import math
+    from .report import json_number
 
-    x = float(x)
-    return x if math.isfinite(x) else None
+    return json_number(x)
 
 
 def _list(a) -> Any:
-    import numpy as np
+    from .report import json_array
 
-    a = np.asarray(a)
-    if a.dtype == bool:
-        return a.tolist()
-    return _num(a) if a.ndim == 0 else [_list(x) for x in a]
+    return json_array(a)
 
 
 def result_to_dict(r) -> dict[str, Any]:

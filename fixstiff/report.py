@@ -26,12 +26,19 @@ def _num(x: Any) -> Any:
 
 
 def _arr(a: Any) -> Any:
+    """JSON-safe nested lists of an array (non-finite -> None; booleans stay booleans)."""
     if a is None:
         return None
-    a = np.asarray(a, dtype=float)
+    a = np.asarray(a)
+    if a.dtype == bool:
+        return a.tolist()
+    a = a.astype(float)
     if a.ndim == 0:
         return _num(a)
     return [_arr(x) for x in a]
+
+
+json_number, json_array = _num, _arr   # the JSON helpers, for the other commands
 
 
 def contact_to_dict(c) -> dict[str, Any]:
