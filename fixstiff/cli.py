@@ -138,13 +138,19 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (SI
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Only the verdict line.")]
 VerboseOpt = Annotated[bool, typer.Option("--verbose", "-v",
                                           help="Also K1, K2, scaled K and Section V margins.")]
+PlotOpt = Annotated[Path | None, typer.Option(
+    "--plot", help="Write a picture of the fixture (.png or .svg): contacts, forces and the "
+    "part displaced by the worst load (or its softest mode).", show_default=False)]
 
 
 @app.command()
 def analyze(file: FileArg = None, example: ExampleOpt = None, model: ModelOpt = None,
             preload: PreloadOpt = None, json_out: JsonOpt = False, quiet: QuietOpt = False,
-            verbose: VerboseOpt = False) -> None:
+            verbose: VerboseOpt = False, plot: PlotOpt = None) -> None:
     """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
+    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
+        raise fail(f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
+                   "use a .png or .svg file name")
     from .analysis import analyze as run
     from .report import analysis_to_dict, render
     from .units import format_quantity as q
@@ -152,6 +158,10 @@ def analyze(file: FileArg = None, example: ExampleOpt = None, model: ModelOpt = 
     doc, path = load_document(file, example, overrides_from(model, preload))
     an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)
+    if plot is not None:
+        from .fixture_plot import save_fixture_plot
+
+        guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
     if json_out:
         out = analysis_to_dict(an)
         out["file"] = path

@@ -142,3 +142,33 @@ def test_console_script_runs():
     r = subprocess.run([sys.executable, "-m", "fixstiff", "analyze", "--example",
                         "example7_two_fingers", "-q"], capture_output=True, text=True)
     assert r.returncode == 0 and "unstable" in r.stdout
+
+
+@pytest.mark.parametrize("name, suffix", [("example4_triangle", ".png"),
+                                          ("block_321_clamp", ".svg"),
+                                          ("example7_two_fingers", ".png")])
+def test_fixture_plot(tmp_path, name, suffix):
+    out = tmp_path / f"fixture{suffix}"
+    r = invoke("analyze", "--example", name, "--plot", str(out), "-q")
+    assert r.exit_code == 0 and out.stat().st_size > 1000
+
+
+def test_fixture_figure_content():
+    from fixstiff.analysis import analyze as run
+    from fixstiff.fixture_file import load_fixture
+    from fixstiff.fixture_plot import fixture_figure
+
+    an = run(load_fixture(EXAMPLES / "example4_triangle.yaml").fixture)
+    ax = fixture_figure(an).axes[0]
+    assert ax.get_xlabel() == "x [mm]" and ax.get_ylabel() == "y [mm]"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[0] == "part" and "under load 'torque'" in labels[1]
+    assert {t.get_text().split()[0] for t in ax.texts} == {"A", "B", "C"}
+    unstable = run(load_fixture(EXAMPLES / "example7_two_fingers.yaml").fixture)
+    legend = [t.get_text() for t in fixture_figure(unstable).axes[0].get_legend().get_texts()]
+    assert "softest mode (translation along y)" in legend[1]
+
+
+def test_fixture_plot_bad_suffix(tmp_path):
+    r = invoke("analyze", "--example", "example4_triangle", "--plot", str(tmp_path / "x.pdf"))
+    assert r.exit_code == 2 and "unsupported format" in r.stderr
