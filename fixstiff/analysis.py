@@ -323,15 +323,15 @@ def _lift_off(d: Deflection, names: tuple[str, ...]) -> list[str]:
             "the linearised deflection is not valid; raise the preload"]
 
 
-def _warnings(results, stability, scaling) -> list[str]:
+def _warnings(results, stability, scaling, tol: Tolerances) -> list[str]:
     out = []
-    tol = DEFAULT.hertz_size_ratio
+    size = tol.hertz_size_ratio
     for c in results:
         ratio_a = hertz_size_ratio(c, scaling.l_c)
-        if ratio_a is not None and ratio_a > tol:
-            limit = tol * c.semi_axes[0] / ratio_a
+        if ratio_a is not None and ratio_a > size:
+            limit = size * c.semi_axes[0] / ratio_a
             out.append(f"{c.name}: Hertz assumptions violated: contact semi-axis "
-                       f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {tol:g} x the smallest "
+                       f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {size:g} x the smallest "
                        f"radius or l_c ({limit * 1e3:.3g} mm)")
         ratio = c.pressure_ratio
         if ratio is not None and ratio > 1.0:
@@ -340,7 +340,7 @@ def _warnings(results, stability, scaling) -> list[str]:
                        f"body that yields first) ({ratio:.2f} x): the contact yields")
     if stability.near_marginal:
         out.append(f"near-marginal grasp: smallest scaled eigenvalue "
-                   f"{stability.eigenvalues[0]:.3g} < {DEFAULT.marginal:g}")
+                   f"{stability.eigenvalues[0]:.3g} < {tol.marginal:g}")
     return out
 
 
@@ -447,7 +447,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         else:
             warnings.append(f"deflections not computed: the grasp is {stability.cls}, so K has "
                             "no positive-definite inverse")
-    warnings += _warnings(results, stability, scaling)
+    warnings += _warnings(results, stability, scaling, tol)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(f"non-essential grasp ({pre.nullity} independent force patterns): "
                         "the measured forces are used as given")
