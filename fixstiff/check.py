@@ -270,8 +270,9 @@ def _preload_range(an, limits: np.ndarray, **_: Any) -> list[RuleResult]:
     lim = [f_min, f_max]
     try:
         found = critical_preloads(an.fixture, f_min, f_max)
-    except FixstiffError as err:
-        return [RuleResult(rule, False, None, lim, "N", f"cannot sweep the preload: {err}")]
+    except FixstiffError as err:   # the rule cannot be evaluated: bad input, not a failure
+        err.message = f"{rule}: cannot sweep the preload over {span}: {err.message}"
+        raise
     values = [float(c.preload) for c in found]
     if not found:
         return [RuleResult(rule, True, values, lim, "N", f"no critical preload in {span}")]
@@ -286,21 +287,19 @@ def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleRes
     from .analysis import analyze
 
     verdicts: dict[str, str] = {}
-    problems: list[str] = []
     for m in models:
         if m == an.fixture.model:
             verdicts[m] = an.stability.cls
             continue
         try:
             verdicts[m] = analyze(an.fixture.replace(model=m), tol=tol).stability.cls
-        except FixstiffError as err:
-            verdicts[m] = "error"
-            problems.append(f"model {m} cannot be analysed: {err}")
+        except FixstiffError as err:   # as when the file's own rule names the model
+            err.message = f"model_independent: model {m} cannot be analysed: {err.message}"
+            raise
     classes = set(verdicts.values())
-    ok = not problems and len(classes) == 1
+    ok = len(classes) == 1
     text = ", ".join(f"{m}: {c}" for m, c in verdicts.items())
-    msg = "; ".join(problems) if problems else (
-        f"same verdict under every model ({text})" if ok else f"verdicts differ ({text})")
+    msg = f"same verdict under every model ({text})" if ok else f"verdicts differ ({text})"
     return [RuleResult("model_independent", ok, verdicts, list(models), message=msg)]
 
 

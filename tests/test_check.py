@@ -213,23 +213,33 @@ def test_critical_preload_message(tmp_path):
     assert "2.67 kN" in r.message and "unstable" in r.message
 
 
-def test_preload_sweep_that_cannot_run_is_a_failure(tmp_path):
+def test_preload_sweep_that_cannot_run_is_bad_input(tmp_path):
+    """A rule that cannot be evaluated is bad input (exit 2), not a failed requirement."""
     heavy = PLATE.replace("  points:", "  mass: 10 kg\n  points:").replace(
         "preload: 400 N", "preload: 400 N\ngravity: [0, -9.81]")
     p = write(tmp_path, "heavy.yaml", heavy, "stable_over_preload: [1 N, 1 kN]")
     rep = check_file(str(p))
-    assert rep.error is None
-    (r,) = rep.results
-    assert not r.passed and "cannot sweep" in r.message and "pull" in r.message
+    assert rep.status == "error"
+    assert "stable_over_preload: cannot sweep" in rep.error and "pull" in rep.error
 
 
-def test_model_without_stiffness_is_a_clear_failure(tmp_path):
+def test_model_without_stiffness_is_bad_input(tmp_path):
+    """As a flag, like in the file (where the parser refuses it): exit 2, named."""
     p = write(tmp_path, "plate.yaml", PLATE)
     rep = check_file(str(p), {"model_independent": ["hertz", "linear"]})
-    (r,) = rep.results
-    assert not r.passed and r.from_flag and r.line == 1
-    assert "model linear" in r.message and "stiffness" in r.message
-    assert r.measured == {"hertz": "first-order-stable", "linear": "error"}
+    assert rep.status == "error"
+    assert "model_independent: model linear cannot be analysed" in rep.error
+    assert "stiffness" in rep.error
+    r = invoke(p, "--model-independent", "hertz,linear")
+    assert r.exit_code == 2 and "stiffness" in r.stderr
+
+
+def test_model_independent_flag(tmp_path):
+    p = write(tmp_path, "lens.yaml", LENS.format(preload="2 kN"))
+    r = invoke(p, "--model-independent", "hertz, linear", "--format", "json")
+    (res,) = json.loads(r.stdout)["files"][0]["results"]
+    assert res["rule"] == "model_independent" and not res["passed"]
+    assert res["source"] == "flag" and r.exit_code == 1
 
 
 def test_model_verdicts_differ(tmp_path):
@@ -346,7 +356,6 @@ def test_flags_override_and_add_to_the_file(tmp_path):
     (["--max-pressure-ratio", "3"], {"max_pressure_ratio": True}),
     (["--hertz-valid"], {"hertz_valid": True}),
     (["--stable-over-preload", "10 N:1 kN"], {"stable_over_preload": True}),
-    (["--model-independent", "hertz, linear"], {"model_independent": False}),
 ])
 def test_every_rule_as_a_flag(tmp_path, flags, rules):
     p = write(tmp_path, "plate.yaml", PLATE)
