@@ -149,9 +149,17 @@ def _opt(x, unit: str) -> str:
     return "-" if x is None else q(float(x), unit)
 
 
-def _angle(x: float) -> str:
-    """A small rotation in µrad (deflections under load are micro-radians)."""
-    return f"{x * 1e6:.3g} µrad"
+def _same_unit(values, unit: str, sep: str = ", ", brackets: tuple[str, str] = ("(", ")")
+               ) -> str:
+    """Several values with one SI prefix, chosen by the largest: ``(714, 236, -565) nm``."""
+    vals = np.asarray(values, dtype=float)
+    big = float(np.max(np.abs(vals))) if vals.size else 0.0
+    factor, prefixed = 1.0, unit
+    if big > 0 and np.isfinite(big):
+        number, prefixed = q(big, unit).split(" ", 1)
+        factor = float(number) / big
+    inner = sep.join(f"{v * factor:.3g}" for v in vals)
+    return f"{brackets[0]}{inner}{brackets[1]} {prefixed}"
 
 
 def _stability_style(cls: str) -> str:
@@ -193,7 +201,7 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         t.add_column(col, justify="left" if col in ("fixel", "geometry") else "right")
     for c in an.contacts:
         ellipse = ("-" if c.semi_axes is None
-                   else f"{q(c.semi_axes[0], 'm')} x {q(c.semi_axes[1], 'm')}")
+                   else _same_unit(c.semi_axes, "m", sep=" x ", brackets=("", "")))
         p0 = "-" if c.max_pressure is None else q(c.max_pressure, "Pa")
         ratio = c.pressure_ratio
         rtxt = "-" if ratio is None else f"{ratio:.2f}"
@@ -248,10 +256,10 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         for d in an.loads:
             tw = np.asarray(d.twist)
             v, w = (tw[:2], tw[2:]) if fx.planar else (tw[:3], tw[3:])
-            vt = "(" + ", ".join(q(x, "m") for x in v) + ")"
-            wt = "(" + ", ".join(_angle(x) for x in w) + ")"
+            vt = _same_unit(v, "m")
+            wt = "(" + ", ".join(f"{x * 1e6:.3g}" for x in w) + ") µrad"
             mark = " (worst)" if d is worst and len(an.loads) > 1 else ""
-            pt = "(" + ", ".join(q(x, "m") for x in d.max_point[: 2 if fx.planar else 3]) + ")"
+            pt = _same_unit(d.max_point[: 2 if fx.planar else 3], "m")
             lt.add_row(escape(d.name) + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
         console.print(lt)
     for w in an.warnings:
