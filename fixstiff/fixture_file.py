@@ -174,6 +174,10 @@ def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
                 Location(filename))
         _walk(node, "", smap)
         data = loader.construct_document(node)
+        if data is None:
+            raise FixtureFileError("the fixture file holds no fixture (the document is null)",
+                                   expected="a mapping with part: and fixels:").located(
+                Location(filename))
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         loc = Location(filename, *_mark(mark)) if mark else Location(filename)

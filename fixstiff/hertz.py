@@ -64,7 +64,7 @@ def radius_ratio(m: float, m1: float) -> float:
     return d_minus_k / k_minus_e
 
 
-def eccentricity(ratio: float) -> tuple[float, float]:
+def eccentricity(ratio: float, *, field: str | None = None) -> tuple[float, float]:
     """Solve eq. (3) for the contact ellipse's eccentricity.
 
     Parameters
@@ -79,7 +79,9 @@ def eccentricity(ratio: float) -> tuple[float, float]:
         ``m = e^2`` and ``m1 = 1 - e^2 = (b/a)^2``, each to full relative precision.
     """
     if not np.isfinite(ratio) or ratio < 1.0:
-        raise ContactError("radius ratio must be finite and >= 1", value=ratio)
+        raise ContactError("the ratio of the principal radii of relative curvature is not a "
+                           "finite number >= 1 (radii far out of range)", field=field,
+                           value=ratio, expected="radii of real bodies")
     if ratio - 1.0 <= 4 * np.finfo(float).eps:
         return 0.0, 1.0
     xtol = DEFAULT.eccentricity_xtol
@@ -211,6 +213,6 @@ def hertz_geometry(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, E_star:
                    *, field: str | None = None) -> HertzGeometry:
     """Hertz contact of finger and part from their curvature matrices and E* (eqs. 3-4)."""
     radii, directions = relative_curvature(L_A, L_B, normal, field=field)
-    m, m1 = eccentricity(radii[0] / radii[1])
+    m, m1 = eccentricity(radii[0] / radii[1], field=field)
     return HertzGeometry(radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1),
                          E_star=float(E_star))

@@ -144,3 +144,13 @@ def test_null_requirement_means_not_given():
     from fixstiff.fixture_file import parse_requirements
 
     assert parse_requirements({"stability": None, "hertz_valid": True}) == {"hertz_valid": True}
+
+
+def test_null_document_and_absurd_radii(tmp_path):
+    r, _ = run(tmp_path, "null\n")
+    assert bad(r) and "holds no fixture" in r.stderr
+    housing = (Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
+               "housing_7fixel.yaml").read_text()
+    r, f = run(tmp_path, housing.replace("semi_axes: [60 mm, 40 mm, 30 mm]",
+                                         "semi_axes: [1e308, 40 mm, 30 mm]"))
+    assert bad(r) and f"{f}:12:5: fixels[0]: the ratio of the principal radii" in r.stderr
