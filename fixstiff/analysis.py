@@ -18,7 +18,7 @@ from . import preload as preload_mod
 from .contacts import ContactSet
 from .deflection import Deflection, deflect, describe_motion
 from .errors import ContactError, GeometryError
-from .linalg import dof_indices
+from .linalg import dof_indices, length_scaling
 from .model import Fixture
 from .overlap import (
     finger_curvature_under_load,
@@ -28,7 +28,7 @@ from .overlap import (
     max_tip_curvature,
 )
 from .preload import Preload
-from .scaling import Margins, Scaling, curvature_indicator, margins, psi, psi_split
+from .scaling import Margins, Scaling, curvature_indicator, margins, psi
 from .stability import Stability, classify
 from .stiffness import K1 as assemble_K1
 from .stiffness import K2 as assemble_K2
@@ -191,10 +191,11 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
     """Overlap Hessians over the analysed DOF: eq. (11) for planar fixtures, eqs. (9)-(10)
     in 3-D.  ``delta`` : (..., k) float [m]."""
     d = np.asarray(delta, dtype=float)
-    reach = d * max_tip_curvature(cs.L_A)
+    kappa_max = max_tip_curvature(cs.L_A)
+    reach = d * kappa_max
     if np.any(reach >= 1.0):
         i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
-        r = 1.0 / max_tip_curvature(cs.L_A)[i]
+        r = 1.0 / kappa_max[i]
         raise ContactError(
             f"{cs.names[i]}: the overlap ({np.max(d.reshape(-1, cs.k)[:, i]):.3g} m) reaches the "
             f"fingertip's radius ({r:.3g} m): no Hertz/overlap contact is possible at this "
@@ -417,9 +418,8 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     K_s, K1_s, K2_s = (scaling.scale(m, planar) for m in (K, K1, K2))
     origin = np.asarray(fixture.part.origin, float)
 
-    def words(vec):
-        s = np.r_[np.ones(3), np.full(3, 1 / l_c)][dof] if not planar else np.array([1, 1, 1 / l_c])
-        return describe_motion(vec * s, planar, origin, l_c)
+    def words(vec):   # a scaled eigenvector, back to a twist (q = S y up to a factor)
+        return describe_motion(vec * length_scaling(planar, l_c), planar, origin, l_c)
 
     stability = classify(K1_s, K_s, tol, describe=words)
     softest = words(stability.eigenvectors[:, 0])
@@ -461,5 +461,4 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     )
 
 
-__all__ = ["Analysis", "ContactResult", "analyze", "hertz_size_ratio", "stiffness_at", "hessians",
-           "psi_split"]
+__all__ = ["Analysis", "ContactResult", "analyze", "hertz_size_ratio", "stiffness_at", "hessians"]

@@ -163,15 +163,13 @@ def margins(grad: np.ndarray, df: np.ndarray, L_A_norm: np.ndarray, L_B_norm: np
         ``K~2^0`` -- K~2 evaluated with ``L_A`` in place of ``L_Abar`` (delta_i = 0).
     """
     Gamma = (grad * length_scaling(planar, scaling.l_c)).T        # (n, k)
-    sv = np.linalg.svd(Gamma, compute_uv=False)
+    u, sv, _ = np.linalg.svd(Gamma)
     n = Gamma.shape[0]
     nonzero = sv[sv > rank_tol * sv[0]]
     s_min = sv[n - 1] if sv.size >= n else 0.0
     dmin = float(np.min(df)) / scaling.k_c
     rhs1 = scaling.delta_c * max(np.max(L_A_norm), np.max(L_B_norm), 1.0 / scaling.l_c)
-    u, s, _ = np.linalg.svd(Gamma)
-    rank = int(np.sum(s > rank_tol * s[0]))
-    U = u[:, rank:]
+    U = u[:, nonzero.size:]          # first-order null motions: U^T Gamma = 0
     null_curv = (float(np.linalg.eigvalsh(U.T @ K2_undeformed_scaled @ U)[0])
                  if U.shape[1] else None)
     return Margins(
