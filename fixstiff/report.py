@@ -17,7 +17,7 @@ UNIT_NOTE = ("units: translation rows/cols in N/m, rotation-rotation in N·m/rad
              "mixed entries in N (= N·m/m)")
 
 
-def _num(x: Any) -> Any:
+def json_number(x: Any) -> Any:
     """JSON-safe number: inf -> None (documented: null means infinite, e.g. a flat face)."""
     if x is None:
         return None
@@ -25,7 +25,7 @@ def _num(x: Any) -> Any:
     return None if not math.isfinite(x) else x
 
 
-def _arr(a: Any) -> Any:
+def json_array(a: Any) -> Any:
     """JSON-safe nested lists of an array (non-finite -> None; booleans stay booleans)."""
     if a is None:
         return None
@@ -34,33 +34,31 @@ def _arr(a: Any) -> Any:
         return a.tolist()
     a = a.astype(float)
     if a.ndim == 0:
-        return _num(a)
-    return [_arr(x) for x in a]
+        return json_number(a)
+    return [json_array(x) for x in a]
 
-
-json_number, json_array = _num, _arr   # the JSON helpers, for the other commands
 
 
 def contact_to_dict(c) -> dict[str, Any]:
     """One entry of ``contacts`` in the JSON report."""
     return {
         "name": c.name,
-        "point": _arr(c.point),
-        "normal": _arr(c.normal),
-        "part_radii": _arr(c.part_radii),
-        "tip_radii": _arr(c.tip_radii),
-        "force": _num(c.force),
-        "gamma": _num(c.gamma),
-        "overlap": _num(c.overlap),
-        "stiffness": _num(c.stiffness),
-        "semi_axes": _arr(c.semi_axes),
-        "axis_directions": _arr(c.axis_directions),
-        "max_pressure": _num(c.max_pressure),
-        "yield_pressure": _num(c.yield_pressure),
-        "pressure_ratio": _num(c.pressure_ratio),
-        "chi": _num(c.chi),
+        "point": json_array(c.point),
+        "normal": json_array(c.normal),
+        "part_radii": json_array(c.part_radii),
+        "tip_radii": json_array(c.tip_radii),
+        "force": json_number(c.force),
+        "gamma": json_number(c.gamma),
+        "overlap": json_number(c.overlap),
+        "stiffness": json_number(c.stiffness),
+        "semi_axes": json_array(c.semi_axes),
+        "axis_directions": json_array(c.axis_directions),
+        "max_pressure": json_number(c.max_pressure),
+        "yield_pressure": json_number(c.yield_pressure),
+        "pressure_ratio": json_number(c.pressure_ratio),
+        "chi": json_number(c.chi),
         "geometry_source": c.source,
-        "fit": {k: (_arr(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
+        "fit": {k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
                 for k, v in c.fit.items()},
     }
 
@@ -68,11 +66,11 @@ def contact_to_dict(c) -> dict[str, Any]:
 def deflection_to_dict(d) -> dict[str, Any]:
     return {
         "name": d.name,
-        "wrench": _arr(d.wrench),
-        "twist": _arr(d.twist),
-        "max_point_deflection": _num(d.max_point_deflection),
-        "max_point": _arr(d.max_point),
-        "contact_forces": _arr(d.contact_forces),
+        "wrench": json_array(d.wrench),
+        "twist": json_array(d.twist),
+        "max_point_deflection": json_number(d.max_point_deflection),
+        "max_point": json_array(d.max_point),
+        "contact_forces": json_array(d.contact_forces),
     }
 
 
@@ -88,27 +86,27 @@ def analysis_to_dict(an) -> dict[str, Any]:
         "dof": list(an.dof),
         "units": {"length": "m", "force": "N", "pressure": "Pa", "angle": "rad",
                   "K": "N/m (translation), N (mixed), N*m/rad (rotation)"},
-        "K": _arr(an.K),
-        "K1": _arr(an.K1),
-        "K2": _arr(an.K2),
-        "K_gravity": _arr(an.K_gravity),
+        "K": json_array(an.K),
+        "K1": json_array(an.K1),
+        "K2": json_array(an.K2),
+        "K_gravity": json_array(an.K_gravity),
         "preload": {
-            "total": _num(an.preload.total),
-            "forces": _arr(an.preload.forces),
-            "gamma": _arr(an.preload.gamma),
+            "total": json_number(an.preload.total),
+            "forces": json_array(an.preload.forces),
+            "gamma": json_array(an.preload.gamma),
             "source": an.preload.source,
-            "residual": _num(an.preload.residual),
+            "residual": json_number(an.preload.residual),
         },
         "contacts": [contact_to_dict(c) for c in an.contacts],
         "scaled": {
-            "k_c": _num(sc.k_c),
-            "l_c": _num(sc.l_c),
-            "delta_c": _num(sc.delta_c),
-            "eigenvalues": _arr(st.eigenvalues),
-            "eigenvalues_K1": _arr(st.eigenvalues_K1),
-            "K": _arr(an.K_scaled),
-            "K1": _arr(an.K1_scaled),
-            "K2": _arr(an.K2_scaled),
+            "k_c": json_number(sc.k_c),
+            "l_c": json_number(sc.l_c),
+            "delta_c": json_number(sc.delta_c),
+            "eigenvalues": json_array(st.eigenvalues),
+            "eigenvalues_K1": json_array(st.eigenvalues_K1),
+            "K": json_array(an.K_scaled),
+            "K1": json_array(an.K1_scaled),
+            "K2": json_array(an.K2_scaled),
         },
         "stability": {
             "class": st.cls,
@@ -117,25 +115,25 @@ def analysis_to_dict(an) -> dict[str, Any]:
             "curvature_destabilised": st.curvature_destabilised,
             "near_marginal": st.near_marginal,
             "softest_mode": an.softest_mode,
-            "zero_tolerance": _num(st.zero_tol),
+            "zero_tolerance": json_number(st.zero_tol),
         },
         "margins": {
-            "condition_15_lhs": _num(m.first_order_lhs),
-            "condition_15_rhs": _num(m.first_order_rhs),
-            "condition_15_ratio": _num(m.condition_15),
-            "condition_19_lhs": _num(m.second_order_lhs),
-            "condition_19_rhs": _num(m.second_order_rhs),
-            "condition_19_ratio": _num(m.condition_19),
-            "prop_7_2_lambda_min": _num(m.null_curvature),
-            "prop_7_2_threshold": _num((sc.delta_c / sc.l_c) ** 2),
+            "condition_15_lhs": json_number(m.first_order_lhs),
+            "condition_15_rhs": json_number(m.first_order_rhs),
+            "condition_15_ratio": json_number(m.condition_15),
+            "condition_19_lhs": json_number(m.second_order_lhs),
+            "condition_19_rhs": json_number(m.second_order_rhs),
+            "condition_19_ratio": json_number(m.condition_19),
+            "prop_7_2_lambda_min": json_number(m.null_curvature),
+            "prop_7_2_threshold": json_number((sc.delta_c / sc.l_c) ** 2),
         },
         "loads": [deflection_to_dict(d) for d in an.loads] or [
             # not computed (K not positive definite): every load case, with null values
-            {"name": ld.name, "wrench": _arr(ld.wrench), "twist": None,
+            {"name": ld.name, "wrench": json_array(ld.wrench), "twist": None,
              "max_point_deflection": None, "max_point": None, "contact_forces": None}
             for ld in an.fixture.loads],
         "worst_load": None if worst is None else worst.name,
-        "max_point_deflection": None if worst is None else _num(worst.max_point_deflection),
+        "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),
         "warnings": list(an.warnings),
     }
 
