@@ -48,8 +48,10 @@ class Stats:
     def fmt(self, unit: str = "s") -> str:
         """``median (min-max)`` in a readable unit."""
         scale, name = _unit(self.median, unit)
-        return (f"{_g3(self.median * scale)} {name} "
-                f"({_g3(self.min * scale)}-{_g3(self.max * scale)}, n={self.n})")
+        return (
+            f"{_g3(self.median * scale)} {name} "
+            f"({_g3(self.min * scale)}-{_g3(self.max * scale)}, n={self.n})"
+        )
 
 
 def _g3(x: float) -> str:
@@ -80,8 +82,13 @@ def measure(fn: Callable[[], object], repeat: int, *, number: int = 1, warmup: i
     return Stats(tuple(out))
 
 
-def interleaved(fns: dict[str, Callable[[], object]], repeat: int, *,
-                number: dict[str, int] | None = None, warmup: int = 1) -> dict[str, Stats]:
+def interleaved(
+    fns: dict[str, Callable[[], object]],
+    repeat: int,
+    *,
+    number: dict[str, int] | None = None,
+    warmup: int = 1,
+) -> dict[str, Stats]:
     """Time several alternatives side by side: each round runs every one of them once
     (``number[name]`` calls), so drifts of a shared machine hit them alike."""
     number = number or {}
@@ -125,8 +132,7 @@ def run_process(cmd: Sequence[str], env: dict | None = None) -> tuple[float, flo
         if gnu_time.exists():
             full = [str(gnu_time), "-f", "%M", "-o", rss_file.name] + full
         t0 = time.perf_counter()
-        code = subprocess.call(full, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                               env=env)
+        code = subprocess.call(full, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         wall = time.perf_counter() - t0
         text = rss_file.read().strip().splitlines()
     if code != 0:
@@ -139,8 +145,9 @@ def run_process(cmd: Sequence[str], env: dict | None = None) -> tuple[float, flo
     return wall, rss
 
 
-def time_processes(cmds: dict[str, tuple[Sequence[str], dict | None]], repeat: int, *,
-                   warmup: int = 1) -> dict[str, ProcessStats]:
+def time_processes(
+    cmds: dict[str, tuple[Sequence[str], dict | None]], repeat: int, *, warmup: int = 1
+) -> dict[str, ProcessStats]:
     """:func:`run_process` of several (command, environment) side by side (interleaved
     rounds)."""
     walls: dict[str, list[float]] = {k: [] for k in cmds}
@@ -167,8 +174,13 @@ class ImportEntry:
 
 def import_times(code: str, env: dict | None = None) -> list[ImportEntry]:
     """Run ``python -X importtime -c code`` and parse its report (stdout discarded)."""
-    res = subprocess.run([sys.executable, "-X", "importtime", "-c", code],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    res = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", code],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     if res.returncode != 0:
         raise RuntimeError(f"python -X importtime -c {code!r} failed: {res.stderr[-2000:]}")
     out = []
@@ -188,19 +200,29 @@ def by_package(entries: list[ImportEntry]) -> dict[str, float]:
     return dict(sorted(tot.items(), key=lambda kv: -kv[1]))
 
 
-def table(headers: Sequence[str], rows: Sequence[Sequence[object]],
-          align: str | None = None) -> str:
+def table(
+    headers: Sequence[str], rows: Sequence[Sequence[object]], align: str | None = None
+) -> str:
     """A Markdown pipe table (``align``: one of l/r per column, default r but the first)."""
     align = align or "l" + "r" * (len(headers) - 1)
     cells = [[str(c) for c in headers]] + [[str(c) for c in r] for r in rows]
     width = [max(len(r[i]) for r in cells) for i in range(len(headers))]
 
     def line(r):
-        return "| " + " | ".join(c.ljust(w) if a == "l" else c.rjust(w)
-                                 for c, w, a in zip(r, width, align)) + " |"
+        return (
+            "| "
+            + " | ".join(c.ljust(w) if a == "l" else c.rjust(w) for c, w, a in zip(r, width, align))
+            + " |"
+        )
 
-    sep = "|" + "|".join(("-" * (w + 1) + ":") if a == "r" else (":" + "-" * (w + 1))
-                         for w, a in zip(width, align)) + "|"
+    sep = (
+        "|"
+        + "|".join(
+            ("-" * (w + 1) + ":") if a == "r" else (":" + "-" * (w + 1))
+            for w, a in zip(width, align)
+        )
+        + "|"
+    )
     return "\n".join([line(cells[0]), sep] + [line(r) for r in cells[1:]])
 
 
@@ -218,10 +240,11 @@ def machine() -> list[str]:
                 key, _, value = line.partition(":")
                 info.setdefault(key.strip(), value.strip())
         cpu = info.get("model name", cpu)
-        extra = [f"family {info['cpu family']} model {info['model']}"
-                 if "cpu family" in info else "",
-                 f"{float(info['cpu MHz']) / 1e3:.1f} GHz" if "cpu MHz" in info else "",
-                 "virtual machine" if "hypervisor" in info.get("flags", "").split() else ""]
+        extra = [
+            f"family {info['cpu family']} model {info['model']}" if "cpu family" in info else "",
+            f"{float(info['cpu MHz']) / 1e3:.1f} GHz" if "cpu MHz" in info else "",
+            "virtual machine" if "hypervisor" in info.get("flags", "").split() else "",
+        ]
         cpu += "".join(f", {e}" for e in extra if e)
     except (OSError, ValueError):
         cpu = platform.processor() or "unknown"
@@ -234,8 +257,11 @@ def machine() -> list[str]:
         pass
     import scipy
 
-    versions = [f"Python {platform.python_version()}", f"numpy {np.__version__}",
-                f"scipy {scipy.__version__}"]
+    versions = [
+        f"Python {platform.python_version()}",
+        f"numpy {np.__version__}",
+        f"scipy {scipy.__version__}",
+    ]
     from importlib.metadata import PackageNotFoundError, version
 
     for dist in ("trimesh", "typer", "pydantic", "rich", "PyYAML"):
@@ -249,7 +275,8 @@ def machine() -> list[str]:
         blas = cfg["Build Dependencies"]["blas"]["name"]
     except Exception:  # only a description
         pass
-    return [f"CPU: {cpu}, nproc {os.cpu_count()} (affinity {len(os.sched_getaffinity(0))}), "
-            f"RAM {mem}",
-            f"OS: {platform.system()} {platform.release()}",
-            ", ".join(versions) + (f", BLAS {blas}" if blas else "")]
+    return [
+        f"CPU: {cpu}, nproc {os.cpu_count()} (affinity {len(os.sched_getaffinity(0))}), RAM {mem}",
+        f"OS: {platform.system()} {platform.release()}",
+        ", ".join(versions) + (f", BLAS {blas}" if blas else ""),
+    ]

@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from fixstiff import contacts
 from fixstiff.analysis import deflection_points, stiffness_at
 from fixstiff.cli import example_path
-from fixstiff.fixture_file import load_fixture
+from fixstiff.geometry import contacts
+from fixstiff.io.fixture_file import load_fixture
 from fixstiff.sweep import sweep
 
 TARGET_S = 0.5
@@ -50,12 +50,13 @@ def pieces(fx, f: np.ndarray, repeat: int) -> dict[str, float]:
 
     def kernel():
         for i in range(0, len(f), CHUNK):
-            stiffness_at(cs, F[i:i + CHUNK])
+            stiffness_at(cs, F[i : i + CHUNK])
 
     K = stiffness_at(cs, F)[0]
-    return {"stiffness_at": best_of(kernel, repeat),
-            "eigvalsh x2": best_of(lambda: (np.linalg.eigvalsh(K), np.linalg.eigvalsh(K)),
-                                   repeat)}
+    return {
+        "stiffness_at": best_of(kernel, repeat),
+        "eigvalsh x2": best_of(lambda: (np.linalg.eigvalsh(K), np.linalg.eigvalsh(K)), repeat),
+    }
 
 
 def main(argv=None) -> int:
@@ -66,15 +67,17 @@ def main(argv=None) -> int:
 
     fx = load_fixture(example_path("housing_7fixel")).fixture
     f = np.geomspace(10.0, 1e4, args.levels)
-    sweep(fx, f[:10])                                   # warm up imports and caches
+    sweep(fx, f[:10])  # warm up imports and caches
     n_pts = len(deflection_points(fx, contacts.build(fx)))
     rows = [
         ("full sweep (hertz, 2 loads)", lambda: sweep(fx, f)),
         ("no load cases", lambda: sweep(fx.replace(loads=()), f)),
         ("hertz + linear (secant)", lambda: sweep(fx, f, models="hertz,linear")),
     ]
-    out(f"housing_7fixel: 7 fixels, 3-D, {len(fx.loads)} loads, {n_pts} deflection points; "
-          f"{args.levels} levels; best of {args.repeat}")
+    out(
+        f"housing_7fixel: 7 fixels, 3-D, {len(fx.loads)} loads, {n_pts} deflection points; "
+        f"{args.levels} levels; best of {args.repeat}"
+    )
     out(f"{'case':32s} {'s':>7s} {'us/level':>9s}")
     times = {}
     for name, fn in rows:
@@ -85,8 +88,10 @@ def main(argv=None) -> int:
     full = times["full sweep (hertz, 2 loads)"]
     target = TARGET_S * args.levels / 10_000
     verdict = "met" if full < target else "NOT met"
-    out(f"target: {args.levels} levels < {target:.3g} s (0.5 s per 10,000) -> "
-        f"{full:.3f} s: {verdict}")
+    out(
+        f"target: {args.levels} levels < {target:.3g} s (0.5 s per 10,000) -> "
+        f"{full:.3f} s: {verdict}"
+    )
     return 0
 
 

@@ -64,20 +64,23 @@ def ratio(a: float, b: float) -> str:
 # 1. closed form against the central-difference Hessian of the exact energy
 # ---------------------------------------------------------------------------------------
 
+
 def bench_closed_form(cfg) -> dict:
     import test_finite_difference as tfd
 
-    from fixstiff import contacts
     from fixstiff.analysis import analyze, stiffness_at
+    from fixstiff.geometry import contacts
 
     r_A, f_T = 0.005, 50.0
     say("## 1. Closed-form K against a finite-difference Hessian of the exact energy\n")
-    say(f"Fixture: 7 sphere-tipped steel fingers (r_A = {r_A * 1e3:g} mm) on an aluminium "
+    say(
+        f"Fixture: 7 sphere-tipped steel fingers (r_A = {r_A * 1e3:g} mm) on an aluminium "
         "ellipsoid 60 x 40 x 30 mm, f_T = 50 N (`tests/test_finite_difference.py`). "
         "Reference: Richardson-extrapolated central differences of the exact energy of eq. (5), "
         "overlap = r_A - distance(tip centre, ellipsoid) by a root solve per contact "
         "(`tests/exact_overlap.py`), at the equilibrium the analysis found. Agreement: max "
-        "|K - H|_ij / sqrt(|K_ii K_jj|) (the test's measure) and the relative Frobenius error.\n")
+        "|K - H|_ij / sqrt(|K_ii K_jj|) (the test's measure) and the relative Frobenius error.\n"
+    )
     rows, out = [], {}
     for model in ("hertz", "linear"):
         fx = tfd.ellipsoid_fixture(tfd.SEVEN, r_A, f_T, model=model, stiffness=3e7)
@@ -103,23 +106,50 @@ def bench_closed_form(cfg) -> dict:
         err = tfd.compare(an.K, H)
         frob = np.linalg.norm(an.K - H) / np.linalg.norm(H)
 
-        t = interleaved({
-            "kernel": lambda cs=cs, forces=forces: stiffness_at(cs, forces),
-            "build": lambda fx=fx, forces=forces: stiffness_at(contacts.build(fx), forces),
-            "analyze": lambda fx=fx: analyze(fx),
-            "fd": lambda an=an: tfd.fd_stiffness(an, r_A),
-        }, cfg.repeat, number={"kernel": 200, "build": 20, "analyze": 20})
+        t = interleaved(
+            {
+                "kernel": lambda cs=cs, forces=forces: stiffness_at(cs, forces),
+                "build": lambda fx=fx, forces=forces: stiffness_at(contacts.build(fx), forces),
+                "analyze": lambda fx=fx: analyze(fx),
+                "fd": lambda an=an: tfd.fd_stiffness(an, r_A),
+            },
+            cfg.repeat,
+            number={"kernel": 200, "build": 20, "analyze": 20},
+        )
         t_kernel, t_build, t_analyze, t_fd = t["kernel"], t["build"], t["analyze"], t["fd"]
-        for what, st in (("K kernel: `stiffness_at` (contacts given)", t_kernel),
-                         ("contacts.build + `stiffness_at`", t_build),
-                         ("full `analyze` (preload, K, stability, scaling)", t_analyze)):
-            rows.append([model, what, st.fmt(), ratio(t_fd.median, st.median), f"{err:.1e}",
-                         f"{frob:.1e}"])
-        rows.append([model, f"FD Hessian of the exact energy ({n_energy} energy evaluations)",
-                     t_fd.fmt(), "1x", "reference", ""])
+        for what, st in (
+            ("K kernel: `stiffness_at` (contacts given)", t_kernel),
+            ("contacts.build + `stiffness_at`", t_build),
+            ("full `analyze` (preload, K, stability, scaling)", t_analyze),
+        ):
+            rows.append(
+                [model, what, st.fmt(), ratio(t_fd.median, st.median), f"{err:.1e}", f"{frob:.1e}"]
+            )
+        rows.append(
+            [
+                model,
+                f"FD Hessian of the exact energy ({n_energy} energy evaluations)",
+                t_fd.fmt(),
+                "1x",
+                "reference",
+                "",
+            ]
+        )
         out[model] = {"kernel": t_kernel, "analyze": t_analyze, "fd": t_fd, "err": err}
-    say(table(["model", "method", "time per K", "FD time / this", "max rel. error",
-               "Frobenius rel. error"], rows, "llrrrr"))
+    say(
+        table(
+            [
+                "model",
+                "method",
+                "time per K",
+                "FD time / this",
+                "max rel. error",
+                "Frobenius rel. error",
+            ],
+            rows,
+            "llrrrr",
+        )
+    )
     say()
     return out
 
@@ -127,6 +157,7 @@ def bench_closed_form(cfg) -> dict:
 # ---------------------------------------------------------------------------------------
 # 2. the command line as a whole process, and where start-up goes
 # ---------------------------------------------------------------------------------------
+
 
 def ellipsoid_mesh(n_faces: int, semi_axes_mm=(60.0, 40.0, 30.0)):
     """UV ellipsoid with about ``n_faces`` triangles, poles on the long (x) axis."""
@@ -157,9 +188,22 @@ def housing_mesh_fixture(tmp: Path, n_faces: int) -> tuple[Path, int]:
     return path, len(mesh.faces)
 
 
-COLD_IMPORTS = ("numpy", "yaml", "rich.console", "typer", "pydantic", "fixstiff.cli",
-                "fixstiff.fixture_file", "fixstiff.analysis", "scipy.special", "scipy.linalg",
-                "scipy.optimize", "scipy.spatial", "trimesh", "matplotlib.pyplot")
+COLD_IMPORTS = (
+    "numpy",
+    "yaml",
+    "rich.console",
+    "typer",
+    "pydantic",
+    "fixstiff.cli",
+    "fixstiff.io.fixture_file",
+    "fixstiff.analysis",
+    "scipy.special",
+    "scipy.linalg",
+    "scipy.optimize",
+    "scipy.spatial",
+    "trimesh",
+    "matplotlib.pyplot",
+)
 
 
 def environments(tmp: Path) -> dict[str, dict | None]:
@@ -185,17 +229,31 @@ def bench_cli(cfg, tmp: Path) -> dict:
         ("`python -c pass` (interpreter alone)", [py, "-c", "pass"], None),
         ("`python -c 'import numpy'`", [py, "-c", "import numpy"], None),
         ("`fixstiff --help`", fx_cmd + ["--help"], 0.5),
-        ("`fixstiff analyze --example housing_7fixel` (analytic ellipsoid, 7 fixels, 3-D)",
-         fx_cmd + ["analyze", "--example", "housing_7fixel"], 0.5),
-        ("`fixstiff analyze --example example4_triangle` (analytic, planar, 3 fixels)",
-         fx_cmd + ["analyze", "--example", "example4_triangle"], 0.5),
-        (f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels)",
-         fx_cmd + ["analyze", str(mesh_yaml)], None),
+        (
+            "`fixstiff analyze --example housing_7fixel` (analytic ellipsoid, 7 fixels, 3-D)",
+            fx_cmd + ["analyze", "--example", "housing_7fixel"],
+            0.5,
+        ),
+        (
+            "`fixstiff analyze --example example4_triangle` (analytic, planar, 3 fixels)",
+            fx_cmd + ["analyze", "--example", "example4_triangle"],
+            0.5,
+        ),
+        (
+            f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels)",
+            fx_cmd + ["analyze", str(mesh_yaml)],
+            None,
+        ),
     ]
     on_path = shutil.which("fixstiff")
     if on_path and Path(on_path).resolve() != Path(fx_cmd[0]).resolve():
-        cases.append((f"`fixstiff --help` through `{on_path}` (e.g. a pyenv shim)",
-                      [on_path, "--help"], None))
+        cases.append(
+            (
+                f"`fixstiff --help` through `{on_path}` (e.g. a pyenv shim)",
+                [on_path, "--help"],
+                None,
+            )
+        )
     runs = {}
     for env_name, env in envs.items():
         if env_name == "as is" and as_is is None:
@@ -208,33 +266,49 @@ def bench_cli(cfg, tmp: Path) -> dict:
         row = [label]
         for env_name in cols:
             ps = runs[env_name][label]
-            met = "" if target is None else (" met" if ps.wall.median < target else
-                                             " **not met**")
+            met = "" if target is None else (" met" if ps.wall.median < target else " **not met**")
             row.append(ps.wall.fmt() + met)
         row.append(f"{runs[cols[-1]][label].max_rss_mb:.0f}")
         rows.append(row)
-    say(f"Whole-process wall time (`{fx_cmd[0]}`; output to /dev/null; {rep} interleaved "
+    say(
+        f"Whole-process wall time (`{fx_cmd[0]}`; output to /dev/null; {rep} interleaved "
         "rounds after a warm-up); peak RSS by `/usr/bin/time -f %M`. Target < 0.5 s for "
         "`--help` and the analytic fixtures. "
-        + ("'as is': this environment sets `PYTHONDONTWRITEBYTECODE=1` and fixstiff is an "
-           "editable install, so its modules are compiled from source at every start; "
-           "'bytecode cached': `PYTHONPYCACHEPREFIX` in a temp dir, as an installed package "
-           "runs.\n" if as_is else "\n"))
-    say(table(["command"] + [f"wall, {c}" for c in cols] + ["peak RSS MB"], rows,
-              "l" + "r" * (len(cols) + 1)))
+        + (
+            "'as is': this environment sets `PYTHONDONTWRITEBYTECODE=1` and fixstiff is an "
+            "editable install, so its modules are compiled from source at every start; "
+            "'bytecode cached': `PYTHONPYCACHEPREFIX` in a temp dir, as an installed package "
+            "runs.\n"
+            if as_is
+            else "\n"
+        )
+    )
+    say(
+        table(
+            ["command"] + [f"wall, {c}" for c in cols] + ["peak RSS MB"],
+            rows,
+            "l" + "r" * (len(cols) + 1),
+        )
+    )
     say()
-    out = {"runs": runs, "help": runs[cols[-1]][cases[2][0]].wall,
-           "analytic": runs[cols[-1]][cases[3][0]].wall,
-           "mesh": runs[cols[-1]][cases[5][0]].wall}
+    out = {
+        "runs": runs,
+        "help": runs[cols[-1]][cases[2][0]].wall,
+        "analytic": runs[cols[-1]][cases[3][0]].wall,
+        "mesh": runs[cols[-1]][cases[5][0]].wall,
+    }
 
     # in-process split of the analytic run: imports vs work
     from fixstiff import analyze, load_fixture
     from fixstiff.cli import example_path
 
-    t_work = measure(lambda: analyze(load_fixture(example_path("housing_7fixel")).fixture),
-                     rep, number=10)
-    say(f"In-process, after the imports, loading and analysing `housing_7fixel` takes "
-        f"{t_work.fmt()}: the rest of the process is interpreter start-up and imports.\n")
+    t_work = measure(
+        lambda: analyze(load_fixture(example_path("housing_7fixel")).fixture), rep, number=10
+    )
+    say(
+        f"In-process, after the imports, loading and analysing `housing_7fixel` takes "
+        f"{t_work.fmt()}: the rest of the process is interpreter start-up and imports.\n"
+    )
     import trimesh  # noqa: F401 - imported before timing, as the process imports it
 
     def mesh_parts():
@@ -249,10 +323,12 @@ def bench_cli(cfg, tmp: Path) -> dict:
     mesh_parts()
     parts = [mesh_parts() for _ in range(max(3, rep - 2))]
     t_load, t_hull, t_rest = (Stats(tuple(p[i] for p in parts)) for i in range(3))
-    say(f"The {faces:,}-face mesh fixture in-process, after the imports: `load_fixture` "
+    say(
+        f"The {faces:,}-face mesh fixture in-process, after the imports: `load_fixture` "
         f"(mesh read and cleaned) {t_load.fmt()}; `PartMesh.sample_points()` (the "
         f"deflection points: trimesh's convex hull) {t_hull.fmt()}; the rest of `analyze` "
-        f"(7 fixels located, K, stability, deflections) {t_rest.fmt()}.\n")
+        f"(7 fixels located, K, stability, deflections) {t_rest.fmt()}.\n"
+    )
     out["mesh_parts"] = (t_load, t_hull, t_rest)
 
     # where the start-up goes
@@ -260,37 +336,46 @@ def bench_cli(cfg, tmp: Path) -> dict:
     codes = {
         "import fixstiff.cli": "import fixstiff.cli",
         "fixstiff --help": entry.format(["fixstiff", "--help"]),
-        "analyze housing_7fixel": entry.format(["fixstiff", "analyze", "--example",
-                                                "housing_7fixel"]),
+        "analyze housing_7fixel": entry.format(
+            ["fixstiff", "analyze", "--example", "housing_7fixel"]
+        ),
         "analyze housing_mesh.yaml": entry.format(["fixstiff", "analyze", str(mesh_yaml)]),
     }
     cached = envs["bytecode cached"]
     reports = {k: [import_times(c, env=cached) for _ in range(3)] for k, c in codes.items()}
     if as_is:
         reports["analyze housing_7fixel, as is"] = [
-            import_times(codes["analyze housing_7fixel"]) for _ in range(3)]
+            import_times(codes["analyze housing_7fixel"]) for _ in range(3)
+        ]
     packages: dict[str, dict[str, float]] = {}
     for key, rs in reports.items():
         per = [by_package(r) for r in rs]
         names = set().union(*per)
         packages[key] = {n: float(np.median([p.get(n, 0.0) for p in per])) for n in names}
     top = sorted(packages["analyze housing_mesh.yaml"].items(), key=lambda kv: -kv[1])[:16]
-    rows = [[name] + [f"{1e3 * packages[k].get(name, 0.0):.0f}" for k in reports]
-            for name, _ in top]
+    rows = [
+        [name] + [f"{1e3 * packages[k].get(name, 0.0):.0f}" for k in reports] for name, _ in top
+    ]
     rows.append(["**total**"] + [f"{1e3 * sum(packages[k].values()):.0f}" for k in reports])
-    say("Import time by top-level package, ms (`python -X importtime`, self times summed per "
+    say(
+        "Import time by top-level package, ms (`python -X importtime`, self times summed per "
         "package, median of 3, bytecode cached unless 'as is'; importtime adds overhead of "
-        "its own):\n")
+        "its own):\n"
+    )
     say(table(["package"] + [f"`{k}`" for k in reports], rows))
     say()
 
-    for key, what in (("analyze housing_7fixel", "analyze --example housing_7fixel"),
-                      ("analyze housing_mesh.yaml", "analyze housing_mesh.yaml")):
-        roots = sorted((e for e in reports[key][0] if e.depth == 0),
-                       key=lambda e: -e.cumulative_us)
-        say(f"Largest top-level imports of `fixstiff {what}` (cumulative ms, "
+    for key, what in (
+        ("analyze housing_7fixel", "analyze --example housing_7fixel"),
+        ("analyze housing_mesh.yaml", "analyze housing_mesh.yaml"),
+    ):
+        roots = sorted((e for e in reports[key][0] if e.depth == 0), key=lambda e: -e.cumulative_us)
+        say(
+            f"Largest top-level imports of `fixstiff {what}` (cumulative ms, "
             "one run, bytecode cached): "
-            + ", ".join(f"`{e.name}` {e.cumulative_us / 1e3:.0f}" for e in roots[:8]) + ".\n")
+            + ", ".join(f"`{e.name}` {e.cumulative_us / 1e3:.0f}" for e in roots[:8])
+            + ".\n"
+        )
 
     # cold import of each heavy module in a fresh process, minus the bare interpreter
     loaded = {k: {e.name for e in rs[0]} for k, rs in reports.items()}
@@ -304,15 +389,25 @@ def bench_cli(cfg, tmp: Path) -> dict:
         if mod not in cold:
             rows.append([f"`{mod}`", "not installed", "", "", ""])
             continue
-        rows.append([f"`{mod}`", f"{max(0.0, 1e3 * (cold[mod].wall.median - base)):.0f}"]
-                    + ["yes" if mod in loaded[k] else "no"
-                       for k in ("fixstiff --help", "analyze housing_7fixel",
-                                 "analyze housing_mesh.yaml")])
-    say("Cold import of single modules in a fresh process (median wall minus the bare "
+        rows.append(
+            [f"`{mod}`", f"{max(0.0, 1e3 * (cold[mod].wall.median - base)):.0f}"]
+            + [
+                "yes" if mod in loaded[k] else "no"
+                for k in ("fixstiff --help", "analyze housing_7fixel", "analyze housing_mesh.yaml")
+            ]
+        )
+    say(
+        "Cold import of single modules in a fresh process (median wall minus the bare "
         "interpreter's, ms, bytecode cached) and whether each is loaded by `--help` / by "
-        "`analyze`:\n")
-    say(table(["module", "cold import ms", "in --help", "in analyze (analytic)",
-               "in analyze (mesh)"], rows, "lrlll"))
+        "`analyze`:\n"
+    )
+    say(
+        table(
+            ["module", "cold import ms", "in --help", "in analyze (analytic)", "in analyze (mesh)"],
+            rows,
+            "lrlll",
+        )
+    )
     say()
     out["work"] = t_work
     out["packages"] = packages
@@ -331,6 +426,7 @@ def _importable(module: str) -> bool:
 # ---------------------------------------------------------------------------------------
 # 3. preload sweep: vectorised against a loop over analyze
 # ---------------------------------------------------------------------------------------
+
 
 def bench_sweep(cfg) -> dict | None:
     say("## 3. Preload sweep: vectorised against a loop over `analyze`\n")
@@ -359,26 +455,48 @@ def bench_sweep(cfg) -> dict | None:
 
             t = interleaved({"sweep": vectorised, "loop": loop}, cfg.repeat)
             res, ans = vectorised(), loop()
-            agree = max(np.max(np.abs(res.eigenvalues[i * step] - a.stability.eigenvalues))
-                        for i, a in enumerate(ans))
+            agree = max(
+                np.max(np.abs(res.eigenvalues[i * step] - a.stability.eigenvalues))
+                for i, a in enumerate(ans)
+            )
             same_cls = all(res.classes[i * step] == a.stability.cls for i, a in enumerate(ans))
             t_v, t_loop = t["sweep"].per(n), t["loop"].per(len(loop_levels))
-            rows.append([f"`{name}`", n, len(res.critical),
-                         f"{1 / t_v.median:,.0f} ({1 / t_v.max:,.0f}-{1 / t_v.min:,.0f})",
-                         f"{1 / t_loop.median:,.0f} ({1 / t_loop.max:,.0f}-"
-                         f"{1 / t_loop.min:,.0f})",
-                         ratio(t_loop.median, t_v.median),
-                         f"{agree:.0e}, classes {'equal' if same_cls else 'DIFFER'}"])
+            rows.append(
+                [
+                    f"`{name}`",
+                    n,
+                    len(res.critical),
+                    f"{1 / t_v.median:,.0f} ({1 / t_v.max:,.0f}-{1 / t_v.min:,.0f})",
+                    f"{1 / t_loop.median:,.0f} ({1 / t_loop.max:,.0f}-{1 / t_loop.min:,.0f})",
+                    ratio(t_loop.median, t_v.median),
+                    f"{agree:.0e}, classes {'equal' if same_cls else 'DIFFER'}",
+                ]
+            )
             out[(name, n)] = (t_v, t_loop)
-    say("Levels per second, median (min-max). `sweep(fixture, levels, models=[model])` "
+    say(
+        "Levels per second, median (min-max). `sweep(fixture, levels, models=[model])` "
         "evaluates all levels at once (eigenvalues of K~ and K~1, classes, deflections of "
         "every load case, and the critical preloads refined by Brent's method); the loop "
         "calls `analyze(fixture.replace(preload=f))` per level, timed on every "
         "ceil(n/100)-th level (at most 100). f_T from 0.1 to 10 times the example's "
         "preload, geometric. Agreement: max |eigenvalue of K~ (sweep) - (analyze)| at the "
-        "looped levels.\n")
-    say(table(["fixture", "levels", "critical preloads", "sweep levels/s",
-               "`analyze` loop levels/s", "speed-up", "agreement"], rows, "lrrrrrl"))
+        "looped levels.\n"
+    )
+    say(
+        table(
+            [
+                "fixture",
+                "levels",
+                "critical preloads",
+                "sweep levels/s",
+                "`analyze` loop levels/s",
+                "speed-up",
+                "agreement",
+            ],
+            rows,
+            "lrrrrrl",
+        )
+    )
     say()
     return out
 
@@ -386,6 +504,7 @@ def bench_sweep(cfg) -> dict | None:
 # ---------------------------------------------------------------------------------------
 # 4. mesh pipeline against face count
 # ---------------------------------------------------------------------------------------
+
 
 def bench_mesh_growth(cfg, tmp: Path) -> dict:
     import bench_mesh
@@ -406,23 +525,46 @@ def bench_mesh_growth(cfg, tmp: Path) -> dict:
         faces.append(len(mesh.faces))
         totals.append(total.median)
         peaks.append(peak)
-        rows.append([f"{len(mesh.faces):,}", load.fmt(), total.fmt(),
-                     f"{1e3 * per_fixel.median:.1f}", f"{peak:.0f}", f"{runs[0]['own_mb']:.1f}"])
+        rows.append(
+            [
+                f"{len(mesh.faces):,}",
+                load.fmt(),
+                total.fmt(),
+                f"{1e3 * per_fixel.median:.1f}",
+                f"{peak:.0f}",
+                f"{runs[0]['own_mb']:.1f}",
+            ]
+        )
         path.unlink()
-    say("UV-torus binary STL in mm (`bench_mesh.torus`), `load_mesh(path, scale=0.001)` + the "
+    say(
+        "UV-torus binary STL in mm (`bench_mesh.torus`), `load_mesh(path, scale=0.001)` + the "
         "first 7 `locate` calls (closest point, feature check, curvature fit; the first also "
         "builds the vertex tree) = total. Peak memory by tracemalloc over load + 7 fixels "
-        "(separate run). 'mesh MB' = the cleaned vertex and face arrays.\n")
-    say(table(["faces", "load", "total (load + 7 fixels)", "ms/fixel after load", "peak MB",
-               "mesh MB"], rows))
+        "(separate run). 'mesh MB' = the cleaned vertex and face arrays.\n"
+    )
+    say(
+        table(
+            [
+                "faces",
+                "load",
+                "total (load + 7 fixels)",
+                "ms/fixel after load",
+                "peak MB",
+                "mesh MB",
+            ],
+            rows,
+        )
+    )
     big = [i for i, f in enumerate(faces) if f >= 1e5]
     out = {"faces": faces, "totals": totals, "peaks": peaks}
     if len(big) >= 2:
         fb = [faces[i] for i in big]
         e_t = growth_exponent(fb, [totals[i] for i in big])
         e_m = growth_exponent(fb, [peaks[i] for i in big])
-        say(f"\nGrowth over {fb[0]:,}..{fb[-1]:,} faces: time ~ faces^{e_t:.2f}, "
-            f"peak memory ~ faces^{e_m:.2f}.")
+        say(
+            f"\nGrowth over {fb[0]:,}..{fb[-1]:,} faces: time ~ faces^{e_t:.2f}, "
+            f"peak memory ~ faces^{e_m:.2f}."
+        )
         out.update(time_exponent=e_t, memory_exponent=e_m)
     say()
     return out
@@ -461,8 +603,11 @@ def analyse_variant(offsets: np.ndarray) -> tuple[str, float, float]:
 
     an = analyze(perturbed(_BASE, offsets))
     worst = an.worst_load
-    return (an.stability.cls, float(an.stability.eigenvalues[0]),
-            float("nan") if worst is None else worst.max_point_deflection)
+    return (
+        an.stability.cls,
+        float(an.stability.eigenvalues[0]),
+        float("nan") if worst is None else worst.max_point_deflection,
+    )
 
 
 def bench_batch(cfg, cli: dict | None = None) -> dict:
@@ -496,31 +641,50 @@ def bench_batch(cfg, cli: dict | None = None) -> dict:
         pool.map(_noop, range(2))
     t_pool_start = time.perf_counter() - t0
     rows = []
-    for label, st in (("one process, `analyze` in a loop", t_single),
-                      ("multiprocessing pool, 2 workers (fork; start-up included)", t_pool)):
-        rows.append([label, st.fmt(), f"{n / st.median:,.0f} ({n / st.max:,.0f}-"
-                     f"{n / st.min:,.0f})", f"{1e3 * st.median / n:.2f}"])
-    say(f"`housing_7fixel` (analytic ellipsoid, 7 fixels, 2 load cases): every fixel moved by "
+    for label, st in (
+        ("one process, `analyze` in a loop", t_single),
+        ("multiprocessing pool, 2 workers (fork; start-up included)", t_pool),
+    ):
+        rows.append(
+            [
+                label,
+                st.fmt(),
+                f"{n / st.median:,.0f} ({n / st.max:,.0f}-{n / st.min:,.0f})",
+                f"{1e3 * st.median / n:.2f}",
+            ]
+        )
+    say(
+        f"`housing_7fixel` (analytic ellipsoid, 7 fixels, 2 load cases): every fixel moved by "
         f"N(0, {sigma * 1e3:g} mm) per axis in its tangent plane and projected back onto the "
         f"surface, then `analyze` through the Python API (contacts located, Hertz geometry, "
-        f"preload, K, stability, deflections). {rep} runs of all {n:,} variants.\n")
+        f"preload, K, stability, deflections). {rep} runs of all {n:,} variants.\n"
+    )
     say(table(["mode", "time for all", "variants/s", "ms/variant"], rows))
-    say(f"\nPool speed-up {ratio(t_single.median, t_pool.median)} on 2 "
+    say(
+        f"\nPool speed-up {ratio(t_single.median, t_pool.median)} on 2 "
         f"workers (starting and stopping an idle pool of 2: {1e3 * t_pool_start:.0f} ms; "
         f"1-min load average after this section {load:.2f}: with other work on the machine "
         "the pool has no free core). "
         "The CLI has no `--jobs` option (nor a batch mode); a loop of `fixstiff analyze` "
         "processes would pay the whole-process time of section 2 per variant"
-        + (f" (estimate, not measured: {n:,} x {cli['analytic'].median:.2f} s = "
-           f"{n * cli['analytic'].median:,.0f} s)" if cli else "") + ".")
+        + (
+            f" (estimate, not measured: {n:,} x {cli['analytic'].median:.2f} s = "
+            f"{n * cli['analytic'].median:,.0f} s)"
+            if cli
+            else ""
+        )
+        + "."
+    )
     cls = [r[0] for r in results]
     defl = np.array([r[2] for r in results])
     eig = np.array([r[1] for r in results])
     stable = sum(c == "first-order-stable" for c in cls)
-    say(f"\nThe study itself: {stable}/{n} variants first-order stable; worst-load max "
+    say(
+        f"\nThe study itself: {stable}/{n} variants first-order stable; worst-load max "
         f"deflection median {np.nanmedian(defl) * 1e6:.2f} um, 5-95 % "
         f"{np.nanpercentile(defl, 5) * 1e6:.2f}-{np.nanpercentile(defl, 95) * 1e6:.2f} um; "
-        f"smallest scaled eigenvalue {eig.min():.3g}-{eig.max():.3g}.\n")
+        f"smallest scaled eigenvalue {eig.min():.3g}-{eig.max():.3g}.\n"
+    )
     return {"single": t_single, "pool": t_pool, "n": n}
 
 
@@ -530,17 +694,25 @@ def _noop(x):
 
 # ---------------------------------------------------------------------------------------
 
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="fewer repeats, meshes to 300k faces, 200 batch variants")
-    parser.add_argument("--only", default="1,2,3,4,5",
-                        help="comma-separated sections to run (default all: 1,2,3,4,5)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer repeats, meshes to 300k faces, 200 batch variants",
+    )
+    parser.add_argument(
+        "--only",
+        default="1,2,3,4,5",
+        help="comma-separated sections to run (default all: 1,2,3,4,5)",
+    )
     args = parser.parse_args(argv)
     only = {int(s) for s in args.only.split(",") if s.strip()}
     cfg = argparse.Namespace(
         repeat=3 if args.quick else 7,
-        mesh_sizes=(10_000, 30_000, 100_000, 300_000) if args.quick
+        mesh_sizes=(10_000, 30_000, 100_000, 300_000)
+        if args.quick
         else (10_000, 30_000, 100_000, 300_000, 1_000_000),
         mesh_repeat=2 if args.quick else 3,
         variants=200 if args.quick else 1000,
@@ -566,40 +738,52 @@ def main(argv: list[str] | None = None) -> None:
         if 5 in only:
             results[5] = bench_batch(cfg, results.get(2))
     summary(results)
-    say(f"Benchmark wall time {time.perf_counter() - t0:.0f} s; load average at the start "
+    say(
+        f"Benchmark wall time {time.perf_counter() - t0:.0f} s; load average at the start "
         f"{load0[0]:.2f}, at the end {os.getloadavg()[0]:.2f} (1 min; this benchmark alone "
-        "adds about 1, its pool section 2).")
+        "adds about 1, its pool section 2)."
+    )
 
 
 def summary(results: dict) -> None:
     lines = []
     if 1 in results:
         r = results[1]["hertz"]
-        lines.append(f"closed-form K vs FD Hessian of the exact energy (Hertz, 7 contacts): "
-                     f"kernel {ratio(r['fd'].median, r['kernel'].median)} faster, full "
-                     f"`analyze` {ratio(r['fd'].median, r['analyze'].median)} faster; max "
-                     f"relative difference {r['err']:.1e}")
+        lines.append(
+            f"closed-form K vs FD Hessian of the exact energy (Hertz, 7 contacts): "
+            f"kernel {ratio(r['fd'].median, r['kernel'].median)} faster, full "
+            f"`analyze` {ratio(r['fd'].median, r['analyze'].median)} faster; max "
+            f"relative difference {r['err']:.1e}"
+        )
     if 2 in results:
         r = results[2]
-        lines.append(f"whole process (bytecode cached): `--help` {r['help'].fmt()}, analytic "
-                     f"`analyze` {r['analytic'].fmt()}, 100k-face mesh `analyze` "
-                     f"{r['mesh'].fmt()}")
+        lines.append(
+            f"whole process (bytecode cached): `--help` {r['help'].fmt()}, analytic "
+            f"`analyze` {r['analytic'].fmt()}, 100k-face mesh `analyze` "
+            f"{r['mesh'].fmt()}"
+        )
     if results.get(3):
         best = {}
         for (name, n), (t_v, t_loop) in results[3].items():
             best[name] = (n, t_loop.median / t_v.median)
-        lines.append("sweep vs `analyze` loop at the largest level count: " + ", ".join(
-            f"`{k}` {sp:.0f}x ({n:,} levels)" for k, (n, sp) in best.items()))
+        lines.append(
+            "sweep vs `analyze` loop at the largest level count: "
+            + ", ".join(f"`{k}` {sp:.0f}x ({n:,} levels)" for k, (n, sp) in best.items())
+        )
     if 4 in results and "time_exponent" in results[4]:
         r = results[4]
-        lines.append(f"mesh pipeline: {r['faces'][-1]:,} faces in {r['totals'][-1]:.2f} s; "
-                     f"time ~ faces^{r['time_exponent']:.2f}, memory ~ "
-                     f"faces^{r['memory_exponent']:.2f}")
+        lines.append(
+            f"mesh pipeline: {r['faces'][-1]:,} faces in {r['totals'][-1]:.2f} s; "
+            f"time ~ faces^{r['time_exponent']:.2f}, memory ~ "
+            f"faces^{r['memory_exponent']:.2f}"
+        )
     if 5 in results:
         r = results[5]
-        lines.append(f"batch: {r['n']:,} variants at {r['n'] / r['single'].median:,.0f}/s in one "
-                     f"process, {r['n'] / r['pool'].median:,.0f}/s with 2 workers "
-                     f"({ratio(r['single'].median, r['pool'].median)})")
+        lines.append(
+            f"batch: {r['n']:,} variants at {r['n'] / r['single'].median:,.0f}/s in one "
+            f"process, {r['n'] / r['pool'].median:,.0f}/s with 2 workers "
+            f"({ratio(r['single'].median, r['pool'].median)})"
+        )
     if lines:
         say("## Summary\n")
         for line in lines:

@@ -19,14 +19,14 @@ __version__ = "0.1.0"
 _LAZY = {
     "analyze": ("fixstiff.analysis", "analyze"),
     "Analysis": ("fixstiff.analysis", "Analysis"),
-    "load_fixture": ("fixstiff.fixture_file", "load_fixture"),
-    "parse_fixture": ("fixstiff.fixture_file", "parse_fixture"),
+    "load_fixture": ("fixstiff.io.fixture_file", "load_fixture"),
+    "parse_fixture": ("fixstiff.io.fixture_file", "parse_fixture"),
     "Fixture": ("fixstiff.model", "Fixture"),
     "Fixel": ("fixstiff.model", "Fixel"),
     "Part": ("fixstiff.model", "Part"),
     "Tip": ("fixstiff.model", "Tip"),
     "Load": ("fixstiff.model", "Load"),
-    "Material": ("fixstiff.materials", "Material"),
+    "Material": ("fixstiff.mechanics.materials", "Material"),
     "FixstiffError": ("fixstiff.errors", "FixstiffError"),
 }
 

@@ -1,5 +1,5 @@
 """``python -m fixstiff`` runs the command line."""
 
-from .cli import main
+from fixstiff.cli import main
 
 main()

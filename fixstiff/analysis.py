@@ -13,27 +13,27 @@ from typing import Any
 
 import numpy as np
 
-from . import contacts as contacts_mod
-from . import preload as preload_mod
-from .contacts import ContactSet
-from .deflection import Deflection, deflect, describe_motion
-from .errors import ContactError, GeometryError
-from .linalg import dof_indices, length_scaling
-from .model import Fixture
-from .overlap import (
+from fixstiff.errors import ContactError, GeometryError
+from fixstiff.geometry import contacts as contacts_mod
+from fixstiff.geometry.contacts import ContactSet
+from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.mechanics import preload as preload_mod
+from fixstiff.mechanics.deflection import Deflection, deflect, describe_motion
+from fixstiff.mechanics.overlap import (
     finger_curvature_under_load,
     grad_delta,
     hess_delta,
     hess_delta_planar,
     max_tip_curvature,
 )
-from .preload import Preload
-from .scaling import Margins, Scaling, curvature_indicator, margins, psi
-from .stability import Stability, classify
-from .stiffness import K1 as assemble_K1
-from .stiffness import K2 as assemble_K2
-from .stiffness import gravity_hessian, gravity_wrench
-from .tolerances import DEFAULT, Tolerances
+from fixstiff.mechanics.preload import Preload
+from fixstiff.mechanics.scaling import Margins, Scaling, curvature_indicator, margins, psi
+from fixstiff.mechanics.stability import Stability, classify
+from fixstiff.mechanics.stiffness import K1 as assemble_K1
+from fixstiff.mechanics.stiffness import K2 as assemble_K2
+from fixstiff.mechanics.stiffness import gravity_hessian, gravity_wrench
+from fixstiff.model import Fixture
+from fixstiff.tolerances import DEFAULT, Tolerances
 
 log = logging.getLogger(__name__)
 
@@ -154,13 +154,14 @@ class Analysis:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (the ``--json`` contract of issue 3)."""
-        from .report import analysis_to_dict
+        from fixstiff.render.report import analysis_to_dict
 
         return analysis_to_dict(self)
 
 
-def stiffness_at(cs: ContactSet, forces: np.ndarray, *, exact: bool = True,
-                 grad: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+def stiffness_at(
+    cs: ContactSet, forces: np.ndarray, *, exact: bool = True, grad: np.ndarray | None = None
+) -> tuple[np.ndarray, ...]:
     """Preload-dependent part of eq. (7), batched over leading axes of ``forces``.
 
     Parameters
@@ -199,9 +200,12 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
         raise ContactError(
             f"{cs.names[i]}: the overlap ({np.max(d.reshape(-1, cs.k)[:, i]):.3g} m) reaches the "
             f"fingertip's radius ({r:.3g} m): no Hertz/overlap contact is possible at this "
-            "preload", field=f"fixels[{i}].tip", value=r,
+            "preload",
+            field=f"fixels[{i}].tip",
+            value=r,
             expected="an overlap much smaller than the tip radius",
-            hint="lower the preload or use a larger, stiffer tip")
+            hint="lower the preload or use a larger, stiffer tip",
+        )
     if cs.planar:
         kA = cs.kappa_A_inplane
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
@@ -218,13 +222,18 @@ def default_length(fixture: Fixture, cs: ContactSet) -> float:
             return float(source.characteristic_length)
     l_c = float(np.max(np.linalg.norm(cs.p, axis=1)))
     if not (l_c > 0 and np.isfinite(l_c)):
-        raise GeometryError("no characteristic length: every contact is at the body origin",
-                            field="l_c", value=l_c, expected="l_c: the part's size, e.g. 50 mm")
+        raise GeometryError(
+            "no characteristic length: every contact is at the body origin",
+            field="l_c",
+            value=l_c,
+            expected="l_c: the part's size, e.g. 50 mm",
+        )
     return l_c
 
 
-def solve_preload(fixture: Fixture, cs: ContactSet, l_c: float,
-                  tol: Tolerances = DEFAULT) -> tuple[Preload, list[str]]:
+def solve_preload(
+    fixture: Fixture, cs: ContactSet, l_c: float, tol: Tolerances = DEFAULT
+) -> tuple[Preload, list[str]]:
     """Contact forces: measured, or from geometry and f_T (Lemma 4.2), with gravity."""
     dof = dof_indices(fixture.planar)
     W = preload_mod.unit_wrenches(cs.p, cs.N, dof)
@@ -236,8 +245,10 @@ def solve_preload(fixture: Fixture, cs: ContactSet, l_c: float,
     pre = preload_mod.distribute(W, l_c, names, total=fixture.preload, gravity=g, tol=tol)
     warnings = []
     if pre.source == "gravity" and fixture.preload is not None:
-        warnings.append(f"preload {fixture.preload:g} N ignored: with these contacts the weight "
-                        f"alone fixes the forces (f_T = {pre.total:.4g} N)")
+        warnings.append(
+            f"preload {fixture.preload:g} N ignored: with these contacts the weight "
+            f"alone fixes the forces (f_T = {pre.total:.4g} N)"
+        )
     return pre, warnings
 
 
@@ -285,13 +296,26 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
             dirs = hz.directions
             p0 = float(hz.max_pressure(delta[i]))
             py = _yield_pressure(fixture.fixels[i].material, fixture.part.material)
-        out.append(ContactResult(
-            name=cs.names[i], point=sp.point, normal=sp.normal, part_radii=sp.radii,
-            tip_radii=cs.tip_radii[i], force=float(pre.forces[i]), gamma=float(pre.gamma[i]),
-            overlap=float(delta[i]), stiffness=float(df[i]), semi_axes=axes,
-            axis_directions=dirs, max_pressure=p0, yield_pressure=py,
-            chi=None if chi is None or np.isnan(chi[i]) else float(chi[i]),
-            source=sp.source, fit=dict(sp.fit)))
+        out.append(
+            ContactResult(
+                name=cs.names[i],
+                point=sp.point,
+                normal=sp.normal,
+                part_radii=sp.radii,
+                tip_radii=cs.tip_radii[i],
+                force=float(pre.forces[i]),
+                gamma=float(pre.gamma[i]),
+                overlap=float(delta[i]),
+                stiffness=float(df[i]),
+                semi_axes=axes,
+                axis_directions=dirs,
+                max_pressure=p0,
+                yield_pressure=py,
+                chi=None if chi is None or np.isnan(chi[i]) else float(chi[i]),
+                source=sp.source,
+                fit=dict(sp.fit),
+            )
+        )
     return tuple(out)
 
 
@@ -320,8 +344,10 @@ def _lift_off(d: Deflection, names: tuple[str, ...]) -> list[str]:
     if not lost:
         return []
     listed = ", ".join(f"{names[i]} ({d.contact_forces[i]:.3g} N)" for i in lost)
-    return [f"load {d.name!r} exceeds what the preload holds: {listed} would lift off, so "
-            "the linearised deflection is not valid; raise the preload"]
+    return [
+        f"load {d.name!r} exceeds what the preload holds: {listed} would lift off, so "
+        "the linearised deflection is not valid; raise the preload"
+    ]
 
 
 def _warnings(results, stability, scaling, tol: Tolerances) -> list[str]:
@@ -331,17 +357,23 @@ def _warnings(results, stability, scaling, tol: Tolerances) -> list[str]:
         ratio_a = hertz_size_ratio(c, scaling.l_c)
         if ratio_a is not None and ratio_a > size:
             limit = size * c.semi_axes[0] / ratio_a
-            out.append(f"{c.name}: Hertz assumptions violated: contact semi-axis "
-                       f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {size:g} x the smallest "
-                       f"radius or l_c ({limit * 1e3:.3g} mm)")
+            out.append(
+                f"{c.name}: Hertz assumptions violated: contact semi-axis "
+                f"{c.semi_axes[0] * 1e3:.3g} mm exceeds {size:g} x the smallest "
+                f"radius or l_c ({limit * 1e3:.3g} mm)"
+            )
         ratio = c.pressure_ratio
         if ratio is not None and ratio > 1.0:
-            out.append(f"{c.name}: peak pressure {c.max_pressure / 1e6:.4g} MPa exceeds the "
-                       f"first-yield pressure {c.yield_pressure / 1e6:.4g} MPa (1.6 Y of the "
-                       f"body that yields first) ({ratio:.2f} x): the contact yields")
+            out.append(
+                f"{c.name}: peak pressure {c.max_pressure / 1e6:.4g} MPa exceeds the "
+                f"first-yield pressure {c.yield_pressure / 1e6:.4g} MPa (1.6 Y of the "
+                f"body that yields first) ({ratio:.2f} x): the contact yields"
+            )
     if stability.near_marginal:
-        out.append(f"near-marginal grasp: smallest scaled eigenvalue "
-                   f"{stability.eigenvalues[0]:.3g} < {tol.marginal:g}")
+        out.append(
+            f"near-marginal grasp: smallest scaled eigenvalue "
+            f"{stability.eigenvalues[0]:.3g} < {tol.marginal:g}"
+        )
     return out
 
 
@@ -367,9 +399,12 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
         with np.errstate(all="ignore"):
             return _analyze(fixture, tol)
     except np.linalg.LinAlgError as err:
-        raise ContactError(f"the stiffness computation failed numerically ({err}): some "
-                           "quantity is far out of range", field="",
-                           expected="masses, moduli, radii and loads of real fixtures") from None
+        raise ContactError(
+            f"the stiffness computation failed numerically ({err}): some "
+            "quantity is far out of range",
+            field="",
+            expected="masses, moduli, radii and loads of real fixtures",
+        ) from None
 
 
 def _check_vectors(fixture: Fixture) -> list[str]:
@@ -378,18 +413,26 @@ def _check_vectors(fixture: Fixture) -> list[str]:
     order = "(Fx, Fy, Tz)" if fixture.planar else "(Fx, Fy, Fz, Tx, Ty, Tz)"
     for i, ld in enumerate(fixture.loads):
         if np.shape(ld.wrench) != (n,):
-            raise GeometryError(f"load {ld.name!r} has {np.size(ld.wrench)} components",
-                                field=f"loads[{i}].wrench", value=np.size(ld.wrench),
-                                expected=f"{n} components {order}")
+            raise GeometryError(
+                f"load {ld.name!r} has {np.size(ld.wrench)} components",
+                field=f"loads[{i}].wrench",
+                value=np.size(ld.wrench),
+                expected=f"{n} components {order}",
+            )
     if fixture.gravity is None:
         return []
     if np.shape(fixture.gravity) != (3,):
-        raise GeometryError("gravity must be a 3-vector in the model (planar files give 2-D)",
-                            field="gravity", value=np.shape(fixture.gravity),
-                            expected="(gx, gy, gz) [m/s^2]")
+        raise GeometryError(
+            "gravity must be a 3-vector in the model (planar files give 2-D)",
+            field="gravity",
+            value=np.shape(fixture.gravity),
+            expected="(gx, gy, gz) [m/s^2]",
+        )
     if fixture.planar and fixture.gravity[2] != 0:
-        return ["gravity's component across the slab is carried by the supporting plane and "
-                "ignored (planar analysis)"]
+        return [
+            "gravity's component across the slab is carried by the supporting plane and "
+            "ignored (planar analysis)"
+        ]
     return []
 
 
@@ -410,15 +453,19 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         K_g = D2U[np.ix_(dof, dof)]
     K = K1 + K2 + K_g
     if not np.all(np.isfinite(K)):
-        raise ContactError("the stiffness matrix is not finite: a mass, modulus, radius or "
-                           "preload is far out of range", field="", value=float(np.abs(K).max()))
+        raise ContactError(
+            "the stiffness matrix is not finite: a mass, modulus, radius or "
+            "preload is far out of range",
+            field="",
+            value=float(np.abs(K).max()),
+        )
 
     k_c = fixture.k_c or float(np.mean(df))
     scaling = Scaling(k_c=k_c, l_c=l_c, delta_c=pre.total / k_c)
     K_s, K1_s, K2_s = (scaling.scale(m, planar) for m in (K, K1, K2))
     origin = np.asarray(fixture.part.origin, float)
 
-    def words(vec):   # a scaled eigenvector, back to a twist (q = S y up to a factor)
+    def words(vec):  # a scaled eigenvector, back to a twist (q = S y up to a factor)
         return describe_motion(vec * length_scaling(planar, l_c), planar, origin, l_c)
 
     stability = classify(K1_s, K_s, tol, describe=words)
@@ -430,9 +477,16 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     else:
         K2_0 = K2
     psi_i = psi(hess, scaling, planar)
-    margins_ = margins(grad, df, np.abs(np.linalg.eigvalsh(cs.L_A)).max(axis=1),
-                       np.abs(np.linalg.eigvalsh(cs.L_B)).max(axis=1),
-                       scaling.scale(K2_0, planar), scaling, planar, tol.rank)
+    margins_ = margins(
+        grad,
+        df,
+        np.abs(np.linalg.eigvalsh(cs.L_A)).max(axis=1),
+        np.abs(np.linalg.eigvalsh(cs.L_B)).max(axis=1),
+        scaling.scale(K2_0, planar),
+        scaling,
+        planar,
+        tol.rank,
+    )
 
     results = _contact_results(fixture, cs, pre, delta, df, scaling)
     loads: list[Deflection] = []
@@ -440,24 +494,43 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         if stability.stable:
             pts = deflection_points(fixture, cs)
             for ld in fixture.loads:
-                d = deflect(K, ld.wrench, pts, origin, planar, ld.name, forces=pre.forces,
-                            df=df, grad=grad)
+                d = deflect(
+                    K, ld.wrench, pts, origin, planar, ld.name, forces=pre.forces, df=df, grad=grad
+                )
                 loads.append(d)
                 warnings += _lift_off(d, cs.names)
         else:
-            warnings.append(f"deflections not computed: the grasp is {stability.cls}, so K has "
-                            "no positive-definite inverse")
+            warnings.append(
+                f"deflections not computed: the grasp is {stability.cls}, so K has "
+                "no positive-definite inverse"
+            )
     warnings += _warnings(results, stability, scaling, tol)
     if pre.source == "measured" and pre.nullity > 1:
-        warnings.append(f"non-essential grasp ({pre.nullity} independent force patterns): "
-                        "the measured forces are used as given")
+        warnings.append(
+            f"non-essential grasp ({pre.nullity} independent force patterns): "
+            "the measured forces are used as given"
+        )
     for msg in warnings:
         log.info("%s", msg)
     return Analysis(
-        fixture=fixture, dof=DOF_NAMES_PLANAR if planar else DOF_NAMES_3D, contacts=results,
-        preload=pre, K=K, K1=K1, K2=K2, K_gravity=K_g, scaling=scaling, K_scaled=K_s,
-        K1_scaled=K1_s, K2_scaled=K2_s, psi=psi_i, stability=stability, softest_mode=softest,
-        loads=tuple(loads), margins=margins_, warnings=tuple(warnings),
+        fixture=fixture,
+        dof=DOF_NAMES_PLANAR if planar else DOF_NAMES_3D,
+        contacts=results,
+        preload=pre,
+        K=K,
+        K1=K1,
+        K2=K2,
+        K_gravity=K_g,
+        scaling=scaling,
+        K_scaled=K_s,
+        K1_scaled=K1_s,
+        K2_scaled=K2_s,
+        psi=psi_i,
+        stability=stability,
+        softest_mode=softest,
+        loads=tuple(loads),
+        margins=margins_,
+        warnings=tuple(warnings),
     )
 
 

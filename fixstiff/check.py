@@ -33,20 +33,28 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FixstiffError, Location
-from .fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
-from .tolerances import DEFAULT, Tolerances
-from .units import format_quantity as _q
+from fixstiff.errors import FixstiffError, Location
+from fixstiff.io.fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
+from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.units import format_quantity as _q
 
 #: Requirement keys, in the order they are reported.
-RULES = ("stability", "min_scaled_eigenvalue", "max_deflection", "max_pressure_ratio",
-         "hertz_valid", "stable_over_preload", "model_independent")
+RULES = (
+    "stability",
+    "min_scaled_eigenvalue",
+    "max_deflection",
+    "max_pressure_ratio",
+    "hertz_valid",
+    "stable_over_preload",
+    "model_independent",
+)
 #: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
 NO_REQUIREMENTS = "requirements"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 # --------------------------------------------------------------------------- results
+
 
 @dataclass(frozen=True)
 class RuleResult:
@@ -82,9 +90,16 @@ class RuleResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (SI values; null: not measured, or infinite)."""
-        return {"rule": self.rule, "passed": self.passed, "measured": _jsonable(self.measured),
-                "limit": _jsonable(self.limit), "unit": self.unit, "message": self.message,
-                "line": self.line, "source": "flag" if self.from_flag else "file"}
+        return {
+            "rule": self.rule,
+            "passed": self.passed,
+            "measured": _jsonable(self.measured),
+            "limit": _jsonable(self.limit),
+            "unit": self.unit,
+            "message": self.message,
+            "line": self.line,
+            "source": "flag" if self.from_flag else "file",
+        }
 
 
 @dataclass(frozen=True)
@@ -127,10 +142,14 @@ class FileReport:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
-        return {"file": self.path, "status": self.status,
-                "results": [r.to_dict() for r in self.results], "error": self.error,
-                "error_line": self.error_line if self.error is not None else None,
-                "warnings": list(self.warnings)}
+        return {
+            "file": self.path,
+            "status": self.status,
+            "results": [r.to_dict() for r in self.results],
+            "error": self.error,
+            "error_line": self.error_line if self.error is not None else None,
+            "warnings": list(self.warnings),
+        }
 
 
 @dataclass(frozen=True)
@@ -155,14 +174,21 @@ class CheckReport:
         """Numbers of files, requirements checked, passed, failed and bad-input files."""
         results = [r for f in self.files for r in f.results]
         failed = sum(not r.passed for r in results)
-        return {"files": len(self.files), "requirements": len(results),
-                "passed": len(results) - failed, "failed": failed,
-                "errors": sum(f.error is not None for f in self.files)}
+        return {
+            "files": len(self.files),
+            "requirements": len(results),
+            "passed": len(results) - failed,
+            "failed": failed,
+            "errors": sum(f.error is not None for f in self.files),
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (the ``--format json`` output)."""
-        return {"files": [f.to_dict() for f in self.files], "summary": self.counts(),
-                "exit_code": self.exit_code}
+        return {
+            "files": [f.to_dict() for f in self.files],
+            "summary": self.counts(),
+            "exit_code": self.exit_code,
+        }
 
 
 def _jsonable(value: Any) -> Any:
@@ -180,29 +206,42 @@ def _jsonable(value: Any) -> Any:
 
 # ----------------------------------------------------------------------------- rules
 
+
 def _stability(an, required: str, **_: Any) -> list[RuleResult]:
     cls = an.stability.cls
     ok = an.stability.stable if required == "stable" else cls == required
     verb = "is" if ok else "is not"
     want = "stable (either stable class)" if required == "stable" else required
-    return [RuleResult("stability", ok, cls, required,
-                       message=f"the grasp is {cls}, which {verb} {want}")]
+    return [
+        RuleResult(
+            "stability", ok, cls, required, message=f"the grasp is {cls}, which {verb} {want}"
+        )
+    ]
 
 
 def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
     lam = float(an.stability.eigenvalues[0])
     ok = lam >= limit
     rel = ">=" if ok else "<"
-    return [RuleResult("min_scaled_eigenvalue", ok, lam, limit,
-                       message=f"smallest scaled eigenvalue {lam:.4g} {rel} {limit:.4g}")]
+    return [
+        RuleResult(
+            "min_scaled_eigenvalue",
+            ok,
+            lam,
+            limit,
+            message=f"smallest scaled eigenvalue {lam:.4g} {rel} {limit:.4g}",
+        )
+    ]
 
 
 def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
     by_name = {d.name: d for d in an.loads}
     why = _no_deflection(an)
     if isinstance(limit, Mapping):
-        return [_deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
-                for name, lim in limit.items()]
+        return [
+            _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
+            for name, lim in limit.items()
+        ]
     worst = an.worst_load
     return [_deflection_one("max_deflection", worst, float(limit), why)]
 
@@ -220,49 +259,81 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
     x = float(d.max_point_deflection)
     ok = x <= limit
     rel = "<=" if ok else ">"
-    return RuleResult(rule, ok, x, limit, "m",
-                      f"max deflection {_q(x, 'm')} ({d.name}) {rel} {_q(limit, 'm')}")
+    return RuleResult(
+        rule, ok, x, limit, "m", f"max deflection {_q(x, 'm')} ({d.name}) {rel} {_q(limit, 'm')}"
+    )
 
 
 def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
     rule = "max_pressure_ratio"
     unknown = [c.name for c in an.contacts if c.pressure_ratio is None]
     if unknown:
-        why = ("no Hertz pressure under model " + an.fixture.model
-               if an.fixture.model != "hertz" else "yield strength of the softer body unknown")
-        return [RuleResult(rule, False, None, limit,
-                           message=f"cannot be checked at {', '.join(unknown)}: {why}")]
+        why = (
+            "no Hertz pressure under model " + an.fixture.model
+            if an.fixture.model != "hertz"
+            else "yield strength of the softer body unknown"
+        )
+        return [
+            RuleResult(
+                rule,
+                False,
+                None,
+                limit,
+                message=f"cannot be checked at {', '.join(unknown)}: {why}",
+            )
+        ]
     worst = max(an.contacts, key=lambda c: c.pressure_ratio)
     x = float(worst.pressure_ratio)
     ok = x <= limit
     rel = "<=" if ok else ">"
-    return [RuleResult(rule, ok, x, limit,
-                       message=f"peak pressure / first-yield pressure {x:.3g} at "
-                       f"{worst.name} ({_q(worst.max_pressure, 'Pa')} against "
-                       f"{_q(worst.yield_pressure, 'Pa')}) {rel} {limit:.3g}")]
+    return [
+        RuleResult(
+            rule,
+            ok,
+            x,
+            limit,
+            message=f"peak pressure / first-yield pressure {x:.3g} at "
+            f"{worst.name} ({_q(worst.max_pressure, 'Pa')} against "
+            f"{_q(worst.yield_pressure, 'Pa')}) {rel} {limit:.3g}",
+        )
+    ]
 
 
 def _hertz(an, required: bool, *, tol: Tolerances, **_: Any) -> list[RuleResult]:
-    from .analysis import hertz_size_ratio
+    from fixstiff.analysis import hertz_size_ratio
 
     rule, limit = "hertz_valid", tol.hertz_size_ratio
     ratios = {c.name: hertz_size_ratio(c, an.scaling.l_c) for c in an.contacts}
     known = {k: v for k, v in ratios.items() if v is not None}
     if not known:
-        return [RuleResult(rule, not required, None, limit,
-                           message=f"no Hertz contacts under model {an.fixture.model}")]
+        return [
+            RuleResult(
+                rule,
+                not required,
+                None,
+                limit,
+                message=f"no Hertz contacts under model {an.fixture.model}",
+            )
+        ]
     name = max(known, key=known.get)
     x = known[name]
     ok = x <= limit or not required
     rel = "<=" if x <= limit else ">"
     tail = "" if required else " (not required)"
-    return [RuleResult(rule, ok, x, limit,
-                       message=f"contact semi-axis / smallest radius or l_c {x:.3g} at {name} "
-                       f"{rel} {limit:g}{tail}")]
+    return [
+        RuleResult(
+            rule,
+            ok,
+            x,
+            limit,
+            message=f"contact semi-axis / smallest radius or l_c {x:.3g} at {name} "
+            f"{rel} {limit:g}{tail}",
+        )
+    ]
 
 
 def _preload_range(an, limits: np.ndarray, **_: Any) -> list[RuleResult]:
-    from .sweep import critical_preloads
+    from fixstiff.sweep import critical_preloads
 
     rule = "stable_over_preload"
     f_min, f_max = (float(x) for x in limits)
@@ -270,7 +341,7 @@ def _preload_range(an, limits: np.ndarray, **_: Any) -> list[RuleResult]:
     lim = [f_min, f_max]
     try:
         found = critical_preloads(an.fixture, f_min, f_max)
-    except FixstiffError as err:   # the rule cannot be evaluated: bad input, not a failure
+    except FixstiffError as err:  # the rule cannot be evaluated: bad input, not a failure
         err.message = f"{rule}: cannot sweep the preload over {span}: {err.message}"
         raise
     values = [float(c.preload) for c in found]
@@ -278,13 +349,21 @@ def _preload_range(an, limits: np.ndarray, **_: Any) -> list[RuleResult]:
         return [RuleResult(rule, True, values, lim, "N", f"no critical preload in {span}")]
     c = found[0]
     more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
-    return [RuleResult(rule, False, values, lim, "N",
-                       f"critical preload {_q(c.preload, 'N')} in {span}: {c.before} -> "
-                       f"{c.after}; {c.description}{more}")]
+    return [
+        RuleResult(
+            rule,
+            False,
+            values,
+            lim,
+            "N",
+            f"critical preload {_q(c.preload, 'N')} in {span}: {c.before} -> "
+            f"{c.after}; {c.description}{more}",
+        )
+    ]
 
 
 def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleResult]:
-    from .analysis import analyze
+    from fixstiff.analysis import analyze
 
     verdicts: dict[str, str] = {}
     for m in models:
@@ -293,7 +372,7 @@ def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleRes
             continue
         try:
             verdicts[m] = analyze(an.fixture.replace(model=m), tol=tol).stability.cls
-        except FixstiffError as err:   # as when the file's own rule names the model
+        except FixstiffError as err:  # as when the file's own rule names the model
             err.message = f"model_independent: model {m} cannot be analysed: {err.message}"
             raise
     classes = set(verdicts.values())
@@ -316,8 +395,10 @@ _RULE_FUNCTIONS = {
 
 # ------------------------------------------------------------------------ evaluation
 
-def evaluate(analysis, requirements: Mapping[str, Any], *, tol: Tolerances = DEFAULT
-             ) -> tuple[RuleResult, ...]:
+
+def evaluate(
+    analysis, requirements: Mapping[str, Any], *, tol: Tolerances = DEFAULT
+) -> tuple[RuleResult, ...]:
     """Evaluate parsed requirements against an analysis.
 
     Parameters
@@ -342,8 +423,9 @@ def evaluate(analysis, requirements: Mapping[str, Any], *, tol: Tolerances = DEF
     return tuple(out)
 
 
-def parse_flag_rules(raw: Mapping[str, Any] | None, *,
-                     load_names: Iterable[str] | None = None) -> dict:
+def parse_flag_rules(
+    raw: Mapping[str, Any] | None, *, load_names: Iterable[str] | None = None
+) -> dict:
     """Read rules given as flags (unit strings allowed), as the ``requirements:`` section.
 
     Parameters
@@ -384,8 +466,9 @@ def _key_line(doc: FixtureDocument, rule: str) -> int:
     return loc.line or 1
 
 
-def _located(results: Iterable[RuleResult], doc: FixtureDocument,
-             flags: Mapping[str, Any]) -> tuple[RuleResult, ...]:
+def _located(
+    results: Iterable[RuleResult], doc: FixtureDocument, flags: Mapping[str, Any]
+) -> tuple[RuleResult, ...]:
     from dataclasses import replace
 
     out = []
@@ -398,8 +481,13 @@ def _located(results: Iterable[RuleResult], doc: FixtureDocument,
     return tuple(out)
 
 
-def check_document(doc: FixtureDocument, flags: Mapping[str, Any] | None = None, *,
-                   strict: bool = False, tol: Tolerances = DEFAULT) -> FileReport:
+def check_document(
+    doc: FixtureDocument,
+    flags: Mapping[str, Any] | None = None,
+    *,
+    strict: bool = False,
+    tol: Tolerances = DEFAULT,
+) -> FileReport:
     """Check a parsed fixture file against its requirements and the flag rules.
 
     Parameters
@@ -417,7 +505,7 @@ def check_document(doc: FixtureDocument, flags: Mapping[str, Any] | None = None,
     FileReport
         With ``error`` set when the fixture cannot be analysed.
     """
-    from .analysis import analyze
+    from fixstiff.analysis import analyze
 
     flags = dict(flags or {})
     rules = {**doc.requirements, **flags}
@@ -436,25 +524,31 @@ def check_document(doc: FixtureDocument, flags: Mapping[str, Any] | None = None,
 def _no_requirements(path: str, warnings: list[str], strict: bool) -> FileReport:
     msg = "no requirements: add a requirements: section or give rule flags"
     if strict:
-        fail = RuleResult(NO_REQUIREMENTS, False, None, "at least one requirement",
-                          message=msg + " (--strict)")
+        fail = RuleResult(
+            NO_REQUIREMENTS, False, None, "at least one requirement", message=msg + " (--strict)"
+        )
         return FileReport(path, (fail,), warnings=tuple(warnings))
     return FileReport(path, warnings=(*warnings, msg))
 
 
-def _error_report(path: str, err: FixstiffError, doc: FixtureDocument | None = None,
-                  warnings: Iterable[str] = ()) -> FileReport:
+def _error_report(
+    path: str, err: FixstiffError, doc: FixtureDocument | None = None, warnings: Iterable[str] = ()
+) -> FileReport:
     if err.location is None and doc is not None:
         err.located(doc.location(err.field))
     line = err.location.line if err.location is not None else None
     if err.location is not None and err.location.file == COMMAND_LINE:
         line = None
-    return FileReport(path, error=err.format(), error_line=line or 1,
-                      warnings=tuple(warnings))
+    return FileReport(path, error=err.format(), error_line=line or 1, warnings=tuple(warnings))
 
 
-def check_file(path: str, flags: Mapping[str, Any] | None = None, *, strict: bool = False,
-               tol: Tolerances = DEFAULT) -> FileReport:
+def check_file(
+    path: str,
+    flags: Mapping[str, Any] | None = None,
+    *,
+    strict: bool = False,
+    tol: Tolerances = DEFAULT,
+) -> FileReport:
     """Read and check one fixture file; never raises :class:`FixstiffError`.
 
     Parameters
@@ -494,8 +588,13 @@ def expand_paths(patterns: Iterable[str]) -> list[str]:
     return list(out)
 
 
-def check_paths(patterns: Iterable[str], flags: Mapping[str, Any] | None = None, *,
-                strict: bool = False, tol: Tolerances = DEFAULT) -> CheckReport:
+def check_paths(
+    patterns: Iterable[str],
+    flags: Mapping[str, Any] | None = None,
+    *,
+    strict: bool = False,
+    tol: Tolerances = DEFAULT,
+) -> CheckReport:
     """Check every file a list of names and glob patterns gives.
 
     Parameters
@@ -511,9 +610,20 @@ def check_paths(patterns: Iterable[str], flags: Mapping[str, Any] | None = None,
     -------
     CheckReport
     """
-    return CheckReport(tuple(check_file(p, flags, strict=strict, tol=tol)
-                             for p in expand_paths(patterns)))
+    return CheckReport(
+        tuple(check_file(p, flags, strict=strict, tol=tol) for p in expand_paths(patterns))
+    )
 
 
-__all__ = ["RULES", "CheckReport", "FileReport", "RuleResult", "check_document",
-           "check_file", "check_paths", "evaluate", "expand_paths", "parse_flag_rules"]
+__all__ = [
+    "RULES",
+    "CheckReport",
+    "FileReport",
+    "RuleResult",
+    "check_document",
+    "check_file",
+    "check_paths",
+    "evaluate",
+    "expand_paths",
+    "parse_flag_rules",
+]

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from .contact_models import MODELS
-from .errors import FixtureFileError
+from fixstiff.errors import FixtureFileError
+from fixstiff.mechanics.contact_models import MODELS
 
 
 @dataclass(frozen=True)
@@ -157,11 +157,18 @@ class Fixture:
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
-            raise FixtureFileError(f"unknown contact model {self.model!r}", field="model",
-                                   value=self.model, expected=" | ".join(MODELS))
+            raise FixtureFileError(
+                f"unknown contact model {self.model!r}",
+                field="model",
+                value=self.model,
+                expected=" | ".join(MODELS),
+            )
         if self.curvature not in ("exact", "undeformed"):
-            raise FixtureFileError(f"unknown curvature option {self.curvature!r}",
-                                   field="curvature", expected="exact | undeformed")
+            raise FixtureFileError(
+                f"unknown curvature option {self.curvature!r}",
+                field="curvature",
+                expected="exact | undeformed",
+            )
 
     def replace(self, **changes: Any) -> Fixture:
         """A copy with some fields changed (``dataclasses.replace``)."""

@@ -30,7 +30,7 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
         ``K = pi / (2 a_N)``, ``E = K (1 - sum 2^(n-1) c_n^2)``.
     """
     a, b = 1.0, math.sqrt(m1)
-    c2 = m                      # c_n^2, updated as c_{n+1} = c_n^2 / (4 a_{n+1})
+    c2 = m  # c_n^2, updated as c_{n+1} = c_n^2 / (4 a_{n+1})
     s = 0.5 * c2
     weight = 0.5
     for _ in range(64):
@@ -44,8 +44,9 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
     return K, K * (1.0 - s)
 
 
-def bracketed_root(f: Callable[[float], float], a: float, b: float, *, rtol: float = 1e-14,
-                   maxiter: int = 200) -> float:
+def bracketed_root(
+    f: Callable[[float], float], a: float, b: float, *, rtol: float = 1e-14, maxiter: int = 200
+) -> float:
     """Root of ``f`` in ``[a, b]`` by Brent's method (f(a) and f(b) of opposite sign).
 
     Converges to ``|x - root| <= 2 eps |x| + rtol |x|`` (Brent 1973, zero()).
@@ -77,9 +78,9 @@ def bracketed_root(f: Callable[[float], float], a: float, b: float, *, rtol: flo
             return b
         if abs(e) >= tol and abs(fa) > abs(fb):
             s = fb / fa
-            if a == c:                      # secant
+            if a == c:  # secant
                 p, q = 2.0 * half * s, 1.0 - s
-            else:                           # inverse quadratic interpolation
+            else:  # inverse quadratic interpolation
                 q_, r = fa / fc, fb / fc
                 p = s * (2.0 * half * q_ * (q_ - r) - (b - a) * (r - 1.0))
                 q = (q_ - 1.0) * (r - 1.0) * (s - 1.0)

@@ -34,9 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from . import contact_models
-from . import contacts as contacts_mod
-from .analysis import (
+from fixstiff.analysis import (
     DOF_NAMES_3D,
     DOF_NAMES_PLANAR,
     default_length,
@@ -45,16 +43,18 @@ from .analysis import (
     solve_preload,
     stiffness_at,
 )
-from .analysis import center_of_mass_offset as p_cm
-from .contacts import ContactSet
-from .deflection import describe_motion, full_twist
-from .errors import EquilibriumError, FixtureFileError
-from .linalg import dof_indices, length_scaling
-from .model import Fixture
-from .overlap import grad_delta
-from .stability import CLASSES, classify_eigenvalues, zero_threshold
-from .stiffness import gravity_hessian
-from .tolerances import DEFAULT, Tolerances
+from fixstiff.analysis import center_of_mass_offset as p_cm
+from fixstiff.errors import EquilibriumError, FixtureFileError
+from fixstiff.geometry import contacts as contacts_mod
+from fixstiff.geometry.contacts import ContactSet
+from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.mechanics import contact_models
+from fixstiff.mechanics.deflection import describe_motion, full_twist
+from fixstiff.mechanics.overlap import grad_delta
+from fixstiff.mechanics.stability import CLASSES, classify_eigenvalues, zero_threshold
+from fixstiff.mechanics.stiffness import gravity_hessian
+from fixstiff.model import Fixture
+from fixstiff.tolerances import DEFAULT, Tolerances
 
 LINEAR_FROM = ("secant", "tangent")
 #: Preload levels evaluated at once (bounds the memory of the batched Hessians).
@@ -62,7 +62,7 @@ CHUNK = 4096
 #: Relative accuracy of a refined critical preload (the root finder's xtol over f_T).
 CRITICAL_RTOL = 1e-10
 
-_STABLE, _UNSTABLE, _NEUTRAL = 0, 1, 2     # verdict groups
+_STABLE, _UNSTABLE, _NEUTRAL = 0, 1, 2  # verdict groups
 
 
 @dataclass(frozen=True)
@@ -152,8 +152,9 @@ def verdict(cls: str) -> str:
 class _Kernel:
     """Everything of one fixture and one contact law that a preload level needs."""
 
-    def __init__(self, fixture: Fixture, cs: ContactSet, l_c: float, force_map,
-                 tol: Tolerances = DEFAULT):
+    def __init__(
+        self, fixture: Fixture, cs: ContactSet, l_c: float, force_map, tol: Tolerances = DEFAULT
+    ):
         self.fixture, self.cs, self.tol = fixture, cs, tol
         self.planar = fixture.planar
         self.dof = dof_indices(self.planar)
@@ -164,13 +165,13 @@ class _Kernel:
         self.length = length_scaling(self.planar, l_c)
         self.K_g = np.zeros((len(self.dof),) * 2)
         if gravity_load(fixture) is not None:
-            self.K_g = gravity_hessian(fixture.part.mass, fixture.gravity,
-                                       p_cm(fixture))[np.ix_(self.dof, self.dof)]
+            self.K_g = gravity_hessian(fixture.part.mass, fixture.gravity, p_cm(fixture))[
+                np.ix_(self.dof, self.dof)
+            ]
         self.origin = np.asarray(fixture.part.origin, float)
         self.loads = fixture.loads
         self.points = deflection_points(fixture, cs) if fixture.loads else None
-        self._features = None if self.points is None else _point_features(self.points,
-                                                                          self.origin)
+        self._features = None if self.points is None else _point_features(self.points, self.origin)
 
     def forces(self, f: np.ndarray) -> np.ndarray:
         """(n, k) contact forces [N] at total preloads ``f`` (n,) [N]."""
@@ -180,8 +181,11 @@ class _Kernel:
         """Unscaled K and scaled K~, K~1 at levels ``f`` (n,): (n, dof, dof) each."""
         F = self.forces(f)
         if np.any(F <= 0):
-            raise EquilibriumError("a contact force is not positive at this preload",
-                                   field="preload", value=float(np.min(f)))
+            raise EquilibriumError(
+                "a contact force is not positive at this preload",
+                field="preload",
+                value=float(np.min(f)),
+            )
         K1, K2, _, df, _ = stiffness_at(self.cs, F, exact=self.exact, grad=self.grad)
         K = K1 + K2 + self.K_g
         k_c = np.broadcast_to(self.fixture.k_c or np.mean(df, axis=-1), F.shape[:1])
@@ -230,9 +234,18 @@ def _coefficients(t6: np.ndarray) -> np.ndarray:
     v, w = t6[:, :3], t6[:, 3:]
     w2 = np.sum(w * w, axis=1)
     wx, wy, wz = w.T
-    return np.column_stack([np.sum(v * v, axis=1), 2.0 * np.cross(v, w),
-                            w2 - wx * wx, w2 - wy * wy, w2 - wz * wz,
-                            -2 * wx * wy, -2 * wx * wz, -2 * wy * wz])
+    return np.column_stack(
+        [
+            np.sum(v * v, axis=1),
+            2.0 * np.cross(v, w),
+            w2 - wx * wx,
+            w2 - wy * wy,
+            w2 - wz * wz,
+            -2 * wx * wy,
+            -2 * wx * wz,
+            -2 * wy * wz,
+        ]
+    )
 
 
 #: Levels per block of the pruned maximum in :func:`_max_displacement`.
@@ -254,7 +267,7 @@ def _max_displacement(t6: np.ndarray, X: np.ndarray) -> np.ndarray:
     wt = np.r_[np.ones(3), np.full(3, ell)]
     out = np.empty(len(t6))
     for i in range(0, len(t6), PRUNE_BLOCK):
-        t = t6[i:i + PRUNE_BLOCK]
+        t = t6[i : i + PRUNE_BLOCK]
         size = np.linalg.norm(t * wt, axis=1)
         u = t / np.where(size > 0, size, 1.0)[:, None]
         u0 = u[len(u) // 2]
@@ -264,20 +277,23 @@ def _max_displacement(t6: np.ndarray, X: np.ndarray) -> np.ndarray:
         lower = np.sqrt(np.maximum(_coefficients(u) @ X[:, m_star], 0.0)).min()
         keep = d0 + L * eps >= lower
         d2 = (_coefficients(u) @ X[:, keep]).max(axis=1)
-        out[i:i + PRUNE_BLOCK] = size * np.sqrt(np.maximum(d2, 0.0))
+        out[i : i + PRUNE_BLOCK] = size * np.sqrt(np.maximum(d2, 0.0))
     return out
 
 
 # ------------------------------------------------------------------ forces and contacts
-def _force_map(fixture: Fixture, cs: ContactSet, l_c: float, f_ref: float,
-               tol: Tolerances) -> tuple[np.ndarray, np.ndarray]:
+def _force_map(
+    fixture: Fixture, cs: ContactSet, l_c: float, f_ref: float, tol: Tolerances
+) -> tuple[np.ndarray, np.ndarray]:
     """(F_0, F_1) with ``F(f_T) = F_0 + f_T F_1`` [N, 1] (exact: the map is affine)."""
     if fixture.forces is not None:
         if gravity_load(fixture) is not None:
             raise EquilibriumError(
                 "cannot sweep measured contact forces under gravity: scaling them breaks "
-                "equilibrium with the weight", field="preload.forces",
-                hint="give a total preload instead (preload: f_T), or drop gravity")
+                "equilibrium with the weight",
+                field="preload.forces",
+                hint="give a total preload instead (preload: f_T), or drop gravity",
+            )
         F = np.asarray(fixture.forces, float)
         return np.zeros_like(F), F / F.sum()
     f_ref = 1.0 if not np.isfinite(f_ref) or f_ref <= 0 else f_ref
@@ -285,7 +301,9 @@ def _force_map(fixture: Fixture, cs: ContactSet, l_c: float, f_ref: float,
     if a.source == "gravity":
         raise EquilibriumError(
             "the part's weight alone fixes the contact forces: there is no preload to sweep",
-            field="preload", hint="remove gravity or add a clamp whose force is free")
+            field="preload",
+            hint="remove gravity or add a clamp whose force is free",
+        )
     if gravity_load(fixture) is None:
         return np.zeros_like(a.forces), np.asarray(a.gamma, float)
     b, _ = solve_preload(fixture.replace(preload=2.0 * f_ref), cs, l_c, tol)
@@ -302,23 +320,27 @@ def _check_feasible(F0: np.ndarray, F1: np.ndarray, f: np.ndarray, names) -> Non
         need = np.where(F1 > 0, -F0 / F1, np.inf)
     bad = F <= 0
     i = int(np.flatnonzero(bad)[np.argmax(need[bad])])
-    from .units import format_quantity
+    from fixstiff.units import format_quantity
 
     start = float(np.max(need[bad]))
     raise EquilibriumError(
         f"at f_T = {format_quantity(float(f.min()), 'N')} contact {names[i]} would have to "
-        "pull (the weight takes more than the preload gives)", field="preload",
+        "pull (the weight takes more than the preload gives)",
+        field="preload",
         value=float(f.min()),
-        expected=(f"a sweep starting above {format_quantity(start, 'N')}" if np.isfinite(start)
-                  else "contacts that can hold the weight at any preload"))
+        expected=(
+            f"a sweep starting above {format_quantity(start, 'N')}"
+            if np.isfinite(start)
+            else "contacts that can hold the weight at any preload"
+        ),
+    )
 
 
 def _stiffness_of(fixture: Fixture, kind: str) -> bool:
     """Do all fixels carry a stiffness usable by model ``kind`` (linear | power)?"""
     if kind == "linear":
         return all(f.stiffness is not None and np.isscalar(f.stiffness) for f in fixture.fixels)
-    return all(f.stiffness is not None and not np.isscalar(f.stiffness)
-               for f in fixture.fixels)
+    return all(f.stiffness is not None and not np.isscalar(f.stiffness) for f in fixture.fixels)
 
 
 def resolve_models(fixture: Fixture, models: str | Sequence[str] | None) -> list[str]:
@@ -334,22 +356,32 @@ def resolve_models(fixture: Fixture, models: str | Sequence[str] | None) -> list
     out = []
     for m in models:
         if m not in contact_models.MODELS:
-            raise FixtureFileError(f"unknown contact model {m!r}", field="model", value=m,
-                                   expected=" | ".join(contact_models.MODELS) + " | all")
+            raise FixtureFileError(
+                f"unknown contact model {m!r}",
+                field="model",
+                value=m,
+                expected=" | ".join(contact_models.MODELS) + " | all",
+            )
         if m not in out:
             out.append(m)
     if not out:
-        raise FixtureFileError("no contact model given", field="model",
-                               expected=" | ".join(contact_models.MODELS) + " | all")
+        raise FixtureFileError(
+            "no contact model given",
+            field="model",
+            expected=" | ".join(contact_models.MODELS) + " | all",
+        )
     return out
 
 
 def _check_preloads(preloads) -> np.ndarray:
     f = np.sort(np.atleast_1d(np.asarray(preloads, float)).ravel())
     if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
-        raise FixtureFileError("preloads must be finite and > 0", field="preload",
-                               value=None if f.size == 0 else float(f.min()),
-                               expected="one or more total preloads f_T > 0 N")
+        raise FixtureFileError(
+            "preloads must be finite and > 0",
+            field="preload",
+            value=None if f.size == 0 else float(f.min()),
+            expected="one or more total preloads f_T > 0 N",
+        )
     return f
 
 
@@ -364,8 +396,7 @@ class _Setup:
 
     def contacts(self, model: str) -> ContactSet:
         if model not in self._cs:
-            self._cs[model] = contacts_mod.build(self.fixture.replace(model=model),
-                                                 self.surfaces)
+            self._cs[model] = contacts_mod.build(self.fixture.replace(model=model), self.surfaces)
             if self.l_c is None:
                 self.l_c = self.fixture.l_c or default_length(self.fixture, self._cs[model])
         return self._cs[model]
@@ -382,8 +413,12 @@ class _Setup:
             cs = self.contacts("linear")
             return self.kernel(cs, "linear"), cs.law.c.copy(), "user"
         if linear_from not in LINEAR_FROM:
-            raise FixtureFileError(f"unknown linear_from {linear_from!r}", field="linear_from",
-                                   value=linear_from, expected=" | ".join(LINEAR_FROM))
+            raise FixtureFileError(
+                f"unknown linear_from {linear_from!r}",
+                field="linear_from",
+                value=linear_from,
+                expected=" | ".join(LINEAR_FROM),
+            )
         hz = self.contacts("hertz")
         F = self.kernel(hz, "hertz").forces(np.array([nominal]))[0]
         delta = hz.law.finv(F)
@@ -393,10 +428,16 @@ class _Setup:
 
 
 # ------------------------------------------------------------------------ the sweep
-def sweep(fixture: Fixture, preloads, *, models: str | Sequence[str] | None = None,
-          linear_from: str = "secant", nominal_preload: float | None = None,
-          progress: Callable[[int, int], None] | None = None,
-          tol: Tolerances = DEFAULT) -> dict[str, SweepResult]:
+def sweep(
+    fixture: Fixture,
+    preloads,
+    *,
+    models: str | Sequence[str] | None = None,
+    linear_from: str = "secant",
+    nominal_preload: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    tol: Tolerances = DEFAULT,
+) -> dict[str, SweepResult]:
     """Scaled eigenvalues, stability and deflections over a range of total preloads.
 
     Parameters
@@ -452,7 +493,7 @@ def sweep(fixture: Fixture, preloads, *, models: str | Sequence[str] | None = No
 def _run(kern: _Kernel, f: np.ndarray, model: str, tick, kappa, src, nominal) -> SweepResult:
     parts = []
     for i in range(0, len(f), CHUNK):
-        parts.append(kern.evaluate(f[i:i + CHUNK]))
+        parts.append(kern.evaluate(f[i : i + CHUNK]))
         tick(len(parts[-1]["cls"]))
     lam = np.concatenate([p["lam"] for p in parts])
     lam1 = np.concatenate([p["lam1"] for p in parts])
@@ -460,10 +501,19 @@ def _run(kern: _Kernel, f: np.ndarray, model: str, tick, kappa, src, nominal) ->
     defl = {ld.name: np.concatenate([p["defl"][ld.name] for p in parts]) for ld in kern.loads}
     crit = _critical(kern, f, cls)
     dof = DOF_NAMES_PLANAR if kern.planar else DOF_NAMES_3D
-    return SweepResult(model=model, preloads=f, eigenvalues=lam,
-                       classes=tuple(CLASSES[int(c)] for c in cls), deflections=defl,
-                       critical=crit, linear_stiffness=kappa, linear_from=src,
-                       nominal_preload=nominal, dof=dof, eigenvalues_K1=lam1)
+    return SweepResult(
+        model=model,
+        preloads=f,
+        eigenvalues=lam,
+        classes=tuple(CLASSES[int(c)] for c in cls),
+        deflections=defl,
+        critical=crit,
+        linear_stiffness=kappa,
+        linear_from=src,
+        nominal_preload=nominal,
+        dof=dof,
+        eigenvalues_K1=lam1,
+    )
 
 
 # ------------------------------------------------------------------ critical preloads
@@ -485,28 +535,34 @@ def _boundary(a: int, b: int) -> tuple[str, float]:
 
 def _crossing(kern: _Kernel, which: str, offset: float):
     """g(f) whose root is the class boundary; also returns the crossing eigenvector."""
+
     def g(x, vector=False):
         _, Ks, K1s, _ = kern.matrices(np.array([x]))
         M = (Ks if which == "K" else K1s)[0]
-        zero = float(zero_threshold(np.linalg.eigvalsh(K1s[0]), np.linalg.eigvalsh(Ks[0]),
-                                    kern.tol))
+        zero = float(
+            zero_threshold(np.linalg.eigvalsh(K1s[0]), np.linalg.eigvalsh(Ks[0]), kern.tol)
+        )
         if vector:
             lam, vec = np.linalg.eigh(M)
             return vec[:, int(np.argmin(np.abs(lam - offset * zero)))]
         return float(np.linalg.eigvalsh(M)[0] - offset * zero)
+
     return g
 
 
 def _transitions(cls: np.ndarray) -> list[tuple[int, int]]:
     """Index pairs (i, j) of levels between which the class changes.  A neutral run
     between a stable and an unstable level (a sample that hit the crossing) is one change."""
-    runs = np.flatnonzero(np.r_[True, cls[1:] != cls[:-1]])      # first index of each run
+    runs = np.flatnonzero(np.r_[True, cls[1:] != cls[:-1]])  # first index of each run
     ends = np.r_[runs[1:] - 1, len(cls) - 1]
     out, k = [], 0
     while k < len(runs) - 1:
         i, j = ends[k], runs[k + 1]
-        if (cls[j] == 3 and k + 2 < len(runs)
-                and {_group(cls[i]), _group(cls[runs[k + 2]])} == {_STABLE, _UNSTABLE}):
+        if (
+            cls[j] == 3
+            and k + 2 < len(runs)
+            and {_group(cls[i]), _group(cls[runs[k + 2]])} == {_STABLE, _UNSTABLE}
+        ):
             out.append((int(i), int(runs[k + 2])))
             k += 2
             continue
@@ -531,14 +587,23 @@ def _critical(kern: _Kernel, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPr
             root = brentq(g, lo, hi, xtol=CRITICAL_RTOL * lo, rtol=CRITICAL_RTOL, maxiter=200)
         mode = kern.words(g(root, vector=True))
         k1_pd = bool(np.linalg.eigvalsh(kern.matrices(np.array([hi]))[2][0])[0] > 0)
-        out.append(CriticalPreload(root, CLASSES[a], CLASSES[b], mode,
-                                   describe_critical(root, CLASSES[a], CLASSES[b], mode, k1_pd)))
+        out.append(
+            CriticalPreload(
+                root,
+                CLASSES[a],
+                CLASSES[b],
+                mode,
+                describe_critical(root, CLASSES[a], CLASSES[b], mode, k1_pd),
+            )
+        )
     return tuple(out)
 
 
 def _words(cls: str) -> str:
-    return {"first-order-stable": "first-order stable", "second-order-stable":
-            "second-order stable"}.get(cls, cls)
+    return {
+        "first-order-stable": "first-order stable",
+        "second-order-stable": "second-order stable",
+    }.get(cls, cls)
 
 
 def describe_critical(f: float, before: str, after: str, mode: str, k1_pd: bool) -> str:
@@ -546,15 +611,14 @@ def describe_critical(f: float, before: str, after: str, mode: str, k1_pd: bool)
 
     ``k1_pd``: K~1 is positive definite above ``f`` (then only curvature can destabilise).
     """
-    from .units import format_quantity
+    from fixstiff.units import format_quantity
 
     at = format_quantity(f, "N")
     vb, va = verdict(before), verdict(after)
     if vb == va:
         return f"{_words(before)} below {at}; above it {_words(after)} ({mode})"
     if vb == "stable" and va == "unstable":
-        why = (f"curvature destabilises {mode}" if k1_pd
-               else f"the part escapes by {mode}")
+        why = f"curvature destabilises {mode}" if k1_pd else f"the part escapes by {mode}"
         return f"stable below {at}; above it {why}"
     if vb == "unstable" and va == "stable":
         how = "the contact stiffness holds" if k1_pd else "curvature stabilises"
@@ -564,9 +628,16 @@ def describe_critical(f: float, before: str, after: str, mode: str, k1_pd: bool)
     return f"neutral below {at} ({mode} is free); above it {va}"
 
 
-def critical_preloads(fixture: Fixture, f_min: float, f_max: float, *, model: str | None = None,
-                      n: int = 200, log: bool = True,
-                      tol: Tolerances = DEFAULT) -> tuple[CriticalPreload, ...]:
+def critical_preloads(
+    fixture: Fixture,
+    f_min: float,
+    f_max: float,
+    *,
+    model: str | None = None,
+    n: int = 200,
+    log: bool = True,
+    tol: Tolerances = DEFAULT,
+) -> tuple[CriticalPreload, ...]:
     """Every preload in ``[f_min, f_max]`` [N] where the stability class changes.
 
     The range is sampled at ``n`` levels (geometric spacing with ``log``), and each class
@@ -574,8 +645,9 @@ def critical_preloads(fixture: Fixture, f_min: float, f_max: float, *, model: st
     than the sampling step can be missed.  ``model`` defaults to the fixture's.
     """
     if not (0 < f_min < f_max) or not np.isfinite(f_max) or n < 2:
-        raise FixtureFileError("need 0 < f_min < f_max and n >= 2", field="preload",
-                               value=(f_min, f_max, n))
+        raise FixtureFileError(
+            "need 0 < f_min < f_max and n >= 2", field="preload", value=(f_min, f_max, n)
+        )
     f = np.geomspace(f_min, f_max, n) if log else np.linspace(f_min, f_max, n)
     res = sweep(fixture.replace(loads=()), f, models=[model or fixture.model], tol=tol)
     return next(iter(res.values())).critical
@@ -617,13 +689,15 @@ def compare_models(results: dict[str, SweepResult]) -> list[dict[str, Any]]:
             if load in b.deflections:
                 with np.errstate(invalid="ignore", divide="ignore"):
                     ratio[load] = a.deflections[load] / b.deflections[load]
-        out.append({
-            "models": (na, nb),
-            "disagree": dis,
-            "intervals": _intervals(a, b, dis),
-            "deflection_ratio": ratio,
-            "deflection_exponents": {na: deflection_exponents(a), nb: deflection_exponents(b)},
-        })
+        out.append(
+            {
+                "models": (na, nb),
+                "disagree": dis,
+                "intervals": _intervals(a, b, dis),
+                "deflection_ratio": ratio,
+                "deflection_exponents": {na: deflection_exponents(a), nb: deflection_exponents(b)},
+            }
+        )
     return out
 
 
@@ -641,8 +715,13 @@ def _intervals(a: SweepResult, b: SweepResult, dis: np.ndarray) -> list[dict[str
             j += 1
         start = f[0] if i == 0 else _edge(crit, f[i - 1], f[i])
         stop = f[-1] if j == n - 1 else _edge(crit, f[j], f[j + 1])
-        out.append({"start": float(start), "stop": float(stop),
-                    "verdicts": {a.model: a.classes[i], b.model: b.classes[i]}})
+        out.append(
+            {
+                "start": float(start),
+                "stop": float(stop),
+                "verdicts": {a.model: a.classes[i], b.model: b.classes[i]},
+            }
+        )
         i = j + 1
     return out
 
@@ -664,5 +743,13 @@ def deflection_exponents(r: SweepResult) -> dict[str, float]:
     return out
 
 
-__all__ = ["CriticalPreload", "SweepResult", "compare_models", "critical_preloads",
-           "deflection_exponents", "resolve_models", "sweep", "verdict"]
+__all__ = [
+    "CriticalPreload",
+    "SweepResult",
+    "compare_models",
+    "critical_preloads",
+    "deflection_exponents",
+    "resolve_models",
+    "sweep",
+    "verdict",
+]

@@ -22,25 +22,57 @@ from fixstiff.errors import UnitError
 #: Unit spelling (normalised, see :func:`_normalise_unit`) -> factor to SI, per dimension.
 UNITS: dict[str, dict[str, float]] = {
     "length": {
-        "m": 1.0, "km": 1e3, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "micron": 1e-6,
-        "nm": 1e-9, "in": 0.0254, "inch": 0.0254, "ft": 0.3048,
+        "m": 1.0,
+        "km": 1e3,
+        "cm": 1e-2,
+        "mm": 1e-3,
+        "um": 1e-6,
+        "micron": 1e-6,
+        "nm": 1e-9,
+        "in": 0.0254,
+        "inch": 0.0254,
+        "ft": 0.3048,
     },
     "force": {
-        "N": 1.0, "mN": 1e-3, "kN": 1e3, "MN": 1e6, "lbf": 4.4482216152605,
+        "N": 1.0,
+        "mN": 1e-3,
+        "kN": 1e3,
+        "MN": 1e6,
+        "lbf": 4.4482216152605,
     },
     "pressure": {
-        "Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "psi": 6894.757293168,
-        "ksi": 6894757.293168, "N/m^2": 1.0, "N/mm^2": 1e6, "bar": 1e5,
+        "Pa": 1.0,
+        "kPa": 1e3,
+        "MPa": 1e6,
+        "GPa": 1e9,
+        "psi": 6894.757293168,
+        "ksi": 6894757.293168,
+        "N/m^2": 1.0,
+        "N/mm^2": 1e6,
+        "bar": 1e5,
     },
     "mass": {"kg": 1.0, "g": 1e-3, "mg": 1e-6, "t": 1e3, "lb": 0.45359237},
     "stiffness": {
-        "N/m": 1.0, "N/mm": 1e3, "N/um": 1e6, "kN/m": 1e3, "kN/mm": 1e6, "MN/m": 1e6,
+        "N/m": 1.0,
+        "N/mm": 1e3,
+        "N/um": 1e6,
+        "kN/m": 1e3,
+        "kN/mm": 1e6,
+        "MN/m": 1e6,
         "lbf/in": 175.126835246,
     },
     "acceleration": {"m/s^2": 1.0, "mm/s^2": 1e-3, "g0": 9.80665},
     "torque": {
-        "N*m": 1.0, "Nm": 1.0, "N*mm": 1e-3, "Nmm": 1e-3, "N*cm": 1e-2, "kN*m": 1e3,
-        "kNm": 1e3, "mN*m": 1e-3, "lbf*in": 0.112984829, "lbf*ft": 1.3558179483,
+        "N*m": 1.0,
+        "Nm": 1.0,
+        "N*mm": 1e-3,
+        "Nmm": 1e-3,
+        "N*cm": 1e-2,
+        "kN*m": 1e3,
+        "kNm": 1e3,
+        "mN*m": 1e-3,
+        "lbf*in": 0.112984829,
+        "lbf*ft": 1.3558179483,
     },
     "angle": {"rad": 1.0, "mrad": 1e-3, "deg": math.pi / 180.0, "°": math.pi / 180.0},
     "dimensionless": {"": 1.0, "%": 1e-2},
@@ -63,15 +95,31 @@ _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _INF = r"[+-]?\.?(?:infinity|inf)"
 _QUANTITY = re.compile(rf"^\s*(?P<num>{_NUMBER}|{_INF})\s*(?P<unit>.*?)\s*$", re.IGNORECASE)
 
-_PREFIXES = [(-12, "p"), (-9, "n"), (-6, "µ"), (-3, "m"), (0, ""), (3, "k"), (6, "M"),
-             (9, "G"), (12, "T")]
+_PREFIXES = [
+    (-12, "p"),
+    (-9, "n"),
+    (-6, "µ"),
+    (-3, "m"),
+    (0, ""),
+    (3, "k"),
+    (6, "M"),
+    (9, "G"),
+    (12, "T"),
+]
 
 
 def _normalise_unit(unit: str) -> str:
     """One spelling per unit: no blanks, ``*`` for products, ``^`` for powers, ``u`` for µ."""
     u = unit.strip()
-    for a, b in (("·", "*"), ("⋅", "*"), ("×", "*"), ("**", "^"), ("²", "^2"),
-                 ("µ", "u"), ("μ", "u")):
+    for a, b in (
+        ("·", "*"),
+        ("⋅", "*"),
+        ("×", "*"),
+        ("**", "^"),
+        ("²", "^2"),
+        ("µ", "u"),
+        ("μ", "u"),
+    ):
         u = u.replace(a, b)
     return re.sub(r"\s+", "", u)
 
@@ -96,14 +144,23 @@ def _number(value: Any, dimension: str, field: str, allow_inf: bool) -> float:
     try:
         x = float(value)
     except OverflowError:
-        raise UnitError("the number is too large for a float", field=field,
-                        value=str(value)[:20] + "...", expected=EXAMPLES[dimension]) from None
+        raise UnitError(
+            "the number is too large for a float",
+            field=field,
+            value=str(value)[:20] + "...",
+            expected=EXAMPLES[dimension],
+        ) from None
     if math.isnan(x):
-        raise UnitError("NaN is not a quantity", field=field, value=value,
-                        expected=EXAMPLES[dimension])
+        raise UnitError(
+            "NaN is not a quantity", field=field, value=value, expected=EXAMPLES[dimension]
+        )
     if math.isinf(x) and not allow_inf:
-        raise UnitError("an infinite value is not allowed here", field=field, value=value,
-                        expected=f"a finite value: {EXAMPLES[dimension]}")
+        raise UnitError(
+            "an infinite value is not allowed here",
+            field=field,
+            value=value,
+            expected=f"a finite value: {EXAMPLES[dimension]}",
+        )
     return x
 
 
@@ -111,8 +168,12 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
     table = UNITS[dimension]
     m = _QUANTITY.match(text)
     if m is None:
-        raise UnitError(f"cannot read {text!r} as a quantity", field=field, value=text,
-                        expected=EXAMPLES[dimension])
+        raise UnitError(
+            f"cannot read {text!r} as a quantity",
+            field=field,
+            value=text,
+            expected=EXAMPLES[dimension],
+        )
     num, unit = m.group("num"), _normalise_unit(m.group("unit"))
     factor = 1.0 if unit == "" else table.get(unit)  # a bare number is SI
     if factor is None and _dimension_of(unit) is None:
@@ -125,10 +186,18 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
             msg = f"{text!r} is {_article(other)} {other}, not {_article(dimension)} {dimension}"
         else:
             msg = f"unknown unit {m.group('unit')!r} in {text!r}"
-        raise UnitError(msg, field=field, value=text, expected=EXAMPLES[dimension],
-                        hint=f"units accepted here: {', '.join(u or '(none)' for u in table)}")
-    x = math.copysign(math.inf, -1.0 if num.startswith("-") else 1.0) \
-        if "inf" in num.lower() else float(num)
+        raise UnitError(
+            msg,
+            field=field,
+            value=text,
+            expected=EXAMPLES[dimension],
+            hint=f"units accepted here: {', '.join(u or '(none)' for u in table)}",
+        )
+    x = (
+        math.copysign(math.inf, -1.0 if num.startswith("-") else 1.0)
+        if "inf" in num.lower()
+        else float(num)
+    )
     return _number(x, dimension, field, allow_inf) * factor
 
 
@@ -162,18 +231,27 @@ def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = 
     """
     _check_dimension(dimension)
     if isinstance(value, (bool, np.bool_)):
-        raise UnitError("a true/false value is not a quantity", field=field, value=value,
-                        expected=EXAMPLES[dimension])
+        raise UnitError(
+            "a true/false value is not a quantity",
+            field=field,
+            value=value,
+            expected=EXAMPLES[dimension],
+        )
     if isinstance(value, numbers.Real):
         return _number(value, dimension, field, allow_inf)
     if isinstance(value, str):
         return _parse_string(value, dimension, field, allow_inf)
-    raise UnitError(f"a {type(value).__name__} is not a quantity", field=field, value=value,
-                    expected=EXAMPLES[dimension])
+    raise UnitError(
+        f"a {type(value).__name__} is not a quantity",
+        field=field,
+        value=value,
+        expected=EXAMPLES[dimension],
+    )
 
 
-def parse_vector(value: Any, n: int | None, dimension: str, *, field: str,
-                 allow_inf: bool = False) -> np.ndarray:
+def parse_vector(
+    value: Any, n: int | None, dimension: str, *, field: str, allow_inf: bool = False
+) -> np.ndarray:
     """Read a list of quantities (each item a number or a unit string) into SI.
 
     Parameters
@@ -199,14 +277,26 @@ def parse_vector(value: Any, n: int | None, dimension: str, *, field: str,
         value = value.tolist()
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
         want = f"a list of {n} items" if n else "a list"
-        raise UnitError(f"expected a list, got {type(value).__name__} {value!r}", field=field,
-                        value=value, expected=f"{want}, each {EXAMPLES[dimension]}")
+        raise UnitError(
+            f"expected a list, got {type(value).__name__} {value!r}",
+            field=field,
+            value=value,
+            expected=f"{want}, each {EXAMPLES[dimension]}",
+        )
     if (n is not None and len(value) != n) or len(value) == 0:
-        raise UnitError(f"expected {n or 'at least one'} items, got {len(value)}", field=field,
-                        value=value, expected=f"a list of {n or 'one or more'} items, "
-                        f"each {EXAMPLES[dimension]}")
-    return np.array([parse_quantity(v, dimension, field=f"{field}[{i}]", allow_inf=allow_inf)
-                     for i, v in enumerate(value)], dtype=float)
+        raise UnitError(
+            f"expected {n or 'at least one'} items, got {len(value)}",
+            field=field,
+            value=value,
+            expected=f"a list of {n or 'one or more'} items, each {EXAMPLES[dimension]}",
+        )
+    return np.array(
+        [
+            parse_quantity(v, dimension, field=f"{field}[{i}]", allow_inf=allow_inf)
+            for i, v in enumerate(value)
+        ],
+        dtype=float,
+    )
 
 
 def format_quantity(x: float, unit: str, *, digits: int = 3) -> str:

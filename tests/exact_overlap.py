@@ -42,8 +42,14 @@ def ellipsoid_surface(axes: np.ndarray, direction: np.ndarray):
     return x, -n_out, 1.0 / w[order], v[:, order].T
 
 
-def energy(q: np.ndarray, centres: np.ndarray, r_A: np.ndarray, axes: np.ndarray,
-           c: np.ndarray, p: np.ndarray) -> float:
+def energy(
+    q: np.ndarray,
+    centres: np.ndarray,
+    r_A: np.ndarray,
+    axes: np.ndarray,
+    c: np.ndarray,
+    p: np.ndarray,
+) -> float:
     """Pi(q) of eq. (5) with F = c delta^p; the body moves by x -> R(theta) x + d."""
     R = Rotation.from_rotvec(q[3:]).as_matrix()
     total = 0.0

@@ -10,9 +10,9 @@ from exact_overlap import fd_hessian
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
-from fixstiff import contacts
 from fixstiff.analysis import analyze
-from fixstiff.materials import Material
+from fixstiff.geometry import contacts
+from fixstiff.mechanics.materials import Material
 from fixstiff.model import Fixel, Fixture, Part, Tip
 
 RIGID = Material("rigid", np.inf, 0.3)
@@ -30,14 +30,15 @@ def eberly(x, a, far=False):
 
     if not far:
         lo = 0.0 if g(0.0) > 0 else -a2.min() * (1 - 1e-15)
-        t = brentq(g, lo, float(np.linalg.norm(a * np.abs(x))) + 1.0, xtol=1e-300,
-                   rtol=1e-15, maxiter=500)
+        t = brentq(
+            g, lo, float(np.linalg.norm(a * np.abs(x))) + 1.0, xtol=1e-300, rtol=1e-15, maxiter=500
+        )
     else:
         lo = -a2.max() - float(np.linalg.norm(a * np.abs(x))) - 10 * a2.max()
         while g(lo) > 0:
             lo *= 2
         eps = 1e-16 * a2.max()
-        while g(-a2.max() - eps) < 0:      # g -> +inf as t -> -max a^2 from below
+        while g(-a2.max() - eps) < 0:  # g -> +inf as t -> -max a^2 from below
             eps *= 10
         t = brentq(g, lo, -a2.max() - eps, xtol=1e-300, rtol=1e-15, maxiter=500)
     y = a2 * x / (a2 + t)
@@ -46,6 +47,7 @@ def eberly(x, a, far=False):
 
 class Ell:
     """tip ellipsoid: centre c, rotation Q (columns = axes), semi-axes a."""
+
     def __init__(self, c, Q, a):
         self.c, self.Q, self.a = np.asarray(c, float), np.asarray(Q, float), np.asarray(a, float)
         self.M = Q @ np.diag(a**2) @ Q.T
@@ -72,13 +74,13 @@ def overlap(kind, surf, tip_c, tip_M):
     """exact overlap of tip ellipsoid (centre tip_c, matrix tip_M, body frame) with surf."""
     w, Q = np.linalg.eigh(tip_M)
     a = np.sqrt(w)
-    if kind == "plane":       # part = {x : N.(x - x0) >= 0}
+    if kind == "plane":  # part = {x : N.(x - x0) >= 0}
         x0, N = surf
         return tip_c @ N + np.sqrt(N @ tip_M @ N) - N @ x0
-    if kind == "sphere":      # convex ball, centre s radius R
+    if kind == "sphere":  # convex ball, centre s radius R
         s, R = surf
         return R - eberly(Q.T @ (s - tip_c), a)
-    if kind == "cavity":      # part outside ball centre s radius R
+    if kind == "cavity":  # part outside ball centre s radius R
         s, R = surf
         return eberly(Q.T @ (s - tip_c), a, far=True) - R
     if kind in ("cyl", "groove"):
@@ -147,19 +149,32 @@ def run(kinds, tip_axes, Rpart, f_T, model="linear", seed=0, curvature="exact"):
         # touching tip: support point in direction n sits at x
         y, tr, tdirs = tip.curvature_at_support(n)
         tip0 = Ell(x - (y - tip.c), Q, tip.a)
-        fixels.append(Fixel(f"F{i}", x, Tip(tuple(tr), tdirs), RIGID,
-                            normal=n, part_radii=np.array(pr), part_directions=pdirs,
-                            stiffness=kappa if model == "linear" else None))
+        fixels.append(
+            Fixel(
+                f"F{i}",
+                x,
+                Tip(tuple(tr), tdirs),
+                RIGID,
+                normal=n,
+                part_radii=np.array(pr),
+                part_directions=pdirs,
+                stiffness=kappa if model == "linear" else None,
+            )
+        )
         geo.append((kind, surf, tip0))
-    fx = Fixture(part=Part(material=AL), fixels=tuple(fixels), model=model, preload=f_T,
-                 curvature=curvature)
+    fx = Fixture(
+        part=Part(material=AL), fixels=tuple(fixels), model=model, preload=f_T, curvature=curvature
+    )
     an = analyze(fx)
     law = contacts.build(fx).law
     tips = []
     for (kind, surf, t0), c in zip(geo, an.contacts):
-        tc = t0.c + c.overlap * c.normal   # pressed along the normal by delta
-        assert abs(overlap(kind, surf, tc, t0.M) - c.overlap) < 1e-9 * c.overlap, \
-            (kind, overlap(kind, surf, tc, t0.M), c.overlap)
+        tc = t0.c + c.overlap * c.normal  # pressed along the normal by delta
+        assert abs(overlap(kind, surf, tc, t0.M) - c.overlap) < 1e-9 * c.overlap, (
+            kind,
+            overlap(kind, surf, tc, t0.M),
+            c.overlap,
+        )
         tips.append((kind, surf, tc, t0.M))
     dmin = min(c.overlap for c in an.contacts)
     steps = np.r_[np.full(3, 0.05 * dmin), np.full(3, 0.05 * dmin / L)]
@@ -170,5 +185,3 @@ def run(kinds, tip_axes, Rpart, f_T, model="linear", seed=0, curvature="exact"):
     err = np.max(np.abs(K - H)[mask] / d[mask])
     err2 = np.abs(an.K2 - (H - an.K1)).max() / np.abs(an.K2).max()
     return err, err2, an
-
-

@@ -12,10 +12,10 @@ from typer.testing import CliRunner
 
 from fixstiff.analysis import analyze, hertz_size_ratio
 from fixstiff.check import check_file, check_paths, expand_paths, parse_flag_rules
-from fixstiff.check_report import annotation, format_github, format_junit, format_text
 from fixstiff.cli import app
 from fixstiff.errors import FixtureFileError
-from fixstiff.fixture_file import parse_fixture
+from fixstiff.io.fixture_file import parse_fixture
+from fixstiff.render.check_formats import annotation, format_github, format_junit, format_text
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
@@ -123,27 +123,31 @@ def verdicts(path: Path, flags=None) -> dict[str, bool]:
 
 # ------------------------------------------------------------------------ each rule
 
-@pytest.mark.parametrize("body, rule, value, passed", [
-    (PLATE, "stability", "stable", True),
-    (PLATE, "stability", "first-order-stable", True),
-    (PLATE, "stability", "second-order-stable", False),
-    (TWO, "stability", "stable", False),
-    (TWO, "stability", "unstable", True),
-    (PLATE, "min_scaled_eigenvalue", "1.0", True),
-    (PLATE, "min_scaled_eigenvalue", "3.0", False),
-    (TWO, "min_scaled_eigenvalue", "0", False),
-    (PLATE, "max_deflection", "1 um", True),
-    (PLATE, "max_deflection", "100 nm", False),
-    (PLATE, "max_pressure_ratio", "3", True),
-    (PLATE, "max_pressure_ratio", "true", False),
-    (PLATE, "hertz_valid", "true", True),
-    (CURVED, "hertz_valid", "true", False),
-    (CURVED, "hertz_valid", "false", True),
-    (LENS.format(preload="2 kN"), "stable_over_preload", "[100 N, 2 kN]", True),
-    (LENS.format(preload="2 kN"), "stable_over_preload", "[1 kN, 5 kN]", False),
-    (LENS.format(preload="1 kN"), "model_independent", "[hertz, linear]", True),
-    (LENS.format(preload="2 kN"), "model_independent", "[hertz, linear]", False),
-])
+
+@pytest.mark.parametrize(
+    "body, rule, value, passed",
+    [
+        (PLATE, "stability", "stable", True),
+        (PLATE, "stability", "first-order-stable", True),
+        (PLATE, "stability", "second-order-stable", False),
+        (TWO, "stability", "stable", False),
+        (TWO, "stability", "unstable", True),
+        (PLATE, "min_scaled_eigenvalue", "1.0", True),
+        (PLATE, "min_scaled_eigenvalue", "3.0", False),
+        (TWO, "min_scaled_eigenvalue", "0", False),
+        (PLATE, "max_deflection", "1 um", True),
+        (PLATE, "max_deflection", "100 nm", False),
+        (PLATE, "max_pressure_ratio", "3", True),
+        (PLATE, "max_pressure_ratio", "true", False),
+        (PLATE, "hertz_valid", "true", True),
+        (CURVED, "hertz_valid", "true", False),
+        (CURVED, "hertz_valid", "false", True),
+        (LENS.format(preload="2 kN"), "stable_over_preload", "[100 N, 2 kN]", True),
+        (LENS.format(preload="2 kN"), "stable_over_preload", "[1 kN, 5 kN]", False),
+        (LENS.format(preload="1 kN"), "model_independent", "[hertz, linear]", True),
+        (LENS.format(preload="2 kN"), "model_independent", "[hertz, linear]", False),
+    ],
+)
 def test_rule_passes_and_fails(tmp_path, body, rule, value, passed):
     p = write(tmp_path, "f.fixture.yaml", body, f"{rule}: {value}")
     assert verdicts(p) == {rule: passed}
@@ -152,9 +156,13 @@ def test_rule_passes_and_fails(tmp_path, body, rule, value, passed):
 
 
 def test_measured_values_and_messages(tmp_path):
-    p = write(tmp_path, "plate.yaml", PLATE,
-              "stability: stable\nmin_scaled_eigenvalue: 3\nmax_deflection: 100 nm\n"
-              "max_pressure_ratio: 1.0\nhertz_valid: true")
+    p = write(
+        tmp_path,
+        "plate.yaml",
+        PLATE,
+        "stability: stable\nmin_scaled_eigenvalue: 3\nmax_deflection: 100 nm\n"
+        "max_pressure_ratio: 1.0\nhertz_valid: true",
+    )
     rep = check_file(str(p))
     by = {r.rule: r for r in rep.results}
     an = analyze(parse_fixture(PLATE).fixture)
@@ -162,20 +170,27 @@ def test_measured_values_and_messages(tmp_path):
     assert by["max_deflection"].measured == pytest.approx(an.worst_load.max_point_deflection)
     assert by["max_deflection"].unit == "m" and "drilling" in by["max_deflection"].message
     assert by["max_pressure_ratio"].measured == pytest.approx(
-        max(c.pressure_ratio for c in an.contacts))
+        max(c.pressure_ratio for c in an.contacts)
+    )
     assert by["hertz_valid"].measured == pytest.approx(
-        max(hertz_size_ratio(c, an.scaling.l_c) for c in an.contacts))
-    assert [r.rule for r in rep.results] == ["stability", "min_scaled_eigenvalue",
-                                             "max_deflection", "max_pressure_ratio",
-                                             "hertz_valid"]
+        max(hertz_size_ratio(c, an.scaling.l_c) for c in an.contacts)
+    )
+    assert [r.rule for r in rep.results] == [
+        "stability",
+        "min_scaled_eigenvalue",
+        "max_deflection",
+        "max_pressure_ratio",
+        "hertz_valid",
+    ]
 
 
 def test_per_load_deflection(tmp_path):
-    p = write(tmp_path, "plate.yaml", PLATE,
-              "max_deflection:\n  drilling: 1 um\n  push: 1 nm")
+    p = write(tmp_path, "plate.yaml", PLATE, "max_deflection:\n  drilling: 1 um\n  push: 1 nm")
     rep = check_file(str(p))
-    assert {r.rule: r.passed for r in rep.results} == {"max_deflection.drilling": True,
-                                                       "max_deflection.push": False}
+    assert {r.rule: r.passed for r in rep.results} == {
+        "max_deflection.drilling": True,
+        "max_deflection.push": False,
+    }
     fails = {r.rule: r.line for r in rep.failures}
     assert fails == {"max_deflection.push": key_line(p, "push")}
 
@@ -184,8 +199,12 @@ def test_deflection_without_loads_or_unstable_fails_clearly(tmp_path):
     p = write(tmp_path, "two.yaml", TWO, "max_deflection: 1 mm")
     (r,) = check_file(str(p)).results
     assert not r.passed and r.measured is None and "no load cases" in r.message
-    q = write(tmp_path, "two_loads.yaml", TWO + "loads:\n  - {name: push, wrench: [1 N, 0, 0]}\n",
-              "max_deflection: 1 mm")
+    q = write(
+        tmp_path,
+        "two_loads.yaml",
+        TWO + "loads:\n  - {name: push, wrench: [1 N, 0, 0]}\n",
+        "max_deflection: 1 mm",
+    )
     (r,) = check_file(str(q)).results
     assert not r.passed and "unstable" in r.message
 
@@ -205,8 +224,9 @@ def test_hertz_valid_shares_the_analysis_criterion():
 
 
 def test_critical_preload_message(tmp_path):
-    p = write(tmp_path, "lens.yaml", LENS.format(preload="2 kN"),
-              "stable_over_preload: [1 kN, 5 kN]")
+    p = write(
+        tmp_path, "lens.yaml", LENS.format(preload="2 kN"), "stable_over_preload: [1 kN, 5 kN]"
+    )
     (r,) = check_file(str(p)).results
     assert not r.passed and len(r.measured) == 1
     assert r.measured[0] == pytest.approx(2670, rel=0.01)
@@ -216,7 +236,8 @@ def test_critical_preload_message(tmp_path):
 def test_preload_sweep_that_cannot_run_is_bad_input(tmp_path):
     """A rule that cannot be evaluated is bad input (exit 2), not a failed requirement."""
     heavy = PLATE.replace("  points:", "  mass: 10 kg\n  points:").replace(
-        "preload: 400 N", "preload: 400 N\ngravity: [0, -9.81]")
+        "preload: 400 N", "preload: 400 N\ngravity: [0, -9.81]"
+    )
     p = write(tmp_path, "heavy.yaml", heavy, "stable_over_preload: [1 N, 1 kN]")
     rep = check_file(str(p))
     assert rep.status == "error"
@@ -243,14 +264,16 @@ def test_model_independent_flag(tmp_path):
 
 
 def test_model_verdicts_differ(tmp_path):
-    p = write(tmp_path, "lens.yaml", LENS.format(preload="2 kN"),
-              "model_independent: [hertz, linear]")
+    p = write(
+        tmp_path, "lens.yaml", LENS.format(preload="2 kN"), "model_independent: [hertz, linear]"
+    )
     (r,) = check_file(str(p)).results
     assert r.measured == {"hertz": "first-order-stable", "linear": "unstable"}
     assert "differ" in r.message
 
 
 # ------------------------------------------------------------------------ exit codes
+
 
 def test_exit_0_all_pass(tmp_path):
     p = write(tmp_path, "plate.yaml", PLATE, "stability: stable\nmax_deflection: 1 um")
@@ -269,11 +292,14 @@ def test_exit_1_and_the_failure_named(tmp_path):
     assert f"FAIL {p}:{line}: max_deflection:" in r.stdout
 
 
-@pytest.mark.parametrize("text", [
-    "part: [unclosed\n",                                         # malformed YAML
-    PLATE + "requirements:\n  max_deflectoin: 1 mm\n",            # unknown rule
-    PLATE + "requirements:\n  max_deflection: {milling: 1 mm}\n",  # unknown load
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "part: [unclosed\n",  # malformed YAML
+        PLATE + "requirements:\n  max_deflectoin: 1 mm\n",  # unknown rule
+        PLATE + "requirements:\n  max_deflection: {milling: 1 mm}\n",  # unknown load
+    ],
+)
 def test_exit_2_bad_file_others_still_checked(tmp_path, text):
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
@@ -289,10 +315,14 @@ def test_exit_2_bad_file_others_still_checked(tmp_path, text):
 def test_exit_2_missing_file_and_bad_flags(tmp_path):
     assert invoke(tmp_path / "nope.yaml").exit_code == 2
     p = write(tmp_path, "plate.yaml", PLATE)
-    for flags in (["--max-deflection", "3 kg"], ["--stability", "wobbly"],
-                  ["--stable-over-preload", "10 N"], ["--format", "xml"],
-                  ["--model-independent", "hertz,springs"],
-                  ["--max-deflection", "1 mm", "--max-deflection", "push=1 mm"]):
+    for flags in (
+        ["--max-deflection", "3 kg"],
+        ["--stability", "wobbly"],
+        ["--stable-over-preload", "10 N"],
+        ["--format", "xml"],
+        ["--model-independent", "hertz,springs"],
+        ["--max-deflection", "1 mm", "--max-deflection", "push=1 mm"],
+    ):
         r = invoke(p, *flags)
         assert r.exit_code == 2, (flags, r.output)
     r = invoke(p, "--max-deflection", "3 kg")
@@ -308,6 +338,7 @@ def test_flag_naming_a_missing_load_is_bad_input_for_that_file(tmp_path):
 
 
 # ----------------------------------------------------------- several files, globs, flags
+
 
 def test_several_files_one_failing(tmp_path):
     a = write(tmp_path, "a.fixture.yaml", PLATE, "stability: stable")
@@ -329,7 +360,7 @@ def test_globs_are_expanded(tmp_path):
     assert [Path(n).name for n in names] == ["a.fixture.yaml", "b.fixture.yaml"]
     assert expand_paths([str(tmp_path / "*.nothing")]) == [str(tmp_path / "*.nothing")]
     r = invoke(str(tmp_path / "**" / "*.fixture.yaml"), str(tmp_path / "a.fixture.yaml"))
-    assert r.exit_code == 0 and "2 files" in r.stdout            # no duplicates
+    assert r.exit_code == 0 and "2 files" in r.stdout  # no duplicates
     assert invoke(str(tmp_path / "*.nothing")).exit_code == 2
 
 
@@ -343,20 +374,30 @@ def test_flags_override_and_add_to_the_file(tmp_path):
     assert by["max_deflection"].passed and by["max_deflection"].from_flag
     assert not by["stability"].from_flag and by["stability"].line == key_line(p, "stability")
     assert not by["min_scaled_eigenvalue"].passed and by["min_scaled_eigenvalue"].line == 1
-    r = invoke(p, "--max-deflection", "drilling=1 um", "--max-deflection", "push=1 nm",
-               "--format", "github")
+    r = invoke(
+        p,
+        "--max-deflection",
+        "drilling=1 um",
+        "--max-deflection",
+        "push=1 nm",
+        "--format",
+        "github",
+    )
     assert r.exit_code == 1
     assert f"::error file={p},line=1,title=fixstiff check%3A max_deflection.push::" in r.stdout
 
 
-@pytest.mark.parametrize("flags, rules", [
-    (["--stability", "stable"], {"stability": True}),
-    (["--min-scaled-eigenvalue", "3"], {"min_scaled_eigenvalue": False}),
-    (["--max-pressure-ratio", "true"], {"max_pressure_ratio": False}),
-    (["--max-pressure-ratio", "3"], {"max_pressure_ratio": True}),
-    (["--hertz-valid"], {"hertz_valid": True}),
-    (["--stable-over-preload", "10 N:1 kN"], {"stable_over_preload": True}),
-])
+@pytest.mark.parametrize(
+    "flags, rules",
+    [
+        (["--stability", "stable"], {"stability": True}),
+        (["--min-scaled-eigenvalue", "3"], {"min_scaled_eigenvalue": False}),
+        (["--max-pressure-ratio", "true"], {"max_pressure_ratio": False}),
+        (["--max-pressure-ratio", "3"], {"max_pressure_ratio": True}),
+        (["--hertz-valid"], {"hertz_valid": True}),
+        (["--stable-over-preload", "10 N:1 kN"], {"stable_over_preload": True}),
+    ],
+)
 def test_every_rule_as_a_flag(tmp_path, flags, rules):
     p = write(tmp_path, "plate.yaml", PLATE)
     r = invoke(p, *flags, "--format", "json")
@@ -368,8 +409,9 @@ def test_every_rule_as_a_flag(tmp_path, flags, rules):
 
 
 def test_parse_flag_rules_names_the_flag():
-    assert parse_flag_rules({"stable_over_preload": ["10 N", "2 kN"], "stability": None}
-                            )["stable_over_preload"].tolist() == [10.0, 2000.0]
+    assert parse_flag_rules({"stable_over_preload": ["10 N", "2 kN"], "stability": None})[
+        "stable_over_preload"
+    ].tolist() == [10.0, 2000.0]
     with pytest.raises(FixtureFileError) as exc:
         parse_flag_rules({"max_deflection": {"milling": "1 mm"}}, load_names=["drilling"])
     assert exc.value.field.startswith("--max-deflection")
@@ -388,9 +430,11 @@ def test_no_requirements_warns_and_passes_unless_strict(tmp_path):
 
 # ---------------------------------------------------------------------------- reports
 
+
 def test_junit_counts(tmp_path):
-    a = write(tmp_path, "a.yaml", PLATE, "stability: stable\nmax_deflection: 100 nm\n"
-              "hertz_valid: true")
+    a = write(
+        tmp_path, "a.yaml", PLATE, "stability: stable\nmax_deflection: 100 nm\nhertz_valid: true"
+    )
     b = write(tmp_path, "b.yaml", TWO, "stability: stable")
     c = write(tmp_path, "c.yaml", PLATE)
     bad = tmp_path / "bad.yaml"
@@ -398,11 +442,15 @@ def test_junit_counts(tmp_path):
     out = tmp_path / "report.xml"
     r = invoke(a, b, c, bad, "--format", "junit", "-o", out)
     assert r.exit_code == 2
-    assert "requirements" in r.stdout                          # the table still on stdout
+    assert "requirements" in r.stdout  # the table still on stdout
     root = ET.parse(out).getroot()
     assert root.tag == "testsuites"
-    assert (root.get("tests"), root.get("failures"), root.get("errors"),
-            root.get("skipped")) == ("6", "2", "1", "1")
+    assert (root.get("tests"), root.get("failures"), root.get("errors"), root.get("skipped")) == (
+        "6",
+        "2",
+        "1",
+        "1",
+    )
     suites = {s.get("name"): s for s in root.iter("testsuite")}
     assert set(suites) == {str(a), str(b), str(c), str(bad)}
     sa = suites[str(a)]
@@ -423,20 +471,29 @@ def test_junit_all_passing(tmp_path):
 
 
 def test_github_annotations_point_at_the_rule_key(tmp_path):
-    a = write(tmp_path, "a.yaml", PLATE, "stability: stable\nmin_scaled_eigenvalue: 3\n"
-              "max_deflection:\n  drilling: 100 nm\n  push: 1 mm")
+    a = write(
+        tmp_path,
+        "a.yaml",
+        PLATE,
+        "stability: stable\nmin_scaled_eigenvalue: 3\n"
+        "max_deflection:\n  drilling: 100 nm\n  push: 1 mm",
+    )
     b = write(tmp_path, "b.yaml", TWO, "stability: stable")
     bad = tmp_path / "bad.yaml"
     bad.write_text(PLATE + "requirements:\n  stability: wobbly\n")
     r = invoke(a, b, bad, "--format", "github")
     assert r.exit_code == 2
     errors = [ln for ln in r.stdout.splitlines() if ln.startswith("::error")]
-    locs = {(ln.split("file=")[1].split(",")[0], int(ln.split("line=")[1].split(",")[0]))
-            for ln in errors}
-    assert locs == {(str(a), key_line(a, "min_scaled_eigenvalue")),
-                    (str(a), key_line(a, "drilling")),
-                    (str(b), key_line(b, "stability")),
-                    (str(bad), key_line(bad, "stability"))}
+    locs = {
+        (ln.split("file=")[1].split(",")[0], int(ln.split("line=")[1].split(",")[0]))
+        for ln in errors
+    }
+    assert locs == {
+        (str(a), key_line(a, "min_scaled_eigenvalue")),
+        (str(a), key_line(a, "drilling")),
+        (str(b), key_line(b, "stability")),
+        (str(bad), key_line(bad, "stability")),
+    }
     titles = [ln.split("title=")[1].split("::")[0] for ln in errors]
     assert "fixstiff check%3A max_deflection.drilling" in titles
     assert "fixstiff check%3A bad input" in titles
@@ -450,8 +507,9 @@ def test_annotation_escaping():
 
 
 def test_json_report(tmp_path):
-    a = write(tmp_path, "a.yaml", PLATE, "max_deflection: 100 nm\n"
-              "stable_over_preload: [10 N, 1 kN]")
+    a = write(
+        tmp_path, "a.yaml", PLATE, "max_deflection: 100 nm\nstable_over_preload: [10 N, 1 kN]"
+    )
     out = tmp_path / "r.json"
     r = invoke(a, "--format", "json", "--output", out)
     assert r.exit_code == 1

@@ -22,12 +22,25 @@ def test_report_has_units_and_verdict():
     r = invoke("analyze", str(EXAMPLES / "block_321_clamp.yaml"))
     assert r.exit_code == 0, r.output
     out = r.stdout
-    for needle in ("first-order-stable", "Contacts", " N ", "µm", "MN/m", "MPa",
-                   "Stiffness matrix", "N·m/rad", "Scaled eigenvalues", "k_c =", "l_c =",
-                   "face-milling", "drilling (worst)", "Softest motion"):
+    for needle in (
+        "first-order-stable",
+        "Contacts",
+        " N ",
+        "µm",
+        "MN/m",
+        "MPa",
+        "Stiffness matrix",
+        "N·m/rad",
+        "Scaled eigenvalues",
+        "k_c =",
+        "l_c =",
+        "face-milling",
+        "drilling (worst)",
+        "Softest motion",
+    ):
         assert needle in out, needle
-    assert "\x1b[" not in out                    # not a terminal: plain text
-    assert "+--" in out                          # ASCII tables
+    assert "\x1b[" not in out  # not a terminal: plain text
+    assert "+--" in out  # ASCII tables
 
 
 def test_quiet_and_verbose():
@@ -42,13 +55,22 @@ def test_quiet_and_verbose():
 def test_json_contract():
     r = invoke("analyze", str(EXAMPLES / "housing_7fixel.yaml"), "--json")
     assert r.exit_code == 0
-    d = json.loads(r.stdout)                     # one JSON object and nothing else
+    d = json.loads(r.stdout)  # one JSON object and nothing else
     assert d["dof"] == ["x", "y", "z", "rx", "ry", "rz"]
     for key in ("K", "K1", "K2"):
         assert len(d[key]) == 6 and len(d[key][0]) == 6
     c = d["contacts"][0]
-    for key in ("name", "point", "normal", "part_radii", "force", "overlap", "stiffness",
-                "semi_axes", "max_pressure"):
+    for key in (
+        "name",
+        "point",
+        "normal",
+        "part_radii",
+        "force",
+        "overlap",
+        "stiffness",
+        "semi_axes",
+        "max_pressure",
+    ):
         assert key in c
     assert set(d["scaled"]) >= {"k_c", "l_c", "eigenvalues"}
     assert d["stability"]["class"] == "first-order-stable"
@@ -60,12 +82,22 @@ def test_json_contract():
 def test_json_planar_and_flat_radii_are_null():
     d = json.loads(invoke("analyze", "--example", "example8_square_plate", "--json").stdout)
     assert d["dof"] == ["x", "y", "theta"]
-    assert d["contacts"][0]["part_radii"] == [None, None]      # flat: infinite radius
+    assert d["contacts"][0]["part_radii"] == [None, None]  # flat: infinite radius
 
 
 def test_overrides_model_and_preload_with_units():
-    d = json.loads(invoke("analyze", "--example", "example9_four_fingers", "--model", "linear",
-                          "--preload", "2 kN", "--json").stdout)
+    d = json.loads(
+        invoke(
+            "analyze",
+            "--example",
+            "example9_four_fingers",
+            "--model",
+            "linear",
+            "--preload",
+            "2 kN",
+            "--json",
+        ).stdout
+    )
     assert d["model"] == "linear" and d["stability"]["class"] == "unstable"
     assert d["preload"]["total"] == pytest.approx(2000.0)
 
@@ -84,16 +116,21 @@ def test_materials_and_schema_commands():
     assert s["type"] == "object" and "fixels" in s["properties"]
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("part: [1, 2\n", "t.yaml:"),                                   # malformed YAML
-    ("planar: true\nfixelz: []\n", "did you mean"),                 # unknown key
-    ("planar: true\npreload: -5\npart: {material: steel-1045}\nfixels:\n"
-     "  - {point: [0, 0], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm},"
-     " material: rigid}\n"
-     "  - {point: [1, 0], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm},"
-     " material: rigid}\n",
-     "t.yaml:2:10: preload"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("part: [1, 2\n", "t.yaml:"),  # malformed YAML
+        ("planar: true\nfixelz: []\n", "did you mean"),  # unknown key
+        (
+            "planar: true\npreload: -5\npart: {material: steel-1045}\nfixels:\n"
+            "  - {point: [0, 0], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm},"
+            " material: rigid}\n"
+            "  - {point: [1, 0], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm},"
+            " material: rigid}\n",
+            "t.yaml:2:10: preload",
+        ),
+    ],
+)
 def test_bad_input_exit_2_located(tmp_path, text, needle):
     f = tmp_path / "t.yaml"
     f.write_text(text)
@@ -132,21 +169,25 @@ fixels:
 
 
 def test_usage_errors_exit_2(tmp_path):
-    assert invoke("analyze").exit_code == 2                                # no file
+    assert invoke("analyze").exit_code == 2  # no file
     assert invoke("analyze", str(tmp_path / "missing.yaml")).exit_code == 2
     r = invoke("analyze", "--example", "exampel4_triangle")
     assert r.exit_code == 2 and "did you mean" in r.stderr
 
 
 def test_console_script_runs():
-    r = subprocess.run([sys.executable, "-m", "fixstiff", "analyze", "--example",
-                        "example7_two_fingers", "-q"], capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "fixstiff", "analyze", "--example", "example7_two_fingers", "-q"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0 and "unstable" in r.stdout
 
 
-@pytest.mark.parametrize("name, suffix", [("example4_triangle", ".png"),
-                                          ("block_321_clamp", ".svg"),
-                                          ("example7_two_fingers", ".png")])
+@pytest.mark.parametrize(
+    "name, suffix",
+    [("example4_triangle", ".png"), ("block_321_clamp", ".svg"), ("example7_two_fingers", ".png")],
+)
 def test_fixture_plot(tmp_path, name, suffix):
     out = tmp_path / f"fixture{suffix}"
     r = invoke("analyze", "--example", name, "--plot", str(out), "-q")
@@ -155,8 +196,8 @@ def test_fixture_plot(tmp_path, name, suffix):
 
 def test_fixture_figure_content():
     from fixstiff.analysis import analyze as run
-    from fixstiff.fixture_file import load_fixture
-    from fixstiff.fixture_plot import fixture_figure
+    from fixstiff.io.fixture_file import load_fixture
+    from fixstiff.render.fixture_plot import fixture_figure
 
     an = run(load_fixture(EXAMPLES / "example4_triangle.yaml").fixture)
     ax = fixture_figure(an).axes[0]

@@ -8,7 +8,7 @@ import pytest
 from exact_overlap import fd_hessian
 
 from fixstiff.analysis import analyze
-from fixstiff.fixture_file import load_fixture
+from fixstiff.io.fixture_file import load_fixture
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "fixstiff" / "examples"
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
@@ -73,7 +73,8 @@ def test_example8():
     exact = np.sqrt(2) * a * tau / (4 * a**2 * fp + f_T * (r_A - delta + a))
     assert an.loads[0].max_point_deflection == pytest.approx(exact, rel=1e-12)
     assert an.loads[0].max_point_deflection == pytest.approx(
-        np.sqrt(2) / (4 * a) * tau / fp, rel=1e-2)
+        np.sqrt(2) / (4 * a) * tau / fp, rel=1e-2
+    )
 
 
 def test_example9_model_dependence():
@@ -93,7 +94,7 @@ def test_block_321_with_gravity():
     W = np.array([np.r_[c.normal, np.cross(c.point, c.normal)] for c in an.contacts]).T
     g = np.r_[0, 0, -9.81 * 1.884, 0, 0, 0]
     assert np.abs(W @ an.preload.forces + g).max() < 1e-9 * an.preload.total
-    assert not an.warnings                       # realistic design: no yield, Hertz valid
+    assert not an.warnings  # realistic design: no yield, Hertz valid
     assert 1e-6 < an.worst_load.max_point_deflection < 2e-5
 
 
@@ -101,7 +102,7 @@ def test_housing_against_finite_differences():
     """The analytic-ellipsoid housing: K against the FD Hessian of the exact energy."""
     from exact_overlap import energy
 
-    from fixstiff import contacts
+    from fixstiff.geometry import contacts
 
     an = run("housing_7fixel")
     assert an.stability.cls == "first-order-stable"
@@ -113,8 +114,11 @@ def test_housing_against_finite_differences():
     assert r == pytest.approx(np.full(7, 0.015))
     law = contacts.build(an.fixture).law
     h = 0.05 * delta.min()
-    H = fd_hessian(lambda q: energy(q, p - N * (r - delta)[:, None], r, axes, law.c, law.p),
-                   np.zeros(6), np.r_[np.full(3, h), np.full(3, h / 0.06)])
+    H = fd_hessian(
+        lambda q: energy(q, p - N * (r - delta)[:, None], r, axes, law.c, law.p),
+        np.zeros(6),
+        np.r_[np.full(3, h), np.full(3, h / 0.06)],
+    )
     d = np.sqrt(np.outer(np.diag(an.K), np.diag(an.K)))
     assert np.max(np.abs(an.K - H) / d) < 1e-4
 
@@ -122,7 +126,11 @@ def test_housing_against_finite_differences():
 def test_shipped_requirements_pass():
     from fixstiff.check import check_paths
 
-    report = check_paths([str(EXAMPLES / n) for n in
-                          ("block_321_clamp.yaml", "housing_7fixel.yaml", "housing_mesh.yaml")])
+    report = check_paths(
+        [
+            str(EXAMPLES / n)
+            for n in ("block_321_clamp.yaml", "housing_7fixel.yaml", "housing_mesh.yaml")
+        ]
+    )
     assert report.exit_code == 0
     assert sum(len(f.results) for f in report.files) == 16

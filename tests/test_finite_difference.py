@@ -8,11 +8,18 @@ from builders import spatial
 from exact_overlap import ellipsoid_surface, energy, fd_hessian
 
 from fixstiff.analysis import analyze
-from fixstiff.materials import Material
+from fixstiff.mechanics.materials import Material
 
 AXES = np.array([0.06, 0.04, 0.03])
-SEVEN = [[-0.02, -0.3, 0.43], [0.44, -0.19, 0.39], [0.58, -0.46, -1.21], [-1.06, 1.68, 2.08],
-         [0.51, 1.7, -0.62], [-0.54, 0.68, -0.47], [-0.78, -0.79, -0.43]]
+SEVEN = [
+    [-0.02, -0.3, 0.43],
+    [0.44, -0.19, 0.39],
+    [0.58, -0.46, -1.21],
+    [-1.06, 1.68, 2.08],
+    [0.51, 1.7, -0.62],
+    [-0.54, 0.68, -0.47],
+    [-0.78, -0.79, -0.43],
+]
 ANTIPODAL = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
 PART = Material("al", 70e9, 0.33, 276e6)
 TIP = Material("steel", 210e9, 0.3, 350e6)
@@ -20,9 +27,18 @@ TIP = Material("steel", 210e9, 0.3, 350e6)
 
 def ellipsoid_fixture(directions, r_A, f_T, model="hertz", stiffness=None):
     geo = [ellipsoid_surface(AXES, np.asarray(d, float)) for d in directions]
-    return spatial([g[0] for g in geo], [g[1] for g in geo], [g[2] for g in geo],
-                   [g[3] for g in geo], r_A, preload=f_T, model=model, stiffness=stiffness,
-                   part_material=PART, tip_material=TIP)
+    return spatial(
+        [g[0] for g in geo],
+        [g[1] for g in geo],
+        [g[2] for g in geo],
+        [g[3] for g in geo],
+        r_A,
+        preload=f_T,
+        model=model,
+        stiffness=stiffness,
+        part_material=PART,
+        tip_material=TIP,
+    )
 
 
 def fd_stiffness(an, r_A):
@@ -30,8 +46,8 @@ def fd_stiffness(an, r_A):
     N = np.array([c.normal for c in an.contacts])
     delta = np.array([c.overlap for c in an.contacts])
     r = np.full(len(p), r_A)
-    centres = p - N * (r - delta)[:, None]       # tip centres outside the part
-    from fixstiff import contacts
+    centres = p - N * (r - delta)[:, None]  # tip centres outside the part
+    from fixstiff.geometry import contacts
 
     law = contacts.build(an.fixture).law
     # per-coordinate steps: 5 % of the smallest overlap along coordinates that change the
@@ -40,8 +56,7 @@ def fd_stiffness(an, r_A):
     grads = np.abs(np.hstack([N, np.cross(p, N)])).max(axis=0)
     length = np.r_[np.ones(3), np.full(3, AXES.max())]
     with np.errstate(divide="ignore"):
-        steps = np.minimum(0.05 * delta.min() / grads,
-                           np.sqrt(0.1 * delta.min() * r_A) / length)
+        steps = np.minimum(0.05 * delta.min() / grads, np.sqrt(0.1 * delta.min() * r_A) / length)
     return fd_hessian(lambda q: energy(q, centres, r, AXES, law.c, law.p), np.zeros(6), steps)
 
 
@@ -72,8 +87,13 @@ def test_antipodal_grasp_where_K2_dominates():
     assert compare(an.K, H) <= 1e-4
     block = [1, 2, 4, 5]
     assert np.abs(np.diag(an.K2)[block]).min() > 0
-    assert np.max(np.abs(an.K[np.ix_(block, block)] - H[np.ix_(block, block)])
-                  / np.abs(np.diag(an.K)[block]).max()) <= 1e-4
+    assert (
+        np.max(
+            np.abs(an.K[np.ix_(block, block)] - H[np.ix_(block, block)])
+            / np.abs(np.diag(an.K)[block]).max()
+        )
+        <= 1e-4
+    )
 
 
 def test_undeformed_curvature_differs_from_exact_by_order_delta():

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import yaml
 
-from fixstiff import schema
 from fixstiff.errors import (
     FixstiffError,
     FixtureFileError,
@@ -20,7 +19,8 @@ from fixstiff.errors import (
     MeshError,
     UnitError,
 )
-from fixstiff.fixture_file import (
+from fixstiff.io import schema
+from fixstiff.io.fixture_file import (
     FixtureDocument,
     SourceMap,
     load_fixture,
@@ -135,11 +135,13 @@ def line_col(text: str, needle: str, occurrence: int = 1) -> tuple[int, int]:
 
 
 def assert_at(err: FixstiffError, text: str, needle: str, occurrence: int = 1) -> None:
-    assert (err.location.line, err.location.column) == line_col(text, needle, occurrence), \
+    assert (err.location.line, err.location.column) == line_col(text, needle, occurrence), (
         err.format()
+    )
 
 
 # ------------------------------------------------------------------------- good files
+
 
 def test_issue_example_parses_exactly_as_written():
     doc = parse(ISSUE_EXAMPLE)
@@ -247,14 +249,20 @@ def test_units_everywhere():
 
 
 def test_gravity_under_part_is_accepted():
-    text = edit(EXPLICIT, "  material: aluminium-6061\n",
-                "  material: aluminium-6061\n  mass: 0.1\n  gravity: [0, 0, -9.81]\n")
+    text = edit(
+        EXPLICIT,
+        "  material: aluminium-6061\n",
+        "  material: aluminium-6061\n  mass: 0.1\n  gravity: [0, 0, -9.81]\n",
+    )
     np.testing.assert_allclose(parse(text).fixture.gravity, [0, 0, -9.81])
 
 
 def test_gravity_twice_is_refused():
-    text = edit(EXPLICIT, "  material: aluminium-6061\n",
-                "  material: aluminium-6061\n  mass: 0.1\n  gravity: [0, 0, -9.81]\n")
+    text = edit(
+        EXPLICIT,
+        "  material: aluminium-6061\n",
+        "  material: aluminium-6061\n  mass: 0.1\n  gravity: [0, 0, -9.81]\n",
+    )
     err = error_of("gravity: [0, 0, -9.81]\n" + text)
     assert err.field == "part.gravity"
 
@@ -297,8 +305,11 @@ def test_materials_default_to_rigid_without_hertz():
 
 
 def test_non_spherical_tip():
-    text = edit(EXPLICIT, "tip: {radius: 0.005}",
-                "tip: {radii: [0.005, .inf], directions: [[1, 0, 0], [0, 1, 0]]}")
+    text = edit(
+        EXPLICIT,
+        "tip: {radius: 0.005}",
+        "tip: {radii: [0.005, .inf], directions: [[1, 0, 0], [0, 1, 0]]}",
+    )
     tip = parse(text).fixture.fixels[0].tip
     assert tip.radii == (0.005, math.inf)
     np.testing.assert_array_equal(tip.directions, [[1, 0, 0], [0, 1, 0]])
@@ -352,8 +363,9 @@ def test_requirements_parsed_to_si():
 
 
 def test_requirements_single_deflection_and_true_pressure():
-    req = parse(EXPLICIT + "requirements: {max_deflection: 5 um, max_pressure_ratio: true}"
-                ).requirements
+    req = parse(
+        EXPLICIT + "requirements: {max_deflection: 5 um, max_pressure_ratio: true}"
+    ).requirements
     assert req == {"max_deflection": pytest.approx(5e-6), "max_pressure_ratio": 1.0}
 
 
@@ -367,7 +379,8 @@ def test_requirements_are_located_for_annotations():
 
 def test_parse_requirements_standalone_for_flags():
     assert parse_requirements({"stability": "second-order-stable"}) == {
-        "stability": "second-order-stable"}
+        "stability": "second-order-stable"
+    }
     with pytest.raises(FixtureFileError, match="did you mean 'stability'"):
         parse_requirements({"stabilty": "stable"})
 
@@ -383,11 +396,12 @@ def test_load_fixture_and_source_map(tmp_path):
     doc = load_fixture(path)
     assert doc.path == str(path) and isinstance(doc.source_map, SourceMap)
     loc = doc.source_map.location("fixels[0].point")
-    assert (loc.file, loc.line, loc.column) == (str(path), *line_col(ISSUE_EXAMPLE,
-                                                                        "[0, 0, 0.03]"))
+    assert (loc.file, loc.line, loc.column) == (str(path), *line_col(ISSUE_EXAMPLE, "[0, 0, 0.03]"))
     # longest known prefix; the empty path is the file alone
-    assert doc.source_map.location("fixels[0].point[2]").column == line_col(
-        ISSUE_EXAMPLE, "0.03]", 2)[1]
+    assert (
+        doc.source_map.location("fixels[0].point[2]").column
+        == line_col(ISSUE_EXAMPLE, "0.03]", 2)[1]
+    )
     assert doc.source_map.location("fixels[1].normal") == doc.source_map.location("fixels[1]")
     empty = doc.source_map.location("")
     assert (empty.file, empty.line) == (str(path), None)
@@ -403,14 +417,18 @@ def test_mesh_relative_to_the_fixture_file(tmp_path):
     trimesh = pytest.importorskip("trimesh")
     (tmp_path / "meshes").mkdir()
     trimesh.creation.icosphere(subdivisions=3, radius=20.0).export(tmp_path / "meshes/p.stl")
-    text = edit(ISSUE_EXAMPLE, "  shape: {type: ellipsoid, semi_axes: [0.06, 0.04, 0.03]}",
-                "  mesh: meshes/p.stl\n  scale: 1 mm")
+    text = edit(
+        ISSUE_EXAMPLE,
+        "  shape: {type: ellipsoid, semi_axes: [0.06, 0.04, 0.03]}",
+        "  mesh: meshes/p.stl\n  scale: 1 mm",
+    )
     (tmp_path / "f.yaml").write_text(text)
     doc = load_fixture(tmp_path / "f.yaml")
     assert doc.fixture.part.mesh is not None and doc.fixture.part.shape is None
 
 
 # ----------------------------------------------------------------------- bad input
+
 
 def test_error_format_names_file_line_field():
     text = edit(PLANAR, "tip: {radius: 29.7 mm}", "tip: {radius: 0}")
@@ -421,12 +439,15 @@ def test_error_format_names_file_line_field():
     assert err.format().startswith(f"part.yaml:{line}:{col}: fixels[2].tip.radius: must be")
 
 
-@pytest.mark.parametrize("bad, needle", [
-    ("fixels:\n  - point: [0, 0\n  - x\n", None),
-    ("part: {material: steel\n", None),
-    ("part:\n  material: a\n   shape: b\n", "shape"),
-    ("a: 1\n\tb: 2\n", "\t"),
-])
+@pytest.mark.parametrize(
+    "bad, needle",
+    [
+        ("fixels:\n  - point: [0, 0\n  - x\n", None),
+        ("part: {material: steel\n", None),
+        ("part:\n  material: a\n   shape: b\n", "shape"),
+        ("a: 1\n\tb: 2\n", "\t"),
+    ],
+)
 def test_malformed_yaml(bad, needle):
     err = error_of(bad)
     assert isinstance(err, FixtureFileError) and "malformed YAML" in err.message
@@ -447,14 +468,25 @@ def test_empty_or_not_a_mapping(text):
     assert isinstance(err, FixtureFileError)
 
 
-@pytest.mark.parametrize("old, new, key, suggestion", [
-    ("preload: 10", "preload: 10\nmodle: hertz", "modle", "model"),
-    ("  material: aluminium-6061", "  material: aluminium-6061\n  orgin: [0, 0, 0]",
-     "orgin", "origin"),
-    ("    tip: {radius: 0.005}", "    tip: {raduis: 0.005}", "raduis", "radius"),
-    ("    part_radii: [0.05, 0.05]", "    part_radii: [0.05, 0.05]\n    normall: [0, 0, 1]",
-     "normall", "normal"),
-])
+@pytest.mark.parametrize(
+    "old, new, key, suggestion",
+    [
+        ("preload: 10", "preload: 10\nmodle: hertz", "modle", "model"),
+        (
+            "  material: aluminium-6061",
+            "  material: aluminium-6061\n  orgin: [0, 0, 0]",
+            "orgin",
+            "origin",
+        ),
+        ("    tip: {radius: 0.005}", "    tip: {raduis: 0.005}", "raduis", "radius"),
+        (
+            "    part_radii: [0.05, 0.05]",
+            "    part_radii: [0.05, 0.05]\n    normall: [0, 0, 1]",
+            "normall",
+            "normal",
+        ),
+    ],
+)
 def test_unknown_key_with_did_you_mean(old, new, key, suggestion):
     text = edit(EXPLICIT, old, new)
     err = error_of(text)
@@ -481,16 +513,23 @@ def test_duplicate_yaml_key():
     assert_at(err, text, "preload", 2)
 
 
-@pytest.mark.parametrize("old, new, field, needle", [
-    ("preload: 10", "preload: 10\nplanar: 1", "planar", "1\n"),
-    ("preload: 10", "preload: [10]", "preload", "[10]"),
-    ("  material: aluminium-6061", "  material: 7", "part.material", "7"),
-    ("    point: [0, 0, 0.01]", "    point: 0.01", "fixels[0].point", "0.01\n"),
-    ("    tip: {radius: 0.005}", "    tip: 0.005", "fixels[0].tip", "0.005\n"),
-    ("- name: top", "- name: [top]", "fixels[0].name", "[top]"),
-    ("    part_radii: [0.05, 0.05]", "    part_radii: [0.05, yes]", "fixels[0].part_radii[1]",
-     "yes"),
-])
+@pytest.mark.parametrize(
+    "old, new, field, needle",
+    [
+        ("preload: 10", "preload: 10\nplanar: 1", "planar", "1\n"),
+        ("preload: 10", "preload: [10]", "preload", "[10]"),
+        ("  material: aluminium-6061", "  material: 7", "part.material", "7"),
+        ("    point: [0, 0, 0.01]", "    point: 0.01", "fixels[0].point", "0.01\n"),
+        ("    tip: {radius: 0.005}", "    tip: 0.005", "fixels[0].tip", "0.005\n"),
+        ("- name: top", "- name: [top]", "fixels[0].name", "[top]"),
+        (
+            "    part_radii: [0.05, 0.05]",
+            "    part_radii: [0.05, yes]",
+            "fixels[0].part_radii[1]",
+            "yes",
+        ),
+    ],
+)
 def test_wrong_type(old, new, field, needle):
     text = edit(EXPLICIT, old, new)
     err = error_of(text)
@@ -507,14 +546,17 @@ def test_fixels_not_a_list():
     assert_at(err, "part: {material: steel-1045}\nfixels: {point: [0, 0, 0]}\n", "{point")
 
 
-@pytest.mark.parametrize("remove, field", [
-    ("    point: [0, 0, 0.01]\n", "fixels[0].point"),
-    ("    normal: [0, 0, -1]\n", "fixels[0].normal"),
-    ("    part_radii: [0.05, 0.05]\n", "fixels[0].part_radii"),
-    ("    tip: {radius: 0.005}\n", "fixels[0].tip"),
-    ("    material: rigid\n", "fixels[0].material"),
-    ("part:\n  material: aluminium-6061\n", "part"),
-])
+@pytest.mark.parametrize(
+    "remove, field",
+    [
+        ("    point: [0, 0, 0.01]\n", "fixels[0].point"),
+        ("    normal: [0, 0, -1]\n", "fixels[0].normal"),
+        ("    part_radii: [0.05, 0.05]\n", "fixels[0].part_radii"),
+        ("    tip: {radius: 0.005}\n", "fixels[0].tip"),
+        ("    material: rigid\n", "fixels[0].material"),
+        ("part:\n  material: aluminium-6061\n", "part"),
+    ],
+)
 def test_missing_field(remove, field):
     text = edit(EXPLICIT, remove, "")
     err = error_of(text)
@@ -535,9 +577,14 @@ def test_missing_part_radius_planar():
     assert err.field == "fixels[0].part_radius"
 
 
-@pytest.mark.parametrize("normal, length", [
-    ("[0, 0, 0]", "0"), ("[0, 0, -2]", "2"), ("[0, 0.1, -1]", "1.00499"),
-])
+@pytest.mark.parametrize(
+    "normal, length",
+    [
+        ("[0, 0, 0]", "0"),
+        ("[0, 0, -2]", "2"),
+        ("[0, 0.1, -1]", "1.00499"),
+    ],
+)
 def test_zero_or_non_unit_normal(normal, length):
     text = edit(EXPLICIT, "normal: [0, 0, -1]", f"normal: {normal}")
     err = error_of(text)
@@ -545,14 +592,17 @@ def test_zero_or_non_unit_normal(normal, length):
     assert_at(err, text, normal)
 
 
-@pytest.mark.parametrize("old, new, field", [
-    ("normal: [0, 0, -1]", "normal: [0, .nan, -1]", "fixels[0].normal[1]"),
-    ("point: [0, 0, 0.01]", "point: [0, 0, .inf]", "fixels[0].point[2]"),
-    ("preload: 10", "preload: .inf", "preload"),
-    ("preload: 10", "preload: .nan", "preload"),
-    ("tip: {radius: 0.005}", "tip: {radius: .nan}", "fixels[0].tip.radius"),
-    ("preload: 10", "preload: 10\nk_c: inf", "k_c"),
-])
+@pytest.mark.parametrize(
+    "old, new, field",
+    [
+        ("normal: [0, 0, -1]", "normal: [0, .nan, -1]", "fixels[0].normal[1]"),
+        ("point: [0, 0, 0.01]", "point: [0, 0, .inf]", "fixels[0].point[2]"),
+        ("preload: 10", "preload: .inf", "preload"),
+        ("preload: 10", "preload: .nan", "preload"),
+        ("tip: {radius: 0.005}", "tip: {radius: .nan}", "fixels[0].tip.radius"),
+        ("preload: 10", "preload: 10\nk_c: inf", "k_c"),
+    ],
+)
 def test_nan_and_inf_where_not_allowed(old, new, field):
     text = edit(EXPLICIT, old, new)
     err = error_of(text)
@@ -576,8 +626,11 @@ def test_bad_material_value_is_located():
 
 
 def test_missing_mesh_file(tmp_path):
-    text = edit(ISSUE_EXAMPLE, "  shape: {type: ellipsoid, semi_axes: [0.06, 0.04, 0.03]}",
-                "  mesh: housing.stl")
+    text = edit(
+        ISSUE_EXAMPLE,
+        "  shape: {type: ellipsoid, semi_axes: [0.06, 0.04, 0.03]}",
+        "  mesh: housing.stl",
+    )
     (tmp_path / "f.yaml").write_text(text)
     with pytest.raises(MeshError) as info:
         load_fixture(tmp_path / "f.yaml")
@@ -616,27 +669,33 @@ def test_duplicate_fixel_names():
 
 
 def test_duplicate_default_fixel_name():
-    text = edit(EXPLICIT, "- name: top", "- name: F2").replace("  - name: bottom\n    point",
-                                                               "  - point")
+    text = edit(EXPLICIT, "- name: top", "- name: F2").replace(
+        "  - name: bottom\n    point", "  - point"
+    )
     err = error_of(text)
     assert err.field == "fixels[1].name"
 
 
 def test_duplicate_load_names():
-    text = EXPLICIT + "loads:\n  - {name: a, wrench: [0, 0, 1, 0, 0, 0]}\n" \
-                      "  - {name: a, wrench: [0, 0, 2, 0, 0, 0]}\n"
+    text = (
+        EXPLICIT + "loads:\n  - {name: a, wrench: [0, 0, 1, 0, 0, 0]}\n"
+        "  - {name: a, wrench: [0, 0, 2, 0, 0, 0]}\n"
+    )
     assert error_of(text).field == "loads[1].name"
 
 
-@pytest.mark.parametrize("text, old, new, field", [
-    (EXPLICIT, "point: [0, 0, 0.01]", "point: [0, 0.01]", "fixels[0].point"),
-    (EXPLICIT, "normal: [0, 0, -1]", "normal: [0, -1]", "fixels[0].normal"),
-    (PLANAR, "point: [0.005, 0]", "point: [0.005, 0, 0]", "fixels[0].point"),
-    (PLANAR, "normal: [-1, 0]", "normal: [-1, 0, 0]", "fixels[0].normal"),
-    (PLANAR, "wrench: [1, 0, 0.01]", "wrench: [1, 0, 0, 0, 0, 0.01]", "loads[0].wrench"),
-    (EXPLICIT, "part_radii: [0.05, 0.05]", "part_radii: [0.05]", "fixels[0].part_radii"),
-    (PLANAR, "origin: [0, 0]", "origin: [0, 0, 0]", "part.origin"),
-])
+@pytest.mark.parametrize(
+    "text, old, new, field",
+    [
+        (EXPLICIT, "point: [0, 0, 0.01]", "point: [0, 0.01]", "fixels[0].point"),
+        (EXPLICIT, "normal: [0, 0, -1]", "normal: [0, -1]", "fixels[0].normal"),
+        (PLANAR, "point: [0.005, 0]", "point: [0.005, 0, 0]", "fixels[0].point"),
+        (PLANAR, "normal: [-1, 0]", "normal: [-1, 0, 0]", "fixels[0].normal"),
+        (PLANAR, "wrench: [1, 0, 0.01]", "wrench: [1, 0, 0, 0, 0, 0.01]", "loads[0].wrench"),
+        (EXPLICIT, "part_radii: [0.05, 0.05]", "part_radii: [0.05]", "fixels[0].part_radii"),
+        (PLANAR, "origin: [0, 0]", "origin: [0, 0, 0]", "part.origin"),
+    ],
+)
 def test_wrong_vector_length(text, old, new, field):
     text = edit(text, old, new)
     err = error_of(text)
@@ -652,12 +711,15 @@ def test_wrong_mode_keys():
     assert error_of(text).field == "fixels[0].part_radius"
 
 
-@pytest.mark.parametrize("key, value, expect", [
-    ("model", "herz", "did you mean 'hertz'"),
-    ("model", "3", "hertz | linear | power"),
-    ("planar", "maybe", "true or false"),
-    ("curvature", "deformed", "exact | undeformed"),
-])
+@pytest.mark.parametrize(
+    "key, value, expect",
+    [
+        ("model", "herz", "did you mean 'hertz'"),
+        ("model", "3", "hertz | linear | power"),
+        ("planar", "maybe", "true or false"),
+        ("curvature", "deformed", "exact | undeformed"),
+    ],
+)
 def test_bad_top_level_values(key, value, expect):
     text = f"{key}: {value}\n" + EXPLICIT
     err = error_of(text)
@@ -668,8 +730,11 @@ def test_bad_top_level_values(key, value, expect):
 def test_part_directions_needed_and_checked():
     text = edit(EXPLICIT, "part_radii: [0.05, 0.05]", "part_radii: [0.05, 0.1]")
     assert error_of(text).field == "fixels[0].part_directions"
-    text = edit(EXPLICIT, "part_radii: [0.05, 0.05]",
-                "part_radii: [0.05, 0.1]\n    part_directions: [[1, 0, 0], [0, 0, 1]]")
+    text = edit(
+        EXPLICIT,
+        "part_radii: [0.05, 0.05]",
+        "part_radii: [0.05, 0.1]\n    part_directions: [[1, 0, 0], [0, 0, 1]]",
+    )
     err = error_of(text)
     assert err.field == "fixels[0].part_directions" and "orthogonal" in err.message
 
@@ -682,12 +747,14 @@ def test_zero_part_radius():
 
 
 def test_stiffness_form_must_match_model():
-    text = "model: power\n" + EXPLICIT.replace("    material: rigid\n",
-                                               "    material: rigid\n    stiffness: 1e6\n")
+    text = "model: power\n" + EXPLICIT.replace(
+        "    material: rigid\n", "    material: rigid\n    stiffness: 1e6\n"
+    )
     err = error_of(text)
     assert err.field == "fixels[0].stiffness" and "{c" in err.format()
-    text = "model: power\n" + EXPLICIT.replace("    material: rigid\n",
-                                               "    stiffness: {c: 1e8, p: 0.5}\n")
+    text = "model: power\n" + EXPLICIT.replace(
+        "    material: rigid\n", "    stiffness: {c: 1e8, p: 0.5}\n"
+    )
     assert error_of(text).field == "fixels[0].stiffness.p"
 
 
@@ -709,24 +776,29 @@ def test_shape_and_mesh_errors_are_located():
 
 
 def test_unknown_load_in_max_deflection():
-    text = EXPLICIT + "loads:\n  - {name: drilling, wrench: [0, 0, 1, 0, 0, 0]}\n" \
-                      "requirements:\n  max_deflection: {driling: 1 mm}\n"
+    text = (
+        EXPLICIT + "loads:\n  - {name: drilling, wrench: [0, 0, 1, 0, 0, 0]}\n"
+        "requirements:\n  max_deflection: {driling: 1 mm}\n"
+    )
     err = error_of(text)
     assert "did you mean 'drilling'" in err.format()
     assert_at(err, text, "driling")
 
 
-@pytest.mark.parametrize("req, field", [
-    ("stability: wobbly", "requirements.stability"),
-    ("min_scaled_eigenvalue: -1", "requirements.min_scaled_eigenvalue"),
-    ("max_deflection: 0", "requirements.max_deflection"),
-    ("max_pressure_ratio: 0", "requirements.max_pressure_ratio"),
-    ("hertz_valid: 1", "requirements.hertz_valid"),
-    ("stable_over_preload: [10, 5]", "requirements.stable_over_preload"),
-    ("stable_over_preload: [10]", "requirements.stable_over_preload"),
-    ("model_independent: [hertz, hertz]", "requirements.model_independent"),
-    ("model_independent: [hertz, elastic]", "requirements.model_independent[1]"),
-])
+@pytest.mark.parametrize(
+    "req, field",
+    [
+        ("stability: wobbly", "requirements.stability"),
+        ("min_scaled_eigenvalue: -1", "requirements.min_scaled_eigenvalue"),
+        ("max_deflection: 0", "requirements.max_deflection"),
+        ("max_pressure_ratio: 0", "requirements.max_pressure_ratio"),
+        ("hertz_valid: 1", "requirements.hertz_valid"),
+        ("stable_over_preload: [10, 5]", "requirements.stable_over_preload"),
+        ("stable_over_preload: [10]", "requirements.stable_over_preload"),
+        ("model_independent: [hertz, hertz]", "requirements.model_independent"),
+        ("model_independent: [hertz, elastic]", "requirements.model_independent[1]"),
+    ],
+)
 def test_bad_requirements(req, field):
     text = EXPLICIT + f"requirements:\n  {req}\n"
     err = error_of(text)
@@ -736,9 +808,14 @@ def test_bad_requirements(req, field):
 
 # ---------------------------------------------------------------------------- schema
 
+
 def _example_files() -> list[Path]:
-    found = [*ROOT.glob("fixtures/**/*.yaml"), *ROOT.glob("fixtures/**/*.yml"),
-             *ROOT.glob("fixstiff/examples/**/*.yaml"), *ROOT.glob("fixstiff/examples/**/*.yml")]
+    found = [
+        *ROOT.glob("fixtures/**/*.yaml"),
+        *ROOT.glob("fixtures/**/*.yml"),
+        *ROOT.glob("fixstiff/examples/**/*.yaml"),
+        *ROOT.glob("fixstiff/examples/**/*.yml"),
+    ]
     return sorted(found)
 
 
@@ -824,11 +901,16 @@ def test_schema_keys_are_the_parser_keys():
     data = yaml.safe_load(textwrap.dedent(full))
     _validator().validate(data)
     parse(full)
-    used = {"fixture": set(data), "part": set(data["part"]) | {"mesh", "scale", "gravity"},
-            "fixel": set(data["fixels"][0]) | {"part_radius"},
-            "tip": set(data["fixels"][0]["tip"]) | {"radius"}, "load": {"name", "wrench"},
-            "requirements": set(data["requirements"]), "preload": {"forces"},
-            "power_stiffness": {"c", "p"}}
+    used = {
+        "fixture": set(data),
+        "part": set(data["part"]) | {"mesh", "scale", "gravity"},
+        "fixel": set(data["fixels"][0]) | {"part_radius"},
+        "tip": set(data["fixels"][0]["tip"]) | {"radius"},
+        "load": {"name", "wrench"},
+        "requirements": set(data["requirements"]),
+        "preload": {"forces"},
+        "power_stiffness": {"c", "p"},
+    }
     for section, keys in used.items():
         assert schema.section_keys(section) == keys, section
 

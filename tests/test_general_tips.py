@@ -27,6 +27,7 @@ def test_rotated_ellipsoidal_tips(model, f_T, kinds, tip_axes, part_radii):
 def test_undeformed_curvature_is_distinguishable(kinds, tip_axes, part_radii):
     """With L_A for L_Abar (Howard and Kumar) the curvature part misses by O(delta/r)."""
     _, exact, _ = run(kinds, tip_axes, part_radii, 400.0, model="hertz", seed=1)
-    _, approx, _ = run(kinds, tip_axes, part_radii, 400.0, model="hertz", seed=1,
-                       curvature="undeformed")
+    _, approx, _ = run(
+        kinds, tip_axes, part_radii, 400.0, model="hertz", seed=1, curvature="undeformed"
+    )
     assert exact <= 1.5e-4 < approx

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.special import ellipe, ellipk
 
-from fixstiff.hertz import beta, eccentricity, hertz_geometry, radius_ratio
-from fixstiff.surface import curvature_matrix, tangent_basis
+from fixstiff.geometry.surface import curvature_matrix, tangent_basis
+from fixstiff.mechanics.hertz import beta, eccentricity, hertz_geometry, radius_ratio
 
 N = np.array([0.0, 0.0, 1.0])
 
@@ -51,7 +51,7 @@ def test_against_johnson_elliptical_contact(m):
     R1, R2, delta, P, a = johnson_ellipse(m, b, p0, E_star)
     assert R1 > R2
     t = tangent_basis(N)
-    L_rel = curvature_matrix([R1, R2], t)   # all curvature on one body, the other flat
+    L_rel = curvature_matrix([R1, R2], t)  # all curvature on one body, the other flat
     hz = hertz_geometry(L_rel, np.zeros((3, 3)), N, E_star)
     assert hz.m == pytest.approx(m, rel=1e-10)
     assert hz.c * delta**1.5 == pytest.approx(P, rel=1e-10)

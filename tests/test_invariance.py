@@ -10,12 +10,12 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from test_finite_difference import AXES, PART, SEVEN, TIP
 
-from fixstiff import contacts
 from fixstiff.analysis import analyze
 from fixstiff.errors import EquilibriumError
+from fixstiff.geometry import contacts
 from fixstiff.linalg import hat
-from fixstiff.overlap import finger_curvature_under_load
-from fixstiff.scaling import psi_split
+from fixstiff.mechanics.overlap import finger_curvature_under_load
+from fixstiff.mechanics.scaling import psi_split
 
 GEO = [ellipsoid_surface(AXES, np.asarray(d, float)) for d in SEVEN]
 
@@ -25,9 +25,18 @@ I3, ZERO = np.eye(3), np.zeros(3)
 
 def fixture(R=I3, shift=ZERO, order=range(7), origin=ZERO, **kw):
     g = [GEO[i] for i in order]
-    return spatial([R @ x[0] + shift for x in g], [R @ x[1] for x in g], [x[2] for x in g],
-                   [x[3] @ R.T for x in g], 0.005, preload=40.0, part_material=PART,
-                   tip_material=TIP, origin=R @ origin + shift, **kw)
+    return spatial(
+        [R @ x[0] + shift for x in g],
+        [R @ x[1] for x in g],
+        [x[2] for x in g],
+        [x[3] @ R.T for x in g],
+        0.005,
+        preload=40.0,
+        part_material=PART,
+        tip_material=TIP,
+        origin=R @ origin + shift,
+        **kw,
+    )
 
 
 def rel(a, b):
@@ -65,8 +74,9 @@ def test_rotating_the_fixture_rotates_K(rotvec, shift):
 def test_independent_of_fixel_order(order):
     a, b = analyze(fixture()), analyze(fixture(order=order))
     assert rel(a.K, b.K) < 1e-12
-    assert [c.force for c in b.contacts] == pytest.approx([a.contacts[i].force for i in order],
-                                                          rel=1e-10)
+    assert [c.force for c in b.contacts] == pytest.approx(
+        [a.contacts[i].force for i in order], rel=1e-10
+    )
 
 
 def test_lemma_5_1_split():
@@ -107,16 +117,32 @@ def test_gravity_hessian_and_balance():
 def test_no_positive_equilibrium_is_named():
     # three of the seven contacts alone cannot balance with positive forces
     g = GEO[:3]
-    fx = spatial([x[0] for x in g], [x[1] for x in g], [x[2] for x in g], [x[3] for x in g],
-                 0.005, preload=10.0, part_material=PART, tip_material=TIP)
+    fx = spatial(
+        [x[0] for x in g],
+        [x[1] for x in g],
+        [x[2] for x in g],
+        [x[3] for x in g],
+        0.005,
+        preload=10.0,
+        part_material=PART,
+        tip_material=TIP,
+    )
     with pytest.raises(EquilibriumError, match="no equilibrium"):
         analyze(fx)
 
 
 def test_non_essential_grasp_asks_for_measured_forces():
     g = GEO + [ellipsoid_surface(AXES, np.array([0.1, -1.0, 0.2]))]
-    fx = spatial([x[0] for x in g], [x[1] for x in g], [x[2] for x in g], [x[3] for x in g],
-                 0.005, preload=10.0, part_material=PART, tip_material=TIP)
+    fx = spatial(
+        [x[0] for x in g],
+        [x[1] for x in g],
+        [x[2] for x in g],
+        [x[3] for x in g],
+        0.005,
+        preload=10.0,
+        part_material=PART,
+        tip_material=TIP,
+    )
     with pytest.raises(EquilibriumError, match="not essential") as err:
         analyze(fx)
     assert "forces" in err.value.hint
@@ -124,12 +150,12 @@ def test_non_essential_grasp_asks_for_measured_forces():
     W = np.array([np.r_[x[1], np.cross(x[0], x[1])] for x in g]).T
     n1 = np.r_[analyze(fixture()).preload.forces, 0.0]
     v2 = np.linalg.svd(W)[2][-2:].T
-    v2 = v2 @ np.linalg.lstsq(v2, np.eye(8)[7], rcond=None)[0]   # null vector, 8th = 1
+    v2 = v2 @ np.linalg.lstsq(v2, np.eye(8)[7], rcond=None)[0]  # null vector, 8th = 1
     F = n1 + 0.5 * min(n1[:7].min() / np.abs(v2[:7]).max(), 1.0) * v2 * np.sign(v2[7])
     assert F.min() > 0 and np.abs(W @ F).max() < 1e-9
     an = analyze(fx.replace(preload=None, forces=F))
     assert any("non-essential" in w for w in an.warnings)
     assert an.preload.forces == pytest.approx(F)
-    F[0] *= 1.2                           # not balanced: refused with the residual named
+    F[0] *= 1.2  # not balanced: refused with the residual named
     with pytest.raises(EquilibriumError, match="not in equilibrium"):
         analyze(fx.replace(preload=None, forces=F))

@@ -3,7 +3,7 @@ import math
 import pytest
 
 from fixstiff.errors import FixtureFileError, MaterialError, UnitError
-from fixstiff.materials import (
+from fixstiff.mechanics.materials import (
     LIBRARY,
     RIGID,
     Material,
@@ -24,9 +24,19 @@ def test_library_values_and_sources():
         assert -1.0 < m.nu <= 0.5
         assert m.E > 0
     names = {m.name for m in list_materials()}
-    for want in ["steel-1045", "steel-4140", "tool-steel-d2", "stainless-304",
-                 "aluminium-7075", "titanium-ti6al4v", "brass-c360", "cast-iron-grey",
-                 "polyurethane-90a", "rubber-nbr", "rigid"]:
+    for want in [
+        "steel-1045",
+        "steel-4140",
+        "tool-steel-d2",
+        "stainless-304",
+        "aluminium-7075",
+        "titanium-ti6al4v",
+        "brass-c360",
+        "cast-iron-grey",
+        "polyurethane-90a",
+        "rubber-nbr",
+        "rigid",
+    ]:
         assert want in names
 
 
@@ -36,8 +46,9 @@ def test_list_has_no_aliases():
     assert "aluminum-6061" not in names
 
 
-@pytest.mark.parametrize("spec", ["aluminum-6061", "Aluminium-6061", " ALUMINIUM_6061 ",
-                                  "aluminium 6061"])
+@pytest.mark.parametrize(
+    "spec", ["aluminum-6061", "Aluminium-6061", " ALUMINIUM_6061 ", "aluminium 6061"]
+)
 def test_names_case_and_aliases(spec):
     assert get_material(spec, field="part.material") is LIBRARY["aluminium-6061"]
 
@@ -59,8 +70,9 @@ def test_unknown_name_did_you_mean():
 
 
 def test_mapping_with_units():
-    m = get_material({"E": "200 GPa", "nu": 0.3, "yield": "250 MPa", "name": "mysteel"},
-                     field="part.material")
+    m = get_material(
+        {"E": "200 GPa", "nu": 0.3, "yield": "250 MPa", "name": "mysteel"}, field="part.material"
+    )
     assert m.E == pytest.approx(200e9)
     assert m.yield_strength == pytest.approx(250e6)
     assert m.name == "mysteel"
@@ -68,17 +80,20 @@ def test_mapping_with_units():
     assert m.yield_strength is None
 
 
-@pytest.mark.parametrize("spec, exc, field", [
-    ({"E": "-5 GPa", "nu": 0.3}, MaterialError, "f.E"),
-    ({"E": 0, "nu": 0.3}, MaterialError, "f.E"),
-    ({"E": "200 GPa", "nu": 0.6}, MaterialError, "f.nu"),
-    ({"E": "200 GPa", "nu": -1.0}, MaterialError, "f.nu"),
-    ({"E": "200 GPa", "nu": 0.3, "yield": "-1 MPa"}, MaterialError, "f.yield"),
-    ({"E": "200 kg", "nu": 0.3}, UnitError, "f.E"),
-    ({"E": "200 GPa"}, FixtureFileError, "f"),
-    ({"E": "200 GPa", "nu": 0.3, "Yield": "1 MPa"}, FixtureFileError, "f.Yield"),
-    (42, FixtureFileError, "f"),
-])
+@pytest.mark.parametrize(
+    "spec, exc, field",
+    [
+        ({"E": "-5 GPa", "nu": 0.3}, MaterialError, "f.E"),
+        ({"E": 0, "nu": 0.3}, MaterialError, "f.E"),
+        ({"E": "200 GPa", "nu": 0.6}, MaterialError, "f.nu"),
+        ({"E": "200 GPa", "nu": -1.0}, MaterialError, "f.nu"),
+        ({"E": "200 GPa", "nu": 0.3, "yield": "-1 MPa"}, MaterialError, "f.yield"),
+        ({"E": "200 kg", "nu": 0.3}, UnitError, "f.E"),
+        ({"E": "200 GPa"}, FixtureFileError, "f"),
+        ({"E": "200 GPa", "nu": 0.3, "Yield": "1 MPa"}, FixtureFileError, "f.Yield"),
+        (42, FixtureFileError, "f"),
+    ],
+)
 def test_bad_mappings(spec, exc, field):
     with pytest.raises(exc) as err:
         get_material(spec, field="f")

@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 from fixstiff.errors import GeometryError, MeshError
-from fixstiff.mesh import PartMesh, load_mesh
+from fixstiff.geometry.mesh import PartMesh, load_mesh
 
 R_SPHERE = 0.05
 
@@ -100,24 +100,29 @@ def test_noisy_sphere():
     ico = trimesh.creation.icosphere(subdivisions=5, radius=R_SPHERE)
     rng = np.random.default_rng(2)
     edge = ico.edges_unique_length.mean()
-    noisy = PartMesh(trimesh.Trimesh(ico.vertices + rng.normal(size=ico.vertices.shape)
-                                     * 0.01 * edge, ico.faces))
+    noisy = PartMesh(
+        trimesh.Trimesh(ico.vertices + rng.normal(size=ico.vertices.shape) * 0.01 * edge, ico.faces)
+    )
     for p in _directions(10, 3) * R_SPHERE:
         sp = noisy.locate(p)
         np.testing.assert_allclose(sp.radii, R_SPHERE, rtol=5e-2)
 
 
 def test_box_faces_flat(box):
-    for p, n in [((0.0, 0.0, 0.02), (0, 0, -1)), ((0.05, 0.01, -0.005), (-1, 0, 0)),
-                 ((0.01, -0.03, 0.003), (0, 1, 0))]:
+    for p, n in [
+        ((0.0, 0.0, 0.02), (0, 0, -1)),
+        ((0.05, 0.01, -0.005), (-1, 0, 0)),
+        ((0.01, -0.03, 0.003), (0, 1, 0)),
+    ]:
         sp = box.locate(p)
         assert np.all(np.isinf(sp.radii))
         assert np.allclose(sp.normal, n)
 
 
-@pytest.mark.parametrize("point,word", [((0.05, 0.0, 0.02), "edge"),
-                                        ((0.0497, 0.01, 0.02), "edge"),
-                                        ((0.05, 0.03, 0.02), "corner")])
+@pytest.mark.parametrize(
+    "point,word",
+    [((0.05, 0.0, 0.02), "edge"), ((0.0497, 0.01, 0.02), "edge"), ((0.05, 0.03, 0.02), "corner")],
+)
 def test_box_edge_and_corner_refused(box, point, word):
     with pytest.raises(GeometryError, match=word) as info:
         box.locate(point)
@@ -177,8 +182,7 @@ def test_scale_and_unit_warning(tmp_path):
     path = tmp_path / "part_mm.stl"
     trimesh.creation.icosphere(subdivisions=4, radius=50.0).export(path)
     raw = load_mesh(path)
-    assert any("looks like millimetres" in w and "part.scale: 0.001" in w
-               for w in raw.warnings)
+    assert any("looks like millimetres" in w and "part.scale: 0.001" in w for w in raw.warnings)
     part = load_mesh(path, scale=0.001)
     assert part.warnings == []
     assert part.characteristic_length == pytest.approx(np.sqrt(3) * 0.05, rel=1e-2)
@@ -236,9 +240,15 @@ def _mobius(n=40, width=0.01, radius=0.05):
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     verts = []
     for s in (-width, width):
-        verts.append(np.column_stack([(radius + s * np.cos(t / 2)) * np.cos(t),
-                                      (radius + s * np.cos(t / 2)) * np.sin(t),
-                                      s * np.sin(t / 2)]))
+        verts.append(
+            np.column_stack(
+                [
+                    (radius + s * np.cos(t / 2)) * np.cos(t),
+                    (radius + s * np.cos(t / 2)) * np.sin(t),
+                    s * np.sin(t / 2),
+                ]
+            )
+        )
     v = np.vstack(verts)
     faces = []
     for i in range(n):
@@ -285,8 +295,11 @@ def test_open_mesh_edge_refused():
 def _curvature_tensor(sp):
     """sum of kappa_i d_i d_i^T [1/m]: well defined where the directions are not (umbilic
     points of a sphere)."""
-    return sum(d[:, None] * d[None, :] / r for r, d in zip(sp.radii, sp.directions,
-                                                            strict=True) if np.isfinite(r))
+    return sum(
+        d[:, None] * d[None, :] / r
+        for r, d in zip(sp.radii, sp.directions, strict=True)
+        if np.isfinite(r)
+    )
 
 
 def _same_geometry(a, b):
@@ -304,14 +317,17 @@ def _same_geometry(a, b):
     np.testing.assert_allclose(ka, kb, rtol=0, atol=1e-6 * np.abs(ka).max() + 1e-12)
 
 
-@pytest.mark.parametrize("make", [
-    lambda: trimesh.creation.icosphere(subdivisions=4, radius=50.0),
-    lambda: trimesh.creation.cylinder(radius=20.0, height=60.0, sections=64),
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: trimesh.creation.icosphere(subdivisions=4, radius=50.0),
+        lambda: trimesh.creation.cylinder(radius=20.0, height=60.0, sections=64),
+    ],
+)
 def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
     """The binary-STL reader (no trimesh) and trimesh's reader with the grid merge clean
     the file into the same mesh and locate the same geometry."""
-    import fixstiff.mesh as mesh_module
+    import fixstiff.geometry.mesh as mesh_module
 
     path = tmp_path / "part.stl"
     make().export(path)
@@ -319,8 +335,9 @@ def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
     monkeypatch.setattr(mesh_module, "_read_binary_stl", lambda p: None)
     slow = load_mesh(path, scale=0.001)
     assert (fast.n_vertices, fast.n_faces) == (slow.n_vertices, slow.n_faces)
-    np.testing.assert_array_equal(np.unique(fast.sample_points(), axis=0),
-                                  np.unique(slow.sample_points(), axis=0))
+    np.testing.assert_array_equal(
+        np.unique(fast.sample_points(), axis=0), np.unique(slow.sample_points(), axis=0)
+    )
     assert (fast.n_sharp_edges, fast.warnings) == (slow.n_sharp_edges, slow.warnings)
     points = list(_directions(8, 7) * 0.05) + [[0.02, 0.0, 0.0], [0.0, -0.02, 0.01]]
     for p in points:
@@ -336,7 +353,7 @@ def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
 def test_block_and_bucket_sizes_change_nothing(tmp_path, monkeypatch):
     """The block-wise face data and the bucketed sorts give bit-identical results with
     many small blocks and buckets (as on a big mesh) and with one of each."""
-    import fixstiff.mesh as mesh_module
+    import fixstiff.geometry.mesh as mesh_module
 
     path = tmp_path / "ellipsoid.stl"
     ico = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
@@ -359,7 +376,7 @@ def test_block_and_bucket_sizes_change_nothing(tmp_path, monkeypatch):
 def test_topology_against_unique_edges(monkeypatch):
     """Bucketed edge sort against np.unique of the sorted face edges; flip() against a
     rebuild of the reversed faces."""
-    import fixstiff.mesh as mesh_module
+    import fixstiff.geometry.mesh as mesh_module
 
     monkeypatch.setattr(mesh_module, "_ROWS_PER_BUCKET", 500)
     ico = trimesh.creation.icosphere(subdivisions=3)
@@ -372,16 +389,20 @@ def test_topology_against_unique_edges(monkeypatch):
     np.testing.assert_array_equal(topo.pairs, np.flatnonzero(counts == 2))
     np.testing.assert_array_equal(topo.others, np.flatnonzero(counts != 2))
     np.testing.assert_array_equal(topo.other_counts, counts[counts != 2])
-    np.testing.assert_array_equal(mesh_module._edge_vertices(faces, topo.pair_a),
-                                  edges[counts == 2])
-    np.testing.assert_array_equal(mesh_module._edge_vertices(faces, topo.pair_b),
-                                  edges[counts == 2])
+    np.testing.assert_array_equal(
+        mesh_module._edge_vertices(faces, topo.pair_a), edges[counts == 2]
+    )
+    np.testing.assert_array_equal(
+        mesh_module._edge_vertices(faces, topo.pair_b), edges[counts == 2]
+    )
     flipped = np.ascontiguousarray(faces[:, ::-1])
     rebuilt, moved = mesh_module._Topology(flipped), topo.flip()
     for name in ("pairs", "others", "other_counts"):
         np.testing.assert_array_equal(getattr(moved, name), getattr(rebuilt, name))
-    np.testing.assert_array_equal(np.sort(np.c_[moved.pair_a, moved.pair_b], axis=1),
-                                  np.sort(np.c_[rebuilt.pair_a, rebuilt.pair_b], axis=1))
+    np.testing.assert_array_equal(
+        np.sort(np.c_[moved.pair_a, moved.pair_b], axis=1),
+        np.sort(np.c_[rebuilt.pair_a, rebuilt.pair_b], axis=1),
+    )
 
 
 def test_binary_stl_loads_without_trimesh(tmp_path):
@@ -392,10 +413,12 @@ def test_binary_stl_loads_without_trimesh(tmp_path):
 
     path = tmp_path / "sphere.stl"
     trimesh.creation.icosphere(subdivisions=3, radius=R_SPHERE).export(path)
-    code = ("import sys\n"
-            "from fixstiff.mesh import load_mesh\n"
-            "part = load_mesh(sys.argv[1])\n"
-            "part.locate([0.0, 0.0, 0.05])\n"
-            "assert 'trimesh' not in sys.modules, 'trimesh imported'\n"
-            "assert part.mesh.is_watertight and len(part.mesh.faces) == part.n_faces\n")
+    code = (
+        "import sys\n"
+        "from fixstiff.geometry.mesh import load_mesh\n"
+        "part = load_mesh(sys.argv[1])\n"
+        "part.locate([0.0, 0.0, 0.05])\n"
+        "assert 'trimesh' not in sys.modules, 'trimesh imported'\n"
+        "assert part.mesh.is_watertight and len(part.mesh.faces) == part.n_faces\n"
+    )
     subprocess.run([sys.executable, "-c", code, str(path)], check=True)

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from fixstiff.analysis import analyze
 from fixstiff.cli import app
-from fixstiff.fixture_file import load_fixture
+from fixstiff.io.fixture_file import load_fixture
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "fixstiff" / "examples"
 
@@ -27,10 +27,13 @@ def analytic():
 
 def mesh_fixture(tmp_path, subdivisions, extra=""):
     m = trimesh.creation.icosphere(subdivisions=subdivisions)
-    m.apply_scale([0.06, 0.04, 0.03])                       # metres
+    m.apply_scale([0.06, 0.04, 0.03])  # metres
     m.export(tmp_path / "housing.stl")
-    text = (EXAMPLES / "housing_7fixel.yaml").read_text().replace(
-        "shape: {type: ellipsoid, semi_axes: [60 mm, 40 mm, 30 mm]}", "mesh: housing.stl")
+    text = (
+        (EXAMPLES / "housing_7fixel.yaml")
+        .read_text()
+        .replace("shape: {type: ellipsoid, semi_axes: [60 mm, 40 mm, 30 mm]}", "mesh: housing.stl")
+    )
     (tmp_path / "h.yaml").write_text(text + extra)
     return tmp_path / "h.yaml"
 
@@ -38,7 +41,7 @@ def mesh_fixture(tmp_path, subdivisions, extra=""):
 def test_fine_mesh_K_matches_analytic_ellipsoid(tmp_path, analytic):
     an = analyze(load_fixture(mesh_fixture(tmp_path, 5)).fixture)
     assert all(c.source == "mesh" for c in an.contacts)
-    assert rel(an.K, analytic.K) < 1e-3                      # issue 4 asks for 1 %
+    assert rel(an.K, analytic.K) < 1e-3  # issue 4 asks for 1 %
     assert an.stability.cls == analytic.stability.cls
 
 
@@ -46,7 +49,8 @@ def test_shipped_mesh_example_matches_analytic(analytic):
     an = analyze(load_fixture(EXAMPLES / "housing_mesh.yaml").fixture)
     assert rel(an.K, analytic.K) < 1e-2
     assert an.loads[0].max_point_deflection == pytest.approx(
-        analytic.loads[0].max_point_deflection, rel=1e-2)
+        analytic.loads[0].max_point_deflection, rel=1e-2
+    )
 
 
 def test_fixel_overrides_beat_the_mesh(tmp_path):
@@ -55,7 +59,8 @@ def test_fixel_overrides_beat_the_mesh(tmp_path):
         "  - {name: P1, point: [-1.2361 mm, -18.5409 mm, 26.5754 mm], tip: {radius: 15 mm}, "
         "material: steel-4140}",
         "  - {name: P1, point: [-1.2361 mm, -18.5409 mm, 26.5754 mm], tip: {radius: 15 mm}, "
-        "material: steel-4140, part_radii: [40 mm, 40 mm]}")
+        "material: steel-4140, part_radii: [40 mm, 40 mm]}",
+    )
     assert text != path.read_text()
     path.write_text(text)
     an = analyze(load_fixture(path).fixture)

@@ -9,14 +9,20 @@ from builders import STEEL, spatial
 from test_paper_examples import four_finger, triangle
 
 from fixstiff.analysis import analyze
-from fixstiff.contact_models import StiffnessLaw, linear, power
 from fixstiff.errors import ContactError
+from fixstiff.geometry.shapes import Sphere
+from fixstiff.mechanics.contact_models import StiffnessLaw, linear, power
 from fixstiff.model import Fixel, Fixture, Part, Tip
-from fixstiff.shapes import Sphere
 
 
-@pytest.mark.parametrize("law", [linear([2e6, 3e6]), power([1e9, 5e10], [1.5, 2.0]),
-                                 StiffnessLaw(np.array([7e9]), np.array([1.5]))])
+@pytest.mark.parametrize(
+    "law",
+    [
+        linear([2e6, 3e6]),
+        power([1e9, 5e10], [1.5, 2.0]),
+        StiffnessLaw(np.array([7e9]), np.array([1.5])),
+    ],
+)
 def test_stiffness_law_roundtrip_and_derivative(law):
     delta = np.array([1e-6, 3e-5])[: law.c.size]
     F = law.f(delta)
@@ -39,8 +45,9 @@ def test_power_law_model_scales_K1_by_p():
     """Eq. (16): with F = c delta^p, K = c delta^(p-1) (p C1 + delta C2)."""
     rho, r_A = 0.02, 0.005
     base = triangle(rho, r_A, 30.0)
-    kao = base.replace(model="power", fixels=tuple(replace(f, stiffness=(2e9, 2.0))
-                                                   for f in base.fixels))
+    kao = base.replace(
+        model="power", fixels=tuple(replace(f, stiffness=(2e9, 2.0)) for f in base.fixels)
+    )
     an = analyze(kao)
     delta = (10.0 / 2e9) ** 0.5
     assert an.contacts[0].overlap == pytest.approx(delta, rel=1e-14)
@@ -68,10 +75,11 @@ def test_gravity_alone_fixes_the_forces():
     N = [[0, 0, 1.0]] * 3
     flat = [[np.inf, np.inf]] * 3
     dirs = [[[1, 0, 0], [0, 1, 0]]] * 3
-    fx = spatial(pts, N, flat, dirs, 0.01, preload=99.0, part_material=STEEL,
-                 tip_material=STEEL)
-    fx = fx.replace(part=replace(fx.part, mass=2.0, center_of_mass=np.array([0, 0, 0.02])),
-                    gravity=np.array([0, 0, -9.81]))
+    fx = spatial(pts, N, flat, dirs, 0.01, preload=99.0, part_material=STEEL, tip_material=STEEL)
+    fx = fx.replace(
+        part=replace(fx.part, mass=2.0, center_of_mass=np.array([0, 0, 0.02])),
+        gravity=np.array([0, 0, -9.81]),
+    )
     an = analyze(fx)
     assert an.preload.source == "gravity"
     assert an.preload.total == pytest.approx(2.0 * 9.81, rel=1e-12)
@@ -90,13 +98,17 @@ def test_margin_bounds_lambda_min_of_K1():
         assert an.margins.first_order_lhs <= lam1 * (1 + 1e-12) + 1e-15
         # the value itself: sigma_min^2(Gamma) min f'_i / k_c, Gamma = diag(I, I/l_c) grad^T
         l_c = an.scaling.l_c
-        grads = np.array([np.r_[-c.normal[:2], -(c.point[0] * c.normal[1]
-                                                 - c.point[1] * c.normal[0]) / l_c]
-                          for c in an.contacts]).T
+        grads = np.array(
+            [
+                np.r_[-c.normal[:2], -(c.point[0] * c.normal[1] - c.point[1] * c.normal[0]) / l_c]
+                for c in an.contacts
+            ]
+        ).T
         s_min = np.linalg.svd(grads, compute_uv=False)[-1]
         f_min = min(c.stiffness for c in an.contacts)
-        assert an.margins.first_order_lhs == pytest.approx(s_min**2 * f_min / an.scaling.k_c,
-                                                           rel=1e-12)
+        assert an.margins.first_order_lhs == pytest.approx(
+            s_min**2 * f_min / an.scaling.k_c, rel=1e-12
+        )
 
 
 def test_proposition_7_2_number_for_example4():
@@ -106,9 +118,8 @@ def test_proposition_7_2_number_for_example4():
     fp = analyze(triangle(rho, r_A, f_T)).contacts[0].stiffness
     an = analyze(triangle(rho, r_A, f_T, k_c=1.5 * fp))
     dc = an.scaling.delta_c
-    assert an.margins.null_curvature == pytest.approx(dc * (rho + r_A) / (4 * rho**2),
-                                                      rel=1e-9)
-    assert an.margins.null_curvature > (dc / (2 * rho)) ** 2      # Prop. 7.2 holds
+    assert an.margins.null_curvature == pytest.approx(dc * (rho + r_A) / (4 * rho**2), rel=1e-9)
+    assert an.margins.null_curvature > (dc / (2 * rho)) ** 2  # Prop. 7.2 holds
 
 
 def test_example2_three_finger_forces():
@@ -120,14 +131,24 @@ def test_example2_three_finger_forces():
     centre = np.array([0.004, -0.002])
     pts = [centre - 0.03 * unit(a) for a in angles]
     N = np.array([unit(a) for a in angles])
-    an = analyze(planar(pts, N, np.inf, 0.005, preload=12.0, part_material=STEEL,
-                        tip_material=STEEL))
+    an = analyze(
+        planar(pts, N, np.inf, 0.005, preload=12.0, part_material=STEEL, tip_material=STEEL)
+    )
     a, b = N[[1, 2, 0]], N[[2, 0, 1]]
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     assert an.preload.gamma == pytest.approx(cross / cross.sum(), rel=1e-12)
     assert an.preload.forces.sum() == pytest.approx(12.0, rel=1e-14)
-    two = analyze(planar([[-0.01, 0], [0.01, 0]], [[1, 0], [-1, 0]], 0.02, 0.005,
-                         preload=8.0, part_material=STEEL, tip_material=STEEL))
+    two = analyze(
+        planar(
+            [[-0.01, 0], [0.01, 0]],
+            [[1, 0], [-1, 0]],
+            0.02,
+            0.005,
+            preload=8.0,
+            part_material=STEEL,
+            tip_material=STEEL,
+        )
+    )
     assert two.preload.gamma == pytest.approx([0.5, 0.5], rel=1e-14)
 
 
@@ -161,17 +182,29 @@ def test_planar_measured_forces_weigh_x_and_y_alike():
     assert res[0] == pytest.approx(res[1], rel=1e-9)
 
 
-@pytest.mark.parametrize("tip, part, needle", [
-    (0.01, -0.005, "not positive definite"),    # a 10 mm tip in a 5 mm cavity
-    (np.inf, np.inf, "line or area contact"),
-])
+@pytest.mark.parametrize(
+    "tip, part, needle",
+    [
+        (0.01, -0.005, "not positive definite"),  # a 10 mm tip in a 5 mm cavity
+        (np.inf, np.inf, "line or area contact"),
+    ],
+)
 def test_3d_linear_model_needs_point_contacts(tip, part, needle):
     """Eq. (9) needs positive-definite relative curvature whatever the stiffness law."""
     pts = [[-0.01, 0, 0], [0.01, 0, 0]]
     N = [[1.0, 0, 0], [-1.0, 0, 0]]
     dirs = [[[0, 1, 0], [0, 0, 1]]] * 2
-    fx = spatial(pts, N, [[part, part]] * 2, dirs, 0.01, model="linear", stiffness=1e7,
-                 part_material=STEEL, tip_material=STEEL)
+    fx = spatial(
+        pts,
+        N,
+        [[part, part]] * 2,
+        dirs,
+        0.01,
+        model="linear",
+        stiffness=1e7,
+        part_material=STEEL,
+        tip_material=STEEL,
+    )
     fx = fx.replace(fixels=tuple(replace(f, tip=Tip.sphere(tip)) for f in fx.fixels))
     with pytest.raises(ContactError, match=needle):
         analyze(fx)

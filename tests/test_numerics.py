@@ -22,7 +22,7 @@ def test_elliptic_near_one_keeps_precision(m1):
     assert K == pytest.approx(ellipkm1(m1), rel=1e-14)
     if m1 >= 1e-12:
         assert E == pytest.approx(ellipe(1.0 - m1), rel=1e-13)
-    else:   # E(m) -> 1 + m1/2 (ln(4/sqrt(m1)) - 1/2) as m1 -> 0 (A&S 17.3.36)
+    else:  # E(m) -> 1 + m1/2 (ln(4/sqrt(m1)) - 1/2) as m1 -> 0 (A&S 17.3.36)
         assert E == pytest.approx(1 + m1 / 2 * (math.log(4 / math.sqrt(m1)) - 0.5), rel=1e-13)
 
 

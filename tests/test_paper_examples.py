@@ -24,8 +24,15 @@ def close(a, b, rel=REL):
 # ----------------------------------------------------------------------------- Example 4
 def triangle(rho, r_A, f_T, **kw):
     angles = [90, 210, 330]
-    return planar([rho * unit(a) for a in angles], [-unit(a) for a in angles], np.inf, r_A,
-                  preload=f_T, l_c=2 * rho, **kw)
+    return planar(
+        [rho * unit(a) for a in angles],
+        [-unit(a) for a in angles],
+        np.inf,
+        r_A,
+        preload=f_T,
+        l_c=2 * rho,
+        **kw,
+    )
 
 
 @pytest.mark.parametrize("curvature", ["exact", "undeformed"])
@@ -58,8 +65,15 @@ TABLE_I = {  # t: (chi, xi_T, xi_R, sqrt(ab)/r_A, sqrt(ab)/l_c) -- NOTES.md: "a"
 
 def curved_triangle(t, f_T, k_c=None):
     angles = [270, 30, 150]
-    return planar([RHO5 * unit(a) for a in angles], [-unit(a) for a in angles], R_B,
-                  t * abs(R_B), preload=f_T, l_c=L_C, k_c=k_c)
+    return planar(
+        [RHO5 * unit(a) for a in angles],
+        [-unit(a) for a in angles],
+        R_B,
+        t * abs(R_B),
+        preload=f_T,
+        l_c=L_C,
+        k_c=k_c,
+    )
 
 
 def example5_row(t, f_T):
@@ -67,8 +81,9 @@ def example5_row(t, f_T):
     an = analyze(curved_triangle(t, f_T, k_c=1.5 * fp))
     c = an.contacts[0]
     ab = np.sqrt(np.prod(c.semi_axes))
-    return an, np.array([c.chi, an.K2_scaled[0, 0], an.K2_scaled[2, 2], ab / (t * abs(R_B)),
-                         ab / L_C])
+    return an, np.array(
+        [c.chi, an.K2_scaled[0, 0], an.K2_scaled[2, 2], ab / (t * abs(R_B)), ab / L_C]
+    )
 
 
 def test_example5_geometry():
@@ -83,8 +98,14 @@ def test_example5_table1_within_rounding(t):
     table = np.array(TABLE_I[t])
 
     def f_T_for(xi_T):
-        return np.exp(brentq(lambda s: example5_row(t, np.exp(s))[1][1] - xi_T,
-                             np.log(1e3), np.log(1e10), xtol=1e-12))
+        return np.exp(
+            brentq(
+                lambda s: example5_row(t, np.exp(s))[1][1] - xi_T,
+                np.log(1e3),
+                np.log(1e10),
+                xtol=1e-12,
+            )
+        )
 
     lo = example5_row(t, f_T_for(table[1] - 0.0005))[1]
     hi = example5_row(t, f_T_for(table[1] + 0.0005))[1]
@@ -102,15 +123,26 @@ def test_example5_xi_R_formula_from_eq11():
     t = 0.99
     an, row = example5_row(t, 2e7)
     r_Abar = t * abs(R_B) - an.contacts[0].overlap
-    assert row[2] == pytest.approx(2 * row[1] * (r_Abar + RHO5) * (abs(R_B) + RHO5) / L_C**2,
-                                   rel=1e-12)
+    assert row[2] == pytest.approx(
+        2 * row[1] * (r_Abar + RHO5) * (abs(R_B) + RHO5) / L_C**2, rel=1e-12
+    )
 
 
 # ----------------------------------------------------------------------------- Example 7
 def two_finger(rho, r_B, r_A, f_T, k_c=None, model="hertz", stiffness=None):
-    return planar([[-rho, 0], [rho, 0]], [[1, 0], [-1, 0]], r_B, r_A, preload=f_T, l_c=rho,
-                  k_c=k_c, model=model, stiffness=stiffness, part_material=STEEL,
-                  tip_material=STEEL)
+    return planar(
+        [[-rho, 0], [rho, 0]],
+        [[1, 0], [-1, 0]],
+        r_B,
+        r_A,
+        preload=f_T,
+        l_c=rho,
+        k_c=k_c,
+        model=model,
+        stiffness=stiffness,
+        part_material=STEEL,
+        tip_material=STEEL,
+    )
 
 
 @pytest.mark.parametrize("r_B", [0.5 * 0.03, 2.0 * 0.03])
@@ -134,12 +166,23 @@ def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, 
     (+-c, 0); fingers at angle phi from the x axis on each arc."""
     s, co = np.sin(phi), np.cos(phi)
     pts, nrm = [], []
-    for side in (1, -1):          # left arc centred at (+c, 0), right arc at (-c, 0)
+    for side in (1, -1):  # left arc centred at (+c, 0), right arc at (-c, 0)
         for sy in (1, -1):
             pts.append([side * (c - r_B * co), sy * r_B * s])
             nrm.append([side * co, -sy * s])
-    return planar(pts, nrm, r_B, r_A, preload=f_T, model=model, stiffness=stiffness,
-                  k_c=k_c, l_c=l_c, part_material=STEEL, tip_material=STEEL)
+    return planar(
+        pts,
+        nrm,
+        r_B,
+        r_A,
+        preload=f_T,
+        model=model,
+        stiffness=stiffness,
+        k_c=k_c,
+        l_c=l_c,
+        part_material=STEEL,
+        tip_material=STEEL,
+    )
 
 
 def test_example7_continued_and_9_matrix_forms():
@@ -154,7 +197,8 @@ def test_example7_continued_and_9_matrix_forms():
     assert close([-an.contacts[0].point[:2] @ an.contacts[0].normal[:2]], [rho])
     k_c = an.scaling.k_c
     expected = -(f_T / (k_c * (rAbar + r_B))) * np.diag(
-        [s2, c2, -(rAbar + rho) * (r_B - rho) / l_c**2])
+        [s2, c2, -(rAbar + rho) * (r_B - rho) / l_c**2]
+    )
     assert close(an.K2_scaled, expected)
 
 
@@ -165,7 +209,7 @@ def test_example9_interval_where_hertz_stable_and_linear_unstable():
     f_T = 2000.0
     probe = analyze(four_finger(np.radians(2), r_B, r_A, c, f_T))
     delta, F = probe.contacts[0].overlap, probe.contacts[0].force
-    kappa = F / delta                                       # secant: same overlap
+    kappa = F / delta  # secant: same overlap
     lo = np.arctan(np.sqrt(delta / (1.5 * (r_A - delta + r_B))))
     hi = np.arctan(np.sqrt(delta / (r_A - delta + r_B)))
     for phi in np.linspace(lo, hi, 7)[1:-1]:
@@ -188,9 +232,19 @@ def square_plate(a, r_A, f_T, model="hertz", stiffness=None, tau=1.0):
     pts = [[-a, -a], [a, a], [-a, -a], [a, a]]
     nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
     vertices = np.array([[a, a, 0], [-a, a, 0], [-a, -a, 0], [a, -a, 0]], float)
-    return planar(pts, nrm, np.inf, r_A, preload=f_T, model=model, stiffness=stiffness,
-                  part_material=STEEL, tip_material=STEEL, loads=[[0, 0, tau]],
-                  points_of_part=vertices)
+    return planar(
+        pts,
+        nrm,
+        np.inf,
+        r_A,
+        preload=f_T,
+        model=model,
+        stiffness=stiffness,
+        part_material=STEEL,
+        tip_material=STEEL,
+        loads=[[0, 0, tau]],
+        points_of_part=vertices,
+    )
 
 
 @pytest.mark.parametrize("model", ["hertz", "linear"])
@@ -212,10 +266,10 @@ def test_example8_deflection(model):
         assert d == pytest.approx(np.sqrt(2) / (4 * a) * tau / fp, rel=5 * delta / a)
         results.append((f_T, d, fp))
     (f1, d1, fp1), (f2, d2, fp2) = results
-    if model == "hertz":   # Delta ~ F^(-1/3) through f' (K1 part exactly)
+    if model == "hertz":  # Delta ~ F^(-1/3) through f' (K1 part exactly)
         assert fp1 / fp2 == pytest.approx((f1 / f2) ** (1 / 3), rel=1e-12)
         assert d2 < 0.6 * d1
-    else:                  # linear: f' = kappa, deflection independent of preload
+    else:  # linear: f' = kappa, deflection independent of preload
         assert fp1 == fp2 == kappa
         assert d2 == pytest.approx(d1, rel=1e-4)
 
@@ -236,26 +290,49 @@ def test_nguyen_linear_point_fingers_eq12():
     eta = pts[:, 0] * nrm[:, 1] - pts[:, 1] * nrm[:, 0]
     rho = -np.sum(pts * nrm, axis=1)
     JN = np.stack([nrm[:, 1], -nrm[:, 0]], axis=1)
-    K1 = sum(kappa[i] * np.block([[np.outer(nrm[i], nrm[i]), eta[i] * nrm[i][:, None]],
-                                  [eta[i] * nrm[i][None, :], np.array([[eta[i] ** 2]])]])
-             for i in range(4))
-    K2 = sum(kappa[i] * delta[i] / r_B[i] * np.block(
-        [[np.outer(nrm[i], nrm[i]) - np.eye(2), -rho[i] * JN[i][:, None]],
-         [-rho[i] * JN[i][None, :], np.array([[rho[i] * (r_B[i] - rho[i])]])]])
-        for i in range(4))
+    K1 = sum(
+        kappa[i]
+        * np.block(
+            [
+                [np.outer(nrm[i], nrm[i]), eta[i] * nrm[i][:, None]],
+                [eta[i] * nrm[i][None, :], np.array([[eta[i] ** 2]])],
+            ]
+        )
+        for i in range(4)
+    )
+    K2 = sum(
+        kappa[i]
+        * delta[i]
+        / r_B[i]
+        * np.block(
+            [
+                [np.outer(nrm[i], nrm[i]) - np.eye(2), -rho[i] * JN[i][:, None]],
+                [-rho[i] * JN[i][None, :], np.array([[rho[i] * (r_B[i] - rho[i])]])],
+            ]
+        )
+        for i in range(4)
+    )
     assert close(an.K1, K1)
-    assert close(an.K2, K2, rel=1e-6)       # O(r_A / r_B) + O(delta / r_A)
+    assert close(an.K2, K2, rel=1e-6)  # O(r_A / r_B) + O(delta / r_A)
 
 
 # ------------------------------------------------------- planar = 3-D restricted to a slab
 @pytest.mark.parametrize("r_B", [np.inf, -3.0, 0.7])
 def test_planar_equals_3d_slab(r_B):
     angles = [270, 30, 150]
-    fx = planar([RHO5 * unit(a) for a in angles], [-unit(a) for a in angles], r_B, 2.5,
-                preload=5e6, l_c=1.0, tip_material=RIGID)
+    fx = planar(
+        [RHO5 * unit(a) for a in angles],
+        [-unit(a) for a in angles],
+        r_B,
+        2.5,
+        preload=5e6,
+        l_c=1.0,
+        tip_material=RIGID,
+    )
     p, s = analyze(fx), analyze(slab_as_3d(fx))
     idx = np.ix_([0, 1, 5], [0, 1, 5])
     for a, b in ((p.K, s.K[idx]), (p.K1, s.K1[idx]), (p.K2, s.K2[idx])):
         assert close(a, b, rel=1e-11)
-    assert [c.overlap for c in p.contacts] == pytest.approx([c.overlap for c in s.contacts],
-                                                            rel=1e-14)
+    assert [c.overlap for c in p.contacts] == pytest.approx(
+        [c.overlap for c in s.contacts], rel=1e-14
+    )

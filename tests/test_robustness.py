@@ -9,10 +9,12 @@ from typer.testing import CliRunner
 
 from fixstiff.cli import app
 
-EX7 = (Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
-       "example7_two_fingers.yaml").read_text()
-BLOCK = (Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
-         "block_321_clamp.yaml").read_text()
+EX7 = (
+    Path(__file__).resolve().parents[1] / "fixstiff" / "examples" / "example7_two_fingers.yaml"
+).read_text()
+BLOCK = (
+    Path(__file__).resolve().parents[1] / "fixstiff" / "examples" / "block_321_clamp.yaml"
+).read_text()
 runner = CliRunner()
 
 
@@ -23,16 +25,23 @@ def run(tmp_path, text, *args, name="t.yaml"):
 
 
 def bad(result):
-    return (result.exit_code == 2 and "Traceback" not in result.stderr
-            and "internal error" not in result.stderr and result.stderr.count("\n") == 1)
+    return (
+        result.exit_code == 2
+        and "Traceback" not in result.stderr
+        and "internal error" not in result.stderr
+        and result.stderr.count("\n") == 1
+    )
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("name: a\x00b\n", "t.yaml:1:8: malformed YAML"),
-    ("name: &a [*a]\n", "alias refers to itself"),
-    ("name: " + "[" * 2000 + "]" * 2000 + "\n", "nests too deeply"),
-    ("preload: 1" + "0" * 400 + "\n" + EX7.replace("preload: 50 N\n", ""), "too large"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("name: a\x00b\n", "t.yaml:1:8: malformed YAML"),
+        ("name: &a [*a]\n", "alias refers to itself"),
+        ("name: " + "[" * 2000 + "]" * 2000 + "\n", "nests too deeply"),
+        ("preload: 1" + "0" * 400 + "\n" + EX7.replace("preload: 50 N\n", ""), "too large"),
+    ],
+)
 def test_yaml_and_number_corner_cases(tmp_path, text, needle):
     r, _ = run(tmp_path, text)
     assert bad(r) and needle in r.stderr
@@ -60,8 +69,9 @@ def test_overlap_beyond_tip_radius_names_the_fixel(tmp_path):
 
 
 def test_normal_override_against_the_surface(tmp_path):
-    text = EX7.replace("{name: left, point: [-30 mm, 0],",
-                       "{name: left, point: [-30 mm, 0], normal: [-1, 0],")
+    text = EX7.replace(
+        "{name: left, point: [-30 mm, 0],", "{name: left, point: [-30 mm, 0], normal: [-1, 0],"
+    )
     r, _ = run(tmp_path, text)
     assert bad(r) and "180.0 deg from the surface's inward normal" in r.stderr
 
@@ -83,19 +93,26 @@ fixels:
 def test_rigid_on_rigid_points_at_the_material(tmp_path):
     text = EX7.replace("material: steel-4140\n  shape", "material: rigid\n  shape").replace(
         "{name: left, point: [-30 mm, 0], tip: {radius: 10 mm}, material: steel-4140}",
-        "{name: left, point: [-30 mm, 0], tip: {radius: 10 mm}, material: rigid}")
+        "{name: left, point: [-30 mm, 0], tip: {radius: 10 mm}, material: rigid}",
+    )
     r, f = run(tmp_path, text)
     assert bad(r) and "fixels[0].material" in r.stderr and f"{f}:" in r.stderr
 
 
 def test_flat_pad_on_flat_is_one_clean_message(tmp_path):
-    text = EX7.replace("shape: {type: ellipse, semi_axes: [30 mm, 40 mm]}", "").replace(
-        "{name: left, point: [-30 mm, 0], tip: {radius: 10 mm}",
-        "{name: left, point: [-30 mm, 0], normal: [1, 0], part_radius: .inf, "
-        "tip: {radius: .inf}").replace(
-        "{name: right, point: [30 mm, 0], tip: {radius: 10 mm}",
-        "{name: right, point: [30 mm, 0], normal: [-1, 0], part_radius: .inf, "
-        "tip: {radius: 10 mm}")
+    text = (
+        EX7.replace("shape: {type: ellipse, semi_axes: [30 mm, 40 mm]}", "")
+        .replace(
+            "{name: left, point: [-30 mm, 0], tip: {radius: 10 mm}",
+            "{name: left, point: [-30 mm, 0], normal: [1, 0], part_radius: .inf, "
+            "tip: {radius: .inf}",
+        )
+        .replace(
+            "{name: right, point: [30 mm, 0], tip: {radius: 10 mm}",
+            "{name: right, point: [30 mm, 0], normal: [-1, 0], part_radius: .inf, "
+            "tip: {radius: 10 mm}",
+        )
+    )
     r, _ = run(tmp_path, text)
     assert bad(r) and "line or area contact" in r.stderr and "Warning" not in r.stderr
 
@@ -108,8 +125,16 @@ def test_markup_in_names_is_printed_literally(tmp_path):
 def test_unstable_json_still_lists_loads(tmp_path):
     r, _ = run(tmp_path, EX7 + "loads:\n  - {name: push, wrench: [1, 0, 0]}\n", "--json")
     loads = json.loads(r.stdout)["loads"]
-    assert loads == [{"name": "push", "wrench": [1.0, 0.0, 0.0], "twist": None,
-                      "max_point_deflection": None, "max_point": None, "contact_forces": None}]
+    assert loads == [
+        {
+            "name": "push",
+            "wrench": [1.0, 0.0, 0.0],
+            "twist": None,
+            "max_point_deflection": None,
+            "max_point": None,
+            "contact_forces": None,
+        }
+    ]
 
 
 def test_check_reports_good_files_when_one_is_bad(tmp_path):
@@ -132,8 +157,9 @@ def test_version_and_empty_example():
 
 
 def test_sweep_command_line_errors_are_located_there():
-    ex9 = str(Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
-              "example9_four_fingers.yaml")
+    ex9 = str(
+        Path(__file__).resolve().parents[1] / "fixstiff" / "examples" / "example9_four_fingers.yaml"
+    )
     r = runner.invoke(app, ["sweep", ex9, "--model", "foo", "-q"])
     assert r.exit_code == 2 and r.stderr.startswith("fixstiff: error: <command line>: model")
     r = runner.invoke(app, ["sweep", ex9, "--model", "hertz,linear", "--nominal", "-5", "-q"])
@@ -141,7 +167,7 @@ def test_sweep_command_line_errors_are_located_there():
 
 
 def test_null_requirement_means_not_given():
-    from fixstiff.fixture_file import parse_requirements
+    from fixstiff.io.fixture_file import parse_requirements
 
     assert parse_requirements({"stability": None, "hertz_valid": True}) == {"hertz_valid": True}
 
@@ -149,8 +175,11 @@ def test_null_requirement_means_not_given():
 def test_null_document_and_absurd_radii(tmp_path):
     r, _ = run(tmp_path, "null\n")
     assert bad(r) and "holds no fixture" in r.stderr
-    housing = (Path(__file__).resolve().parents[1] / "fixstiff" / "examples" /
-               "housing_7fixel.yaml").read_text()
-    r, f = run(tmp_path, housing.replace("semi_axes: [60 mm, 40 mm, 30 mm]",
-                                         "semi_axes: [1e308, 40 mm, 30 mm]"))
+    housing = (
+        Path(__file__).resolve().parents[1] / "fixstiff" / "examples" / "housing_7fixel.yaml"
+    ).read_text()
+    r, f = run(
+        tmp_path,
+        housing.replace("semi_axes: [60 mm, 40 mm, 30 mm]", "semi_axes: [1e308, 40 mm, 30 mm]"),
+    )
     assert bad(r) and f"{f}:12:5: fixels[0]: the ratio of the principal radii" in r.stderr

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fixstiff.errors import FixtureFileError, GeometryError, UnitError
-from fixstiff.shapes import (
+from fixstiff.geometry.shapes import (
     ArcPolygon,
     Box,
     Cylinder,
@@ -28,6 +28,7 @@ def assert_frame(sp):
 
 
 # ------------------------------------------------------------------------------- sphere
+
 
 def test_sphere():
     s = Sphere(0.01, center=[0.0, 0.0, 0.05])
@@ -87,8 +88,9 @@ def test_ellipsoid_axis_points(axis, sign):
 
 def _brute_distance(a, p, n=400):
     u, v = np.meshgrid(np.linspace(0, math.pi, n), np.linspace(0, 2 * math.pi, 2 * n))
-    pts = np.stack([a[0] * np.sin(u) * np.cos(v), a[1] * np.sin(u) * np.sin(v),
-                    a[2] * np.cos(u)], axis=-1).reshape(-1, 3)
+    pts = np.stack(
+        [a[0] * np.sin(u) * np.cos(v), a[1] * np.sin(u) * np.sin(v), a[2] * np.cos(u)], axis=-1
+    ).reshape(-1, 3)
     return np.min(np.linalg.norm(pts - p, axis=1))
 
 
@@ -127,8 +129,9 @@ def test_ellipsoid_curvatures_general_point():
     e = Ellipsoid(A)
     a, b, c = A
     for u, v in [(0.3, 0.4), (1.1, 2.0), (2.5, 4.0)]:
-        q = np.array([a * math.sin(u) * math.cos(v), b * math.sin(u) * math.sin(v),
-                      c * math.cos(u)])
+        q = np.array(
+            [a * math.sin(u) * math.cos(v), b * math.sin(u) * math.sin(v), c * math.cos(u)]
+        )
         sp = e.locate(q, field="p")
         h = math.sqrt(np.sum(q**2 / A**4))
         K = 1.0 / (a * b * c * h) ** 2 / h**2
@@ -149,6 +152,7 @@ def test_sphere_as_ellipsoid():
 
 
 # ---------------------------------------------------------------------------------- box
+
 
 def test_box_faces():
     b = Box([0.1, 0.06, 0.04], center=[0.0, 0.0, 0.02])
@@ -190,6 +194,7 @@ def test_box_samples_are_corners():
 
 # ----------------------------------------------------------------------------- cylinder
 
+
 def test_cylinder():
     c = Cylinder(0.02, 0.05)
     sp = c.locate([0.0, 0.02, 0.01], field="p")
@@ -220,6 +225,7 @@ def test_cylinder_refusals():
 
 
 # ------------------------------------------------------------------------ planar shapes
+
 
 def test_disk():
     d = Disk(0.03, center=[0.01, 0.0])
@@ -271,8 +277,9 @@ def test_example5_curved_triangle(l_c):
     tri = example5(l_c)
     rho_exact = 0.5 * (math.sqrt(4 * 9 * l_c**2 - 3 * l_c**2) - 6 * l_c + l_c)
     for k in range(3):
-        direction = np.array([math.cos(math.radians(150 + 120 * k)),
-                              math.sin(math.radians(150 + 120 * k))])
+        direction = np.array(
+            [math.cos(math.radians(150 + 120 * k)), math.sin(math.radians(150 + 120 * k))]
+        )
         sp = tri.locate(0.5 * l_c * direction, field="p", max_distance=l_c)  # chord midpoint
         assert np.linalg.norm(sp.point) == pytest.approx(rho_exact, rel=1e-12)
         assert np.linalg.norm(sp.point) / l_c == pytest.approx(0.3723, abs=5e-5)
@@ -330,18 +337,32 @@ def test_polygon_bad_radius():
 
 # ------------------------------------------------------------------------------ factory
 
-@pytest.mark.parametrize("spec, planar, cls", [
-    ({"type": "sphere", "radius": "10 mm"}, False, Sphere),
-    ({"type": "ellipsoid", "semi_axes": ["40 mm", "30 mm", "20 mm"]}, False, Ellipsoid),
-    ({"type": "box", "size": [0.1, 0.06, 0.04], "center": ["0 mm", "0 mm", "20 mm"]},
-     False, Box),
-    ({"type": "cylinder", "radius": "20 mm", "height": "50 mm"}, False, Cylinder),
-    ({"type": "disk", "radius": "30 mm"}, True, Disk),
-    ({"type": "ellipse", "semi_axes": ["50 mm", "20 mm"]}, True, Ellipse),
-    ({"type": "arc_polygon", "vertices": [["0 mm", "0 mm"], ["20 mm", 0], [0, "20 mm"]],
-      "edge_radii": ["inf", "-50 mm", ".inf"]}, True, ArcPolygon),
-    ({"type": "Arc-Polygon", "vertices": [[0, 0], [0.02, 0], [0, 0.02]]}, True, ArcPolygon),
-])
+
+@pytest.mark.parametrize(
+    "spec, planar, cls",
+    [
+        ({"type": "sphere", "radius": "10 mm"}, False, Sphere),
+        ({"type": "ellipsoid", "semi_axes": ["40 mm", "30 mm", "20 mm"]}, False, Ellipsoid),
+        (
+            {"type": "box", "size": [0.1, 0.06, 0.04], "center": ["0 mm", "0 mm", "20 mm"]},
+            False,
+            Box,
+        ),
+        ({"type": "cylinder", "radius": "20 mm", "height": "50 mm"}, False, Cylinder),
+        ({"type": "disk", "radius": "30 mm"}, True, Disk),
+        ({"type": "ellipse", "semi_axes": ["50 mm", "20 mm"]}, True, Ellipse),
+        (
+            {
+                "type": "arc_polygon",
+                "vertices": [["0 mm", "0 mm"], ["20 mm", 0], [0, "20 mm"]],
+                "edge_radii": ["inf", "-50 mm", ".inf"],
+            },
+            True,
+            ArcPolygon,
+        ),
+        ({"type": "Arc-Polygon", "vertices": [[0, 0], [0.02, 0], [0, 0.02]]}, True, ArcPolygon),
+    ],
+)
 def test_shape_from_spec(spec, planar, cls):
     s = shape_from_spec(spec, planar=planar)
     assert isinstance(s, cls)
@@ -350,33 +371,62 @@ def test_shape_from_spec(spec, planar, cls):
 
 
 def test_shape_from_spec_values():
-    s = shape_from_spec({"type": "ellipsoid", "semi_axes": ["40 mm", "30 mm", "20 mm"]},
-                        planar=False)
+    s = shape_from_spec(
+        {"type": "ellipsoid", "semi_axes": ["40 mm", "30 mm", "20 mm"]}, planar=False
+    )
     np.testing.assert_allclose(s.semi_axes, A)
-    b = shape_from_spec({"type": "box", "size": [0.1, 0.06, 0.04],
-                         "center": ["0 mm", "0 mm", "20 mm"]}, planar=False)
+    b = shape_from_spec(
+        {"type": "box", "size": [0.1, 0.06, 0.04], "center": ["0 mm", "0 mm", "20 mm"]},
+        planar=False,
+    )
     np.testing.assert_allclose(b.center, [0, 0, 0.02])
 
 
-@pytest.mark.parametrize("spec, planar, exc, field, words", [
-    ({"type": "elipsoid", "semi_axes": [1, 1, 1]}, False, FixtureFileError,
-     "part.shape.type", "ellipsoid"),
-    ({"type": "sphere", "raduis": 1}, False, FixtureFileError, "part.shape.raduis", "radius"),
-    ({"type": "sphere"}, False, FixtureFileError, "part.shape", "radius"),
-    ({"radius": 1}, False, FixtureFileError, "part.shape", "type"),
-    ("sphere", False, FixtureFileError, "part.shape", "mapping"),
-    ({"type": "disk", "radius": 1}, False, FixtureFileError, "part.shape.type", "planar"),
-    ({"type": "box", "size": [1, 1, 1]}, True, FixtureFileError, "part.shape.type", "3-D"),
-    ({"type": "sphere", "radius": "-1 mm"}, False, GeometryError, "part.shape.radius",
-     "positive"),
-    ({"type": "box", "size": [1, "2 kg", 1]}, False, UnitError, "part.shape.size[1]", "mass"),
-    ({"type": "ellipsoid", "semi_axes": [1, 1]}, False, UnitError, "part.shape.semi_axes",
-     "3"),
-    ({"type": "arc_polygon", "vertices": [[0, 0], [1, 0], [0, 1]], "edge_radii": [0.1, 1, 1]},
-     True, GeometryError, "part.shape.edge_radii[0]", "chord"),
-    ({"type": "arc_polygon", "vertices": [[0, 0], [1, 0], [0, "1 N"]]}, True, UnitError,
-     "part.shape.vertices[2][1]", "force"),
-])
+@pytest.mark.parametrize(
+    "spec, planar, exc, field, words",
+    [
+        (
+            {"type": "elipsoid", "semi_axes": [1, 1, 1]},
+            False,
+            FixtureFileError,
+            "part.shape.type",
+            "ellipsoid",
+        ),
+        ({"type": "sphere", "raduis": 1}, False, FixtureFileError, "part.shape.raduis", "radius"),
+        ({"type": "sphere"}, False, FixtureFileError, "part.shape", "radius"),
+        ({"radius": 1}, False, FixtureFileError, "part.shape", "type"),
+        ("sphere", False, FixtureFileError, "part.shape", "mapping"),
+        ({"type": "disk", "radius": 1}, False, FixtureFileError, "part.shape.type", "planar"),
+        ({"type": "box", "size": [1, 1, 1]}, True, FixtureFileError, "part.shape.type", "3-D"),
+        (
+            {"type": "sphere", "radius": "-1 mm"},
+            False,
+            GeometryError,
+            "part.shape.radius",
+            "positive",
+        ),
+        ({"type": "box", "size": [1, "2 kg", 1]}, False, UnitError, "part.shape.size[1]", "mass"),
+        ({"type": "ellipsoid", "semi_axes": [1, 1]}, False, UnitError, "part.shape.semi_axes", "3"),
+        (
+            {
+                "type": "arc_polygon",
+                "vertices": [[0, 0], [1, 0], [0, 1]],
+                "edge_radii": [0.1, 1, 1],
+            },
+            True,
+            GeometryError,
+            "part.shape.edge_radii[0]",
+            "chord",
+        ),
+        (
+            {"type": "arc_polygon", "vertices": [[0, 0], [1, 0], [0, "1 N"]]},
+            True,
+            UnitError,
+            "part.shape.vertices[2][1]",
+            "force",
+        ),
+    ],
+)
 def test_shape_from_spec_errors(spec, planar, exc, field, words):
     with pytest.raises(exc) as err:
         shape_from_spec(spec, planar=planar)
@@ -384,16 +434,20 @@ def test_shape_from_spec_errors(spec, planar, exc, field, words):
     assert words in str(err.value)
 
 
-@pytest.mark.parametrize("shape", [
-    example5(0.05),
-    ArcPolygon([[-0.02, -0.01], [0.02, -0.01], [0.02, 0.01], [-0.02, 0.01]],
-               [INF, 0.01, INF, 0.01]),
-    Ellipsoid(A, center=[0.01, 0.0, 0.0]),
-    Ellipse([0.05, 0.02], center=[0.0, 0.01]),
-    Cylinder(0.02, 0.05),
-    Sphere(0.01),
-    Disk(0.03),
-])
+@pytest.mark.parametrize(
+    "shape",
+    [
+        example5(0.05),
+        ArcPolygon(
+            [[-0.02, -0.01], [0.02, -0.01], [0.02, 0.01], [-0.02, 0.01]], [INF, 0.01, INF, 0.01]
+        ),
+        Ellipsoid(A, center=[0.01, 0.0, 0.0]),
+        Ellipse([0.05, 0.02], center=[0.0, 0.01]),
+        Cylinder(0.02, 0.05),
+        Sphere(0.01),
+        Disk(0.03),
+    ],
+)
 def test_sample_points_lie_on_the_surface(shape):
     s = shape.sample_points()
     assert s.ndim == 2 and s.shape[1] == 3

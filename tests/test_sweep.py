@@ -12,9 +12,9 @@ import pytest
 from builders import STEEL, planar, unit
 from typer.testing import CliRunner
 
-from fixstiff import contacts
 from fixstiff.analysis import analyze
 from fixstiff.cli import app
+from fixstiff.geometry import contacts
 from fixstiff.sweep import (
     CriticalPreload,
     SweepResult,
@@ -24,7 +24,7 @@ from fixstiff.sweep import (
     sweep,
 )
 
-R_B, R_A, C = 0.05, 0.01, 0.02        # Example 9 lens: arcs r_B centred at (+-c, 0)
+R_B, R_A, C = 0.05, 0.01, 0.02  # Example 9 lens: arcs r_B centred at (+-c, 0)
 
 
 def four_finger(phi, f_T=100.0, model="hertz", stiffness=None, k_c=None, l_c=0.04):
@@ -35,9 +35,21 @@ def four_finger(phi, f_T=100.0, model="hertz", stiffness=None, k_c=None, l_c=0.0
         for sy in (1, -1):
             pts.append([side * (C - R_B * co), sy * R_B * s])
             nrm.append([side * co, -sy * s])
-    return planar(pts, nrm, R_B, R_A, preload=f_T, model=model, stiffness=stiffness,
-                  k_c=k_c, l_c=l_c, part_material=STEEL, tip_material=STEEL,
-                  loads=[[0.0, 10.0, 0.0]], points_of_part=[[-0.03, 0, 0], [0.03, 0, 0]])
+    return planar(
+        pts,
+        nrm,
+        R_B,
+        R_A,
+        preload=f_T,
+        model=model,
+        stiffness=stiffness,
+        k_c=k_c,
+        l_c=l_c,
+        part_material=STEEL,
+        tip_material=STEEL,
+        loads=[[0.0, 10.0, 0.0]],
+        points_of_part=[[-0.03, 0, 0], [0.03, 0, 0]],
+    )
 
 
 def coin_critical(phi, c_hertz):
@@ -52,8 +64,14 @@ def coin_critical(phi, c_hertz):
 def triangle(rho=0.02, r_A=0.005, f_T=30.0):
     """Example 4: three spherical fingers on a flat-sided triangle, second-order stable."""
     angles = [90, 210, 330]
-    return planar([rho * unit(a) for a in angles], [-unit(a) for a in angles], np.inf, r_A,
-                  preload=f_T, l_c=2 * rho)
+    return planar(
+        [rho * unit(a) for a in angles],
+        [-unit(a) for a in angles],
+        np.inf,
+        r_A,
+        preload=f_T,
+        l_c=2 * rho,
+    )
 
 
 def square_plate(a=0.05, r_A=0.005, model="hertz", stiffness=None, tau=2.0):
@@ -61,9 +79,19 @@ def square_plate(a=0.05, r_A=0.005, model="hertz", stiffness=None, tau=2.0):
     pts = [[-a, -a], [a, a], [-a, -a], [a, a]]
     nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
     vertices = np.array([[a, a, 0], [-a, a, 0], [-a, -a, 0], [a, -a, 0]], float)
-    return planar(pts, nrm, np.inf, r_A, preload=100.0, model=model, stiffness=stiffness,
-                  part_material=STEEL, tip_material=STEEL, loads=[[0, 0, tau]],
-                  points_of_part=vertices)
+    return planar(
+        pts,
+        nrm,
+        np.inf,
+        r_A,
+        preload=100.0,
+        model=model,
+        stiffness=stiffness,
+        part_material=STEEL,
+        tip_material=STEEL,
+        loads=[[0, 0, tau]],
+        points_of_part=vertices,
+    )
 
 
 # ------------------------------------------------------------------ consistency
@@ -75,12 +103,12 @@ def test_sweep_equals_analyze_at_every_level(phi_deg):
     assert isinstance(res, SweepResult) and res.eigenvalues.shape == (9, 3)
     for i, fi in enumerate(f):
         an = analyze(fx.replace(preload=fi))
-        assert res.eigenvalues[i] == pytest.approx(an.stability.eigenvalues, rel=1e-12,
-                                                   abs=1e-14)
+        assert res.eigenvalues[i] == pytest.approx(an.stability.eigenvalues, rel=1e-12, abs=1e-14)
         assert res.classes[i] == an.stability.cls
         if an.stability.stable:
             assert res.deflections["load1"][i] == pytest.approx(
-                an.loads[0].max_point_deflection, rel=1e-12)
+                an.loads[0].max_point_deflection, rel=1e-12
+            )
         else:
             assert np.isnan(res.deflections["load1"][i])
 
@@ -88,21 +116,28 @@ def test_sweep_equals_analyze_at_every_level(phi_deg):
 def test_sweep_equals_analyze_3d_with_gravity_and_fixed_kc():
     """7-fixel housing (3-D, located on an ellipsoid): forces affine in f_T with gravity."""
     from fixstiff.cli import example_path
-    from fixstiff.fixture_file import load_fixture
+    from fixstiff.io.fixture_file import load_fixture
 
     fx = load_fixture(example_path("housing_7fixel")).fixture
-    fx = fx.replace(gravity=np.array([0.0, 0.0, -9.81]),
-                    part=fx.part.__class__(**{**fx.part.__dict__, "mass": 0.5}))
+    fx = fx.replace(
+        gravity=np.array([0.0, 0.0, -9.81]),
+        part=fx.part.__class__(**{**fx.part.__dict__, "mass": 0.5}),
+    )
     f = np.geomspace(30.0, 3e3, 5)
     for k_c in (None, 1e7):
         res = sweep(fx.replace(k_c=k_c), f)["hertz"]
         for i, fi in enumerate(f):
             an = analyze(fx.replace(preload=fi, k_c=k_c))
-            assert np.allclose(res.eigenvalues[i], an.stability.eigenvalues, rtol=1e-11,
-                               atol=1e-14 * np.abs(an.stability.eigenvalues).max())
+            assert np.allclose(
+                res.eigenvalues[i],
+                an.stability.eigenvalues,
+                rtol=1e-11,
+                atol=1e-14 * np.abs(an.stability.eigenvalues).max(),
+            )
             for d in an.loads:
-                assert res.deflections[d.name][i] == pytest.approx(d.max_point_deflection,
-                                                                   rel=1e-11)
+                assert res.deflections[d.name][i] == pytest.approx(
+                    d.max_point_deflection, rel=1e-11
+                )
 
 
 def test_progress_and_sorting():
@@ -190,21 +225,28 @@ def test_example9_hertz_linear_disagreement_is_flagged():
 
 def test_tangent_spring_has_the_hertz_stiffness_at_nominal():
     fx = four_finger(np.radians(3.0))
-    res = sweep(fx, [50.0, 400.0, 3000.0], models=["hertz", "linear"],
-                linear_from="tangent", nominal_preload=400.0)
+    res = sweep(
+        fx,
+        [50.0, 400.0, 3000.0],
+        models=["hertz", "linear"],
+        linear_from="tangent",
+        nominal_preload=400.0,
+    )
     assert res["linear"].linear_from == "tangent"
     # same f' at the nominal preload, so the same K~1 and the same k_c there
     hz = analyze(fx.replace(preload=400.0))
     assert res["linear"].linear_stiffness == pytest.approx(
-        [c.stiffness for c in hz.contacts], rel=1e-12)
-    assert res["linear"].eigenvalues_K1[1] == pytest.approx(res["hertz"].eigenvalues_K1[1],
-                                                            rel=1e-12)
+        [c.stiffness for c in hz.contacts], rel=1e-12
+    )
+    assert res["linear"].eigenvalues_K1[1] == pytest.approx(
+        res["hertz"].eigenvalues_K1[1], rel=1e-12
+    )
 
 
 def test_models_all_and_user_stiffness():
     fx = four_finger(np.radians(3.0), stiffness=5e7)
     res = sweep(fx, [100.0, 200.0], models="all")
-    assert list(res) == ["hertz", "linear"]            # no {c, p}: no power model
+    assert list(res) == ["hertz", "linear"]  # no {c, p}: no power model
     assert res["linear"].linear_from == "user"
     assert res["linear"].linear_stiffness == pytest.approx(np.full(4, 5e7))
     with pytest.raises(ValueError, match="power"):
@@ -230,8 +272,9 @@ def test_example8_hertz_deflection_falls_as_cube_root_linear_constant():
     assert np.ptp(scaled) / scaled.mean() < 5 * delta.max() / a
     # linear: f' = kappa, so only K2 = f_T (r_A - delta + a) moves it (0.1 % here)
     d_lin = f / 4 / kappa
-    assert ln == pytest.approx(np.sqrt(2) * a * tau / (4 * a**2 * kappa
-                                                       + f * (r_A - d_lin + a)), rel=1e-12)
+    assert ln == pytest.approx(
+        np.sqrt(2) * a * tau / (4 * a**2 * kappa + f * (r_A - d_lin + a)), rel=1e-12
+    )
     assert np.ptp(ln) / ln.mean() < 1.2 * f.max() * (r_A + a) / (4 * a**2 * kappa)
     (cmp,) = compare_models(res)
     assert cmp["intervals"] == []
@@ -245,7 +288,7 @@ def test_example8_hertz_deflection_falls_as_cube_root_linear_constant():
 
 # ------------------------------------------------------------------ plots
 def test_plot_figure_axes_and_files(tmp_path):
-    from fixstiff.plotting import save_sweep_plot, sweep_figure
+    from fixstiff.render.sweep_plot import save_sweep_plot, sweep_figure
 
     phi = np.radians(2.0)
     fx = four_finger(phi)
@@ -263,7 +306,7 @@ def test_plot_figure_axes_and_files(tmp_path):
     crit = [t.get_text() for t in top.texts]
     assert len(crit) == 2 and all("kN" in t for t in crit)
     assert any(ln.get_label() == "hertz load1" for ln in bottom.get_lines())
-    assert len(top.patches) >= 2                           # stable / unstable bands
+    assert len(top.patches) >= 2  # stable / unstable bands
     for ext in ("png", "svg"):
         out = tmp_path / f"sweep.{ext}"
         save_sweep_plot(res, out, log=True)
@@ -276,16 +319,38 @@ runner = CliRunner()
 
 
 def test_cli_json_single_and_several(tmp_path):
-    r = runner.invoke(app, ["sweep", "--example", "example9_four_fingers", "--preload",
-                            "100 N:10 kN:40", "--log", "--json"])
+    r = runner.invoke(
+        app,
+        [
+            "sweep",
+            "--example",
+            "example9_four_fingers",
+            "--preload",
+            "100 N:10 kN:40",
+            "--log",
+            "--json",
+        ],
+    )
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert {"preloads", "eigenvalues", "classes", "critical_preloads"} <= set(out)
     assert len(out["preloads"]) == 40 and len(out["eigenvalues"][0]) == 3
     assert len(out["critical_preloads"]) == 1
     assert isinstance(out["critical_preloads"][0], float)
-    r = runner.invoke(app, ["sweep", "--example", "example9_four_fingers", "--preload",
-                            "100 N:10 kN:40", "--log", "--model", "hertz,linear", "--json"])
+    r = runner.invoke(
+        app,
+        [
+            "sweep",
+            "--example",
+            "example9_four_fingers",
+            "--preload",
+            "100 N:10 kN:40",
+            "--log",
+            "--model",
+            "hertz,linear",
+            "--json",
+        ],
+    )
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert set(out["models"]) == {"hertz", "linear"}
@@ -296,9 +361,23 @@ def test_cli_json_single_and_several(tmp_path):
 
 def test_cli_report_csv_and_plot(tmp_path):
     csv, png = tmp_path / "s.csv", tmp_path / "s.png"
-    r = runner.invoke(app, ["sweep", "--example", "example9_four_fingers", "--preload",
-                            "100:10000:30", "--log", "--model", "all", "--csv", str(csv),
-                            "--plot", str(png)])
+    r = runner.invoke(
+        app,
+        [
+            "sweep",
+            "--example",
+            "example9_four_fingers",
+            "--preload",
+            "100:10000:30",
+            "--log",
+            "--model",
+            "all",
+            "--csv",
+            str(csv),
+            "--plot",
+            str(png),
+        ],
+    )
     assert r.exit_code == 0, r.output
     head = r.stdout.splitlines()[:6]
     assert any("verdict changes" in line for line in head), head
@@ -312,14 +391,17 @@ def test_cli_report_csv_and_plot(tmp_path):
 
 
 def test_cli_quiet_and_no_flip():
-    r = runner.invoke(app, ["sweep", "--example", "example4_triangle", "--preload",
-                            "1 N:1 kN:20", "-q"])
+    r = runner.invoke(
+        app, ["sweep", "--example", "example4_triangle", "--preload", "1 N:1 kN:20", "-q"]
+    )
     assert r.exit_code == 0, r.output
     assert "second-order-stable" in r.stdout and "no critical preload" in r.stdout
 
 
-@pytest.mark.parametrize("spec", ["100:10", "100 N:5 kN:1", "5 kN:100 N:10", "0:100:5",
-                                  "1 m:2 m:5", "a:b:c", "100:200:2.5"])
+@pytest.mark.parametrize(
+    "spec",
+    ["100:10", "100 N:5 kN:1", "5 kN:100 N:10", "0:100:5", "1 m:2 m:5", "a:b:c", "100:200:2.5"],
+)
 def test_cli_bad_range_exit_2(spec):
     r = runner.invoke(app, ["sweep", "--example", "example4_triangle", "--preload", spec])
     assert r.exit_code == 2
@@ -327,6 +409,8 @@ def test_cli_bad_range_exit_2(spec):
 
 
 def test_cli_bad_model_exit_2():
-    r = runner.invoke(app, ["sweep", "--example", "example4_triangle", "--preload",
-                            "1:10:3", "--model", "springs"])
+    r = runner.invoke(
+        app,
+        ["sweep", "--example", "example4_triangle", "--preload", "1:10:3", "--model", "springs"],
+    )
     assert r.exit_code == 2 and "springs" in r.stderr

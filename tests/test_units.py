@@ -50,8 +50,18 @@ def test_numbers_are_si():
     assert parse_quantity(np.int64(3), "force", field="f") == 3.0
 
 
-@pytest.mark.parametrize("text, sign", [("inf", 1), (".inf", 1), ("-inf", -1), ("+inf", 1),
-                                        (".Inf", 1), ("infinity", 1), ("inf mm", 1)])
+@pytest.mark.parametrize(
+    "text, sign",
+    [
+        ("inf", 1),
+        (".inf", 1),
+        ("-inf", -1),
+        ("+inf", 1),
+        (".Inf", 1),
+        ("infinity", 1),
+        ("inf mm", 1),
+    ],
+)
 def test_inf_only_when_allowed(text, sign):
     x = parse_quantity(text, "length", field="r", allow_inf=True)
     assert x == sign * math.inf
@@ -72,8 +82,23 @@ def test_wrong_dimension_names_field_value_expected():
     assert "mass" in str(e) and "fixels[1].tip.radius" in str(e)
 
 
-@pytest.mark.parametrize("bad", ["five mm", "5 furlongs", "", "mm", "5 mm mm", True, False,
-                                 math.nan, "nan", None, [5], {"a": 1}])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "five mm",
+        "5 furlongs",
+        "",
+        "mm",
+        "5 mm mm",
+        True,
+        False,
+        math.nan,
+        "nan",
+        None,
+        [5],
+        {"a": 1},
+    ],
+)
 def test_garbage(bad):
     with pytest.raises(UnitError) as err:
         parse_quantity(bad, "length", field="x")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .linalg import hat, sym
+from fixstiff.linalg import hat, sym
 
 
 def K1(df: np.ndarray, grad: np.ndarray) -> np.ndarray:

@@ -11,10 +11,12 @@ from typing import Any
 
 import numpy as np
 
-from .units import format_quantity as q
+from fixstiff.units import format_quantity as q
 
-UNIT_NOTE = ("units: translation rows/cols in N/m, rotation-rotation in N·m/rad, "
-             "mixed entries in N (= N·m/m)")
+UNIT_NOTE = (
+    "units: translation rows/cols in N/m, rotation-rotation in N·m/rad, "
+    "mixed entries in N (= N·m/m)"
+)
 
 
 def json_number(x: Any) -> Any:
@@ -38,7 +40,6 @@ def json_array(a: Any) -> Any:
     return [json_array(x) for x in a]
 
 
-
 def contact_to_dict(c) -> dict[str, Any]:
     """One entry of ``contacts`` in the JSON report."""
     return {
@@ -58,8 +59,10 @@ def contact_to_dict(c) -> dict[str, Any]:
         "pressure_ratio": json_number(c.pressure_ratio),
         "chi": json_number(c.chi),
         "geometry_source": c.source,
-        "fit": {k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
-                for k, v in c.fit.items()},
+        "fit": {
+            k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
+            for k, v in c.fit.items()
+        },
     }
 
 
@@ -84,8 +87,13 @@ def analysis_to_dict(an) -> dict[str, Any]:
         "planar": an.fixture.planar,
         "curvature": an.fixture.curvature,
         "dof": list(an.dof),
-        "units": {"length": "m", "force": "N", "pressure": "Pa", "angle": "rad",
-                  "K": "N/m (translation), N (mixed), N*m/rad (rotation)"},
+        "units": {
+            "length": "m",
+            "force": "N",
+            "pressure": "Pa",
+            "angle": "rad",
+            "K": "N/m (translation), N (mixed), N*m/rad (rotation)",
+        },
         "K": json_array(an.K),
         "K1": json_array(an.K1),
         "K2": json_array(an.K2),
@@ -127,11 +135,19 @@ def analysis_to_dict(an) -> dict[str, Any]:
             "prop_7_2_lambda_min": json_number(m.null_curvature),
             "prop_7_2_threshold": json_number((sc.delta_c / sc.l_c) ** 2),
         },
-        "loads": [deflection_to_dict(d) for d in an.loads] or [
+        "loads": [deflection_to_dict(d) for d in an.loads]
+        or [
             # not computed (K not positive definite): every load case, with null values
-            {"name": ld.name, "wrench": json_array(ld.wrench), "twist": None,
-             "max_point_deflection": None, "max_point": None, "contact_forces": None}
-            for ld in an.fixture.loads],
+            {
+                "name": ld.name,
+                "wrench": json_array(ld.wrench),
+                "twist": None,
+                "max_point_deflection": None,
+                "max_point": None,
+                "contact_forces": None,
+            }
+            for ld in an.fixture.loads
+        ],
         "worst_load": None if worst is None else worst.name,
         "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),
         "warnings": list(an.warnings),
@@ -147,8 +163,7 @@ def _opt(x, unit: str) -> str:
     return "-" if x is None else q(float(x), unit)
 
 
-def _same_unit(values, unit: str, sep: str = ", ", brackets: tuple[str, str] = ("(", ")")
-               ) -> str:
+def _same_unit(values, unit: str, sep: str = ", ", brackets: tuple[str, str] = ("(", ")")) -> str:
     """Several values with one SI prefix, chosen by the largest: ``(714, 236, -565) nm``."""
     vals = np.asarray(values, dtype=float)
     big = float(np.max(np.abs(vals))) if vals.size else 0.0
@@ -161,8 +176,12 @@ def _same_unit(values, unit: str, sep: str = ", ", brackets: tuple[str, str] = (
 
 
 def _stability_style(cls: str) -> str:
-    return {"first-order-stable": "bold green", "second-order-stable": "bold green",
-            "unstable": "bold red", "neutral": "bold yellow"}[cls]
+    return {
+        "first-order-stable": "bold green",
+        "second-order-stable": "bold green",
+        "unstable": "bold red",
+        "neutral": "bold yellow",
+    }[cls]
 
 
 def render(an, console, *, source: str = "", verbose: bool = False, plain: bool = False) -> None:
@@ -186,51 +205,88 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
     bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
     fx, sc, st = an.fixture, an.scaling, an.stability
     title = escape(fx.name or source or "fixture")
-    console.print(f"[bold]{title}[/bold]" + (f"  ({escape(source)})" if source and fx.name
-                                             else ""))
+    console.print(f"[bold]{title}[/bold]" + (f"  ({escape(source)})" if source and fx.name else ""))
     console.print(
         f"model {fx.model}, {'planar (x, y, theta)' if fx.planar else '3-D (6 DOF)'}, "
         f"{len(an.contacts)} fixels, preload f_T = {q(an.preload.total, 'N')} "
-        f"({an.preload.source}), curvature {fx.curvature}")
+        f"({an.preload.source}), curvature {fx.curvature}"
+    )
 
     t = Table(title="Contacts", box=bx, title_justify="left")
-    for col in ("fixel", "force", "overlap", "stiffness f'", "contact ellipse a x b",
-                "peak pressure p0", "p0 / yield", "geometry"):
+    for col in (
+        "fixel",
+        "force",
+        "overlap",
+        "stiffness f'",
+        "contact ellipse a x b",
+        "peak pressure p0",
+        "p0 / yield",
+        "geometry",
+    ):
         t.add_column(col, justify="left" if col in ("fixel", "geometry") else "right")
     for c in an.contacts:
-        ellipse = ("-" if c.semi_axes is None
-                   else _same_unit(c.semi_axes, "m", sep=" x ", brackets=("", "")))
+        ellipse = (
+            "-"
+            if c.semi_axes is None
+            else _same_unit(c.semi_axes, "m", sep=" x ", brackets=("", ""))
+        )
         p0 = "-" if c.max_pressure is None else q(c.max_pressure, "Pa")
         ratio = c.pressure_ratio
         rtxt = "-" if ratio is None else f"{ratio:.2f}"
         if ratio is not None and ratio > 1 and not plain:
             rtxt = f"[red]{rtxt}[/red]"
-        t.add_row(escape(c.name), q(c.force, "N"), q(c.overlap, "m"), q(c.stiffness, "N/m"),
-                  ellipse, p0, rtxt, escape(c.source))
+        t.add_row(
+            escape(c.name),
+            q(c.force, "N"),
+            q(c.overlap, "m"),
+            q(c.stiffness, "N/m"),
+            ellipse,
+            p0,
+            rtxt,
+            escape(c.source),
+        )
     console.print(t)
 
     fitted = [c for c in an.contacts if c.fit]
     if fitted:
-        ft = Table(title="Contact geometry from the mesh (fit quality)", box=bx,
-                   title_justify="left")
-        for col in ("fixel", "source", "part radii", "fit residual", "neighbourhood",
-                    "vertices", "degree"):
+        ft = Table(
+            title="Contact geometry from the mesh (fit quality)", box=bx, title_justify="left"
+        )
+        for col in (
+            "fixel",
+            "source",
+            "part radii",
+            "fit residual",
+            "neighbourhood",
+            "vertices",
+            "degree",
+        ):
             ft.add_column(col, justify="left" if col in ("fixel", "source") else "right")
         for c in fitted:
             f = c.fit
-            ft.add_row(escape(c.name), escape(c.source), _fmt_radii(c.part_radii),
-                       _opt(f.get("residual"), "m"), _opt(f.get("radius"), "m"),
-                       str(f.get("n_vertices", "-")), str(f.get("degree", "-")))
+            ft.add_row(
+                escape(c.name),
+                escape(c.source),
+                _fmt_radii(c.part_radii),
+                _opt(f.get("residual"), "m"),
+                _opt(f.get("radius"), "m"),
+                str(f.get("n_vertices", "-")),
+                str(f.get("degree", "-")),
+            )
         console.print(ft)
 
     style = "" if plain else _stability_style(st.cls)
     verdict = f"[{style}]{st.cls}[/{style}]" if style else st.cls
     console.print(f"Stability: {verdict} -- {escape(st.reason)}")
-    console.print(f"Softest motion: {escape(an.softest_mode)} "
-                  f"(scaled eigenvalue {st.eigenvalues[0]:.4g})")
+    console.print(
+        f"Softest motion: {escape(an.softest_mode)} (scaled eigenvalue {st.eigenvalues[0]:.4g})"
+    )
 
-    km = Table(title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
-               box=bx, title_justify="left")
+    km = Table(
+        title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
+        box=bx,
+        title_justify="left",
+    )
     km.add_column("")
     for name in an.dof:
         km.add_column(name, justify="right")
@@ -238,16 +294,19 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         km.add_row(name, *(f"{x:.4g}" for x in row))
     console.print(km)
     console.print(UNIT_NOTE)
-    console.print("Scaled eigenvalues of K~ = S^T K S: "
-                  + ", ".join(f"{x:.4g}" for x in st.eigenvalues)
-                  + f"   (k_c = {q(sc.k_c, 'N/m')}, l_c = {q(sc.l_c, 'm')}, "
-                  f"delta_c = {q(sc.delta_c, 'm')})")
+    console.print(
+        "Scaled eigenvalues of K~ = S^T K S: "
+        + ", ".join(f"{x:.4g}" for x in st.eigenvalues)
+        + f"   (k_c = {q(sc.k_c, 'N/m')}, l_c = {q(sc.l_c, 'm')}, "
+        f"delta_c = {q(sc.delta_c, 'm')})"
+    )
     if verbose:
         _render_verbose(an, console, bx)
 
     if an.loads:
-        lt = Table(title="Load cases (twist = K^-1 w about the origin)", box=bx,
-                   title_justify="left")
+        lt = Table(
+            title="Load cases (twist = K^-1 w about the origin)", box=bx, title_justify="left"
+        )
         for col in ("load", "translation", "rotation", "max point deflection", "at point"):
             lt.add_column(col, justify="left" if col == "load" else "right")
         worst = an.worst_load
@@ -268,8 +327,11 @@ def _render_verbose(an, console, bx) -> None:
     from rich.markup import escape
     from rich.table import Table
 
-    for label, M in (("K1 (first order)", an.K1), ("K2 (curvature)", an.K2),
-                     ("K~ scaled", an.K_scaled)):
+    for label, M in (
+        ("K1 (first order)", an.K1),
+        ("K2 (curvature)", an.K2),
+        ("K~ scaled", an.K_scaled),
+    ):
         t = Table(title=label, box=bx, title_justify="left")
         t.add_column("")
         for name in an.dof:
@@ -278,15 +340,23 @@ def _render_verbose(an, console, bx) -> None:
             t.add_row(name, *(f"{x:.4g}" for x in row))
         console.print(t)
     m = an.margins
-    console.print(f"Condition (15)/(17): LHS {m.first_order_lhs:.3g} vs RHS {m.first_order_rhs:.3g}"
-                  f" (ratio {m.condition_15:.3g}; >> 1 means first-order stability implies "
-                  "stability, Prop. 5.2)")
-    console.print(f"Condition (19): LHS {m.second_order_lhs:.3g} vs RHS {m.second_order_rhs:.3g} "
-                  f"(ratio {m.condition_19:.3g})")
+    console.print(
+        f"Condition (15)/(17): LHS {m.first_order_lhs:.3g} vs RHS {m.first_order_rhs:.3g}"
+        f" (ratio {m.condition_15:.3g}; >> 1 means first-order stability implies "
+        "stability, Prop. 5.2)"
+    )
+    console.print(
+        f"Condition (19): LHS {m.second_order_lhs:.3g} vs RHS {m.second_order_rhs:.3g} "
+        f"(ratio {m.condition_19:.3g})"
+    )
     if m.null_curvature is not None:
-        console.print(f"Prop. 7.2: lambda_min(U^T K~2^0 U) = {m.null_curvature:.3g} vs "
-                      f"(delta_c/l_c)^2 = {(an.scaling.delta_c / an.scaling.l_c) ** 2:.3g}")
+        console.print(
+            f"Prop. 7.2: lambda_min(U^T K~2^0 U) = {m.null_curvature:.3g} vs "
+            f"(delta_c/l_c)^2 = {(an.scaling.delta_c / an.scaling.l_c) ** 2:.3g}"
+        )
     chis = [(c.name, c.chi) for c in an.contacts if c.chi is not None]
     if chis:
-        console.print("Curvature-effect indicator chi (Definition 5.1, as Table I computes it): "
-                      + ", ".join(f"{escape(n)} {x:.3g}" for n, x in chis))
+        console.print(
+            "Curvature-effect indicator chi (Definition 5.1, as Table I computes it): "
+            + ", ".join(f"{escape(n)} {x:.3g}" for n, x in chis)
+        )

@@ -29,7 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from fixstiff.errors import FixtureFileError, GeometryError
-from fixstiff.surface import SurfacePoint, tangent_basis
+from fixstiff.geometry.surface import SurfacePoint, tangent_basis
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import parse_quantity, parse_vector
 
@@ -51,8 +51,12 @@ def _mm_point(p: np.ndarray) -> str:
 def _positive_length(value: Any, field: str) -> float:
     x = parse_quantity(value, "length", field=field)
     if not x > 0.0:
-        raise GeometryError(f"must be positive, got {_mm(x)}", field=field, value=value,
-                            expected="a positive length such as 5 mm")
+        raise GeometryError(
+            f"must be positive, got {_mm(x)}",
+            field=field,
+            value=value,
+            expected="a positive length such as 5 mm",
+        )
     return x
 
 
@@ -60,8 +64,12 @@ def _positive_lengths(value: Any, n: int, field: str) -> np.ndarray:
     v = parse_vector(value, n, "length", field=field)
     for i, x in enumerate(v):
         if not x > 0.0:
-            raise GeometryError(f"must be positive, got {_mm(x)}", field=f"{field}[{i}]",
-                                value=value, expected="a positive length such as 5 mm")
+            raise GeometryError(
+                f"must be positive, got {_mm(x)}",
+                field=f"{field}[{i}]",
+                value=value,
+                expected="a positive length such as 5 mm",
+            )
     return v
 
 
@@ -93,8 +101,9 @@ class Shape(ABC):
         motion bounds that of any point of the part (the part's maximal deflection)."""
 
     @abstractmethod
-    def _closest(self, p: np.ndarray, field: str) -> tuple[np.ndarray, np.ndarray,
-                                                           np.ndarray, np.ndarray]:
+    def _closest(
+        self, p: np.ndarray, field: str
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Closest surface point of local point ``p``: (q, inward normal, radii, dirs)."""
 
     @abstractmethod
@@ -108,9 +117,12 @@ class Shape(ABC):
             p = None
         sizes = (2, 3) if self.planar else (3,)
         if p is None or p.shape not in [(n,) for n in sizes] or not np.all(np.isfinite(p)):
-            raise GeometryError("not a point", field=field, value=point,
-                                expected=f"{' or '.join(map(str, sizes))} finite coordinates "
-                                "[m]")
+            raise GeometryError(
+                "not a point",
+                field=field,
+                value=point,
+                expected=f"{' or '.join(map(str, sizes))} finite coordinates [m]",
+            )
         p3 = np.zeros(3)
         p3[: p.size] = p
         p3 -= self.center
@@ -118,8 +130,14 @@ class Shape(ABC):
             p3[2] = 0.0  # a slab is flat across its thickness: z does not matter
         return p3
 
-    def locate(self, point: Any, *, field: str, max_distance: float | None = None,
-               edge_margin: float | None = None) -> SurfacePoint:
+    def locate(
+        self,
+        point: Any,
+        *,
+        field: str,
+        max_distance: float | None = None,
+        edge_margin: float | None = None,
+    ) -> SurfacePoint:
         """Project a point onto the surface and return the local contact geometry.
 
         Parameters
@@ -155,18 +173,30 @@ class Shape(ABC):
         dist = float(np.linalg.norm(p - q))
         if dist > max_distance:
             raise GeometryError(
-                f"point is {_mm(dist)} from the surface of the {self.type_name}", field=field,
-                value=point, expected=f"a point on the surface (within {_mm(max_distance)})",
-                hint=f"the nearest surface point is {_mm_point(q + self.center)}")
+                f"point is {_mm(dist)} from the surface of the {self.type_name}",
+                field=field,
+                value=point,
+                expected=f"a point on the surface (within {_mm(max_distance)})",
+                hint=f"the nearest surface point is {_mm_point(q + self.center)}",
+            )
         feature = self._feature(q, edge_margin)
         if feature is not None:
             raise GeometryError(
-                f"point is {feature} of the {self.type_name}", field=field, value=point,
-                expected=f"a point at least {_mm(edge_margin)} from any edge, corner or "
-                "vertex", hint="the normal or the curvature is not defined there; move the "
-                "contact onto a smooth part of the surface")
-        return SurfacePoint(point=q + self.center, normal=normal, radii=radii,
-                            directions=dirs, distance=dist, source=f"shape:{self.type_name}")
+                f"point is {feature} of the {self.type_name}",
+                field=field,
+                value=point,
+                expected=f"a point at least {_mm(edge_margin)} from any edge, corner or vertex",
+                hint="the normal or the curvature is not defined there; move the "
+                "contact onto a smooth part of the surface",
+            )
+        return SurfacePoint(
+            point=q + self.center,
+            normal=normal,
+            radii=radii,
+            directions=dirs,
+            distance=dist,
+            source=f"shape:{self.type_name}",
+        )
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self._params().items())
@@ -183,8 +213,12 @@ def _center(center: Any, planar: bool) -> np.ndarray:
     c = np.zeros(3)
     c[:n] = parse_vector(center, n, "length", field="center")
     if planar and c[2] != 0.0:
-        raise GeometryError("a planar shape lies in the plane z = 0", field="center[2]",
-                            value=center, expected="z = 0 or an (x, y) centre")
+        raise GeometryError(
+            "a planar shape lies in the plane z = 0",
+            field="center[2]",
+            value=center,
+            expected="z = 0 or an (x, y) centre",
+        )
     return c
 
 
@@ -211,8 +245,11 @@ class Sphere(Shape):
     def _closest(self, p, field):
         d = np.linalg.norm(p)
         if d == 0.0:
-            raise GeometryError("point is at the centre of the sphere: no unique closest "
-                                "surface point", field=field, value=p + self.center)
+            raise GeometryError(
+                "point is at the centre of the sphere: no unique closest surface point",
+                field=field,
+                value=p + self.center,
+            )
         u = p / d
         normal = -u
         return self.radius * u, normal, np.full(2, self.radius), tangent_basis(normal)
@@ -310,8 +347,9 @@ class Box(Shape):
 
     def _feature(self, q, margin):
         h = 0.5 * self.size
-        faces = [f"{'+' if q[i] >= 0 else '-'}{'xyz'[i]}" for i in range(3)
-                 if h[i] - abs(q[i]) <= margin]
+        faces = [
+            f"{'+' if q[i] >= 0 else '-'}{'xyz'[i]}" for i in range(3) if h[i] - abs(q[i]) <= margin
+        ]
         if len(faces) == 2:
             return f"on the edge between faces {faces[0]} and {faces[1]}"
         if len(faces) == 3:
@@ -358,8 +396,11 @@ class Cylinder(Shape):
             on_side = qs == r and abs(qz) < hz
         if on_side:
             if s == 0.0:
-                raise GeometryError("point is on the axis of the cylinder: no unique closest "
-                                    "surface point", field=field, value=p + self.center)
+                raise GeometryError(
+                    "point is on the axis of the cylinder: no unique closest surface point",
+                    field=field,
+                    value=p + self.center,
+                )
             u = np.array([p[0] / s, p[1] / s, 0.0])
             q = np.array([r * u[0], r * u[1], qz])
             dirs = np.vstack([[u[1], -u[0], 0.0], _EZ])  # circumferential, axial
@@ -398,8 +439,12 @@ class PlanarShape(Shape):
         q2, n2, r = self._closest2(p[:2], field)
         normal = np.array([n2[0], n2[1], 0.0])
         tangent = np.array([-n2[1], n2[0], 0.0])
-        return (np.array([q2[0], q2[1], 0.0]), normal, np.array([r, math.inf]),
-                np.vstack([tangent, _EZ]))
+        return (
+            np.array([q2[0], q2[1], 0.0]),
+            normal,
+            np.array([r, math.inf]),
+            np.vstack([tangent, _EZ]),
+        )
 
     @property
     def characteristic_length(self) -> float:
@@ -425,14 +470,16 @@ class Disk(PlanarShape):
 
     def sample_points(self) -> np.ndarray:
         t = np.linspace(0.0, 2.0 * math.pi, _N_SAMPLES, endpoint=False)
-        return self.center + self.radius * np.column_stack([np.cos(t), np.sin(t),
-                                                            np.zeros_like(t)])
+        return self.center + self.radius * np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)])
 
     def _closest2(self, p, field):
         d = np.linalg.norm(p)
         if d == 0.0:
-            raise GeometryError("point is at the centre of the disk: no unique closest "
-                                "boundary point", field=field, value=p)
+            raise GeometryError(
+                "point is at the centre of the disk: no unique closest boundary point",
+                field=field,
+                value=p,
+            )
         u = p / d
         return self.radius * u, -u, self.radius
 
@@ -496,13 +543,16 @@ class ArcPolygon(PlanarShape):
             edge_radii = [math.inf] * n
         elif isinstance(edge_radii, (int, float, str)):
             edge_radii = [edge_radii] * n
-        self.edge_radii = parse_vector(edge_radii, n, "length", field="edge_radii",
-                                       allow_inf=True)
+        self.edge_radii = parse_vector(edge_radii, n, "length", field="edge_radii", allow_inf=True)
         x, y = self.vertices.T
         area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
         if area2 == 0.0:
-            raise GeometryError("the vertices enclose no area", field="vertices",
-                                value=vertices, expected="a polygon with non-zero area")
+            raise GeometryError(
+                "the vertices enclose no area",
+                field="vertices",
+                value=vertices,
+                expected="a polygon with non-zero area",
+            )
         self._orientation = 1.0 if area2 > 0 else -1.0  # +1 counter-clockwise
         self._edges = [self._edge(i) for i in range(n)]
         s = self.sample_points()[:, :2]
@@ -518,17 +568,23 @@ class ArcPolygon(PlanarShape):
         r = float(self.edge_radii[i])
         chord = float(np.linalg.norm(b - a))
         if chord == 0.0:
-            raise GeometryError(f"vertices {i} and {(i + 1) % len(self.vertices)} coincide",
-                                field="vertices", value=self.vertices.tolist())
+            raise GeometryError(
+                f"vertices {i} and {(i + 1) % len(self.vertices)} coincide",
+                field="vertices",
+                value=self.vertices.tolist(),
+            )
         t = (b - a) / chord
         n_out = self._orientation * np.array([t[1], -t[0]])
         edge = {"a": a, "b": b, "r": r, "t": t, "n_out": n_out, "chord": chord}
         if math.isinf(r):
             return edge
         if r == 0.0 or abs(r) < 0.5 * chord * (1.0 - 1e-12):
-            raise GeometryError(f"an arc of radius {_mm(abs(r))} cannot join vertices "
-                                f"{_mm(chord)} apart", field=f"edge_radii[{i}]", value=r,
-                                expected=f"|r| >= {_mm(0.5 * chord)} (half the chord) or inf")
+            raise GeometryError(
+                f"an arc of radius {_mm(abs(r))} cannot join vertices {_mm(chord)} apart",
+                field=f"edge_radii[{i}]",
+                value=r,
+                expected=f"|r| >= {_mm(0.5 * chord)} (half the chord) or inf",
+            )
         mid = 0.5 * (a + b)
         w = math.copysign(1.0, r) * n_out  # from the chord towards the arc
         h = math.sqrt(max(r * r - 0.25 * chord * chord, 0.0))
@@ -563,23 +619,33 @@ class ArcPolygon(PlanarShape):
         i = int(np.argmin(d))
         if d[i] <= margin:
             n = len(self.vertices)
-            return (f"at vertex {i} {_mm_point(self.vertices[i] + self.center[:2])}, where "
-                    f"edges {(i - 1) % n} and {i} meet")
+            return (
+                f"at vertex {i} {_mm_point(self.vertices[i] + self.center[:2])}, where "
+                f"edges {(i - 1) % n} and {i} meet"
+            )
         return None
 
     def _params(self):
-        return {"vertices": self.vertices.tolist(), "edge_radii": self.edge_radii.tolist(),
-                **super()._params()}
+        return {
+            "vertices": self.vertices.tolist(),
+            "edge_radii": self.edge_radii.tolist(),
+            **super()._params(),
+        }
 
 
 def _vertices(value: Any) -> np.ndarray:
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 3:
-        raise GeometryError("a polygon needs at least 3 vertices", field="vertices",
-                            value=value, expected="a list of [x, y] points")
-    return np.array([parse_vector(v, 2, "length", field=f"vertices[{i}]")
-                     for i, v in enumerate(value)])
+        raise GeometryError(
+            "a polygon needs at least 3 vertices",
+            field="vertices",
+            value=value,
+            expected="a list of [x, y] points",
+        )
+    return np.array(
+        [parse_vector(v, 2, "length", field=f"vertices[{i}]") for i, v in enumerate(value)]
+    )
 
 
 def _closest_on_segment(e: dict[str, Any], p: np.ndarray):
@@ -693,12 +759,15 @@ _TYPES: dict[str, tuple[type[Shape], tuple[str, ...], tuple[str, ...]]] = {
     "ellipse": (Ellipse, ("semi_axes",), ("center",)),
     "arc_polygon": (ArcPolygon, ("vertices",), ("edge_radii", "center")),
 }
-_TYPE_ALIASES = {"arcpolygon": "arc_polygon", "polygon": "arc_polygon", "disc": "disk",
-                 "cuboid": "box"}
+_TYPE_ALIASES = {
+    "arcpolygon": "arc_polygon",
+    "polygon": "arc_polygon",
+    "disc": "disk",
+    "cuboid": "box",
+}
 
 
-def shape_from_spec(spec: Mapping[str, Any], *, planar: bool,
-                    field: str = "part.shape") -> Shape:
+def shape_from_spec(spec: Mapping[str, Any], *, planar: bool, field: str = "part.shape") -> Shape:
     """Build a shape from its fixture-file description.
 
     Parameters
@@ -727,20 +796,31 @@ def shape_from_spec(spec: Mapping[str, Any], *, planar: bool,
         Impossible or unreadable dimensions (field paths below ``field``).
     """
     if not isinstance(spec, Mapping):
-        raise FixtureFileError("a shape must be a mapping", field=field, value=spec,
-                               expected="{type: ellipsoid, semi_axes: [...]}")
+        raise FixtureFileError(
+            "a shape must be a mapping",
+            field=field,
+            value=spec,
+            expected="{type: ellipsoid, semi_axes: [...]}",
+        )
     if "type" not in spec:
-        raise FixtureFileError("a shape needs a 'type'", field=field, value=dict(spec),
-                               expected=f"type: one of {', '.join(_TYPES)}")
+        raise FixtureFileError(
+            "a shape needs a 'type'",
+            field=field,
+            value=dict(spec),
+            expected=f"type: one of {', '.join(_TYPES)}",
+        )
     cls, required, optional = _shape_type(spec["type"], field)
     _check_keys(spec, required, optional, field, cls.type_name)
     if cls.planar != planar:
         kind = "planar" if cls.planar else "3-D"
         other = "a planar" if planar else "a 3-D"
         fits = [n for n, (c, _, _) in _TYPES.items() if c.planar == planar]
-        raise FixtureFileError(f"a {cls.type_name} is a {kind} shape, but this is {other} "
-                               "fixture", field=f"{field}.type", value=spec["type"],
-                               expected=f"one of {', '.join(fits)}")
+        raise FixtureFileError(
+            f"a {cls.type_name} is a {kind} shape, but this is {other} fixture",
+            field=f"{field}.type",
+            value=spec["type"],
+            expected=f"one of {', '.join(fits)}",
+        )
     kwargs = {k: spec[k] for k in (*required, *optional) if k in spec}
     try:
         return cls(**kwargs)
@@ -756,22 +836,38 @@ def _shape_type(value: Any, field: str) -> tuple[type[Shape], tuple[str, ...], t
     if key in _TYPES:
         return _TYPES[key]
     close = difflib.get_close_matches(key, list(_TYPES), n=1)
-    raise FixtureFileError(f"unknown shape type {value!r}", field=f"{field}.type", value=value,
-                           expected=f"one of {', '.join(_TYPES)}",
-                           hint=f"did you mean {close[0]!r}?" if close else None)
+    raise FixtureFileError(
+        f"unknown shape type {value!r}",
+        field=f"{field}.type",
+        value=value,
+        expected=f"one of {', '.join(_TYPES)}",
+        hint=f"did you mean {close[0]!r}?" if close else None,
+    )
 
 
-def _check_keys(spec: Mapping[str, Any], required: tuple[str, ...],
-                optional: tuple[str, ...], field: str, type_name: str) -> None:
+def _check_keys(
+    spec: Mapping[str, Any],
+    required: tuple[str, ...],
+    optional: tuple[str, ...],
+    field: str,
+    type_name: str,
+) -> None:
     allowed = ("type", *required, *optional)
     for key in spec:
         if key not in allowed:
             close = difflib.get_close_matches(str(key), allowed, n=1)
-            raise FixtureFileError(f"unknown key {key!r} for a {type_name}",
-                                   field=f"{field}.{key}", value=key,
-                                   expected=f"one of {', '.join(allowed)}",
-                                   hint=f"did you mean {close[0]!r}?" if close else None)
+            raise FixtureFileError(
+                f"unknown key {key!r} for a {type_name}",
+                field=f"{field}.{key}",
+                value=key,
+                expected=f"one of {', '.join(allowed)}",
+                hint=f"did you mean {close[0]!r}?" if close else None,
+            )
     for key in required:
         if key not in spec:
-            raise FixtureFileError(f"a {type_name} needs {key!r}", field=field,
-                                   value=dict(spec), expected=f"keys {', '.join(required)}")
+            raise FixtureFileError(
+                f"a {type_name} needs {key!r}",
+                field=field,
+                value=dict(spec),
+                expected=f"keys {', '.join(required)}",
+            )

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .sweep import SweepResult, verdict
-from .units import format_quantity
+from fixstiff.sweep import SweepResult, verdict
+from fixstiff.units import format_quantity
 
 #: Band colours by verdict.
 BAND = {"stable": "#2ca02c", "unstable": "#d62728", "neutral": "#ff7f0e"}
@@ -31,6 +31,7 @@ def _runs(values: list[str]):
 
 def _band_edges(f: np.ndarray, i: int, j: int, crit: list[float]) -> tuple[float, float]:
     """x extent [N] of levels i..j: out to the critical preload (or midpoint) on each side."""
+
     def edge(lo, hi):
         inside = [c for c in crit if lo <= c <= hi]
         return inside[0] if inside else 0.5 * (lo + hi)
@@ -49,18 +50,32 @@ def _shade(ax, res: SweepResult, row: int, rows: int) -> None:
         if row == 0:
             ax.axvspan(left, right, color=BAND[v], alpha=0.08, lw=0)
         h = 0.035
-        ax.axvspan(left, right, ymin=row * h, ymax=(row + 1) * h, color=BAND[v], alpha=0.6,
-                   lw=0, label=f"{res.model} {v}")
+        ax.axvspan(
+            left,
+            right,
+            ymin=row * h,
+            ymax=(row + 1) * h,
+            color=BAND[v],
+            alpha=0.6,
+            lw=0,
+            label=f"{res.model} {v}",
+        )
 
 
 def _mark_critical(ax, res: SweepResult, colour: str, k: int) -> None:
     for n, cp in enumerate(res.critical):
         ax.axvline(cp.preload, color=colour, ls="--", lw=1.0)
-        ax.annotate(f"{format_quantity(cp.preload, 'N')}\n{res.model}: "
-                    f"{verdict(cp.before)} -> {verdict(cp.after)}",
-                    xy=(cp.preload, 1.0), xycoords=("data", "axes fraction"),
-                    xytext=(3, -12 - 24 * ((k + n) % 3)), textcoords="offset points",
-                    fontsize=7, color=colour, va="top")
+        ax.annotate(
+            f"{format_quantity(cp.preload, 'N')}\n{res.model}: "
+            f"{verdict(cp.before)} -> {verdict(cp.after)}",
+            xy=(cp.preload, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, -12 - 24 * ((k + n) % 3)),
+            textcoords="offset points",
+            fontsize=7,
+            color=colour,
+            va="top",
+        )
 
 
 def _eigen_scale(ax, results: dict[str, SweepResult]) -> None:
@@ -79,8 +94,13 @@ def _legend(ax, names: list[str]) -> None:
     labels = [f"{h.get_label()[:-3]} (λ1 solid, others faint)" for h in first]
     strips = ", ".join(names) + " from the bottom" if len(names) > 1 else names[0]
     bands = [Patch(color=BAND["stable"], alpha=0.6), Patch(color=BAND["unstable"], alpha=0.6)]
-    ax.legend(first + bands, labels + [f"stable (strips: {strips})", "unstable"], fontsize=7,
-              loc="lower left", bbox_to_anchor=(0.0, 0.08))
+    ax.legend(
+        first + bands,
+        labels + [f"stable (strips: {strips})", "unstable"],
+        fontsize=7,
+        loc="lower left",
+        bbox_to_anchor=(0.0, 0.08),
+    )
 
 
 def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: str = ""):
@@ -109,13 +129,24 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
         colour = MODEL_COLOURS[k % len(MODEL_COLOURS)]
         _shade(top, res, k, len(results))
         for j in range(res.eigenvalues.shape[1]):
-            top.plot(res.preloads, res.eigenvalues[:, j], color=colour, lw=1.2,
-                     ls=("-", "--", ":", "-.")[k % 4] if j else "-",
-                     alpha=1.0 if j == 0 else 0.55, label=f"{name} λ{j + 1}")
+            top.plot(
+                res.preloads,
+                res.eigenvalues[:, j],
+                color=colour,
+                lw=1.2,
+                ls=("-", "--", ":", "-.")[k % 4] if j else "-",
+                alpha=1.0 if j == 0 else 0.55,
+                label=f"{name} λ{j + 1}",
+            )
         _mark_critical(top, res, colour, k)
         for n, (load, d) in enumerate(res.deflections.items()):
-            bottom.plot(res.preloads, d * 1e6, color=colour, ls=("-", "--", ":", "-.")[n % 4],
-                        label=f"{name} {load}")
+            bottom.plot(
+                res.preloads,
+                d * 1e6,
+                color=colour,
+                ls=("-", "--", ":", "-.")[n % 4],
+                label=f"{name} {load}",
+            )
     top.axhline(0.0, color="k", lw=0.6)
     _eigen_scale(top, results)
     top.set_ylabel("scaled eigenvalues of K~ = S^T K S [-]")
@@ -129,8 +160,14 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
         if log and np.any(np.isfinite(y)) and np.nanmin(y) > 0:
             bottom.set_yscale("log")
     else:
-        bottom.text(0.5, 0.5, "no load cases in the fixture", transform=bottom.transAxes,
-                    ha="center", va="center")
+        bottom.text(
+            0.5,
+            0.5,
+            "no load cases in the fixture",
+            transform=bottom.transAxes,
+            ha="center",
+            va="center",
+        )
     if log:
         top.set_xscale("log")
     for ax in (top, bottom):
@@ -138,14 +175,17 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
     return fig
 
 
-def save_sweep_plot(results: dict[str, SweepResult], path: str | Path, *, log: bool = False,
-                    title: str = "") -> Path:
+def save_sweep_plot(
+    results: dict[str, SweepResult], path: str | Path, *, log: bool = False, title: str = ""
+) -> Path:
     """Write :func:`sweep_figure` to ``path`` (``.png`` or ``.svg``); returns the path."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
-        raise ValueError(f"plot format {path.suffix or '(none)'!r} not supported: use "
-                         f"{' or '.join('.' + f for f in FORMATS)}")
+        raise ValueError(
+            f"plot format {path.suffix or '(none)'!r} not supported: use "
+            f"{' or '.join('.' + f for f in FORMATS)}"
+        )
     fig = sweep_figure(results, log=log, title=title)
     fig.savefig(path, format=fmt, dpi=150)
     return path

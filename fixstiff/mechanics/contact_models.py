@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ContactError
+from fixstiff.errors import ContactError
 
 MODELS = ("hertz", "linear", "power")
 

@@ -19,10 +19,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import ContactError
-from .numerics import bracketed_root, elliptic_ke
-from .surface import tangent_basis
-from .tolerances import DEFAULT
+from fixstiff.errors import ContactError
+from fixstiff.geometry.surface import tangent_basis
+from fixstiff.numerics import bracketed_root, elliptic_ke
+from fixstiff.tolerances import DEFAULT
 
 # Below this parameter the 0/0 forms (K - E)/m and (E/(1-m) - K)/m use their series.
 _SERIES_M = 0.05
@@ -42,8 +42,8 @@ def _series_coefficients(n: int = 40) -> tuple[np.ndarray, np.ndarray]:
     for j in range(1, n + 2):
         a[j] = a[j - 1] * ((2 * j - 1) / (2 * j)) ** 2
     e = -a / (2 * k - 1)
-    k_minus_e = (a - e)[1:]                      # coefficient of m^(j+1), j = 0..
-    e_over_1m = np.cumsum(e)                     # E/(1-m) = sum_j (sum_{n<=j} e_n) m^j
+    k_minus_e = (a - e)[1:]  # coefficient of m^(j+1), j = 0..
+    e_over_1m = np.cumsum(e)  # E/(1-m) = sum_j (sum_{n<=j} e_n) m^j
     d_minus_k = (e_over_1m - a)[1:]
     return k_minus_e[: n + 1], d_minus_k[: n + 1]
 
@@ -79,20 +79,27 @@ def eccentricity(ratio: float, *, field: str | None = None) -> tuple[float, floa
         ``m = e^2`` and ``m1 = 1 - e^2 = (b/a)^2``, each to full relative precision.
     """
     if not np.isfinite(ratio) or ratio < 1.0:
-        raise ContactError("the ratio of the principal radii of relative curvature is not a "
-                           "finite number >= 1 (radii far out of range)", field=field,
-                           value=ratio, expected="radii of real bodies")
+        raise ContactError(
+            "the ratio of the principal radii of relative curvature is not a "
+            "finite number >= 1 (radii far out of range)",
+            field=field,
+            value=ratio,
+            expected="radii of real bodies",
+        )
     if ratio - 1.0 <= 4 * np.finfo(float).eps:
         return 0.0, 1.0
     xtol = DEFAULT.eccentricity_xtol
     if ratio < _LARGE_RATIO:
         # bracket: radius_ratio is 1 at m = 0 and grows without bound as m -> 1
-        m = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9,
-                           rtol=xtol)
+        m = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9, rtol=xtol)
         return m, 1.0 - m
     # e -> 1: unknown s = log(m1) keeps b/a precise down to m1 ~ 1e-300
-    s = bracketed_root(lambda s: np.log(radius_ratio(-np.expm1(s), np.exp(s))) - np.log(ratio),
-                       np.log(1e-300), np.log(0.5), rtol=xtol)
+    s = bracketed_root(
+        lambda s: np.log(radius_ratio(-np.expm1(s), np.exp(s))) - np.log(ratio),
+        np.log(1e-300),
+        np.log(0.5),
+        rtol=xtol,
+    )
     return float(-np.expm1(s)), float(np.exp(s))
 
 
@@ -100,7 +107,7 @@ def beta(m: float, m1: float) -> float:
     """beta(e) of eq. (4), corrected (NOTES.md): ``pi Phi^(1/4) / (sqrt(2) e K^(3/2))``,
     ``Phi = (K - E)(E/(1 - e^2) - K)``; beta(0) = 1 (circular contact)."""
     big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
-    phi4_over_e = (k_minus_e * d_minus_k) ** 0.25        # Phi^(1/4) / e, finite at e = 0
+    phi4_over_e = (k_minus_e * d_minus_k) ** 0.25  # Phi^(1/4) / e, finite at e = 0
     return float(np.pi * phi4_over_e / (np.sqrt(2.0) * big_k**1.5))
 
 
@@ -164,8 +171,9 @@ class HertzGeometry:
         return 3.0 * self.c * d**1.5 / (2.0 * np.pi * ab[..., 0] * ab[..., 1])
 
 
-def relative_curvature(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray,
-                       *, field: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+def relative_curvature(
+    L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, *, field: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Principal radii and directions of ``L_rel = L_A + L_B`` on the tangent plane.
 
     Parameters
@@ -194,25 +202,35 @@ def relative_curvature(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray,
     scale = max(np.abs(T @ L_A @ T.T).max(), np.abs(T @ L_B @ T.T).max(), 1e-300)
     if kappa[0] <= 1e-12 * scale:
         if abs(kappa[0]) <= 1e-12 * scale:
-            what = ("the relative curvature vanishes along one direction: a line or area "
-                    "contact (e.g. a flat pad on a flat face or on a cylinder's axis), "
-                    "which Hertz point-contact theory does not cover")
+            what = (
+                "the relative curvature vanishes along one direction: a line or area "
+                "contact (e.g. a flat pad on a flat face or on a cylinder's axis), "
+                "which Hertz point-contact theory does not cover"
+            )
         else:
-            what = ("the relative curvature is not positive definite: a concave surface is "
-                    "tighter than the convex body pressed into it, so they do not touch at a "
-                    "single point")
-        raise ContactError(what, field=field, value=1.0 / kappa,
-                           expected="positive radii of relative curvature",
-                           hint="give the fingertip a finite radius smaller than any concave "
-                                "part radius, or use a linear/power model for flat pads")
+            what = (
+                "the relative curvature is not positive definite: a concave surface is "
+                "tighter than the convex body pressed into it, so they do not touch at a "
+                "single point"
+            )
+        raise ContactError(
+            what,
+            field=field,
+            value=1.0 / kappa,
+            expected="positive radii of relative curvature",
+            hint="give the fingertip a finite radius smaller than any concave "
+            "part radius, or use a linear/power model for flat pads",
+        )
     directions = (T.T @ vec).T
     return 1.0 / kappa, directions
 
 
-def hertz_geometry(L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, E_star: float,
-                   *, field: str | None = None) -> HertzGeometry:
+def hertz_geometry(
+    L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, E_star: float, *, field: str | None = None
+) -> HertzGeometry:
     """Hertz contact of finger and part from their curvature matrices and E* (eqs. 3-4)."""
     radii, directions = relative_curvature(L_A, L_B, normal, field=field)
     m, m1 = eccentricity(radii[0] / radii[1], field=field)
-    return HertzGeometry(radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1),
-                         E_star=float(E_star))
+    return HertzGeometry(
+        radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1), E_star=float(E_star)
+    )

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import hat, length_scaling, sym, tangent_inverse, tangent_projector
+from fixstiff.linalg import hat, length_scaling, sym, tangent_inverse, tangent_projector
 
 
 @dataclass(frozen=True)
@@ -53,8 +53,9 @@ def psi(hess: np.ndarray, scaling: Scaling, planar: bool) -> np.ndarray:
     return scaling.delta_c * hess * d[:, None] * d[None, :]
 
 
-def psi_split(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray,
-              scaling: Scaling) -> tuple[np.ndarray, np.ndarray]:
+def psi_split(
+    p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray, scaling: Scaling
+) -> tuple[np.ndarray, np.ndarray]:
     """Lemma 5.1: ``Psi_i = Psi_a + Psi_b`` (3-D), Psi_a >= 0 and Psi_b small.
 
     With ``cal_L_Abar = P L_Abar P``, ``cal_L_B = P L_B P`` (P the tangent projector) and
@@ -80,8 +81,12 @@ def psi_split(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray,
     dc, lc = scaling.delta_c, scaling.l_c
     At = np.swapaxes(A, -1, -2)
     St = np.swapaxes(S_, -1, -2)
-    psi_a = np.block([[dc * At @ Lr @ A, dc / lc * A @ Lr @ S_],
-                      [dc / lc * St @ Lr @ A, dc / lc**2 * St @ Lr @ S_]])
+    psi_a = np.block(
+        [
+            [dc * At @ Lr @ A, dc / lc * A @ Lr @ S_],
+            [dc / lc * St @ Lr @ A, dc / lc**2 * St @ Lr @ S_],
+        ]
+    )
     zero = np.zeros_like(A)
     lower = dc / lc**2 * (-np.swapaxes(p_hat, -1, -2) @ B @ p_hat + sym(N_hat @ p_hat))
     psi_b = np.block([[-dc * A, zero], [zero, lower]])
@@ -145,9 +150,16 @@ class Margins:
         return self.second_order_lhs / self.second_order_rhs
 
 
-def margins(grad: np.ndarray, df: np.ndarray, L_A_norm: np.ndarray, L_B_norm: np.ndarray,
-            K2_undeformed_scaled: np.ndarray, scaling: Scaling, planar: bool,
-            rank_tol: float) -> Margins:
+def margins(
+    grad: np.ndarray,
+    df: np.ndarray,
+    L_A_norm: np.ndarray,
+    L_B_norm: np.ndarray,
+    K2_undeformed_scaled: np.ndarray,
+    scaling: Scaling,
+    planar: bool,
+    rank_tol: float,
+) -> Margins:
     """Evaluate the conditions of Proposition 5.2 (eq. 15), Corollary 7.1 (eq. 17) and
     Proposition 7.2 (eq. 19).
 
@@ -162,16 +174,15 @@ def margins(grad: np.ndarray, df: np.ndarray, L_A_norm: np.ndarray, L_B_norm: np
     K2_undeformed_scaled : (n, n) float
         ``K~2^0`` -- K~2 evaluated with ``L_A`` in place of ``L_Abar`` (delta_i = 0).
     """
-    Gamma = (grad * length_scaling(planar, scaling.l_c)).T        # (n, k)
+    Gamma = (grad * length_scaling(planar, scaling.l_c)).T  # (n, k)
     u, sv, _ = np.linalg.svd(Gamma)
     n = Gamma.shape[0]
     nonzero = sv[sv > rank_tol * sv[0]]
     s_min = sv[n - 1] if sv.size >= n else 0.0
     dmin = float(np.min(df)) / scaling.k_c
     rhs1 = scaling.delta_c * max(np.max(L_A_norm), np.max(L_B_norm), 1.0 / scaling.l_c)
-    U = u[:, nonzero.size:]          # first-order null motions: U^T Gamma = 0
-    null_curv = (float(np.linalg.eigvalsh(U.T @ K2_undeformed_scaled @ U)[0])
-                 if U.shape[1] else None)
+    U = u[:, nonzero.size :]  # first-order null motions: U^T Gamma = 0
+    null_curv = float(np.linalg.eigvalsh(U.T @ K2_undeformed_scaled @ U)[0]) if U.shape[1] else None
     return Margins(
         first_order_lhs=float(s_min**2 * dmin),
         first_order_rhs=float(rhs1),

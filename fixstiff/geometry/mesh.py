@@ -43,9 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from . import tolerances as _tolerances
-from .errors import GeometryError, MeshError
-from .surface import SurfacePoint
+from fixstiff import tolerances as _tolerances
+from fixstiff.errors import GeometryError, MeshError
+from fixstiff.geometry.surface import SurfacePoint
 
 log = logging.getLogger(__name__)
 
@@ -131,8 +131,12 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
         winding that cannot be made consistent (non-orientable surface).
     """
     if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-        raise MeshError("mesh scale must be a positive number", field=field.rsplit(".", 1)[0]
-                        + ".scale", value=scale, expected="a positive factor to metres")
+        raise MeshError(
+            "mesh scale must be a positive number",
+            field=field.rsplit(".", 1)[0] + ".scale",
+            value=scale,
+            expected="a positive factor to metres",
+        )
     vertices, faces, merged = _read(Path(path), field)
     vertices = vertices * float(scale)
     if not merged:
@@ -179,11 +183,11 @@ def _read(path: Path, field: str) -> tuple[np.ndarray, np.ndarray, bool]:
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
-        raise MeshError(f"cannot read mesh file: {exc}", field=field, value=str(path),
-                        expected=expected) from exc
+        raise MeshError(
+            f"cannot read mesh file: {exc}", field=field, value=str(path), expected=expected
+        ) from exc
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
-        raise MeshError("file holds no triangles", field=field, value=str(path),
-                        expected=expected)
+        raise MeshError("file holds no triangles", field=field, value=str(path), expected=expected)
     vertices = np.asarray(loaded.vertices, dtype=float)
     if not np.all(np.isfinite(vertices)):
         raise MeshError("mesh has non-finite vertex coordinates", field=field, value=str(path))
@@ -226,7 +230,7 @@ def _read_binary_stl(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         buf = bytearray(per_block * _STL_RECORD.itemsize)
         for block in _blocks(count, per_block):
             n = block.stop - block.start
-            view = memoryview(buf)[:n * _STL_RECORD.itemsize]
+            view = memoryview(buf)[: n * _STL_RECORD.itemsize]
             if fh.readinto(view) != len(view):
                 return None
             records = np.frombuffer(buf, dtype=_STL_RECORD, count=n)
@@ -260,8 +264,7 @@ def _read_binary_stl(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     del first
     for block in _blocks(len(corners), 8 * _BLOCK):  # a 64-bit hash collision: sort rows
         if not np.array_equal(unique[inverse[block]], corners[block]):
-            _, first_row, inv = np.unique(corners, axis=0, return_index=True,
-                                          return_inverse=True)
+            _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
             unique, inverse = corners[first_row], inv.ravel().astype(_INDEX)
             break
     del corners
@@ -323,17 +326,22 @@ def _merge_vertices(vertices: np.ndarray, faces: np.ndarray):
     return vertices[first], inverse[faces]
 
 
-def _drop_degenerate(vertices: np.ndarray, faces: np.ndarray, field: str,
-                     warnings: list[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _drop_degenerate(
+    vertices: np.ndarray, faces: np.ndarray, field: str, warnings: list[str]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
     does not depend on units) and their :func:`_face_data` (without ``longest_sq``);
     MeshError if there are none."""
     data = _face_data(vertices, faces)
     cross = data["cross"]
-    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq")**2
+    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
     if not good.any():
-        raise MeshError("mesh has only degenerate (zero-area) faces", field=field,
-                        value=f"{len(good)} faces", expected="triangles with area")
+        raise MeshError(
+            "mesh has only degenerate (zero-area) faces",
+            field=field,
+            value=f"{len(good)} faces",
+            expected="triangles with area",
+        )
     if not good.all():
         warnings.append(f"removed {int((~good).sum())} degenerate (zero-area) faces")
         faces = faces[good]
@@ -352,11 +360,13 @@ def _face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]
         f = faces[b]
         v0, v1, v2 = (vertices[f[:, k]] for k in range(3))
         e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
-        out["longest_sq"][b] = np.maximum.reduce([np.einsum("ij,ij->i", e, e)
-                                                  for e in (e0, e1, e2)])
+        out["longest_sq"][b] = np.maximum.reduce(
+            [np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)]
+        )
         centroid = (v0 + v1 + v2) / 3.0
-        circum_sq = np.maximum.reduce([np.einsum("ij,ij->i", d, d)
-                                       for d in (v0 - centroid, v1 - centroid, v2 - centroid)])
+        circum_sq = np.maximum.reduce(
+            [np.einsum("ij,ij->i", d, d) for d in (v0 - centroid, v1 - centroid, v2 - centroid)]
+        )
         out["cross"][b] = np.cross(e0, e1)
         out["circum"][b] = np.sqrt(circum_sq)
     return out
@@ -414,8 +424,10 @@ class _Topology:
                 bucket[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
         bucket = bucket.ravel()
         flat = faces.ravel()
-        parts: dict[str, list[np.ndarray]] = {name: [] for name in (
-            "pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")}
+        parts: dict[str, list[np.ndarray]] = {
+            name: []
+            for name in ("pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")
+        }
 
         def add(name: str, values: np.ndarray) -> None:
             parts[name].append(values.astype(_INDEX))
@@ -456,9 +468,12 @@ class _Topology:
     def winding_consistent(self, faces: np.ndarray) -> bool:
         """Each manifold edge is walked in opposite directions by its two faces."""
         flat = faces.ravel()
-        return all(np.array_equal(_row_vertex(flat, self.pair_a[b], 0),
-                                  _row_vertex(flat, self.pair_b[b], 1))
-                   for b in _blocks(len(self.pair_a), 8 * _BLOCK))
+        return all(
+            np.array_equal(
+                _row_vertex(flat, self.pair_a[b], 0), _row_vertex(flat, self.pair_b[b], 1)
+            )
+            for b in _blocks(len(self.pair_a), 8 * _BLOCK)
+        )
 
     @property
     def watertight(self) -> bool:
@@ -498,8 +513,9 @@ def _drop_duplicates(faces: np.ndarray, topo: _Topology, warnings: list[str]):
     twin = np.empty(len(topo.pair_a), dtype=bool)
     for b in _blocks(len(twin), 8 * _BLOCK):
         twin[b] = _row_vertex(flat, topo.pair_a[b], 2) == _row_vertex(flat, topo.pair_b[b], 2)
-    suspects = np.union1d(topo.nonmanifold_faces(),
-                          np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3)
+    suspects = np.union1d(
+        topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3
+    )
     if len(suspects) == 0:
         return faces, topo
     _, keep = np.unique(np.sort(faces[suspects], axis=1), axis=0, return_index=True)
@@ -521,8 +537,9 @@ def _signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     return total / 6.0
 
 
-def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str,
-            warnings: list[str]):
+def _orient(
+    vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str, warnings: list[str]
+):
     """Consistent winding, normals out of the part; returns (faces, topology, whether any
     face was flipped)."""
     flipped = False
@@ -538,8 +555,10 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str
         if not topo.winding_consistent(faces):
             raise MeshError(
                 "face winding cannot be made consistent (non-orientable surface): the "
-                "inside of the part is undefined", field=field,
-                expected="an orientable (closed) surface")
+                "inside of the part is undefined",
+                field=field,
+                expected="an orientable (closed) surface",
+            )
         warnings.append("face winding was inconsistent: fixed")
     if topo.watertight:
         if _signed_volume(vertices, faces) < 0:
@@ -548,8 +567,10 @@ def _orient(vertices: np.ndarray, faces: np.ndarray, topo: _Topology, field: str
             flipped = True
             warnings.append("face normals pointed into the part: inverted")
     else:
-        warnings.append("mesh is not watertight: the inside is taken from the face winding; "
-                        "contacts at open edges are refused")
+        warnings.append(
+            "mesh is not watertight: the inside is taken from the face winding; "
+            "contacts at open edges are refused"
+        )
     return faces, topo, flipped
 
 
@@ -561,8 +582,10 @@ def _check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> Non
         hint = "set part.scale: 0.001" if scale == 1.0 else "check part.scale"
         warnings.append(f"mesh size {size:.4g} m looks like millimetres: {hint}")
     elif size < low:
-        warnings.append(f"mesh size {size:.4g} m is very small: check part.scale (is the "
-                        "file already in metres?)")
+        warnings.append(
+            f"mesh size {size:.4g} m is very small: check part.scale (is the "
+            "file already in metres?)"
+        )
 
 
 # --------------------------------------------------------------------------- spatial search
@@ -620,8 +643,9 @@ class _BoundedTree:
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
         """Ids of every primitive that may have a point within ``distance`` of ``point``."""
-        found = [ids[tree.query_ball_point(point, distance + rmax)]
-                 for tree, ids, rmax in self.bins]
+        found = [
+            ids[tree.query_ball_point(point, distance + rmax)] for tree, ids, rmax in self.bins
+        ]
         return np.concatenate(found) if found else np.empty(0, dtype=int)
 
     def nearest_centres(self, point: np.ndarray) -> np.ndarray:
@@ -667,29 +691,53 @@ class PartMesh:
     n_vertices, n_faces : int
     """
 
-    def __init__(self, mesh, *, warnings: list[str] | None = None,
-                 tol: _tolerances.Tolerances | None = None, field: str = "part.mesh",
-                 topology: _Topology | None = None,
-                 _face_data: dict[str, np.ndarray] | None = None) -> None:
+    def __init__(
+        self,
+        mesh,
+        *,
+        warnings: list[str] | None = None,
+        tol: _tolerances.Tolerances | None = None,
+        field: str = "part.mesh",
+        topology: _Topology | None = None,
+        _face_data: dict[str, np.ndarray] | None = None,
+    ) -> None:
         self.mesh = mesh  # an instance attribute: the lazy property below is not used
         faces = np.ascontiguousarray(mesh.faces, dtype=_INDEX)
-        self._setup(np.asarray(mesh.vertices, dtype=float), faces,
-                    {"topology": topology, "face_data": _face_data}, warnings, tol, field)
+        self._setup(
+            np.asarray(mesh.vertices, dtype=float),
+            faces,
+            {"topology": topology, "face_data": _face_data},
+            warnings,
+            tol,
+            field,
+        )
 
     @classmethod
-    def _from_arrays(cls, vertices: np.ndarray, faces: np.ndarray, parts: dict, *,
-                     warnings: list[str] | None = None,
-                     tol: _tolerances.Tolerances | None = None,
-                     field: str = "part.mesh") -> PartMesh:
+    def _from_arrays(
+        cls,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        parts: dict,
+        *,
+        warnings: list[str] | None = None,
+        tol: _tolerances.Tolerances | None = None,
+        field: str = "part.mesh",
+    ) -> PartMesh:
         """A PartMesh of cleaned arrays, without trimesh; ``parts`` may hold the
         ``topology`` and ``face_data`` of these faces (taken out of the dict)."""
         self = cls.__new__(cls)
         self._setup(vertices, faces, parts, warnings, tol, field)
         return self
 
-    def _setup(self, vertices: np.ndarray, faces: np.ndarray, parts: dict,
-               warnings: list[str] | None, tol: _tolerances.Tolerances | None,
-               field: str) -> None:
+    def _setup(
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        parts: dict,
+        warnings: list[str] | None,
+        tol: _tolerances.Tolerances | None,
+        field: str,
+    ) -> None:
         self.warnings = list(warnings or [])
         self.tol = tol or _tolerances.DEFAULT
         self.field = field
@@ -702,8 +750,7 @@ class PartMesh:
         self._normals, self._circum = normals, data["circum"]
         del data
         self._build_edges(parts.pop("topology", None) or _Topology(faces))
-        self._face_tree = _BoundedTree(lambda ids: _centroids(vertices, faces, ids),
-                                       self._circum)
+        self._face_tree = _BoundedTree(lambda ids: _centroids(vertices, faces, ids), self._circum)
         self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
 
     @cached_property
@@ -744,9 +791,12 @@ class PartMesh:
         n_other = len(topo.others)
         ids = np.concatenate(sharp_ids + [topo.others])
         rows = np.concatenate(sharp_rows + [topo.other_first_rows()])
-        kind = np.concatenate([np.full(len(ids) - n_other, _KIND_SHARP, dtype=np.int8),
-                               np.where(topo.other_counts > 2, _KIND_NONMANIFOLD,
-                                        _KIND_OPEN).astype(np.int8)])
+        kind = np.concatenate(
+            [
+                np.full(len(ids) - n_other, _KIND_SHARP, dtype=np.int8),
+                np.where(topo.other_counts > 2, _KIND_NONMANIFOLD, _KIND_OPEN).astype(np.int8),
+            ]
+        )
         angle = np.concatenate(sharp_angle + [np.full(n_other, np.nan)])
         order = np.argsort(ids, kind="stable")  # feature edges in edge order
         self._feat_vertices = _edge_vertices(self._faces, rows[order])
@@ -762,8 +812,9 @@ class PartMesh:
 
     # ---------------------------------------------------------------- public API
 
-    def locate(self, point, *, field: str = "fixels[0].point",
-               max_distance: float | None = None) -> SurfacePoint:
+    def locate(
+        self, point, *, field: str = "fixels[0].point", max_distance: float | None = None
+    ) -> SurfacePoint:
         """Closest surface point of a fixel with the fitted normal and curvature.
 
         Parameters
@@ -795,16 +846,26 @@ class PartMesh:
         """
         p = np.asarray(point, dtype=float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise GeometryError("a fixel point must be 3 finite coordinates", field=field,
-                                value=point, expected="[x, y, z] in metres")
+            raise GeometryError(
+                "a fixel point must be 3 finite coordinates",
+                field=field,
+                value=point,
+                expected="[x, y, z] in metres",
+            )
         face, x, dist = self._closest(p)
-        limit = (self.tol.on_surface * self.characteristic_length
-                 if max_distance is None else float(max_distance))
+        limit = (
+            self.tol.on_surface * self.characteristic_length
+            if max_distance is None
+            else float(max_distance)
+        )
         if dist > limit:
             raise GeometryError(
                 f"point is {dist * 1e3:.4g} mm from the part surface (closest surface point "
-                f"{_mm(x)} mm); at most {limit * 1e3:.3g} mm is accepted", field=field,
-                value=p.tolist(), expected="a point on the part surface")
+                f"{_mm(x)} mm); at most {limit * 1e3:.3g} mm is accepted",
+                field=field,
+                value=p.tolist(),
+                expected="a point on the part surface",
+            )
         self._check_features(x, field)
         return self._fit_surface(face, x, dist, field)
 
@@ -847,8 +908,7 @@ class PartMesh:
         return int(ids[best]), pts[best], float(dist[best])
 
     def _exact(self, ids: np.ndarray, p: np.ndarray):
-        pts = _closest_points(self._vertices[self._faces[ids]],
-                              np.broadcast_to(p, (len(ids), 3)))
+        pts = _closest_points(self._vertices[self._faces[ids]], np.broadcast_to(p, (len(ids), 3)))
         return ids, pts, np.linalg.norm(pts - p, axis=1)
 
     # ---------------------------------------------------------------- sharp features
@@ -876,13 +936,20 @@ class PartMesh:
         where = f"{d * 1e3:.3g} mm from the contact; keep at least {clearance * 1e3:.3g} mm away"
         edge = f"edge {_mm(a)}-{_mm(b)} mm (vertices {self._feat_vertices[i].tolist()})"
         if kind == _KIND_NONMANIFOLD:
-            raise MeshError(f"mesh is non-manifold at the contact: {edge} is shared by more "
-                            f"than two faces, {d * 1e3:.3g} mm from the contact", field=field,
-                            value=x.tolist(), expected="a manifold surface")
+            raise MeshError(
+                f"mesh is non-manifold at the contact: {edge} is shared by more "
+                f"than two faces, {d * 1e3:.3g} mm from the contact",
+                field=field,
+                value=x.tolist(),
+                expected="a manifold surface",
+            )
         if kind == _KIND_OPEN:
-            raise MeshError(f"mesh is open at the contact: boundary {edge}, "
-                            f"{d * 1e3:.3g} mm from the contact", field=field,
-                            value=x.tolist(), expected="a closed surface")
+            raise MeshError(
+                f"mesh is open at the contact: boundary {edge}, {d * 1e3:.3g} mm from the contact",
+                field=field,
+                value=x.tolist(),
+                expected="a closed surface",
+            )
         tw = float(t[worst])
         if min(tw, 1 - tw) * np.linalg.norm(b - a) <= clearance:
             corner = a if tw < 0.5 else b
@@ -890,12 +957,18 @@ class PartMesh:
             if near.sum() >= 2:
                 raise GeometryError(
                     f"point is at a corner of the part ({_mm(corner)} mm, where "
-                    f"{int(near.sum())} sharp edges meet), {where}", field=field,
-                    value=x.tolist(), expected="a point on a smooth face")
+                    f"{int(near.sum())} sharp edges meet), {where}",
+                    field=field,
+                    value=x.tolist(),
+                    expected="a point on a smooth face",
+                )
         raise GeometryError(
             f"point is on a sharp {edge}, angle between faces "
-            f"{self._feat_angle[i]:.1f} deg, {where}", field=field, value=x.tolist(),
-            expected="a point on a smooth face")
+            f"{self._feat_angle[i]:.1f} deg, {where}",
+            field=field,
+            value=x.tolist(),
+            expected="a point on a smooth face",
+        )
 
     # ---------------------------------------------------------------- neighbourhood
 
@@ -916,8 +989,9 @@ class PartMesh:
                 nb = nb[~mask[nb]]
                 mask[nb] = True  # visited, whether kept or not
                 visited.append(nb)
-                near = (np.linalg.norm(self._face_tree.centres_of(nb) - x, axis=1)
-                        - self._circum[nb]) <= radius
+                near = (
+                    np.linalg.norm(self._face_tree.centres_of(nb) - x, axis=1) - self._circum[nb]
+                ) <= radius
                 facing = self._normals[nb] @ n0 >= cos_window
                 frontier = nb[near & facing]
                 kept.append(frontier)
@@ -944,13 +1018,19 @@ class PartMesh:
             # the normal window or an edge cut the neighbourhood: widen within the region
             base = max(base, float(np.sort(r)[min(MIN_VERTICES, len(r)) - 1]))
         local = np.column_stack([rel @ frame[0], rel @ frame[1], rel @ n_out])
-        fits = [f for f in (_fit(local, r, deg, base * factor) for deg, factor in FIT_CANDIDATES)
-                if f is not None]
+        fits = [
+            f
+            for f in (_fit(local, r, deg, base * factor) for deg, factor in FIT_CANDIDATES)
+            if f is not None
+        ]
         if not fits:
             raise GeometryError(
                 f"too few mesh vertices around the contact to fit a surface ({len(vids)} "
-                f"within {big * 1e3:.3g} mm)", field=field, value=x.tolist(),
-                expected="a finer mesh near the contact")
+                f"within {big * 1e3:.3g} mm)",
+                field=field,
+                value=x.tolist(),
+                expected="a finer mesh near the contact",
+            )
         chosen = _lepski(fits)
         return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
 
@@ -962,8 +1042,16 @@ class PartMesh:
         r_k = float(np.atleast_1d(self._vertex_tree.query(x, k=k)[0])[-1])
         return max(MIN_EDGES * shortest, r_k)
 
-    def _flat_point(self, frame: np.ndarray, n_out: np.ndarray, face: int, x: np.ndarray,
-                    dist: float, rel: np.ndarray, r: np.ndarray) -> SurfacePoint:
+    def _flat_point(
+        self,
+        frame: np.ndarray,
+        n_out: np.ndarray,
+        face: int,
+        x: np.ndarray,
+        dist: float,
+        rel: np.ndarray,
+        r: np.ndarray,
+    ) -> SurfacePoint:
         """SurfacePoint of a contact whose whole neighbourhood is one plane."""
         info = {
             "residual": float(np.max(np.abs(rel @ n_out))),
@@ -976,8 +1064,15 @@ class PartMesh:
             "normal_deviation_deg": 0.0,
             "candidates": [],
         }
-        return SurfacePoint(point=x.copy(), normal=-n_out, radii=np.array([np.inf, np.inf]),
-                            directions=frame.copy(), distance=dist, source="mesh", fit=info)
+        return SurfacePoint(
+            point=x.copy(),
+            normal=-n_out,
+            radii=np.array([np.inf, np.inf]),
+            directions=frame.copy(),
+            distance=dist,
+            source="mesh",
+            fit=info,
+        )
 
     @cached_property
     def _vertex_tree(self):
@@ -985,8 +1080,16 @@ class PartMesh:
 
         return cKDTree(self._vertices, balanced_tree=False, compact_nodes=False)
 
-    def _surface_point(self, fit: dict, fits: list[dict], frame: np.ndarray, n_out: np.ndarray,
-                       face: int, x: np.ndarray, dist: float) -> SurfacePoint:
+    def _surface_point(
+        self,
+        fit: dict,
+        fits: list[dict],
+        frame: np.ndarray,
+        n_out: np.ndarray,
+        face: int,
+        x: np.ndarray,
+        dist: float,
+    ) -> SurfacePoint:
         """SurfacePoint of the fitted height function at the origin of the local frame."""
         gu, gv = fit["gradient"]
         huu, huv, hvv = fit["hessian"]
@@ -1020,8 +1123,15 @@ class PartMesh:
             "candidates": [(f["degree"], f["radius"], f["n_vertices"]) for f in fits],
         }
         log.debug("mesh fit at %s: %s", x, info)
-        return SurfacePoint(point=x.copy(), normal=inward, radii=radii, directions=dirs,
-                            distance=dist, source="mesh", fit=info)
+        return SurfacePoint(
+            point=x.copy(),
+            normal=inward,
+            radii=radii,
+            directions=dirs,
+            distance=dist,
+            source="mesh",
+            fit=info,
+        )
 
 
 def _closest_points(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -1046,8 +1156,12 @@ def _closest_points(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
         segment = ac[collapsed_ab]
         length_squared = np.sum(segment**2, axis=1)
         factor = np.zeros(len(segment), dtype=np.float64)
-        np.divide(np.sum(ap[collapsed_ab] * segment, axis=1), length_squared, out=factor,
-                  where=length_squared > 0)
+        np.divide(
+            np.sum(ap[collapsed_ab] * segment, axis=1),
+            length_squared,
+            out=factor,
+            where=length_squared > 0,
+        )
         result[collapsed_ab] = a[collapsed_ab] + np.clip(factor, 0, 1)[:, None] * segment
         remain[collapsed_ab] = False
     bp = points - b
@@ -1094,7 +1208,7 @@ def _closest_points(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def _frame(n: np.ndarray) -> np.ndarray:
     """Two unit tangent vectors (2, 3) orthogonal to ``n``."""
-    from .surface import tangent_basis
+    from fixstiff.geometry.surface import tangent_basis
 
     return tangent_basis(n)
 
@@ -1175,9 +1289,12 @@ def _lepski(fits: list[dict]) -> dict:
     for k, cand in enumerate(fits[1:], start=1):
         hk, vk = np.array(cand["hessian"]), np.diag(cand["hessian_cov"])
         agrees = all(
-            np.all(np.abs(hk - np.array(f["hessian"]))
-                   <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f["hessian_cov"])))
-            for f in fits[:k])
+            np.all(
+                np.abs(hk - np.array(f["hessian"]))
+                <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f["hessian_cov"]))
+            )
+            for f in fits[:k]
+        )
         if not agrees:
             break
         chosen = cand

@@ -13,7 +13,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .cli import (
+from fixstiff.cli.app import (
     COMMAND_LINE,
     ExampleOpt,
     FileArg,
@@ -26,32 +26,64 @@ from .cli import (
     plain_output,
     write_json,
 )
-from .errors import FixstiffError
+from fixstiff.errors import FixstiffError
 
-RangeOpt = Annotated[str | None, typer.Option(
-    "--preload", "-p", help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200' "
-    "(default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).")]
+RangeOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--preload",
+        "-p",
+        help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200' "
+        "(default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).",
+    ),
+]
 LogOpt = Annotated[bool, typer.Option("--log", help="Geometric spacing (log preload axis).")]
-ModelsOpt = Annotated[str | None, typer.Option(
-    "--model", "-m", help="Contact models, comma-separated: hertz,linear,power, or 'all' "
-    "(power only where every fixel has {c, p}). Default: the file's model.")]
-LinearFromOpt = Annotated[str, typer.Option(
-    "--linear-from", help="Spring stiffness for 'linear' when the fixels give none, from "
-    "Hertz at the nominal preload: secant F/delta (same overlap, Example 9) or tangent f' "
-    "(same stiffness).")]
-NominalOpt = Annotated[str | None, typer.Option(
-    "--nominal", help="Nominal preload where a derived spring matches Hertz "
-    "(default: the file's preload, else the geometric mean of the range).")]
-CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write every level to a CSV file.",
-                                             dir_okay=False)]
-PlotOpt = Annotated[Path | None, typer.Option(
-    "--plot", help="Write a plot (.png or .svg): eigenvalues and deflections vs preload.",
-    dir_okay=False)]
+ModelsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--model",
+        "-m",
+        help="Contact models, comma-separated: hertz,linear,power, or 'all' "
+        "(power only where every fixel has {c, p}). Default: the file's model.",
+    ),
+]
+LinearFromOpt = Annotated[
+    str,
+    typer.Option(
+        "--linear-from",
+        help="Spring stiffness for 'linear' when the fixels give none, from "
+        "Hertz at the nominal preload: secant F/delta (same overlap, Example 9) or tangent f' "
+        "(same stiffness).",
+    ),
+]
+NominalOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--nominal",
+        help="Nominal preload where a derived spring matches Hertz "
+        "(default: the file's preload, else the geometric mean of the range).",
+    ),
+]
+CsvOpt = Annotated[
+    Path | None, typer.Option("--csv", help="Write every level to a CSV file.", dir_okay=False)
+]
+PlotOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--plot",
+        help="Write a plot (.png or .svg): eigenvalues and deflections vs preload.",
+        dir_okay=False,
+    ),
+]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="One line per model.")]
 
-STYLE = {"first-order-stable": "green", "second-order-stable": "green", "unstable": "bold red",
-         "neutral": "yellow"}
-ROWS = 12           # sampled rows per model table
+STYLE = {
+    "first-order-stable": "green",
+    "second-order-stable": "green",
+    "unstable": "bold red",
+    "neutral": "yellow",
+}
+ROWS = 12  # sampled rows per model table
 PLOT_FORMATS = (".png", ".svg")
 
 
@@ -60,7 +92,7 @@ def parse_range(spec: str, log: bool):
     """``START:STOP:N`` -> (n,) preloads [N]; exits 2 with a message naming --preload."""
     import numpy as np
 
-    from .units import parse_quantity
+    from fixstiff.units import parse_quantity
 
     parts = spec.split(":")
     if len(parts) != 3:
@@ -68,18 +100,23 @@ def parse_range(spec: str, log: bool):
     try:
         start, stop = (parse_quantity(p.strip(), "force", field="--preload") for p in parts[:2])
     except FixstiffError as err:
-        raise fail(f"--preload {spec!r}: {err.message}"
-                   + (f" (expected {err.expected})" if err.expected else "")) from None
+        raise fail(
+            f"--preload {spec!r}: {err.message}"
+            + (f" (expected {err.expected})" if err.expected else "")
+        ) from None
     try:
         n = int(parts[2].strip())
     except ValueError:
-        raise fail(f"--preload {spec!r}: N must be a whole number of levels, "
-                   f"got {parts[2].strip()!r}") from None
+        raise fail(
+            f"--preload {spec!r}: N must be a whole number of levels, got {parts[2].strip()!r}"
+        ) from None
     if n < 2:
         raise fail(f"--preload {spec!r}: N must be at least 2 levels, got {n}")
     if not 0 < start < stop:
-        raise fail(f"--preload {spec!r}: need 0 N < START < STOP, got START = {start:g} N, "
-                   f"STOP = {stop:g} N")
+        raise fail(
+            f"--preload {spec!r}: need 0 N < START < STOP, got START = {start:g} N, "
+            f"STOP = {stop:g} N"
+        )
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
 
 
@@ -87,8 +124,10 @@ def _default_range(fixture, log: bool):
     import numpy as np
 
     if fixture.preload is None:
-        raise fail("give --preload START:STOP:N (the fixture has no total preload to "
-                   "centre a default range on)")
+        raise fail(
+            "give --preload START:STOP:N (the fixture has no total preload to "
+            "centre a default range on)"
+        )
     f = fixture.preload
     return np.geomspace(f / 10, 10 * f, 200) if log else np.linspace(f / 10, 10 * f, 200)
 
@@ -125,13 +164,13 @@ class _Progress:
 # ------------------------------------------------------------------------ output
 # report's JSON helpers, imported on use: report imports numpy, which `--help` must not pay
 def _num(x) -> Any:
-    from .report import json_number
+    from fixstiff.render.report import json_number
 
     return json_number(x)
 
 
 def _list(a) -> Any:
-    from .report import json_array
+    from fixstiff.render.report import json_array
 
     return json_array(a)
 
@@ -144,8 +183,16 @@ def result_to_dict(r) -> dict[str, Any]:
         "eigenvalues": _list(r.eigenvalues),
         "classes": list(r.classes),
         "critical_preloads": [float(c.preload) for c in r.critical],
-        "critical": [{"preload": c.preload, "before": c.before, "after": c.after,
-                      "mode": c.mode, "description": c.description} for c in r.critical],
+        "critical": [
+            {
+                "preload": c.preload,
+                "before": c.before,
+                "after": c.after,
+                "mode": c.mode,
+                "description": c.description,
+            }
+            for c in r.critical
+        ],
         "deflections": {k: _list(v) for k, v in r.deflections.items()},
         "dof": list(r.dof),
         "linear_stiffness": None if r.linear_stiffness is None else _list(r.linear_stiffness),
@@ -160,8 +207,9 @@ def comparison_to_dict(c: dict) -> dict[str, Any]:
         "intervals": c["intervals"],
         "disagree": _list(c["disagree"]),
         "deflection_ratio": {k: _list(v) for k, v in c["deflection_ratio"].items()},
-        "deflection_exponents": {m: {k: _num(v) for k, v in d.items()}
-                                 for m, d in c["deflection_exponents"].items()},
+        "deflection_exponents": {
+            m: {k: _num(v) for k, v in d.items()} for m, d in c["deflection_exponents"].items()
+        },
     }
 
 
@@ -169,9 +217,16 @@ def sweep_to_dict(results: dict, comparison: list, path: str) -> dict[str, Any]:
     """The ``--json`` object: the first model's keys at the top level (``model`` names
     it), and with several models ``models: {name: {...}}`` and ``comparison``."""
     first = next(iter(results.values()))
-    out = {"file": path, **result_to_dict(first),
-           "units": {"preloads": "N", "deflections": "m", "linear_stiffness": "N/m",
-                     "eigenvalues": "dimensionless (S^T K S, Section V-A)"}}
+    out = {
+        "file": path,
+        **result_to_dict(first),
+        "units": {
+            "preloads": "N",
+            "deflections": "m",
+            "linear_stiffness": "N/m",
+            "eigenvalues": "dimensionless (S^T K S, Section V-A)",
+        },
+    }
     if len(results) > 1:
         out["models"] = {name: result_to_dict(r) for name, r in results.items()}
         out["comparison"] = [comparison_to_dict(c) for c in comparison]
@@ -187,32 +242,41 @@ def write_csv(results: dict, path: Path) -> None:
     first = next(iter(results.values()))
     n_eig = first.eigenvalues.shape[1]
     loads = list(dict.fromkeys(k for r in results.values() for k in r.deflections))
-    head = (["model", "preload_N", "class"] + [f"lambda_{i + 1}" for i in range(n_eig)]
-            + [f"deflection_{ld}_m" for ld in loads])
+    head = (
+        ["model", "preload_N", "class"]
+        + [f"lambda_{i + 1}" for i in range(n_eig)]
+        + [f"deflection_{ld}_m" for ld in loads]
+    )
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(head)
         for r in results.values():
             for i, f in enumerate(r.preloads):
                 d = [r.deflections[ld][i] if ld in r.deflections else math.nan for ld in loads]
-                w.writerow([r.model, repr(float(f)), r.classes[i]]
-                           + [repr(float(x)) for x in r.eigenvalues[i]]
-                           + ["" if not math.isfinite(x) else repr(float(x)) for x in d])
+                w.writerow(
+                    [r.model, repr(float(f)), r.classes[i]]
+                    + [repr(float(x)) for x in r.eigenvalues[i]]
+                    + ["" if not math.isfinite(x) else repr(float(x)) for x in d]
+                )
 
 
 def _spring_words(r) -> str:
-    from .units import format_quantity as q
+    from fixstiff.units import format_quantity as q
 
     if r.linear_from is None:
         return ""
     k = r.linear_stiffness
-    kap = q(float(k[0]), "N/m") if k.min() == k.max() else \
-        f"{q(float(k.min()), 'N/m')} .. {q(float(k.max()), 'N/m')}"
+    kap = (
+        q(float(k[0]), "N/m")
+        if k.min() == k.max()
+        else f"{q(float(k.min()), 'N/m')} .. {q(float(k.max()), 'N/m')}"
+    )
     if r.linear_from == "user":
         return f"springs from the file, kappa = {kap}"
     what = "F/delta, same overlap" if r.linear_from == "secant" else "f', same stiffness"
-    return (f"{r.linear_from} springs from Hertz at {q(r.nominal_preload, 'N')} ({what}): "
-            f"kappa = {kap}")
+    return (
+        f"{r.linear_from} springs from Hertz at {q(r.nominal_preload, 'N')} ({what}): kappa = {kap}"
+    )
 
 
 def _sample_rows(r) -> list[int]:
@@ -229,14 +293,19 @@ def _sample_rows(r) -> list[int]:
 def _model_table(r, bx, plain: bool):
     from rich.table import Table
 
-    from .units import format_quantity as q
+    from fixstiff.units import format_quantity as q
 
     spring = _spring_words(r)
-    t = Table(title=f"{r.model}" + (f" ({spring})" if spring else "")
-              + f": {len(r.preloads)} levels, sampled rows", box=bx, title_justify="left",
-              caption="lambda~: eigenvalues of the scaled stiffness K~ = S^T K S "
-                      "(dimensionless, Section V-A); deflection: largest point displacement",
-              caption_justify="left")
+    t = Table(
+        title=f"{r.model}"
+        + (f" ({spring})" if spring else "")
+        + f": {len(r.preloads)} levels, sampled rows",
+        box=bx,
+        title_justify="left",
+        caption="lambda~: eigenvalues of the scaled stiffness K~ = S^T K S "
+        "(dimensionless, Section V-A); deflection: largest point displacement",
+        caption_justify="left",
+    )
     t.add_column("f_T", justify="right")
     t.add_column("class")
     for j in range(r.eigenvalues.shape[1]):
@@ -246,21 +315,25 @@ def _model_table(r, bx, plain: bool):
     for i in _sample_rows(r):
         cls = r.classes[i]
         style = "" if plain else STYLE[cls]
-        t.add_row(q(r.preloads[i], "N"), f"[{style}]{cls}[/{style}]" if style else cls,
-                  *(f"{x:.4g}" for x in r.eigenvalues[i]),
-                  *("-" if not d[i] == d[i] else q(d[i], "m") for d in r.deflections.values()))
+        t.add_row(
+            q(r.preloads[i], "N"),
+            f"[{style}]{cls}[/{style}]" if style else cls,
+            *(f"{x:.4g}" for x in r.eigenvalues[i]),
+            *("-" if not d[i] == d[i] else q(d[i], "m") for d in r.deflections.values()),
+        )
     return t
 
 
 def _range_words(f, log: bool) -> str:
-    from .units import format_quantity as q
+    from fixstiff.units import format_quantity as q
 
     spacing = "log" if log else "linear"
     return f"f_T = {q(f[0], 'N')} .. {q(f[-1], 'N')}, {len(f)} levels ({spacing})"
 
 
-def render_sweep(results: dict, comparison: list, con, *, title: str, source: str, log: bool,
-                 plain: bool) -> None:
+def render_sweep(
+    results: dict, comparison: list, con, *, title: str, source: str, log: bool, plain: bool
+) -> None:
     """The human report: verdict changes first, then one table per model, then the
     comparison (where verdicts differ, deflection ratios and exponents)."""
     from rich import box
@@ -276,8 +349,12 @@ def render_sweep(results: dict, comparison: list, con, *, title: str, source: st
         for m, cp in flips:
             con.print(f"  {m}: {cp.description}")
     else:
-        con.print("no critical preload in the range: " + "; ".join(
-            f"{m} {'/'.join(dict.fromkeys(r.classes))} throughout" for m, r in results.items()))
+        con.print(
+            "no critical preload in the range: "
+            + "; ".join(
+                f"{m} {'/'.join(dict.fromkeys(r.classes))} throughout" for m, r in results.items()
+            )
+        )
     for r in results.values():
         con.print(_model_table(r, bx, plain))
     _render_comparison(results, comparison, con)
@@ -286,16 +363,18 @@ def render_sweep(results: dict, comparison: list, con, *, title: str, source: st
 def _render_comparison(results: dict, comparison: list, con) -> None:
     import numpy as np
 
-    from .sweep import deflection_exponents
-    from .units import format_quantity as q
+    from fixstiff.sweep import deflection_exponents
+    from fixstiff.units import format_quantity as q
 
     for c in comparison:
         a, b = c["models"]
         if c["intervals"]:
             for iv in c["intervals"]:
                 v = iv["verdicts"]
-                con.print(f"{a} vs {b}: verdicts differ for f_T in {q(iv['start'], 'N')} .. "
-                          f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})")
+                con.print(
+                    f"{a} vs {b}: verdicts differ for f_T in {q(iv['start'], 'N')} .. "
+                    f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})"
+                )
         else:
             con.print(f"{a} vs {b}: same stability verdict at every level")
         f = results[a].preloads
@@ -303,82 +382,113 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
             ok = np.isfinite(ratio)
             if np.any(ok):
                 i, j = np.flatnonzero(ok)[[0, -1]]
-                con.print(f"  deflection ratio {a}/{b} ({load}): {ratio[i]:.3g} at "
-                          f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}")
+                con.print(
+                    f"  deflection ratio {a}/{b} ({load}): {ratio[i]:.3g} at "
+                    f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}"
+                )
     lines = []
     for m, r in results.items():
         for load, e in deflection_exponents(r).items():
             if e == e:
                 lines.append(f"{m} {load} ~ f_T^{e:+.3f}")
     if lines:
-        con.print("deflection vs preload (least-squares over stable levels; Example 8: "
-                  "Hertz -1/3, linear ~0): " + "; ".join(lines))
+        con.print(
+            "deflection vs preload (least-squares over stable levels; Example 8: "
+            "Hertz -1/3, linear ~0): " + "; ".join(lines)
+        )
 
 
 def _quiet_lines(results: dict, source: str) -> list[str]:
-    from .units import format_quantity as q
+    from fixstiff.units import format_quantity as q
 
     out = []
     for m, r in results.items():
         if r.critical:
-            steps = ", ".join(f"{c.before} -> {c.after} at {q(c.preload, 'N')}"
-                              for c in r.critical)
+            steps = ", ".join(f"{c.before} -> {c.after} at {q(c.preload, 'N')}" for c in r.critical)
             out.append(f"{source}: {m}: {steps}")
         else:
             f = r.preloads
-            out.append(f"{source}: {m}: {'/'.join(dict.fromkeys(r.classes))} over "
-                       f"{q(f[0], 'N')} .. {q(f[-1], 'N')} (no critical preload)")
+            out.append(
+                f"{source}: {m}: {'/'.join(dict.fromkeys(r.classes))} over "
+                f"{q(f[0], 'N')} .. {q(f[-1], 'N')} (no critical preload)"
+            )
     return out
 
 
 # ------------------------------------------------------------------------ the command
 @app.command()
-def sweep(file: FileArg = None, example: ExampleOpt = None, preload: RangeOpt = None,
-          log: LogOpt = False, model: ModelsOpt = None, linear_from: LinearFromOpt = "secant",
-          nominal: NominalOpt = None, json_out: JsonOpt = False, csv: CsvOpt = None,
-          plot: PlotOpt = None, quiet: QuietOpt = False) -> None:
+def sweep(
+    file: FileArg = None,
+    example: ExampleOpt = None,
+    preload: RangeOpt = None,
+    log: LogOpt = False,
+    model: ModelsOpt = None,
+    linear_from: LinearFromOpt = "secant",
+    nominal: NominalOpt = None,
+    json_out: JsonOpt = False,
+    csv: CsvOpt = None,
+    plot: PlotOpt = None,
+    quiet: QuietOpt = False,
+) -> None:
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
     each level, critical preloads (coin snapping, Section VI) and contact-model
     comparison (Section VII)."""
     if linear_from not in ("secant", "tangent"):
         raise fail(f"--linear-from {linear_from!r}: expected secant or tangent")
     if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
-        raise fail(f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
-                   "use a .png or .svg file name")
+        raise fail(
+            f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
+            "use a .png or .svg file name"
+        )
     preloads = None if preload is None else parse_range(preload, log)
     nominal_n = None
     if nominal is not None:
-        from .units import parse_quantity
+        from fixstiff.units import parse_quantity
 
-        nominal_n = guarded(lambda: parse_quantity(nominal, "force", field="--nominal"),
-                            path=COMMAND_LINE)
+        nominal_n = guarded(
+            lambda: parse_quantity(nominal, "force", field="--nominal"), path=COMMAND_LINE
+        )
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
     doc, path = load_document(file, example)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
-    from .sweep import compare_models, resolve_models
-    from .sweep import sweep as run
+    from fixstiff.sweep import compare_models, resolve_models
+    from fixstiff.sweep import sweep as run
 
-    models = guarded(lambda: resolve_models(doc.fixture, model),
-                     doc=None if model is not None else doc, path=COMMAND_LINE)
+    models = guarded(
+        lambda: resolve_models(doc.fixture, model),
+        doc=None if model is not None else doc,
+        path=COMMAND_LINE,
+    )
     bar = _Progress(not (json_out or quiet) and sys.stdout.isatty() and sys.stderr.isatty())
     try:
-        results = guarded(lambda: run(doc.fixture, preloads, models=models,
-                                      linear_from=linear_from, nominal_preload=nominal_n,
-                                      progress=bar), doc=doc)
+        results = guarded(
+            lambda: run(
+                doc.fixture,
+                preloads,
+                models=models,
+                linear_from=linear_from,
+                nominal_preload=nominal_n,
+                progress=bar,
+            ),
+            doc=doc,
+        )
     finally:
         bar.close()
     comparison = compare_models(results) if len(results) > 1 else []
     if csv is not None:
         guarded(lambda: write_csv(results, csv), path=str(csv))
     if plot is not None:
-        from .plotting import save_sweep_plot
+        from fixstiff.render.sweep_plot import save_sweep_plot
 
-        guarded(lambda: save_sweep_plot(results, plot, log=log,
-                                        title=doc.fixture.name or Path(path).name),
-                path=str(plot))
+        guarded(
+            lambda: save_sweep_plot(
+                results, plot, log=log, title=doc.fixture.name or Path(path).name
+            ),
+            path=str(plot),
+        )
     if json_out:
         write_json(sweep_to_dict(results, comparison, path))
         return
@@ -387,7 +497,14 @@ def sweep(file: FileArg = None, example: ExampleOpt = None, preload: RangeOpt = 
         for line in _quiet_lines(results, path):
             con.print(line)
         return
-    render_sweep(results, comparison, con, title=doc.fixture.name or path, source=path,
-                 log=log, plain=plain_output())
+    render_sweep(
+        results,
+        comparison,
+        con,
+        title=doc.fixture.name or path,
+        source=path,
+        log=log,
+        plain=plain_output(),
+    )
     for w in doc.warnings:
         con.print(f"warning: {w}")

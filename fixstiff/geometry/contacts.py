@@ -11,13 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import contact_models
-from .errors import ContactError, GeometryError, MaterialError
-from .hertz import HertzGeometry, hertz_geometry, relative_curvature
-from .materials import effective_modulus
-from .model import Fixel, Fixture
-from .surface import SurfacePoint, curvature_matrix, tangent_basis
-from .tolerances import DEFAULT
+from fixstiff.errors import ContactError, GeometryError, MaterialError
+from fixstiff.geometry.surface import SurfacePoint, curvature_matrix, tangent_basis
+from fixstiff.mechanics import contact_models
+from fixstiff.mechanics.hertz import HertzGeometry, hertz_geometry, relative_curvature
+from fixstiff.mechanics.materials import effective_modulus
+from fixstiff.model import Fixel, Fixture
+from fixstiff.tolerances import DEFAULT
 
 
 @dataclass(frozen=True)
@@ -86,14 +86,21 @@ MAX_NORMAL_OVERRIDE_DEG = 30.0
 def _orthonormal_directions(directions: np.ndarray, normal: np.ndarray, field: str) -> np.ndarray:
     d = np.asarray(directions, dtype=float)
     if d.shape != (2, 3):
-        raise GeometryError("principal directions must be two 3-vectors", field=field,
-                            value=d.tolist(), expected="[[dx, dy, dz], [dx, dy, dz]]")
+        raise GeometryError(
+            "principal directions must be two 3-vectors",
+            field=field,
+            value=d.tolist(),
+            expected="[[dx, dy, dz], [dx, dy, dz]]",
+        )
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
     off = np.abs([d[0] @ normal, d[1] @ normal, d[0] @ d[1]])
     if off.max() > 1e-3:
-        raise GeometryError("principal directions must be orthogonal to each other and to the "
-                            "normal", field=field, value=d.tolist(),
-                            expected=f"|dot products| <= 1e-3 (got {off.max():.3g})")
+        raise GeometryError(
+            "principal directions must be orthogonal to each other and to the normal",
+            field=field,
+            value=d.tolist(),
+            expected=f"|dot products| <= 1e-3 (got {off.max():.3g})",
+        )
     # re-orthonormalise exactly: keep the first direction's tangent part
     t1 = d[0] - (d[0] @ normal) * normal
     t1 /= np.linalg.norm(t1)
@@ -105,16 +112,23 @@ def explicit_surface(fixel: Fixel, planar: bool, field: str) -> SurfacePoint:
     """SurfacePoint from a fixel's own ``normal`` and ``part_radii`` (no shape or mesh)."""
     if fixel.normal is None or fixel.part_radii is None:
         missing = "normal" if fixel.normal is None else ("part_radius" if planar else "part_radii")
-        raise GeometryError(f"{missing} is needed when the part has no shape or mesh",
-                            field=f"{field}.{missing}",
-                            expected="a normal and the part's radii at the contact, or "
-                                     "part.shape / part.mesh")
-    return _with_overrides(SurfacePoint(np.asarray(fixel.point, float), np.zeros(3), np.zeros(2),
-                                        np.zeros((2, 3))), fixel, planar, field, explicit=True)
+        raise GeometryError(
+            f"{missing} is needed when the part has no shape or mesh",
+            field=f"{field}.{missing}",
+            expected="a normal and the part's radii at the contact, or part.shape / part.mesh",
+        )
+    return _with_overrides(
+        SurfacePoint(np.asarray(fixel.point, float), np.zeros(3), np.zeros(2), np.zeros((2, 3))),
+        fixel,
+        planar,
+        field,
+        explicit=True,
+    )
 
 
-def _with_overrides(sp: SurfacePoint, fixel: Fixel, planar: bool, field: str,
-                    explicit: bool = False) -> SurfacePoint:
+def _with_overrides(
+    sp: SurfacePoint, fixel: Fixel, planar: bool, field: str, explicit: bool = False
+) -> SurfacePoint:
     """Apply a fixel's ``normal`` / ``part_radii`` over the located geometry (a designer
     knows that a locator sits on a flat)."""
     normal, radii, dirs = sp.normal, sp.radii, sp.directions
@@ -126,10 +140,12 @@ def _with_overrides(sp: SurfacePoint, fixel: Fixel, planar: bool, field: str,
             angle = np.degrees(np.arccos(np.clip(normal @ sp.normal, -1, 1)))
             raise GeometryError(
                 f"the given normal is {angle:.1f} deg from the surface's inward normal "
-                f"{np.round(sp.normal, 4).tolist()}", field=f"{field}.normal",
+                f"{np.round(sp.normal, 4).tolist()}",
+                field=f"{field}.normal",
                 value=fixel.normal,
                 expected=f"an inward normal within {MAX_NORMAL_OVERRIDE_DEG:g} deg of the "
-                         "located one (normals point into the part)")
+                "located one (normals point into the part)",
+            )
         if not explicit:
             source += "+normal"
             dirs = None if fixel.part_directions is None else dirs
@@ -146,12 +162,15 @@ def _with_overrides(sp: SurfacePoint, fixel: Fixel, planar: bool, field: str,
         dirs = _orthonormal_directions(fixel.part_directions, normal, f"{field}.part_directions")
     elif dirs is None or explicit:
         if radii[0] != radii[1] and not (np.isinf(radii[0]) and np.isinf(radii[1])):
-            raise GeometryError("part_directions are needed when the two part radii differ",
-                                field=f"{field}.part_directions",
-                                expected="two principal directions orthogonal to the normal")
+            raise GeometryError(
+                "part_directions are needed when the two part radii differ",
+                field=f"{field}.part_directions",
+                expected="two principal directions orthogonal to the normal",
+            )
         dirs = tangent_basis(normal)
-    return SurfacePoint(sp.point, normal, np.asarray(radii, float), dirs, sp.distance, source,
-                        sp.fit)
+    return SurfacePoint(
+        sp.point, normal, np.asarray(radii, float), dirs, sp.distance, source, sp.fit
+    )
 
 
 def locate(fixture: Fixture) -> list[SurfacePoint]:
@@ -172,8 +191,12 @@ def locate(fixture: Fixture) -> list[SurfacePoint]:
 def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
     radii = np.asarray(fixel.tip.radii, float)
     if np.any(radii == 0) or np.any(np.isnan(radii)):
-        raise ContactError("tip radius must be non-zero", field=f"{field}.tip.radius",
-                           value=radii.tolist(), expected="a radius > 0, or .inf for a flat pad")
+        raise ContactError(
+            "tip radius must be non-zero",
+            field=f"{field}.tip.radius",
+            value=radii.tolist(),
+            expected="a radius > 0, or .inf for a flat pad",
+        )
     if fixel.tip.directions is None:
         dirs = sp.directions
     else:
@@ -193,10 +216,14 @@ def _law(fixture: Fixture, surfaces, L_A, L_B):
                 raise
             g = hertz_geometry(L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]")
             if not (np.isfinite(g.c) and g.c > 0):
-                raise ContactError(f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
-                                   f"{g.c:.3g} is not a usable stiffness (radii or moduli out "
-                                   "of range)", field=f"fixels[{i}]", value=g.c,
-                                   expected="radii and moduli of real bodies")
+                raise ContactError(
+                    f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
+                    f"{g.c:.3g} is not a usable stiffness (radii or moduli out "
+                    "of range)",
+                    field=f"fixels[{i}]",
+                    value=g.c,
+                    expected="radii and moduli of real bodies",
+                )
             geoms.append(g)
         law = contact_models.StiffnessLaw(np.array([g.c for g in geoms]), np.full(k, 1.5))
         return law, tuple(geoms)
@@ -206,17 +233,28 @@ def _law(fixture: Fixture, surfaces, L_A, L_B):
         field = f"fixels[{i}].stiffness"
         if s is None:
             want = "kappa in N/m" if fixture.model == "linear" else "{c: ..., p: ...}"
-            raise ContactError(f"model {fixture.model} needs a stiffness for every fixel",
-                               field=field, expected=want)
+            raise ContactError(
+                f"model {fixture.model} needs a stiffness for every fixel",
+                field=field,
+                expected=want,
+            )
         if fixture.model == "linear":
             if not np.isscalar(s):
-                raise ContactError("model linear takes one spring stiffness", field=field,
-                                   value=s, expected="kappa in N/m, e.g. 2e6 or '2 N/um'")
+                raise ContactError(
+                    "model linear takes one spring stiffness",
+                    field=field,
+                    value=s,
+                    expected="kappa in N/m, e.g. 2e6 or '2 N/um'",
+                )
             c[i], p[i] = float(s), 1.0
         else:
             if np.isscalar(s):
-                raise ContactError("model power takes {c, p}", field=field, value=s,
-                                   expected="{c: coefficient in N/m^p, p: exponent >= 1}")
+                raise ContactError(
+                    "model power takes {c, p}",
+                    field=field,
+                    value=s,
+                    expected="{c: coefficient in N/m^p, p: exponent >= 1}",
+                )
             c[i], p[i] = s
         if not (c[i] > 0 and np.isfinite(c[i])):
             raise ContactError("stiffness must be finite and > 0", field=field, value=c[i])
@@ -233,9 +271,11 @@ def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
             relative_curvature(L_A[i], L_B[i], sp.normal, field=f"fixels[{i}]")
         except ContactError as err:
             err.message = f"{fixture.fixels[i].name}: {err.message}"
-            err.hint = ("eq. (9) needs the two bodies to touch at an isolated point: crown the "
-                        "pad (a finite tip radius) or make the concave side wider than the "
-                        "convex one")
+            err.hint = (
+                "eq. (9) needs the two bodies to touch at an isolated point: crown the "
+                "pad (a finite tip radius) or make the concave side wider than the "
+                "convex one"
+            )
             raise
 
 
@@ -247,12 +287,17 @@ def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> Conta
     origin = np.asarray(fixture.part.origin, float)
     p = np.array([sp.point for sp in surfaces]) - origin
     N = np.array([sp.normal for sp in surfaces])
-    if fixture.planar and (np.any(np.abs(N[:, 2]) > DEFAULT.unit_normal) or
-                           np.any(np.abs(p[:, 2]) > 0)):
+    if fixture.planar and (
+        np.any(np.abs(N[:, 2]) > DEFAULT.unit_normal) or np.any(np.abs(p[:, 2]) > 0)
+    ):
         raise GeometryError("planar fixtures need in-plane points and normals", field="fixels")
     L_B = np.array([sp.curvature_matrix for sp in surfaces])
-    L_A = np.array([_tip_curvature(fx, sp, f"fixels[{i}]")
-                    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))])
+    L_A = np.array(
+        [
+            _tip_curvature(fx, sp, f"fixels[{i}]")
+            for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))
+        ]
+    )
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
     law, hz = _law(fixture, surfaces, L_A, L_B)

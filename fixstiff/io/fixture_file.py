@@ -24,17 +24,16 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import schema
-from .contact_models import MODELS
-from .errors import FixstiffError, FixtureFileError, Location, MeshError
-from .materials import RIGID, get_material
-from .model import Fixel, Fixture, Load, Part, Tip
-from .tolerances import DEFAULT
-from .units import parse_quantity, parse_vector
+from fixstiff.errors import FixstiffError, FixtureFileError, Location, MeshError
+from fixstiff.io import schema
+from fixstiff.mechanics.contact_models import MODELS
+from fixstiff.mechanics.materials import RIGID, get_material
+from fixstiff.model import Fixel, Fixture, Load, Part, Tip
+from fixstiff.tolerances import DEFAULT
+from fixstiff.units import parse_quantity, parse_vector
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
-STABILITY_CLASSES = ("stable", "first-order-stable", "second-order-stable", "unstable",
-                     "neutral")
+STABILITY_CLASSES = ("stable", "first-order-stable", "second-order-stable", "unstable", "neutral")
 CURVATURE_OPTIONS = ("exact", "undeformed")
 #: Keys :func:`load_fixture` accepts in ``overrides`` (CLI flags).
 OVERRIDE_KEYS = ("model", "preload", "forces", "k_c", "l_c", "curvature")
@@ -44,6 +43,7 @@ _PATH_TOKEN = re.compile(r"\[\d+\]|\.?[^.\[]+")
 
 
 # ----------------------------------------------------------------------------- source map
+
 
 class SourceMap:
     """Line and column of every field of a fixture file.
@@ -58,8 +58,12 @@ class SourceMap:
         Field path -> 1-based (line, column) of its key (mapping entries only).
     """
 
-    def __init__(self, file: str, values: dict[str, tuple[int, int]] | None = None,
-                 keys: dict[str, tuple[int, int]] | None = None) -> None:
+    def __init__(
+        self,
+        file: str,
+        values: dict[str, tuple[int, int]] | None = None,
+        keys: dict[str, tuple[int, int]] | None = None,
+    ) -> None:
         self.file = file
         self.values = dict(values or {})
         self.keys = dict(keys or {})
@@ -144,15 +148,18 @@ def _walk(node: yaml.Node, path: str, smap: SourceMap) -> None:
             if key_node.tag == "tag:yaml.org,2002:merge":
                 continue
             if not isinstance(key_node, yaml.ScalarNode):
-                raise FixtureFileError("a key must be a plain name", field=path or None,
-                                       expected="name: value").located(
-                    Location(smap.file, *_mark(key_node.start_mark)))
+                raise FixtureFileError(
+                    "a key must be a plain name", field=path or None, expected="name: value"
+                ).located(Location(smap.file, *_mark(key_node.start_mark)))
             key = str(key_node.value)
             child = f"{path}.{key}" if path else key
             if key in seen:
-                raise FixtureFileError(f"duplicate key {key!r}", field=child, value=key,
-                                       hint="each key may appear once in a mapping").located(
-                    Location(smap.file, *_mark(key_node.start_mark)))
+                raise FixtureFileError(
+                    f"duplicate key {key!r}",
+                    field=child,
+                    value=key,
+                    hint="each key may appear once in a mapping",
+                ).located(Location(smap.file, *_mark(key_node.start_mark)))
             seen.add(key)
             smap.keys[child] = _mark(key_node.start_mark)
             _walk(value_node, child, smap)
@@ -169,35 +176,41 @@ def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
         loader = yaml.SafeLoader(text)
         node = loader.get_single_node()
         if node is None:
-            raise FixtureFileError("the fixture file is empty",
-                                   expected="a mapping with part: and fixels:").located(
-                Location(filename))
+            raise FixtureFileError(
+                "the fixture file is empty", expected="a mapping with part: and fixels:"
+            ).located(Location(filename))
         _walk(node, "", smap)
         data = loader.construct_document(node)
         if data is None:
-            raise FixtureFileError("the fixture file holds no fixture (the document is null)",
-                                   expected="a mapping with part: and fixels:").located(
-                Location(filename))
+            raise FixtureFileError(
+                "the fixture file holds no fixture (the document is null)",
+                expected="a mapping with part: and fixels:",
+            ).located(Location(filename))
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         loc = Location(filename, *_mark(mark)) if mark else Location(filename)
         what = " ".join(str(s) for s in (err.context, err.problem) if s)
-        raise FixtureFileError(f"malformed YAML: {what}", expected="valid YAML",
-                               hint="check the indentation and the brackets").located(
-            loc) from None
+        raise FixtureFileError(
+            f"malformed YAML: {what}",
+            expected="valid YAML",
+            hint="check the indentation and the brackets",
+        ).located(loc) from None
     except yaml.reader.ReaderError as err:
         line = text.count("\n", 0, err.position) + 1
         col = err.position - (text.rfind("\n", 0, err.position) + 1) + 1
-        raise FixtureFileError(f"malformed YAML: unacceptable character #x{err.character:04x}",
-                               expected="printable UTF-8 text").located(
-            Location(filename, line, col)) from None
+        raise FixtureFileError(
+            f"malformed YAML: unacceptable character #x{err.character:04x}",
+            expected="printable UTF-8 text",
+        ).located(Location(filename, line, col)) from None
     except yaml.YAMLError as err:
         raise FixtureFileError(f"malformed YAML: {err}", expected="valid YAML").located(
-            Location(filename)) from None
+            Location(filename)
+        ) from None
     except RecursionError:
-        raise FixtureFileError("the YAML nests too deeply or an alias refers to itself",
-                               expected="a fixture description of ordinary depth").located(
-            Location(filename)) from None
+        raise FixtureFileError(
+            "the YAML nests too deeply or an alias refers to itself",
+            expected="a fixture description of ordinary depth",
+        ).located(Location(filename)) from None
     finally:
         if loader is not None:
             loader.dispose()
@@ -207,16 +220,27 @@ def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
 
 # ------------------------------------------------------------------------ small readers
 
+
 def _type_name(value: Any) -> str:
     if value is None:
         return "nothing (null)"
-    return {dict: "a mapping", list: "a list", str: "a string", bool: "true/false",
-            int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+    return {
+        dict: "a mapping",
+        list: "a list",
+        str: "a string",
+        bool: "true/false",
+        int: "a number",
+        float: "a number",
+    }.get(type(value), type(value).__name__)
 
 
 def _wrong_type(value: Any, field: str, expected: str) -> FixtureFileError:
-    return FixtureFileError(f"expected {expected}, got {_type_name(value)} {value!r}",
-                            field=field, value=value, expected=expected)
+    return FixtureFileError(
+        f"expected {expected}, got {_type_name(value)} {value!r}",
+        field=field,
+        value=value,
+        expected=expected,
+    )
 
 
 class _Reader:
@@ -247,8 +271,13 @@ class _Reader:
     def _unknown_key(self, key: Any, allowed: frozenset[str], path: str) -> None:
         close = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
         hint = f"did you mean {close[0]!r}?" if close else None
-        err = FixtureFileError(f"unknown key {key!r}", field=path, value=key,
-                               expected=f"one of {', '.join(sorted(allowed))}", hint=hint)
+        err = FixtureFileError(
+            f"unknown key {key!r}",
+            field=path,
+            value=key,
+            expected=f"one of {', '.join(sorted(allowed))}",
+            hint=hint,
+        )
         raise err.located(self.smap.key_location(path))
 
     @staticmethod
@@ -283,9 +312,13 @@ class _Reader:
         key = value.strip().lower()
         if key not in options:
             close = difflib.get_close_matches(key, options, n=1)
-            raise FixtureFileError(f"unknown value {value!r}", field=field, value=value,
-                                   expected=" | ".join(options),
-                                   hint=f"did you mean {close[0]!r}?" if close else None)
+            raise FixtureFileError(
+                f"unknown value {value!r}",
+                field=field,
+                value=value,
+                expected=" | ".join(options),
+                hint=f"did you mean {close[0]!r}?" if close else None,
+            )
         return key
 
     # -- quantities -----------------------------------------------------------------
@@ -294,10 +327,12 @@ class _Reader:
         """A finite quantity > 0 (or >= 0)."""
         x = parse_quantity(value, dimension, field=field)
         if x < 0 or (x == 0 and not allow_zero):
-            raise FixtureFileError(f"must be {'>=' if allow_zero else '>'} 0, got {value!r}",
-                                   field=field, value=value,
-                                   expected=f"a {'non-negative' if allow_zero else 'positive'} "
-                                   f"{dimension}")
+            raise FixtureFileError(
+                f"must be {'>=' if allow_zero else '>'} 0, got {value!r}",
+                field=field,
+                value=value,
+                expected=f"a {'non-negative' if allow_zero else 'positive'} {dimension}",
+            )
         return x
 
     @staticmethod
@@ -305,8 +340,12 @@ class _Reader:
         """A signed radius: nonzero, ``inf`` allowed (flat)."""
         r = parse_quantity(value, "length", field=field, allow_inf=True)
         if r == 0:
-            raise FixtureFileError("must be nonzero, got 0", field=field, value=value,
-                                   expected="a radius: > 0 convex, < 0 concave, .inf flat")
+            raise FixtureFileError(
+                "must be nonzero, got 0",
+                field=field,
+                value=value,
+                expected="a radius: > 0 convex, < 0 concave, .inf flat",
+            )
         return r
 
     def radii(self, value: Any, field: str) -> np.ndarray:
@@ -320,8 +359,9 @@ class _Reader:
         return _to3(parse_vector(value, self.n, "length", field=field))
 
     def points(self, value: Any, field: str) -> np.ndarray:
-        items = self.sequence(value, field, f"a list of [{'x, y' if self.planar else 'x, y, z'}]"
-                              " points")
+        items = self.sequence(
+            value, field, f"a list of [{'x, y' if self.planar else 'x, y, z'}] points"
+        )
         if not items:
             raise FixtureFileError("needs at least one point", field=field, value=value)
         return np.array([self.point(p, f"{field}[{i}]") for i, p in enumerate(items)])
@@ -331,10 +371,13 @@ class _Reader:
         v = parse_vector(value, n or self.n, "dimensionless", field=field)
         length = float(np.linalg.norm(v))
         if abs(length - 1.0) > DEFAULT.unit_normal:
-            raise FixtureFileError(f"must be a unit vector, but its length is {length:.6g}",
-                                   field=field, value=value,
-                                   expected=f"|v| = 1 within {DEFAULT.unit_normal:g}",
-                                   hint="divide it by its length" if length > 0 else None)
+            raise FixtureFileError(
+                f"must be a unit vector, but its length is {length:.6g}",
+                field=field,
+                value=value,
+                expected=f"|v| = 1 within {DEFAULT.unit_normal:g}",
+                hint="divide it by its length" if length > 0 else None,
+            )
         return _to3(v / length)
 
 
@@ -343,6 +386,7 @@ def _to3(v: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------- the sections
+
 
 def _read_model(r: _Reader, data: dict) -> tuple[str, bool, str]:
     model = r.choice(data.get("model", "hertz"), "model", MODELS)
@@ -360,13 +404,20 @@ def _read_preload(r: _Reader, value: Any, k: int) -> tuple[float | None, np.ndar
         raw = r.require(spec, "forces", "preload", "forces: [F1, F2, ...] in fixel order")
         forces = parse_vector(raw, None, "force", field="preload.forces")
         if len(forces) != k:
-            raise FixtureFileError(f"{len(forces)} forces for {k} fixels", field="preload.forces",
-                                   value=raw, expected=f"one force per fixel ({k}), in order")
+            raise FixtureFileError(
+                f"{len(forces)} forces for {k} fixels",
+                field="preload.forces",
+                value=raw,
+                expected=f"one force per fixel ({k}), in order",
+            )
         for i, f in enumerate(forces):
             if not f > 0:
-                raise FixtureFileError(f"must be > 0, got {raw[i]!r}",
-                                       field=f"preload.forces[{i}]", value=raw[i],
-                                       expected="a pushing contact force > 0")
+                raise FixtureFileError(
+                    f"must be > 0, got {raw[i]!r}",
+                    field=f"preload.forces[{i}]",
+                    value=raw[i],
+                    expected="a pushing contact force > 0",
+                )
         return None, forces
     return r.positive(value, "force", "preload"), None
 
@@ -374,8 +425,11 @@ def _read_preload(r: _Reader, value: Any, k: int) -> tuple[float | None, np.ndar
 def _read_gravity(r: _Reader, data: dict, part: dict) -> np.ndarray | None:
     """``gravity`` (canonical, top level) or ``part.gravity`` (accepted)."""
     if "gravity" in data and "gravity" in part:
-        raise FixtureFileError("gravity is given twice", field="part.gravity",
-                               hint="keep the top-level gravity: and remove part.gravity")
+        raise FixtureFileError(
+            "gravity is given twice",
+            field="part.gravity",
+            hint="keep the top-level gravity: and remove part.gravity",
+        )
     key = "gravity" if "gravity" in data else "part.gravity"
     raw = data.get("gravity", part.get("gravity"))
     if raw is None:
@@ -384,31 +438,40 @@ def _read_gravity(r: _Reader, data: dict, part: dict) -> np.ndarray | None:
 
 
 def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict]:
-    spec = r.mapping(r.require({"part": value}, "part", "", "part: {material, shape}"),
-                     "part", "part")
+    spec = r.mapping(
+        r.require({"part": value}, "part", "", "part: {material, shape}"), "part", "part"
+    )
     if needs_material:
-        material = get_material(r.require(spec, "material", "part", "a material name or "
-                                          "{E, nu}"), field="part.material")
+        material = get_material(
+            r.require(spec, "material", "part", "a material name or {E, nu}"), field="part.material"
+        )
     else:
         material = get_material(spec.get("material", RIGID), field="part.material")
     if "shape" in spec and "mesh" in spec:
         raise FixtureFileError("give part.shape or part.mesh, not both", field="part.mesh")
     if "scale" in spec and "mesh" not in spec:
-        raise FixtureFileError("part.scale applies to a mesh only", field="part.scale",
-                               hint="add part.mesh or remove scale")
+        raise FixtureFileError(
+            "part.scale applies to a mesh only",
+            field="part.scale",
+            hint="add part.mesh or remove scale",
+        )
     shape = None
     if spec.get("shape") is not None:
-        from .shapes import shape_from_spec
+        from fixstiff.geometry.shapes import shape_from_spec
 
         shape = shape_from_spec(spec["shape"], planar=r.planar, field="part.shape")
     mesh = _read_mesh(r, spec) if spec.get("mesh") is not None else None
     mass = None if spec.get("mass") is None else r.positive(spec["mass"], "mass", "part.mass")
     part = Part(
-        material=material, shape=shape, mesh=mesh,
-        origin=np.zeros(3) if spec.get("origin") is None
+        material=material,
+        shape=shape,
+        mesh=mesh,
+        origin=np.zeros(3)
+        if spec.get("origin") is None
         else r.point(spec["origin"], "part.origin"),
         mass=mass,
-        center_of_mass=None if spec.get("center_of_mass") is None
+        center_of_mass=None
+        if spec.get("center_of_mass") is None
         else r.point(spec["center_of_mass"], "part.center_of_mass"),
         points=None if spec.get("points") is None else r.points(spec["points"], "part.points"),
     )
@@ -417,22 +480,27 @@ def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict
 
 def _read_mesh(r: _Reader, spec: dict) -> Any:
     if r.planar:
-        raise FixtureFileError("a mesh needs a 3-D fixture (planar: false)", field="part.mesh",
-                               hint="describe a planar part with part.shape")
+        raise FixtureFileError(
+            "a mesh needs a 3-D fixture (planar: false)",
+            field="part.mesh",
+            hint="describe a planar part with part.shape",
+        )
     name = r.string(spec["mesh"], "part.mesh")
     path = Path(name).expanduser()
     path = path if path.is_absolute() else r.base_dir / path
     if not path.is_file():
-        raise MeshError(f"mesh file not found: {path}", field="part.mesh", value=name,
-                        expected="a mesh file (STL, OBJ, PLY, ...) relative to the "
-                        "fixture file's directory")
+        raise MeshError(
+            f"mesh file not found: {path}",
+            field="part.mesh",
+            value=name,
+            expected="a mesh file (STL, OBJ, PLY, ...) relative to the fixture file's directory",
+        )
     scale = 1.0
     if spec.get("scale") is not None:
         raw = spec["scale"]
-        dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else \
-            "dimensionless"
+        dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
         scale = r.positive(raw, dim, "part.scale")
-    from .mesh import load_mesh
+    from fixstiff.geometry.mesh import load_mesh
 
     mesh = load_mesh(path, scale, field="part.mesh")
     r.warnings.extend(f"part.mesh: {w}" for w in getattr(mesh, "warnings", ()) or ())
@@ -445,20 +513,29 @@ def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
         raise FixtureFileError("give tip.radius or tip.radii, not both", field=f"{field}.radii")
     if "radius" in spec:
         if "directions" in spec:
-            raise FixtureFileError("directions go with tip.radii", field=f"{field}.directions",
-                                   hint="a spherical tip has no principal directions")
+            raise FixtureFileError(
+                "directions go with tip.radii",
+                field=f"{field}.directions",
+                hint="a spherical tip has no principal directions",
+            )
         return Tip.sphere(r.radius(spec["radius"], f"{field}.radius"))
-    radii = r.radii(r.require(spec, "radii", field, "radius: r, or radii: [r1, r2]"),
-                    f"{field}.radii")
+    radii = r.radii(
+        r.require(spec, "radii", field, "radius: r, or radii: [r1, r2]"), f"{field}.radii"
+    )
     directions = None
     if spec.get("directions") is not None:
         if r.planar:
-            raise FixtureFileError("tip.directions are 3-D only", field=f"{field}.directions",
-                                   hint="planar tips take radii [in-plane, across the slab]")
+            raise FixtureFileError(
+                "tip.directions are 3-D only",
+                field=f"{field}.directions",
+                hint="planar tips take radii [in-plane, across the slab]",
+            )
         directions = _directions(r, spec["directions"], f"{field}.directions", None)
     elif not r.planar and radii[0] != radii[1]:
-        r.warnings.append(f"{field}: radii differ but no directions given; they are aligned "
-                          "with the part's principal directions")
+        r.warnings.append(
+            f"{field}: radii differ but no directions given; they are aligned "
+            "with the part's principal directions"
+        )
     return Tip((float(radii[0]), float(radii[1])), directions)
 
 
@@ -466,58 +543,91 @@ def _directions(r: _Reader, value: Any, field: str, normal: np.ndarray | None) -
     """Two 3-D unit directions, orthogonal to each other (and to ``normal`` if known)."""
     items = r.sequence(value, field, "two directions [[dx, dy, dz], [dx, dy, dz]]")
     if len(items) != 2:
-        raise FixtureFileError(f"expected 2 directions, got {len(items)}", field=field,
-                               value=value, expected="[[dx, dy, dz], [dx, dy, dz]]")
+        raise FixtureFileError(
+            f"expected 2 directions, got {len(items)}",
+            field=field,
+            value=value,
+            expected="[[dx, dy, dz], [dx, dy, dz]]",
+        )
     d = np.array([r.unit_vector(items[i], f"{field}[{i}]", 3) for i in range(2)])
     checks = [(d[0] @ d[1], "to each other")]
     if normal is not None:
         checks += [(d[i] @ normal, f"direction {i} to the normal") for i in range(2)]
     for dot, what in checks:
         if abs(dot) > DEFAULT.unit_normal:
-            raise FixtureFileError(f"directions must be orthogonal {what} (dot product "
-                                   f"{dot:.3g})", field=field, value=value,
-                                   expected="two orthogonal unit tangents")
+            raise FixtureFileError(
+                f"directions must be orthogonal {what} (dot product {dot:.3g})",
+                field=field,
+                value=value,
+                expected="two orthogonal unit tangents",
+            )
     return d
 
 
 def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
     field = f"fixels[{i}]"
     spec = r.mapping(value, field, "fixel")
-    name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None \
-        else f"F{i + 1}"
-    point = r.point(r.require(spec, "point", field, "the contact point [x, y(, z)]"),
-                    f"{field}.point")
+    name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None else f"F{i + 1}"
+    point = r.point(
+        r.require(spec, "point", field, "the contact point [x, y(, z)]"), f"{field}.point"
+    )
     explicit = not ctx["located"]
     _mode_keys(r, spec, field)
     normal = None
     if spec.get("normal") is not None or explicit:
-        normal = r.unit_vector(r.require(spec, "normal", field, "the part's inward unit "
-                                         "normal (needed without part.shape / part.mesh)"),
-                               f"{field}.normal")
+        normal = r.unit_vector(
+            r.require(
+                spec,
+                "normal",
+                field,
+                "the part's inward unit normal (needed without part.shape / part.mesh)",
+            ),
+            f"{field}.normal",
+        )
     radii_key = "part_radius" if r.planar else "part_radii"
     part_radii = None
     if spec.get(radii_key) is not None or explicit:
-        raw = r.require(spec, radii_key, field, "the part's signed radii at the contact "
-                        "(needed without part.shape / part.mesh)")
-        part_radii = np.array([r.radius(raw, f"{field}.part_radius"), math.inf]) if r.planar \
+        raw = r.require(
+            spec,
+            radii_key,
+            field,
+            "the part's signed radii at the contact (needed without part.shape / part.mesh)",
+        )
+        part_radii = (
+            np.array([r.radius(raw, f"{field}.part_radius"), math.inf])
+            if r.planar
             else r.radii(raw, f"{field}.part_radii")
+        )
     directions = None
     if spec.get("part_directions") is not None:
         directions = _directions(r, spec["part_directions"], f"{field}.part_directions", normal)
     elif part_radii is not None and not r.planar and part_radii[0] != part_radii[1]:
-        raise FixtureFileError("part_directions are needed when the two part radii differ",
-                               field=f"{field}.part_directions",
-                               expected="[[dx, dy, dz], [dx, dy, dz]] along part_radii")
-    tip = _read_tip(r, r.require(spec, "tip", field, "{radius: r} or {radii: [r1, r2]}"),
-                    f"{field}.tip")
+        raise FixtureFileError(
+            "part_directions are needed when the two part radii differ",
+            field=f"{field}.part_directions",
+            expected="[[dx, dy, dz], [dx, dy, dz]] along part_radii",
+        )
+    tip = _read_tip(
+        r, r.require(spec, "tip", field, "{radius: r} or {radii: [r1, r2]}"), f"{field}.tip"
+    )
     if ctx["needs_material"]:
-        material = get_material(r.require(spec, "material", field, "a material name, rigid "
-                                          "or {E, nu}"), field=f"{field}.material")
+        material = get_material(
+            r.require(spec, "material", field, "a material name, rigid or {E, nu}"),
+            field=f"{field}.material",
+        )
     else:
         material = get_material(spec.get("material", RIGID), field=f"{field}.material")
     stiffness = _read_stiffness(r, spec.get("stiffness"), f"{field}.stiffness", ctx["models"])
-    return Fixel(name=name, point=point, tip=tip, material=material, normal=normal,
-                 part_radii=part_radii, part_directions=directions, stiffness=stiffness)
+    return Fixel(
+        name=name,
+        point=point,
+        tip=tip,
+        material=material,
+        normal=normal,
+        part_radii=part_radii,
+        part_directions=directions,
+        stiffness=stiffness,
+    )
 
 
 def _mode_keys(r: _Reader, spec: dict, field: str) -> None:
@@ -527,37 +637,50 @@ def _mode_keys(r: _Reader, spec: dict, field: str) -> None:
         if key in spec:
             use = "part_radius (one number)" if r.planar else "part_radii: [r1, r2]"
             mode = "a planar" if r.planar else "a 3-D"
-            raise FixtureFileError(f"{key} is not used in {mode} fixture", field=f"{field}.{key}",
-                                   value=spec[key], expected=use)
+            raise FixtureFileError(
+                f"{key} is not used in {mode} fixture",
+                field=f"{field}.{key}",
+                value=spec[key],
+                expected=use,
+            )
 
 
-def _read_stiffness(r: _Reader, value: Any, field: str,
-                    models: tuple[str, ...]) -> float | tuple[float, float] | None:
+def _read_stiffness(
+    r: _Reader, value: Any, field: str, models: tuple[str, ...]
+) -> float | tuple[float, float] | None:
     """Linear: kappa [N/m]; power: ``{c, p}``. Checked against every model in use."""
     needs = [m for m in models if m != "hertz"]
     if value is None:
         if needs:
             want = "kappa in N/m" if needs[0] == "linear" else "{c: ..., p: ...}"
-            raise FixtureFileError(f"missing field 'stiffness' (model {needs[0]})", field=field,
-                                   expected=want)
+            raise FixtureFileError(
+                f"missing field 'stiffness' (model {needs[0]})", field=field, expected=want
+            )
         return None
     if isinstance(value, Mapping):
         spec = r.mapping(value, field, "power_stiffness")
-        c = r.positive(r.require(spec, "c", field, "c: coefficient in N/m^p"), "dimensionless",
-                       f"{field}.c")
-        p = parse_quantity(r.require(spec, "p", field, "p: exponent >= 1"), "dimensionless",
-                           field=f"{field}.p")
+        c = r.positive(
+            r.require(spec, "c", field, "c: coefficient in N/m^p"), "dimensionless", f"{field}.c"
+        )
+        p = parse_quantity(
+            r.require(spec, "p", field, "p: exponent >= 1"), "dimensionless", field=f"{field}.p"
+        )
         if not p >= 1:
-            raise FixtureFileError(f"must be >= 1, got {spec['p']!r}", field=f"{field}.p",
-                                   value=spec["p"], expected="an exponent p >= 1")
+            raise FixtureFileError(
+                f"must be >= 1, got {spec['p']!r}",
+                field=f"{field}.p",
+                value=spec["p"],
+                expected="an exponent p >= 1",
+            )
         out: float | tuple[float, float] = (c, p)
     else:
         out = r.positive(value, "stiffness", field)
     for m in needs:
         if (m == "linear") != (not isinstance(out, tuple)):
             want = "a spring stiffness kappa in N/m" if m == "linear" else "{c: ..., p: ...}"
-            raise FixtureFileError(f"model {m} takes {want}", field=field, value=value,
-                                   expected=want)
+            raise FixtureFileError(
+                f"model {m} takes {want}", field=field, value=value, expected=want
+            )
     return out
 
 
@@ -571,14 +694,22 @@ def _read_loads(r: _Reader, value: Any) -> tuple[Load, ...]:
     for i, item in enumerate(items):
         field = f"loads[{i}]"
         spec = r.mapping(item, field, "load")
-        name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None \
+        name = (
+            r.string(spec["name"], f"{field}.name")
+            if spec.get("name") is not None
             else f"load{i + 1}"
-        raw = r.require(spec, "wrench", field, "[Fx, Fy, Tz]" if r.planar else
-                        "[Fx, Fy, Fz, Tx, Ty, Tz]")
+        )
+        raw = r.require(
+            spec, "wrench", field, "[Fx, Fy, Tz]" if r.planar else "[Fx, Fy, Fz, Tx, Ty, Tz]"
+        )
         if not isinstance(raw, list) or len(raw) != n:
             parse_vector(raw, n, "force", field=f"{field}.wrench")  # raises: shape is wrong
-        wrench = np.array([parse_quantity(x, d, field=f"{field}.wrench[{j}]")
-                           for j, (x, d) in enumerate(zip(raw, dims))])
+        wrench = np.array(
+            [
+                parse_quantity(x, d, field=f"{field}.wrench[{j}]")
+                for j, (x, d) in enumerate(zip(raw, dims))
+            ]
+        )
         loads.append(Load(name, wrench))
     _unique([ld.name for ld in loads], "loads", "load")
     return tuple(loads)
@@ -588,17 +719,25 @@ def _unique(names: list[str], field: str, what: str) -> None:
     seen: dict[str, int] = {}
     for i, name in enumerate(names):
         if name in seen:
-            raise FixtureFileError(f"duplicate {what} name {name!r} (also {field}[{seen[name]}])",
-                                   field=f"{field}[{i}].name", value=name,
-                                   expected=f"a unique name per {what}")
+            raise FixtureFileError(
+                f"duplicate {what} name {name!r} (also {field}[{seen[name]}])",
+                field=f"{field}[{i}].name",
+                value=name,
+                expected=f"a unique name per {what}",
+            )
         seen[name] = i
 
 
 # -------------------------------------------------------------------------- requirements
 
-def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | None = None,
-                       field: str = "requirements", source_map: SourceMap | None = None
-                       ) -> dict:
+
+def parse_requirements(
+    value: Any,
+    *,
+    load_names: list[str] | tuple[str, ...] | None = None,
+    field: str = "requirements",
+    source_map: SourceMap | None = None,
+) -> dict:
     """Read the ``requirements:`` section of ``fixstiff check`` (issue 6).
 
     Parameters
@@ -626,7 +765,7 @@ def parse_requirements(value: Any, *, load_names: list[str] | tuple[str, ...] | 
     spec = r.mapping(value, field, "requirements")
     out: dict[str, Any] = {}
     for key, raw in spec.items():
-        if raw is None:            # optional fields may be written as null: rule not given
+        if raw is None:  # optional fields may be written as null: rule not given
             continue
         out[key] = _REQUIREMENT_READERS[key](r, raw, f"{field}.{key}", load_names)
     return out
@@ -644,15 +783,20 @@ def _req_deflection(r: _Reader, raw: Any, field: str, loads: Any) -> float | dic
     if not isinstance(raw, Mapping):
         return r.positive(raw, "length", field)
     if not raw:
-        raise FixtureFileError("needs at least one load name", field=field,
-                               expected="{load name: limit}")
+        raise FixtureFileError(
+            "needs at least one load name", field=field, expected="{load name: limit}"
+        )
     out = {}
     for name, limit in raw.items():
         if loads is not None and name not in loads:
             close = difflib.get_close_matches(str(name), list(loads), n=1)
-            err = FixtureFileError(f"no load case named {name!r}", field=f"{field}.{name}",
-                                   value=name, expected=f"one of {', '.join(loads) or '(none)'}",
-                                   hint=f"did you mean {close[0]!r}?" if close else None)
+            err = FixtureFileError(
+                f"no load case named {name!r}",
+                field=f"{field}.{name}",
+                value=name,
+                expected=f"one of {', '.join(loads) or '(none)'}",
+                hint=f"did you mean {close[0]!r}?" if close else None,
+            )
             raise err.located(r.smap.key_location(f"{field}.{name}"))
         out[str(name)] = r.positive(limit, "length", f"{field}.{name}")
     return out
@@ -671,8 +815,12 @@ def _req_hertz(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
 def _req_preload_range(r: _Reader, raw: Any, field: str, _loads: Any) -> np.ndarray:
     f = parse_vector(raw, 2, "force", field=field)
     if not 0 < f[0] < f[1]:
-        raise FixtureFileError(f"expected 0 < f_min < f_max, got {raw!r}", field=field,
-                               value=raw, expected="[f_min, f_max] with 0 < f_min < f_max")
+        raise FixtureFileError(
+            f"expected 0 < f_min < f_max, got {raw!r}",
+            field=field,
+            value=raw,
+            expected="[f_min, f_max] with 0 < f_min < f_max",
+        )
     return f
 
 
@@ -680,8 +828,12 @@ def _req_models(r: _Reader, raw: Any, field: str, _loads: Any) -> list[str]:
     items = r.sequence(raw, field, f"a list of models ({' | '.join(MODELS)})")
     models = [r.choice(m, f"{field}[{i}]", MODELS) for i, m in enumerate(items)]
     if not models or len(set(models)) != len(models):
-        raise FixtureFileError("expected distinct model names", field=field, value=raw,
-                               expected=f"e.g. [hertz, linear]; models: {', '.join(MODELS)}")
+        raise FixtureFileError(
+            "expected distinct model names",
+            field=field,
+            value=raw,
+            expected=f"e.g. [hertz, linear]; models: {', '.join(MODELS)}",
+        )
     return models
 
 
@@ -698,15 +850,19 @@ _REQUIREMENT_READERS = {
 
 # ------------------------------------------------------------------------------- top level
 
+
 def _apply_overrides(data: dict, overrides: Mapping[str, Any] | None, smap: SourceMap) -> dict:
     if not overrides:
         return data
     data = dict(data)
     for key, value in overrides.items():
         if key not in OVERRIDE_KEYS:
-            raise FixtureFileError(f"unknown override {key!r}", field=key, value=value,
-                                   expected=f"one of {', '.join(OVERRIDE_KEYS)}").located(
-                Location(COMMAND_LINE))
+            raise FixtureFileError(
+                f"unknown override {key!r}",
+                field=key,
+                value=value,
+                expected=f"one of {', '.join(OVERRIDE_KEYS)}",
+            ).located(Location(COMMAND_LINE))
         if value is None:
             continue
         if key == "forces":
@@ -735,19 +891,31 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
     part, part_raw = _read_part(r, part_spec, "hertz" in models)
     located = part.shape is not None or part.mesh is not None
     ctx = {"located": located, "needs_material": "hertz" in models, "models": models}
-    fixels_raw = r.sequence(r.require(data, "fixels", "", "a list of fixels"), "fixels",
-                            "a list of fixels")
+    fixels_raw = r.sequence(
+        r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"
+    )
     fixels = tuple(_read_fixel(r, fx, i, ctx) for i, fx in enumerate(fixels_raw))
     _unique([fx.name for fx in fixels], "fixels", "fixel")
     gravity = _read_gravity(r, data, part_raw)
     _check_counts(r, fixels, part, gravity)
     preload, forces = _read_preload(r, data.get("preload"), len(fixels))
     loads = _read_loads(r, data.get("loads"))
-    requirements = {} if data.get("requirements") is None else parse_requirements(
-        data["requirements"], load_names=[ld.name for ld in loads], source_map=r.smap)
+    requirements = (
+        {}
+        if data.get("requirements") is None
+        else parse_requirements(
+            data["requirements"], load_names=[ld.name for ld in loads], source_map=r.smap
+        )
+    )
     fixture = Fixture(
-        part=part, fixels=fixels, model=model, planar=r.planar, preload=preload, forces=forces,
-        gravity=gravity, loads=loads,
+        part=part,
+        fixels=fixels,
+        model=model,
+        planar=r.planar,
+        preload=preload,
+        forces=forces,
+        gravity=gravity,
+        loads=loads,
         name=r.string(data["name"], "name") if data.get("name") is not None else name,
         k_c=None if data.get("k_c") is None else r.positive(data["k_c"], "stiffness", "k_c"),
         l_c=None if data.get("l_c") is None else r.positive(data["l_c"], "length", "l_c"),
@@ -756,22 +924,32 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
     return fixture, requirements
 
 
-def _check_counts(r: _Reader, fixels: tuple[Fixel, ...], part: Part,
-                  gravity: np.ndarray | None) -> None:
+def _check_counts(
+    r: _Reader, fixels: tuple[Fixel, ...], part: Part, gravity: np.ndarray | None
+) -> None:
     if gravity is not None and part.mass is None:
-        raise FixtureFileError("gravity needs the part's mass", field="part.mass",
-                               expected="part.mass in kg")
+        raise FixtureFileError(
+            "gravity needs the part's mass", field="part.mass", expected="part.mass in kg"
+        )
     if gravity is None and part.mass is not None:
         r.warnings.append("part.mass is given without gravity: no gravity terms are added")
     least = 1 if gravity is not None and np.any(gravity) else 2
     if len(fixels) < least:
-        raise FixtureFileError(f"{len(fixels)} fixel(s) cannot hold the part in equilibrium",
-                               field="fixels", expected=f"at least {least} fixels"
-                               + ("" if least == 1 else " (one contact force cannot balance)"))
+        raise FixtureFileError(
+            f"{len(fixels)} fixel(s) cannot hold the part in equilibrium",
+            field="fixels",
+            expected=f"at least {least} fixels"
+            + ("" if least == 1 else " (one contact force cannot balance)"),
+        )
 
 
-def parse_fixture(text: str, *, filename: str = "<string>", base_dir: str | Path | None = None,
-                  overrides: Mapping[str, Any] | None = None) -> FixtureDocument:
+def parse_fixture(
+    text: str,
+    *,
+    filename: str = "<string>",
+    base_dir: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> FixtureDocument:
     """Parse fixture-file text.
 
     Parameters
@@ -810,8 +988,9 @@ def parse_fixture(text: str, *, filename: str = "<string>", base_dir: str | Path
     return FixtureDocument(fixture, requirements, filename, smap, r.warnings)
 
 
-def load_fixture(path: str | Path, *, overrides: Mapping[str, Any] | None = None
-                 ) -> FixtureDocument:
+def load_fixture(
+    path: str | Path, *, overrides: Mapping[str, Any] | None = None
+) -> FixtureDocument:
     """Read a fixture file.
 
     Parameters
@@ -829,9 +1008,11 @@ def load_fixture(path: str | Path, *, overrides: Mapping[str, Any] | None = None
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise FixtureFileError(f"no such fixture file: {p}", value=str(p),
-                               expected="a YAML fixture file").located(Location(str(p))) from None
+        raise FixtureFileError(
+            f"no such fixture file: {p}", value=str(p), expected="a YAML fixture file"
+        ).located(Location(str(p))) from None
     except (OSError, UnicodeDecodeError) as err:
         raise FixtureFileError(f"cannot read the fixture file: {err}", value=str(p)).located(
-            Location(str(p))) from None
+            Location(str(p))
+        ) from None
     return parse_fixture(text, filename=str(path), base_dir=p.parent, overrides=overrides)

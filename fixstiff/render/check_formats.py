@@ -7,17 +7,22 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from .check import NO_REQUIREMENTS, CheckReport, FileReport, RuleResult
-from .units import format_quantity as q
+from fixstiff.check import NO_REQUIREMENTS, CheckReport, FileReport, RuleResult
+from fixstiff.units import format_quantity as q
 
 FORMATS = ("text", "json", "junit", "github")
 #: How a rule's measured value is compared with its limit, for the "limit" column.
-RELATION = {"min_scaled_eigenvalue": ">=", "max_deflection": "<=", "max_pressure_ratio": "<=",
-            "hertz_valid": "<="}
+RELATION = {
+    "min_scaled_eigenvalue": ">=",
+    "max_deflection": "<=",
+    "max_pressure_ratio": "<=",
+    "hertz_valid": "<=",
+}
 _COLUMNS = ("file", "requirement", "measured", "limit", "result")
 
 
 # ------------------------------------------------------------------------ values
+
 
 def value_text(value: Any, unit: str = "") -> str:
     """A measured value or limit in words: ``"12.4 µm"``, ``"first-order-stable"``, ``"-"``.
@@ -78,8 +83,9 @@ def _rows(report: CheckReport) -> list[tuple[str, ...]]:
         elif not f.results:
             rows.append((f.path, "(none)", "-", "-", "pass"))
         for r in f.results:
-            rows.append((f.path, r.rule, measured_text(r), limit_text(r),
-                         "pass" if r.passed else "FAIL"))
+            rows.append(
+                (f.path, r.rule, measured_text(r), limit_text(r), "pass" if r.passed else "FAIL")
+            )
     return rows
 
 
@@ -97,6 +103,7 @@ def _details(report: CheckReport) -> list[str]:
 
 
 # -------------------------------------------------------------------------- text
+
 
 def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -> str:
     """The summary table file x requirement, the failures and warnings, a summary line.
@@ -123,9 +130,16 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
         style = styles[row[-1]] if color else None
         t.add_row(*row[:-1], f"[{style}]{row[-1]}[/]" if style else row[-1])
     buf = io.StringIO()
-    con = Console(file=buf, width=width, force_terminal=color, no_color=not color,
-                  color_system="standard" if color else None, highlight=False,
-                  markup=color, emoji=False)
+    con = Console(
+        file=buf,
+        width=width,
+        force_terminal=color,
+        no_color=not color,
+        color_system="standard" if color else None,
+        highlight=False,
+        markup=color,
+        emoji=False,
+    )
     con.print(t)
     for line in _details(report):
         con.print(line, markup=False, soft_wrap=True)
@@ -136,12 +150,14 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
 
 # -------------------------------------------------------------------------- JSON
 
+
 def format_json(report: CheckReport) -> str:
     """One JSON object: ``files`` (results per file, SI), ``summary``, ``exit_code``."""
     return json.dumps(report.to_dict(), indent=2, allow_nan=False) + "\n"
 
 
 # ------------------------------------------------------------------------- JUnit
+
 
 def format_junit(report: CheckReport, *, name: str = "fixstiff check") -> str:
     """JUnit XML: a test suite per file, a test case per requirement.
@@ -173,13 +189,15 @@ def _junit_suite(f: FileReport):
 
     def case(rule: str, line: int):
         counts["tests"] += 1
-        return ET.SubElement(suite, "testcase", classname=f.path, name=rule, file=f.path,
-                             line=str(line))
+        return ET.SubElement(
+            suite, "testcase", classname=f.path, name=rule, file=f.path, line=str(line)
+        )
 
     if f.error is not None:
         counts["errors"] += 1
-        ET.SubElement(case("(file)", f.error_line), "error", message=f.error,
-                      type="BadInput").text = f.error
+        ET.SubElement(
+            case("(file)", f.error_line), "error", message=f.error, type="BadInput"
+        ).text = f.error
     elif not f.results:
         counts["skipped"] += 1
         ET.SubElement(case("(none)", 1), "skipped", message="no requirements")
@@ -189,7 +207,8 @@ def _junit_suite(f: FileReport):
             counts["failures"] += 1
             ET.SubElement(tc, "failure", message=r.message, type="RequirementFailed").text = (
                 f"measured: {measured_text(r)}\nlimit: {limit_text(r)}\n"
-                f"{f.path}:{r.line}: {r.message}")
+                f"{f.path}:{r.line}: {r.message}"
+            )
     for k, v in counts.items():
         suite.set(k, str(v))
     if f.warnings:
@@ -198,6 +217,7 @@ def _junit_suite(f: FileReport):
 
 
 # ------------------------------------------------------------------------ GitHub
+
 
 def _escape_data(text: str) -> str:
     return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
@@ -209,8 +229,10 @@ def _escape_property(text: str) -> str:
 
 def annotation(kind: str, file: str, line: int, title: str, message: str) -> str:
     """One GitHub Actions workflow command, ``::error file=...,line=...,title=...::msg``."""
-    props = ",".join(f"{k}={_escape_property(str(v))}"
-                     for k, v in (("file", file), ("line", line), ("title", title)))
+    props = ",".join(
+        f"{k}={_escape_property(str(v))}"
+        for k, v in (("file", file), ("line", line), ("title", title))
+    )
     return f"::{kind} {props}::{_escape_data(message)}"
 
 
@@ -221,16 +243,30 @@ def format_github(report: CheckReport) -> str:
     lines = []
     for f in report.files:
         if f.error is not None:
-            lines.append(annotation("error", f.path, f.error_line, "fixstiff check: bad input",
-                                    f.error))
+            lines.append(
+                annotation("error", f.path, f.error_line, "fixstiff check: bad input", f.error)
+            )
         elif not f.results:
-            lines.append(annotation("warning", f.path, 1, "fixstiff check: no requirements",
-                                    "no requirements: add a requirements: section"))
+            lines.append(
+                annotation(
+                    "warning",
+                    f.path,
+                    1,
+                    "fixstiff check: no requirements",
+                    "no requirements: add a requirements: section",
+                )
+            )
         for r in f.failures:
-            title = ("fixstiff check: no requirements" if r.rule == NO_REQUIREMENTS
-                     else f"fixstiff check: {r.rule}")
-            msg = r.message if r.measured is None else (
-                f"{r.message} (measured {measured_text(r)}, limit {limit_text(r)})")
+            title = (
+                "fixstiff check: no requirements"
+                if r.rule == NO_REQUIREMENTS
+                else f"fixstiff check: {r.rule}"
+            )
+            msg = (
+                r.message
+                if r.measured is None
+                else (f"{r.message} (measured {measured_text(r)}, limit {limit_text(r)})")
+            )
             lines.append(annotation("error", f.path, r.line, title, msg))
     lines.append(_summary(report))
     return "\n".join(lines) + "\n"
@@ -243,5 +279,15 @@ def format_report(report: CheckReport, fmt: str = "text", *, color: bool = False
     return {"json": format_json, "junit": format_junit, "github": format_github}[fmt](report)
 
 
-__all__ = ["FORMATS", "annotation", "format_github", "format_json", "format_junit",
-           "format_report", "format_text", "limit_text", "measured_text", "value_text"]
+__all__ = [
+    "FORMATS",
+    "annotation",
+    "format_github",
+    "format_json",
+    "format_junit",
+    "format_report",
+    "format_text",
+    "limit_text",
+    "measured_text",
+    "value_text",
+]

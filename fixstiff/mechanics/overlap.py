@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ContactError
-from .linalg import hat, sym, tangent_inverse
+from fixstiff.errors import ContactError
+from fixstiff.linalg import hat, sym, tangent_inverse
 
 
 def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -30,8 +30,9 @@ def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
     return -np.hstack([N, np.cross(p, N)])
 
 
-def finger_curvature_under_load(L_A: np.ndarray, N: np.ndarray, delta: np.ndarray,
-                                *, exact: bool = True) -> np.ndarray:
+def finger_curvature_under_load(
+    L_A: np.ndarray, N: np.ndarray, delta: np.ndarray, *, exact: bool = True
+) -> np.ndarray:
     """Curvature of the compressed finger: ``L_Abar = L_A (I - delta L_A)^-1`` (Sec. IV-C).
 
     With ``exact=False`` returns ``L_A`` itself: Howard and Kumar's approximation [19],
@@ -50,8 +51,10 @@ def finger_curvature_under_load(L_A: np.ndarray, N: np.ndarray, delta: np.ndarra
         return np.broadcast_to(L_A, np.broadcast_shapes(L_A.shape, np.shape(delta) + (3, 3)))
     d = np.asarray(delta, dtype=float)
     if np.any(d * max_tip_curvature(L_A) >= 1.0):
-        raise ContactError("overlap exceeds the fingertip's radius of curvature",
-                           expected="delta much smaller than the tip radius")
+        raise ContactError(
+            "overlap exceeds the fingertip's radius of curvature",
+            expected="delta much smaller than the tip radius",
+        )
     # (I - delta L_A) is 1 along the normal, where L_A vanishes: invertible, and L_A kills
     # that direction again on multiplication.
     M = np.eye(3) - d[..., None, None] * L_A
@@ -106,8 +109,9 @@ def hess_delta(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray
     return sym(H)
 
 
-def hess_delta_planar(p: np.ndarray, N: np.ndarray, kappa_Abar: np.ndarray,
-                      kappa_B: np.ndarray) -> np.ndarray:
+def hess_delta_planar(
+    p: np.ndarray, N: np.ndarray, kappa_Abar: np.ndarray, kappa_B: np.ndarray
+) -> np.ndarray:
     """Overlap Hessians of a planar grasp, Corollary 4.5 (eq. 11), in curvature form.
 
     Eq. (11) multiplied through by ``kappa_Abar kappa_B`` so that flat bodies
@@ -136,9 +140,11 @@ def hess_delta_planar(p: np.ndarray, N: np.ndarray, kappa_Abar: np.ndarray,
     kB = np.broadcast_to(np.asarray(kappa_B, dtype=float), kA.shape)
     s = kA + kB
     if np.any(s <= 0):
-        raise ContactError("relative curvature is not positive: a concave surface is tighter "
-                           "than the body pressed into it, or flat on flat",
-                           expected="1/r_A + 1/r_B > 0")
+        raise ContactError(
+            "relative curvature is not positive: a concave surface is tighter "
+            "than the body pressed into it, or flat on flat",
+            expected="1/r_A + 1/r_B > 0",
+        )
     rho = -np.einsum("ki,ki->k", p, N)
     JN = np.stack([N[:, 1], -N[:, 0]], axis=-1)
     nn_minus_i = N[:, :, None] * N[:, None, :] - np.eye(2)

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ContactError
-from .tolerances import DEFAULT, Tolerances
+from fixstiff.errors import ContactError
+from fixstiff.tolerances import DEFAULT, Tolerances
 
 CLASSES = ("first-order-stable", "second-order-stable", "unstable", "neutral")
 
@@ -93,8 +93,9 @@ def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> 
     return out
 
 
-def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT,
-             describe=None) -> Stability:
+def classify(
+    K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT, describe=None
+) -> Stability:
     """Classify a grasp from K~1 and K~ = K~1 + K~2 (both (n, n), dimensionless).
 
     ``describe`` maps a scaled eigenvector to words (for the reason line).
@@ -102,11 +103,13 @@ def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFA
     lam, vec = np.linalg.eigh(K_scaled)
     lam1 = np.linalg.eigvalsh(K1_scaled)
     if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(lam1))):
-        raise ContactError("the scaled stiffness matrix is not finite: k_c or l_c is out of "
-                           "range for this fixture", field="l_c",
-                           value=(float(np.abs(K_scaled).max()),),
-                           expected="k_c of the order of the contact stiffnesses and l_c of "
-                                    "the part's size")
+        raise ContactError(
+            "the scaled stiffness matrix is not finite: k_c or l_c is out of "
+            "range for this fixture",
+            field="l_c",
+            value=(float(np.abs(K_scaled).max()),),
+            expected="k_c of the order of the contact stiffnesses and l_c of the part's size",
+        )
     zero = float(zero_threshold(lam1, lam, tol))
     cls = CLASSES[int(classify_eigenvalues(lam[0], lam1[0], zero))]
     words = describe(vec[:, 0]) if describe else "the softest mode"
@@ -115,13 +118,17 @@ def classify(K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFA
     if cls == "first-order-stable":
         reason = "K1 is positive definite: the contacts' first-order geometry alone holds the part"
     elif cls == "second-order-stable":
-        reason = (f"K1 is singular ({n_null} free first-order motion{'s' * (n_null > 1)}); "
-                  f"curvature effects (K2) make K positive definite")
+        reason = (
+            f"K1 is singular ({n_null} free first-order motion{'s' * (n_null > 1)}); "
+            f"curvature effects (K2) make K positive definite"
+        )
     elif cls == "neutral":
         reason = f"K is singular: {words} is free (zero stiffness)"
     elif destabilised:
-        reason = (f"stable to first order, but curvature destabilises it: K has a negative "
-                  f"eigenvalue along {words}")
+        reason = (
+            f"stable to first order, but curvature destabilises it: K has a negative "
+            f"eigenvalue along {words}"
+        )
     else:
         reason = f"K has a negative eigenvalue: the part escapes by {words}"
     # Section VI: a first-order stable grasp is close to marginal when its smallest

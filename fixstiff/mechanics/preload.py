@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import EquilibriumError
-from .linalg import length_scaling
-from .tolerances import DEFAULT, Tolerances
+from fixstiff.errors import EquilibriumError
+from fixstiff.linalg import length_scaling
+from fixstiff.tolerances import DEFAULT, Tolerances
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,15 @@ def _positive_equilibrium_exists(Ws: np.ndarray, rhs: np.ndarray) -> bool:
     if not np.any(rhs):
         A_eq = np.vstack([A_eq, np.r_[np.ones(k), 0.0]])
         b_eq = np.r_[rhs, 1.0]
-    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(k), A_eq=A_eq, b_eq=b_eq,
-                  bounds=[(None, None)] * (k + 1), method="highs")
+    res = linprog(
+        c,
+        A_ub=A_ub,
+        b_ub=np.zeros(k),
+        A_eq=A_eq,
+        b_eq=b_eq,
+        bounds=[(None, None)] * (k + 1),
+        method="highs",
+    )
     return bool(res.status == 0 and -res.fun > 0) or res.status == 3
 
 
@@ -84,9 +91,11 @@ def _pulling(v: np.ndarray, names: list[str]) -> EquilibriumError:
     return EquilibriumError(
         "no equilibrium with all contact forces positive: the only force pattern that "
         f"balances the part needs {listed} to pull (relative to the largest push, +1)",
-        field="fixels", value=v,
+        field="fixels",
+        value=v,
         expected="contact wrenches that positively span the origin",
-        hint="move or add fixels so that their normals oppose each other")
+        hint="move or add fixels so that their normals oppose each other",
+    )
 
 
 def _check_positive(forces: np.ndarray, total: float, names: list[str], tol: Tolerances) -> None:
@@ -153,12 +162,15 @@ def distribute(
         if nullity > 1:
             raise _non_essential(Ws, rhs, nullity)
         v = null[:, 0]
-        v = v / v[np.argmax(np.abs(v))]          # largest component +1: signs are meaningful
+        v = v / v[np.argmax(np.abs(v))]  # largest component +1: signs are meaningful
         if v.min() <= tol.force_positive:
             raise _pulling(v, names)
         if total is None:
-            raise EquilibriumError("no total preload given", field="preload",
-                                   expected="preload: f_T in N, or preload: {forces: [...]}")
+            raise EquilibriumError(
+                "no total preload given",
+                field="preload",
+                expected="preload: f_T in N, or preload: {forces: [...]}",
+            )
         gamma = v / v.sum()
         forces = total * gamma
         return Preload(forces, gamma, float(total), "geometry", 0.0, nullity)
@@ -170,7 +182,8 @@ def distribute(
         raise EquilibriumError(
             "no equilibrium: the contacts cannot balance the part's weight (its wrench is not "
             "in the span of the contact wrenches)",
-            field="part.mass", value=gravity,
+            field="part.mass",
+            value=gravity,
             hint="add fixels that can push against gravity",
         )
     if nullity == 0:
@@ -178,14 +191,18 @@ def distribute(
         source = "gravity"
     elif nullity == 1:
         if total is None:
-            raise EquilibriumError("no total preload given: the weight alone does not fix the "
-                                   "contact forces", field="preload",
-                                   expected="preload: f_T in N")
+            raise EquilibriumError(
+                "no total preload given: the weight alone does not fix the contact forces",
+                field="preload",
+                expected="preload: f_T in N",
+            )
         v = null[:, 0]
         if abs(v.sum()) < tol.rank:
-            raise EquilibriumError("the total preload does not fix the forces: the free "
-                                   "force pattern sums to zero", field="preload",
-                                   hint="give measured forces: preload: {forces: [...]}")
+            raise EquilibriumError(
+                "the total preload does not fix the forces: the free force pattern sums to zero",
+                field="preload",
+                hint="give measured forces: preload: {forces: [...]}",
+            )
         s = (total - particular.sum()) / v.sum()
         forces = particular + s * v
         source = "geometry"
@@ -201,13 +218,15 @@ def _non_essential(Ws: np.ndarray, rhs: np.ndarray, nullity: int) -> Equilibrium
         return EquilibriumError(
             f"the grasp is not essential: the contact forces are not fixed by the geometry "
             f"({nullity} independent force patterns balance the part)",
-            field="preload", value=nullity,
+            field="preload",
+            value=nullity,
             expected="an essential grasp (at most 4 fixels in 2-D, 7 in 3-D, generically)",
             hint="give measured forces, preload: {forces: [F1, F2, ...]} in fixel order",
         )
     return EquilibriumError(
         "no equilibrium with all contact forces positive exists for these contacts",
-        field="fixels", expected="contact wrenches that positively span the origin",
+        field="fixels",
+        expected="contact wrenches that positively span the origin",
         hint="move or add fixels so that their normals oppose each other",
     )
 
@@ -225,12 +244,20 @@ def measured(
     n, k = W.shape
     F = np.asarray(forces, dtype=float)
     if F.shape != (k,):
-        raise EquilibriumError(f"{F.size} forces given for {k} fixels", field="preload.forces",
-                               value=F.size, expected=f"{k} forces, one per fixel in order")
+        raise EquilibriumError(
+            f"{F.size} forces given for {k} fixels",
+            field="preload.forces",
+            value=F.size,
+            expected=f"{k} forces, one per fixel in order",
+        )
     if np.any(F <= 0):
         i = int(np.argmin(F))
-        raise EquilibriumError(f"measured force of {names[i]} is {F[i]:g} N",
-                               field=f"preload.forces[{i}]", value=F[i], expected="> 0 N")
+        raise EquilibriumError(
+            f"measured force of {names[i]} is {F[i]:g} N",
+            field=f"preload.forces[{i}]",
+            value=F[i],
+            expected="> 0 N",
+        )
     scale = length_scaling(n == 3, l_c)
     wrench = (W @ F + (0.0 if gravity is None else gravity)) * scale
     residual = float(np.linalg.norm(wrench) / F.sum())
@@ -239,11 +266,14 @@ def measured(
         raise EquilibriumError(
             f"measured forces are not in equilibrium: residual wrench is {residual:.3g} of the "
             "total force",
-            field="preload.forces", value=F,
+            field="preload.forces",
+            value=F,
             expected=f"a residual below {tol.equilibrium_residual_error:g}",
         )
     if residual > tol.equilibrium_residual_warn:
-        warnings.append(f"measured forces are off equilibrium by {residual:.2g} of the total "
-                        "force; K assumes equilibrium (Theorem 4.1)")
+        warnings.append(
+            f"measured forces are off equilibrium by {residual:.2g} of the total "
+            "force; K assumes equilibrium (Theorem 4.1)"
+        )
     null = _null_space(W * scale[:, None], tol)
     return Preload(F, F / F.sum(), float(F.sum()), "measured", residual, null.shape[1]), warnings

@@ -11,16 +11,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .deflection import full_twist, point_displacements
-from .linalg import length_scaling
-from .units import format_quantity
+from fixstiff.linalg import length_scaling
+from fixstiff.mechanics.deflection import full_twist, point_displacements
+from fixstiff.units import format_quantity
 
 FORMATS = ("png", "svg")
 
 
 def _part_points(an) -> np.ndarray:
-    from .analysis import deflection_points
-    from .contacts import build
+    from fixstiff.analysis import deflection_points
+    from fixstiff.geometry.contacts import build
 
     return deflection_points(an.fixture, build(an.fixture))
 
@@ -63,35 +63,58 @@ def fixture_figure(an, *, title: str = ""):
     N = np.array([c.normal for c in an.contacts])
     F = np.array([c.force for c in an.contacts])
     arrow = 0.25 * size * F / F.max()
-    tails = P - N * arrow[:, None]           # fixels push along N into the part
+    tails = P - N * arrow[:, None]  # fixels push along N into the part
 
     fig = Figure(figsize=(7.5, 6.5))
     mm = 1e3
-    dot = 2 if len(pts) > 200 else 6       # dense shape samples vs a few given points
+    dot = 2 if len(pts) > 200 else 6  # dense shape samples vs a few given points
     if planar:
         ax = fig.add_subplot()
         ax.plot(pts[:, 0] * mm, pts[:, 1] * mm, ".", ms=dot, color="0.55", label="part")
-        ax.plot(moved[:, 0] * mm, moved[:, 1] * mm, ".", ms=dot, color="#d62728",
-                label=f"displaced x{gain:.3g}, {label}")
-        ax.quiver(tails[:, 0] * mm, tails[:, 1] * mm, N[:, 0] * arrow * mm, N[:, 1] * arrow * mm,
-                  angles="xy", scale_units="xy", scale=1, color="#1f77b4", width=0.006,
-                  label="contact forces")
+        ax.plot(
+            moved[:, 0] * mm,
+            moved[:, 1] * mm,
+            ".",
+            ms=dot,
+            color="#d62728",
+            label=f"displaced x{gain:.3g}, {label}",
+        )
+        ax.quiver(
+            tails[:, 0] * mm,
+            tails[:, 1] * mm,
+            N[:, 0] * arrow * mm,
+            N[:, 1] * arrow * mm,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            color="#1f77b4",
+            width=0.006,
+            label="contact forces",
+        )
         for c, t in zip(an.contacts, tails):
-            ax.annotate(f"{c.name}\n{format_quantity(c.force, 'N')}", t[:2] * mm, fontsize=8,
-                        ha="center", va="center", color="#1f77b4")
+            ax.annotate(
+                f"{c.name}\n{format_quantity(c.force, 'N')}",
+                t[:2] * mm,
+                fontsize=8,
+                ha="center",
+                va="center",
+                color="#1f77b4",
+            )
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
     else:
         ax = fig.add_subplot(projection="3d")
         ax.scatter(*(pts.T * mm), s=dot**2 / 4, color="0.55", label="part")
-        ax.scatter(*(moved.T * mm), s=dot**2 / 4, color="#d62728",
-                   label=f"displaced x{gain:.3g}, {label}")
+        ax.scatter(
+            *(moved.T * mm), s=dot**2 / 4, color="#d62728", label=f"displaced x{gain:.3g}, {label}"
+        )
         d = N * arrow[:, None]
         ax.quiver(*(tails.T * mm), *(d.T * mm), color="#1f77b4", label="contact forces")
         for c, t in zip(an.contacts, tails):
-            ax.text(*(t * mm), f"{c.name} {format_quantity(c.force, 'N')}", fontsize=7,
-                    color="#1f77b4")
+            ax.text(
+                *(t * mm), f"{c.name} {format_quantity(c.force, 'N')}", fontsize=7, color="#1f77b4"
+            )
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         ax.set_zlabel("z [mm]")

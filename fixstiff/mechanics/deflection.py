@@ -59,9 +59,18 @@ def point_displacements(twist6: np.ndarray, points: np.ndarray, origin: np.ndarr
     return v + np.cross(w, r)
 
 
-def deflect(K: np.ndarray, wrench: np.ndarray, points: np.ndarray, origin: np.ndarray,
-            planar: bool, name: str = "", *, forces: np.ndarray | None = None,
-            df: np.ndarray | None = None, grad: np.ndarray | None = None) -> Deflection:
+def deflect(
+    K: np.ndarray,
+    wrench: np.ndarray,
+    points: np.ndarray,
+    origin: np.ndarray,
+    planar: bool,
+    name: str = "",
+    *,
+    forces: np.ndarray | None = None,
+    df: np.ndarray | None = None,
+    grad: np.ndarray | None = None,
+) -> Deflection:
     """Twist and maximal point deflection under one wrench; K must be positive definite.
 
     With the preload ``forces`` (k,) [N], contact stiffnesses ``df`` (k,) [N/m] and overlap
@@ -71,8 +80,9 @@ def deflect(K: np.ndarray, wrench: np.ndarray, points: np.ndarray, origin: np.nd
     u = np.linalg.norm(point_displacements(full_twist(twist, planar), points, origin), axis=-1)
     i = int(np.argmax(u))
     loaded = None if forces is None else forces + df * (grad @ twist)
-    return Deflection(name, np.asarray(wrench, float), twist, float(u[i]), np.asarray(points[i]),
-                      loaded)
+    return Deflection(
+        name, np.asarray(wrench, float), twist, float(u[i]), np.asarray(points[i]), loaded
+    )
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:
@@ -90,8 +100,11 @@ def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: fl
     # axis through the point closest to the origin: r = w x v / |w|^2
     r = np.cross(w, v) / np.dot(w, w) + np.asarray(origin, float)
     pitch = np.dot(w, v) / np.dot(w, w)
-    through = ("the origin" if np.linalg.norm(r - origin) <= 0.02 * l_c
-               else "(" + ", ".join(f"{x * 1e3:.3g}" for x in r[:2 if planar else 3]) + ") mm")
+    through = (
+        "the origin"
+        if np.linalg.norm(r - origin) <= 0.02 * l_c
+        else "(" + ", ".join(f"{x * 1e3:.3g}" for x in r[: 2 if planar else 3]) + ") mm"
+    )
     axis = _axis_words(w)
     if abs(pitch) <= 0.02 * l_c:
         return f"rotation about {axis} through {through}"

@@ -1,0 +1,37 @@
+"""The ``fixstiff`` command line: a thin layer over the library.
+
+Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  Every
+:class:`~fixstiff.errors.FixstiffError` becomes one located message on stderr.  The app
+lives in :mod:`fixstiff.cli.app`; each command module registers itself on it.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from fixstiff.cli import analyze, check, info, sweep  # noqa: F401  (register the commands)
+from fixstiff.cli.app import EXIT_BAD_INPUT, app, example_path
+
+__all__ = ["app", "example_path", "main"]
+
+
+def main() -> None:
+    """Console-script entry point."""
+    import warnings
+
+    # numerical warnings (inf radii of flat faces, 0/0 limits) are handled by the code and
+    # checked for after; they must not clutter the one-message error contract
+    warnings.simplefilter("ignore", RuntimeWarning)
+    try:
+        app(standalone_mode=True)
+    except KeyboardInterrupt:
+        raise SystemExit(130) from None
+    except Exception as err:  # a bug, not bad input: still no traceback unless asked
+        if os.environ.get("FIXSTIFF_DEBUG"):
+            raise
+        sys.stderr.write(
+            f"fixstiff: internal error: {type(err).__name__}: {err}\n"
+            "  (a bug in fixstiff; set FIXSTIFF_DEBUG=1 for the traceback)\n"
+        )
+        raise SystemExit(EXIT_BAD_INPUT) from None

@@ -1,0 +1,71 @@
+"""``fixstiff analyze``: the full report of one fixture."""
+
+from __future__ import annotations
+
+from fixstiff.cli.app import (
+    ExampleOpt,
+    FileArg,
+    JsonOpt,
+    ModelOpt,
+    PlotOpt,
+    PreloadOpt,
+    QuietOpt,
+    VerboseOpt,
+    app,
+    console,
+    fail,
+    guarded,
+    load_document,
+    overrides_from,
+    plain_output,
+    write_json,
+)
+
+
+@app.command()
+def analyze(
+    file: FileArg = None,
+    example: ExampleOpt = None,
+    model: ModelOpt = None,
+    preload: PreloadOpt = None,
+    json_out: JsonOpt = False,
+    quiet: QuietOpt = False,
+    verbose: VerboseOpt = False,
+    plot: PlotOpt = None,
+) -> None:
+    """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
+    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
+        raise fail(
+            f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
+            "use a .png or .svg file name"
+        )
+    from fixstiff.analysis import analyze as run
+    from fixstiff.render.report import analysis_to_dict, render
+    from fixstiff.units import format_quantity as q
+
+    doc, path = load_document(file, example, overrides_from(model, preload))
+    an = guarded(lambda: run(doc.fixture), doc=doc)
+    warnings = list(doc.warnings) + list(an.warnings)
+    if plot is not None:
+        from fixstiff.render.fixture_plot import save_fixture_plot
+
+        guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
+    if json_out:
+        out = analysis_to_dict(an)
+        out["file"] = path
+        out["warnings"] = warnings
+        write_json(out)
+        return
+    con = console()
+    if quiet:
+        worst = an.worst_load
+        tail = (
+            ""
+            if worst is None
+            else f"; max deflection {q(worst.max_point_deflection, 'm')} ({worst.name})"
+        )
+        con.print(f"{path}: {an.stability.cls}{tail}")
+        return
+    render(an, con, source=path, verbose=verbose, plain=plain_output())
+    for w in doc.warnings:
+        con.print(f"warning: {w}")

@@ -1,0 +1,165 @@
+"""The shared Typer app and helpers of every command (the commands register on it).
+
+Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  Every
+:class:`~fixstiff.errors.FixstiffError` becomes one located message on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from fixstiff.errors import FixstiffError
+
+app = typer.Typer(
+    name="fixstiff",
+    help="Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+COMMAND_LINE = "<command line>"
+
+
+def _version(value: bool) -> None:
+    if value:
+        from fixstiff import __version__
+
+        sys.stdout.write(f"fixstiff {__version__}\n")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004)."""
+
+
+def plain_output(stream=None) -> bool:
+    """Plain text (no colour, ASCII tables) when the stream is not a terminal or NO_COLOR."""
+    stream = stream or sys.stdout
+    return bool(os.environ.get("NO_COLOR")) or not stream.isatty()
+
+
+def console(stderr: bool = False):
+    from rich.console import Console
+
+    stream = sys.stderr if stderr else sys.stdout
+    plain = plain_output(stream)
+    return Console(
+        file=stream,
+        no_color=plain,
+        highlight=False,
+        soft_wrap=plain,
+        width=160 if plain else None,
+        force_terminal=False if plain else None,
+    )
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    sys.stderr.write(f"fixstiff: error: {message}\n")
+    return typer.Exit(code)
+
+
+def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
+    """Run ``fn``; turn FixstiffError and I/O errors into a located message and exit 2."""
+    try:
+        return fn()
+    except FixstiffError as err:
+        if err.location is None:
+            from fixstiff.errors import Location
+
+            err.location = doc.location(err.field) if doc is not None else Location(path)
+        raise fail(err.format()) from None
+    except OSError as err:
+        raise fail(f"{path or ''}: {err.strerror or err}") from None
+
+
+def example_path(name: str) -> Path:
+    """Path of a shipped example by name (with or without ``.yaml``)."""
+    from importlib.resources import files
+
+    root = Path(str(files("fixstiff") / "examples"))
+    stem = name[:-5] if name.endswith(".yaml") else name
+    p = root / f"{stem}.yaml"
+    if not p.exists():
+        import difflib
+
+        names = sorted(x.stem for x in root.glob("*.yaml"))
+        close = difflib.get_close_matches(stem, names, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise fail(f"no shipped example named {name!r}{hint} (see `fixstiff examples`)")
+    return p
+
+
+def load_document(file: Path | None, example: str | None, overrides: dict | None = None):
+    """Read a fixture file (or a shipped example), exiting 2 with a located message."""
+    from fixstiff.io.fixture_file import load_fixture
+
+    if file is None and example is None:
+        raise fail("give a fixture FILE or --example NAME")
+    if file is not None and example is not None:
+        raise fail("give a fixture FILE or --example NAME, not both")
+    path = example_path(example) if example is not None else file
+    if path.is_dir():
+        raise fail(f"{path}: is a directory, not a fixture file")
+    if not path.exists():
+        raise fail(f"{path}: no such file")
+    return guarded(lambda: load_fixture(path, overrides=overrides), path=str(path)), str(path)
+
+
+def overrides_from(model: str | None, preload: str | None) -> dict:
+    out: dict[str, Any] = {}
+    if model is not None:
+        out["model"] = model
+    if preload is not None:
+        from fixstiff.units import parse_quantity
+
+        out["preload"] = guarded(
+            lambda: parse_quantity(preload, "force", field="--preload"), path=COMMAND_LINE
+        )
+    return out
+
+
+def write_json(obj: Any) -> None:
+    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+FileArg = Annotated[Path | None, typer.Argument(help="Fixture file (YAML).", show_default=False)]
+ExampleOpt = Annotated[
+    str | None, typer.Option("--example", "-e", help="Run a shipped example by name.")
+]
+ModelOpt = Annotated[
+    str | None, typer.Option("--model", "-m", help="Contact model: hertz | linear | power.")
+]
+PreloadOpt = Annotated[
+    str | None, typer.Option("--preload", "-p", help="Total preload f_T, e.g. 50 or '2 kN'.")
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (SI units).")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Only the verdict line.")]
+VerboseOpt = Annotated[
+    bool, typer.Option("--verbose", "-v", help="Also K1, K2, scaled K and Section V margins.")
+]
+PlotOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--plot",
+        help="Write a picture of the fixture (.png or .svg): contacts, forces and the "
+        "part displaced by the worst load (or its softest mode).",
+        show_default=False,
+    ),
+]

@@ -1,0 +1,1 @@
+"""Where the part is touched: surfaces, analytic shapes, meshes and the contact set."""

@@ -1,0 +1,1 @@
+"""Fixture files in and results out: YAML parsing, the JSON Schema, the JSON serializer."""

@@ -1,0 +1,415 @@
+"""JSON Schema (draft 2020-12) of the fixture-file format, for editors and ``fixstiff schema``.
+
+The schema is the single list of keys: :mod:`fixstiff.fixture_file` refuses any key that
+is not a property here (:func:`section_keys`).  It checks structure and types; the
+parser checks the rest (units, signs, vector lengths per ``planar``, unit normals).
+"""
+
+from __future__ import annotations
+
+import copy
+from functools import cache
+from typing import Any
+
+SCHEMA_ID = "urn:fixstiff:fixture-file"
+
+_QUANTITY = {"$ref": "#/$defs/quantity"}
+_POINT = {"$ref": "#/$defs/point"}
+_RADIUS = {"$ref": "#/$defs/radius"}
+
+
+def _q(description: str) -> dict:
+    return {**_QUANTITY, "description": description}
+
+
+def _point(description: str) -> dict:
+    return {**_POINT, "description": description}
+
+
+def _list(items: dict, n: int | None, description: str) -> dict:
+    out: dict[str, Any] = {"type": "array", "items": items, "description": description}
+    if n is not None:
+        out.update(minItems=n, maxItems=n)
+    return out
+
+
+_DEFS: dict[str, Any] = {
+    "quantity": {
+        "description": "A number in SI units, or a string with a unit: '5 mm', '73 GPa', "
+        "'2 kN', 'inf'.",
+        "anyOf": [{"type": "number"}, {"type": "string", "minLength": 1}],
+    },
+    "radius": {
+        "description": "Signed radius of curvature [m]: > 0 convex, < 0 concave, .inf or "
+        "'inf' flat; never 0.",
+        "anyOf": [{"type": "number", "not": {"const": 0}}, {"type": "string", "minLength": 1}],
+    },
+    "point": {
+        "description": "[x, y, z] (planar: [x, y]) in metres, or unit strings.",
+        "type": "array",
+        "items": _QUANTITY,
+        "minItems": 2,
+        "maxItems": 3,
+    },
+    "direction": {
+        "description": "A 3-D unit vector [dx, dy, dz].",
+        "type": "array",
+        "items": _QUANTITY,
+        "minItems": 3,
+        "maxItems": 3,
+    },
+    "material": {
+        "description": "A library material name (see `fixstiff materials`), 'rigid', or a "
+        "mapping {E, nu, yield}.",
+        "anyOf": [
+            {"type": "string", "minLength": 1},
+            {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["E", "nu"],
+                "properties": {
+                    "E": _q("Young's modulus [Pa]; inf for a rigid body."),
+                    "nu": _q("Poisson's ratio, -1 < nu <= 0.5."),
+                    "yield": _q("Tensile yield strength [Pa] (optional)."),
+                    "yield_strength": _q("Same as yield."),
+                    "name": {"type": "string", "description": "Name shown in reports."},
+                    "source": {"type": "string", "description": "Where the values come from."},
+                },
+            },
+        ],
+    },
+    "shape": {
+        "description": "An analytic part shape, axis-aligned in the body frame.  3-D: "
+        "sphere (radius), ellipsoid (semi_axes [a, b, c]), box (size "
+        "[lx, ly, lz]), cylinder (radius, height; axis z).  Planar: disk "
+        "(radius), ellipse (semi_axes [a, b]), arc_polygon (vertices, "
+        "edge_radii).  All take an optional center.",
+        "type": "object",
+        "required": ["type"],
+        "additionalProperties": False,
+        "properties": {
+            "type": {
+                "type": "string",
+                "description": "Shape type.",
+                "enum": [
+                    "sphere",
+                    "ellipsoid",
+                    "box",
+                    "cuboid",
+                    "cylinder",
+                    "disk",
+                    "disc",
+                    "ellipse",
+                    "arc_polygon",
+                    "arcpolygon",
+                    "polygon",
+                ],
+            },
+            "radius": _q("Radius [m] (sphere, cylinder, disk)."),
+            "semi_axes": _list(_QUANTITY, None, "Semi-axes [m] (ellipsoid: 3, ellipse: 2)."),
+            "size": _list(_QUANTITY, 3, "Edge lengths [lx, ly, lz] [m] (box)."),
+            "height": _q("Height along z [m] (cylinder)."),
+            "vertices": _list(
+                _list(_QUANTITY, 2, "[x, y]"),
+                None,
+                "Polygon vertices [[x, y], ...] [m], counter-clockwise.",
+            ),
+            "edge_radii": _list(
+                _RADIUS,
+                None,
+                "Signed radius of each edge (vertex i to "
+                "i+1): .inf straight, > 0 bulging out, < 0 concave.",
+            ),
+            "center": _point("Centre of the shape in the body frame [m]."),
+        },
+    },
+    "stiffness": {
+        "description": "Contact stiffness: model linear: kappa [N/m] (number or '2 N/um'); "
+        "model power: {c, p} with F = c delta^p.",
+        "anyOf": [
+            {"type": "number", "exclusiveMinimum": 0},
+            {"type": "string", "minLength": 1},
+            {
+                "type": "object",
+                "additionalProperties": False,
+                "required": ["c", "p"],
+                "properties": {"c": _q("Coefficient c [N/m^p], > 0."), "p": _q("Exponent p >= 1.")},
+            },
+        ],
+    },
+}
+
+_TIP = {
+    "description": "Fingertip geometry: {radius: r} for a sphere ({radius: .inf} a flat "
+    "pad), or {radii: [r1, r2], directions: [[...], [...]]}.",
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "radius": {
+            **_RADIUS,
+            "description": "Radius of a spherical tip [m]; .inf is a flat "
+            "pad; negative a concave cup.",
+        },
+        "radii": _list(
+            _RADIUS,
+            2,
+            "Signed principal radii of a non-spherical tip [m] "
+            "(planar: [in-plane, across the slab]).",
+        ),
+        "directions": _list(
+            {"$ref": "#/$defs/direction"},
+            2,
+            "Principal directions of radii (3-D only); default: the part's principal directions.",
+        ),
+    },
+    "oneOf": [{"required": ["radius"]}, {"required": ["radii"]}],
+}
+
+_FIXEL = {
+    "description": "One contact: a locator, clamp or fingertip.",
+    "type": "object",
+    "required": ["point", "tip"],
+    "additionalProperties": False,
+    "properties": {
+        "name": {
+            "type": "string",
+            "minLength": 1,
+            "description": "Unique name; default F1, F2, ... in order.",
+        },
+        "point": _point("Contact point on the part's surface, body frame [m]."),
+        "normal": _list(
+            _QUANTITY,
+            None,
+            "Inward unit normal of the part ([nx, ny, nz]; "
+            "planar [nx, ny]).  Needed without part.shape / part.mesh; "
+            "otherwise overrides the located normal.",
+        ),
+        "part_radii": _list(
+            _RADIUS,
+            2,
+            "3-D: signed principal radii of the part at the "
+            "contact [m].  Needed without part.shape / part.mesh.",
+        ),
+        "part_directions": _list(
+            {"$ref": "#/$defs/direction"},
+            2,
+            "3-D: principal directions of part_radii; needed when the two radii differ.",
+        ),
+        "part_radius": {
+            **_RADIUS,
+            "description": "Planar: the part's in-plane signed radius "
+            "at the contact [m] (across the slab it is flat).",
+        },
+        "tip": _TIP,
+        "material": {
+            "$ref": "#/$defs/material",
+            "description": "Fixel material; required with model hertz, default rigid otherwise.",
+        },
+        "stiffness": {"$ref": "#/$defs/stiffness"},
+    },
+}
+
+_PART = {
+    "description": "The fixtured part (body B).",
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "material": {
+            "$ref": "#/$defs/material",
+            "description": "Part material; required with model hertz, default rigid otherwise.",
+        },
+        "shape": {"$ref": "#/$defs/shape"},
+        "mesh": {
+            "type": "string",
+            "minLength": 1,
+            "description": "Triangle mesh file (STL, OBJ, PLY, ...), relative to the "
+            "fixture file's directory (3-D only).",
+        },
+        "scale": {
+            **_QUANTITY,
+            "description": "Mesh units to metres: 0.001 or '1 mm' for "
+            "a file in millimetres (default 1).",
+        },
+        "origin": _point("Body frame origin [m]: torques and rotations refer to it."),
+        "mass": _q("Mass [kg]; with gravity adds gravity terms."),
+        "center_of_mass": _point("Centre of mass [m]; default the origin."),
+        "gravity": {
+            **_POINT,
+            "description": "Accepted here too; the canonical place is the "
+            "top-level gravity.  Give it once.",
+        },
+        "points": _list(
+            _POINT,
+            None,
+            "Points [m] over which the maximal deflection is "
+            "taken; default: shape/mesh samples plus the contact points.",
+        ),
+    },
+}
+
+_LOAD = {
+    "description": "A load case: a wrench on the part about its origin.",
+    "type": "object",
+    "required": ["wrench"],
+    "additionalProperties": False,
+    "properties": {
+        "name": {
+            "type": "string",
+            "minLength": 1,
+            "description": "Unique name; default load1, load2, ...",
+        },
+        "wrench": _list(
+            _QUANTITY,
+            None,
+            "[Fx, Fy, Fz, Tx, Ty, Tz] [N, N*m] about the origin; planar [Fx, Fy, Tz].",
+        ),
+    },
+}
+
+_STABILITY = ["stable", "first-order-stable", "second-order-stable", "unstable", "neutral"]
+_MODELS = ["hertz", "linear", "power"]
+
+_REQUIREMENTS = {
+    "description": "Design rules checked by `fixstiff check` (issue 6).",
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "stability": {
+            "type": "string",
+            "enum": _STABILITY,
+            "description": "Required stability class; 'stable' accepts either stable class.",
+        },
+        "min_scaled_eigenvalue": _q(
+            "Smallest admissible eigenvalue of the scaled "
+            "stiffness matrix (stability margin), >= 0."
+        ),
+        "max_deflection": {
+            "description": "Largest admissible point deflection [m]: one limit for every "
+            "load case, or a mapping load name -> limit.",
+            "anyOf": [
+                _QUANTITY,
+                {"type": "object", "minProperties": 1, "additionalProperties": _QUANTITY},
+            ],
+        },
+        "max_pressure_ratio": {
+            "description": "Largest admissible p0 / (pressure at first yield of the softer "
+            "body); true means 1.0.",
+            "anyOf": [_QUANTITY, {"const": True}],
+        },
+        "hertz_valid": {
+            "type": "boolean",
+            "description": "Require every contact to be small against the radii and the part size.",
+        },
+        "stable_over_preload": _list(
+            _QUANTITY, 2, "[f_min, f_max] [N]: no critical preload in this range."
+        ),
+        "model_independent": {
+            "type": "array",
+            "minItems": 1,
+            "uniqueItems": True,
+            "items": {"type": "string", "enum": _MODELS},
+            "description": "Same stability verdict under all these models.",
+        },
+    },
+}
+
+_PRELOAD = {
+    "description": "Total preload f_T [N] (> 0), or measured contact forces in fixel order.",
+    "anyOf": [
+        _QUANTITY,
+        {
+            "type": "object",
+            "additionalProperties": False,
+            "required": ["forces"],
+            "properties": {"forces": _list(_QUANTITY, None, "One force [N] > 0 per fixel.")},
+        },
+    ],
+}
+
+_FIXTURE = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "$id": SCHEMA_ID,
+    "title": "fixstiff fixture file",
+    "description": "A fixture or grasp for `fixstiff analyze` and `fixstiff check`.  Numbers "
+    "are SI; strings with units are accepted for quantities.",
+    "type": "object",
+    "required": ["part", "fixels"],
+    "additionalProperties": False,
+    "properties": {
+        "name": {"type": "string", "description": "Fixture name; default the file's stem."},
+        "planar": {
+            "type": "boolean",
+            "description": "true: planar slab analysis with DOF "
+            "(x, y, theta); points, normals and gravity are 2-D.",
+        },
+        "model": {
+            "type": "string",
+            "enum": _MODELS,
+            "description": "Contact model (default hertz).",
+        },
+        "curvature": {
+            "type": "string",
+            "enum": ["exact", "undeformed"],
+            "description": "exact (default): the paper's deformed curvature; "
+            "undeformed: Howard and Kumar's approximation.",
+        },
+        "preload": _PRELOAD,
+        "gravity": {
+            **_POINT,
+            "description": "Gravity vector [m/s^2], e.g. [0, 0, -9.81] "
+            "(planar [gx, gy]); needs part.mass.  Canonical place.",
+        },
+        "k_c": _q("Characteristic contact stiffness [N/m] for scaling (default mean f')."),
+        "l_c": _q("Characteristic length [m] for scaling (default from the part)."),
+        "part": _PART,
+        "fixels": {
+            "type": "array",
+            "minItems": 1,
+            "items": _FIXEL,
+            "description": "The contacts, in order.",
+        },
+        "loads": {"type": "array", "items": _LOAD, "description": "Load cases."},
+        "requirements": _REQUIREMENTS,
+    },
+    "$defs": _DEFS,
+}
+
+#: Section name -> the schema object whose properties are that section's keys.
+_SECTIONS = {
+    "fixture": _FIXTURE,
+    "part": _PART,
+    "fixel": _FIXEL,
+    "tip": _TIP,
+    "load": _LOAD,
+    "requirements": _REQUIREMENTS,
+    "preload": _PRELOAD["anyOf"][1],
+    "power_stiffness": _DEFS["stiffness"]["anyOf"][2],
+}
+
+
+def fixture_schema() -> dict:
+    """The JSON Schema (draft 2020-12) of a fixture file.
+
+    Returns
+    -------
+    dict
+        A fresh copy; ``json.dumps`` it for editors.
+    """
+    return copy.deepcopy(_FIXTURE)
+
+
+@cache
+def section_keys(section: str) -> frozenset[str]:
+    """The keys allowed in one section of a fixture file.
+
+    Parameters
+    ----------
+    section : str
+        ``fixture`` (top level), ``part``, ``fixel``, ``tip``, ``load``,
+        ``requirements``, ``preload`` (the ``{forces}`` form) or ``power_stiffness``.
+
+    Returns
+    -------
+    frozenset of str
+    """
+    return frozenset(_SECTIONS[section]["properties"])

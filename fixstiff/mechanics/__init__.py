@@ -1,0 +1,1 @@
+"""Contact mechanics of the paper: materials, Hertz, contact laws, overlaps, stiffness, preload, scaling, stability, deflection."""

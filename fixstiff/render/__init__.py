@@ -1,0 +1,1 @@
+"""What a person reads: text tables, plots and CI report formats."""
