@@ -120,3 +120,7 @@ class EquilibriumError(FixstiffError, ArithmeticError):
     not essential (forces are not determined by geometry and must be measured), or when
     measured forces are far from equilibrium.
     """
+
+
+class OutputPathError(FixstiffError, ValueError):
+    """An output path that must not be written: a directory, or one of the run's inputs."""
