@@ -18,7 +18,8 @@ import time
 
 import numpy as np
 
-from fixstiff.analysis import deflection_points, stiffness_at
+from fixstiff import kernel
+from fixstiff.analysis import deflection_points, fixture_kernel
 from fixstiff.cli import example_path
 from fixstiff.geometry import contacts
 from fixstiff.io.fixture_file import load_fixture
@@ -46,15 +47,16 @@ def pieces(fx, f: np.ndarray, repeat: int) -> dict[str, float]:
     from fixstiff.sweep import CHUNK
 
     cs = contacts.build(fx)
+    kern = fixture_kernel(fx, cs, 0.05)
     F = np.outer(f, np.full(cs.k, 1.0 / cs.k))
 
-    def kernel():
+    def evaluate():
         for i in range(0, len(f), CHUNK):
-            stiffness_at(cs, F[i : i + CHUNK])
+            kernel.evaluate(kern, F[i : i + CHUNK])
 
-    K = stiffness_at(cs, F)[0]
+    K = kernel.evaluate(kern, F[:CHUNK]).K
     return {
-        "stiffness_at": best_of(kernel, repeat),
+        "kernel.evaluate": best_of(evaluate, repeat),
         "eigvalsh x2": best_of(lambda: (np.linalg.eigvalsh(K), np.linalg.eigvalsh(K)), repeat),
     }
 

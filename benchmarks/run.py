@@ -68,7 +68,8 @@ def ratio(a: float, b: float) -> str:
 def bench_closed_form(cfg) -> dict:
     import test_finite_difference as tfd
 
-    from fixstiff.analysis import analyze, stiffness_at
+    from fixstiff import kernel
+    from fixstiff.analysis import analyze, fixture_kernel
     from fixstiff.geometry import contacts
 
     r_A, f_T = 0.005, 50.0
@@ -101,15 +102,17 @@ def bench_closed_form(cfg) -> dict:
         finally:
             tfd.energy = energy
         n_energy = calls[0]
-        K1, K2, *_ = stiffness_at(cs, forces)
-        assert np.allclose(K1 + K2, an.K)
+        kern = fixture_kernel(fx, cs, an.scaling.l_c)
+        assert np.allclose(kernel.evaluate(kern, forces[None]).K[0], an.K)
         err = tfd.compare(an.K, H)
         frob = np.linalg.norm(an.K - H) / np.linalg.norm(H)
 
         t = interleaved(
             {
-                "kernel": lambda cs=cs, forces=forces: stiffness_at(cs, forces),
-                "build": lambda fx=fx, forces=forces: stiffness_at(contacts.build(fx), forces),
+                "kernel": lambda kern=kern, forces=forces: kernel.evaluate(kern, forces[None]),
+                "build": lambda fx=fx, forces=forces, l_c=an.scaling.l_c: kernel.evaluate(
+                    fixture_kernel(fx, contacts.build(fx), l_c), forces[None]
+                ),
                 "analyze": lambda fx=fx: analyze(fx),
                 "fd": lambda an=an: tfd.fd_stiffness(an, r_A),
             },
@@ -118,8 +121,8 @@ def bench_closed_form(cfg) -> dict:
         )
         t_kernel, t_build, t_analyze, t_fd = t["kernel"], t["build"], t["analyze"], t["fd"]
         for what, st in (
-            ("K kernel: `stiffness_at` (contacts given)", t_kernel),
-            ("contacts.build + `stiffness_at`", t_build),
+            ("kernel: `kernel.evaluate` (K, K~, classes; contacts given)", t_kernel),
+            ("contacts.build + kernel", t_build),
             ("full `analyze` (preload, K, stability, scaling)", t_analyze),
         ):
             rows.append(

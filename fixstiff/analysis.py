@@ -1,8 +1,9 @@
 """The whole analysis of one fixture: contacts -> preload -> overlaps, gradients and
 Hessians -> K = K1 + K2 (+ gravity) -> scaling, stability and deflections.
 
-:func:`analyze` returns a frozen :class:`Analysis`; :func:`stiffness_at` is the batched,
-preload-dependent kernel that :mod:`fixstiff.sweep` reuses.
+:func:`analyze` returns a frozen :class:`Analysis`.  The numbers come from the batched
+kernel (:mod:`fixstiff.kernel`) evaluated with a batch of one -- the same code that
+:mod:`fixstiff.sweep` runs over many levels.
 """
 
 from __future__ import annotations
@@ -13,24 +14,23 @@ from typing import Any
 
 import numpy as np
 
+from fixstiff import kernel
 from fixstiff.errors import ContactError, GeometryError
 from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.linalg import dof_indices
 from fixstiff.mechanics import preload as preload_mod
-from fixstiff.mechanics.deflection import Deflection, deflect, describe_motion
-from fixstiff.mechanics.overlap import (
-    finger_curvature_under_load,
-    grad_delta,
-    hess_delta,
-    hess_delta_planar,
-    max_tip_curvature,
-)
+from fixstiff.mechanics.deflection import Deflection, describe_motion
 from fixstiff.mechanics.preload import Preload
-from fixstiff.mechanics.scaling import Margins, Scaling, curvature_indicator, margins, psi
-from fixstiff.mechanics.stability import Stability, classify
-from fixstiff.mechanics.stiffness import K1 as assemble_K1
-from fixstiff.mechanics.stiffness import K2 as assemble_K2
+from fixstiff.mechanics.scaling import (
+    Margins,
+    Scaling,
+    curvature_indicator,
+    margins,
+    psi,
+    spectral_norm,
+)
+from fixstiff.mechanics.stability import Stability, stability
 from fixstiff.mechanics.stiffness import gravity_hessian, gravity_wrench
 from fixstiff.model import Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
@@ -159,59 +159,26 @@ class Analysis:
         return analysis_to_dict(self)
 
 
-def stiffness_at(
-    cs: ContactSet, forces: np.ndarray, *, exact: bool = True, grad: np.ndarray | None = None
-) -> tuple[np.ndarray, ...]:
-    """Preload-dependent part of eq. (7), batched over leading axes of ``forces``.
-
-    Parameters
-    ----------
-    cs : ContactSet
-    forces : (..., k) float [N]
-        Contact forces F_i > 0.
-    exact : bool
-        Use ``L_Abar`` (True) or Howard-Kumar's ``L_A`` (False).
-
-    Returns
-    -------
-    K1, K2 : (..., n, n) float [N/m, N, N·m/rad]
-    delta, df : (..., k) float [m], [N/m]
-    hess : (..., k, n, n) float
-        Overlap Hessians over the analysed DOF.
-    """
-    dof = dof_indices(cs.planar)
-    if grad is None:
-        grad = grad_delta(cs.p, cs.N)[:, dof]
-    delta = cs.law.finv(forces)
-    df = cs.law.df(delta)
-    hess = hessians(cs, delta, exact=exact)
-    return assemble_K1(df, grad), assemble_K2(forces, hess), delta, df, hess
-
-
-def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.ndarray:
-    """Overlap Hessians over the analysed DOF: eq. (11) for planar fixtures, eqs. (9)-(10)
-    in 3-D.  ``delta`` : (..., k) float [m]."""
-    d = np.asarray(delta, dtype=float)
-    kappa_max = max_tip_curvature(cs.L_A)
-    reach = d * kappa_max
-    if np.any(reach >= 1.0):
-        i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
-        r = 1.0 / kappa_max[i]
-        raise ContactError(
-            f"{cs.names[i]}: the overlap ({np.max(d.reshape(-1, cs.k)[:, i]):.3g} m) reaches the "
-            f"fingertip's radius ({r:.3g} m): no Hertz/overlap contact is possible at this "
-            "preload",
-            field=f"fixels[{i}].tip",
-            value=r,
-            expected="an overlap much smaller than the tip radius",
-            hint="lower the preload or use a larger, stiffer tip",
-        )
-    if cs.planar:
-        kA = cs.kappa_A_inplane
-        kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
-        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
-    L_Abar = finger_curvature_under_load(cs.L_A, cs.N, delta, exact=exact)
-    return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
+def fixture_kernel(
+    fixture: Fixture, cs: ContactSet, l_c: float, tol: Tolerances = DEFAULT
+) -> kernel.Kernel:
+    """The batched :class:`fixstiff.kernel.Kernel` of ``fixture`` with contacts ``cs``:
+    gravity Hessian (Lemma 4.6), ``k_c``, curvature option and deflection points."""
+    dof = dof_indices(fixture.planar)
+    K_g = None
+    if gravity_load(fixture) is not None:
+        D2U = gravity_hessian(fixture.part.mass, fixture.gravity, center_of_mass_offset(fixture))
+        K_g = D2U[np.ix_(dof, dof)]
+    return kernel.build(
+        cs,
+        l_c=l_c,
+        K_g=K_g,
+        k_c=fixture.k_c,
+        exact=fixture.curvature == "exact",
+        origin=np.asarray(fixture.part.origin, float),
+        points=deflection_points(fixture, cs) if fixture.loads else None,
+        tol=tol,
+    )
 
 
 def default_length(fixture: Fixture, cs: ContactSet) -> float:
@@ -396,8 +363,7 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
         Geometry, contact, equilibrium or numerical trouble, named.
     """
     try:
-        with np.errstate(all="ignore"):
-            return _analyze(fixture, tol)
+        return _analyze(fixture, tol)
     except np.linalg.LinAlgError as err:
         raise ContactError(
             f"the stiffness computation failed numerically ({err}): some "
@@ -440,48 +406,39 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     notes = _check_vectors(fixture)
     cs = contacts_mod.build(fixture)
     planar = fixture.planar
-    dof = dof_indices(planar)
     l_c = fixture.l_c or default_length(fixture, cs)
     pre, warnings = solve_preload(fixture, cs, l_c, tol)
     warnings = notes + warnings
-    exact = fixture.curvature == "exact"
-    grad = grad_delta(cs.p, cs.N)[:, dof]
-    K1, K2, delta, df, hess = stiffness_at(cs, pre.forces, exact=exact, grad=grad)
-    K_g = np.zeros_like(K1)
-    if gravity_load(fixture) is not None:
-        D2U = gravity_hessian(fixture.part.mass, fixture.gravity, center_of_mass_offset(fixture))
-        K_g = D2U[np.ix_(dof, dof)]
-    K = K1 + K2 + K_g
-    if not np.all(np.isfinite(K)):
-        raise ContactError(
-            "the stiffness matrix is not finite: a mass, modulus, radius or "
-            "preload is far out of range",
-            field="",
-            value=float(np.abs(K).max()),
-        )
-
-    k_c = fixture.k_c or float(np.mean(df))
-    scaling = Scaling(k_c=k_c, l_c=l_c, delta_c=pre.total / k_c)
-    K_s, K1_s, K2_s = (scaling.scale(m, planar) for m in (K, K1, K2))
-    origin = np.asarray(fixture.part.origin, float)
+    kern = fixture_kernel(fixture, cs, l_c, tol)
+    st = kernel.evaluate(kern, pre.forces[None], vectors=True)
+    delta, df, hess = st.delta[0], st.df[0], st.hess[0]
+    K1, K2, K = st.K1[0], st.K2[0], st.K[0]
+    scaling = Scaling(k_c=float(st.k_c[0]), l_c=l_c, delta_c=pre.total / float(st.k_c[0]))
+    origin = kern.origin
 
     def words(vec):  # a scaled eigenvector, back to a twist (q = S y up to a factor)
-        return describe_motion(vec * length_scaling(planar, l_c), planar, origin, l_c)
+        return describe_motion(vec * kern.length, planar, origin, l_c)
 
-    stability = classify(K1_s, K_s, tol, describe=words)
-    softest = words(stability.eigenvectors[:, 0])
+    assert st.eigenvectors is not None
+    stab = stability(
+        st.eigenvalues[0],
+        st.eigenvectors[0],
+        st.eigenvalues_K1[0],
+        float(st.zero[0]),
+        int(st.cls[0]),
+        tol,
+        describe=words,
+    )
+    softest = words(stab.eigenvectors[:, 0])
 
     # Proposition 7.2 uses K~2 with delta_i = 0 (L_A for L_Abar)
-    if exact:
-        K2_0 = assemble_K2(pre.forces, hessians(cs, delta, exact=False))
-    else:
-        K2_0 = K2
+    K2_0 = kernel.K2_undeformed(kern, st)[0]
     psi_i = psi(hess, scaling, planar)
     margins_ = margins(
-        grad,
+        kern.grad,
         df,
-        np.abs(np.linalg.eigvalsh(cs.L_A)).max(axis=1),
-        np.abs(np.linalg.eigvalsh(cs.L_B)).max(axis=1),
+        spectral_norm(cs.L_A),
+        spectral_norm(cs.L_B),
         scaling.scale(K2_0, planar),
         scaling,
         planar,
@@ -491,20 +448,27 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     results = _contact_results(fixture, cs, pre, delta, df, scaling)
     loads: list[Deflection] = []
     if fixture.loads:
-        if stability.stable:
-            pts = deflection_points(fixture, cs)
-            for ld in fixture.loads:
-                d = deflect(
-                    K, ld.wrench, pts, origin, planar, ld.name, forces=pre.forces, df=df, grad=grad
+        if stab.stable:
+            wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads])
+            resp = kernel.respond(kern, st, wrenches)
+            assert kern.points is not None
+            for j, ld in enumerate(fixture.loads):
+                d = Deflection(
+                    ld.name,
+                    wrenches[j],
+                    resp.twist[0, j],
+                    float(resp.max_point_deflection[0, j]),
+                    kern.points[resp.max_point[0, j]],
+                    resp.contact_forces[0, j],
                 )
                 loads.append(d)
                 warnings += _lift_off(d, cs.names)
         else:
             warnings.append(
-                f"deflections not computed: the grasp is {stability.cls}, so K has "
+                f"deflections not computed: the grasp is {stab.cls}, so K has "
                 "no positive-definite inverse"
             )
-    warnings += _warnings(results, stability, scaling, tol)
+    warnings += _warnings(results, stab, scaling, tol)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(
             f"non-essential grasp ({pre.nullity} independent force patterns): "
@@ -520,13 +484,13 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         K=K,
         K1=K1,
         K2=K2,
-        K_gravity=K_g,
+        K_gravity=kern.K_g,
         scaling=scaling,
-        K_scaled=K_s,
-        K1_scaled=K1_s,
-        K2_scaled=K2_s,
+        K_scaled=st.K_scaled[0],
+        K1_scaled=st.K1_scaled[0],
+        K2_scaled=st.K2_scaled[0],
         psi=psi_i,
-        stability=stability,
+        stability=stab,
         softest_mode=softest,
         loads=tuple(loads),
         margins=margins_,
@@ -534,4 +498,4 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     )
 
 
-__all__ = ["Analysis", "ContactResult", "analyze", "hertz_size_ratio", "stiffness_at", "hessians"]
+__all__ = ["Analysis", "ContactResult", "analyze", "fixture_kernel", "hertz_size_ratio"]

@@ -34,25 +34,21 @@ from typing import Any
 
 import numpy as np
 
+from fixstiff import kernel
 from fixstiff.analysis import (
     DOF_NAMES_3D,
     DOF_NAMES_PLANAR,
     default_length,
-    deflection_points,
+    fixture_kernel,
     gravity_load,
     solve_preload,
-    stiffness_at,
 )
-from fixstiff.analysis import center_of_mass_offset as p_cm
 from fixstiff.errors import EquilibriumError, FixtureFileError
 from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import contact_models
-from fixstiff.mechanics.deflection import describe_motion, full_twist
-from fixstiff.mechanics.overlap import grad_delta
-from fixstiff.mechanics.stability import CLASSES, classify_eigenvalues, zero_threshold
-from fixstiff.mechanics.stiffness import gravity_hessian
+from fixstiff.mechanics.deflection import describe_motion
+from fixstiff.mechanics.stability import CLASSES
 from fixstiff.model import Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
 
@@ -148,37 +144,27 @@ def verdict(cls: str) -> str:
     return "stable" if cls in CLASSES[:2] else cls
 
 
-# ----------------------------------------------------------------------- batched kernel
-class _Kernel:
-    """Everything of one fixture and one contact law that a preload level needs."""
+# ------------------------------------------------------------------------ the levels
+class _Levels:
+    """One fixture's kernel (:mod:`fixstiff.kernel`) and its forces as affine functions of
+    the total preload, ``F(f_T) = F_0 + f_T F_1``."""
 
-    def __init__(
-        self, fixture: Fixture, cs: ContactSet, l_c: float, force_map, tol: Tolerances = DEFAULT
-    ):
-        self.fixture, self.cs, self.tol = fixture, cs, tol
-        self.planar = fixture.planar
-        self.dof = dof_indices(self.planar)
-        self.l_c = l_c
-        self.exact = fixture.curvature == "exact"
-        self.grad = grad_delta(cs.p, cs.N)[:, self.dof]
+    def __init__(self, kern: kernel.Kernel, force_map: tuple[np.ndarray, np.ndarray], loads):
+        self.kern = kern
         self.F0, self.F1 = force_map
-        self.length = length_scaling(self.planar, l_c)
-        self.K_g = np.zeros((len(self.dof),) * 2)
-        if gravity_load(fixture) is not None:
-            self.K_g = gravity_hessian(fixture.part.mass, fixture.gravity, p_cm(fixture))[
-                np.ix_(self.dof, self.dof)
-            ]
-        self.origin = np.asarray(fixture.part.origin, float)
-        self.loads = fixture.loads
-        self.points = deflection_points(fixture, cs) if fixture.loads else None
-        self._features = None if self.points is None else _point_features(self.points, self.origin)
+        self.loads = loads
+        self.wrenches = np.array([np.asarray(ld.wrench, float) for ld in loads])
+
+    @property
+    def planar(self) -> bool:
+        return self.kern.planar
 
     def forces(self, f: np.ndarray) -> np.ndarray:
         """(n, k) contact forces [N] at total preloads ``f`` (n,) [N]."""
         return self.F0 + np.asarray(f, float)[:, None] * self.F1
 
-    def matrices(self, f: np.ndarray):
-        """Unscaled K and scaled K~, K~1 at levels ``f`` (n,): (n, dof, dof) each."""
+    def state(self, f: np.ndarray, *, vectors: bool = False) -> kernel.State:
+        """The kernel at levels ``f`` (n,) [N]."""
         F = self.forces(f)
         if np.any(F <= 0):
             raise EquilibriumError(
@@ -186,99 +172,24 @@ class _Kernel:
                 field="preload",
                 value=float(np.min(f)),
             )
-        K1, K2, _, df, _ = stiffness_at(self.cs, F, exact=self.exact, grad=self.grad)
-        K = K1 + K2 + self.K_g
-        k_c = np.broadcast_to(self.fixture.k_c or np.mean(df, axis=-1), F.shape[:1])
-        s = self.length / np.sqrt(k_c)[:, None]
-        ss = s[:, :, None] * s[:, None, :]
-        return K, K * ss, K1 * ss, s
+        return kernel.evaluate(self.kern, F, vectors=vectors)
 
-    def evaluate(self, f: np.ndarray, deflections: bool = True) -> dict[str, Any]:
+    def evaluate(self, f: np.ndarray) -> dict[str, Any]:
         """Eigenvalues, class indices and deflections at levels ``f`` (n,) [N]."""
-        K, Ks, K1s, _ = self.matrices(f)
-        lam = np.linalg.eigvalsh(Ks)
-        lam1 = np.linalg.eigvalsh(K1s)
-        zero = zero_threshold(lam1, lam, self.tol)
-        cls = classify_eigenvalues(lam[:, 0], lam1[:, 0], zero)
-        out = {"lam": lam, "lam1": lam1, "zero": zero, "cls": cls, "defl": {}}
-        if deflections and self.loads:
-            ok = cls <= 1
-            for ld in self.loads:
-                d = np.full(len(f), np.nan)
-                if np.any(ok):
-                    d[ok] = self._max_deflection(K[ok], np.asarray(ld.wrench, float))
-                out["defl"][ld.name] = d
+        st = self.state(f)
+        out = {"lam": st.eigenvalues, "lam1": st.eigenvalues_K1, "cls": st.cls, "defl": {}}
+        if self.loads:
+            ok = st.stable
+            d = np.full((len(f), len(self.loads)), np.nan)
+            if np.any(ok):
+                d[ok] = kernel.respond(self.kern, st, self.wrenches, ok).max_point_deflection
+            out["defl"] = {ld.name: d[:, j] for j, ld in enumerate(self.loads)}
         return out
-
-    def _max_deflection(self, K: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-        """Largest ``|v + omega x (x - origin)|`` over the part's points, (n,) [m]."""
-        twist = np.linalg.solve(K, np.broadcast_to(wrench, K.shape[:-1])[..., None])[..., 0]
-        return _max_displacement(full_twist(twist, self.planar), self._features)
 
     def words(self, vec: np.ndarray) -> str:
         """A scaled eigenvector in words (as :func:`analyze` describes it)."""
-        return describe_motion(vec * self.length, self.planar, self.origin, self.l_c)
-
-
-def _point_features(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """(10, M) features of the points so that ``|v + w x r|^2 = c(t) @ X`` (see
-    :func:`_coefficients`); r = points - origin [m]."""
-    r = np.asarray(points, float) - origin
-    x, y, z = r.T
-    return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
-
-
-def _coefficients(t6: np.ndarray) -> np.ndarray:
-    """(n, 10) coefficients with ``|v + w x r|^2 = |v|^2 + 2 r.(v x w) + |w|^2 |r|^2 -
-    (w.r)^2 = C @ X`` for twists t6 (n, 6) [m, rad]."""
-    v, w = t6[:, :3], t6[:, 3:]
-    w2 = np.sum(w * w, axis=1)
-    wx, wy, wz = w.T
-    return np.column_stack(
-        [
-            np.sum(v * v, axis=1),
-            2.0 * np.cross(v, w),
-            w2 - wx * wx,
-            w2 - wy * wy,
-            w2 - wz * wz,
-            -2 * wx * wy,
-            -2 * wx * wz,
-            -2 * wy * wz,
-        ]
-    )
-
-
-#: Levels per block of the pruned maximum in :func:`_max_displacement`.
-PRUNE_BLOCK = 128
-
-
-def _max_displacement(t6: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Exact ``max_m |v + w x r_m|`` [m] for twists t6 (n, 6), pruning points per block.
-
-    ``d_m(t) = |B_m t|`` with ``B_m = [I, -r_m^]`` is a seminorm, so for unit twists u, u0
-    (rotations weighted by ``l = max |r|``) ``|d_m(u) - d_m(u0)| <= ||B_m|| |u - u0|`` and
-    ``||B_m|| = sqrt(1 + |r_m|^2 / l^2)``.  In a block of levels around u0 a point can be
-    the farthest only if ``d_m(u0) + ||B_m|| eps >= min_i d_m*(u_i)`` (m* the farthest at
-    u0, eps the block's largest ``|u_i - u0|``); the maximum is taken exactly over those.
-    """
-    r2 = X[4] + X[5] + X[6]
-    ell = float(np.sqrt(r2.max())) or 1.0
-    L = np.sqrt(1.0 + r2 / ell**2)
-    wt = np.r_[np.ones(3), np.full(3, ell)]
-    out = np.empty(len(t6))
-    for i in range(0, len(t6), PRUNE_BLOCK):
-        t = t6[i : i + PRUNE_BLOCK]
-        size = np.linalg.norm(t * wt, axis=1)
-        u = t / np.where(size > 0, size, 1.0)[:, None]
-        u0 = u[len(u) // 2]
-        d0 = np.sqrt(np.maximum(_coefficients(u0[None]) @ X, 0.0))[0]
-        eps = float(np.max(np.linalg.norm((u - u0) * wt, axis=1)))
-        m_star = int(np.argmax(d0))
-        lower = np.sqrt(np.maximum(_coefficients(u) @ X[:, m_star], 0.0)).min()
-        keep = d0 + L * eps >= lower
-        d2 = (_coefficients(u) @ X[:, keep]).max(axis=1)
-        out[i : i + PRUNE_BLOCK] = size * np.sqrt(np.maximum(d2, 0.0))
-    return out
+        k = self.kern
+        return describe_motion(vec * k.length, k.planar, k.origin, k.l_c)
 
 
 # ------------------------------------------------------------------ forces and contacts
@@ -401,11 +312,11 @@ class _Setup:
                 self.l_c = self.fixture.l_c or default_length(self.fixture, self._cs[model])
         return self._cs[model]
 
-    def kernel(self, cs: ContactSet, model: str) -> _Kernel:
+    def kernel(self, cs: ContactSet, model: str) -> _Levels:
         fx = self.fixture.replace(model=model)
         fm = _force_map(fx, cs, self.l_c, float(self.f.max()), self.tol)
         _check_feasible(*fm, self.f, cs.names)
-        return _Kernel(fx, cs, self.l_c, fm, self.tol)
+        return _Levels(fixture_kernel(fx, cs, self.l_c, self.tol), fm, fx.loads)
 
     def linear(self, linear_from: str, nominal: float):
         """Kernel of linear springs: the fixels' own or derived from Hertz at ``nominal``."""
@@ -490,7 +401,7 @@ def sweep(
     return out
 
 
-def _run(kern: _Kernel, f: np.ndarray, model: str, tick, kappa, src, nominal) -> SweepResult:
+def _run(kern: _Levels, f: np.ndarray, model: str, tick, kappa, src, nominal) -> SweepResult:
     parts = []
     for i in range(0, len(f), CHUNK):
         parts.append(kern.evaluate(f[i : i + CHUNK]))
@@ -533,19 +444,17 @@ def _boundary(a: int, b: int) -> tuple[str, float]:
     return "K", (1.0 if _STABLE in (ga, gb) else -1.0)
 
 
-def _crossing(kern: _Kernel, which: str, offset: float):
+def _crossing(kern: _Levels, which: str, offset: float):
     """g(f) whose root is the class boundary; also returns the crossing eigenvector."""
 
     def g(x, vector=False):
-        _, Ks, K1s, _ = kern.matrices(np.array([x]))
-        M = (Ks if which == "K" else K1s)[0]
-        zero = float(
-            zero_threshold(np.linalg.eigvalsh(K1s[0]), np.linalg.eigvalsh(Ks[0]), kern.tol)
-        )
+        st = kern.state(np.array([x]), vectors=vector)
+        lam = (st.eigenvalues if which == "K" else st.eigenvalues_K1)[0]
+        target = offset * float(st.zero[0])
         if vector:
-            lam, vec = np.linalg.eigh(M)
-            return vec[:, int(np.argmin(np.abs(lam - offset * zero)))]
-        return float(np.linalg.eigvalsh(M)[0] - offset * zero)
+            vec = (st.eigenvectors if which == "K" else st.eigenvectors_K1)[0]
+            return vec[:, int(np.argmin(np.abs(lam - target)))]
+        return float(lam[0] - target)
 
     return g
 
@@ -571,7 +480,7 @@ def _transitions(cls: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _critical(kern: _Kernel, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPreload, ...]:
+def _critical(kern: _Levels, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPreload, ...]:
     from scipy.optimize import brentq
 
     out = []
@@ -586,7 +495,7 @@ def _critical(kern: _Kernel, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPr
         else:
             root = brentq(g, lo, hi, xtol=CRITICAL_RTOL * lo, rtol=CRITICAL_RTOL, maxiter=200)
         mode = kern.words(g(root, vector=True))
-        k1_pd = bool(np.linalg.eigvalsh(kern.matrices(np.array([hi]))[2][0])[0] > 0)
+        k1_pd = bool(kern.state(np.array([hi])).eigenvalues_K1[0, 0] > 0)
         out.append(
             CriticalPreload(
                 root,

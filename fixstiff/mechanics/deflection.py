@@ -59,30 +59,91 @@ def point_displacements(twist6: np.ndarray, points: np.ndarray, origin: np.ndarr
     return v + np.cross(w, r)
 
 
-def deflect(
-    K: np.ndarray,
-    wrench: np.ndarray,
-    points: np.ndarray,
-    origin: np.ndarray,
-    planar: bool,
-    name: str = "",
-    *,
-    forces: np.ndarray | None = None,
-    df: np.ndarray | None = None,
-    grad: np.ndarray | None = None,
-) -> Deflection:
-    """Twist and maximal point deflection under one wrench; K must be positive definite.
+def point_features(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """X : (10, M) float -- quadratic features of the points with ``|v + w x r|^2 =
+    coefficients(t) @ X`` (:func:`_coefficients`), r = points - origin [m]."""
+    r = np.asarray(points, float) - origin
+    x, y, z = r.T
+    return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
 
-    With the preload ``forces`` (k,) [N], contact stiffnesses ``df`` (k,) [N/m] and overlap
-    gradients ``grad`` (k, n), also the contact forces under the load (to first order).
-    """
-    twist = np.linalg.solve(K, wrench)
-    u = np.linalg.norm(point_displacements(full_twist(twist, planar), points, origin), axis=-1)
-    i = int(np.argmax(u))
-    loaded = None if forces is None else forces + df * (grad @ twist)
-    return Deflection(
-        name, np.asarray(wrench, float), twist, float(u[i]), np.asarray(points[i]), loaded
+
+def _coefficients(t6: np.ndarray) -> np.ndarray:
+    """(n, 10) coefficients with ``|v + w x r|^2 = |v|^2 + 2 r.(v x w) + |w|^2 |r|^2 -
+    (w.r)^2 = C @ X`` for twists t6 (n, 6) [m, rad]."""
+    v, w = t6[:, :3], t6[:, 3:]
+    w2 = np.sum(w * w, axis=1)
+    wx, wy, wz = w.T
+    return np.column_stack(
+        [
+            np.sum(v * v, axis=1),
+            2.0 * np.cross(v, w),
+            w2 - wx * wx,
+            w2 - wy * wy,
+            w2 - wz * wz,
+            -2 * wx * wy,
+            -2 * wx * wz,
+            -2 * wy * wz,
+        ]
     )
+
+
+#: Twists per block of the pruned maximum in :func:`max_displacement`.
+PRUNE_BLOCK = 128
+#: Relative slack of the pruning test: the quadratic form of :func:`_coefficients` is
+#: exact only to round-off, so near-ties are kept and decided by the direct formula.
+PRUNE_SLACK = 1e-9
+
+
+def max_displacement(t6: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ``max_m |v + w x r_m|`` over the points for twists t6 (n, 6) [m, rad].
+
+    Parameters
+    ----------
+    t6 : (n, 6) float [m, rad]
+    X : (10, M) float
+        :func:`point_features` of the points (rows 1-3 are r = x - origin).
+
+    Returns
+    -------
+    d : (n,) float [m]
+        The maximal displacement.
+    index : (n,) int
+        The point where it occurs (the first of exact ties).
+
+    ``d_m(t) = |B_m t|`` with ``B_m = [I, -r_m^]`` is a seminorm, so for unit twists u, u0
+    (rotations weighted by ``l = max |r|``) ``|d_m(u) - d_m(u0)| <= ||B_m|| |u - u0|`` and
+    ``||B_m|| = sqrt(1 + |r_m|^2 / l^2)``.  In a block of twists around u0 a point can be
+    the farthest only if ``d_m(u0) + ||B_m|| eps >= min_i d_m*(u_i)`` (m* the farthest at
+    u0, eps the block's largest ``|u_i - u0|``); the maximum is then taken over those
+    candidates with the direct formula ``|v + w x r|``.
+    """
+    t6 = np.atleast_2d(np.asarray(t6, float))
+    r = X[1:4].T
+    r2 = X[4] + X[5] + X[6]
+    ell = float(np.sqrt(r2.max())) or 1.0
+    L = np.sqrt(1.0 + r2 / ell**2)
+    wt = np.r_[np.ones(3), np.full(3, ell)]
+    out = np.empty(len(t6))
+    arg = np.empty(len(t6), dtype=np.intp)
+    for i in range(0, len(t6), PRUNE_BLOCK):
+        t = t6[i : i + PRUNE_BLOCK]
+        size = np.linalg.norm(t * wt, axis=1)
+        u = t / np.where(size > 0, size, 1.0)[:, None]
+        u0 = u[len(u) // 2]
+        d0 = np.sqrt(np.maximum(_coefficients(u0[None]) @ X, 0.0))[0]
+        eps = float(np.max(np.linalg.norm((u - u0) * wt, axis=1)))
+        m_star = int(np.argmax(d0))
+        lower = np.sqrt(np.maximum(_coefficients(u) @ X[:, m_star], 0.0)).min()
+        keep = np.flatnonzero(d0 + L * eps >= lower * (1.0 - PRUNE_SLACK))
+        q = _coefficients(t) @ X[:, keep]
+        near = (q >= q.max(axis=1, keepdims=True) * (1.0 - PRUNE_SLACK)).any(axis=0)
+        keep = keep[near]
+        disp = t[:, None, :3] + np.cross(t[:, None, 3:], r[keep][None, :, :])
+        d = np.linalg.norm(disp, axis=-1)
+        j = np.argmax(d, axis=1)
+        out[i : i + PRUNE_BLOCK] = d[np.arange(len(t)), j]
+        arg[i : i + PRUNE_BLOCK] = keep[j]
+    return out, arg
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:

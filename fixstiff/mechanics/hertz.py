@@ -213,10 +213,12 @@ def relative_curvature(
                 "tighter than the convex body pressed into it, so they do not touch at a "
                 "single point"
             )
+        with np.errstate(divide="ignore"):  # a vanishing curvature is an infinite radius
+            radii = 1.0 / kappa
         raise ContactError(
             what,
             field=field,
-            value=1.0 / kappa,
+            value=radii,
             expected="positive radii of relative curvature",
             hint="give the fingertip a finite radius smaller than any concave "
             "part radius, or use a linear/power model for flat pads",

@@ -150,6 +150,11 @@ class Margins:
         return self.second_order_lhs / self.second_order_rhs
 
 
+def spectral_norm(L: np.ndarray) -> np.ndarray:
+    """(k,) float [1/m] -- spectral norms of symmetric curvature matrices L (k, 3, 3)."""
+    return np.abs(np.linalg.eigvalsh(L)).max(axis=-1)
+
+
 def margins(
     grad: np.ndarray,
     df: np.ndarray,
@@ -170,7 +175,7 @@ def margins(
     df : (k,) float [N/m]
         Contact stiffnesses f'_i.
     L_A_norm, L_B_norm : (k,) float [1/m]
-        Spectral norms of the curvature matrices.
+        Spectral norms of the curvature matrices (:func:`spectral_norm`).
     K2_undeformed_scaled : (n, n) float
         ``K~2^0`` -- K~2 evaluated with ``L_A`` in place of ``L_Abar`` (delta_i = 0).
     """

@@ -12,6 +12,7 @@ to the matrices themselves, so the verdict does not depend on the choice of k_c 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,25 +94,72 @@ def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> 
     return out
 
 
-def classify(
-    K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT, describe=None
-) -> Stability:
-    """Classify a grasp from K~1 and K~ = K~1 + K~2 (both (n, n), dimensionless).
+def classify_batch(
+    K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT, *, vectors: bool = False
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """Eigen-analysis and class of B grasps from K~1 and K~ = K~1 + K~2.
 
-    ``describe`` maps a scaled eigenvector to words (for the reason line).
+    Parameters
+    ----------
+    K1_scaled, K_scaled : (B, n, n) float
+        Scaled stiffness matrices (dimensionless).
+    vectors : bool
+        Also the eigenvectors of K~ and K~1.
+
+    Returns
+    -------
+    lam : (B, n) float
+        Ascending eigenvalues of K~.
+    vec : (B, n, n) float or None
+        Unit eigenvectors of K~ (columns).
+    lam1 : (B, n) float
+        Ascending eigenvalues of K~1.
+    vec1 : (B, n, n) float or None
+        Unit eigenvectors of K~1 (columns).
+    zero : (B,) float
+        :func:`zero_threshold`.
+    cls : (B,) int
+        Index into :data:`CLASSES`.
+
+    Raises
+    ------
+    ContactError
+        A scaled matrix is not finite (k_c or l_c far out of range).
     """
-    lam, vec = np.linalg.eigh(K_scaled)
-    lam1 = np.linalg.eigvalsh(K1_scaled)
+    vec = vec1 = None
+    if vectors:
+        lam, vec = np.linalg.eigh(K_scaled)
+        lam1, vec1 = np.linalg.eigh(K1_scaled)
+    else:
+        lam, lam1 = np.linalg.eigvalsh(K_scaled), np.linalg.eigvalsh(K1_scaled)
     if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(lam1))):
         raise ContactError(
             "the scaled stiffness matrix is not finite: k_c or l_c is out of "
             "range for this fixture",
             field="l_c",
-            value=(float(np.abs(K_scaled).max()),),
+            value=(float(np.nanmax(np.abs(K_scaled))),),
             expected="k_c of the order of the contact stiffnesses and l_c of the part's size",
         )
-    zero = float(zero_threshold(lam1, lam, tol))
-    cls = CLASSES[int(classify_eigenvalues(lam[0], lam1[0], zero))]
+    zero = zero_threshold(lam1, lam, tol)
+    cls = classify_eigenvalues(lam[..., 0], lam1[..., 0], zero)
+    return lam, vec, lam1, vec1, zero, cls
+
+
+def stability(
+    lam: np.ndarray,
+    vec: np.ndarray,
+    lam1: np.ndarray,
+    zero: float,
+    cls_index: int,
+    tol: Tolerances = DEFAULT,
+    describe: Callable[[np.ndarray], str] | None = None,
+) -> Stability:
+    """The :class:`Stability` verdict of one grasp from its entry of :func:`classify_batch`.
+
+    ``lam``, ``lam1`` : (n,); ``vec`` : (n, n); ``describe`` maps a scaled eigenvector to
+    words (for the reason line).
+    """
+    cls = CLASSES[int(cls_index)]
     words = describe(vec[:, 0]) if describe else "the softest mode"
     n_null = int(np.sum(np.abs(lam1) <= zero))
     destabilised = bool(cls == "unstable" and lam1[0] > zero)
@@ -134,4 +182,4 @@ def classify(
     # Section VI: a first-order stable grasp is close to marginal when its smallest
     # eigenvalue is small; second-order stable grasps are soft by nature (curvature only).
     near = cls == "first-order-stable" and lam[0] < tol.marginal
-    return Stability(cls, reason, lam, vec, lam1, zero, destabilised, bool(near))
+    return Stability(cls, reason, lam, vec, lam1, float(zero), destabilised, bool(near))

@@ -1,0 +1,315 @@
+"""The one batched kernel: contact forces -> K1, K2, K, scaled K~, classes, twists and
+maximal deflections, over a leading batch axis (preload levels, clamp scales, variants).
+
+:func:`fixstiff.analysis.analyze` evaluates it with a batch of one, :mod:`fixstiff.sweep`
+and :mod:`fixstiff.check` with many.  Everything that depends on the geometry only --
+points, normals, curvature matrices, overlap gradients (eq. 8), the gravity Hessian
+(Lemma 4.6), the deflection points -- is computed once in :func:`build`; only the forces
+change between batch entries.  Equations are those of ``docs/equations.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fixstiff.errors import ContactError
+from fixstiff.geometry.contacts import ContactSet
+from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
+from fixstiff.mechanics.overlap import (
+    finger_curvature_under_load,
+    grad_delta,
+    hess_delta,
+    hess_delta_planar,
+    max_tip_curvature,
+)
+from fixstiff.mechanics.stability import classify_batch
+from fixstiff.mechanics.stiffness import K1 as assemble_K1
+from fixstiff.mechanics.stiffness import K2 as assemble_K2
+from fixstiff.tolerances import DEFAULT, Tolerances
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """Preload-independent data of one fixture under one contact law.
+
+    Attributes
+    ----------
+    cs : ContactSet
+    planar : bool
+    grad : (k, n) float [1, m]
+        Overlap gradients (eq. 8) over the analysed DOF.
+    K_g : (n, n) float [N·m/rad]
+        Gravity Hessian D^2 U (Lemma 4.6) over the analysed DOF (zeros without gravity).
+    l_c : float [m]
+        Characteristic length (Section V-A).
+    k_c : float [N/m] or None
+        Fixed characteristic stiffness; None: the mean f'_i of each batch entry.
+    exact : bool
+        ``L_Abar`` (True) or Howard-Kumar's ``L_A`` (False) in the Hessians.
+    origin : (3,) float [m]
+    points : (M, 3) float [m] or None
+        Points over which the maximal deflection is taken.
+    features : (10, M) float or None
+        Quadratic features of ``points`` (:func:`fixstiff.mechanics.deflection.point_features`).
+    tol : Tolerances
+    """
+
+    cs: ContactSet
+    planar: bool
+    grad: np.ndarray
+    K_g: np.ndarray
+    l_c: float
+    k_c: float | None
+    exact: bool
+    origin: np.ndarray
+    points: np.ndarray | None
+    features: np.ndarray | None
+    tol: Tolerances
+
+    @property
+    def length(self) -> np.ndarray:
+        """diag(I, I/l_c) over the analysed DOF, (n,) float [1, 1/m]."""
+        return length_scaling(self.planar, self.l_c)
+
+
+def build(
+    cs: ContactSet,
+    *,
+    l_c: float,
+    K_g: np.ndarray | None = None,
+    k_c: float | None = None,
+    exact: bool = True,
+    origin: np.ndarray | None = None,
+    points: np.ndarray | None = None,
+    tol: Tolerances = DEFAULT,
+) -> Kernel:
+    """A :class:`Kernel` of the contact set ``cs``.
+
+    Parameters
+    ----------
+    cs : ContactSet
+    l_c : float [m]
+    K_g : (n, n) float or None
+        Gravity Hessian over the analysed DOF.
+    k_c : float [N/m] or None
+    exact : bool
+    origin : (3,) float [m] or None
+    points : (M, 3) float [m] or None
+        Deflection points (needed by :func:`deflections`).
+    """
+    dof = dof_indices(cs.planar)
+    n = len(dof)
+    origin = np.zeros(3) if origin is None else np.asarray(origin, float)
+    pts = None if points is None else np.asarray(points, float)
+    return Kernel(
+        cs=cs,
+        planar=cs.planar,
+        grad=grad_delta(cs.p, cs.N)[:, dof],
+        K_g=np.zeros((n, n)) if K_g is None else np.asarray(K_g, float),
+        l_c=float(l_c),
+        k_c=k_c,
+        exact=exact,
+        origin=origin,
+        points=pts,
+        features=None if pts is None else point_features(pts, origin),
+        tol=tol,
+    )
+
+
+@dataclass(frozen=True)
+class State:
+    """The kernel at B batch entries (contact forces given).
+
+    Attributes
+    ----------
+    forces : (B, k) float [N]
+        Contact forces F_i.
+    delta : (B, k) float [m]
+        Overlaps ``delta_i = f_i^-1(F_i)`` (Section IV-A).
+    df : (B, k) float [N/m]
+        Contact stiffnesses ``f'_i(delta_i)``.
+    hess : (B, k, n, n) float
+        Overlap Hessians D^2 delta_i (eqs. 9-11).
+    K1, K2, K : (B, n, n) float [N/m, N, N·m/rad]
+        eq. (7): ``K = K1 + K2 + D^2 U``.
+    k_c : (B,) float [N/m]
+        Characteristic stiffness used for the scaling.
+    s : (B, n) float
+        Diagonal of S = diag(I, I/l_c) / sqrt(k_c) (Section V-A).
+    K_scaled, K1_scaled, K2_scaled : (B, n, n) float
+        ``S^T K S`` etc.
+    eigenvalues, eigenvalues_K1 : (B, n) float
+        Ascending eigenvalues of K~ and K~1.
+    eigenvectors, eigenvectors_K1 : (B, n, n) float or None
+        Unit eigenvectors of K~ and K~1 (columns), when asked for.
+    zero : (B,) float
+        Threshold below which a scaled eigenvalue counts as zero.
+    cls : (B,) int
+        Class index into :class:`fixstiff.vocabulary.StabilityClass` order.
+    """
+
+    forces: np.ndarray
+    delta: np.ndarray
+    df: np.ndarray
+    hess: np.ndarray
+    K1: np.ndarray
+    K2: np.ndarray
+    K: np.ndarray
+    k_c: np.ndarray
+    s: np.ndarray
+    K_scaled: np.ndarray
+    K1_scaled: np.ndarray
+    K2_scaled: np.ndarray
+    eigenvalues: np.ndarray
+    eigenvalues_K1: np.ndarray
+    eigenvectors: np.ndarray | None
+    eigenvectors_K1: np.ndarray | None
+    zero: np.ndarray
+    cls: np.ndarray
+
+    @property
+    def stable(self) -> np.ndarray:
+        """(B,) bool -- first- or second-order stable."""
+        return self.cls <= 1
+
+
+def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.ndarray:
+    """Overlap Hessians over the analysed DOF, (..., k, n, n) float.
+
+    eq. (11) for planar fixtures, eqs. (9)-(10) in 3-D, with the compressed finger's
+    curvature ``L_Abar = L_A (I - delta L_A)^-1`` (Section IV-C) when ``exact``.
+
+    Parameters
+    ----------
+    delta : (..., k) float [m]
+
+    Raises
+    ------
+    ContactError
+        An overlap reaches a fingertip's radius (no overlap contact is possible).
+    """
+    d = np.asarray(delta, dtype=float)
+    kappa_max = max_tip_curvature(cs.L_A)
+    reach = d * kappa_max
+    if np.any(reach >= 1.0):
+        i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
+        r = 1.0 / kappa_max[i]
+        raise ContactError(
+            f"{cs.names[i]}: the overlap ({np.max(d.reshape(-1, cs.k)[:, i]):.3g} m) reaches the "
+            f"fingertip's radius ({r:.3g} m): no Hertz/overlap contact is possible at this "
+            "preload",
+            field=f"fixels[{i}].tip",
+            value=r,
+            expected="an overlap much smaller than the tip radius",
+            hint="lower the preload or use a larger, stiffer tip",
+        )
+    if cs.planar:
+        kA = cs.kappa_A_inplane
+        kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
+        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
+    L_Abar = finger_curvature_under_load(cs.L_A, cs.N, d, exact=exact)
+    return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
+
+
+def evaluate(kern: Kernel, forces: np.ndarray, *, vectors: bool = False) -> State:
+    """The kernel at contact forces ``forces`` (B, k) [N], every F_i > 0.
+
+    Scaling (Section V-A) uses ``kern.k_c`` or, when None, the mean f'_i of each entry;
+    classes follow :mod:`fixstiff.mechanics.stability`.  ``vectors`` also returns the
+    eigenvectors of K~ and K~1 (for describing modes).
+    """
+    F = np.atleast_2d(np.asarray(forces, float))
+    cs = kern.cs
+    delta = cs.law.finv(F)
+    df = cs.law.df(delta)
+    hess = hessians(cs, delta, exact=kern.exact)
+    K1 = assemble_K1(df, kern.grad)
+    K2 = assemble_K2(F, hess)
+    K = K1 + K2 + kern.K_g
+    if not np.all(np.isfinite(K)):
+        raise ContactError(
+            "the stiffness matrix is not finite: a mass, modulus, radius or "
+            "preload is far out of range",
+            field="",
+            value=float(np.max(np.abs(np.nan_to_num(K, nan=np.inf)))),
+        )
+    k_c = np.broadcast_to(kern.k_c or np.mean(df, axis=-1), F.shape[:1]).astype(float)
+    s = kern.length[None, :] / np.sqrt(k_c)[:, None]
+    # k_c or l_c far out of range overflows here; classify_batch names it
+    with np.errstate(over="ignore", invalid="ignore"):
+        Ks, K1s, K2s = (M * s[:, :, None] * s[:, None, :] for M in (K, K1, K2))
+    lam, vec, lam1, vec1, zero, cls = classify_batch(K1s, Ks, kern.tol, vectors=vectors)
+    return State(
+        F, delta, df, hess, K1, K2, K, k_c, s, Ks, K1s, K2s, lam, lam1, vec, vec1, zero, cls
+    )
+
+
+def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
+    """K2 with the undeformed fingertip curvature ``L_A`` in place of ``L_Abar``
+    (delta_i = 0 in the curvature), (B, n, n) float -- the K~2^0 of Proposition 7.2."""
+    if not kern.exact:
+        return state.K2
+    return assemble_K2(state.forces, hessians(kern.cs, state.delta, exact=False))
+
+
+@dataclass(frozen=True)
+class Response:
+    """Linear response of B stiffness matrices to L wrenches (Section VI).
+
+    Attributes
+    ----------
+    twist : (B, L, n) float [m, rad]
+        ``K^-1 w``.
+    max_point_deflection : (B, L) float [m]
+        Largest ``|v + omega x (x - origin)|`` over the kernel's points.
+    max_point : (B, L) int
+        Index of that point in ``Kernel.points``.
+    contact_forces : (B, L, k) float [N]
+        First-order contact forces under the load, ``F_i + f'_i grad delta_i . twist``.
+    """
+
+    twist: np.ndarray
+    max_point_deflection: np.ndarray
+    max_point: np.ndarray
+    contact_forces: np.ndarray
+
+
+def respond(
+    kern: Kernel, state: State, wrenches: np.ndarray, select: np.ndarray | None = None
+) -> Response:
+    """Twists, maximal point deflections and contact forces of ``state`` under
+    ``wrenches`` (L, n) [N, N·m].
+
+    ``select`` : (B,) bool picks the batch entries to solve (default: all); each must be
+    stable (K positive definite).  The result has one row per selected entry.
+    """
+    if kern.features is None:
+        raise ValueError("the kernel was built without deflection points")
+    K, F, df = state.K, state.forces, state.df
+    if select is not None:
+        K, F, df = K[select], F[select], df[select]
+    W = np.atleast_2d(np.asarray(wrenches, float))
+    B, L = K.shape[0], W.shape[0]
+    rhs = np.broadcast_to(W.T, (B,) + W.T.shape)
+    twist = np.swapaxes(np.linalg.solve(K, rhs), -1, -2)  # (B, L, n)
+    # load-major order: neighbouring twists are then close, which the pruned maximum needs
+    flat = full_twist(np.swapaxes(twist, 0, 1).reshape(L * B, -1), kern.planar)
+    dmax, imax = max_displacement(flat, kern.features)
+    dmax, imax = dmax.reshape(L, B).T, imax.reshape(L, B).T
+    loaded = F[:, None, :] + df[:, None, :] * np.einsum("kn,bln->blk", kern.grad, twist)
+    return Response(twist, dmax, imax, loaded)
+
+
+__all__ = [
+    "K2_undeformed",
+    "Kernel",
+    "Response",
+    "State",
+    "build",
+    "evaluate",
+    "hessians",
+    "respond",
+]
