@@ -153,7 +153,7 @@ class Analysis:
         return max(self.loads, key=lambda d: d.max_point_deflection)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary (the ``--json`` contract of issue 3)."""
+        """JSON-ready dictionary (the ``--json`` contract)."""
         from fixstiff.render.report import analysis_to_dict
 
         return analysis_to_dict(self)

@@ -1,4 +1,4 @@
-"""Fixture design rules for CI pipelines: ``fixstiff check`` (issue 6).
+"""Fixture design rules for CI pipelines: ``fixstiff check``.
 
 A fixture file's ``requirements:`` section (see ``docs/fixture-format.md``), or the same
 rules given as flags, is evaluated against :func:`fixstiff.analysis.analyze`:

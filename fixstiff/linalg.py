@@ -31,8 +31,9 @@ def tangent_projector(normal: np.ndarray) -> np.ndarray:
 
 
 def tangent_inverse(L: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """Inverse of a curvature-like matrix on the tangent plane (NOTES.md: the inverse of
-    ``L_rel`` in eq. 9 is taken on the tangent plane; the normal is its null direction).
+    """Inverse of a curvature-like matrix on the tangent plane (docs/equations.md, E4: the
+    inverse of ``L_rel`` in eq. 9 is taken on the tangent plane; the normal is its null
+    direction).
 
     Parameters
     ----------

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from fixstiff.errors import FixtureFileError
-from fixstiff.mechanics.contact_models import MODELS
+from fixstiff.vocabulary import Curvature, Model
 
 
 @dataclass(frozen=True)
@@ -156,14 +156,14 @@ class Fixture:
     curvature: str = "exact"
 
     def __post_init__(self) -> None:
-        if self.model not in MODELS:
+        if self.model not in Model.values():
             raise FixtureFileError(
                 f"unknown contact model {self.model!r}",
                 field="model",
                 value=self.model,
-                expected=" | ".join(MODELS),
+                expected=Model.choices(),
             )
-        if self.curvature not in ("exact", "undeformed"):
+        if self.curvature not in Curvature.values():
             raise FixtureFileError(
                 f"unknown curvature option {self.curvature!r}",
                 field="curvature",

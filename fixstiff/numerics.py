@@ -18,7 +18,7 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
     Parameters
     ----------
     m : float
-        The parameter ``m = e^2`` (scipy's convention, NOTES.md), ``0 <= m < 1``.
+        The parameter ``m = e^2`` (scipy's convention, docs/equations.md E2), ``0 <= m < 1``.
     m1 : float
         ``1 - m``, given separately so that ``m -> 1`` keeps full precision (as
         ``scipy.special.ellipkm1`` does).

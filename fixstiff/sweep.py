@@ -51,8 +51,9 @@ from fixstiff.mechanics.deflection import describe_motion
 from fixstiff.mechanics.stability import CLASSES
 from fixstiff.model import Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import LinearFrom, Model
 
-LINEAR_FROM = ("secant", "tangent")
+LINEAR_FROM = LinearFrom.values()
 #: Preload levels evaluated at once (bounds the memory of the batched Hessians).
 CHUNK = 4096
 #: Relative accuracy of a refined critical preload (the root finder's xtol over f_T).
@@ -266,12 +267,12 @@ def resolve_models(fixture: Fixture, models: str | Sequence[str] | None) -> list
         models = [m.strip() for m in models.split(",") if m.strip()]
     out = []
     for m in models:
-        if m not in contact_models.MODELS:
+        if m not in Model.values():
             raise FixtureFileError(
                 f"unknown contact model {m!r}",
                 field="model",
                 value=m,
-                expected=" | ".join(contact_models.MODELS) + " | all",
+                expected=Model.choices() + " | all",
             )
         if m not in out:
             out.append(m)
@@ -279,7 +280,7 @@ def resolve_models(fixture: Fixture, models: str | Sequence[str] | None) -> list
         raise FixtureFileError(
             "no contact model given",
             field="model",
-            expected=" | ".join(contact_models.MODELS) + " | all",
+            expected=Model.choices() + " | all",
         )
     return out
 
@@ -328,7 +329,7 @@ class _Setup:
                 f"unknown linear_from {linear_from!r}",
                 field="linear_from",
                 value=linear_from,
-                expected=" | ".join(LINEAR_FROM),
+                expected=LinearFrom.choices(),
             )
         hz = self.contacts("hertz")
         F = self.kernel(hz, "hertz").forces(np.array([nominal]))[0]

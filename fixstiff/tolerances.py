@@ -41,8 +41,9 @@ class Tolerances:
     hertz_size_ratio : float
         Hertz validity: the major semi-axis ``a`` must be at most this fraction of every
         principal radius of both bodies and of ``l_c``.  Stricter than the paper, whose
-        Table I accepts ``sqrt(ab)/r_A <= 0.08`` and ``sqrt(ab)/l_c <= 0.24`` (NOTES.md: its
-        "a" is sqrt(ab)); the major axis is what runs into an edge or a change of curvature.
+        Table I accepts ``sqrt(ab)/r_A <= 0.08`` and ``sqrt(ab)/l_c <= 0.24``
+        (docs/equations.md, E5: its "a" is sqrt(ab)); the major axis is what runs into an
+        edge or a change of curvature.
     eccentricity_xtol : float
         Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
     mesh_flat : float

@@ -1,9 +1,10 @@
 """Independent reference for the stiffness core: the exact elastic energy of eq. (5).
 
 Sphere-tipped fingers touch an ellipsoid.  The exact overlap of finger i is
-``r_A - dist(tip centre, ellipsoid surface)`` (NOTES.md), evaluated with the ellipsoid
-moved by a rigid motion q = (d, theta) in exponential coordinates; the energy's Hessian is
-taken by central differences.  Nothing here uses fixstiff's Hessian formulas.
+``r_A - dist(tip centre, ellipsoid surface)`` (docs/equations.md, Errata: signs),
+evaluated with the ellipsoid moved by a rigid motion q = (d, theta) in exponential
+coordinates; the energy's Hessian is taken by central differences.  Nothing here uses
+fixstiff's Hessian formulas.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""`fixstiff check` (issue 6): every rule passing and failing, exit codes, reports (text,
+"""`fixstiff check`: every rule passing and failing, exit codes, reports (text,
 JSON, JUnit, GitHub annotations), several files, globs and flags over the file's rules."""
 
 import json

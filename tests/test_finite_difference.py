@@ -1,6 +1,7 @@
 """K = K1 + K2 against an independent central-difference Hessian of the exact elastic
-energy (eq. 5) of sphere-tipped fingers on an ellipsoid (NOTES.md).  Tolerance: 1e-4
-relative, per entry against sqrt(|K_ii K_jj|) (the matrix mixes N/m, N and N·m/rad)."""
+energy (eq. 5) of sphere-tipped fingers on an ellipsoid (docs/equations.md, Errata).
+Tolerance: 1e-4 relative, per entry against sqrt(|K_ii K_jj|) (the matrix mixes N/m, N
+and N·m/rad)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Fixture files: the issue-3 format, requirements (issue 6), located errors, the schema."""
+"""Fixture files: the format, requirements, located errors, the schema."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ from fixstiff.io.fixture_file import (
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: The example of issue 3, verbatim (plus a second fixel so that it is an equilibrium).
+#: The README's first example, verbatim (plus a second fixel so that it is an equilibrium).
 ISSUE_EXAMPLE = """\
 name: two-finger-demo            # optional
 planar: false                    # true: planar slab analysis with DOF (x, y, theta)

@@ -1,5 +1,5 @@
-"""Hertz point contact (eqs. 3-4, NOTES.md errata) against closed forms and Johnson's
-elliptical-contact relations (Contact Mechanics, 1985, sec. 4.2)."""
+"""Hertz point contact (eqs. 3-4, errata E1-E3 of docs/equations.md) against closed forms
+and Johnson's elliptical-contact relations (Contact Mechanics, 1985, sec. 4.2)."""
 
 import numpy as np
 import pytest

@@ -1,6 +1,6 @@
 """Tests of fixstiff.mesh: loading, closest points, normals and principal curvatures.
 
-Accuracy targets (issue 4): icosphere radii 0.5 %, normals 0.2 deg; ellipsoid radii 1 %,
+Accuracy targets: icosphere radii 0.5 %, normals 0.2 deg; ellipsoid radii 1 %,
 normals 0.2 deg; faceted cylinder circumferential radius 5 %, axial flat, normals
 0.5 deg; noisy sphere 5 %.  All meshes are in metres, as the part meshes are after scale.
 """

@@ -1,4 +1,4 @@
-"""Meshes through the whole analysis (issue 4): K from a mesh agrees with K from the
+"""Meshes through the whole analysis: K from a mesh agrees with K from the
 analytic part it approximates; per-fixel overrides; provenance in the JSON."""
 
 import json

@@ -1,8 +1,8 @@
 """The paper's closed-form examples (Lin, Burdick, Rimon 2004), Section V-C to VII.
 
 Each test builds the example's contacts explicitly and compares fixstiff's matrices with
-the closed forms printed in the paper (or derived from eq. 11 where NOTES.md says the print
-is garbled).  Tolerances: 1e-12 relative where the closed form is exact.
+the closed forms printed in the paper (or derived from eq. 11 where docs/equations.md
+(Errata) says the print is garbled).  Tolerances: 1e-12 relative where the closed form is exact.
 """
 
 import numpy as np
@@ -54,7 +54,7 @@ def test_example4_triangle_is_second_order_stable(curvature):
 L_C = 1.0
 R_B = -3 * L_C
 RHO5 = 0.5 * (np.sqrt(4 * R_B**2 - 3 * L_C**2) - 2 * abs(R_B) + L_C)
-TABLE_I = {  # t: (chi, xi_T, xi_R, sqrt(ab)/r_A, sqrt(ab)/l_c) -- NOTES.md: "a" is sqrt(ab)
+TABLE_I = {  # t: (chi, xi_T, xi_R, sqrt(ab)/r_A, sqrt(ab)/l_c) -- E5: "a" is sqrt(ab)
     0.95: (0.122, 0.007, 0.161, 0.049, 0.140),
     0.96: (0.164, 0.010, 0.213, 0.053, 0.152),
     0.97: (0.237, 0.014, 0.304, 0.058, 0.168),
@@ -93,8 +93,8 @@ def test_example5_geometry():
 @pytest.mark.parametrize("t", sorted(TABLE_I))
 def test_example5_table1_within_rounding(t):
     """Table I gives xi_T to 3 decimals, so the preload is known only to that precision
-    (NOTES.md): for xi_T at both ends of its rounding interval, the other columns must
-    bracket the tabulated values (each +- its own rounding of 0.0005)."""
+    (E5-E7 of docs/equations.md): for xi_T at both ends of its rounding interval, the other
+    columns must bracket the tabulated values (each +- its own rounding of 0.0005)."""
     table = np.array(TABLE_I[t])
 
     def f_T_for(xi_T):
@@ -119,7 +119,7 @@ def test_example5_table1_within_rounding(t):
 
 
 def test_example5_xi_R_formula_from_eq11():
-    # NOTES.md: xi_R = 2 xi_T (r_Abar + rho)(|r_B| + rho) / l_c^2 (not the printed form)
+    # E7: xi_R = 2 xi_T (r_Abar + rho)(|r_B| + rho) / l_c^2 (not the printed form)
     t = 0.99
     an, row = example5_row(t, 2e7)
     r_Abar = t * abs(R_B) - an.contacts[0].overlap

@@ -1,4 +1,4 @@
-"""Preload sweeps (issue 5): critical preloads, model comparison, deflections and plots.
+"""Preload sweeps: critical preloads, model comparison, deflections and plots.
 
 Closed forms from Lin, Burdick, Rimon 2004: Example 7 (continued) / Example 9 for the coin
 snapping of four spherical fingers, Example 4 for a second-order stable triangle, Example 8

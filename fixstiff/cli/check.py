@@ -1,4 +1,4 @@
-"""``fixstiff check FILE...``: the fixture design rules of issue 6 as a CI gate.
+"""``fixstiff check FILE...``: the fixture's design rules as a CI gate.
 
 Exit codes: 0 every requirement met, 1 a requirement failed, 2 bad input (a file that does
 not parse or cannot be analysed; the other files are still checked and reported).

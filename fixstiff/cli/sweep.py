@@ -1,4 +1,4 @@
-"""``fixstiff sweep``: a fixture over a range of total preloads (issue 5).
+"""``fixstiff sweep``: a fixture over a range of total preloads.
 
 Registered on :data:`fixstiff.cli.app` by the import at the bottom of :mod:`fixstiff.cli`.
 Top-level imports stay light (typer only); numpy, the sweep, rich and matplotlib are
@@ -433,8 +433,10 @@ def sweep(
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
     each level, critical preloads (coin snapping, Section VI) and contact-model
     comparison (Section VII)."""
-    if linear_from not in ("secant", "tangent"):
-        raise fail(f"--linear-from {linear_from!r}: expected secant or tangent")
+    from fixstiff.vocabulary import LinearFrom
+
+    if linear_from not in LinearFrom.values():
+        raise fail(f"--linear-from {linear_from!r}: expected {LinearFrom.choices()}")
     if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
         raise fail(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "

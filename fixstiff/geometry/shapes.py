@@ -32,6 +32,7 @@ from fixstiff.errors import FixtureFileError, GeometryError
 from fixstiff.geometry.surface import SurfacePoint, tangent_basis
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import parse_quantity, parse_vector
+from fixstiff.vocabulary import SHAPE_ALIASES, ShapeType
 
 _EX, _EY, _EZ = np.eye(3)
 _INF2 = np.array([math.inf, math.inf])
@@ -228,7 +229,7 @@ def _center(center: Any, planar: bool) -> np.ndarray:
 class Sphere(Shape):
     """Sphere of ``radius`` [m] about ``center``."""
 
-    type_name = "sphere"
+    type_name = ShapeType.SPHERE
     planar = False
 
     def __init__(self, radius: Any, center: Any = None) -> None:
@@ -264,7 +265,7 @@ class Sphere(Shape):
 class Ellipsoid(Shape):
     """Ellipsoid ``sum (x_i / a_i)^2 = 1`` with ``semi_axes`` a (3,) [m] about ``center``."""
 
-    type_name = "ellipsoid"
+    type_name = ShapeType.ELLIPSOID
     planar = False
 
     def __init__(self, semi_axes: Any, center: Any = None) -> None:
@@ -313,7 +314,7 @@ def _principal(shape_op: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np
 class Box(Shape):
     """Rectangular box with full edge lengths ``size`` (3,) [m] about ``center``."""
 
-    type_name = "box"
+    type_name = ShapeType.BOX
     planar = False
 
     def __init__(self, size: Any, center: Any = None) -> None:
@@ -364,7 +365,7 @@ class Cylinder(Shape):
     """Solid cylinder of ``radius`` and ``height`` [m] with flat caps, axis z, about
     ``center``."""
 
-    type_name = "cylinder"
+    type_name = ShapeType.CYLINDER
     planar = False
 
     def __init__(self, radius: Any, height: Any, center: Any = None) -> None:
@@ -458,7 +459,7 @@ class PlanarShape(Shape):
 class Disk(PlanarShape):
     """Planar disk of ``radius`` [m] about ``center``."""
 
-    type_name = "disk"
+    type_name = ShapeType.DISK
 
     def __init__(self, radius: Any, center: Any = None) -> None:
         self.radius = _positive_length(radius, "radius")
@@ -490,7 +491,7 @@ class Disk(PlanarShape):
 class Ellipse(PlanarShape):
     """Planar ellipse ``(x/a)^2 + (y/b)^2 = 1`` with ``semi_axes`` (a, b) [m]."""
 
-    type_name = "ellipse"
+    type_name = ShapeType.ELLIPSE
 
     def __init__(self, semi_axes: Any, center: Any = None) -> None:
         self.semi_axes = _positive_lengths(semi_axes, 2, "semi_axes")
@@ -533,7 +534,7 @@ class ArcPolygon(PlanarShape):
     center : (2,) float [m], optional
     """
 
-    type_name = "arc_polygon"
+    type_name = ShapeType.ARC_POLYGON
 
     def __init__(self, vertices: Any, edge_radii: Any = None, center: Any = None) -> None:
         self.center = _center(center, True)
@@ -750,20 +751,14 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
 
 # ------------------------------------------------------------------------------- factory
 
-_TYPES: dict[str, tuple[type[Shape], tuple[str, ...], tuple[str, ...]]] = {
-    "sphere": (Sphere, ("radius",), ("center",)),
-    "ellipsoid": (Ellipsoid, ("semi_axes",), ("center",)),
-    "box": (Box, ("size",), ("center",)),
-    "cylinder": (Cylinder, ("radius", "height"), ("center",)),
-    "disk": (Disk, ("radius",), ("center",)),
-    "ellipse": (Ellipse, ("semi_axes",), ("center",)),
-    "arc_polygon": (ArcPolygon, ("vertices",), ("edge_radii", "center")),
-}
-_TYPE_ALIASES = {
-    "arcpolygon": "arc_polygon",
-    "polygon": "arc_polygon",
-    "disc": "disk",
-    "cuboid": "box",
+_TYPES: dict[ShapeType, tuple[type[Shape], tuple[str, ...], tuple[str, ...]]] = {
+    ShapeType.SPHERE: (Sphere, ("radius",), ("center",)),
+    ShapeType.ELLIPSOID: (Ellipsoid, ("semi_axes",), ("center",)),
+    ShapeType.BOX: (Box, ("size",), ("center",)),
+    ShapeType.CYLINDER: (Cylinder, ("radius", "height"), ("center",)),
+    ShapeType.DISK: (Disk, ("radius",), ("center",)),
+    ShapeType.ELLIPSE: (Ellipse, ("semi_axes",), ("center",)),
+    ShapeType.ARC_POLYGON: (ArcPolygon, ("vertices",), ("edge_radii", "center")),
 }
 
 
@@ -832,7 +827,7 @@ def shape_from_spec(spec: Mapping[str, Any], *, planar: bool, field: str = "part
 
 def _shape_type(value: Any, field: str) -> tuple[type[Shape], tuple[str, ...], tuple[str, ...]]:
     key = str(value).strip().lower().replace("-", "_").replace(" ", "_")
-    key = _TYPE_ALIASES.get(key, key)
+    key = SHAPE_ALIASES.get(key, key)
     if key in _TYPES:
         return _TYPES[key]
     close = difflib.get_close_matches(key, list(_TYPES), n=1)

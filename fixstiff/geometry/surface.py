@@ -25,7 +25,7 @@ class SurfacePoint:
         Inward unit normal N of the part (points into the part, Section II).
     radii : (2,) float [m]
         Signed principal radii of curvature of the part: positive where convex, negative
-        where concave, ``inf`` where flat (NOTES.md sign conventions).
+        where concave, ``inf`` where flat (docs/equations.md, Errata: signs).
     directions : (2, 3) float
         Unit principal directions belonging to ``radii``; orthogonal to ``normal`` and to
         each other.

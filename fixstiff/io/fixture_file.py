@@ -26,15 +26,13 @@ import yaml
 
 from fixstiff.errors import FixstiffError, FixtureFileError, Location, MeshError
 from fixstiff.io import schema
-from fixstiff.mechanics.contact_models import MODELS
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import parse_quantity, parse_vector
+from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
-STABILITY_CLASSES = ("stable", "first-order-stable", "second-order-stable", "unstable", "neutral")
-CURVATURE_OPTIONS = ("exact", "undeformed")
 #: Keys :func:`load_fixture` accepts in ``overrides`` (CLI flags).
 OVERRIDE_KEYS = ("model", "preload", "forces", "k_c", "l_c", "curvature")
 COMMAND_LINE = "<command line>"
@@ -113,7 +111,7 @@ class FixtureDocument:
     fixture : Fixture
         The in-memory fixture, SI units.
     requirements : dict
-        The ``requirements:`` section of ``fixstiff check`` (issue 6), SI values, only the
+        The ``requirements:`` section of ``fixstiff check``, SI values, only the
         keys given: ``stability`` (str), ``min_scaled_eigenvalue`` (float),
         ``max_deflection`` (float [m] or dict load name -> float [m]),
         ``max_pressure_ratio`` (float), ``hertz_valid`` (bool), ``stable_over_preload``
@@ -389,9 +387,9 @@ def _to3(v: np.ndarray) -> np.ndarray:
 
 
 def _read_model(r: _Reader, data: dict) -> tuple[str, bool, str]:
-    model = r.choice(data.get("model", "hertz"), "model", MODELS)
+    model = r.choice(data.get("model", "hertz"), "model", Model.values())
     planar = r.boolean(data.get("planar", False), "planar")
-    curvature = r.choice(data.get("curvature", "exact"), "curvature", CURVATURE_OPTIONS)
+    curvature = r.choice(data.get("curvature", "exact"), "curvature", Curvature.values())
     return model, planar, curvature
 
 
@@ -738,7 +736,7 @@ def parse_requirements(
     field: str = "requirements",
     source_map: SourceMap | None = None,
 ) -> dict:
-    """Read the ``requirements:`` section of ``fixstiff check`` (issue 6).
+    """Read the ``requirements:`` section of ``fixstiff check``.
 
     Parameters
     ----------
@@ -772,7 +770,7 @@ def parse_requirements(
 
 
 def _req_stability(r: _Reader, raw: Any, field: str, _loads: Any) -> str:
-    return r.choice(raw, field, STABILITY_CLASSES)
+    return r.choice(raw, field, STABILITY_REQUIREMENTS)
 
 
 def _req_min_eig(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
@@ -825,14 +823,14 @@ def _req_preload_range(r: _Reader, raw: Any, field: str, _loads: Any) -> np.ndar
 
 
 def _req_models(r: _Reader, raw: Any, field: str, _loads: Any) -> list[str]:
-    items = r.sequence(raw, field, f"a list of models ({' | '.join(MODELS)})")
-    models = [r.choice(m, f"{field}[{i}]", MODELS) for i, m in enumerate(items)]
+    items = r.sequence(raw, field, f"a list of models ({Model.choices()})")
+    models = [r.choice(m, f"{field}[{i}]", Model.values()) for i, m in enumerate(items)]
     if not models or len(set(models)) != len(models):
         raise FixtureFileError(
             "expected distinct model names",
             field=field,
             value=raw,
-            expected=f"e.g. [hertz, linear]; models: {', '.join(MODELS)}",
+            expected=f"e.g. [hertz, linear]; models: {', '.join(Model.values())}",
         )
     return models
 

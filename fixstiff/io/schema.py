@@ -11,6 +11,8 @@ import copy
 from functools import cache
 from typing import Any
 
+from fixstiff.vocabulary import SHAPE_ALIASES, STABILITY_REQUIREMENTS, Curvature, Model, ShapeType
+
 SCHEMA_ID = "urn:fixstiff:fixture-file"
 
 _QUANTITY = {"$ref": "#/$defs/quantity"}
@@ -91,19 +93,7 @@ _DEFS: dict[str, Any] = {
             "type": {
                 "type": "string",
                 "description": "Shape type.",
-                "enum": [
-                    "sphere",
-                    "ellipsoid",
-                    "box",
-                    "cuboid",
-                    "cylinder",
-                    "disk",
-                    "disc",
-                    "ellipse",
-                    "arc_polygon",
-                    "arcpolygon",
-                    "polygon",
-                ],
+                "enum": [*ShapeType.values(), *SHAPE_ALIASES],
             },
             "radius": _q("Radius [m] (sphere, cylinder, disk)."),
             "semi_axes": _list(_QUANTITY, None, "Semi-axes [m] (ellipsoid: 3, ellipse: 2)."),
@@ -266,11 +256,11 @@ _LOAD = {
     },
 }
 
-_STABILITY = ["stable", "first-order-stable", "second-order-stable", "unstable", "neutral"]
-_MODELS = ["hertz", "linear", "power"]
+_STABILITY = list(STABILITY_REQUIREMENTS)
+_MODELS = list(Model.values())
 
 _REQUIREMENTS = {
-    "description": "Design rules checked by `fixstiff check` (issue 6).",
+    "description": "Design rules checked by `fixstiff check`.",
     "type": "object",
     "additionalProperties": False,
     "properties": {
@@ -349,7 +339,7 @@ _FIXTURE = {
         },
         "curvature": {
             "type": "string",
-            "enum": ["exact", "undeformed"],
+            "enum": list(Curvature.values()),
             "description": "exact (default): the paper's deformed curvature; "
             "undeformed: Howard and Kumar's approximation.",
         },

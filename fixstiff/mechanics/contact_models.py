@@ -18,8 +18,6 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 
-MODELS = ("hertz", "linear", "power")
-
 
 @dataclass(frozen=True)
 class StiffnessLaw:

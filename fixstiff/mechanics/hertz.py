@@ -1,4 +1,4 @@
-"""Hertz point-contact geometry: eqs. (3)-(4) of the paper with the NOTES.md errata.
+"""Hertz point-contact geometry: eqs. (3)-(4) of the paper with errata E1-E3 of docs/equations.md.
 
 Given the relative curvature of two bodies at a contact and their materials, this module
 finds the eccentricity of the contact ellipse (eq. 3), beta(e) (eq. 4, corrected), the
@@ -8,8 +8,8 @@ and the peak pressure.
 Elliptic integrals follow scipy's convention: they take the *parameter* ``m = e^2``, and
 near ``e -> 1`` (closely matched concave/convex surfaces) the complementary parameter
 ``m1 = 1 - m`` is carried separately (as ``scipy.special.ellipkm1`` does) so precision is
-kept (NOTES.md).  They are computed by :mod:`fixstiff.numerics` (AGM), not scipy, to keep
-start-up fast.
+kept (docs/equations.md, E2).  They are computed by :mod:`fixstiff.numerics` (AGM), not
+scipy, to keep start-up fast.
 """
 
 from __future__ import annotations
@@ -104,15 +104,16 @@ def eccentricity(ratio: float, *, field: str | None = None) -> tuple[float, floa
 
 
 def beta(m: float, m1: float) -> float:
-    """beta(e) of eq. (4), corrected (NOTES.md): ``pi Phi^(1/4) / (sqrt(2) e K^(3/2))``,
-    ``Phi = (K - E)(E/(1 - e^2) - K)``; beta(0) = 1 (circular contact)."""
+    """beta(e) of eq. (4), corrected (docs/equations.md, E1):
+    ``pi Phi^(1/4) / (sqrt(2) e K^(3/2))``, ``Phi = (K - E)(E/(1 - e^2) - K)``; beta(0) = 1
+    (circular contact)."""
     big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
     phi4_over_e = (k_minus_e * d_minus_k) ** 0.25  # Phi^(1/4) / e, finite at e = 0
     return float(np.pi * phi4_over_e / (np.sqrt(2.0) * big_k**1.5))
 
 
 def _axes_factor(m: float, m1: float) -> float:
-    """``Phi^(1/4) / (sqrt(K) e)`` of Johnson's semi-axis formula (NOTES.md)."""
+    """``Phi^(1/4) / (sqrt(K) e)`` of Johnson's semi-axis formula (docs/equations.md, E3)."""
     big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
     return float((k_minus_e * d_minus_k) ** 0.25 / np.sqrt(big_k))
 

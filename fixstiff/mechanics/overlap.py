@@ -72,7 +72,7 @@ def hess_delta(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray
     """Overlap Hessians in 3-D, Proposition 4.4: ``D^2 delta_i = P_i^T Q_i P_i``.
 
     ``Q_i`` is eq. (9) and ``P_i`` eq. (10); ``Lbar_rel^-1`` is the inverse on the tangent
-    plane (NOTES.md).
+    plane (docs/equations.md, E4).
 
     Parameters
     ----------

@@ -94,7 +94,8 @@ def psi_split(
 
 
 def curvature_indicator(r_A: np.ndarray, r_B: np.ndarray, scaling: Scaling) -> np.ndarray:
-    """Curvature-effect indicator chi of Definition 5.1, as Table I computes it (NOTES.md):
+    """Curvature-effect indicator chi of Definition 5.1, as Table I computes it
+    (docs/equations.md, E6):
     ``chi = (r / l_c)^2 delta_c / |Delta r|``, ``r = min(|r_A|, |r_B|)``,
     ``Delta r = |r_A| - |r_B|``.  Defined where one body is concave or flat at the contact;
     NaN elsewhere (both convex), inf for an exact match.

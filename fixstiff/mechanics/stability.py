@@ -19,8 +19,10 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import StabilityClass
 
-CLASSES = ("first-order-stable", "second-order-stable", "unstable", "neutral")
+#: Class names in the order of the class indices of :func:`classify_eigenvalues`.
+CLASSES = StabilityClass.values()
 
 
 @dataclass(frozen=True)

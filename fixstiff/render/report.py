@@ -78,7 +78,7 @@ def deflection_to_dict(d) -> dict[str, Any]:
 
 
 def analysis_to_dict(an) -> dict[str, Any]:
-    """The ``--json`` object of ``fixstiff analyze`` (issue 3 contract; SI units)."""
+    """The ``--json`` object of ``fixstiff analyze`` (a contract for users' scripts; SI units)."""
     st, sc, m = an.stability, an.scaling, an.margins
     worst = an.worst_load
     return {

@@ -1,4 +1,4 @@
-"""Plots of preload sweeps (issue 5), with matplotlib's Agg canvas (no display needed).
+"""Plots of preload sweeps, with matplotlib's Agg canvas (no display needed).
 
 :func:`sweep_figure` returns a :class:`matplotlib.figure.Figure` (tests inspect it);
 :func:`save_sweep_plot` writes PNG or SVG by the file's extension.  matplotlib is imported
