@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -151,12 +150,6 @@ class Analysis:
         if not self.loads:
             return None
         return max(self.loads, key=lambda d: d.max_point_deflection)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary (the ``--json`` contract)."""
-        from fixstiff.render.report import analysis_to_dict
-
-        return analysis_to_dict(self)
 
 
 def fixture_kernel(

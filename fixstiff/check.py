@@ -88,19 +88,6 @@ class RuleResult:
     line: int = 1
     from_flag: bool = False
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary (SI values; null: not measured, or infinite)."""
-        return {
-            "rule": self.rule,
-            "passed": self.passed,
-            "measured": _jsonable(self.measured),
-            "limit": _jsonable(self.limit),
-            "unit": self.unit,
-            "message": self.message,
-            "line": self.line,
-            "source": "flag" if self.from_flag else "file",
-        }
-
 
 @dataclass(frozen=True)
 class FileReport:
@@ -140,17 +127,6 @@ class FileReport:
     def failures(self) -> tuple[RuleResult, ...]:
         return tuple(r for r in self.results if not r.passed)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary."""
-        return {
-            "file": self.path,
-            "status": self.status,
-            "results": [r.to_dict() for r in self.results],
-            "error": self.error,
-            "error_line": self.error_line if self.error is not None else None,
-            "warnings": list(self.warnings),
-        }
-
 
 @dataclass(frozen=True)
 class CheckReport:
@@ -181,27 +157,6 @@ class CheckReport:
             "failed": failed,
             "errors": sum(f.error is not None for f in self.files),
         }
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary (the ``--format json`` output)."""
-        return {
-            "files": [f.to_dict() for f in self.files],
-            "summary": self.counts(),
-            "exit_code": self.exit_code,
-        }
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (float, np.floating, int, np.integer)):
-        x = float(value)
-        return x if np.isfinite(x) else None
-    return value
 
 
 # ----------------------------------------------------------------------------- rules

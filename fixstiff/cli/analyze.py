@@ -40,7 +40,8 @@ def analyze(
             "use a .png or .svg file name"
         )
     from fixstiff.analysis import analyze as run
-    from fixstiff.render.report import analysis_to_dict, render
+    from fixstiff.io.serialize import analysis_to_dict
+    from fixstiff.render.report import render
     from fixstiff.units import format_quantity as q
 
     doc, path = load_document(file, example, overrides_from(model, preload))

@@ -6,7 +6,6 @@ Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from collections.abc import Callable
@@ -136,7 +135,9 @@ def overrides_from(model: str | None, preload: str | None) -> dict:
 
 
 def write_json(obj: Any) -> None:
-    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+    from fixstiff.io.serialize import dumps
+
+    sys.stdout.write(dumps(obj))
 
 
 FileArg = Annotated[Path | None, typer.Argument(help="Fixture file (YAML).", show_default=False)]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -162,77 +162,6 @@ class _Progress:
 
 
 # ------------------------------------------------------------------------ output
-# report's JSON helpers, imported on use: report imports numpy, which `--help` must not pay
-def _num(x) -> Any:
-    from fixstiff.render.report import json_number
-
-    return json_number(x)
-
-
-def _list(a) -> Any:
-    from fixstiff.render.report import json_array
-
-    return json_array(a)
-
-
-def result_to_dict(r) -> dict[str, Any]:
-    """JSON of one SweepResult (SI: N, m; eigenvalues dimensionless; NaN -> null)."""
-    return {
-        "model": r.model,
-        "preloads": _list(r.preloads),
-        "eigenvalues": _list(r.eigenvalues),
-        "classes": list(r.classes),
-        "critical_preloads": [float(c.preload) for c in r.critical],
-        "critical": [
-            {
-                "preload": c.preload,
-                "before": c.before,
-                "after": c.after,
-                "mode": c.mode,
-                "description": c.description,
-            }
-            for c in r.critical
-        ],
-        "deflections": {k: _list(v) for k, v in r.deflections.items()},
-        "dof": list(r.dof),
-        "linear_stiffness": None if r.linear_stiffness is None else _list(r.linear_stiffness),
-        "linear_from": r.linear_from,
-        "nominal_preload": None if r.nominal_preload is None else _num(r.nominal_preload),
-    }
-
-
-def comparison_to_dict(c: dict) -> dict[str, Any]:
-    return {
-        "models": list(c["models"]),
-        "intervals": c["intervals"],
-        "disagree": _list(c["disagree"]),
-        "deflection_ratio": {k: _list(v) for k, v in c["deflection_ratio"].items()},
-        "deflection_exponents": {
-            m: {k: _num(v) for k, v in d.items()} for m, d in c["deflection_exponents"].items()
-        },
-    }
-
-
-def sweep_to_dict(results: dict, comparison: list, path: str) -> dict[str, Any]:
-    """The ``--json`` object: the first model's keys at the top level (``model`` names
-    it), and with several models ``models: {name: {...}}`` and ``comparison``."""
-    first = next(iter(results.values()))
-    out = {
-        "file": path,
-        **result_to_dict(first),
-        "units": {
-            "preloads": "N",
-            "deflections": "m",
-            "linear_stiffness": "N/m",
-            "eigenvalues": "dimensionless (S^T K S, Section V-A)",
-        },
-    }
-    if len(results) > 1:
-        out["models"] = {name: result_to_dict(r) for name, r in results.items()}
-        out["comparison"] = [comparison_to_dict(c) for c in comparison]
-    return out
-
-
 def write_csv(results: dict, path: Path) -> None:
     """One row per model and preload level: model, preload_N, class, lambda_1..n,
     deflection_<load>_m (empty where not stable)."""
@@ -492,6 +421,8 @@ def sweep(
             path=str(plot),
         )
     if json_out:
+        from fixstiff.io.serialize import sweep_to_dict
+
         write_json(sweep_to_dict(results, comparison, path))
         return
     con = console()

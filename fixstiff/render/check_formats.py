@@ -4,7 +4,6 @@ Actions annotations.  Pure functions returning strings; nothing here prints.
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 from fixstiff.check import NO_REQUIREMENTS, CheckReport, FileReport, RuleResult
@@ -153,7 +152,9 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
 
 def format_json(report: CheckReport) -> str:
     """One JSON object: ``files`` (results per file, SI), ``summary``, ``exit_code``."""
-    return json.dumps(report.to_dict(), indent=2, allow_nan=False) + "\n"
+    from fixstiff.io.serialize import check_report_to_dict, dumps
+
+    return dumps(check_report_to_dict(report))
 
 
 # ------------------------------------------------------------------------- JUnit

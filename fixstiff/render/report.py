@@ -1,5 +1,6 @@
-"""Reports of an :class:`~fixstiff.analysis.Analysis`: the ``--json`` dictionary and the
-human report (rich tables on a terminal, plain ASCII text when piped or NO_COLOR is set).
+"""The human report of an :class:`~fixstiff.analysis.Analysis` (rich tables on a terminal,
+plain ASCII text when piped or NO_COLOR is set); the ``--json`` object is built by
+:mod:`fixstiff.io.serialize`.
 
 Nothing here prints: :func:`render` writes to the rich console it is given.
 """
@@ -7,7 +8,6 @@ Nothing here prints: :func:`render` writes to the rich console it is given.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -17,141 +17,6 @@ UNIT_NOTE = (
     "units: translation rows/cols in N/m, rotation-rotation in N·m/rad, "
     "mixed entries in N (= N·m/m)"
 )
-
-
-def json_number(x: Any) -> Any:
-    """JSON-safe number: inf -> None (documented: null means infinite, e.g. a flat face)."""
-    if x is None:
-        return None
-    x = float(x)
-    return None if not math.isfinite(x) else x
-
-
-def json_array(a: Any) -> Any:
-    """JSON-safe nested lists of an array (non-finite -> None; booleans stay booleans)."""
-    if a is None:
-        return None
-    a = np.asarray(a)
-    if a.dtype == bool:
-        return a.tolist()
-    a = a.astype(float)
-    if a.ndim == 0:
-        return json_number(a)
-    return [json_array(x) for x in a]
-
-
-def contact_to_dict(c) -> dict[str, Any]:
-    """One entry of ``contacts`` in the JSON report."""
-    return {
-        "name": c.name,
-        "point": json_array(c.point),
-        "normal": json_array(c.normal),
-        "part_radii": json_array(c.part_radii),
-        "tip_radii": json_array(c.tip_radii),
-        "force": json_number(c.force),
-        "gamma": json_number(c.gamma),
-        "overlap": json_number(c.overlap),
-        "stiffness": json_number(c.stiffness),
-        "semi_axes": json_array(c.semi_axes),
-        "axis_directions": json_array(c.axis_directions),
-        "max_pressure": json_number(c.max_pressure),
-        "yield_pressure": json_number(c.yield_pressure),
-        "pressure_ratio": json_number(c.pressure_ratio),
-        "chi": json_number(c.chi),
-        "geometry_source": c.source,
-        "fit": {
-            k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
-            for k, v in c.fit.items()
-        },
-    }
-
-
-def deflection_to_dict(d) -> dict[str, Any]:
-    return {
-        "name": d.name,
-        "wrench": json_array(d.wrench),
-        "twist": json_array(d.twist),
-        "max_point_deflection": json_number(d.max_point_deflection),
-        "max_point": json_array(d.max_point),
-        "contact_forces": json_array(d.contact_forces),
-    }
-
-
-def analysis_to_dict(an) -> dict[str, Any]:
-    """The ``--json`` object of ``fixstiff analyze`` (a contract for users' scripts; SI units)."""
-    st, sc, m = an.stability, an.scaling, an.margins
-    worst = an.worst_load
-    return {
-        "name": an.fixture.name,
-        "model": an.fixture.model,
-        "planar": an.fixture.planar,
-        "curvature": an.fixture.curvature,
-        "dof": list(an.dof),
-        "units": {
-            "length": "m",
-            "force": "N",
-            "pressure": "Pa",
-            "angle": "rad",
-            "K": "N/m (translation), N (mixed), N*m/rad (rotation)",
-        },
-        "K": json_array(an.K),
-        "K1": json_array(an.K1),
-        "K2": json_array(an.K2),
-        "K_gravity": json_array(an.K_gravity),
-        "preload": {
-            "total": json_number(an.preload.total),
-            "forces": json_array(an.preload.forces),
-            "gamma": json_array(an.preload.gamma),
-            "source": an.preload.source,
-            "residual": json_number(an.preload.residual),
-        },
-        "contacts": [contact_to_dict(c) for c in an.contacts],
-        "scaled": {
-            "k_c": json_number(sc.k_c),
-            "l_c": json_number(sc.l_c),
-            "delta_c": json_number(sc.delta_c),
-            "eigenvalues": json_array(st.eigenvalues),
-            "eigenvalues_K1": json_array(st.eigenvalues_K1),
-            "K": json_array(an.K_scaled),
-            "K1": json_array(an.K1_scaled),
-            "K2": json_array(an.K2_scaled),
-        },
-        "stability": {
-            "class": st.cls,
-            "reason": st.reason,
-            "stable": st.stable,
-            "curvature_destabilised": st.curvature_destabilised,
-            "near_marginal": st.near_marginal,
-            "softest_mode": an.softest_mode,
-            "zero_tolerance": json_number(st.zero_tol),
-        },
-        "margins": {
-            "condition_15_lhs": json_number(m.first_order_lhs),
-            "condition_15_rhs": json_number(m.first_order_rhs),
-            "condition_15_ratio": json_number(m.condition_15),
-            "condition_19_lhs": json_number(m.second_order_lhs),
-            "condition_19_rhs": json_number(m.second_order_rhs),
-            "condition_19_ratio": json_number(m.condition_19),
-            "prop_7_2_lambda_min": json_number(m.null_curvature),
-            "prop_7_2_threshold": json_number((sc.delta_c / sc.l_c) ** 2),
-        },
-        "loads": [deflection_to_dict(d) for d in an.loads]
-        or [
-            # not computed (K not positive definite): every load case, with null values
-            {
-                "name": ld.name,
-                "wrench": json_array(ld.wrench),
-                "twist": None,
-                "max_point_deflection": None,
-                "max_point": None,
-                "contact_forces": None,
-            }
-            for ld in an.fixture.loads
-        ],
-        "worst_load": None if worst is None else worst.name,
-        "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),
-        "warnings": list(an.warnings),
-    }
 
 
 # ------------------------------------------------------------------------ human report

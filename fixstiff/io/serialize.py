@@ -1,0 +1,267 @@
+"""One JSON serializer for every result: ``analyze --json``, ``sweep --json`` and
+``check --format json``.
+
+These objects are contracts that users' scripts rely on: keys are only ever added.  All
+values are SI (m, N, Pa, rad); a non-finite number is ``null`` (documented: null means
+infinite or not computed, e.g. the radius of a flat face); booleans stay booleans.
+Only numpy is imported, so that ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+
+def dumps(obj: Any) -> str:
+    """The JSON text of a serialised object (indented, strict: no NaN), newline-terminated."""
+    return json.dumps(obj, indent=2, allow_nan=False) + "\n"
+
+
+def jsonable(value: Any) -> Any:
+    """Any nesting of dicts, sequences, arrays, numbers and strings, JSON-safe."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return json_array(value)
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (float, np.floating, int, np.integer)):
+        return json_number(value)
+    return value
+
+
+def json_number(x: Any) -> Any:
+    """JSON-safe number: inf -> None (documented: null means infinite, e.g. a flat face)."""
+    if x is None:
+        return None
+    x = float(x)
+    return None if not math.isfinite(x) else x
+
+
+def json_array(a: Any) -> Any:
+    """JSON-safe nested lists of an array (non-finite -> None; booleans stay booleans)."""
+    if a is None:
+        return None
+    a = np.asarray(a)
+    if a.dtype == bool:
+        return a.tolist()
+    a = a.astype(float)
+    if a.ndim == 0:
+        return json_number(a)
+    return [json_array(x) for x in a]
+
+
+def contact_to_dict(c) -> dict[str, Any]:
+    """One entry of ``contacts`` in the JSON report."""
+    return {
+        "name": c.name,
+        "point": json_array(c.point),
+        "normal": json_array(c.normal),
+        "part_radii": json_array(c.part_radii),
+        "tip_radii": json_array(c.tip_radii),
+        "force": json_number(c.force),
+        "gamma": json_number(c.gamma),
+        "overlap": json_number(c.overlap),
+        "stiffness": json_number(c.stiffness),
+        "semi_axes": json_array(c.semi_axes),
+        "axis_directions": json_array(c.axis_directions),
+        "max_pressure": json_number(c.max_pressure),
+        "yield_pressure": json_number(c.yield_pressure),
+        "pressure_ratio": json_number(c.pressure_ratio),
+        "chi": json_number(c.chi),
+        "geometry_source": c.source,
+        "fit": {
+            k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
+            for k, v in c.fit.items()
+        },
+    }
+
+
+def deflection_to_dict(d) -> dict[str, Any]:
+    return {
+        "name": d.name,
+        "wrench": json_array(d.wrench),
+        "twist": json_array(d.twist),
+        "max_point_deflection": json_number(d.max_point_deflection),
+        "max_point": json_array(d.max_point),
+        "contact_forces": json_array(d.contact_forces),
+    }
+
+
+def analysis_to_dict(an) -> dict[str, Any]:
+    """The ``--json`` object of ``fixstiff analyze`` (a contract for users' scripts; SI units)."""
+    st, sc, m = an.stability, an.scaling, an.margins
+    worst = an.worst_load
+    return {
+        "name": an.fixture.name,
+        "model": an.fixture.model,
+        "planar": an.fixture.planar,
+        "curvature": an.fixture.curvature,
+        "dof": list(an.dof),
+        "units": {
+            "length": "m",
+            "force": "N",
+            "pressure": "Pa",
+            "angle": "rad",
+            "K": "N/m (translation), N (mixed), N*m/rad (rotation)",
+        },
+        "K": json_array(an.K),
+        "K1": json_array(an.K1),
+        "K2": json_array(an.K2),
+        "K_gravity": json_array(an.K_gravity),
+        "preload": {
+            "total": json_number(an.preload.total),
+            "forces": json_array(an.preload.forces),
+            "gamma": json_array(an.preload.gamma),
+            "source": an.preload.source,
+            "residual": json_number(an.preload.residual),
+        },
+        "contacts": [contact_to_dict(c) for c in an.contacts],
+        "scaled": {
+            "k_c": json_number(sc.k_c),
+            "l_c": json_number(sc.l_c),
+            "delta_c": json_number(sc.delta_c),
+            "eigenvalues": json_array(st.eigenvalues),
+            "eigenvalues_K1": json_array(st.eigenvalues_K1),
+            "K": json_array(an.K_scaled),
+            "K1": json_array(an.K1_scaled),
+            "K2": json_array(an.K2_scaled),
+        },
+        "stability": {
+            "class": st.cls,
+            "reason": st.reason,
+            "stable": st.stable,
+            "curvature_destabilised": st.curvature_destabilised,
+            "near_marginal": st.near_marginal,
+            "softest_mode": an.softest_mode,
+            "zero_tolerance": json_number(st.zero_tol),
+        },
+        "margins": {
+            "condition_15_lhs": json_number(m.first_order_lhs),
+            "condition_15_rhs": json_number(m.first_order_rhs),
+            "condition_15_ratio": json_number(m.condition_15),
+            "condition_19_lhs": json_number(m.second_order_lhs),
+            "condition_19_rhs": json_number(m.second_order_rhs),
+            "condition_19_ratio": json_number(m.condition_19),
+            "prop_7_2_lambda_min": json_number(m.null_curvature),
+            "prop_7_2_threshold": json_number((sc.delta_c / sc.l_c) ** 2),
+        },
+        "loads": [deflection_to_dict(d) for d in an.loads]
+        or [
+            # not computed (K not positive definite): every load case, with null values
+            {
+                "name": ld.name,
+                "wrench": json_array(ld.wrench),
+                "twist": None,
+                "max_point_deflection": None,
+                "max_point": None,
+                "contact_forces": None,
+            }
+            for ld in an.fixture.loads
+        ],
+        "worst_load": None if worst is None else worst.name,
+        "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),
+        "warnings": list(an.warnings),
+    }
+
+
+# --------------------------------------------------------------------------- sweep
+def result_to_dict(r) -> dict[str, Any]:
+    """JSON of one SweepResult (SI: N, m; eigenvalues dimensionless; NaN -> null)."""
+    return {
+        "model": r.model,
+        "preloads": json_array(r.preloads),
+        "eigenvalues": json_array(r.eigenvalues),
+        "classes": list(r.classes),
+        "critical_preloads": [float(c.preload) for c in r.critical],
+        "critical": [
+            {
+                "preload": c.preload,
+                "before": c.before,
+                "after": c.after,
+                "mode": c.mode,
+                "description": c.description,
+            }
+            for c in r.critical
+        ],
+        "deflections": {k: json_array(v) for k, v in r.deflections.items()},
+        "dof": list(r.dof),
+        "linear_stiffness": None if r.linear_stiffness is None else json_array(r.linear_stiffness),
+        "linear_from": r.linear_from,
+        "nominal_preload": None if r.nominal_preload is None else json_number(r.nominal_preload),
+    }
+
+
+def comparison_to_dict(c: dict) -> dict[str, Any]:
+    return {
+        "models": list(c["models"]),
+        "intervals": c["intervals"],
+        "disagree": json_array(c["disagree"]),
+        "deflection_ratio": {k: json_array(v) for k, v in c["deflection_ratio"].items()},
+        "deflection_exponents": {
+            m: {k: json_number(v) for k, v in d.items()}
+            for m, d in c["deflection_exponents"].items()
+        },
+    }
+
+
+def sweep_to_dict(results: dict, comparison: list, path: str) -> dict[str, Any]:
+    """The ``--json`` object: the first model's keys at the top level (``model`` names
+    it), and with several models ``models: {name: {...}}`` and ``comparison``."""
+    first = next(iter(results.values()))
+    out = {
+        "file": path,
+        **result_to_dict(first),
+        "units": {
+            "preloads": "N",
+            "deflections": "m",
+            "linear_stiffness": "N/m",
+            "eigenvalues": "dimensionless (S^T K S, Section V-A)",
+        },
+    }
+    if len(results) > 1:
+        out["models"] = {name: result_to_dict(r) for name, r in results.items()}
+        out["comparison"] = [comparison_to_dict(c) for c in comparison]
+    return out
+
+
+# --------------------------------------------------------------------------- check
+def rule_result_to_dict(r) -> dict[str, Any]:
+    """One requirement's outcome (SI values; null: not measured, or infinite)."""
+    return {
+        "rule": r.rule,
+        "passed": r.passed,
+        "measured": jsonable(r.measured),
+        "limit": jsonable(r.limit),
+        "unit": r.unit,
+        "message": r.message,
+        "line": r.line,
+        "source": "flag" if r.from_flag else "file",
+    }
+
+
+def file_report_to_dict(f) -> dict[str, Any]:
+    """All requirements of one fixture file."""
+    return {
+        "file": f.path,
+        "status": f.status,
+        "results": [rule_result_to_dict(r) for r in f.results],
+        "error": f.error,
+        "error_line": f.error_line if f.error is not None else None,
+        "warnings": list(f.warnings),
+    }
+
+
+def check_report_to_dict(report) -> dict[str, Any]:
+    """The ``check --format json`` object."""
+    return {
+        "files": [file_report_to_dict(f) for f in report.files],
+        "summary": report.counts(),
+        "exit_code": report.exit_code,
+    }
