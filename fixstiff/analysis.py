@@ -177,9 +177,8 @@ def fixture_kernel(
 def default_length(fixture: Fixture, cs: ContactSet) -> float:
     """l_c default: the part's characteristic length (shape or mesh), else the largest
     distance of a contact from the origin (Section V-A leaves the choice open)."""
-    for source in (fixture.part.mesh, fixture.part.shape):
-        if source is not None:
-            return float(source.characteristic_length)
+    if fixture.part.surface is not None:
+        return float(fixture.part.surface.characteristic_length)
     l_c = float(np.max(np.linalg.norm(cs.p, axis=1)))
     if not (l_c > 0 and np.isfinite(l_c)):
         raise GeometryError(
@@ -233,10 +232,8 @@ def deflection_points(fixture: Fixture, cs: ContactSet) -> np.ndarray:
     if part.points is not None:
         return np.asarray(part.points, float)
     pts = [cs.p + np.asarray(part.origin, float)]
-    for source in (part.mesh, part.shape):
-        if source is not None:
-            pts.append(np.asarray(source.sample_points(), float))
-            break
+    if part.surface is not None:
+        pts.append(np.asarray(part.surface.sample_points(), float))
     return np.vstack(pts)
 
 
@@ -397,7 +394,7 @@ def _check_vectors(fixture: Fixture) -> list[str]:
 
 def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     notes = _check_vectors(fixture)
-    cs = contacts_mod.build(fixture)
+    cs = contacts_mod.build(fixture, tol=tol)
     planar = fixture.planar
     l_c = fixture.l_c or default_length(fixture, cs)
     pre, warnings = solve_preload(fixture, cs, l_c, tol)

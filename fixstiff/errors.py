@@ -85,7 +85,12 @@ class FixstiffError(Exception):
         return self.format()
 
 
-class FixtureFileError(FixstiffError, ValueError):
+class FixtureError(FixstiffError, ValueError):
+    """A fixture description is inconsistent: an unknown model or option, a clamp without a
+    force (in memory or from a file)."""
+
+
+class FixtureFileError(FixtureError):
     """The fixture file is malformed: YAML syntax, unknown key, wrong type, missing field."""
 
 

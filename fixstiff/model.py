@@ -8,12 +8,18 @@ z = 0 and DOF (x, y, theta).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fixstiff.errors import FixtureFileError
+from fixstiff.errors import FixtureError
 from fixstiff.vocabulary import Curvature, Model
+
+if TYPE_CHECKING:  # annotations only: the model must not import the geometry stack
+    from fixstiff.geometry.mesh import PartMesh
+    from fixstiff.geometry.shapes import Shape
+    from fixstiff.geometry.surface import Surface
+    from fixstiff.mechanics.materials import Material
 
 
 @dataclass(frozen=True)
@@ -62,7 +68,7 @@ class Fixel:
     name: str
     point: np.ndarray
     tip: Tip
-    material: Any
+    material: Material
     normal: np.ndarray | None = None
     part_radii: np.ndarray | None = None
     part_directions: np.ndarray | None = None
@@ -104,13 +110,19 @@ class Part:
         mesh's sample points plus the contact points.
     """
 
-    material: Any
-    shape: Any = None
-    mesh: Any = None
+    material: Material
+    shape: Shape | None = None
+    mesh: PartMesh | None = None
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mass: float | None = None
     center_of_mass: np.ndarray | None = None
     points: np.ndarray | None = None
+
+    @property
+    def surface(self) -> Surface | None:
+        """Where contacts are located: the mesh if given, else the shape (None when every
+        fixel carries its own normal and radii)."""
+        return self.mesh if self.mesh is not None else self.shape
 
 
 @dataclass(frozen=True)
@@ -157,14 +169,14 @@ class Fixture:
 
     def __post_init__(self) -> None:
         if self.model not in Model.values():
-            raise FixtureFileError(
+            raise FixtureError(
                 f"unknown contact model {self.model!r}",
                 field="model",
                 value=self.model,
                 expected=Model.choices(),
             )
         if self.curvature not in Curvature.values():
-            raise FixtureFileError(
+            raise FixtureError(
                 f"unknown curvature option {self.curvature!r}",
                 field="curvature",
                 expected="exact | undeformed",

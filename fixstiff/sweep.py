@@ -302,13 +302,15 @@ class _Setup:
 
     def __init__(self, fixture: Fixture, f: np.ndarray, tol: Tolerances):
         self.fixture, self.f, self.tol = fixture, f, tol
-        self.surfaces = contacts_mod.locate(fixture)
+        self.surfaces = contacts_mod.locate(fixture, tol)
         self._cs: dict[str, ContactSet] = {}
         self.l_c = None
 
     def contacts(self, model: str) -> ContactSet:
         if model not in self._cs:
-            self._cs[model] = contacts_mod.build(self.fixture.replace(model=model), self.surfaces)
+            self._cs[model] = contacts_mod.build(
+                self.fixture.replace(model=model), self.surfaces, tol=self.tol
+            )
             if self.l_c is None:
                 self.l_c = self.fixture.l_c or default_length(self.fixture, self._cs[model])
         return self._cs[model]

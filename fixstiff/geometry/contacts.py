@@ -17,7 +17,7 @@ from fixstiff.mechanics import contact_models
 from fixstiff.mechanics.hertz import HertzGeometry, hertz_geometry, relative_curvature
 from fixstiff.mechanics.materials import effective_modulus
 from fixstiff.model import Fixel, Fixture
-from fixstiff.tolerances import DEFAULT
+from fixstiff.tolerances import DEFAULT, Tolerances
 
 
 @dataclass(frozen=True)
@@ -173,17 +173,21 @@ def _with_overrides(
     )
 
 
-def locate(fixture: Fixture) -> list[SurfacePoint]:
-    """The part's geometry at every fixel: located on the shape or mesh, or explicit."""
-    part = fixture.part
-    locator = part.mesh if part.mesh is not None else part.shape
+def locate(fixture: Fixture, tol: Tolerances = DEFAULT) -> list[SurfacePoint]:
+    """The part's geometry at every fixel: located on the part's surface (points farther
+    than ``tol.on_surface`` part sizes are refused), or explicit."""
+    locator = fixture.part.surface
     out = []
     for i, fixel in enumerate(fixture.fixels):
         field = f"fixels[{i}]"
         if locator is None:
             out.append(explicit_surface(fixel, fixture.planar, field))
             continue
-        sp = locator.locate(np.asarray(fixel.point, float), field=f"{field}.point")
+        sp = locator.locate(
+            np.asarray(fixel.point, float),
+            field=f"{field}.point",
+            max_distance=tol.on_surface * locator.characteristic_length,
+        )
         out.append(_with_overrides(sp, fixel, fixture.planar, field))
     return out
 
@@ -204,7 +208,7 @@ def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
     return curvature_matrix(radii, dirs)
 
 
-def _law(fixture: Fixture, surfaces, L_A, L_B):
+def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances):
     k = len(fixture.fixels)
     if fixture.model == "hertz":
         geoms = []
@@ -214,7 +218,9 @@ def _law(fixture: Fixture, surfaces, L_A, L_B):
             except MaterialError as err:
                 err.field = err.field or f"fixels[{i}].material"
                 raise
-            g = hertz_geometry(L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]")
+            g = hertz_geometry(
+                L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]", xtol=tol.eccentricity_xtol
+            )
             if not (np.isfinite(g.c) and g.c > 0):
                 raise ContactError(
                     f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
@@ -279,16 +285,18 @@ def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
             raise
 
 
-def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> ContactSet:
+def build(
+    fixture: Fixture, surfaces: list[SurfacePoint] | None = None, *, tol: Tolerances = DEFAULT
+) -> ContactSet:
     """Contact set of a fixture (geometry located, curvature matrices and laws built)."""
     if len(fixture.fixels) == 0:
         raise GeometryError("a fixture needs fixels", field="fixels", expected="a list of fixels")
-    surfaces = locate(fixture) if surfaces is None else surfaces
+    surfaces = locate(fixture, tol) if surfaces is None else surfaces
     origin = np.asarray(fixture.part.origin, float)
     p = np.array([sp.point for sp in surfaces]) - origin
     N = np.array([sp.normal for sp in surfaces])
     if fixture.planar and (
-        np.any(np.abs(N[:, 2]) > DEFAULT.unit_normal) or np.any(np.abs(p[:, 2]) > 0)
+        np.any(np.abs(N[:, 2]) > tol.unit_normal) or np.any(np.abs(p[:, 2]) > 0)
     ):
         raise GeometryError("planar fixtures need in-plane points and normals", field="fixels")
     L_B = np.array([sp.curvature_matrix for sp in surfaces])
@@ -300,7 +308,7 @@ def build(fixture: Fixture, surfaces: list[SurfacePoint] | None = None) -> Conta
     )
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
-    law, hz = _law(fixture, surfaces, L_A, L_B)
+    law, hz = _law(fixture, surfaces, L_A, L_B, tol)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
         surface=tuple(surfaces),

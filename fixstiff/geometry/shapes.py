@@ -135,7 +135,7 @@ class Shape(ABC):
         self,
         point: Any,
         *,
-        field: str,
+        field: str = "point",
         max_distance: float | None = None,
         edge_margin: float | None = None,
     ) -> SurfacePoint:

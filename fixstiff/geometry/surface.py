@@ -1,16 +1,42 @@
 """Local surface geometry at a contact: the common currency of shapes, meshes and files.
 
-Analytic shapes (:mod:`fixstiff.shapes`), meshes (:mod:`fixstiff.mesh`) and explicitly
-described contacts all produce a :class:`SurfacePoint`; the stiffness core only ever sees
-these.
+Analytic shapes (:mod:`fixstiff.geometry.shapes`), meshes (:mod:`fixstiff.geometry.mesh`)
+and explicitly described contacts all produce a :class:`SurfacePoint`; the stiffness core
+only ever sees these.  Anything that can locate contacts on a part is a :class:`Surface`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+
+
+@runtime_checkable
+class Surface(Protocol):
+    """A part's surface: analytic shape, mesh or CAD model.
+
+    Attributes
+    ----------
+    characteristic_length : float [m]
+        The part's size (half its bounding-box diagonal or the like): the default l_c and
+        the scale of the on-surface tolerance.
+    """
+
+    @property
+    def characteristic_length(self) -> float: ...
+
+    def locate(
+        self, point: Any, *, field: str = ..., max_distance: float | None = None
+    ) -> SurfacePoint:
+        """The contact geometry at the surface point closest to ``point`` (3,) [m];
+        farther than ``max_distance`` [m] is refused (GeometryError)."""
+        ...
+
+    def sample_points(self) -> np.ndarray:
+        """Points (M, 3) [m] over which the maximal deflection is taken."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -64,7 +64,9 @@ def radius_ratio(m: float, m1: float) -> float:
     return d_minus_k / k_minus_e
 
 
-def eccentricity(ratio: float, *, field: str | None = None) -> tuple[float, float]:
+def eccentricity(
+    ratio: float, *, field: str | None = None, xtol: float = DEFAULT.eccentricity_xtol
+) -> tuple[float, float]:
     """Solve eq. (3) for the contact ellipse's eccentricity.
 
     Parameters
@@ -88,7 +90,6 @@ def eccentricity(ratio: float, *, field: str | None = None) -> tuple[float, floa
         )
     if ratio - 1.0 <= 4 * np.finfo(float).eps:
         return 0.0, 1.0
-    xtol = DEFAULT.eccentricity_xtol
     if ratio < _LARGE_RATIO:
         # bracket: radius_ratio is 1 at m = 0 and grows without bound as m -> 1
         m = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9, rtol=xtol)
@@ -229,11 +230,18 @@ def relative_curvature(
 
 
 def hertz_geometry(
-    L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, E_star: float, *, field: str | None = None
+    L_A: np.ndarray,
+    L_B: np.ndarray,
+    normal: np.ndarray,
+    E_star: float,
+    *,
+    field: str | None = None,
+    xtol: float = DEFAULT.eccentricity_xtol,
 ) -> HertzGeometry:
-    """Hertz contact of finger and part from their curvature matrices and E* (eqs. 3-4)."""
+    """Hertz contact of finger and part from their curvature matrices and E* (eqs. 3-4);
+    ``xtol`` is the relative tolerance of the eccentricity solve (Tolerances)."""
     radii, directions = relative_curvature(L_A, L_B, normal, field=field)
-    m, m1 = eccentricity(radii[0] / radii[1], field=field)
+    m, m1 = eccentricity(radii[0] / radii[1], field=field, xtol=xtol)
     return HertzGeometry(
         radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1), E_star=float(E_star)
     )
