@@ -12,8 +12,8 @@ from fixstiff.geometry.shapes import (
     Ellipse,
     Ellipsoid,
     Sphere,
-    shape_from_spec,
 )
+from fixstiff.io.shape_spec import shape_from_spec
 
 INF = math.inf
 
@@ -42,8 +42,18 @@ def test_sphere():
     assert not s.planar
 
 
+def test_constructors_take_si_numbers_not_unit_strings():
+    """Unit strings are the fixture file's business (fixstiff.io.shape_spec)."""
+    with pytest.raises(GeometryError, match="number in metres") as err:
+        Sphere("10 mm")
+    assert err.value.field == "radius"
+    with pytest.raises(GeometryError, match="3 numbers") as err:
+        Box([0.1, 0.06])
+    assert err.value.field == "size"
+
+
 def test_sphere_refusals():
-    s = Sphere("10 mm")
+    s = Sphere(0.01)
     with pytest.raises(GeometryError) as err:
         s.locate([0.0, 0.0, 0.0123], field="fixels[1].point")
     e = err.value

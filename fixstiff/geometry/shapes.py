@@ -20,19 +20,16 @@ Closeness criteria of :meth:`Shape.locate`:
 
 from __future__ import annotations
 
-import difflib
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 
-from fixstiff.errors import FixtureFileError, GeometryError
+from fixstiff.errors import GeometryError
 from fixstiff.geometry.surface import SurfacePoint, tangent_basis
 from fixstiff.tolerances import DEFAULT
-from fixstiff.units import parse_quantity, parse_vector
-from fixstiff.vocabulary import SHAPE_ALIASES, ShapeType
+from fixstiff.vocabulary import ShapeType
 
 _EX, _EY, _EZ = np.eye(3)
 _INF2 = np.array([math.inf, math.inf])
@@ -49,8 +46,37 @@ def _mm_point(p: np.ndarray) -> str:
     return "(" + ", ".join(f"{v * 1e3:.4g}" for v in p) + ") mm"
 
 
+def _number(value: Any, field: str) -> float:
+    """A length in metres as a float; unit strings are read by :mod:`fixstiff.io`."""
+    if isinstance(value, (str, bytes)):
+        raise GeometryError(
+            "must be a number in metres",
+            field=field,
+            value=value,
+            expected="a float [m] (unit strings belong in fixture files)",
+        )
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise GeometryError(
+            "must be a number in metres", field=field, value=value, expected="a float [m]"
+        ) from None
+
+
+def _vector(value: Any, n: int, field: str) -> np.ndarray:
+    """(n,) float [m] from a sequence of numbers."""
+    if isinstance(value, (str, bytes)) or np.ndim(value) != 1 or len(value) != n:
+        raise GeometryError(
+            f"must be {n} numbers in metres",
+            field=field,
+            value=value,
+            expected=f"a sequence of {n} floats [m]",
+        )
+    return np.array([_number(x, f"{field}[{i}]") for i, x in enumerate(value)])
+
+
 def _positive_length(value: Any, field: str) -> float:
-    x = parse_quantity(value, "length", field=field)
+    x = _number(value, field)
     if not x > 0.0:
         raise GeometryError(
             f"must be positive, got {_mm(x)}",
@@ -62,7 +88,7 @@ def _positive_length(value: Any, field: str) -> float:
 
 
 def _positive_lengths(value: Any, n: int, field: str) -> np.ndarray:
-    v = parse_vector(value, n, "length", field=field)
+    v = _vector(value, n, field)
     for i, x in enumerate(v):
         if not x > 0.0:
             raise GeometryError(
@@ -212,7 +238,7 @@ def _center(center: Any, planar: bool) -> np.ndarray:
         return np.zeros(3)
     n = 2 if planar and hasattr(center, "__len__") and len(center) == 2 else 3
     c = np.zeros(3)
-    c[:n] = parse_vector(center, n, "length", field="center")
+    c[:n] = _vector(center, n, "center")
     if planar and c[2] != 0.0:
         raise GeometryError(
             "a planar shape lies in the plane z = 0",
@@ -542,9 +568,9 @@ class ArcPolygon(PlanarShape):
         n = len(self.vertices)
         if edge_radii is None:
             edge_radii = [math.inf] * n
-        elif isinstance(edge_radii, (int, float, str)):
+        elif np.ndim(edge_radii) == 0:
             edge_radii = [edge_radii] * n
-        self.edge_radii = parse_vector(edge_radii, n, "length", field="edge_radii", allow_inf=True)
+        self.edge_radii = _vector(edge_radii, n, "edge_radii")
         x, y = self.vertices.T
         area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
         if area2 == 0.0:
@@ -644,9 +670,7 @@ def _vertices(value: Any) -> np.ndarray:
             value=value,
             expected="a list of [x, y] points",
         )
-    return np.array(
-        [parse_vector(v, 2, "length", field=f"vertices[{i}]") for i, v in enumerate(value)]
-    )
+    return np.array([_vector(v, 2, f"vertices[{i}]") for i, v in enumerate(value)])
 
 
 def _closest_on_segment(e: dict[str, Any], p: np.ndarray):
@@ -747,122 +771,3 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
     s = np.sqrt(1.0 - z * z)
     pts = np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
     return np.vstack([pts, np.eye(3), -np.eye(3)])  # the axis points are extreme points
-
-
-# ------------------------------------------------------------------------------- factory
-
-_TYPES: dict[ShapeType, tuple[type[Shape], tuple[str, ...], tuple[str, ...]]] = {
-    ShapeType.SPHERE: (Sphere, ("radius",), ("center",)),
-    ShapeType.ELLIPSOID: (Ellipsoid, ("semi_axes",), ("center",)),
-    ShapeType.BOX: (Box, ("size",), ("center",)),
-    ShapeType.CYLINDER: (Cylinder, ("radius", "height"), ("center",)),
-    ShapeType.DISK: (Disk, ("radius",), ("center",)),
-    ShapeType.ELLIPSE: (Ellipse, ("semi_axes",), ("center",)),
-    ShapeType.ARC_POLYGON: (ArcPolygon, ("vertices",), ("edge_radii", "center")),
-}
-
-
-def shape_from_spec(spec: Mapping[str, Any], *, planar: bool, field: str = "part.shape") -> Shape:
-    """Build a shape from its fixture-file description.
-
-    Parameters
-    ----------
-    spec : mapping
-        ``{type: ellipsoid, semi_axes: [40 mm, 30 mm, 20 mm], center: [...]}``; values
-        may be unit strings.  Types and keys: ``sphere`` (radius), ``ellipsoid``
-        (semi_axes), ``box`` (size), ``cylinder`` (radius, height), and planar ``disk``
-        (radius), ``ellipse`` (semi_axes), ``arc_polygon`` (vertices, edge_radii); all
-        take an optional ``center``.
-    planar : bool
-        Whether the fixture is planar; a shape of the other kind is refused.
-    field : str
-        Path of the spec, for error messages.
-
-    Returns
-    -------
-    Shape
-
-    Raises
-    ------
-    FixtureFileError
-        Not a mapping, unknown type or key (with did-you-mean), missing key, or a planar
-        shape in a 3-D fixture (or vice versa).
-    GeometryError, UnitError
-        Impossible or unreadable dimensions (field paths below ``field``).
-    """
-    if not isinstance(spec, Mapping):
-        raise FixtureFileError(
-            "a shape must be a mapping",
-            field=field,
-            value=spec,
-            expected="{type: ellipsoid, semi_axes: [...]}",
-        )
-    if "type" not in spec:
-        raise FixtureFileError(
-            "a shape needs a 'type'",
-            field=field,
-            value=dict(spec),
-            expected=f"type: one of {', '.join(_TYPES)}",
-        )
-    cls, required, optional = _shape_type(spec["type"], field)
-    _check_keys(spec, required, optional, field, cls.type_name)
-    if cls.planar != planar:
-        kind = "planar" if cls.planar else "3-D"
-        other = "a planar" if planar else "a 3-D"
-        fits = [n for n, (c, _, _) in _TYPES.items() if c.planar == planar]
-        raise FixtureFileError(
-            f"a {cls.type_name} is a {kind} shape, but this is {other} fixture",
-            field=f"{field}.type",
-            value=spec["type"],
-            expected=f"one of {', '.join(fits)}",
-        )
-    kwargs = {k: spec[k] for k in (*required, *optional) if k in spec}
-    try:
-        return cls(**kwargs)
-    except (GeometryError, FixtureFileError, ValueError) as err:
-        if getattr(err, "field", None) is not None:
-            err.field = f"{field}.{err.field}"  # locate the error in the file
-        raise
-
-
-def _shape_type(value: Any, field: str) -> tuple[type[Shape], tuple[str, ...], tuple[str, ...]]:
-    key = str(value).strip().lower().replace("-", "_").replace(" ", "_")
-    key = SHAPE_ALIASES.get(key, key)
-    if key in _TYPES:
-        return _TYPES[key]
-    close = difflib.get_close_matches(key, list(_TYPES), n=1)
-    raise FixtureFileError(
-        f"unknown shape type {value!r}",
-        field=f"{field}.type",
-        value=value,
-        expected=f"one of {', '.join(_TYPES)}",
-        hint=f"did you mean {close[0]!r}?" if close else None,
-    )
-
-
-def _check_keys(
-    spec: Mapping[str, Any],
-    required: tuple[str, ...],
-    optional: tuple[str, ...],
-    field: str,
-    type_name: str,
-) -> None:
-    allowed = ("type", *required, *optional)
-    for key in spec:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), allowed, n=1)
-            raise FixtureFileError(
-                f"unknown key {key!r} for a {type_name}",
-                field=f"{field}.{key}",
-                value=key,
-                expected=f"one of {', '.join(allowed)}",
-                hint=f"did you mean {close[0]!r}?" if close else None,
-            )
-    for key in required:
-        if key not in spec:
-            raise FixtureFileError(
-                f"a {type_name} needs {key!r}",
-                field=field,
-                value=dict(spec),
-                expected=f"keys {', '.join(required)}",
-            )

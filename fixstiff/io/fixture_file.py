@@ -455,7 +455,7 @@ def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict
         )
     shape = None
     if spec.get("shape") is not None:
-        from fixstiff.geometry.shapes import shape_from_spec
+        from fixstiff.io.shape_spec import shape_from_spec
 
         shape = shape_from_spec(spec["shape"], planar=r.planar, field="part.shape")
     mesh = _read_mesh(r, spec) if spec.get("mesh") is not None else None
