@@ -14,10 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fixstiff import kernel
+from fixstiff import response as response_mod
 from fixstiff.errors import ContactError, GeometryError
 from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.linalg import dof_indices
+from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
 from fixstiff.mechanics.deflection import Deflection, describe_motion
 from fixstiff.mechanics.preload import Preload
@@ -72,6 +73,8 @@ class ContactResult:
         Curvature-effect indicator (planar, Definition 5.1 as Table I computes it).
     source : str
     fit : dict
+    role : str
+        ``locator`` or ``clamp``.
     """
 
     name: str
@@ -90,6 +93,7 @@ class ContactResult:
     chi: float | None
     source: str
     fit: dict
+    role: str = "locator"
 
     @property
     def pressure_ratio(self) -> float | None:
@@ -97,6 +101,34 @@ class ContactResult:
         if self.max_pressure is None or not self.yield_pressure:
             return None
         return self.max_pressure / self.yield_pressure
+
+
+@dataclass(frozen=True)
+class Clamping:
+    """The clamped state: the part moved by its clamps and gravity onto the locators.
+
+    Attributes
+    ----------
+    twist : (n,) float [m, rad]
+        Clamping displacement q* of the part from its nominal pose (a locating error).
+    max_point_displacement : float [m]
+        Largest point displacement over the part for ``twist``.
+    max_point : (3,) float [m]
+        Where it occurs (body frame).
+    lifted_off : tuple of str
+        Locators that carry no force in the clamped state.
+    iterations : int
+        Newton iterations of the equilibrium solve.
+    residual : float
+        Out-of-balance wrench over the force scale at the solution.
+    """
+
+    twist: np.ndarray
+    max_point_displacement: float
+    max_point: np.ndarray
+    lifted_off: tuple[str, ...]
+    iterations: int
+    residual: float
 
 
 @dataclass(frozen=True)
@@ -121,6 +153,8 @@ class Analysis:
     softest_mode : str
         The smallest-eigenvalue mode of K~ in words.
     loads : tuple of Deflection
+    clamping : Clamping or None
+        The clamped state of a fixture with clamps.
     margins : Margins
     warnings : tuple of str
     """
@@ -143,6 +177,7 @@ class Analysis:
     loads: tuple[Deflection, ...]
     margins: Margins
     warnings: tuple[str, ...] = field(default=())
+    clamping: Clamping | None = None
 
     @property
     def worst_load(self) -> Deflection | None:
@@ -169,7 +204,7 @@ def fixture_kernel(
         k_c=fixture.k_c,
         exact=fixture.curvature == "exact",
         origin=np.asarray(fixture.part.origin, float),
-        points=deflection_points(fixture, cs) if fixture.loads else None,
+        points=deflection_points(fixture, cs) if fixture.loads or fixture.clamps else None,
         tol=tol,
     )
 
@@ -271,6 +306,7 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
                 chi=None if chi is None or np.isnan(chi[i]) else float(chi[i]),
                 source=sp.source,
                 fit=dict(sp.fit),
+                role=cs.roles[i],
             )
         )
     return tuple(out)
@@ -295,16 +331,30 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
     return float(contact.semi_axes[0] / min(radii.min(), l_c))
 
 
-def _lift_off(d: Deflection, names: tuple[str, ...]) -> list[str]:
-    """Fixels whose contact force the load would take to zero or below."""
-    lost = [i for i, f in enumerate(d.contact_forces) if f <= 0]
-    if not lost:
-        return []
-    listed = ", ".join(f"{names[i]} ({d.contact_forces[i]:.3g} N)" for i in lost)
-    return [
-        f"load {d.name!r} exceeds what the preload holds: {listed} would lift off, so "
-        "the linearised deflection is not valid; raise the preload"
-    ]
+def _load_warnings(d: Deflection) -> list[str]:
+    """Lift-off, escape and a linear answer that is off, for one load case."""
+    if d.escaped:
+        return [
+            f"load {d.name!r} exceeds what the fixture holds: no equilibrium under it (the "
+            "part leaves the locators), so no deflection is valid"
+        ]
+    out = []
+    if d.lifted_off:
+        at = "" if d.lift_off_factor is None else f" at {d.lift_off_factor:.3g} x the load"
+        out.append(
+            f"load {d.name!r} exceeds what the preload and clamps hold: "
+            f"{', '.join(d.lifted_off)} would lift off{at}, so the fixture does not hold "
+            "the part under this load; raise the preload or clamp force"
+        )
+    nl = d.nonlinear_max_point_deflection
+    if nl is not None and np.isfinite(nl) and d.max_point_deflection > 0:
+        rel = abs(d.max_point_deflection - nl) / max(nl, d.max_point_deflection)
+        if rel > response_mod.LINEAR_AGREEMENT:
+            out.append(
+                f"load {d.name!r}: the linear deflection K^-1 w differs from the nonlinear "
+                f"one by {100 * rel:.0f} %: the load is not small for these contacts"
+            )
+    return out
 
 
 def _warnings(results, stability, scaling, tol: Tolerances) -> list[str]:
@@ -392,15 +442,52 @@ def _check_vectors(fixture: Fixture) -> list[str]:
     return []
 
 
+def _clamp(fixture: Fixture, kern: kernel.Kernel) -> tuple[response_mod.BaseState, Clamping]:
+    """The clamped state (docs/equations.md, "Clamped state and loads")."""
+    g = gravity_load(fixture)
+    base = response_mod.clamped_state(kern, None if g is None else g[dof_indices(kern.planar)])
+    assert kern.points is not None
+    d, i = kernel.displacement(kern, base.q[None])
+    locators = ~kern.cs.controlled
+    lifted = tuple(kern.cs.names[j] for j in np.flatnonzero(locators & (base.forces <= 0)))
+    return base, Clamping(
+        base.q, float(d[0]), kern.points[i[0]], lifted, base.iterations, base.residual
+    )
+
+
+def _clamped_preload(
+    fixture: Fixture, cs: ContactSet, base: response_mod.BaseState, l_c: float, tol: Tolerances
+) -> Preload:
+    """The clamped state's contact forces as a :class:`Preload` (source ``clamped``)."""
+    F = base.forces
+    W = preload_mod.unit_wrenches(cs.p, cs.N, dof_indices(fixture.planar))
+    s = np.linalg.svd(W * length_scaling(fixture.planar, l_c)[:, None], compute_uv=False)
+    rank = int(np.sum(s > tol.rank * s[0]))
+    return Preload(F, F / F.sum(), float(F.sum()), "clamped", base.residual, cs.k - rank)
+
+
 def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     notes = _check_vectors(fixture)
     cs = contacts_mod.build(fixture, tol=tol)
     planar = fixture.planar
     l_c = fixture.l_c or default_length(fixture, cs)
-    pre, warnings = solve_preload(fixture, cs, l_c, tol)
-    warnings = notes + warnings
     kern = fixture_kernel(fixture, cs, l_c, tol)
-    st = kernel.evaluate(kern, pre.forces[None], vectors=True)
+    base: response_mod.BaseState | None = None
+    clamping = None
+    grad = None
+    if fixture.clamps:
+        base, clamping = _clamp(fixture, kern)
+        pre, warnings = _clamped_preload(fixture, cs, base, l_c, tol), []
+        grad = base.state.grad
+    else:
+        pre, warnings = solve_preload(fixture, cs, l_c, tol)
+    warnings = notes + warnings
+    if clamping is not None and clamping.lifted_off:
+        warnings.append(
+            f"no force on {', '.join(clamping.lifted_off)} in the clamped state: the "
+            "clamps and the weight do not press the part onto every locator"
+        )
+    st = kernel.evaluate(kern, pre.forces[None], vectors=True, grad=grad)
     delta, df, hess = st.delta[0], st.df[0], st.hess[0]
     K1, K2, K = st.K1[0], st.K2[0], st.K[0]
     scaling = Scaling(k_c=float(st.k_c[0]), l_c=l_c, delta_c=pre.total / float(st.k_c[0]))
@@ -442,17 +529,27 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
             wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads])
             resp = kernel.respond(kern, st, wrenches)
             assert kern.points is not None
+            if base is None:
+                base = response_mod.preloaded_state(kern, pre.forces)
             for j, ld in enumerate(fixture.loads):
+                nl = response_mod.respond(kern, base, wrenches[j], resp.twist[0, j])
                 d = Deflection(
                     ld.name,
                     wrenches[j],
                     resp.twist[0, j],
                     float(resp.max_point_deflection[0, j]),
                     kern.points[resp.max_point[0, j]],
-                    resp.contact_forces[0, j],
+                    contact_forces=nl.contact_forces,
+                    contact_forces_linear=resp.contact_forces[0, j],
+                    lifted_off=tuple(cs.names[i] for i in nl.lifted_off),
+                    lift_off_factor=nl.lift_off_factor,
+                    nonlinear_twist=nl.twist,
+                    nonlinear_max_point_deflection=nl.max_point_deflection,
+                    nonlinear_max_point=None if nl.escaped else kern.points[nl.max_point],
+                    escaped=nl.escaped,
                 )
                 loads.append(d)
-                warnings += _lift_off(d, cs.names)
+                warnings += _load_warnings(d)
         else:
             warnings.append(
                 f"deflections not computed: the grasp is {stab.cls}, so K has "
@@ -485,6 +582,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         loads=tuple(loads),
         margins=margins_,
         warnings=tuple(warnings),
+        clamping=clamping,
     )
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.mechanics import statics
 from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
     finger_curvature_under_load,
@@ -214,19 +215,34 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
     return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
 
 
-def evaluate(kern: Kernel, forces: np.ndarray, *, vectors: bool = False) -> State:
-    """The kernel at contact forces ``forces`` (B, k) [N], every F_i > 0.
+def contact_stiffness(cs: ContactSet, delta: np.ndarray) -> np.ndarray:
+    """dF/d(approach) : (..., k) float [N/m] at contact overlaps ``delta`` [m]: the contact
+    law's f'_i in series with the support and clamp springs (``1 / (1/f' + s)``); zero for
+    force-controlled clamps, whose force does not change (docs/equations.md, "Clamped
+    state and loads")."""
+    df = cs.law.df(delta)
+    with np.errstate(divide="ignore"):  # f' = 0 (a Hertz contact at zero force): 0
+        series = np.where(cs.compliance > 0, 1.0 / (1.0 / df + cs.compliance), df)
+    return np.where(cs.controlled, 0.0, series)
 
-    Scaling (Section V-A) uses ``kern.k_c`` or, when None, the mean f'_i of each entry;
-    classes follow :mod:`fixstiff.mechanics.stability`.  ``vectors`` also returns the
-    eigenvectors of K~ and K~1 (for describing modes).
+
+def evaluate(
+    kern: Kernel, forces: np.ndarray, *, vectors: bool = False, grad: np.ndarray | None = None
+) -> State:
+    """The kernel at contact forces ``forces`` (B, k) [N], every F_i >= 0.
+
+    Scaling (Section V-A) uses ``kern.k_c`` or, when None, the mean stiffness of the
+    elastic contacts that carry force; classes follow
+    :mod:`fixstiff.mechanics.stability`.  ``vectors`` also returns the eigenvectors of K~
+    and K~1 (for describing modes).  ``grad`` (B, k, n) replaces the reference pose's
+    overlap gradients (a displaced part: the clamped state, a loaded state).
     """
     F = np.atleast_2d(np.asarray(forces, float))
     cs = kern.cs
     delta = cs.law.finv(F)
-    df = cs.law.df(delta)
+    df = contact_stiffness(cs, delta)
     hess = hessians(cs, delta, exact=kern.exact)
-    K1 = assemble_K1(df, kern.grad)
+    K1 = assemble_K1(df, kern.grad if grad is None else grad)
     K2 = assemble_K2(F, hess)
     K = K1 + K2 + kern.K_g
     if not np.all(np.isfinite(K)):
@@ -236,7 +252,7 @@ def evaluate(kern: Kernel, forces: np.ndarray, *, vectors: bool = False) -> Stat
             field="",
             value=float(np.max(np.abs(np.nan_to_num(K, nan=np.inf)))),
         )
-    k_c = np.broadcast_to(kern.k_c or np.mean(df, axis=-1), F.shape[:1]).astype(float)
+    k_c = np.broadcast_to(kern.k_c or _mean_stiffness(cs, F, df), F.shape[:1]).astype(float)
     s = kern.length[None, :] / np.sqrt(k_c)[:, None]
     # k_c or l_c far out of range overflows here; classify_batch names it
     with np.errstate(over="ignore", invalid="ignore"):
@@ -253,6 +269,48 @@ def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
     if not kern.exact:
         return state.K2
     return assemble_K2(state.forces, hessians(kern.cs, state.delta, exact=False))
+
+
+def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest point displacement over the kernel's points for twists (B, n) [m, rad]:
+    ``(d (B,) [m], index (B,) int)`` (:func:`fixstiff.mechanics.deflection.max_displacement`)."""
+    if kern.features is None:
+        raise ValueError("the kernel was built without deflection points")
+    return max_displacement(full_twist(np.atleast_2d(twists), kern.planar), kern.features)
+
+
+def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:
+    """(B,) [N/m] -- the default k_c: mean stiffness of the elastic contacts carrying force
+    (every contact of a paper grasp; a clamp's constant force has no stiffness)."""
+    carry = (F > 0) & ~cs.controlled
+    n = np.maximum(carry.sum(axis=-1), 1)
+    return np.where(carry, df, 0.0).sum(axis=-1) / n
+
+
+def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactModel:
+    """The contacts as functions of the part's displacement (:mod:`fixstiff.mechanics.statics`)
+    about the reference pose where they carry ``reference_forces`` (k,) [N].
+
+    A locator touching at zero force has approach 0; a paper grasp's contact its preload
+    overlap; a spring clamp the preset that gives its force; a force-controlled clamp
+    keeps its force.  The overlap Hessians are those of eqs. (9)-(11) at the reference
+    overlaps.
+    """
+    cs = kern.cs
+    F0 = np.where(cs.controlled, cs.clamp_force, np.asarray(reference_forces, float))
+    delta = cs.law.finv(F0)
+    return statics.ContactModel(
+        g=kern.grad,
+        H=hessians(cs, delta, exact=kern.exact),
+        delta0=np.where(cs.controlled, delta, delta + cs.compliance * F0),
+        c=cs.law.c,
+        p=cs.law.p,
+        compliance=cs.compliance,
+        controlled=cs.controlled,
+        clamp_force=cs.clamp_force,
+        D2U=kern.K_g,
+        scale=kern.length,
+    )
 
 
 @dataclass(frozen=True)
@@ -305,6 +363,9 @@ def respond(
 
 __all__ = [
     "K2_undeformed",
+    "contact_stiffness",
+    "displacement",
+    "static_model",
     "Kernel",
     "Response",
     "State",

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fixstiff.errors import FixtureError
-from fixstiff.vocabulary import Curvature, Model
+from fixstiff.vocabulary import Curvature, Model, Role
 
 if TYPE_CHECKING:  # annotations only: the model must not import the geometry stack
     from fixstiff.geometry.mesh import PartMesh
@@ -34,10 +34,18 @@ class Tip:
     directions : (2, 3) float or None
         Principal directions of ``radii`` for a non-spherical tip; None aligns them with
         the part's principal directions at the contact.
+    radius : float [m] or None
+        A sphere's radius: ``Tip(radius=0.005)`` is ``Tip((0.005, 0.005))``.
     """
 
     radii: tuple[float, float] = (np.inf, np.inf)
     directions: np.ndarray | None = None
+    radius: float | None = None
+
+    def __post_init__(self) -> None:
+        # Tip(radius=r) is a sphere, the common case, beside the general radii
+        if self.radius is not None:
+            object.__setattr__(self, "radii", (float(self.radius), float(self.radius)))
 
     @classmethod
     def sphere(cls, radius: float) -> Tip:
@@ -63,6 +71,16 @@ class Fixel:
         Principal directions of ``part_radii``.
     stiffness : float or (float, float) or None
         Linear model: kappa [N/m]; power model: (c [N/m^p], p).
+    role : Role
+        ``locator`` (a fixed support) or ``clamp``.
+    force : float [N] or None
+        A clamp's force (required for clamps, refused for locators).
+    support_stiffness : float [N/m] or None
+        Structural stiffness of the locator or clamp body, in series with the contact.
+    clamp_stiffness : float [N/m] or None
+        A screw or toggle clamp's spring (in series with its contact), preloaded to
+        ``force`` at the nominal pose; None: a force-controlled clamp (hydraulic,
+        pneumatic) whose force stays ``force``.
     """
 
     name: str
@@ -73,6 +91,24 @@ class Fixel:
     part_radii: np.ndarray | None = None
     part_directions: np.ndarray | None = None
     stiffness: float | tuple[float, float] | None = None
+    role: str = Role.LOCATOR
+    force: float | None = None
+    support_stiffness: float | None = None
+    clamp_stiffness: float | None = None
+
+    @property
+    def is_clamp(self) -> bool:
+        return self.role == Role.CLAMP
+
+    @property
+    def force_controlled(self) -> bool:
+        """A clamp whose force does not change as the part moves."""
+        return self.is_clamp and self.clamp_stiffness is None
+
+    @property
+    def compliance(self) -> float:
+        """Series compliance [m/N] of the support and the clamp spring (0: none)."""
+        return sum(1.0 / s for s in (self.support_stiffness, self.clamp_stiffness) if s)
 
 
 @dataclass(frozen=True)
@@ -87,6 +123,23 @@ class Load:
 
     name: str
     wrench: np.ndarray
+
+    @classmethod
+    def at_point(
+        cls,
+        name: str,
+        force: np.ndarray,
+        at: np.ndarray,
+        torque: np.ndarray | None = None,
+        origin: np.ndarray | None = None,
+    ) -> Load:
+        """A force applied at a point (a cutting force at the tool tip), plus a torque:
+        the wrench about the body origin is ``(F, (at - origin) x F + torque)`` (3-D,
+        all (3,) [N, m, N·m])."""
+        F = np.asarray(force, float)
+        r = np.asarray(at, float) - (np.zeros(3) if origin is None else np.asarray(origin))
+        tau = np.cross(r, F) + (np.zeros(3) if torque is None else np.asarray(torque, float))
+        return cls(name, np.r_[F, tau])
 
 
 @dataclass(frozen=True)
@@ -181,9 +234,73 @@ class Fixture:
                 field="curvature",
                 expected="exact | undeformed",
             )
+        for i, fx in enumerate(self.fixels):
+            _check_fixel(fx, f"fixels[{i}]")
+        if self.clamps and (self.preload is not None or self.forces is not None):
+            raise FixtureError(
+                "a fixture with clamps is loaded by its clamp forces; a preload as well "
+                "over-determines the contact forces",
+                field="preload",
+                value=self.preload,
+                expected="either clamps with force: (locators and clamps) or a preload "
+                "(the paper's essential grasps), not both",
+            )
+
+    @property
+    def clamps(self) -> tuple[int, ...]:
+        """Indices of the clamps."""
+        return tuple(i for i, fx in enumerate(self.fixels) if fx.is_clamp)
 
     def replace(self, **changes: Any) -> Fixture:
         """A copy with some fields changed (``dataclasses.replace``)."""
         from dataclasses import replace
 
         return replace(self, **changes)
+
+
+def _check_fixel(fx: Fixel, field: str) -> None:
+    """Role, clamp force and series stiffnesses of one fixel."""
+    if fx.role not in Role.values():
+        raise FixtureError(
+            f"unknown role {fx.role!r}",
+            field=f"{field}.role",
+            value=fx.role,
+            expected=Role.choices(),
+        )
+    if fx.is_clamp and fx.force is None:
+        raise FixtureError(
+            f"clamp {fx.name} has no force",
+            field=f"{field}.force",
+            expected="the clamp force, e.g. force: 800 N",
+        )
+    if not fx.is_clamp and fx.force is not None:
+        raise FixtureError(
+            f"locator {fx.name} has a force: a locator's force follows from the clamps, "
+            "gravity and loads",
+            field=f"{field}.force",
+            value=fx.force,
+            expected="role: clamp for a fixel with a given force, or no force",
+        )
+    if fx.is_clamp and not (fx.force is not None and np.isfinite(fx.force) and fx.force > 0):
+        raise FixtureError(
+            "a clamp force must be finite and > 0",
+            field=f"{field}.force",
+            value=fx.force,
+            expected="a force > 0 N",
+        )
+    if not fx.is_clamp and fx.clamp_stiffness is not None:
+        raise FixtureError(
+            "only a clamp has a clamp spring",
+            field=f"{field}.clamp_stiffness",
+            value=fx.clamp_stiffness,
+            expected="support_stiffness for a locator's body",
+        )
+    for key in ("support_stiffness", "clamp_stiffness"):
+        s = getattr(fx, key)
+        if s is not None and not (np.isfinite(s) and s > 0):
+            raise FixtureError(
+                "a stiffness must be finite and > 0",
+                field=f"{field}.{key}",
+                value=s,
+                expected="a stiffness in N/m, e.g. 5e8 (real locators 1e7-1e9 N/m)",
+            )

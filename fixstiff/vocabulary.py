@@ -56,6 +56,15 @@ class StabilityClass(StrEnum):
 STABILITY_REQUIREMENTS = ("stable", *StabilityClass.values())
 
 
+class Role(StrEnum):
+    """What a fixel does: a fixed support (the finger body does not move, as in the paper)
+    or a clamp that presses the part onto the locators (docs/equations.md, "Clamped
+    state and loads")."""
+
+    LOCATOR = "locator"
+    CLAMP = "clamp"
+
+
 class Curvature(StrEnum):
     """Fingertip curvature used in K2: the compressed finger's ``L_Abar`` (Section IV-C) or
     the undeformed ``L_A`` (Howard and Kumar's approximation)."""

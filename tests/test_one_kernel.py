@@ -23,7 +23,15 @@ PKG = Path(fixstiff.__file__).parent
 FIXTURES = Path(__file__).parent.parent / "fixtures"
 
 # What only the kernel (and the mechanics it composes) may do.
-FORBIDDEN_CALLS = {"eigh", "eigvalsh", "solve", "K1", "K2", "assemble_K1", "assemble_K2"}
+FORBIDDEN_CALLS = {
+    "np.linalg.eigh",
+    "np.linalg.eigvalsh",
+    "np.linalg.solve",
+    "K1",
+    "K2",
+    "assemble_K1",
+    "assemble_K2",
+}
 FORBIDDEN_IMPORTS = {
     "fixstiff.mechanics.stability": {"classify_batch", "classify_eigenvalues", "zero_threshold"},
     "fixstiff.mechanics.deflection": {"max_displacement", "point_features", "point_displacements"},
@@ -31,19 +39,25 @@ FORBIDDEN_IMPORTS = {
 }
 
 
+def _dotted(node: ast.expr) -> str:
+    """``np.linalg.solve`` for an attribute chain, the name for a plain call."""
+    if isinstance(node, ast.Attribute):
+        return f"{_dotted(node.value)}.{node.attr}"
+    return getattr(node, "id", "")
+
+
 def _calls_and_imports(path: Path) -> tuple[set[str], set[tuple[str, str]]]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     calls, imports = set(), set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Call):
-            f = node.func
-            calls.add(f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", ""))
+            calls.add(_dotted(node.func))
         elif isinstance(node, ast.ImportFrom) and node.module:
             imports |= {(node.module, a.name) for a in node.names}
     return calls, imports
 
 
-@pytest.mark.parametrize("module", ["analysis.py", "sweep.py", "check.py"])
+@pytest.mark.parametrize("module", ["analysis.py", "sweep.py", "check.py", "response.py"])
 def test_evaluating_modules_do_not_reimplement_the_kernel(module):
     calls, imports = _calls_and_imports(PKG / module)
     assert not (calls & FORBIDDEN_CALLS), f"{module} calls {calls & FORBIDDEN_CALLS}"

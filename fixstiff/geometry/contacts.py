@@ -44,6 +44,14 @@ class ContactSet:
         Hertz geometry per contact (model ``hertz`` only).
     model : str
     planar : bool
+    roles : tuple of str
+        ``locator`` or ``clamp`` per contact.
+    compliance : (k,) float [m/N]
+        Series compliance of support and clamp spring (0: none).
+    controlled : (k,) bool
+        Force-controlled clamps.
+    clamp_force : (k,) float [N]
+        A clamp's force (0 for locators).
     """
 
     names: tuple[str, ...]
@@ -57,6 +65,10 @@ class ContactSet:
     hertz: tuple[HertzGeometry, ...] | None
     model: str
     planar: bool
+    roles: tuple[str, ...]
+    compliance: np.ndarray
+    controlled: np.ndarray
+    clamp_force: np.ndarray
 
     @property
     def k(self) -> int:
@@ -321,4 +333,8 @@ def build(
         hertz=hz,
         model=fixture.model,
         planar=fixture.planar,
+        roles=tuple(str(fx.role) for fx in fixture.fixels),
+        compliance=np.array([fx.compliance for fx in fixture.fixels], float),
+        controlled=np.array([fx.force_controlled for fx in fixture.fixels], bool),
+        clamp_force=np.array([fx.force or 0.0 for fx in fixture.fixels], float),
     )

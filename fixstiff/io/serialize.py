@@ -76,6 +76,7 @@ def contact_to_dict(c) -> dict[str, Any]:
         "pressure_ratio": json_number(c.pressure_ratio),
         "chi": json_number(c.chi),
         "geometry_source": c.source,
+        "role": c.role,
         "fit": {
             k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
             for k, v in c.fit.items()
@@ -91,6 +92,30 @@ def deflection_to_dict(d) -> dict[str, Any]:
         "max_point_deflection": json_number(d.max_point_deflection),
         "max_point": json_array(d.max_point),
         "contact_forces": json_array(d.contact_forces),
+        "contact_forces_linear": json_array(d.contact_forces_linear),
+        "lifted_off": list(d.lifted_off),
+        "lift_off_factor": json_number(d.lift_off_factor),
+        "holds": d.holds,
+        "nonlinear": {
+            "twist": json_array(d.nonlinear_twist),
+            "max_point_deflection": json_number(d.nonlinear_max_point_deflection),
+            "max_point": json_array(d.nonlinear_max_point),
+            "escaped": d.escaped,
+        },
+    }
+
+
+def clamping_to_dict(c) -> dict[str, Any] | None:
+    """The clamped state (None for a fixture without clamps)."""
+    if c is None:
+        return None
+    return {
+        "twist": json_array(c.twist),
+        "max_point_displacement": json_number(c.max_point_displacement),
+        "max_point": json_array(c.max_point),
+        "lifted_off": list(c.lifted_off),
+        "iterations": c.iterations,
+        "residual": json_number(c.residual),
     }
 
 
@@ -123,6 +148,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
             "residual": json_number(an.preload.residual),
         },
         "contacts": [contact_to_dict(c) for c in an.contacts],
+        "clamping": clamping_to_dict(an.clamping),
         "scaled": {
             "k_c": json_number(sc.k_c),
             "l_c": json_number(sc.l_c),
@@ -162,6 +188,11 @@ def analysis_to_dict(an) -> dict[str, Any]:
                 "max_point_deflection": None,
                 "max_point": None,
                 "contact_forces": None,
+                "contact_forces_linear": None,
+                "lifted_off": [],
+                "lift_off_factor": None,
+                "holds": None,
+                "nonlinear": None,
             }
             for ld in an.fixture.loads
         ],

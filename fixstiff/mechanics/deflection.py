@@ -29,9 +29,22 @@ class Deflection:
     max_point : (3,) float [m]
         Where it occurs (body frame).
     contact_forces : (k,) float [N] or None
-        Contact forces under the load, to first order: ``F_i + f'_i grad delta_i . qdot``.
-        A force at or below zero means the fixel lifts off and the linearised answer no
-        longer holds.
+        Contact forces under the load, from the nonlinear equilibrium of the unilateral
+        contacts (0: lifted off).
+    contact_forces_linear : (k,) float [N] or None
+        To first order: ``F_i + f'_i grad delta_i . qdot`` (negative: would pull).
+    lifted_off : tuple of str
+        Contacts that held at the base state and carry no force under the load.
+    lift_off_factor : float or None
+        Smallest multiple of the load at which a contact lifts off (None: none up to
+        1000 x); at or below 1 the fixture does not hold the part under this load.
+    nonlinear_twist : (n,) float [m, rad] or None
+        Displacement under the load from the nonlinear solve.
+    nonlinear_max_point_deflection : float [m] or None
+        Largest point displacement for ``nonlinear_twist``.
+    nonlinear_max_point : (3,) float [m] or None
+    escaped : bool
+        No equilibrium under the load: the contacts cannot hold it.
     """
 
     name: str
@@ -40,6 +53,19 @@ class Deflection:
     max_point_deflection: float
     max_point: np.ndarray
     contact_forces: np.ndarray | None = None
+    contact_forces_linear: np.ndarray | None = None
+    lifted_off: tuple[str, ...] = ()
+    lift_off_factor: float | None = None
+    nonlinear_twist: np.ndarray | None = None
+    nonlinear_max_point_deflection: float | None = None
+    nonlinear_max_point: np.ndarray | None = None
+    escaped: bool = False
+
+    @property
+    def holds(self) -> bool:
+        """The fixture holds the part under this load: an equilibrium exists and no
+        contact lifts off."""
+        return not self.escaped and not self.lifted_off
 
 
 def full_twist(twist: np.ndarray, planar: bool) -> np.ndarray:

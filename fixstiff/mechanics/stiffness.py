@@ -20,14 +20,15 @@ def K1(df: np.ndarray, grad: np.ndarray) -> np.ndarray:
     ----------
     df : (..., k) float [N/m]
         Contact stiffnesses ``f'_i(delta_i)``.
-    grad : (k, n) float
-        Overlap gradients (eq. 8), restricted to the analysed DOF.
+    grad : (k, n) or (..., k, n) float
+        Overlap gradients (eq. 8), restricted to the analysed DOF (one set, or one per
+        batch entry).
 
     Returns
     -------
     (..., n, n) float [N/m, N, N·m/rad]
     """
-    return np.einsum("...k,ki,kj->...ij", df, grad, grad)
+    return np.einsum("...k,...ki,...kj->...ij", df, grad, grad)
 
 
 def K2(force: np.ndarray, hess: np.ndarray) -> np.ndarray:

@@ -1,0 +1,357 @@
+"""Nonlinear statics of a held part: the small displacement q of the part under clamp
+forces, gravity and loads, with unilateral elastic contacts (docs/equations.md, "Clamped
+state and loads").
+
+Each contact i is described by its overlap as a function of the part's displacement,
+to second order (eqs. 8-10 at the reference pose):
+
+    delta_i(q) = delta0_i + g_i . q + 1/2 q^T H_i q
+
+An elastic contact (a locator, or a clamp with a spring) carries ``F_i = f_i(delta_i)``
+through its contact law in series with a support compliance ``s_i`` [m/N]:
+``delta_i = (F_i / c_i)^(1/p_i) + s_i F_i``, and nothing when ``delta_i <= 0`` (it has
+lifted off).  A force-controlled clamp carries its force ``F_j`` whatever ``delta_j``: its
+potential is ``F_j delta_j(q)``.  With the external wrench w (gravity, loads) and the
+gravity Hessian D^2 U (Lemma 4.6) the potential of the part is
+
+    V(q) = sum_elastic E_i(delta_i(q)) + sum_clamps F_j delta_j(q) + 1/2 q^T D^2U q - w . q
+
+and the equilibrium is its minimum: ``grad V = sum F_i (g_i + H_i q) + D^2U q - w = 0``.
+Its Hessian is the stiffness matrix of eq. (7) at q.  Everything is batched over a
+leading axis B (loads, clamp-force levels, variants).  Pure numpy; nothing prints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fixstiff.errors import EquilibriumError
+from fixstiff.mechanics.stiffness import K1, K2
+
+#: Newton iterations before the solve is declared failed.
+MAX_ITERATIONS = 200
+#: Backtracking halvings of the line search per iteration.
+MAX_HALVINGS = 60
+#: Series-law inversion: Newton iterations (monotone from an upper bound; converges in
+#: well under this for any stiffness ratio of real fixtures).
+SERIES_ITERATIONS = 100
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """k contacts of a part with n DOF, as functions of its displacement q.
+
+    Attributes
+    ----------
+    g : (k, n) float [1, m]
+        Overlap gradients at the reference pose (eq. 8).
+    H : (k, n, n) float [1/m, 1, m]
+        Overlap Hessians at the reference pose (eqs. 9-11).
+    delta0 : (k,) float [m]
+        Approach at the reference pose (contact overlap plus series deflection): 0 for a
+        locator touching at zero force, the preset of a spring clamp, the preload overlap
+        of a paper grasp.
+    c, p : (k,) float [N/m^p], [1]
+        Contact laws ``F = c delta^p`` (eq. 2).
+    compliance : (k,) float [m/N]
+        Series compliance (locator support, clamp spring); 0 for none.
+    controlled : (k,) bool
+        Force-controlled clamps: force ``clamp_force`` whatever the overlap.
+    clamp_force : (k,) float [N]
+        Force of each controlled clamp (ignored elsewhere).
+    D2U : (n, n) float [N·m/rad]
+        Gravity Hessian (Lemma 4.6).
+    scale : (n,) float [1, 1/m]
+        diag(I, I/l_c) (Section V-A): torques over l_c in residual norms.
+    """
+
+    g: np.ndarray
+    H: np.ndarray
+    delta0: np.ndarray
+    c: np.ndarray
+    p: np.ndarray
+    compliance: np.ndarray
+    controlled: np.ndarray
+    clamp_force: np.ndarray
+    D2U: np.ndarray
+    scale: np.ndarray
+
+    @property
+    def k(self) -> int:
+        return len(self.c)
+
+    @property
+    def n(self) -> int:
+        return self.g.shape[1]
+
+    @property
+    def displacement_scale(self) -> np.ndarray:
+        """(n,) [1/m, 1/rad] -- translations over l_c, rotations as they are."""
+        return self.scale[-1] / self.scale
+
+
+@dataclass(frozen=True)
+class ContactState:
+    """Contacts at displacements q (B batch entries).
+
+    Attributes
+    ----------
+    q : (B, n) float [m, rad]
+    approach : (B, k) float [m]
+        ``delta_i(q)``; at or below 0 an elastic contact has lifted off.
+    overlap : (B, k) float [m]
+        The contact's own (Hertz) overlap, without the series deflection.
+    forces : (B, k) float [N]
+    stiffness : (B, k) float [N/m]
+        ``dF/d delta`` of the series law; 0 for controlled clamps and lifted contacts.
+    grad : (B, k, n) float
+        Overlap gradients at q: ``g_i + H_i q``.
+    """
+
+    q: np.ndarray
+    approach: np.ndarray
+    overlap: np.ndarray
+    forces: np.ndarray
+    stiffness: np.ndarray
+    grad: np.ndarray
+
+
+def series_law(
+    c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Contact law ``F = c u^p`` in series with a compliance s, inverted.
+
+    Parameters
+    ----------
+    c, p, s : (k,) float [N/m^p], [1], [m/N]
+    approach : (..., k) float [m]
+        Total approach ``u + s F``.
+
+    Returns
+    -------
+    u : (..., k) float [m]
+        Contact overlap (0 where the approach is not positive: lifted off).
+    F : (..., k) float [N]
+    dF : (..., k) float [N/m]
+        ``1 / (1 / f'(u) + s)``.
+    """
+    a = np.asarray(approach, float)
+    pos = a > 0.0
+    ap = np.where(pos, a, 0.0)
+    u = ap.copy()
+    spring = np.broadcast_to(s > 0, a.shape) & pos
+    if np.any(spring):
+        cs = np.broadcast_to(c * s, a.shape)
+        pp = np.broadcast_to(p, a.shape)
+        # phi(u) = u + s c u^p - a is convex and increasing; Newton from an upper bound
+        # (min(a, (a / sc)^(1/p))) decreases monotonically to the root.
+        ua = np.minimum(ap[spring], (ap[spring] / cs[spring]) ** (1.0 / pp[spring]))
+        cc, ps, target = cs[spring], pp[spring], ap[spring]
+        for _ in range(SERIES_ITERATIONS):
+            phi = ua + cc * ua**ps - target
+            step = phi / (1.0 + ps * cc * ua ** (ps - 1.0))
+            ua = np.maximum(ua - step, 0.0)
+            if np.all(np.abs(step) <= 1e-15 * target):
+                break
+        u[spring] = ua
+    F = np.where(pos, c * u**p, 0.0)
+    with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
+        inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
+    dF = np.where(pos, 1.0 / (inv + s), 0.0)
+    return u, F, dF
+
+
+def series_energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray) -> np.ndarray:
+    """Elastic energy [J] of the series law at ``approach`` (..., k) [m] (eq. 5):
+    ``c u^(p+1) / (p+1) + s F^2 / 2``."""
+    u, F, _ = series_law(c, p, s, approach)
+    return c * u ** (p + 1.0) / (p + 1.0) + 0.5 * s * F**2
+
+
+def approach(m: ContactModel, q: np.ndarray) -> np.ndarray:
+    """``delta_i(q)`` : (B, k) float [m] for displacements q (B, n)."""
+    q = np.atleast_2d(q)
+    return m.delta0 + q @ m.g.T + 0.5 * np.einsum("bi,kij,bj->bk", q, m.H, q)
+
+
+def state(m: ContactModel, q: np.ndarray) -> ContactState:
+    """Forces and stiffnesses of every contact at displacements q (B, n)."""
+    q = np.atleast_2d(np.asarray(q, float))
+    a = approach(m, q)
+    u, F, dF = series_law(m.c, m.p, m.compliance, a)
+    F = np.where(m.controlled, m.clamp_force, F)
+    dF = np.where(m.controlled, 0.0, dF)
+    grad = m.g + np.einsum("kij,bj->bki", m.H, q)
+    return ContactState(q, a, u, F, dF, grad)
+
+
+def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """V(q) : (B,) float [J] under external wrenches w (B, n) [N, N·m]."""
+    q = np.atleast_2d(q)
+    a = approach(m, q)
+    elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
+    clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
+    gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
+    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity - np.sum(w * q, axis=1)
+
+
+def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
+    """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
+    return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T - w
+
+
+def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = None) -> np.ndarray:
+    """D^2 V : (B, n, n) float [N/m, N, N·m/rad] -- eq. (7) at the state with the overlap
+    Hessians of the reference pose; ``stiffness`` (B, k) replaces the contacts' own."""
+    dF = st.stiffness if stiffness is None else stiffness
+    H = np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
+    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """Solved equilibria (B batch entries).
+
+    Attributes
+    ----------
+    state : ContactState
+    residual : (B,) float
+        Out-of-balance wrench (torques over l_c) over the force scale.
+    iterations : int
+    """
+
+    state: ContactState
+    residual: np.ndarray
+    iterations: int
+
+
+def _force_scale(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
+    """(B,) [N] -- the forces the balance is judged against."""
+    return np.abs(st.forces).sum(axis=1) + np.linalg.norm(w * m.scale, axis=1) + 1e-300
+
+
+def _newton_step(m: ContactModel, J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Newton direction with the Hessian's eigenvalues made positive (|lambda|, floored):
+    a descent direction of V even where the Hessian is singular or indefinite."""
+    S = m.scale
+    Js = J * S[:, None] * S[None, :]
+    lam, V = np.linalg.eigh(Js)
+    top = np.max(np.abs(lam), axis=1, keepdims=True)
+    lam = np.maximum(np.abs(lam), 1e-12 * np.where(top > 0, top, 1.0))
+    rs = r * S
+    ys = -np.einsum("bij,bj->bi", V, np.einsum("bji,bj->bi", V, rs) / lam)
+    return ys * S
+
+
+def solve(
+    m: ContactModel,
+    w: np.ndarray,
+    q0: np.ndarray | None = None,
+    *,
+    rtol: float = 1e-12,
+    max_displacement: float = 0.1,
+    surrogate: np.ndarray | None = None,
+) -> Equilibrium:
+    """Equilibria ``grad V(q) = 0`` for external wrenches w (B, n) [N, N·m].
+
+    Newton's method on V with the analytic Hessian (eq. 7 at q) made positive definite
+    where needed, and a backtracking line search on V (sufficient decrease), so every
+    step lowers the potential: it converges from any start where V has a minimum.
+
+    Parameters
+    ----------
+    q0 : (B, n) float, optional
+        Starting displacements (default 0).
+    rtol : float
+        Converged when the out-of-balance wrench (torques over l_c) is below ``rtol`` of
+        the force scale (sum of contact forces plus the external force).
+    max_displacement : float
+        Largest admissible displacement, translations over l_c and rotations [rad]: a
+        part moving farther has no equilibrium (the contacts cannot hold it).
+    surrogate : (k,) float [N/m], optional
+        Contact stiffnesses for the first step where the true ones vanish (Hertz
+        contacts at zero force, the clamped state's start).
+
+    Raises
+    ------
+    EquilibriumError
+        No equilibrium within ``max_displacement``, or no convergence.
+    """
+    w = np.atleast_2d(np.asarray(w, float))
+    B = w.shape[0]
+    q = np.zeros((B, m.n)) if q0 is None else np.array(np.atleast_2d(q0), float)
+    # a start beyond the admissible range (a linear guess for a soft direction) is pulled
+    # back inside it, so that the range test below judges the solve, not the guess
+    size = np.max(np.abs(q * m.displacement_scale), axis=1)
+    q *= np.minimum(1.0, 0.5 * max_displacement / np.where(size > 0, size, 1.0))[:, None]
+    for it in range(MAX_ITERATIONS):
+        st = state(m, q)
+        r = residual(m, st, w)
+        err = np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
+        if np.all(err <= rtol):
+            return Equilibrium(st, err, it)
+        dF = st.stiffness
+        if it == 0 and surrogate is not None:
+            dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
+        step = _newton_step(m, jacobian(m, st, dF), r)
+        step[err <= rtol] = 0.0
+        q = _line_search(m, q, step, r, w)
+        size = np.max(np.abs(q * m.displacement_scale), axis=1)
+        if np.any(size > max_displacement):
+            b = int(np.argmax(size))
+            raise EquilibriumError(
+                "no equilibrium: the part moves away from the locators (more than "
+                f"{max_displacement:g} of its size) -- the contacts cannot hold the "
+                "applied forces",
+                field="fixels",
+                value=q[b].tolist(),
+                expected="locators that oppose every clamp force and load",
+                hint="check the locator layout and the clamp and load directions",
+            )
+    raise EquilibriumError(
+        f"the equilibrium solve did not converge in {MAX_ITERATIONS} iterations",
+        field="fixels",
+        value=float(np.max(err)),
+        expected=f"an out-of-balance wrench below {rtol:g} of the forces",
+    )
+
+
+def _line_search(
+    m: ContactModel, q: np.ndarray, step: np.ndarray, r: np.ndarray, w: np.ndarray
+) -> np.ndarray:
+    """Backtracking (Armijo) on V along ``step`` for each batch entry."""
+    V0 = potential(m, q, w)
+    slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
+    t = np.ones(len(q))
+    todo = np.any(step != 0.0, axis=1)
+    out = q.copy()
+    for _ in range(MAX_HALVINGS):
+        if not np.any(todo):
+            break
+        trial = q[todo] + t[todo, None] * step[todo]
+        ok = potential(m, trial, w[todo]) <= V0[todo] + 1e-4 * t[todo] * slope[todo]
+        # round-off floor: at the minimum V changes below its own precision
+        flat = np.abs(t[todo] * slope[todo]) <= 1e-15 * np.maximum(np.abs(V0[todo]), 1e-300)
+        accept = ok | flat
+        idx = np.flatnonzero(todo)
+        out[idx[accept]] = trial[accept]
+        todo[idx[accept]] = False
+        t[todo] *= 0.5
+    return out
+
+
+__all__ = [
+    "ContactModel",
+    "ContactState",
+    "Equilibrium",
+    "approach",
+    "jacobian",
+    "potential",
+    "residual",
+    "series_energy",
+    "series_law",
+    "solve",
+    "state",
+]

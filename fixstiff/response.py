@@ -1,0 +1,223 @@
+"""The nonlinear response of a held part: the clamped state, the part under each load,
+and the load factor at which a contact lifts off (docs/equations.md, "Clamped state and
+loads").
+
+A fixture with clamps starts with the part touching every locator at zero force; the
+clamps' forces and gravity move it by a small q* (the clamping displacement) to the
+equilibrium where the locators' reactions balance them.  A paper grasp (preload from
+Lemma 4.2 or measured) starts at q = 0 with its preload overlaps.  From either base
+state a load is applied by the same Newton solve (:mod:`fixstiff.mechanics.statics`),
+and the contacts' forces, lift-off and the part's displacement follow.  The stiffness
+matrix at a state comes from the one kernel (:mod:`fixstiff.kernel`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fixstiff import kernel
+from fixstiff.errors import EquilibriumError
+from fixstiff.mechanics import statics
+
+#: Largest load factor searched for lift-off; beyond it the fixture is reported as
+#: holding (lift_off_factor None).
+MAX_LOAD_FACTOR = 1e3
+#: Relative accuracy of a lift-off factor (Brent's method on the load scale).
+LIFT_OFF_RTOL = 1e-10
+#: The linear answer K^-1 w is "close" to the nonlinear one within this relative
+#: difference of the maximal point deflection.
+LINEAR_AGREEMENT = 0.10
+
+
+@dataclass(frozen=True)
+class BaseState:
+    """The state loads start from.
+
+    Attributes
+    ----------
+    model : statics.ContactModel
+    q : (n,) float [m, rad]
+        Displacement of the part from its nominal pose (0 for a paper grasp, q* clamped).
+    state : statics.ContactState
+        Contacts at q (batch of one).
+    wrench : (n,) float [N, N·m]
+        The external wrench the base state balances (gravity; a paper grasp's preload
+        balance).
+    in_contact : (k,) bool
+        Elastic contacts that carry force at the base state.
+    iterations : int
+        Newton iterations of the clamped-state solve (0 for a paper grasp).
+    residual : float
+        Relative out-of-balance wrench of the base state.
+    """
+
+    model: statics.ContactModel
+    q: np.ndarray
+    state: statics.ContactState
+    wrench: np.ndarray
+    in_contact: np.ndarray
+    iterations: int
+    residual: float
+
+    @property
+    def forces(self) -> np.ndarray:
+        """(k,) float [N] -- contact forces at the base state."""
+        return self.state.forces[0]
+
+
+def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
+    """The part under its clamps and gravity (restricted to the analysed DOF, [N, N·m]),
+    starting from the nominal pose where it touches every locator at zero force.
+
+    Raises
+    ------
+    EquilibriumError
+        The locators cannot hold the clamps and the weight.
+    """
+    cs = kern.cs
+    model = kernel.static_model(kern, np.zeros(cs.k))
+    w = np.zeros(model.n) if gravity is None else np.asarray(gravity, float)
+    # Hertz locators touching at zero force have zero stiffness: the first Newton step
+    # uses their secant stiffness at the mean force the clamps and the weight ask for
+    elastic = ~cs.controlled
+    demand = (cs.clamp_force.sum() + np.linalg.norm(w[: len(w) // 2])) / max(elastic.sum(), 1)
+    surrogate = np.where(elastic, demand / np.maximum(cs.law.finv(demand), 1e-300), 0.0)
+    eq = statics.solve(model, w[None], surrogate=surrogate)
+    st = eq.state
+    return BaseState(
+        model, st.q[0], st, w, (st.forces[0] > 0) & elastic, eq.iterations, float(eq.residual[0])
+    )
+
+
+def preloaded_state(kern: kernel.Kernel, forces: np.ndarray) -> BaseState:
+    """A paper grasp at its nominal pose with contact forces ``forces`` (k,) [N]; its
+    balance wrench is taken as the external one, so that q = 0 is the equilibrium."""
+    model = kernel.static_model(kern, forces)
+    st = statics.state(model, np.zeros((1, model.n)))
+    w = np.einsum("k,ki->i", st.forces[0], model.g)
+    return BaseState(model, st.q[0], st, w, st.forces[0] > 0, 0, 0.0)
+
+
+@dataclass(frozen=True)
+class LoadResponse:
+    """The part under one load, solved on the full nonlinear contact model.
+
+    Attributes
+    ----------
+    twist : (n,) float [m, rad]
+        Displacement from the base state.
+    max_point_deflection : float [m]
+        Largest point displacement over the part for ``twist``.
+    max_point : int
+        Index of that point in the kernel's points.
+    contact_forces : (k,) float [N]
+    lifted_off : tuple of int
+        Contacts in contact at the base state that carry no force under the load.
+    lift_off_factor : float or None
+        Smallest multiple of the load at which a contact lifts off (None: none up to
+        :data:`MAX_LOAD_FACTOR`).
+    escaped : bool
+        No equilibrium under the load: the contacts cannot hold it.
+    """
+
+    twist: np.ndarray
+    max_point_deflection: float
+    max_point: int
+    contact_forces: np.ndarray
+    lifted_off: tuple[int, ...]
+    lift_off_factor: float | None
+    escaped: bool
+
+
+def _solve_at(
+    base: BaseState, wrench: np.ndarray, factor: float, guess: np.ndarray
+) -> statics.ContactState | None:
+    """The state under ``factor * wrench`` on top of the base (None: no equilibrium)."""
+    try:
+        eq = statics.solve(base.model, (base.wrench + factor * wrench)[None], guess[None])
+    except EquilibriumError:
+        return None
+    return eq.state
+
+
+def _margin(base: BaseState, st: statics.ContactState | None) -> float:
+    """Smallest approach [m] of the contacts that held at the base (< 0: one lifted off;
+    -inf: no equilibrium)."""
+    if st is None:
+        return -np.inf
+    if not np.any(base.in_contact):
+        return np.inf
+    return float(np.min(st.approach[0][base.in_contact]))
+
+
+def respond(kern: kernel.Kernel, base: BaseState, wrench: np.ndarray, linear: np.ndarray):
+    """Nonlinear response to ``wrench`` (n,) [N, N·m], started from the linear twist
+    ``linear`` (n,) [m, rad] (K^-1 w at the base state)."""
+    st = _solve_at(base, wrench, 1.0, base.q + linear)
+    factor = lift_off_factor(base, wrench, linear)
+    if st is None:
+        k = len(base.forces)
+        return LoadResponse(
+            np.full(len(linear), np.nan), np.nan, -1, np.full(k, np.nan), (), factor, True
+        )
+    twist = st.q[0] - base.q
+    d, i = kernel.displacement(kern, twist[None])
+    lifted = tuple(int(j) for j in np.flatnonzero(base.in_contact & (st.forces[0] <= 0)))
+    return LoadResponse(twist, float(d[0]), int(i[0]), st.forces[0], lifted, factor, False)
+
+
+def lift_off_factor(base: BaseState, wrench: np.ndarray, linear: np.ndarray) -> float | None:
+    """Smallest ``s > 0`` at which a contact holding at the base state reaches zero force
+    under ``s * wrench`` (root of the smallest approach in s, Brent's method to
+    :data:`LIFT_OFF_RTOL`); None when none does up to :data:`MAX_LOAD_FACTOR`."""
+    from scipy.optimize import brentq
+
+    if not np.any(base.in_contact) or not np.any(wrench):
+        return None
+    lo, hi = 0.0, 1.0
+    guess_lo = base.q
+    while True:
+        st = _solve_at(base, wrench, hi, base.q + hi * linear)
+        if _margin(base, st) <= 0.0:
+            break
+        if hi >= MAX_LOAD_FACTOR:
+            return None
+        assert st is not None
+        lo, guess_lo, hi = hi, st.q[0], min(2.0 * hi, MAX_LOAD_FACTOR)
+    # Brent on the smallest approach where it changes sign between two equilibria;
+    # bisection on "still in contact" where it does not (no equilibrium at the upper end,
+    # or a second equilibrium branch past a snap-through)
+    cache = {"q": guess_lo}
+
+    def h(s: float) -> float:
+        st = _solve_at(base, wrench, s, cache["q"])
+        m = _margin(base, st)
+        if st is not None and m > 0:
+            cache["q"] = st.q[0]
+        return m
+
+    h_lo, h_hi = h(lo), h(hi)
+    if np.isfinite(h_hi) and h_lo > 0 > h_hi:
+        try:
+            return float(brentq(h, lo, hi, xtol=LIFT_OFF_RTOL * hi, rtol=LIFT_OFF_RTOL))
+        except ValueError:  # h is not single-valued on the bracket
+            pass
+    while hi - lo > LIFT_OFF_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        if h(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+__all__ = [
+    "BaseState",
+    "LoadResponse",
+    "clamped_state",
+    "lift_off_factor",
+    "preloaded_state",
+    "respond",
+]
