@@ -27,7 +27,7 @@ Everything here returns data (:class:`RuleResult`, :class:`FileReport`,
 from __future__ import annotations
 
 import glob
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -270,7 +270,7 @@ def _hertz(an, required: bool, *, tol: Tolerances, **_: Any) -> list[RuleResult]
                 message=f"no Hertz contacts under model {an.fixture.model}",
             )
         ]
-    name = max(known, key=known.get)
+    name = max(known, key=known.__getitem__)
     x = known[name]
     ok = x <= limit or not required
     rel = "<=" if x <= limit else ">"
@@ -337,7 +337,8 @@ def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleRes
     return [RuleResult("model_independent", ok, verdicts, list(models), message=msg)]
 
 
-_RULE_FUNCTIONS = {
+#: rule key -> evaluator(analysis, parsed rule value, *, tol) -> results
+_RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "stability": _stability,
     "min_scaled_eigenvalue": _min_eig,
     "max_deflection": _deflection,

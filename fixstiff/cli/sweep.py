@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -27,6 +27,9 @@ from fixstiff.cli.app import (
     write_json,
 )
 from fixstiff.errors import FixstiffError
+
+if TYPE_CHECKING:  # rich is imported when the bar first shows
+    from rich.progress import Progress, TaskID
 
 RangeOpt = Annotated[
     str | None,
@@ -139,7 +142,9 @@ class _Progress:
     def __init__(self, enabled: bool):
         import time
 
-        self.enabled, self.t0, self.bar, self.task = enabled, time.perf_counter(), None, None
+        self.enabled, self.t0 = enabled, time.perf_counter()
+        self.bar: Progress | None = None
+        self.task: TaskID  # set together with the bar
 
     def __call__(self, done: int, total: int) -> None:
         import time

@@ -131,7 +131,8 @@ def _with_overrides(
 ) -> SurfacePoint:
     """Apply a fixel's ``normal`` / ``part_radii`` over the located geometry (a designer
     knows that a locator sits on a flat)."""
-    normal, radii, dirs = sp.normal, sp.radii, sp.directions
+    normal, radii = sp.normal, sp.radii
+    dirs: np.ndarray | None = sp.directions
     source = sp.source
     if fixel.normal is not None:
         normal = np.asarray(fixel.normal, float)
@@ -245,7 +246,7 @@ def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances):
                 expected=want,
             )
         if fixture.model == "linear":
-            if not np.isscalar(s):
+            if not isinstance(s, (int, float, np.number)):
                 raise ContactError(
                     "model linear takes one spring stiffness",
                     field=field,
@@ -254,7 +255,7 @@ def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances):
                 )
             c[i], p[i] = float(s), 1.0
         else:
-            if np.isscalar(s):
+            if isinstance(s, (int, float, np.number)):
                 raise ContactError(
                     "model power takes {c, p}",
                     field=field,

@@ -143,6 +143,7 @@ def load_mesh(path: str | Path, scale: float = 1.0, *, field: str = "part.mesh")
         vertices, faces = _merge_vertices(vertices, faces)
     faces = np.ascontiguousarray(faces, dtype=_INDEX)
     warnings: list[str] = []
+    data: dict[str, np.ndarray] | None
     faces, data = _drop_degenerate(vertices, faces, field, warnings)
     topo = _Topology(faces)
     n_faces = len(faces)
@@ -411,13 +412,21 @@ class _Topology:
         Their face-edge rows, edge after edge.
     """
 
+    n_edges: int
+    pairs: np.ndarray
+    pair_a: np.ndarray
+    pair_b: np.ndarray
+    others: np.ndarray
+    other_counts: np.ndarray
+    other_rows: np.ndarray
+
     def __init__(self, faces: np.ndarray) -> None:
         m = len(faces)
         n_vertices = int(faces.max()) + 1
         n_buckets = max(1, min(255, (3 * m) // _ROWS_PER_BUCKET))
         # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
         # made bucket by bucket (holding them all would double this method's memory)
-        bucket = np.empty((m, 3), dtype=np.uint8)
+        bucket: np.ndarray = np.empty((m, 3), dtype=np.uint8)
         for b in _blocks(m):
             f = faces[b].astype(np.int64)
             for k in range(3):

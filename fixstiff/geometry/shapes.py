@@ -633,13 +633,11 @@ class ArcPolygon(PlanarShape):
         return self.center + np.column_stack([p, np.zeros(len(p))])
 
     def _closest2(self, p, field):
-        best = None
-        for e in self._edges:
-            q, n, r = _closest_on_arc(e, p) if "c" in e else _closest_on_segment(e, p)
-            d = float(np.linalg.norm(p - q))
-            if best is None or d < best[0]:
-                best = (d, q, n, r)
-        return best[1], best[2], best[3]
+        # min keeps the first of equally close edges
+        candidates = [
+            _closest_on_arc(e, p) if "c" in e else _closest_on_segment(e, p) for e in self._edges
+        ]
+        return min(candidates, key=lambda qnr: float(np.linalg.norm(p - qnr[0])))
 
     def _feature(self, q, margin):
         d = np.linalg.norm(self.vertices - q[:2], axis=1)

@@ -81,7 +81,9 @@ def zero_threshold(lam1: np.ndarray, lam: np.ndarray, tol: Tolerances = DEFAULT)
     return tol.eig_zero * scale
 
 
-def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> np.ndarray:
+def classify_eigenvalues(
+    lam: np.ndarray, lam1_min: np.ndarray, zero: float | np.ndarray
+) -> np.ndarray:
     """Vectorised class index (into :data:`CLASSES`) from min eigenvalues of K~ and K~1.
 
     Parameters
@@ -90,6 +92,8 @@ def classify_eigenvalues(lam: np.ndarray, lam1_min: np.ndarray, zero: float) -> 
         Smallest eigenvalue of K~ per case.
     lam1_min : (...,) float
         Smallest eigenvalue of K~1 per case.
+    zero : float or (...,) float
+        Eigenvalues within ``+-zero`` count as zero (one threshold, or one per case).
     """
     lam = np.asarray(lam)
     out = np.where(lam < -zero, 2, np.where(lam <= zero, 3, np.where(lam1_min > zero, 0, 1)))

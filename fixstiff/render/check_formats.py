@@ -75,7 +75,7 @@ def _summary(report: CheckReport) -> str:
 
 
 def _rows(report: CheckReport) -> list[tuple[str, ...]]:
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for f in report.files:
         if f.error is not None:
             rows.append((f.path, "(file)", "-", "-", "ERROR"))
