@@ -3,7 +3,7 @@
 One run measures, each comparison in the same process and run:
 
 1. closed-form K (eq. 7) against a central-difference Hessian of the exact elastic energy
-   (sphere tips on an ellipsoid, ``tests/exact_overlap.py``), 7-contact fixture: time
+   (sphere tips on an ellipsoid, ``tests/helpers/exact_overlap.py``), 7-contact fixture: time
    ratio and agreement;
 2. ``fixstiff analyze`` as a whole process (start-up included) on an analytic example and
    on a 100k-face mesh fixture, ``fixstiff --help``, and where the start-up time goes
@@ -79,7 +79,7 @@ def bench_closed_form(cfg) -> dict:
         "ellipsoid 60 x 40 x 30 mm, f_T = 50 N (`tests/test_finite_difference.py`). "
         "Reference: Richardson-extrapolated central differences of the exact energy of eq. (5), "
         "overlap = r_A - distance(tip centre, ellipsoid) by a root solve per contact "
-        "(`tests/exact_overlap.py`), at the equilibrium the analysis found. Agreement: max "
+        "(`tests/helpers/exact_overlap.py`), at the equilibrium the analysis found. Agreement: max "
         "|K - H|_ij / sqrt(|K_ii K_jj|) (the test's measure) and the relative Frobenius error.\n"
     )
     rows, out = [], {}

@@ -14,7 +14,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__version__ = "0.1.0"
+#: The installed distribution's version, read on first access from the package metadata
+#: (pyproject.toml is the one place it is written; importlib.metadata costs ~20 ms of
+#: start-up, so only when asked for).
+__version__: str
 
 _LAZY = {
     "analyze": ("fixstiff.analysis", "analyze"),
@@ -34,6 +37,12 @@ __all__ = sorted(_LAZY)
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        from importlib.metadata import version
+
+        value: Any = version("fixstiff")
+        globals()[name] = value
+        return value
     try:
         module, attr = _LAZY[name]
     except KeyError:

@@ -5,10 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from exact_overlap import fd_hessian
 
 from fixstiff.analysis import analyze
 from fixstiff.io.fixture_file import load_fixture
+from helpers.exact_overlap import energy, fd_hessian
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "fixstiff" / "examples"
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
@@ -100,7 +100,6 @@ def test_block_321_with_gravity():
 
 def test_housing_against_finite_differences():
     """The analytic-ellipsoid housing: K against the FD Hessian of the exact energy."""
-    from exact_overlap import energy
 
     from fixstiff.geometry import contacts
 

@@ -5,7 +5,8 @@ sqrt(|K_ii K_jj|); the curvature part K2 = H - K1 to 1.5e-4 of max |K2| (Howard 
 Kumar's undeformed curvature misses by 3e-4 to 8e-4 on the same cases)."""
 
 import pytest
-from exact_tips import run
+
+from helpers.exact_tips import run
 
 CASES = [
     (("sphere", "plane"), [(0.004, 0.007, 0.011), (0.009, 0.005, 0.006)], [0.03, None]),

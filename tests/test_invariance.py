@@ -3,12 +3,9 @@ rotation of the whole fixture, fixel order; plus Lemma 5.1 and gravity (Lemma 4.
 
 import numpy as np
 import pytest
-from builders import spatial
-from exact_overlap import ellipsoid_surface
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
-from test_finite_difference import AXES, PART, SEVEN, TIP
 
 from fixstiff.analysis import analyze
 from fixstiff.errors import EquilibriumError
@@ -16,6 +13,9 @@ from fixstiff.geometry import contacts
 from fixstiff.linalg import hat
 from fixstiff.mechanics.overlap import finger_curvature_under_load
 from fixstiff.mechanics.scaling import psi_split
+from helpers.builders import spatial
+from helpers.ellipsoid_grasp import AXES, PART, SEVEN, TIP
+from helpers.exact_overlap import ellipsoid_surface
 
 GEO = [ellipsoid_surface(AXES, np.asarray(d, float)) for d in SEVEN]
 

@@ -5,14 +5,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from builders import STEEL, spatial
-from test_paper_examples import four_finger, triangle
 
 from fixstiff.analysis import analyze
 from fixstiff.errors import ContactError
 from fixstiff.geometry.shapes import Sphere
 from fixstiff.mechanics.contact_models import StiffnessLaw, linear, power
 from fixstiff.model import Fixel, Fixture, Part, Tip
+from helpers.builders import STEEL, planar, spatial, unit
+from helpers.paper_examples import four_finger, triangle
 
 
 @pytest.mark.parametrize(
@@ -125,7 +125,6 @@ def test_proposition_7_2_number_for_example4():
 def test_example2_three_finger_forces():
     """Example 2: gamma_i proportional to N_{i+1} x N_{i+2} (2-D cross product), for
     three fingers whose normals meet at one point."""
-    from builders import planar, unit
 
     angles = np.array([80.0, 200.0, 310.0])
     centre = np.array([0.004, -0.002])
@@ -169,8 +168,6 @@ def test_library_vectors_are_checked():
 
 def test_planar_measured_forces_weigh_x_and_y_alike():
     """A 0.2 N imbalance along x or along y is the same residual (torques alone over l_c)."""
-    from test_paper_examples import four_finger
-
     base = four_finger(np.radians(20), 0.05, 0.01, 0.02, 40.0)
     F = analyze(base).preload.forces
     res = []

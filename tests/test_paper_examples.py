@@ -7,10 +7,11 @@ the closed forms printed in the paper (or derived from eq. 11 where docs/equatio
 
 import numpy as np
 import pytest
-from builders import RIGID, STEEL, planar, slab_as_3d, unit
 from scipy.optimize import brentq
 
 from fixstiff.analysis import analyze
+from helpers.builders import RIGID, STEEL, planar, slab_as_3d, unit
+from helpers.paper_examples import four_finger, triangle
 
 REL = 1e-12
 
@@ -22,19 +23,6 @@ def close(a, b, rel=REL):
 
 
 # ----------------------------------------------------------------------------- Example 4
-def triangle(rho, r_A, f_T, **kw):
-    angles = [90, 210, 330]
-    return planar(
-        [rho * unit(a) for a in angles],
-        [-unit(a) for a in angles],
-        np.inf,
-        r_A,
-        preload=f_T,
-        l_c=2 * rho,
-        **kw,
-    )
-
-
 @pytest.mark.parametrize("curvature", ["exact", "undeformed"])
 def test_example4_triangle_is_second_order_stable(curvature):
     rho, r_A, f_T = 0.02, 0.005, 30.0
@@ -159,30 +147,6 @@ def test_example7_two_fingers(r_B):
     assert (an.K_scaled[2, 2] > 0) == (r_B > rho)
     assert an.stability.cls == "unstable"
     assert "translation along y" in an.stability.reason or r_B < rho
-
-
-def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, l_c=0.04):
-    """Examples 7 (continued) and 9: a lens bounded by arcs of radius r_B centred at
-    (+-c, 0); fingers at angle phi from the x axis on each arc."""
-    s, co = np.sin(phi), np.cos(phi)
-    pts, nrm = [], []
-    for side in (1, -1):  # left arc centred at (+c, 0), right arc at (-c, 0)
-        for sy in (1, -1):
-            pts.append([side * (c - r_B * co), sy * r_B * s])
-            nrm.append([side * co, -sy * s])
-    return planar(
-        pts,
-        nrm,
-        r_B,
-        r_A,
-        preload=f_T,
-        model=model,
-        stiffness=stiffness,
-        k_c=k_c,
-        l_c=l_c,
-        part_material=STEEL,
-        tip_material=STEEL,
-    )
 
 
 def test_example7_continued_and_9_matrix_forms():

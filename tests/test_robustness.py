@@ -150,8 +150,14 @@ def test_check_reports_good_files_when_one_is_bad(tmp_path):
 
 
 def test_version_and_empty_example():
+    """The version is written once (pyproject); the package and the CLI read the metadata."""
+    from importlib.metadata import version
+
+    import fixstiff
+
+    assert fixstiff.__version__ == version("fixstiff")
     v = runner.invoke(app, ["--version"])
-    assert v.exit_code == 0 and v.stdout.startswith("fixstiff ")
+    assert v.exit_code == 0 and v.stdout == f"fixstiff {version('fixstiff')}\n"
     e = runner.invoke(app, ["analyze", "--example", ""])
     assert e.exit_code == 2 and "internal error" not in e.stderr
 

@@ -9,7 +9,6 @@ import json
 
 import numpy as np
 import pytest
-from builders import STEEL, planar, unit
 from typer.testing import CliRunner
 
 from fixstiff.analysis import analyze
@@ -23,6 +22,7 @@ from fixstiff.sweep import (
     deflection_exponents,
     sweep,
 )
+from helpers.builders import STEEL, planar, unit
 
 R_B, R_A, C = 0.05, 0.01, 0.02  # Example 9 lens: arcs r_B centred at (+-c, 0)
 

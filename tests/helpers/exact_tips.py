@@ -6,7 +6,6 @@ uses fixstiff's Hessian formulas (written in review, adapted)."""
 from __future__ import annotations
 
 import numpy as np
-from exact_overlap import fd_hessian
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
@@ -14,6 +13,8 @@ from fixstiff.analysis import analyze
 from fixstiff.geometry import contacts
 from fixstiff.mechanics.materials import Material
 from fixstiff.model import Fixel, Fixture, Part, Tip
+
+from .exact_overlap import fd_hessian
 
 RIGID = Material("rigid", np.inf, 0.3)
 AL = Material("al", 70e9, 0.33, 276e6)
