@@ -169,9 +169,21 @@ def test_issue_example_parses_exactly_as_written():
 
 
 def test_issue_example_analyses():
+    """The issue's example (two fingers squeezing an ellipsoid along z) runs through the
+    analysis with the physics of a two-finger squeeze: f_T split equally, z stiffness the two
+    contact stiffnesses in parallel (eq. 7: both gradients are the z axis, no K2 term along a
+    normal), rotation about the squeeze axis free, hence unstable and no deflections."""
     from fixstiff.analysis import analyze
 
-    analyze(parse(ISSUE_EXAMPLE).fixture)
+    an = analyze(parse(ISSUE_EXAMPLE).fixture)
+    np.testing.assert_allclose(an.preload.forces, [25.0, 25.0], rtol=1e-12)
+    assert an.K.shape == (6, 6)
+    np.testing.assert_array_equal(an.K, an.K.T)
+    k_parallel = sum(c.stiffness for c in an.contacts)
+    assert an.K[2, 2] == pytest.approx(k_parallel, rel=1e-12)
+    assert an.K[5, 5] == 0.0 and not an.K[5].any()  # contacts on the z axis: rz is free
+    assert an.stability.cls == "unstable"
+    assert an.loads == () and any("deflections not computed" in w for w in an.warnings)
 
 
 def test_explicit_geometry_and_infinite_radii():
@@ -203,9 +215,23 @@ def test_planar_points_and_normals_become_3d():
 
 
 def test_planar_analyses():
+    """The planar file (three concave arcs 120 deg apart, normals through the origin) runs
+    through the analysis as Example 5 does: equal forces f_T / 3, rotation free to first
+    order (K~1 singular), held by curvature (second-order stable), and the load case's
+    twist solves K qdot = w."""
     from fixstiff.analysis import analyze
 
-    analyze(parse(PLANAR).fixture)
+    an = analyze(parse(PLANAR).fixture)
+    # the file's coordinates are rounded to 8 digits: forces equal to 1e-8
+    np.testing.assert_allclose(an.preload.forces, [1.0, 1.0, 1.0], rtol=1e-8)
+    assert an.K.shape == (3, 3)
+    lam1 = np.linalg.eigvalsh(an.K1_scaled)
+    assert abs(lam1[0]) <= 1e-12 * lam1[-1]  # normals meet at the origin
+    assert an.stability.cls == "second-order-stable"
+    (push,) = an.loads
+    assert push.name == "push"
+    np.testing.assert_allclose(an.K @ push.twist, [1.0, 0.0, 0.01], rtol=1e-12, atol=1e-15)
+    assert 0.0 < push.max_point_deflection < 1e-3
 
 
 def test_normals_are_normalised():
@@ -845,7 +871,21 @@ def test_schema_validates_shipped_fixtures(path):
 
 @pytest.mark.parametrize("path", _example_files(), ids=lambda p: str(p.relative_to(ROOT)))
 def test_shipped_fixtures_parse(path):
-    load_fixture(path)
+    """Each shipped file parses, without warnings, into the fixture it writes down: its
+    name, model, planarity, part geometry, fixels and loads in file order (unnamed fixels
+    F1, F2, ... by position) and every requirement."""
+    raw = yaml.safe_load(path.read_text())
+    doc = load_fixture(path)
+    fx = doc.fixture
+    assert not doc.warnings
+    assert fx.name == raw["name"]
+    assert fx.model == raw.get("model", "hertz") and fx.planar == raw.get("planar", False)
+    assert (fx.part.shape is not None) == ("shape" in raw["part"])
+    assert (fx.part.mesh is not None) == ("mesh" in raw["part"])
+    names = [x.get("name", f"F{i + 1}") for i, x in enumerate(raw["fixels"])]
+    assert [f.name for f in fx.fixels] == names
+    assert [ld.name for ld in fx.loads] == [x["name"] for x in raw.get("loads") or []]
+    assert set(doc.requirements) == set(raw.get("requirements") or {})
 
 
 def test_schema_rejects_what_the_parser_rejects():
