@@ -67,7 +67,6 @@ def ratio(a: float, b: float) -> str:
 
 def bench_closed_form(cfg) -> dict:
     import test_finite_difference as tfd
-
     from fixstiff import kernel
     from fixstiff.analysis import analyze, fixture_kernel
     from fixstiff.geometry import contacts
