@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from fixstiff.errors import FixtureFileError, GeometryError
+from fixstiff.errors import FixstiffError, FixtureFileError
 from fixstiff.geometry.shapes import (
     ArcPolygon,
     Box,
@@ -92,8 +92,8 @@ def shape_from_spec(spec: Mapping[str, Any], *, planar: bool, field: str = "part
     try:
         kwargs = {k: _read(k, spec[k], cls, planar) for k in (*required, *optional) if k in spec}
         return cls(**kwargs)
-    except (GeometryError, FixtureFileError, ValueError) as err:
-        if getattr(err, "field", None) is not None:
+    except FixstiffError as err:
+        if err.field is not None:
             err.field = f"{field}.{err.field}"  # locate the error in the file
         raise
 
@@ -102,7 +102,7 @@ def _shape_type(value: Any, field: str) -> tuple[type[Shape], tuple[str, ...], t
     key = str(value).strip().lower().replace("-", "_").replace(" ", "_")
     key = SHAPE_ALIASES.get(key, key)
     if key in _TYPES:
-        return _TYPES[key]
+        return _TYPES[ShapeType(key)]
     close = difflib.get_close_matches(key, list(_TYPES), n=1)
     raise FixtureFileError(
         f"unknown shape type {value!r}",
@@ -142,7 +142,10 @@ def _check_keys(
 
 
 #: Vector keys and their lengths (None: one per polygon vertex).
-_VECTORS = {"semi_axes": {Ellipsoid: 3, Ellipse: 2}, "size": {Box: 3}}
+_VECTORS: dict[str, dict[type[Shape], int]] = {
+    "semi_axes": {Ellipsoid: 3, Ellipse: 2},
+    "size": {Box: 3},
+}
 
 
 def _read(key: str, value: Any, cls: type[Shape], planar: bool) -> Any:
