@@ -194,9 +194,9 @@ def fixture_kernel(
     gravity Hessian (Lemma 4.6), ``k_c``, curvature option and deflection points."""
     dof = dof_indices(fixture.planar)
     K_g = None
-    if gravity_load(fixture) is not None:
-        D2U = gravity_hessian(fixture.part.mass, fixture.gravity, center_of_mass_offset(fixture))
-        K_g = D2U[np.ix_(dof, dof)]
+    mass, g = fixture.part.mass, fixture.gravity
+    if gravity_load(fixture) is not None and mass is not None and g is not None:
+        K_g = gravity_hessian(mass, g, center_of_mass_offset(fixture))[np.ix_(dof, dof)]
     return kernel.build(
         cs,
         l_c=l_c,
@@ -477,7 +477,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     grad = None
     if fixture.clamps:
         base, clamping = _clamp(fixture, kern)
-        pre, warnings = _clamped_preload(fixture, cs, base, l_c, tol), []
+        pre, warnings = _clamped_preload(fixture, cs, base, l_c, tol), list[str]()
         grad = base.state.grad
     else:
         pre, warnings = solve_preload(fixture, cs, l_c, tol)

@@ -304,15 +304,22 @@ class _Setup:
         self.fixture, self.f, self.tol = fixture, f, tol
         self.surfaces = contacts_mod.locate(fixture, tol)
         self._cs: dict[str, ContactSet] = {}
-        self.l_c = None
+        self._l_c: float | None = None
+
+    @property
+    def l_c(self) -> float:
+        """l_c: the fixture's, else the part's size (known once contacts are built)."""
+        if self._l_c is None:
+            self._l_c = self.fixture.l_c or default_length(
+                self.fixture, self.contacts(self.fixture.model)
+            )
+        return self._l_c
 
     def contacts(self, model: str) -> ContactSet:
         if model not in self._cs:
             self._cs[model] = contacts_mod.build(
                 self.fixture.replace(model=model), self.surfaces, tol=self.tol
             )
-            if self.l_c is None:
-                self.l_c = self.fixture.l_c or default_length(self.fixture, self._cs[model])
         return self._cs[model]
 
     def kernel(self, cs: ContactSet, model: str) -> _Levels:
@@ -455,8 +462,9 @@ def _crossing(kern: _Levels, which: str, offset: float):
         lam = (st.eigenvalues if which == "K" else st.eigenvalues_K1)[0]
         target = offset * float(st.zero[0])
         if vector:
-            vec = (st.eigenvectors if which == "K" else st.eigenvectors_K1)[0]
-            return vec[:, int(np.argmin(np.abs(lam - target)))]
+            vec = st.eigenvectors if which == "K" else st.eigenvectors_K1
+            assert vec is not None  # asked for with vectors=True
+            return vec[0][:, int(np.argmin(np.abs(lam - target)))]
         return float(lam[0] - target)
 
     return g

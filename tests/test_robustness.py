@@ -133,6 +133,11 @@ def test_unstable_json_still_lists_loads(tmp_path):
             "max_point_deflection": None,
             "max_point": None,
             "contact_forces": None,
+            "contact_forces_linear": None,
+            "lifted_off": [],
+            "lift_off_factor": None,
+            "holds": None,
+            "nonlinear": None,
         }
     ]
 

@@ -114,6 +114,7 @@ def load_document(file: Path | None, example: str | None, overrides: dict | None
     if file is not None and example is not None:
         raise fail("give a fixture FILE or --example NAME, not both")
     path = example_path(example) if example is not None else file
+    assert path is not None  # one of the two was given (checked above)
     if path.is_dir():
         raise fail(f"{path}: is a directory, not a fixture file")
     if not path.exists():
