@@ -30,6 +30,7 @@ from fixstiff.mechanics.stability import classify_batch
 from fixstiff.mechanics.stiffness import K1 as assemble_K1
 from fixstiff.mechanics.stiffness import K2 as assemble_K2
 from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import Role
 
 
 @dataclass(frozen=True)
@@ -291,13 +292,14 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
     """The contacts as functions of the part's displacement (:mod:`fixstiff.mechanics.statics`)
     about the reference pose where they carry ``reference_forces`` (k,) [N].
 
-    A locator touching at zero force has approach 0; a paper grasp's contact its preload
-    overlap; a spring clamp the preset that gives its force; a force-controlled clamp
-    keeps its force.  The overlap Hessians are those of eqs. (9)-(11) at the reference
+    A locator has the approach of its reference force (0 for one touching at zero force,
+    the preload overlap of a paper grasp); a spring clamp the preset that gives its force
+    at the nominal pose; a force-controlled clamp keeps its force.  The overlap Hessians are those of eqs. (9)-(11) at the reference
     overlaps.
     """
     cs = kern.cs
-    F0 = np.where(cs.controlled, cs.clamp_force, np.asarray(reference_forces, float))
+    clamp = np.array([r == Role.CLAMP for r in cs.roles], bool)
+    F0 = np.where(clamp, cs.clamp_force, np.asarray(reference_forces, float))
     delta = cs.law.finv(F0)
     return statics.ContactModel(
         g=kern.grad,

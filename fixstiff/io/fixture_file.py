@@ -30,7 +30,7 @@ from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import parse_quantity, parse_vector
-from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model
+from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
 #: Keys :func:`load_fixture` accepts in ``overrides`` (CLI flags).
@@ -615,7 +615,43 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         )
     else:
         material = get_material(spec.get("material", RIGID), field=f"{field}.material")
-    stiffness = _read_stiffness(r, spec.get("stiffness"), f"{field}.stiffness", ctx["models"])
+    role = r.choice(spec.get("role", Role.LOCATOR), f"{field}.role", Role.values())
+    clamp = role == Role.CLAMP
+    raw_stiffness = spec.get("stiffness")
+    clamp_stiffness = _optional_positive(r, spec, "clamp_stiffness", "stiffness", field)
+    if clamp and raw_stiffness is not None and ctx["models"] == (Model.HERTZ,):
+        # a Hertz clamp has no contact spring of its own: stiffness: is its clamp spring
+        if clamp_stiffness is not None:
+            raise FixtureFileError(
+                "stiffness and clamp_stiffness both give the clamp's spring",
+                field=f"{field}.stiffness",
+                value=raw_stiffness,
+                expected="one of them",
+            )
+        clamp_stiffness = r.positive(raw_stiffness, "stiffness", f"{field}.stiffness")
+        raw_stiffness = None
+    stiffness = _read_stiffness(r, raw_stiffness, f"{field}.stiffness", ctx["models"])
+    force = _optional_positive(r, spec, "force", "force", field)
+    if clamp and force is None:
+        raise FixtureFileError(
+            "a clamp needs its force",
+            field=f"{field}.force",
+            expected="force: the clamp force, e.g. 800 N",
+        )
+    if not clamp and force is not None:
+        raise FixtureFileError(
+            "a locator's force follows from the clamps, gravity and loads; it is not given",
+            field=f"{field}.force",
+            value=spec["force"],
+            expected="role: clamp for a fixel with a given force",
+        )
+    if not clamp and clamp_stiffness is not None:
+        raise FixtureFileError(
+            "only a clamp has a clamp spring",
+            field=f"{field}.clamp_stiffness",
+            value=spec["clamp_stiffness"],
+            expected="support_stiffness for a locator's body",
+        )
     return Fixel(
         name=name,
         point=point,
@@ -625,7 +661,20 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         part_radii=part_radii,
         part_directions=directions,
         stiffness=stiffness,
+        role=role,
+        force=force,
+        support_stiffness=_optional_positive(r, spec, "support_stiffness", "stiffness", field),
+        clamp_stiffness=clamp_stiffness,
     )
+
+
+def _optional_positive(
+    r: _Reader, spec: dict, key: str, dimension: str, field: str
+) -> float | None:
+    """An optional quantity > 0 at ``field.key`` (None when absent or null)."""
+    if spec.get(key) is None:
+        return None
+    return r.positive(spec[key], dimension, f"{field}.{key}")
 
 
 def _mode_keys(r: _Reader, spec: dict, field: str) -> None:
@@ -682,10 +731,10 @@ def _read_stiffness(
     return out
 
 
-def _read_loads(r: _Reader, value: Any) -> tuple[Load, ...]:
+def _read_loads(r: _Reader, value: Any, origin: np.ndarray) -> tuple[Load, ...]:
     if value is None:
         return ()
-    items = r.sequence(value, "loads", "a list of {name, wrench}")
+    items = r.sequence(value, "loads", "a list of {name, wrench} or {name, force, at}")
     n = 3 if r.planar else 6
     dims = ("force", "force", "torque") if r.planar else ("force",) * 3 + ("torque",) * 3
     loads = []
@@ -697,6 +746,9 @@ def _read_loads(r: _Reader, value: Any) -> tuple[Load, ...]:
             if spec.get("name") is not None
             else f"load{i + 1}"
         )
+        if "force" in spec or "at" in spec or "torque" in spec:
+            loads.append(_point_load(r, spec, field, name, origin))
+            continue
         raw = r.require(
             spec, "wrench", field, "[Fx, Fy, Tz]" if r.planar else "[Fx, Fy, Fz, Tx, Ty, Tz]"
         )
@@ -711,6 +763,31 @@ def _read_loads(r: _Reader, value: Any) -> tuple[Load, ...]:
         loads.append(Load(name, wrench))
     _unique([ld.name for ld in loads], "loads", "load")
     return tuple(loads)
+
+
+def _point_load(r: _Reader, spec: dict, field: str, name: str, origin: np.ndarray) -> Load:
+    """``{force: [..], at: [..], torque: ..}``: a force at a point, e.g. at the tool tip."""
+    if "wrench" in spec:
+        raise FixtureFileError(
+            "a load is either a wrench about the origin or a force at a point, not both",
+            field=f"{field}.wrench",
+            value=spec["wrench"],
+            expected="wrench: [...] alone, or force: [...] with at: [...] (and torque:)",
+        )
+    n = 2 if r.planar else 3
+    raw = r.require(spec, "force", field, "force: [Fx, Fy(, Fz)] with at: [x, y(, z)]")
+    force = _to3(parse_vector(raw, n, "force", field=f"{field}.force"))
+    at = origin if spec.get("at") is None else r.point(spec["at"], f"{field}.at")
+    torque = np.zeros(3)
+    if spec.get("torque") is not None:
+        if r.planar:
+            torque[2] = parse_quantity(spec["torque"], "torque", field=f"{field}.torque")
+        else:
+            torque = parse_vector(spec["torque"], 3, "torque", field=f"{field}.torque")
+    load = Load.at_point(name, force, at, torque, origin)
+    if r.planar:
+        return Load(name, load.wrench[[0, 1, 5]])
+    return load
 
 
 def _unique(names: list[str], field: str, what: str) -> None:
@@ -897,7 +974,7 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
     gravity = _read_gravity(r, data, part_raw)
     _check_counts(r, fixels, part, gravity)
     preload, forces = _read_preload(r, data.get("preload"), len(fixels))
-    loads = _read_loads(r, data.get("loads"))
+    loads = _read_loads(r, data.get("loads"), np.asarray(part.origin, float))
     requirements = (
         {}
         if data.get("requirements") is None

@@ -11,7 +11,14 @@ import copy
 from functools import cache
 from typing import Any
 
-from fixstiff.vocabulary import SHAPE_ALIASES, STABILITY_REQUIREMENTS, Curvature, Model, ShapeType
+from fixstiff.vocabulary import (
+    SHAPE_ALIASES,
+    STABILITY_REQUIREMENTS,
+    Curvature,
+    Model,
+    Role,
+    ShapeType,
+)
 
 SCHEMA_ID = "urn:fixstiff:fixture-file"
 
@@ -196,6 +203,22 @@ _FIXEL = {
             "description": "Fixel material; required with model hertz, default rigid otherwise.",
         },
         "stiffness": {"$ref": "#/$defs/stiffness"},
+        "role": {
+            "type": "string",
+            "enum": list(Role.values()),
+            "description": "locator (default: a fixed support) or clamp (presses the part "
+            "onto the locators with its force).",
+        },
+        "force": _q("A clamp's force [N] (required for clamps, refused for locators)."),
+        "support_stiffness": _q(
+            "Structural stiffness of the locator or clamp body [N/m], in series with the "
+            "contact (real locators 1e7-1e9 N/m)."
+        ),
+        "clamp_stiffness": _q(
+            "A screw or toggle clamp's spring [N/m], in series with its contact and "
+            "preloaded to force; without it a clamp is force-controlled (hydraulic, "
+            "pneumatic).  Under model hertz a clamp's stiffness: means the same."
+        ),
     },
 }
 
@@ -238,9 +261,10 @@ _PART = {
 }
 
 _LOAD = {
-    "description": "A load case: a wrench on the part about its origin.",
+    "description": "A load case: a wrench on the part about its origin, or a force at a "
+    "point (a cutting force at the tool tip) with an optional torque.",
     "type": "object",
-    "required": ["wrench"],
+    "oneOf": [{"required": ["wrench"]}, {"required": ["force"]}],
     "additionalProperties": False,
     "properties": {
         "name": {
@@ -253,6 +277,12 @@ _LOAD = {
             None,
             "[Fx, Fy, Fz, Tx, Ty, Tz] [N, N*m] about the origin; planar [Fx, Fy, Tz].",
         ),
+        "force": _list(_QUANTITY, None, "[Fx, Fy, Fz] [N] (planar [Fx, Fy]), applied at 'at'."),
+        "at": _point("Where the force acts, body frame [m] (default: the origin)."),
+        "torque": {
+            "description": "A torque [N*m] added to the force: [Tx, Ty, Tz] (planar: Tz).",
+            "anyOf": [_QUANTITY, _list(_QUANTITY, 3, "[Tx, Ty, Tz] [N*m]")],
+        },
     },
 }
 

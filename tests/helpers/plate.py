@@ -1,0 +1,179 @@
+"""A machined plate (5 x 2.5 x 1.375 in, aluminium 6061) on locators and clamps, and an
+independent exact reference for it.
+
+The reference knows nothing of fixstiff's overlap model: each fixel is a steel sphere of
+radius r whose centre is fixed in space, each face of the plate a plane that moves with
+the part (x -> R(theta) x + d, R from the rotation vector, as the paper's exponential
+coordinates).  The exact overlap is ``r - distance(centre, moved plane)``; contact forces
+follow Hertz for a sphere on a flat, ``F = 4/3 E* sqrt(r) u^1.5``, in series with a
+support compliance (inverted by a root solve); force-controlled clamps contribute
+``F delta(q)``; gravity the exact ``-m g . x_cm(q)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.spatial.transform import Rotation
+
+from fixstiff.geometry.shapes import Box
+from fixstiff.mechanics.materials import get_material
+from fixstiff.model import Fixel, Fixture, Load, Part, Tip
+
+IN = 0.0254
+SIZE = np.array([5.0, 2.5, 1.375]) * IN
+HALF = SIZE / 2
+R_TIP = 0.006
+STEEL = get_material("steel-4140", field="t")
+ALU = get_material("aluminium-6061", field="t")
+MASS = 2.7e3 * float(np.prod(SIZE))
+G = np.array([0.0, 0.0, -9.81])
+
+
+def _on(face: str, u: float, v: float) -> tuple[np.ndarray, np.ndarray]:
+    """Point and inward normal on a face (``-z``, ``+y``, ...) at in-face coordinates."""
+    axis = "xyz".index(face[1])
+    sign = 1.0 if face[0] == "+" else -1.0
+    others = [i for i in range(3) if i != axis]
+    p = np.zeros(3)
+    p[axis] = sign * HALF[axis]
+    p[others[0]], p[others[1]] = u, v
+    n = np.zeros(3)
+    n[axis] = -sign
+    return p, n
+
+
+#: 3-2-1 locators: three under the plate, two on the back face (-y), one on the end (-x).
+LOCATORS_321 = [
+    ("L1", "-z", -0.045, -0.020),
+    ("L2", "-z", 0.045, -0.018),
+    ("L3", "-z", 0.005, 0.022),
+    ("L4", "-y", -0.040, -0.004),
+    ("L5", "-y", 0.042, -0.003),
+    ("L6", "-x", 0.002, -0.002),
+]
+#: Clamps: onto the top, the front face and the far end.
+CLAMPS_3 = [
+    ("C1", "+z", 0.010, 0.004, 800.0),
+    ("C2", "+y", 0.004, 0.002, 500.0),
+    ("C3", "+x", -0.003, 0.001, 300.0),
+]
+
+
+def fixels(locators, clamps, *, support=None, clamp_springs=None) -> tuple[Fixel, ...]:
+    """Fixels on the plate; ``support`` / ``clamp_springs`` map names to stiffness [N/m]."""
+    support = support or {}
+    clamp_springs = clamp_springs or {}
+    out = []
+    for name, face, u, v in locators:
+        p, _ = _on(face, u, v)
+        out.append(Fixel(name, p, Tip(radius=R_TIP), STEEL, support_stiffness=support.get(name)))
+    for name, face, u, v, force in clamps:
+        p, _ = _on(face, u, v)
+        out.append(
+            Fixel(
+                name,
+                p,
+                Tip(radius=R_TIP),
+                STEEL,
+                role="clamp",
+                force=force,
+                support_stiffness=support.get(name),
+                clamp_stiffness=clamp_springs.get(name),
+            )
+        )
+    return tuple(out)
+
+
+def fixture(fx: tuple[Fixel, ...], loads=(), gravity: bool = True) -> Fixture:
+    part = Part(material=ALU, shape=Box(SIZE), mass=MASS if gravity else None)
+    return Fixture(
+        part=part, fixels=fx, gravity=G if gravity else None, loads=tuple(loads), name="plate"
+    )
+
+
+def cutting_load(name: str, force, at) -> Load:
+    return Load.at_point(name, np.asarray(force, float), np.asarray(at, float))
+
+
+# ------------------------------------------------------------------ exact reference
+class Reference:
+    """The exact potential of a plate fixture (module docstring)."""
+
+    def __init__(self, fx: Fixture, w_load: np.ndarray | None = None):
+        self.E = 1.0 / ((1 - STEEL.nu**2) / STEEL.E + (1 - ALU.nu**2) / ALU.E)
+        self.c = 4.0 / 3.0 * self.E * np.sqrt(R_TIP)
+        self.items = []
+        for f in fx.fixels:
+            p = np.asarray(f.point, float)
+            axis = int(np.argmax(np.abs(p) / HALF))
+            n_out = np.zeros(3)
+            n_out[axis] = np.sign(p[axis])
+            centre = p + R_TIP * n_out
+            s = sum(1.0 / k for k in (f.support_stiffness, f.clamp_stiffness) if k)
+            kind = "force" if f.force_controlled else "elastic"
+            preset = 0.0
+            if f.is_clamp and not f.force_controlled:
+                preset = (f.force / self.c) ** (2 / 3) + s * f.force
+            self.items.append((centre, p, n_out, s, kind, f.force or 0.0, preset))
+        self.mass = fx.part.mass if fx.gravity is not None else 0.0
+        self.w_load = np.zeros(6) if w_load is None else np.asarray(w_load, float)
+
+    def overlap(self, q: np.ndarray, i: int) -> float:
+        centre, p, n_out, _, _, _, preset = self.items[i]
+        R = Rotation.from_rotvec(q[3:]).as_matrix()
+        n = R @ n_out
+        return preset + R_TIP - n @ (centre - (R @ p + q[:3]))
+
+    def series(self, a: float, s: float) -> tuple[float, float]:
+        """(u, F) of the series law at approach a."""
+        if a <= 0:
+            return 0.0, 0.0
+        if s == 0:
+            return a, self.c * a**1.5
+        u = brentq(lambda u: u + s * self.c * u**1.5 - a, 0.0, a, xtol=1e-30, rtol=1e-15)
+        return u, self.c * u**1.5
+
+    def force(self, q: np.ndarray, i: int) -> float:
+        _, _, _, s, kind, F, _ = self.items[i]
+        return F if kind == "force" else self.series(self.overlap(q, i), s)[1]
+
+    def potential(self, q: np.ndarray, scale: float = 1.0) -> float:
+        V = 0.0
+        for i, (_, _, _, s, kind, F, _) in enumerate(self.items):
+            a = self.overlap(q, i)
+            if kind == "force":
+                V += F * a
+            else:
+                u, f = self.series(a, s)
+                V += self.c * u**2.5 / 2.5 + 0.5 * s * f**2
+        V -= self.mass * G @ q[:3]  # the centre of mass is the origin
+        return V - scale * self.w_load @ q
+
+    def gradient(self, q: np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """Fourth-order central differences of the potential (steps 1e-7 m, 2e-6 rad:
+        truncation ~h^4, round-off ~1e-11 N)."""
+        steps = np.r_[np.full(3, 1e-7), np.full(3, 2e-6)]
+        g = np.empty(6)
+        V = self.potential
+        for k in range(6):
+            e = np.zeros(6)
+            e[k] = steps[k]
+            near = V(q + e, scale) - V(q - e, scale)
+            far = V(q + 2 * e, scale) - V(q - 2 * e, scale)
+            g[k] = (8 * near - far) / (12 * steps[k])
+        return g
+
+    def equilibrium(self, q0: np.ndarray, scale: float = 1.0) -> np.ndarray:
+        """The stationary point of the potential near q0 (scipy's hybrid root finder on
+        its gradient, torques over 0.05 m)."""
+        from scipy.optimize import root
+
+        weights = np.r_[np.ones(3), np.full(3, 1 / 0.05)] / 1e3
+        sol = root(
+            lambda q: self.gradient(q, scale) * weights,
+            q0,
+            method="hybr",
+            options={"xtol": 1e-14},
+        )
+        return sol.x

@@ -1,0 +1,202 @@
+"""Locators and clamps: the clamped state, reactions, K and lift-off against independent
+references (tests/helpers/plate.py: exact sphere-on-plane overlaps, scipy's root finder,
+finite-difference Hessians).  Tolerances are stated per test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import plate
+from helpers.exact_overlap import fd_hessian
+from scipy.spatial.transform import Rotation
+
+from fixstiff import analyze
+from fixstiff.errors import FixtureError
+
+
+def _reactions_at(ref: plate.Reference, q: np.ndarray, n_loc: int) -> np.ndarray:
+    """Statics of the locators at pose q: the 6 unit wrenches (exact moved normals through
+    the sphere centres) balance the clamps' forces and the weight."""
+    R = Rotation.from_rotvec(q[3:]).as_matrix()
+    cols, rhs = [], np.zeros(6)
+    for i, (centre, _, n_out, _, _, F, _) in enumerate(ref.items):
+        N = -(R @ n_out)
+        w = np.r_[N, np.cross(centre, N)]
+        if i < n_loc:
+            cols.append(w)
+        else:
+            rhs -= F * w
+    weight = ref.mass * plate.G
+    rhs -= np.r_[weight, np.cross(q[:3], weight)]
+    return np.linalg.solve(np.array(cols).T, rhs)
+
+
+def test_321_reactions_equal_hand_statics_when_the_part_does_not_turn():
+    """A symmetric 3-2-1 layout (bottom locators on a circle about the top clamp, side
+    and end contacts at one height), without gravity (the weight would move with the part
+    and turn it): the part only translates, so the reactions are the hand statics of the
+    nominal pose, to 1e-9 of the largest force."""
+    r = 0.02
+    bottom = [
+        (f"L{i + 1}", "-z", r * np.cos(a), r * np.sin(a))
+        for i, a in enumerate(np.radians([90.0, 210.0, 330.0]))
+    ]
+    locators = [*bottom, ("L4", "-y", -0.04, 0.0), ("L5", "-y", 0.04, 0.0), ("L6", "-x", 0.0, 0.0)]
+    clamps = [
+        ("C1", "+z", 0.0, 0.0, 800.0),
+        ("C2", "+y", 0.0, 0.0, 500.0),
+        ("C3", "+x", 0.0, 0.0, 300.0),
+    ]
+    an = analyze(plate.fixture(plate.fixels(locators, clamps), gravity=False))
+    F = np.array([c.force for c in an.contacts[:6]])
+    hand = np.r_[np.full(3, 800.0 / 3), 250.0, 250.0, 300.0]
+    np.testing.assert_allclose(F, hand, rtol=0, atol=1e-9 * F.max())
+    np.testing.assert_allclose(an.clamping.twist[3:], 0.0, atol=1e-15)
+
+
+def test_321_reactions_are_the_statics_of_the_clamped_pose():
+    """A general statically determinate 3-2-1 layout: the six locator reactions are fixed
+    by statics alone.  Written with the exact geometry of the clamped pose q* they agree
+    with fixstiff's to O(theta*^2) (the overlap model is exact to second order in q*; 3e-7
+    here); with the nominal pose (a hand calculation) to O(|q*| / l) (4e-4 here): the
+    geometry moves by q*, as the curvature terms K2 account for."""
+    fx = plate.fixture(plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3))
+    an = analyze(fx)
+    assert an.clamping is not None and an.preload.source == "clamped"
+    F = np.array([c.force for c in an.contacts[:6]])
+    ref = plate.Reference(fx)
+    q = an.clamping.twist
+    size = max(np.abs(q[:3]).max() / 0.05, np.abs(q[3:]).max())
+    at_q = _reactions_at(ref, q, 6)
+    np.testing.assert_allclose(F, at_q, rtol=0, atol=50 * size**2 * F.max())
+    nominal = _reactions_at(ref, np.zeros(6), 6)
+    assert 10 * size < 1e-2
+    np.testing.assert_allclose(F, nominal, rtol=0, atol=10 * size * F.max())
+    assert [c.role for c in an.contacts] == ["locator"] * 6 + ["clamp"] * 3
+    assert an.stability.cls == "first-order-stable" and not an.clamping.lifted_off
+
+
+def _overconstrained():
+    locators = [
+        *plate.LOCATORS_321[:2],
+        ("L3", "-z", -0.040, 0.021),
+        ("L3b", "-z", 0.043, 0.020),
+        *plate.LOCATORS_321[3:],
+        ("L7", "-y", 0.0, 0.006),
+    ]
+    clamps = [
+        ("C1", "+z", -0.030, 0.0, 700.0),
+        ("C1b", "+z", 0.035, 0.003, 650.0),
+        *plate.CLAMPS_3[1:],
+        ("C4", "+y", -0.035, -0.002, 250.0),
+    ]
+    support = {"L1": 2e8, "L4": 5e7, "C2": 3e8}
+    fx = plate.fixels(locators, clamps, support=support, clamp_springs={"C3": 4e7})
+    return plate.fixture(fx), len(locators)
+
+
+def test_overconstrained_layout_against_energy_minimisation():
+    """12 contacts (7 locators, 5 clamps; support springs and a screw clamp): q*, the
+    reactions and K against the exact reference -- its equilibrium by scipy's root finder
+    and its Hessian by Richardson-extrapolated central differences of the potential.
+    Tolerances: q* 1e-6 of |q*|, forces 1e-6 of the largest, K per entry 2e-6 of
+    sqrt(|K_ii K_jj|).  The overlap model is exact to second order in q* (~1e-4 here);
+    K's curvature terms are taken at the nominal contact geometry, which costs the
+    softest entry (rx, rx) 1.2e-6 -- the others agree to 4e-7."""
+    fx, n_loc = _overconstrained()
+    an = analyze(fx)
+    ref = plate.Reference(fx)
+    q_ref = ref.equilibrium(an.clamping.twist)
+    q = an.clamping.twist
+    scale = np.r_[np.ones(3), np.full(3, 0.05)]
+    np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
+    F = np.array([c.force for c in an.contacts])
+    F_ref = np.array([ref.force(q_ref, i) for i in range(len(F))])
+    np.testing.assert_allclose(F, F_ref, atol=1e-6 * F.max())
+    steps = np.r_[np.full(3, 1e-7), np.full(3, 2e-6)]
+    H = fd_hessian(ref.potential, q_ref, steps)
+    d = np.sqrt(np.abs(np.diag(H)))
+    err = np.abs(an.K - H) / np.outer(d, d)
+    assert err.max() < 2e-6, err.max()
+    assert len(an.contacts) == 12 and an.stability.stable
+
+
+def test_lift_off_factor_against_bisection_on_the_reference():
+    """A load lifting the plate off L3: the factor at which L3's force reaches zero, against
+    a bisection (to 1e-7) on the exact reference's equilibria.  Tolerance 1e-4 relative:
+    the reference's root finder works on a finite-difference gradient whose noise (1e-11
+    of the forces) blurs the equilibrium along the mode that a Hertz contact at zero
+    force no longer stiffens; fixstiff's Newton solve is analytic."""
+    load = plate.cutting_load("pull", [0.0, 0.0, 2500.0], [0.005, 0.02, plate.HALF[2]])
+    fx = plate.fixture(plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3), loads=[load])
+    an = analyze(fx)
+    d = an.loads[0]
+    assert d.lift_off_factor is not None and d.lift_off_factor < 1.0
+    assert not d.holds
+    ref = plate.Reference(fx, w_load=load.wrench)
+    q_base = ref.equilibrium(an.clamping.twist, 0.0)
+    lo, hi, q_lo = 0.0, 1.0, q_base
+
+    def held(s, q0):
+        q = ref.equilibrium(q0, s)
+        return min(ref.force(q, i) for i in range(6)) > 0, q
+
+    while hi - lo > 1e-7:
+        mid = 0.5 * (lo + hi)
+        ok, q = held(mid, q_lo)
+        lo, hi, q_lo = (mid, hi, q) if ok else (lo, mid, q_lo)
+    assert d.lift_off_factor == pytest.approx(0.5 * (lo + hi), rel=1e-4)
+    assert any("lift off" in w for w in an.warnings)
+
+
+def test_point_load_is_its_wrench_about_the_origin():
+    from fixstiff.model import Load
+
+    ld = Load.at_point("cut", np.array([10.0, -5.0, 2.0]), np.array([0.1, 0.02, 0.03]))
+    np.testing.assert_allclose(ld.wrench[:3], [10.0, -5.0, 2.0])
+    np.testing.assert_allclose(ld.wrench[3:], np.cross([0.1, 0.02, 0.03], [10.0, -5.0, 2.0]))
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"force": None}, "fixels[6].force"),
+        ({"force": -5.0}, "fixels[6].force"),
+        ({"clamp_stiffness": -1.0}, "fixels[6].clamp_stiffness"),
+        ({"role": "vice"}, "fixels[6].role"),
+    ],
+)
+def test_bad_clamps_are_named(change, field):
+    from dataclasses import replace
+
+    fx = plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3)
+    bad = fx[:6] + (replace(fx[6], **change),) + fx[7:]
+    with pytest.raises(FixtureError) as err:
+        plate.fixture(bad)
+    assert err.value.field == field
+
+
+def test_locator_with_a_force_and_clamps_with_a_preload_are_refused():
+    from dataclasses import replace
+
+    fx = plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3)
+    with pytest.raises(FixtureError, match="locator") as err:
+        plate.fixture((replace(fx[0], force=10.0),) + fx[1:])
+    assert err.value.field == "fixels[0].force"
+    with pytest.raises(FixtureError, match="preload") as err:
+        plate.fixture(fx).replace(preload=100.0)
+    assert err.value.field == "preload"
+
+
+def test_clamps_that_push_the_part_off_have_no_equilibrium():
+    """A clamp on the bottom face pushes the part away from its only support below."""
+    from fixstiff.errors import EquilibriumError
+
+    clamps = [("C1", "-z", 0.0, 0.0, 800.0), *plate.CLAMPS_3[1:]]
+    locators = [loc for loc in plate.LOCATORS_321 if loc[1] != "-z"] + [("L9", "+z", 0.0, 0.0)]
+    fx = plate.fixture(plate.fixels(locators, clamps), gravity=False)
+    an = analyze(fx)
+    assert an.clamping is not None
+    clamps_up = [("C1", "-z", 0.0, 0.0, 800.0)]
+    with pytest.raises(EquilibriumError, match="no equilibrium"):
+        analyze(plate.fixture(plate.fixels(plate.LOCATORS_321[3:], clamps_up), gravity=False))
