@@ -333,18 +333,21 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
 
 def _load_warnings(d: Deflection) -> list[str]:
     """Lift-off, escape and a linear answer that is off, for one load case."""
+    first = ""
+    if d.first_lift_off is not None and d.lift_off_factor is not None:
+        first = f"{d.first_lift_off} lifts off at {d.lift_off_factor:.3g} x the load"
     if d.escaped:
         return [
-            f"load {d.name!r} exceeds what the fixture holds: no equilibrium under it (the "
-            "part leaves the locators), so no deflection is valid"
+            f"load {d.name!r} exceeds what the fixture holds: {first + ', and ' if first else ''}"
+            "there is no equilibrium under the full load (the part leaves the locators), so "
+            "no deflection is valid"
         ]
     out = []
     if d.lifted_off:
-        at = "" if d.lift_off_factor is None else f" at {d.lift_off_factor:.3g} x the load"
         out.append(
-            f"load {d.name!r} exceeds what the preload and clamps hold: "
-            f"{', '.join(d.lifted_off)} would lift off{at}, so the fixture does not hold "
-            "the part under this load; raise the preload or clamp force"
+            f"load {d.name!r} exceeds what the preload and clamps hold: {first} "
+            f"({', '.join(d.lifted_off)} would lift off under the full load), so the fixture "
+            "does not hold the part under this load; raise the preload or clamp force"
         )
     nl = d.nonlinear_max_point_deflection
     if nl is not None and np.isfinite(nl) and d.max_point_deflection > 0:
@@ -546,6 +549,9 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
                     nonlinear_twist=nl.twist,
                     nonlinear_max_point_deflection=nl.max_point_deflection,
                     nonlinear_max_point=None if nl.escaped else kern.points[nl.max_point],
+                    first_lift_off=None
+                    if nl.first_lift_off is None
+                    else cs.names[nl.first_lift_off],
                     escaped=nl.escaped,
                 )
                 loads.append(d)

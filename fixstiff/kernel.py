@@ -294,8 +294,8 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
 
     A locator has the approach of its reference force (0 for one touching at zero force,
     the preload overlap of a paper grasp); a spring clamp the preset that gives its force
-    at the nominal pose; a force-controlled clamp keeps its force.  The overlap Hessians are those of eqs. (9)-(11) at the reference
-    overlaps.
+    at the nominal pose; a force-controlled clamp keeps its force.  The overlap Hessians
+    are those of eqs. (9)-(11) at the reference overlaps.
     """
     cs = kern.cs
     clamp = np.array([r == Role.CLAMP for r in cs.roles], bool)

@@ -118,6 +118,8 @@ class LoadResponse:
     lift_off_factor : float or None
         Smallest multiple of the load at which a contact lifts off (None: none up to
         :data:`MAX_LOAD_FACTOR`).
+    first_lift_off : int or None
+        The contact that lifts off first.
     escaped : bool
         No equilibrium under the load: the contacts cannot hold it.
     """
@@ -128,6 +130,7 @@ class LoadResponse:
     contact_forces: np.ndarray
     lifted_off: tuple[int, ...]
     lift_off_factor: float | None
+    first_lift_off: int | None
     escaped: bool
 
 
@@ -157,15 +160,21 @@ def respond(kern: kernel.Kernel, base: BaseState, wrench: np.ndarray, linear: np
     ``linear`` (n,) [m, rad] (K^-1 w at the base state)."""
     st = _solve_at(base, wrench, 1.0, base.q + linear)
     factor = lift_off_factor(base, wrench, linear)
+    first = None
+    if factor is not None:
+        at = _solve_at(base, wrench, factor * (1.0 + 1e-6), base.q + factor * linear)
+        if at is not None:
+            gap = np.where(base.in_contact, at.approach[0], np.inf)
+            first = int(np.argmin(gap))
     if st is None:
         k = len(base.forces)
         return LoadResponse(
-            np.full(len(linear), np.nan), np.nan, -1, np.full(k, np.nan), (), factor, True
+            np.full(len(linear), np.nan), np.nan, -1, np.full(k, np.nan), (), factor, first, True
         )
     twist = st.q[0] - base.q
     d, i = kernel.displacement(kern, twist[None])
     lifted = tuple(int(j) for j in np.flatnonzero(base.in_contact & (st.forces[0] <= 0)))
-    return LoadResponse(twist, float(d[0]), int(i[0]), st.forces[0], lifted, factor, False)
+    return LoadResponse(twist, float(d[0]), int(i[0]), st.forces[0], lifted, factor, first, False)
 
 
 def lift_off_factor(base: BaseState, wrench: np.ndarray, linear: np.ndarray) -> float | None:

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import plate
-from helpers.exact_overlap import fd_hessian
 from scipy.spatial.transform import Rotation
 
 from fixstiff import analyze
 from fixstiff.errors import FixtureError
+from helpers import plate
+from helpers.exact_overlap import fd_hessian
 
 
 def _reactions_at(ref: plate.Reference, q: np.ndarray, n_loc: int) -> np.ndarray:
@@ -96,7 +96,7 @@ def _overconstrained():
 
 
 def test_overconstrained_layout_against_energy_minimisation():
-    """12 contacts (7 locators, 5 clamps; support springs and a screw clamp): q*, the
+    """13 contacts (8 locators, 5 clamps; support springs and a screw clamp): q*, the
     reactions and K against the exact reference -- its equilibrium by scipy's root finder
     and its Hessian by Richardson-extrapolated central differences of the potential.
     Tolerances: q* 1e-6 of |q*|, forces 1e-6 of the largest, K per entry 2e-6 of
@@ -118,7 +118,7 @@ def test_overconstrained_layout_against_energy_minimisation():
     d = np.sqrt(np.abs(np.diag(H)))
     err = np.abs(an.K - H) / np.outer(d, d)
     assert err.max() < 2e-6, err.max()
-    assert len(an.contacts) == 12 and an.stability.stable
+    assert len(an.contacts) == 13 and an.stability.stable
 
 
 def test_lift_off_factor_against_bisection_on_the_reference():
@@ -146,7 +146,8 @@ def test_lift_off_factor_against_bisection_on_the_reference():
         ok, q = held(mid, q_lo)
         lo, hi, q_lo = (mid, hi, q) if ok else (lo, mid, q_lo)
     assert d.lift_off_factor == pytest.approx(0.5 * (lo + hi), rel=1e-4)
-    assert any("lift off" in w for w in an.warnings)
+    assert d.first_lift_off == "L3"
+    assert any("L3 lifts off at 0.161 x" in w for w in an.warnings)
 
 
 def test_point_load_is_its_wrench_about_the_origin():

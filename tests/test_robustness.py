@@ -136,6 +136,7 @@ def test_unstable_json_still_lists_loads(tmp_path):
             "contact_forces_linear": None,
             "lifted_off": [],
             "lift_off_factor": None,
+            "first_lift_off": None,
             "holds": None,
             "nonlinear": None,
         }

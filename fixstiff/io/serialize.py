@@ -95,6 +95,7 @@ def deflection_to_dict(d) -> dict[str, Any]:
         "contact_forces_linear": json_array(d.contact_forces_linear),
         "lifted_off": list(d.lifted_off),
         "lift_off_factor": json_number(d.lift_off_factor),
+        "first_lift_off": d.first_lift_off,
         "holds": d.holds,
         "nonlinear": {
             "twist": json_array(d.nonlinear_twist),
@@ -191,6 +192,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
                 "contact_forces_linear": None,
                 "lifted_off": [],
                 "lift_off_factor": None,
+                "first_lift_off": None,
                 "holds": None,
                 "nonlinear": None,
             }

@@ -43,6 +43,8 @@ class Deflection:
     nonlinear_max_point_deflection : float [m] or None
         Largest point displacement for ``nonlinear_twist``.
     nonlinear_max_point : (3,) float [m] or None
+    first_lift_off : str or None
+        The contact that lifts off first as the load grows to ``lift_off_factor``.
     escaped : bool
         No equilibrium under the load: the contacts cannot hold it.
     """
@@ -59,6 +61,7 @@ class Deflection:
     nonlinear_twist: np.ndarray | None = None
     nonlinear_max_point_deflection: float | None = None
     nonlinear_max_point: np.ndarray | None = None
+    first_lift_off: str | None = None
     escaped: bool = False
 
     @property
