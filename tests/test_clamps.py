@@ -201,3 +201,93 @@ def test_clamps_that_push_the_part_off_have_no_equilibrium():
     clamps_up = [("C1", "-z", 0.0, 0.0, 800.0)]
     with pytest.raises(EquilibriumError, match="no equilibrium"):
         analyze(plate.fixture(plate.fixels(plate.LOCATORS_321[3:], clamps_up), gravity=False))
+
+
+CLAMP_FILE = """\
+name: plate on 3-2-1 locators, three clamps
+part:
+  material: aluminium-6061
+  shape: {type: box, size: [5 in, 2.5 in, 1.375 in]}
+  mass: 0.59 kg
+gravity: [0, 0, -9.81]
+fixels:
+  - {name: L1, point: [-45 mm, -20 mm, -0.6875 in], tip: {radius: 6 mm}, material: steel-4140,
+     support_stiffness: 2e8 N/m}
+  - {name: L2, point: [45 mm, -18 mm, -0.6875 in], tip: {radius: 6 mm}, material: steel-4140}
+  - {name: L3, point: [5 mm, 22 mm, -0.6875 in], tip: {radius: 6 mm}, material: steel-4140}
+  - {name: L4, point: [-40 mm, -1.25 in, -4 mm], tip: {radius: 6 mm}, material: steel-4140}
+  - {name: L5, point: [42 mm, -1.25 in, -3 mm], tip: {radius: 6 mm}, material: steel-4140}
+  - {name: L6, point: [-2.5 in, 2 mm, -2 mm], tip: {radius: 6 mm}, material: steel-4140}
+  - {name: C1, role: clamp, force: 800 N, point: [10 mm, 4 mm, 0.6875 in], tip: {radius: 6 mm},
+     material: steel-4140}
+  - {name: C2, role: clamp, force: 500 N, point: [4 mm, 1.25 in, 2 mm], tip: {radius: 6 mm},
+     material: steel-4140, stiffness: 5e7 N/m}
+  - {name: C3, role: clamp, force: 300 N, point: [2.5 in, -3 mm, 1 mm], tip: {radius: 6 mm},
+     material: steel-4140, clamp_stiffness: 4e7 N/m}
+loads:
+  - {name: face-milling, force: [120 N, -80 N, -300 N], at: [20 mm, 5 mm, 0.6875 in]}
+  - {name: probe, wrench: [0, 0, -5 N, 0, 0, 0]}
+"""
+
+
+def test_clamp_file():
+    from fixstiff.io.fixture_file import parse_fixture
+
+    doc = parse_fixture(CLAMP_FILE, filename="plate.yaml")
+    fx = doc.fixture
+    roles = [f.role for f in fx.fixels]
+    assert roles == ["locator"] * 6 + ["clamp"] * 3 and fx.clamps == (6, 7, 8)
+    assert fx.fixels[0].support_stiffness == 2e8
+    # a Hertz clamp's stiffness: is its spring; clamp_stiffness: says the same
+    assert fx.fixels[7].clamp_stiffness == 5e7 and fx.fixels[7].stiffness is None
+    assert fx.fixels[8].clamp_stiffness == 4e7 and not fx.fixels[8].force_controlled
+    assert fx.fixels[6].force_controlled
+    at = np.array([0.02, 0.005, 0.6875 * 0.0254])
+    F = np.array([120.0, -80.0, -300.0])
+    np.testing.assert_allclose(fx.loads[0].wrench, np.r_[F, np.cross(at, F)], rtol=1e-15)
+    an = analyze(fx)
+    assert an.stability.stable and an.clamping is not None
+    assert all(d.holds for d in an.loads)
+
+
+@pytest.mark.parametrize(
+    "old, new, where, words",
+    [
+        ("role: clamp, force: 800 N,", "role: clamp,", "fixels[6].force", "needs its force"),
+        (
+            "{name: L2, point",
+            "{name: L2, force: 5 N, point",
+            "fixels[1].force",
+            "follows from the clamps",
+        ),
+        (
+            "clamp_stiffness: 4e7 N/m",
+            "clamp_stiffness: -4e7 N/m",
+            "fixels[8].clamp_stiffness",
+            "> 0",
+        ),
+        (
+            "support_stiffness: 2e8 N/m",
+            "support_stiffness: 0",
+            "fixels[0].support_stiffness",
+            "> 0",
+        ),
+        ("role: clamp, force: 800 N", "role: clap, force: 800 N", "fixels[6].role", "clamp"),
+        (
+            "at: [20 mm, 5 mm, 0.6875 in]}",
+            "at: [20 mm, 5 mm, 0.6875 in], wrench: [0,0,0,0,0,0]}",
+            "loads[0].wrench",
+            "not both",
+        ),
+        ("gravity: [0, 0, -9.81]", "gravity: [0, 0, -9.81]\npreload: 100 N", "preload", "clamp"),
+    ],
+)
+def test_clamp_file_errors_are_located(old, new, where, words):
+    from fixstiff.errors import FixstiffError
+    from fixstiff.io.fixture_file import parse_fixture
+
+    assert old in CLAMP_FILE
+    with pytest.raises(FixstiffError) as err:
+        parse_fixture(CLAMP_FILE.replace(old, new), filename="plate.yaml")
+    assert err.value.field == where and words in str(err.value)
+    assert err.value.location is not None and err.value.location.line is not None

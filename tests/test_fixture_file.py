@@ -944,9 +944,11 @@ def test_schema_keys_are_the_parser_keys():
     used = {
         "fixture": set(data),
         "part": set(data["part"]) | {"mesh", "scale", "gravity"},
-        "fixel": set(data["fixels"][0]) | {"part_radius"},
+        # the clamp keys are read in tests/test_clamps.py::test_clamp_file
+        "fixel": set(data["fixels"][0])
+        | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"},
         "tip": set(data["fixels"][0]["tip"]) | {"radius"},
-        "load": {"name", "wrench"},
+        "load": {"name", "wrench", "force", "at", "torque"},
         "requirements": set(data["requirements"]),
         "preload": {"forces"},
         "power_stiffness": {"c", "p"},
