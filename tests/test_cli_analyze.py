@@ -200,16 +200,18 @@ def test_fixture_figure_content():
     from fixstiff.render.fixture_plot import fixture_figure
 
     an = run(load_fixture(EXAMPLES / "example4_triangle.yaml").fixture)
-    ax = fixture_figure(an).axes[0]
+    fig = fixture_figure(an)
+    ax = fig.axes[0]
     assert ax.get_xlabel() == "x [mm]" and ax.get_ylabel() == "y [mm]"
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels[0] == "part" and "under load 'torque'" in labels[1]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[0] == "locators" and "magnified x" in labels[1]
+    assert "under load 'torque'" in fig.axes[1].get_ylabel()
     assert {t.get_text().split()[0] for t in ax.texts} == {"A", "B", "C"}
     unstable = run(load_fixture(EXAMPLES / "example7_two_fingers.yaml").fixture)
-    legend = [t.get_text() for t in fixture_figure(unstable).axes[0].get_legend().get_texts()]
-    assert "softest mode (translation along y)" in legend[1]
+    colour_bar = fixture_figure(unstable).axes[1].get_ylabel()
+    assert "softest mode (translation along y)" in colour_bar
 
 
 def test_fixture_plot_bad_suffix(tmp_path):
-    r = invoke("analyze", "--example", "example4_triangle", "--plot", str(tmp_path / "x.pdf"))
+    r = invoke("analyze", "--example", "example4_triangle", "--plot", str(tmp_path / "x.bmp"))
     assert r.exit_code == 2 and "unsupported format" in r.stderr

@@ -34,10 +34,10 @@ def analyze(
     plot: PlotOpt = None,
 ) -> None:
     """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
-    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
+    if plot is not None and plot.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise fail(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
-            "use a .png or .svg file name"
+            "use a .png, .svg or .pdf file name"
         )
     from fixstiff.analysis import analyze as run
     from fixstiff.io.serialize import analysis_to_dict

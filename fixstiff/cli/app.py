@@ -160,8 +160,9 @@ PlotOpt = Annotated[
     Path | None,
     typer.Option(
         "--plot",
-        help="Write a picture of the fixture (.png or .svg): contacts, forces and the "
-        "part displaced by the worst load (or its softest mode).",
+        help="Write a drawing sheet of the fixture (.png, .svg or .pdf): isometric, top, "
+        "front and right views of the part coloured by its displacement under the worst "
+        "load (or its softest mode), fixels, contact forces.",
         show_default=False,
     ),
 ]
