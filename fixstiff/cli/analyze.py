@@ -5,6 +5,7 @@ from __future__ import annotations
 from fixstiff.cli.app import (
     ExampleOpt,
     FileArg,
+    HtmlOpt,
     JsonOpt,
     ModelOpt,
     PlotOpt,
@@ -32,6 +33,7 @@ def analyze(
     quiet: QuietOpt = False,
     verbose: VerboseOpt = False,
     plot: PlotOpt = None,
+    html: HtmlOpt = None,
 ) -> None:
     """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
     if plot is not None and plot.suffix.lower() not in (".png", ".svg", ".pdf"):
@@ -51,6 +53,8 @@ def analyze(
         from fixstiff.render.fixture_plot import save_fixture_plot
 
         guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
+    if html is not None:
+        _write_html(an, doc, path, warnings, html)
     if json_out:
         out = analysis_to_dict(an)
         out["file"] = path
@@ -70,3 +74,19 @@ def analyze(
     render(an, con, source=path, verbose=verbose, plain=plain_output())
     for w in doc.warnings:
         con.print(f"warning: {w}")
+
+
+def _write_html(an, doc, path: str, warnings: list[str], out) -> None:
+    """The self-contained HTML report, with the file's requirements evaluated."""
+    from fixstiff.check import evaluate
+    from fixstiff.io.atomic import atomic_write
+    from fixstiff.render.html import analysis_html
+
+    rules = guarded(lambda: evaluate(an, doc.requirements), doc=doc) if doc.requirements else ()
+    page = analysis_html(an, source=path, requirements=rules, warnings=warnings)
+
+    def write() -> None:
+        with atomic_write(out) as fh:
+            fh.write(page)
+
+    guarded(write, path=str(out))

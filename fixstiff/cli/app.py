@@ -166,3 +166,13 @@ PlotOpt = Annotated[
         show_default=False,
     ),
 ]
+HtmlOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--html",
+        help="Write a self-contained HTML report (no network): verdict, contacts, K, "
+        "loads, requirements and an interactive 3-D view with the deflected shape and modes.",
+        show_default=False,
+        dir_okay=False,
+    ),
+]

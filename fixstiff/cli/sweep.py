@@ -74,7 +74,16 @@ PlotOpt = Annotated[
     Path | None,
     typer.Option(
         "--plot",
-        help="Write a plot (.png or .svg): eigenvalues and deflections vs preload.",
+        help="Write a plot (.png, .svg or .pdf): eigenvalues, physical stiffness, "
+        "deflections vs preload; nominal preload, yield onset and limits marked.",
+        dir_okay=False,
+    ),
+]
+HtmlOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--html",
+        help="Write a self-contained interactive HTML page of the curves.",
         dir_okay=False,
     ),
 ]
@@ -87,7 +96,7 @@ STYLE = {
     "neutral": "yellow",
 }
 ROWS = 12  # sampled rows per model table
-PLOT_FORMATS = (".png", ".svg")
+PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
 # ------------------------------------------------------------------------ parsing
@@ -362,6 +371,7 @@ def sweep(
     json_out: JsonOpt = False,
     csv: CsvOpt = None,
     plot: PlotOpt = None,
+    html: HtmlOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
@@ -374,7 +384,7 @@ def sweep(
     if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
         raise fail(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
-            "use a .png or .svg file name"
+            "use a .png, .svg or .pdf file name"
         )
     preloads = None if preload is None else parse_range(preload, log)
     nominal_n = None
@@ -416,15 +426,40 @@ def sweep(
     comparison = compare_models(results) if len(results) > 1 else []
     if csv is not None:
         guarded(lambda: write_csv(results, csv), path=str(csv))
+    if plot is not None or html is not None:
+        from fixstiff.render.sweep_plot import level_physics
+
+        physics = guarded(
+            lambda: {m: level_physics(doc.fixture, r) for m, r in results.items()}, doc=doc
+        )
+        title = doc.fixture.name or Path(path).name
+        nominal_f = nominal_n or doc.fixture.preload
     if plot is not None:
         from fixstiff.render.sweep_plot import save_sweep_plot
 
         guarded(
             lambda: save_sweep_plot(
-                results, plot, log=log, title=doc.fixture.name or Path(path).name
+                results,
+                plot,
+                log=log,
+                title=title,
+                physics=physics,
+                nominal=nominal_f,
+                requirements=doc.requirements,
             ),
             path=str(plot),
         )
+    if html is not None:
+        from fixstiff.io.atomic import atomic_write
+        from fixstiff.render.html import sweep_html
+
+        page = sweep_html(results, title=title, source=path, nominal=nominal_f, physics=physics)
+
+        def _write() -> None:
+            with atomic_write(html) as fh:
+                fh.write(page)
+
+        guarded(_write, path=str(html))
     if json_out:
         from fixstiff.io.serialize import sweep_to_dict
 

@@ -7,6 +7,7 @@ inside the functions so that importing fixstiff stays fast.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,108 @@ from fixstiff.units import format_quantity
 #: Band colours by verdict.
 BAND = {"stable": "#2ca02c", "unstable": "#d62728", "neutral": "#ff7f0e"}
 MODEL_COLOURS = ("#1f77b4", "#9467bd", "#8c564b", "#e377c2")
-FORMATS = ("png", "svg")
+FORMATS = ("png", "svg", "pdf")
+
+
+# ------------------------------------------------------------ per-level physics
+@dataclass(frozen=True)
+class LevelPhysics:
+    """What a sweep implies beyond its eigenvalues, per level.
+
+    Contact forces are affine in the total preload (Lemma 4.2, gravity an extra finger:
+    ``F(f_T) = F0 + f_T F1``), found exactly from two analyses at the ends of the range.
+    Each contact's stiffness and Hertz peak pressure then follow its force law at fixed
+    geometry: ``f' ~ F^e`` with e = 1/3 (Hertz), 0 (linear), (p - 1)/p (power), and
+    ``p0 ~ F^(1/3)`` (Hertz, Johnson eq. 4.23).
+
+    Attributes
+    ----------
+    names : tuple of str
+        Contact names.
+    forces : (n, k) float [N]
+    stiffness : (n,) float [N/m]
+        ``k_c lambda_1(K~)``: the smallest eigenvalue of K in the scaled metric (rotations
+        as arc length at l_c), so a physical stiffness of the softest direction.
+    pressure_ratio : (n, k) float or None
+        Peak pressure over first yield of each contact (None: no Hertz pressure known).
+    """
+
+    names: tuple[str, ...]
+    forces: np.ndarray
+    stiffness: np.ndarray
+    pressure_ratio: np.ndarray | None
+
+
+def _law_exponent(model: str, fixel) -> float:
+    if model == "hertz":
+        return 1.0 / 3.0
+    if model == "power" and isinstance(fixel.stiffness, tuple):
+        p = float(fixel.stiffness[1])
+        return (p - 1.0) / p
+    return 0.0
+
+
+def level_physics(fixture, res: SweepResult) -> LevelPhysics:
+    """Forces, physical stiffness and pressure ratios at every level of ``res``.
+
+    Parameters
+    ----------
+    fixture : Fixture
+        The swept fixture.
+    res : SweepResult
+
+    Returns
+    -------
+    LevelPhysics
+    """
+    from fixstiff.analysis import analyze
+
+    f = np.asarray(res.preloads, float)
+    lo, hi = float(f[0]), float(f[-1])
+    base = replace(
+        fixture, model="hertz" if res.model == "hertz" else fixture.model, forces=None, loads=()
+    )
+    a_lo = analyze(replace(base, preload=lo))
+    a_hi = analyze(replace(base, preload=hi))
+    F_lo = np.array([c.force for c in a_lo.contacts])
+    F_hi = np.array([c.force for c in a_hi.contacts])
+    F1 = (F_hi - F_lo) / (hi - lo)
+    F = F_lo + (f[:, None] - lo) * F1
+    ratio = np.clip(F / F_lo, 0.0, None)
+    if res.model == "linear" and res.linear_stiffness is not None:
+        df = np.broadcast_to(np.asarray(res.linear_stiffness, float), F.shape)
+    else:
+        e = np.array([_law_exponent(res.model, fx) for fx in fixture.fixels])
+        df = np.array([c.stiffness for c in a_lo.contacts]) * ratio**e
+    k_c = fixture.k_c or df.mean(axis=1)
+    stiffness = np.asarray(k_c) * res.eigenvalues[:, 0]
+    pr = None
+    if res.model == "hertz":
+        p_lo = np.array(
+            [c.pressure_ratio if c.pressure_ratio is not None else np.nan for c in a_lo.contacts]
+        )
+        if np.any(np.isfinite(p_lo)):
+            pr = p_lo * np.cbrt(ratio)
+    return LevelPhysics(tuple(c.name for c in a_lo.contacts), F, stiffness, pr)
+
+
+def yield_onsets(phys: LevelPhysics, preloads: np.ndarray) -> list[tuple[float, str]]:
+    """Preloads [N] inside the range where a contact's peak pressure reaches first yield
+    (pressure ratio 1), with the contact's name; exact for the affine forces and the
+    cube-root law (ratio = 1 where F = F_lo / ratio_lo^3)."""
+    if phys.pressure_ratio is None:
+        return []
+    f = np.asarray(preloads, float)
+    out = []
+    for i, name in enumerate(phys.names):
+        r = phys.pressure_ratio[:, i]
+        above = r >= 1.0
+        if not np.any(above) or above[0]:
+            continue  # never yields in the range, or already yielding at its start
+        F_lo, slope = phys.forces[0, i], (phys.forces[-1, i] - phys.forces[0, i]) / (f[-1] - f[0])
+        F_yield = F_lo / r[0] ** 3
+        out.append((float(f[0] + (F_yield - F_lo) / slope), name))
+    return sorted(out)
 
 
 def _runs(values: list[str]):
@@ -79,10 +181,15 @@ def _mark_critical(ax, res: SweepResult, colour: str, k: int) -> None:
 
 
 def _eigen_scale(ax, results: dict[str, SweepResult]) -> None:
-    """Symmetric log y when the eigenvalues span decades or change sign."""
+    """Log y when the eigenvalues are positive and span decades; symmetric log when they
+    also change sign."""
     lam = np.concatenate([r.eigenvalues.ravel() for r in results.values()])
     nz = np.abs(lam[np.abs(lam) > 0])
-    if nz.size and (np.any(lam < 0) or nz.max() / nz.min() > 100):
+    if not nz.size or nz.max() / nz.min() <= 100:
+        return
+    if np.all(lam > 0):
+        ax.set_yscale("log")
+    else:
         ax.set_yscale("symlog", linthresh=float(max(np.percentile(nz, 5), 1e-12)))
 
 
@@ -103,7 +210,15 @@ def _legend(ax, names: list[str]) -> None:
     )
 
 
-def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: str = ""):
+def sweep_figure(
+    results: dict[str, SweepResult],
+    *,
+    log: bool = False,
+    title: str = "",
+    physics: dict[str, LevelPhysics] | None = None,
+    nominal: float | None = None,
+    requirements: dict | None = None,
+):
     """Two panels over total preload f_T: scaled eigenvalues of K~ (verdict bands shaded,
     critical preloads marked and labelled) and the maximal point deflection per model and
     load case (only where stable).
@@ -113,7 +228,15 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
     results : dict of str -> SweepResult
         From :func:`fixstiff.sweep.sweep`.
     log : bool
-        Logarithmic preload axis.
+        Logarithmic preload axis (also chosen when the range spans 50x or more).
+    physics : dict of str -> LevelPhysics, optional
+        From :func:`level_physics`: the physical stiffness ``k_c lambda_1`` [N/um] on a
+        second axis and the yield onsets marked.
+    nominal : float [N], optional
+        The nominal preload (the file's), marked.
+    requirements : dict, optional
+        Parsed ``requirements:`` (SI): ``min_scaled_eigenvalue`` and ``max_deflection``
+        are drawn as limits.
 
     Returns
     -------
@@ -147,8 +270,12 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
                 ls=("-", "--", ":", "-.")[n % 4],
                 label=f"{name} {load}",
             )
-    top.axhline(0.0, color="k", lw=0.6)
     _eigen_scale(top, results)
+    if top.get_yscale() != "log":
+        top.axhline(0.0, color="k", lw=0.6)
+    f_all = np.concatenate([r.preloads for r in results.values()])
+    log = log or f_all.max() / f_all.min() >= 50
+    _marks(top, bottom, results, physics or {}, nominal, requirements or {})
     top.set_ylabel("scaled eigenvalues of K~ = S^T K S [-]")
     top.set_title(title or "Preload sweep", fontsize=10)
     _legend(top, list(results))
@@ -157,7 +284,8 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
     if bottom.get_lines():
         bottom.legend(fontsize=7)
         y = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in bottom.get_lines()])
-        if log and np.any(np.isfinite(y)) and np.nanmin(y) > 0:
+        y = y[np.isfinite(y)]
+        if y.size and y.min() > 0 and (log or y.max() / y.min() > 30):
             bottom.set_yscale("log")
     else:
         bottom.text(
@@ -175,10 +303,104 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
     return fig
 
 
+def _marks(top, bottom, results, physics, nominal, requirements) -> None:
+    """Nominal preload, yield onsets, requirement limits and the physical stiffness."""
+    trans = top.get_xaxis_transform()
+    if nominal is not None:
+        for ax in (top, bottom):
+            ax.axvline(nominal, color="k", lw=1.4)
+        top.text(
+            nominal,
+            0.995,
+            f" nominal {format_quantity(nominal, 'N')}",
+            transform=trans,
+            fontsize=7,
+            va="top",
+            ha="left",
+            rotation=90,
+        )
+    for k, (name, ph) in enumerate(physics.items()):
+        colour = MODEL_COLOURS[k % len(MODEL_COLOURS)]
+        for f_y, who in yield_onsets(ph, results[name].preloads):
+            for ax in (top, bottom):
+                ax.axvline(f_y, color="#8b0000", ls=":", lw=1.2)
+            top.text(
+                f_y,
+                0.5,
+                f" yield onset {who.replace('$', chr(92) + '$')} "
+                f"{format_quantity(f_y, 'N')} ({name})",
+                transform=trans,
+                fontsize=7,
+                rotation=90,
+                va="center",
+                ha="left",
+                color="#8b0000",
+            )
+            break  # the first contact to yield is the onset
+    lim = requirements.get("min_scaled_eigenvalue")
+    if lim is not None:
+        top.axhline(float(lim), color="#8b0000", lw=1.0, ls="-.")
+        top.text(
+            0.995,
+            float(lim),
+            "required min λ1",
+            transform=top.get_yaxis_transform(),
+            ha="right",
+            va="bottom",
+            fontsize=7,
+            color="#8b0000",
+        )
+    dl = requirements.get("max_deflection")
+    if dl is not None:
+        limits = dl.items() if isinstance(dl, dict) else [("every load", dl)]
+        for load, v in limits:
+            bottom.axhline(float(v) * 1e6, color="#8b0000", lw=1.0, ls="-.")
+            bottom.text(
+                0.995,
+                float(v) * 1e6,
+                f"limit {load.replace('$', chr(92) + '$')}",
+                transform=bottom.get_yaxis_transform(),
+                ha="right",
+                va="bottom",
+                fontsize=7,
+                color="#8b0000",
+            )
+    if physics:
+        twin = top.twinx()
+        vals = []
+        for k, (name, ph) in enumerate(physics.items()):
+            y = ph.stiffness * 1e-6
+            vals.append(y)
+            twin.plot(
+                results[name].preloads,
+                y,
+                color=MODEL_COLOURS[k % len(MODEL_COLOURS)],
+                lw=2.2,
+                ls="-.",
+                alpha=0.8,
+                label=f"{name} k_c λ1 [N/µm]",
+            )
+        y = np.concatenate(vals)
+        if y.min() > 0 and y.max() / y.min() > 30:
+            twin.set_yscale("log")
+        twin.set_ylabel("softest physical stiffness k_c λ1 [N/µm] (dash-dot)", fontsize=8)
+        twin.legend(fontsize=7, loc="upper right")
+
+
 def save_sweep_plot(
-    results: dict[str, SweepResult], path: str | Path, *, log: bool = False, title: str = ""
+    results: dict[str, SweepResult],
+    path: str | Path,
+    *,
+    log: bool = False,
+    title: str = "",
+    physics: dict[str, LevelPhysics] | None = None,
+    nominal: float | None = None,
+    requirements: dict | None = None,
 ) -> Path:
-    """Write :func:`sweep_figure` to ``path`` (``.png`` or ``.svg``); returns the path."""
+    """Write :func:`sweep_figure` to ``path`` (``.png``, ``.svg`` or ``.pdf``) through
+    :func:`fixstiff.io.atomic.atomic_write`; returns the path."""
+    from fixstiff.io.atomic import atomic_write
+
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
@@ -186,9 +408,12 @@ def save_sweep_plot(
             f"plot format {path.suffix or '(none)'!r} not supported: use "
             f"{' or '.join('.' + f for f in FORMATS)}"
         )
-    fig = sweep_figure(results, log=log, title=title)
-    fig.savefig(path, format=fmt, dpi=150)
+    fig = sweep_figure(
+        results, log=log, title=title, physics=physics, nominal=nominal, requirements=requirements
+    )
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format=fmt, dpi=150)
     return path
 
 
-__all__ = ["sweep_figure", "save_sweep_plot"]
+__all__ = ["sweep_figure", "save_sweep_plot", "level_physics", "yield_onsets", "LevelPhysics"]
