@@ -307,7 +307,9 @@ def test_exit_2_bad_file_others_still_checked(tmp_path, text):
     failing = write(tmp_path, "failing.yaml", TWO, "stability: stable")
     r = invoke(bad, good, failing)
     assert r.exit_code == 2
-    assert f"ERROR {bad}:" in r.stdout
+    # the message once (stderr); the table on stdout marks the file ERROR
+    assert (r.stdout + r.stderr).count(f"{bad}:") == 1 and r.stderr.startswith("fixstiff: error: ")
+    assert "| ERROR" in r.stdout and f"ERROR {bad}:" not in r.stdout
     assert f"FAIL {failing}:" in r.stdout
     assert str(good) in r.stdout and "1 file with bad input" in r.stdout
 

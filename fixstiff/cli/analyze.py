@@ -42,19 +42,24 @@ def analyze(
             "use a .png, .svg or .pdf file name"
         )
     from fixstiff.analysis import analyze as run
+    from fixstiff.cli.progress import Progress, wanted
     from fixstiff.io.serialize import analysis_to_dict
     from fixstiff.render.report import render
     from fixstiff.units import format_quantity as q
 
-    doc, path = load_document(file, example, overrides_from(model, preload))
-    an = guarded(lambda: run(doc.fixture), doc=doc)
+    show = wanted(quiet or json_out)
+    with Progress("reading and analysing the fixture", enabled=show):
+        doc, path = load_document(file, example, overrides_from(model, preload))
+        an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)
     if plot is not None:
         from fixstiff.render.fixture_plot import save_fixture_plot
 
-        guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
+        with Progress(f"drawing {plot.name}", enabled=show):
+            guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
     if html is not None:
-        _write_html(an, doc, path, warnings, html)
+        with Progress(f"writing {html.name}", enabled=show):
+            _write_html(an, doc, path, warnings, html)
     if json_out:
         out = analysis_to_dict(an)
         out["file"] = path

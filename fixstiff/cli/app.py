@@ -22,6 +22,10 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # click's own help layout: it wraps the help text and never truncates an option name
+    # (rich's option tables cut long names such as --min-scaled-eigenvalue at 80 columns)
+    rich_markup_mode=None,
+    context_settings={"max_content_width": 100},
 )
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2

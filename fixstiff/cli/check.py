@@ -167,7 +167,7 @@ def check(
     Flags add rules or replace the file's rule of the same name.  Exit 0 when every
     requirement is met, 1 when one fails, 2 on bad input.
     """
-    from fixstiff.check import check_paths, parse_flag_rules
+    from fixstiff.check import parse_flag_rules
     from fixstiff.render.check_formats import FORMATS, format_report
 
     fmt = fmt.lower()
@@ -183,17 +183,25 @@ def check(
         model_independent,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
-    report = check_paths(files, raw, strict=strict)
+    from fixstiff.check import CheckReport, check_file, expand_paths
+    from fixstiff.cli.progress import Progress, wanted
+
+    paths = expand_paths(files)
+    # as check_paths, file by file, so that a long run shows its progress
+    with Progress("checking files", len(paths), enabled=wanted()) as bar:
+        report = CheckReport(tuple(check_file(p, raw, strict=strict) for p in bar.track(paths)))
+    # bad input is said once, on stderr; the text report on stdout only marks it ERROR
     if output is None:
-        sys.stdout.write(format_report(report, fmt, color=fmt == "text" and not plain_output()))
+        color = fmt == "text" and not plain_output()
+        sys.stdout.write(format_report(report, fmt, color=color, errors=False))
     else:
         guarded(
             lambda: output.write_text(format_report(report, fmt), encoding="utf-8"),
             path=str(output),
         )
         if fmt != "text":
-            sys.stdout.write(format_report(report, "text", color=not plain_output()))
-    for f in report.files:  # bad input is also said on stderr, one line per file
+            sys.stdout.write(format_report(report, "text", color=not plain_output(), errors=False))
+    for f in report.files:
         if f.error is not None:
             sys.stderr.write(f"fixstiff: error: {f.error}\n")
     raise typer.Exit(report.exit_code)

@@ -7,9 +7,8 @@ imported when the command runs.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 
@@ -27,9 +26,6 @@ from fixstiff.cli.app import (
     write_json,
 )
 from fixstiff.errors import FixstiffError
-
-if TYPE_CHECKING:  # rich is imported when the bar first shows
-    from rich.progress import Progress, TaskID
 
 RangeOpt = Annotated[
     str | None,
@@ -142,37 +138,6 @@ def _default_range(fixture, log: bool):
         )
     f = fixture.preload
     return np.geomspace(f / 10, 10 * f, 200) if log else np.linspace(f / 10, 10 * f, 200)
-
-
-# ------------------------------------------------------------------------ progress
-class _Progress:
-    """A rich progress bar on stderr that appears only once the sweep has run 1 s."""
-
-    def __init__(self, enabled: bool):
-        import time
-
-        self.enabled, self.t0 = enabled, time.perf_counter()
-        self.bar: Progress | None = None
-        self.task: TaskID  # set together with the bar
-
-    def __call__(self, done: int, total: int) -> None:
-        import time
-
-        if not self.enabled:
-            return
-        if self.bar is None:
-            if time.perf_counter() - self.t0 < 1.0 or done >= total:
-                return
-            from rich.progress import Progress
-
-            self.bar = Progress(console=console(stderr=True), transient=True)
-            self.bar.start()
-            self.task = self.bar.add_task("sweeping preload levels", total=total)
-        self.bar.update(self.task, completed=done, total=total)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.stop()
 
 
 # ------------------------------------------------------------------------ output
@@ -408,8 +373,9 @@ def sweep(
         doc=None if model is not None else doc,
         path=COMMAND_LINE,
     )
-    bar = _Progress(not (json_out or quiet) and sys.stdout.isatty() and sys.stderr.isatty())
-    try:
+    from fixstiff.cli.progress import Progress, wanted
+
+    with Progress("sweeping preload levels", 1, enabled=wanted(json_out or quiet)) as bar:
         results = guarded(
             lambda: run(
                 doc.fixture,
@@ -421,8 +387,6 @@ def sweep(
             ),
             doc=doc,
         )
-    finally:
-        bar.close()
     comparison = compare_models(results) if len(results) > 1 else []
     if csv is not None:
         guarded(lambda: write_csv(results, csv), path=str(csv))

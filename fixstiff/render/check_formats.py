@@ -88,10 +88,10 @@ def _rows(report: CheckReport) -> list[tuple[str, ...]]:
     return rows
 
 
-def _details(report: CheckReport) -> list[str]:
+def _details(report: CheckReport, errors: bool = True) -> list[str]:
     lines = []
     for f in report.files:
-        if f.error is not None:
+        if f.error is not None and errors:
             where = "" if f.error.startswith(f.path) else f"{f.path}: "
             lines.append(f"ERROR {where}{f.error}")
         for r in f.failures:
@@ -104,7 +104,9 @@ def _details(report: CheckReport) -> list[str]:
 # -------------------------------------------------------------------------- text
 
 
-def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -> str:
+def format_text(
+    report: CheckReport, *, color: bool = False, width: int = 160, errors: bool = True
+) -> str:
     """The summary table file x requirement, the failures and warnings, a summary line.
 
     Parameters
@@ -114,6 +116,9 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
         Rich table with colour (a terminal); else plain ASCII.
     width : int
         Width of the table in characters.
+    errors : bool
+        Also the bad-input messages after the table (the CLI says them once on stderr,
+        so its text on stdout leaves them out).
     """
     import io
 
@@ -140,7 +145,7 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
         emoji=False,
     )
     con.print(t)
-    for line in _details(report):
+    for line in _details(report, errors):
         con.print(line, markup=False, soft_wrap=True)
     verdict = {0: "all requirements met", 1: "requirements failed", 2: "bad input"}
     con.print(f"{_summary(report)} -- {verdict[report.exit_code]}", markup=False, soft_wrap=True)
@@ -273,10 +278,13 @@ def format_github(report: CheckReport) -> str:
     return "\n".join(lines) + "\n"
 
 
-def format_report(report: CheckReport, fmt: str = "text", *, color: bool = False) -> str:
-    """The report in one of :data:`FORMATS` (``color`` applies to ``text`` only)."""
+def format_report(
+    report: CheckReport, fmt: str = "text", *, color: bool = False, errors: bool = True
+) -> str:
+    """The report in one of :data:`FORMATS` (``color`` and ``errors`` apply to ``text``
+    only; see :func:`format_text`)."""
     if fmt == "text":
-        return format_text(report, color=color)
+        return format_text(report, color=color, errors=errors)
     return {"json": format_json, "junit": format_junit, "github": format_github}[fmt](report)
 
 

@@ -184,8 +184,32 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             pt = _same_unit(d.max_point[: 2 if fx.planar else 3], "m")
             lt.add_row(escape(d.name) + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
         console.print(lt)
+        _render_load_forces(an, console, bx)
     for w in an.warnings:
         console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + escape(w))
+
+
+def _render_load_forces(an, console, bx) -> None:
+    """Contact forces under each load case (first order, eq. in Deflection); a force at or
+    below zero is a fixel lifting off."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    loads = [d for d in an.loads if d.contact_forces is not None]
+    if not loads:
+        return
+    t = Table(title="Contact forces under each load", box=bx, title_justify="left")
+    t.add_column("fixel")
+    t.add_column("preload", justify="right")
+    for d in loads:
+        t.add_column(escape(d.name), justify="right")
+    for i, c in enumerate(an.contacts):
+        cells = []
+        for d in loads:
+            f = float(d.contact_forces[i])
+            cells.append(q(f, "N") + (" lifts off" if f <= 0 else ""))
+        t.add_row(escape(c.name), q(c.force, "N"), *cells)
+    console.print(t)
 
 
 def _render_verbose(an, console, bx) -> None:
