@@ -58,7 +58,14 @@ def _open(browser, path: Path):
     problems: list[str] = []
     page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: problems.append(str(e)))
-    page.on("request", lambda r: None if r.url.startswith(("file:", "data:", "blob:")) else problems.append(f"network request {r.url}"))
+    page.on(
+        "request",
+        lambda r: (
+            None
+            if r.url.startswith(("file:", "data:", "blob:"))
+            else problems.append(f"network request {r.url}")
+        ),
+    )
     page.goto(path.as_uri())
     page.wait_for_function("window.Plotly !== undefined")
     return page, problems
@@ -69,14 +76,15 @@ def _coloured_fraction(png: bytes) -> float:
     from matplotlib.image import imread
 
     img = imread(io.BytesIO(png))[..., :3]
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    r, b = img[..., 0], img[..., 2]
     return float(np.mean((b - r > 0.2) & (b > 0.3)))
 
 
 def _cells(page, table: str) -> list[list[str]]:
     return page.eval_on_selector_all(
         f"#{table} tbody tr",
-        "rows => rows.map(r => Array.from(r.querySelectorAll('td')).map(td => td.dataset.value ?? null))",
+        "rows => rows.map(r => Array.from(r.querySelectorAll('td'))"
+        ".map(td => td.dataset.value ?? null))",
     )
 
 

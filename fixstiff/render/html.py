@@ -35,18 +35,12 @@ from fixstiff.units import format_quantity as q
 HTML_FACES = 20_000
 ROLE_COLOURS = {"locator": "#d62728", "clamp": "#ff9f1c"}
 
-STYLE = """
-body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1180px;
-color:#1b1b1b;padding:0 16px}
-h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.15em;margin-top:28px;border-bottom:1px solid #ddd}
-.verdict{font-size:1.15em;padding:8px 12px;border-radius:6px;display:inline-block;margin:8px 0}
-.pass{background:#e3f4e1;color:#14591b}.fail{background:#fde3e1;color:#8a1410}
-.warn{background:#fff5d6;color:#6b4e00}
-table{border-collapse:collapse;margin:8px 0;font-size:.9em}
-th,td{border:1px solid #ddd;padding:3px 8px;text-align:right}th{background:#f4f6f8}
-td.t,th.t{text-align:left}.small{color:#555;font-size:.85em}
-#controls{margin:6px 0 4px 0}#controls select,#controls input{vertical-align:middle}
-"""
+
+def _asset(name: str) -> str:
+    """A file of ``fixstiff/render/assets`` (inlined into the page)."""
+    from importlib.resources import files
+
+    return (files("fixstiff.render") / "assets" / name).read_text(encoding="utf-8")
 
 
 def _e(s: Any) -> str:
@@ -73,7 +67,8 @@ def _table(head: list[str], rows: list[list[str]], id_: str) -> str:
 def _page(title: str, body: str) -> str:
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-        f"<title>{_e(title)}</title><style>{STYLE}</style></head><body>{body}</body></html>\n"
+        f"<title>{_e(title)}</title><style>{_asset('report.css')}</style></head>"
+        f"<body>{body}</body></html>\n"
     )
 
 
@@ -246,7 +241,8 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     worst = an.worst_load
     if worst is not None:
         parts.append(
-            f"<p>Worst load <b>{_e(worst.name)}</b>: maximal point deflection {_e(q(worst.max_point_deflection, 'm'))}.</p>"
+            f"<p>Worst load <b>{_e(worst.name)}</b>: maximal point deflection "
+            f"{_e(q(worst.max_point_deflection, 'm'))}.</p>"
         )
     for w in warnings:
         parts.append(f'<div class="verdict warn">warning: {_e(w)}</div>')
@@ -255,7 +251,9 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
         rows = [
             [
                 f'<td class="t">{_e(r.rule)}</td>',
-                f'<td class="t {"pass" if r.passed else "fail"}">{"pass" if r.passed else "FAIL"}</td>',
+                f'<td class="t {"pass" if r.passed else "fail"}">'
+                + ("pass" if r.passed else "FAIL")
+                + "</td>",
                 f'<td class="t">{_e(r.message)}</td>',
             ]
             for r in requirements
@@ -290,8 +288,9 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     )
     parts.append(
         '<div id="controls">shape: <select id="shape">' + options + "</select> "
-        'amplitude <input id="amp" type="range" min="-1" max="1" step="0.02" value="1" style="width:260px"> '
-        '<button id="play" type="button">play</button> <span id="factor" class="small"></span></div>'
+        'amplitude <input id="amp" type="range" min="-1" max="1" step="0.02" value="1"> '
+        '<button id="play" type="button">play</button> '
+        '<span id="factor" class="small"></span></div>'
     )
     parts.append(
         pio.to_html(
@@ -308,7 +307,7 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
         "motions": motions,
     }
     parts.append(f"<script>const FIXSTIFF={json.dumps(payload, allow_nan=False)};</script>")
-    parts.append(f"<script>{_ANIMATE_JS}</script>")
+    parts.append(f"<script>{_asset('report.js')}</script>")
     if surface.note:
         parts.append(f'<div class="small">{_e(surface.note)}</div>')
 
@@ -342,9 +341,8 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     parts.append(_table(head, rows, "contacts"))
 
     parts.append(
-        '<h2>Stiffness matrix K</h2><div class="small">N/m (translation), N (mixed), N·m/rad (rotation); DOF '
-        + _e(", ".join(an.dof))
-        + "</div>"
+        '<h2>Stiffness matrix K</h2><div class="small">N/m (translation), N (mixed), '
+        "N·m/rad (rotation); DOF " + _e(", ".join(an.dof)) + "</div>"
     )
     K = data["K"]
     rows = [
@@ -370,34 +368,6 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     parts.append(_table(["load"] + [f"w_{d}" for d in dof] + ["max deflection"], rows, "loads"))
     parts.append('<div class="small">wrench in N and N·m about the part origin</div>')
     return _page(name, "".join(parts))
-
-
-_ANIMATE_JS = r"""
-(function(){
-  const gd=document.getElementById('view'), sel=document.getElementById('shape'),
-        amp=document.getElementById('amp'), btn=document.getElementById('play'),
-        factor=document.getElementById('factor'), V=FIXSTIFF.vertices, o=FIXSTIFF.origin;
-  function field(m){ const t=m.twist, u=new Array(V.length);
-    for(let n=0;n<V.length;n++){ const r=[V[n][0]-o[0],V[n][1]-o[1],V[n][2]-o[2]];
-      u[n]=[t[0]*1e3+t[4]*r[2]-t[5]*r[1], t[1]*1e3+t[5]*r[0]-t[3]*r[2], t[2]*1e3+t[3]*r[1]-t[4]*r[0]]; }
-    return u; }
-  let cur=null, u=null;
-  function draw(){ const m=FIXSTIFF.motions[+sel.value]; if(!m) return;
-    if(cur!==m){ cur=m; u=field(m);
-      factor.textContent = m.load ? ('displacement magnified x'+m.gain.toPrecision(3)+', max |u| = '+(m.umax*1e6).toPrecision(3)+' µm')
-                                  : 'mode shape, arbitrary amplitude'; }
-    const a=+amp.value, g=a*m.gain, x=[],y=[],z=[],c=[];
-    for(let n=0;n<V.length;n++){ x.push(V[n][0]+g*u[n][0]); y.push(V[n][1]+g*u[n][1]); z.push(V[n][2]+g*u[n][2]);
-      c.push(Math.hypot(u[n][0],u[n][1],u[n][2])*1e3*(m.load?1:1/Math.max(m.umax*1e6,1e-300))); }
-    const cmax = m.load ? m.umax*1e6 : 1;
-    Plotly.restyle(gd,{x:[x],y:[y],z:[z],intensity:[c],cmax:[cmax],'colorbar.title.text':[m.load?'|u| [µm]':'|u| (mode, relative)']},[0]); }
-  let timer=null, phase=0;
-  btn.addEventListener('click',()=>{ if(timer){clearInterval(timer);timer=null;btn.textContent='play';return;}
-    btn.textContent='stop'; timer=setInterval(()=>{phase+=0.15; amp.value=Math.sin(phase).toFixed(2); draw();},60); });
-  sel.addEventListener('change',draw); amp.addEventListener('input',draw);
-  if(window.Plotly && gd){ draw(); }
-})();
-"""
 
 
 # ---------------------------------------------------------------- sweep
@@ -522,7 +492,8 @@ def sweep_html(
     fig.update_layout(height=1100, margin={"l": 60, "r": 20, "t": 40, "b": 40})
     body = [f"<h1>{_e(title)}</h1>", f'<div class="small">{_e(source)}</div>']
     body.append(
-        f"<p>preload f_T = {_e(q(f[0], 'N'))} .. {_e(q(f[-1], 'N'))}, {len(f)} levels; models: {_e(', '.join(results))}"
+        f"<p>preload f_T = {_e(q(f[0], 'N'))} .. {_e(q(f[-1], 'N'))}, {len(f)} levels; "
+        f"models: {_e(', '.join(results))}"
         + ("" if nominal is None else f"; nominal {_e(q(nominal, 'N'))} (solid black line)")
         + "</p>"
     )

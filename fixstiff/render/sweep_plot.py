@@ -319,8 +319,7 @@ def _marks(top, bottom, results, physics, nominal, requirements) -> None:
             ha="left",
             rotation=90,
         )
-    for k, (name, ph) in enumerate(physics.items()):
-        colour = MODEL_COLOURS[k % len(MODEL_COLOURS)]
+    for name, ph in physics.items():
         for f_y, who in yield_onsets(ph, results[name].preloads):
             for ax in (top, bottom):
                 ax.axvline(f_y, color="#8b0000", ls=":", lw=1.2)

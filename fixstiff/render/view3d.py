@@ -73,27 +73,13 @@ def _uv_sphere(n_lat: int = 24, n_lon: int = 48) -> tuple[np.ndarray, np.ndarray
     return v, np.vstack(faces)
 
 
-def _grid_box(size: np.ndarray, n: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """Box centred on the origin, each face an n x n grid (so a displacement field reads)."""
-    verts, faces = [], []
-    u = np.linspace(-0.5, 0.5, n + 1)
-    a, b = np.meshgrid(u, u, indexing="ij")
-    a, b = a.ravel(), b.ravel()
-    k = np.arange(n)
-    i, j = np.meshgrid(k, k, indexing="ij")
-    q0 = (i * (n + 1) + j).ravel()
-    quads = np.column_stack([q0, q0 + n + 1, q0 + n + 2, q0 + 1])
-    for axis in range(3):
-        for sign in (-1.0, 1.0):
-            p = np.zeros((len(a), 3))
-            e1, e2 = (axis + 1) % 3, (axis + 2) % 3
-            p[:, axis], p[:, e1], p[:, e2] = 0.5 * sign, a, b
-            tri = np.vstack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
-            if sign < 0:
-                tri = tri[:, ::-1]
-            faces.append(tri + sum(len(x) for x in verts))
-            verts.append(p * size)
-    return np.vstack(verts), np.vstack(faces)
+def _box(size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Box centred on the origin: 8 shared corners, 12 outward triangles (colour detail
+    comes from :func:`refine`)."""
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = [(a, b, c) for a, b, c, d in quads] + [(a, c, d) for a, b, c, d in quads]
+    return corners * size, np.array(faces)
 
 
 def _cylinder(radius: float, height: float, n: int = 64, rings: int = 8):
@@ -170,7 +156,7 @@ def tessellate(shape) -> Surface:
         axes = np.full(3, shape.radius) if name == "Sphere" else np.asarray(shape.semi_axes)
         return Surface(centre + v * axes, f)
     if name == "Box":
-        v, f = _grid_box(np.asarray(shape.size, float))
+        v, f = _box(np.asarray(shape.size, float))
         return Surface(centre + v, f)
     if name == "Cylinder":
         v, f = _cylinder(shape.radius, shape.height)
