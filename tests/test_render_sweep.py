@@ -63,7 +63,7 @@ def test_figure_marks_nominal_yield_limits_and_stiffness(block):
         requirements=doc.requirements,
     )
     top, bottom, twin = fig.axes
-    texts = [t.get_text() for t in top.texts]
+    texts = [t.get_text() for t in top.texts]  # annotations are texts too
     assert any(t.startswith(" nominal 500 N") for t in texts)
     assert any("yield onset L6 740 N" in t for t in texts)
     assert "required min λ1" in texts

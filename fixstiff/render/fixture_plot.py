@@ -259,7 +259,9 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
         length = s.forces[i] * s.arrow_per_newton
         head = view3d.project(s.points[i], view)[:2]
         tail = view3d.project(s.points[i] - s.normals_in[i] * length, view)[:2]
+        segment = None
         if np.linalg.norm(head - tail) > 0.02 * s.size:
+            segment = (tail, head)
             ax.add_patch(
                 FancyArrowPatch(
                     tail,
@@ -278,7 +280,7 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
         if s.motion.forces is not None:
             fl = s.motion.forces[i]
             text += "\n-> lifts off" if fl <= 0 else f"\n-> {format_quantity(fl, 'N')}"
-        anchors.append((c, r, text, colour, visible))
+        anchors.append((c, r, text, colour, visible, segment))
     ax.set_xlim(limits[0])
     ax.set_ylim(limits[1])
     return anchors
@@ -287,8 +289,9 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
 # ---------------------------------------------------------------- labels
 def place_labels(ax, anchors, fontsize: float = 7.0) -> None:
     """Greedy label placement: each label, largest first, takes the candidate position
-    around its glyph that overlaps least with labels already placed, with the glyphs and
-    with the axes edge, preferring short leaders pointing away from the drawing's centre."""
+    around its glyph that overlaps least with labels already placed, with the glyphs, the
+    force arrows and the axes edge, preferring short leaders pointing away from the
+    drawing's centre."""
     if not anchors:
         return
     fig = ax.figure
@@ -302,11 +305,19 @@ def place_labels(ax, anchors, fontsize: float = 7.0) -> None:
             for a in anchors
         ]
     )
+    # points along every arrow [pt], which a label should not cover
+    t = np.linspace(0.0, 1.0, 12)[:, None]
+    arrows = [
+        ax.transData.transform(a[5][0] + t * (a[5][1] - a[5][0])) * to_pt
+        for a in anchors
+        if a[5] is not None
+    ]
+    arrow_pts = np.vstack(arrows) if arrows else np.zeros((0, 2))
     box = ax.get_window_extent()
     x0, y0, x1, y1 = (np.array([box.x0, box.y0, box.x1, box.y1]) * to_pt).tolist()
     centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
     sizes = []
-    for _, _, text, _, _ in anchors:
+    for _, _, text, *_ in anchors:
         lines = text.split("\n")
         sizes.append(
             (0.62 * fontsize * max(len(ln) for ln in lines) + 4, 1.25 * fontsize * len(lines) + 3)
@@ -332,13 +343,20 @@ def place_labels(ax, anchors, fontsize: float = 7.0) -> None:
                 for j in range(len(anchors)):
                     g = (pt[j][0] - rad[j], pt[j][1] - rad[j], pt[j][0] + rad[j], pt[j][1] + rad[j])
                     cost += 3.0 * _overlap(bx, g) / (w * h)
+                covered = (
+                    (arrow_pts[:, 0] > bx[0])
+                    & (arrow_pts[:, 0] < bx[2])
+                    & (arrow_pts[:, 1] > bx[1])
+                    & (arrow_pts[:, 1] < bx[3])
+                )
+                cost += 0.25 * float(covered.sum())
                 inside = _overlap(bx, (x0, y0, x1, y1))
                 cost += 20.0 * (1.0 - inside / (w * h))
                 if cost < best_cost:
                     best, best_cost = bx, cost
         placed.append(best)
         pos = np.array([(best[0] + best[2]) / 2, (best[1] + best[3]) / 2])
-        c, _, text, colour, visible = anchors[i]
+        c, _, text, colour, visible, _ = anchors[i]
         ax.annotate(
             text,
             xy=c,
@@ -539,9 +557,11 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
         f_ref = _round_force(float(np.max(s.forces)))
         (xlim, _), (w, _) = limits[0], boxes[0]
         m_per_inch = (xlim[1] - xlim[0]) / w
-        length_in = f_ref * s.arrow_per_newton / m_per_inch
         W = fig.get_size_inches()[0]
-        x0, y0 = 0.72, 0.06
+        while f_ref * s.arrow_per_newton / m_per_inch > 0.15 * W:  # a short reference
+            f_ref = _round_force(0.99 * f_ref)
+        length_in = f_ref * s.arrow_per_newton / m_per_inch
+        x0, y0 = 0.62, 0.06
         fig.patches.append(
             FancyArrowPatch(
                 (x0, y0),

@@ -309,11 +309,12 @@ def _marks(top, bottom, results, physics, nominal, requirements) -> None:
     if nominal is not None:
         for ax in (top, bottom):
             ax.axvline(nominal, color="k", lw=1.4)
-        top.text(
-            nominal,
-            0.995,
+        top.annotate(
             f" nominal {format_quantity(nominal, 'N')}",
-            transform=trans,
+            xy=(nominal, 0.995),
+            xycoords=trans,
+            xytext=(2, 0),
+            textcoords="offset points",
             fontsize=7,
             va="top",
             ha="left",
@@ -323,12 +324,15 @@ def _marks(top, bottom, results, physics, nominal, requirements) -> None:
         for f_y, who in yield_onsets(ph, results[name].preloads):
             for ax in (top, bottom):
                 ax.axvline(f_y, color="#8b0000", ls=":", lw=1.2)
-            top.text(
-                f_y,
-                0.5,
+            # beyond the onset the contact yields: Hertz (elastic) no longer holds there
+            top.axvspan(f_y, results[name].preloads[-1], color="#8b0000", alpha=0.06, lw=0)
+            top.annotate(
                 f" yield onset {who.replace('$', chr(92) + '$')} "
                 f"{format_quantity(f_y, 'N')} ({name})",
-                transform=trans,
+                xy=(f_y, 0.5),
+                xycoords=trans,
+                xytext=(2, 0),
+                textcoords="offset points",
                 fontsize=7,
                 rotation=90,
                 va="center",

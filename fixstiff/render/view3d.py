@@ -220,7 +220,13 @@ def _cluster(v: np.ndarray, f: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
     ok = (nf[:, 0] != nf[:, 1]) & (nf[:, 1] != nf[:, 2]) & (nf[:, 0] != nf[:, 2])
     nf = nf[ok]
     # a pair of opposite triangles on one cell triple is a collapsed sliver: drop duplicates
-    _, first = np.unique(np.sort(nf, axis=1), axis=0, return_index=True)
+    # (one int64 key per sorted triple: a 1-D unique, far faster than unique rows)
+    s = np.sort(nf, axis=1).astype(np.int64)
+    n = np.int64(len(uniq))
+    if n < 2_000_000:  # n^3 fits in int64
+        _, first = np.unique((s[:, 0] * n + s[:, 1]) * n + s[:, 2], return_index=True)
+    else:
+        _, first = np.unique(s, axis=0, return_index=True)
     return nv, nf[np.sort(first)]
 
 
