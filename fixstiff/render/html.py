@@ -227,7 +227,7 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     """
     import plotly.io as pio
 
-    from fixstiff.render.report import analysis_to_dict
+    from fixstiff.io.serialize import analysis_to_dict
 
     data = analysis_to_dict(an)
     name = an.fixture.name or source or "fixture"
