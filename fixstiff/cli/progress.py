@@ -9,7 +9,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterable, Iterator
-from typing import TypeVar
+from typing import Any, TypeVar
 
 #: Seconds of work before a bar appears (shorter work would only flash one).
 DELAY = 1.0
@@ -35,8 +35,8 @@ class Progress:
     ) -> None:
         self.description, self.total, self.enabled, self.delay = description, total, enabled, delay
         self.t0 = time.perf_counter()
-        self._bar = None
-        self._task = None
+        self._bar: Any = None  # rich.progress.Progress once shown
+        self._task: Any = None
         self._done = 0
         self._lock = threading.Lock()
         self._timer: threading.Timer | None = None

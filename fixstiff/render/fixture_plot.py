@@ -231,12 +231,13 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
         colour = ROLE_COLOURS.get(s.roles[i], OTHER_ROLE)
         r = s.radii[i]
         centre3 = s.points[i] - s.normals_in[i] * r
-        c = view3d.project(centre3, view)[:2]
+        cx, cy = view3d.project(centre3, view)[:2]
+        c = np.array([cx, cy])
         # a glyph on the far side of the part is hidden: drawn dashed on top, faint
         visible = not s.surface.closed or float(-s.normals_in[i] @ toward) > -0.25
         z = 6 if visible else 1.5
         if s.kinds[i] == "sphere":
-            ax.add_patch(Circle(c, r, facecolor=colour, edgecolor="0.1", lw=0.6, zorder=z))
+            ax.add_patch(Circle((cx, cy), r, facecolor=colour, edgecolor="0.1", lw=0.6, zorder=z))
             if visible:  # a highlight so that it reads as a ball
                 ax.add_patch(
                     Circle(
@@ -254,7 +255,9 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
             )
         if not visible:
             ax.add_patch(
-                Circle(c, r, fill=False, edgecolor=colour, lw=0.8, ls="--", alpha=0.8, zorder=5)
+                Circle(
+                    (cx, cy), r, fill=False, edgecolor=colour, lw=0.8, ls="--", alpha=0.8, zorder=5
+                )
             )
         length = s.forces[i] * s.arrow_per_newton
         head = view3d.project(s.points[i], view)[:2]
@@ -264,8 +267,8 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
             segment = (tail, head)
             ax.add_patch(
                 FancyArrowPatch(
-                    tail,
-                    head,
+                    (float(tail[0]), float(tail[1])),
+                    (float(head[0]), float(head[1])),
                     arrowstyle="-|>",
                     mutation_scale=9,
                     color=ARROW,
@@ -329,7 +332,8 @@ def place_labels(ax, anchors, fontsize: float = 7.0) -> None:
         w, h = sizes[i]
         out = pt[i] - centre
         out = out / (np.linalg.norm(out) or 1.0)
-        best, best_cost = None, math.inf
+        best: tuple[float, float, float, float] = (0.0, 0.0, w, h)
+        best_cost = math.inf
         for dist in (6.0, 16.0, 30.0, 48.0):
             for a in angles:
                 d = np.array([math.cos(a), math.sin(a)])

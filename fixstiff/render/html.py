@@ -104,7 +104,6 @@ def _view_figure(an, surface: view3d.Surface):
 
     v, f = surface.vertices, surface.faces
     mm = 1e3
-    origin = np.asarray(an.fixture.part.origin, float)
     traces = [
         go.Mesh3d(
             x=v[:, 0] * mm,
@@ -192,19 +191,25 @@ def _view_figure(an, surface: view3d.Surface):
             )
         )
     fig = go.Figure(traces)
+    scene: dict[str, Any] = {
+        "aspectmode": "data",
+        "camera": {"eye": {"x": 1.3, "y": -1.3, "z": 0.9}},
+        "xaxis": {"title": {"text": "x [mm]"}},
+        "yaxis": {"title": {"text": "y [mm]"}},
+        "zaxis": {"title": {"text": "z [mm]"}},
+    }
+    if an.fixture.planar:  # a flat part: seen from above, slightly tilted, z kept thin
+        span = np.ptp(np.vstack([v * mm, C]), axis=0)[:2]
+        scene["aspectmode"] = "manual"
+        scene["aspectratio"] = {"x": 1.0, "y": float(span[1] / span[0]), "z": 0.15}
+        scene["zaxis"]["range"] = [-0.5 * size, 0.5 * size]
+        scene["camera"] = {"eye": {"x": 0.0, "y": -0.9, "z": 1.6}}
     fig.update_layout(
-        scene={
-            "aspectmode": "data",
-            "camera": {"eye": {"x": 1.3, "y": -1.3, "z": 0.9}},
-            "xaxis": {"title": {"text": "x [mm]"}},
-            "yaxis": {"title": {"text": "y [mm]"}},
-            "zaxis": {"title": {"text": "z [mm]"}},
-        },
+        scene=scene,
         margin={"l": 0, "r": 0, "t": 10, "b": 0},
         height=620,
         legend={"x": 0.0, "y": 1.0},
     )
-    del origin
     return fig
 
 
@@ -265,10 +270,15 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
 
     parts.append("<h2>3-D view</h2>")
     surface = view3d.part_surface(an.fixture, target=HTML_FACES)
+    # large flat faces (a hull, a planar outline) get inner vertices, so that the colour
+    # of the displacement varies across them
+    size = 0.5 * float(np.linalg.norm(np.ptp(surface.vertices, axis=0)))
+    t = surface.vertices[surface.faces]
+    if np.linalg.norm(t - np.roll(t, 1, axis=1), axis=2).max() > size / 10:
+        surface = view3d.refine(surface, size / 10)
     fig = _view_figure(an, surface)
     shapes = _shapes(an)
     origin = np.asarray(an.fixture.part.origin, float)
-    size = 0.5 * float(np.linalg.norm(np.ptp(surface.vertices, axis=0)))
     motions = []
     for s in shapes:
         u = point_displacements(s["twist"], surface.vertices, origin)

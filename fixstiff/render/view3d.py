@@ -214,8 +214,8 @@ def _cluster(v: np.ndarray, f: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
     key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
     uniq, inverse = np.unique(key, return_inverse=True)
     counts = np.bincount(inverse, minlength=len(uniq)).astype(float)
-    nv = np.column_stack([np.bincount(inverse, v[:, k], len(uniq)) for k in range(3)])
-    nv /= counts[:, None]
+    sums = [np.bincount(inverse, v[:, k], len(uniq)) for k in range(3)]
+    nv = np.column_stack(sums).astype(float) / counts[:, None]
     nf = inverse[f]
     ok = (nf[:, 0] != nf[:, 1]) & (nf[:, 1] != nf[:, 2]) & (nf[:, 0] != nf[:, 2])
     nf = nf[ok]
