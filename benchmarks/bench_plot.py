@@ -4,7 +4,8 @@ and the analysis are timed apart: they are not the picture's cost).
 
 The part is the housing ellipsoid (60 x 40 x 30 mm) as a subdivided icosphere written as
 binary STL in millimetres, with the seven fixels of ``housing_mesh.yaml``.  Times the
-decimation alone, then the whole sheet (build + draw + PNG write) by face count.
+decimation alone, then the whole sheet (build + draw + PNG write) by face count; best of
+two runs each, after one warm-up sheet (imports, font cache).
 
 Run: ``python benchmarks/bench_plot.py [--max-level 8]``
 """
@@ -47,17 +48,21 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
+        warm, _ = _fixture(tmp, 4)
+        save_fixture_plot(analyze(load_fixture(warm).fixture), tmp / "warm.png")
         for level in range(5, args.max_level + 1):
             path, faces = _fixture(tmp, level)
             t0 = time.perf_counter()
             an = analyze(load_fixture(path).fixture)
             t_an = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            view3d.part_surface(an.fixture)
-            t_dec = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            save_fixture_plot(an, tmp / "sheet.png")
-            t_plot = time.perf_counter() - t0
+            t_dec = t_plot = float("inf")
+            for _ in range(2):
+                t0 = time.perf_counter()
+                view3d.part_surface(an.fixture)
+                t_dec = min(t_dec, time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                save_fixture_plot(an, tmp / "sheet.png")
+                t_plot = min(t_plot, time.perf_counter() - t0)
             rows.append((faces, t_an, t_dec, t_plot))
             print(
                 f"{faces:>9,} faces: load+analyze {t_an:6.2f} s, decimate {t_dec:5.2f} s, "
