@@ -361,7 +361,10 @@ def sweep(
         )
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
-    doc, path = load_document(file, example)
+    from fixstiff.cli.progress import Progress, wanted
+
+    with Progress("reading the fixture", enabled=wanted(json_out or quiet)):
+        doc, path = load_document(file, example)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
@@ -373,8 +376,6 @@ def sweep(
         doc=None if model is not None else doc,
         path=COMMAND_LINE,
     )
-    from fixstiff.cli.progress import Progress, wanted
-
     with Progress("sweeping preload levels", 1, enabled=wanted(json_out or quiet)) as bar:
         results = guarded(
             lambda: run(

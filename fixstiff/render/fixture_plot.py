@@ -66,11 +66,14 @@ class Motion:
     label : str
     forces : (k,) float [N] or None
         Contact forces under the load (None for a mode).
+    load : bool
+        A load case's twist (a real amplitude), else a mode (amplitude arbitrary).
     """
 
     twist: np.ndarray
     label: str
     forces: np.ndarray | None
+    load: bool = True
 
 
 def motion_of(an) -> Motion:
@@ -84,7 +87,9 @@ def motion_of(an) -> Motion:
         )
     y = an.stability.eigenvectors[:, 0] * length_scaling(an.fixture.planar, an.scaling.l_c)
     y = y / max(float(np.abs(y).max()), 1e-300)
-    return Motion(full_twist(y, an.fixture.planar), f"softest mode ({an.softest_mode})", None)
+    return Motion(
+        full_twist(y, an.fixture.planar), f"softest mode ({an.softest_mode})", None, load=False
+    )
 
 
 @dataclass(frozen=True)
@@ -222,9 +227,7 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
     if s.gain > 0:
         moved = s.surface.vertices + s.gain * s.u
         seg = _outline_segments(s, view, moved, _face_normals(moved, s.surface.faces))
-        ax.add_collection(
-            LineCollection(seg, colors=DEFORMED, linewidths=1.0, linestyles=(0, (4, 2)), zorder=4)
-        )
+        ax.add_collection(LineCollection(seg, colors=DEFORMED, linewidths=1.1, zorder=4))
     anchors = []
     toward = view.basis[2]
     for i, name in enumerate(s.names):
@@ -523,10 +526,15 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
 
     s = scene
     cax = fig.add_axes((0.94, 0.2, 0.015, 0.6) if not an.fixture.planar else (0.88, 0.3, 0.02, 0.5))
-    unit, factor = _length_unit(float(norm.vmax))
-    sm = ScalarMappable(norm=type(norm)(0.0, norm.vmax * factor), cmap=cmap)
+    if s.motion.load:
+        unit, factor = _length_unit(float(norm.vmax))
+        sm = ScalarMappable(norm=type(norm)(0.0, norm.vmax * factor), cmap=cmap)
+        label = f"|displacement| [{unit}], {mpl_text(s.motion.label)}"
+    else:  # a mode has no amplitude: relative colours
+        sm = ScalarMappable(norm=type(norm)(0.0, 1.0), cmap=cmap)
+        label = f"relative |displacement|, {mpl_text(s.motion.label)}"
     cb = fig.colorbar(sm, cax=cax)
-    cb.set_label(f"|displacement| [{unit}], {mpl_text(s.motion.label)}", fontsize=8)
+    cb.set_label(label, fontsize=8)
     cb.ax.tick_params(labelsize=7)
     handles, labels = [], []
     roles = list(dict.fromkeys(s.roles))
@@ -538,9 +546,13 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
         if r not in ROLE_COLOURS:
             handles.append(Line2D([], [], ls="", marker="o", ms=8, mfc=OTHER_ROLE, mec="0.1"))
             labels.append(mpl_text(r))
-    handles.append(Line2D([], [], color=DEFORMED, ls=(0, (4, 2)), lw=1.2))
+    handles.append(Line2D([], [], color=DEFORMED, lw=1.2))
     if s.gain > 0:
-        labels.append(f"deformed outline, displacement magnified x{_factor(s.gain)}")
+        labels.append(
+            f"deformed outline, displacement magnified x{_factor(s.gain)}"
+            if s.motion.load
+            else f"deformed outline, mode shape at {DEFORM_FRACTION:.0%} of the part's size"
+        )
     else:
         labels.append("deformed outline (no displacement)")
     handles.append(Line2D([], [], color="0.15", lw=0.8))
