@@ -153,10 +153,14 @@ def test_names_drawn_as_written(tmp_path):
     assert out.stat().st_size > 10_000
 
 
+@pytest.fixture(scope="module")
+def housing_mesh():
+    return analyze(load_fixture(EXAMPLES / "housing_mesh.yaml").fixture)
+
+
 @pytest.mark.parametrize("suffix", [".png", ".svg", ".pdf"])
-def test_sheet_formats_and_picture(tmp_path, suffix):
-    an = analyze(load_fixture(EXAMPLES / "housing_mesh.yaml").fixture)
-    out = save_fixture_plot(an, tmp_path / f"sheet{suffix}")
+def test_sheet_formats_and_picture(tmp_path, suffix, housing_mesh):
+    out = save_fixture_plot(housing_mesh, tmp_path / f"sheet{suffix}")
     head = out.read_bytes()[:5]
     assert head == {".png": b"\x89PNG\r", ".svg": b"<?xml", ".pdf": b"%PDF-"}[suffix]
     if suffix == ".png":
