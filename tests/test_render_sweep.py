@@ -99,3 +99,16 @@ def test_no_progress_output_when_not_a_terminal():
     args = ["sweep", str(EXAMPLES / "housing_7fixel.yaml"), "--preload", "10 N:400 N:20", "-q"]
     r = runner.invoke(app, args)
     assert r.exit_code == 0 and r.stderr == ""
+
+
+def test_physics_of_measured_forces_scales_them():
+    """A file with measured forces is swept by scaling them (as the sweep does)."""
+    fx = load_fixture(EXAMPLES / "housing_7fixel.yaml").fixture
+    F = np.array([c.force for c in analyze(fx).contacts])
+    measured = dataclasses.replace(fx, preload=None, forces=F)
+    f = np.geomspace(10.0, 500.0, 12)
+    res = sweep(measured, f)["hertz"]
+    ph = level_physics(measured, res)
+    an = analyze(dataclasses.replace(measured, forces=F * (f[5] / F.sum())))
+    np.testing.assert_allclose(ph.forces[5], [c.force for c in an.contacts], rtol=1e-10)
+    assert ph.stiffness[5] == pytest.approx(an.scaling.k_c * an.stability.eigenvalues[0], rel=1e-10)

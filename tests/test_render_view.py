@@ -122,19 +122,13 @@ def test_block_sheet_views_labels_and_legend():
 
 
 def test_clamps_drawn_in_their_own_colour():
-    """Colour by ``Fixel.role`` (every fixel is a locator until the model has roles)."""
-    an = analyze(load_fixture(EXAMPLES / "block_321_clamp.yaml").fixture)
-
-    @dataclasses.dataclass(frozen=True)
-    class Clamp(type(an.fixture.fixels[0])):
-        role: str = "clamp"
-
-    fixels = list(an.fixture.fixels)
-    fixels[-1] = Clamp(
-        **{f.name: getattr(fixels[-1], f.name) for f in dataclasses.fields(fixels[-1])}
-    )
-    an2 = dataclasses.replace(an, fixture=dataclasses.replace(an.fixture, fixels=tuple(fixels)))
-    fig = fixture_figure(an2)
+    """Colour by ``Fixel.role``: the chamfer fixel made a clamp of its preload force."""
+    fx = load_fixture(EXAMPLES / "block_321_clamp.yaml").fixture
+    force = analyze(fx).contacts[-1].force
+    fixels = [dataclasses.replace(f, role="locator") for f in fx.fixels[:-1]]
+    fixels.append(dataclasses.replace(fx.fixels[-1], role="clamp", force=force))
+    an = analyze(dataclasses.replace(fx, fixels=tuple(fixels), preload=None))
+    fig = fixture_figure(an)
     from matplotlib.colors import to_hex
 
     iso = fig.axes[1]

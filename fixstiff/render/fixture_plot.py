@@ -23,7 +23,7 @@ from fixstiff.units import format_quantity
 
 FORMATS = ("png", "svg", "pdf")
 
-#: Fixel colours by role (``Fixel.role``; every fixel is a locator until clamps exist).
+#: Fixel colours by ``Fixel.role``.
 ROLE_COLOURS = {"locator": "#d62728", "clamp": "#ff9f1c"}
 OTHER_ROLE = "#7f7f7f"
 ARROW = "#111111"
@@ -41,10 +41,6 @@ ARROW_FRACTION = 0.45
 def mpl_text(s: str) -> str:
     """A user's name for matplotlib, shown as written: ``$`` would start mathtext."""
     return s.replace("$", r"\$")
-
-
-def role_of(fixel) -> str:
-    return str(getattr(fixel, "role", "locator") or "locator")
 
 
 def tip_kind(fixel) -> str:
@@ -148,7 +144,7 @@ def build_scene(an) -> Scene:
         gain=gain,
         motion=mo,
         names=[c.name for c in an.contacts],
-        roles=[role_of(fx) for fx in fixels],
+        roles=[str(fx.role) for fx in fixels],
         kinds=[tip_kind(fx) for fx in fixels],
         points=P,
         normals_in=N,

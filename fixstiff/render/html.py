@@ -128,7 +128,7 @@ def _view_figure(an, surface: view3d.Surface):
     N = np.array([c.normal for c in an.contacts])
     F = np.array([c.force for c in an.contacts])
     size = 0.5 * float(np.linalg.norm(np.ptp(v, axis=0))) * mm
-    roles = [str(getattr(fx, "role", "locator") or "locator") for fx in an.fixture.fixels]
+    roles = [str(fx.role) for fx in an.fixture.fixels]
     tip = np.array([float(np.min(np.abs(fx.tip.radii))) for fx in an.fixture.fixels]) * mm
     # the ball's centre, outside the part (the contact point itself is on the surface)
     rad = np.clip(np.where(np.isfinite(tip), tip, 0.0), 0.035 * size, 0.09 * size)
@@ -334,7 +334,7 @@ def analysis_html(an, *, source: str = "", requirements=(), warnings=()) -> str:
     head += [f"under '{d.name}'" for d in an.loads]
     rows = []
     for i, (c, cd) in enumerate(zip(an.contacts, data["contacts"])):
-        role = str(getattr(an.fixture.fixels[i], "role", "locator") or "locator")
+        role = str(an.fixture.fixels[i].role)
         row = [
             f'<td class="t">{_e(c.name)}</td>',
             f'<td class="t">{_e(role)}</td>',

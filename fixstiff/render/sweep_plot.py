@@ -76,11 +76,17 @@ def level_physics(fixture, res: SweepResult) -> LevelPhysics:
 
     f = np.asarray(res.preloads, float)
     lo, hi = float(f[0]), float(f[-1])
-    base = replace(
-        fixture, model="hertz" if res.model == "hertz" else fixture.model, forces=None, loads=()
-    )
-    a_lo = analyze(replace(base, preload=lo))
-    a_hi = analyze(replace(base, preload=hi))
+    # the swept model, except linear springs derived from Hertz (the fixels carry none)
+    own = res.model != "linear" or all(fx.stiffness is not None for fx in fixture.fixels)
+    base = replace(fixture, model=res.model if own else fixture.model, loads=())
+
+    def at(level: float):
+        if fixture.forces is not None:  # measured forces are swept by scaling them
+            F = np.asarray(fixture.forces, float)
+            return analyze(replace(base, forces=F * (level / F.sum())))
+        return analyze(replace(base, preload=level))
+
+    a_lo, a_hi = at(lo), at(hi)
     F_lo = np.array([c.force for c in a_lo.contacts])
     F_hi = np.array([c.force for c in a_hi.contacts])
     F1 = (F_hi - F_lo) / (hi - lo)
