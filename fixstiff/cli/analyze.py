@@ -5,6 +5,7 @@ from __future__ import annotations
 from fixstiff.cli.app import (
     ExampleOpt,
     FileArg,
+    HtmlOpt,
     JsonOpt,
     ModelOpt,
     PlotOpt,
@@ -32,25 +33,33 @@ def analyze(
     quiet: QuietOpt = False,
     verbose: VerboseOpt = False,
     plot: PlotOpt = None,
+    html: HtmlOpt = None,
 ) -> None:
     """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
-    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
+    if plot is not None and plot.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise fail(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
-            "use a .png or .svg file name"
+            "use a .png, .svg or .pdf file name"
         )
     from fixstiff.analysis import analyze as run
+    from fixstiff.cli.progress import Progress, wanted
     from fixstiff.io.serialize import analysis_to_dict
     from fixstiff.render.report import render
     from fixstiff.units import format_quantity as q
 
-    doc, path = load_document(file, example, overrides_from(model, preload))
-    an = guarded(lambda: run(doc.fixture), doc=doc)
+    show = wanted(quiet or json_out)
+    with Progress("reading and analysing the fixture", enabled=show):
+        doc, path = load_document(file, example, overrides_from(model, preload))
+        an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)
     if plot is not None:
         from fixstiff.render.fixture_plot import save_fixture_plot
 
-        guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
+        with Progress(f"drawing {plot.name}", enabled=show):
+            guarded(lambda: save_fixture_plot(an, plot), path=str(plot))
+    if html is not None:
+        with Progress(f"writing {html.name}", enabled=show):
+            _write_html(an, doc, path, warnings, html)
     if json_out:
         out = analysis_to_dict(an)
         out["file"] = path
@@ -70,3 +79,19 @@ def analyze(
     render(an, con, source=path, verbose=verbose, plain=plain_output())
     for w in doc.warnings:
         con.print(f"warning: {w}")
+
+
+def _write_html(an, doc, path: str, warnings: list[str], out) -> None:
+    """The self-contained HTML report, with the file's requirements evaluated."""
+    from fixstiff.check import evaluate
+    from fixstiff.io.atomic import atomic_write
+    from fixstiff.render.html import analysis_html
+
+    rules = guarded(lambda: evaluate(an, doc.requirements), doc=doc) if doc.requirements else ()
+    page = analysis_html(an, source=path, requirements=rules, warnings=warnings)
+
+    def write() -> None:
+        with atomic_write(out) as fh:
+            fh.write(page)
+
+    guarded(write, path=str(out))

@@ -22,6 +22,10 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # click's own help layout: it wraps the help text and never truncates an option name
+    # (rich's option tables cut long names such as --min-scaled-eigenvalue at 80 columns)
+    rich_markup_mode=None,
+    context_settings={"max_content_width": 100},
 )
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -160,8 +164,19 @@ PlotOpt = Annotated[
     Path | None,
     typer.Option(
         "--plot",
-        help="Write a picture of the fixture (.png or .svg): contacts, forces and the "
-        "part displaced by the worst load (or its softest mode).",
+        help="Write a drawing sheet of the fixture (.png, .svg or .pdf): isometric, top, "
+        "front and right views of the part coloured by its displacement under the worst "
+        "load (or its softest mode), fixels, contact forces.",
         show_default=False,
+    ),
+]
+HtmlOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--html",
+        help="Write a self-contained HTML report (no network): verdict, contacts, K, "
+        "loads, requirements and an interactive 3-D view with the deflected shape and modes.",
+        show_default=False,
+        dir_okay=False,
     ),
 ]

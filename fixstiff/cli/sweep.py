@@ -7,9 +7,8 @@ imported when the command runs.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 
@@ -27,9 +26,6 @@ from fixstiff.cli.app import (
     write_json,
 )
 from fixstiff.errors import FixstiffError
-
-if TYPE_CHECKING:  # rich is imported when the bar first shows
-    from rich.progress import Progress, TaskID
 
 RangeOpt = Annotated[
     str | None,
@@ -74,7 +70,16 @@ PlotOpt = Annotated[
     Path | None,
     typer.Option(
         "--plot",
-        help="Write a plot (.png or .svg): eigenvalues and deflections vs preload.",
+        help="Write a plot (.png, .svg or .pdf): eigenvalues, physical stiffness, "
+        "deflections vs preload; nominal preload, yield onset and limits marked.",
+        dir_okay=False,
+    ),
+]
+HtmlOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--html",
+        help="Write a self-contained interactive HTML page of the curves.",
         dir_okay=False,
     ),
 ]
@@ -87,7 +92,7 @@ STYLE = {
     "neutral": "yellow",
 }
 ROWS = 12  # sampled rows per model table
-PLOT_FORMATS = (".png", ".svg")
+PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
 # ------------------------------------------------------------------------ parsing
@@ -133,37 +138,6 @@ def _default_range(fixture, log: bool):
         )
     f = fixture.preload
     return np.geomspace(f / 10, 10 * f, 200) if log else np.linspace(f / 10, 10 * f, 200)
-
-
-# ------------------------------------------------------------------------ progress
-class _Progress:
-    """A rich progress bar on stderr that appears only once the sweep has run 1 s."""
-
-    def __init__(self, enabled: bool):
-        import time
-
-        self.enabled, self.t0 = enabled, time.perf_counter()
-        self.bar: Progress | None = None
-        self.task: TaskID  # set together with the bar
-
-    def __call__(self, done: int, total: int) -> None:
-        import time
-
-        if not self.enabled:
-            return
-        if self.bar is None:
-            if time.perf_counter() - self.t0 < 1.0 or done >= total:
-                return
-            from rich.progress import Progress
-
-            self.bar = Progress(console=console(stderr=True), transient=True)
-            self.bar.start()
-            self.task = self.bar.add_task("sweeping preload levels", total=total)
-        self.bar.update(self.task, completed=done, total=total)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.stop()
 
 
 # ------------------------------------------------------------------------ output
@@ -362,6 +336,7 @@ def sweep(
     json_out: JsonOpt = False,
     csv: CsvOpt = None,
     plot: PlotOpt = None,
+    html: HtmlOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
@@ -374,7 +349,7 @@ def sweep(
     if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
         raise fail(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
-            "use a .png or .svg file name"
+            "use a .png, .svg or .pdf file name"
         )
     preloads = None if preload is None else parse_range(preload, log)
     nominal_n = None
@@ -386,7 +361,10 @@ def sweep(
         )
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
-    doc, path = load_document(file, example)
+    from fixstiff.cli.progress import Progress, wanted
+
+    with Progress("reading the fixture", enabled=wanted(json_out or quiet)):
+        doc, path = load_document(file, example)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
@@ -398,8 +376,7 @@ def sweep(
         doc=None if model is not None else doc,
         path=COMMAND_LINE,
     )
-    bar = _Progress(not (json_out or quiet) and sys.stdout.isatty() and sys.stderr.isatty())
-    try:
+    with Progress("sweeping preload levels", 1, enabled=wanted(json_out or quiet)) as bar:
         results = guarded(
             lambda: run(
                 doc.fixture,
@@ -411,20 +388,43 @@ def sweep(
             ),
             doc=doc,
         )
-    finally:
-        bar.close()
     comparison = compare_models(results) if len(results) > 1 else []
     if csv is not None:
         guarded(lambda: write_csv(results, csv), path=str(csv))
+    if plot is not None or html is not None:
+        from fixstiff.render.sweep_plot import level_physics
+
+        physics = guarded(
+            lambda: {m: level_physics(doc.fixture, r) for m, r in results.items()}, doc=doc
+        )
+        title = doc.fixture.name or Path(path).name
+        nominal_f = nominal_n or doc.fixture.preload
     if plot is not None:
         from fixstiff.render.sweep_plot import save_sweep_plot
 
         guarded(
             lambda: save_sweep_plot(
-                results, plot, log=log, title=doc.fixture.name or Path(path).name
+                results,
+                plot,
+                log=log,
+                title=title,
+                physics=physics,
+                nominal=nominal_f,
+                requirements=doc.requirements,
             ),
             path=str(plot),
         )
+    if html is not None:
+        from fixstiff.io.atomic import atomic_write
+        from fixstiff.render.html import sweep_html
+
+        page = sweep_html(results, title=title, source=path, nominal=nominal_f, physics=physics)
+
+        def _write() -> None:
+            with atomic_write(html) as fh:
+                fh.write(page)
+
+        guarded(_write, path=str(html))
     if json_out:
         from fixstiff.io.serialize import sweep_to_dict
 
