@@ -129,3 +129,11 @@ class EquilibriumError(FixstiffError, ArithmeticError):
 
 class OutputPathError(FixstiffError, ValueError):
     """An output path that must not be written: a directory, or one of the run's inputs."""
+
+
+class CadError(FixstiffError, ValueError):
+    """A CAD part file (STEP, IGES) cannot be used: missing, unreadable, without faces."""
+
+
+class MissingDependencyError(FixstiffError, ImportError):
+    """An optional dependency is not installed; ``expected`` names the pip extra."""

@@ -149,8 +149,8 @@ class Part:
     Attributes
     ----------
     material : materials.Material
-    shape : shapes.Shape or None
-        Analytic shape; contacts are located on it.
+    shape : shapes.Shape or step.StepPart or None
+        Analytic shape or CAD (STEP) part; contacts are located on it.
     mesh : mesh.PartMesh or None
         Triangle mesh; contacts are located on it.
     origin : (3,) float [m]

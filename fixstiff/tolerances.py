@@ -55,6 +55,13 @@ class Tolerances:
     mesh_edge_clearance : float
         A mesh contact closer than ``mesh_edge_clearance * l_c`` to a sharp edge, a corner
         or an open edge is refused: a Hertz contact there is not smooth.
+    cad_flat : float
+        An exact (CAD) principal curvature with ``|kappa| * l_c <= cad_flat`` is round-off
+        of a flat direction (a radius beyond 1e10 part sizes) and is reported as ``inf``.
+    cad_smooth : float
+        Two CAD faces meet smoothly at an edge point (no edge to a contact: a seam, a split
+        of one surface) when their unit normals differ by at most ``cad_smooth`` and their
+        curvature matrices by at most ``cad_smooth * max(|L|, 1 / l_c)``.
     """
 
     eig_zero: float = 1e-11
@@ -70,6 +77,8 @@ class Tolerances:
     mesh_flat: float = 1e-3
     mesh_sharp_angle: float = 30.0
     mesh_edge_clearance: float = 1e-2
+    cad_flat: float = 1e-10
+    cad_smooth: float = 1e-6
 
 
 DEFAULT = Tolerances()

@@ -343,3 +343,48 @@ def _digits(x: float, digits: int) -> str:
     if abs(x) >= 10.0 ** (digits + 4) or abs(x) < 10.0 ** (-digits - 4):
         text = f"{x:.{digits - 1}e}"
     return text
+
+
+def unit_of_scale(scale: float) -> str | None:
+    """The length unit whose factor to metres is ``scale`` (``0.0254`` -> ``"in"``), if
+    any: how the units of a mesh or CAD file with a ``scale`` are named in messages."""
+    for name, factor in UNITS["length"].items():
+        if math.isclose(scale, factor, rel_tol=1e-12):
+            return name
+    return None
+
+
+def format_length(x: float, unit: str | None = None, *, digits: int = 4) -> str:
+    """A length for messages in the input's unit, with millimetres beside when that unit
+    is not a metric one: ``"0.25 in (6.35 mm)"``, ``"6.35 mm"``.
+
+    Parameters
+    ----------
+    x : float [m]
+    unit : str, optional
+        A length unit of :data:`UNITS` (the file's or fixture's); default mm.
+    digits : int
+        Significant digits.
+    """
+    unit = unit if unit in UNITS["length"] else "mm"
+    text = f"{x / UNITS['length'][unit]:.{digits}g} {unit}"
+    if unit in ("in", "inch", "ft"):
+        text += f" ({x * 1e3:.{digits}g} mm)"
+    return text
+
+
+def format_point(
+    p: Sequence[float] | np.ndarray, unit: str | None = None, *, digits: int = 6
+) -> str:
+    """A point [m] for messages in the input's unit (mm beside a non-metric one):
+    ``"(1, 2, 0.5) in ((25.4, 50.8, 12.7) mm)"``."""
+    unit = unit if unit in UNITS["length"] else "mm"
+    p = np.asarray(p, dtype=float)
+
+    def coords(factor: float) -> str:
+        return "(" + ", ".join(f"{v / factor:.{digits}g}" for v in p) + ")"
+
+    text = f"{coords(UNITS['length'][unit])} {unit}"
+    if unit in ("in", "inch", "ft"):
+        text += f" ({coords(1e-3)} mm)"
+    return text

@@ -29,7 +29,7 @@ from fixstiff.io import schema
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
-from fixstiff.units import parse_quantity, parse_vector
+from fixstiff.units import format_length, format_point, parse_quantity, parse_vector, unit_of_scale
 from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
@@ -445,13 +445,17 @@ def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict
         )
     else:
         material = get_material(spec.get("material", RIGID), field="part.material")
-    if "shape" in spec and "mesh" in spec:
-        raise FixtureFileError("give part.shape or part.mesh, not both", field="part.mesh")
-    if "scale" in spec and "mesh" not in spec:
+    given = [k for k in ("shape", "mesh", "step") if k in spec]
+    if len(given) > 1:
         raise FixtureFileError(
-            "part.scale applies to a mesh only",
+            f"give one of part.shape, part.mesh and part.step, not {' and '.join(given)}",
+            field=f"part.{given[-1]}",
+        )
+    if "scale" in spec and not {"mesh", "step"} & set(given):
+        raise FixtureFileError(
+            "part.scale applies to a mesh or a STEP file only",
             field="part.scale",
-            hint="add part.mesh or remove scale",
+            hint="add part.mesh or part.step, or remove scale",
         )
     shape = None
     if spec.get("shape") is not None:
@@ -459,7 +463,10 @@ def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict
 
         shape = shape_from_spec(spec["shape"], planar=r.planar, field="part.shape")
     mesh = _read_mesh(r, spec) if spec.get("mesh") is not None else None
+    if spec.get("step") is not None:  # a B-rep locates contacts like an analytic shape
+        shape = _read_step(r, spec)
     mass = None if spec.get("mass") is None else r.positive(spec["mass"], "mass", "part.mass")
+    _check_units(r, mesh if mesh is not None else shape, mass, spec)
     part = Part(
         material=material,
         shape=shape,
@@ -476,31 +483,86 @@ def _read_part(r: _Reader, value: Any, needs_material: bool) -> tuple[Part, dict
     return part, spec
 
 
-def _read_mesh(r: _Reader, spec: dict) -> Any:
+def _part_path(r: _Reader, spec: dict, key: str, what: str) -> Path:
+    """The part file of ``part.<key>`` (relative to the fixture file's directory)."""
     if r.planar:
         raise FixtureFileError(
-            "a mesh needs a 3-D fixture (planar: false)",
-            field="part.mesh",
+            f"a {what} needs a 3-D fixture (planar: false)",
+            field=f"part.{key}",
             hint="describe a planar part with part.shape",
         )
-    name = r.string(spec["mesh"], "part.mesh")
+    name = r.string(spec[key], f"part.{key}")
     path = Path(name).expanduser()
-    path = path if path.is_absolute() else r.base_dir / path
+    return path if path.is_absolute() else r.base_dir / path
+
+
+def _read_scale(r: _Reader, spec: dict) -> float | None:
+    """``part.scale``: a factor to metres (0.001) or a length (``1 mm``, ``1 in``)."""
+    if spec.get("scale") is None:
+        return None
+    raw = spec["scale"]
+    dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
+    return r.positive(raw, dim, "part.scale")
+
+
+def _read_step(r: _Reader, spec: dict) -> Any:
+    """``part.step``: a STEP (or IGES) part, in the unit of its header unless ``scale``."""
+    path = _part_path(r, spec, "step", "STEP part")
+    from fixstiff.geometry.step import load_step
+
+    part = load_step(path, _read_scale(r, spec), field="part.step")
+    r.warnings.extend(f"part.step: {w}" for w in part.warnings)
+    return part
+
+
+def _check_units(r: _Reader, locator: Any, mass: float | None, spec: dict) -> None:
+    """Warn when a part file's size, or its density with ``part.mass``, is implausible for
+    the unit it was read in (a file in inches read as millimetres)."""
+    from fixstiff.geometry.mesh import PartMesh
+    from fixstiff.geometry.step import StepPart
+
+    unit = _part_unit(r, locator, spec)
+    if isinstance(locator, StepPart):
+        volume, own = locator.volume, []
+    elif isinstance(locator, PartMesh):
+        watertight = locator.n_open_edges == 0 and locator.n_nonmanifold_edges == 0
+        volume = float(abs(locator.mesh.volume)) if watertight and mass is not None else None
+        own = [w for w in locator.warnings if w.startswith("mesh size")]
+    else:
+        return
+    from fixstiff.geometry.sanity import unit_warnings
+
+    key = "part.step" if isinstance(locator, StepPart) else "part.mesh"
+    # a mesh reader's own size check may already have spoken
+    diagonal = None if own else 2.0 * locator.characteristic_length
+    found = unit_warnings(diagonal, volume, mass, unit=unit, key="part.scale")
+    r.warnings.extend(f"{key}: {w}" for w in found)
+
+
+def _part_unit(r: _Reader, locator: Any, spec: Any) -> str | None:
+    """Length unit of the part's file, for messages: a STEP file's header unit, a mesh's
+    ``scale`` (metres without one); None (millimetres) for analytic shapes."""
+    from fixstiff.geometry.mesh import PartMesh
+
+    if isinstance(locator, PartMesh):
+        scale = _read_scale(r, spec)
+        return "m" if scale is None else unit_of_scale(scale)
+    return getattr(locator, "unit", None)
+
+
+def _read_mesh(r: _Reader, spec: dict) -> Any:
+    path = _part_path(r, spec, "mesh", "mesh")
     if not path.is_file():
         raise MeshError(
             f"mesh file not found: {path}",
             field="part.mesh",
-            value=name,
+            value=spec["mesh"],
             expected="a mesh file (STL, OBJ, PLY, ...) relative to the fixture file's directory",
         )
-    scale = 1.0
-    if spec.get("scale") is not None:
-        raw = spec["scale"]
-        dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
-        scale = r.positive(raw, dim, "part.scale")
+    scale = _read_scale(r, spec)
     from fixstiff.geometry.mesh import load_mesh
 
-    mesh = load_mesh(path, scale, field="part.mesh")
+    mesh = load_mesh(path, 1.0 if scale is None else scale, field="part.mesh")
     r.warnings.extend(f"part.mesh: {w}" for w in getattr(mesh, "warnings", ()) or ())
     return mesh
 
@@ -566,9 +628,11 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
     field = f"fixels[{i}]"
     spec = r.mapping(value, field, "fixel")
     name = r.string(spec["name"], f"{field}.name") if spec.get("name") is not None else f"F{i + 1}"
-    point = r.point(
-        r.require(spec, "point", field, "the contact point [x, y(, z)]"), f"{field}.point"
-    )
+    raw_point = r.require(spec, "point", field, "the contact point [x, y(, z)]")
+    if isinstance(raw_point, Mapping):
+        point = _snap_point(r, raw_point, f"{field}.point", ctx)
+    else:
+        point = r.point(raw_point, f"{field}.point")
     explicit = not ctx["located"]
     _mode_keys(r, spec, field)
     normal = None
@@ -626,6 +690,33 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         part_directions=directions,
         stiffness=stiffness,
     )
+
+
+def _snap_point(r: _Reader, value: Mapping, field: str, ctx: dict) -> np.ndarray:
+    """``point: {near: [x, y, z], face: n}``: the part's surface point nearest to ``near``
+    (on face ``n`` if given), snapped while the file is read (noted in the warnings)."""
+    spec = r.mapping(value, field, "point_snap")
+    near = r.point(
+        r.require(spec, "near", field, "near: [x, y, z], a point near the part"), f"{field}.near"
+    )
+    if ctx["locator"] is None:
+        raise FixtureFileError(
+            "point: {near: ...} snaps onto the part's shape, mesh or STEP file, and this "
+            "part has none",
+            field=f"{field}.near",
+            value=dict(value),
+            expected="a point [x, y, z], or part.shape / part.mesh / part.step",
+        )
+    from fixstiff.geometry.snap import snap
+
+    face = spec.get("face")
+    found = snap(ctx["locator"], near, face=face, field=field)
+    q, unit = found.surface.point, ctx["unit"]
+    r.warnings.append(
+        f"{field}: snapped to {format_point(q, unit)} on {found.where}, "
+        f"{format_length(found.surface.distance, unit)} from near"
+    )
+    return np.array(q, dtype=float)
 
 
 def _mode_keys(r: _Reader, spec: dict, field: str) -> None:
@@ -888,7 +979,14 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
     part_spec = data.get("part")
     part, part_raw = _read_part(r, part_spec, "hertz" in models)
     located = part.shape is not None or part.mesh is not None
-    ctx = {"located": located, "needs_material": "hertz" in models, "models": models}
+    locator = part.mesh if part.mesh is not None else part.shape
+    ctx = {
+        "located": located,
+        "needs_material": "hertz" in models,
+        "models": models,
+        "locator": locator,
+        "unit": _part_unit(r, locator, part_raw),
+    }
     fixels_raw = r.sequence(
         r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"
     )

@@ -155,6 +155,21 @@ _TIP = {
     "oneOf": [{"required": ["radius"]}, {"required": ["radii"]}],
 }
 
+_POINT_SNAP = {
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["near"],
+    "properties": {
+        "near": _point("A point near the part [m]; the contact is the nearest surface point."),
+        "face": {
+            "type": "integer",
+            "minimum": 0,
+            "description": "Snap onto this face only: STEP face number (from 1, as "
+            "`fixstiff locate` and FreeCAD's Face<n>), or mesh triangle index (from 0).",
+        },
+    },
+}
+
 _FIXEL = {
     "description": "One contact: a locator, clamp or fingertip.",
     "type": "object",
@@ -166,7 +181,12 @@ _FIXEL = {
             "minLength": 1,
             "description": "Unique name; default F1, F2, ... in order.",
         },
-        "point": _point("Contact point on the part's surface, body frame [m]."),
+        "point": {
+            "description": "Contact point on the part's surface, body frame [m]; or "
+            "{near: [x, y, z], face: n}: the surface point nearest to near (on face n: a "
+            "STEP face number from 1, a mesh triangle from 0), snapped when the file is read.",
+            "anyOf": [_POINT, _POINT_SNAP],
+        },
         "normal": _list(
             _QUANTITY,
             None,
@@ -215,10 +235,17 @@ _PART = {
             "description": "Triangle mesh file (STL, OBJ, PLY, ...), relative to the "
             "fixture file's directory (3-D only).",
         },
+        "step": {
+            "type": "string",
+            "minLength": 1,
+            "description": "STEP part (.step, .stp; or IGES .iges, .igs) with exact "
+            "normals and curvatures, relative to the fixture file's directory (3-D only); "
+            "its header gives the unit.  Needs pip install 'fixstiff[cad]'.",
+        },
         "scale": {
             **_QUANTITY,
             "description": "Mesh units to metres: 0.001 or '1 mm' for "
-            "a file in millimetres (default 1).",
+            "a file in millimetres (default 1).  With step: overrides the header's unit.",
         },
         "origin": _point("Body frame origin [m]: torques and rotations refer to it."),
         "mass": _q("Mass [kg]; with gravity adds gravity terms."),
@@ -373,6 +400,7 @@ _SECTIONS = {
     "load": _LOAD,
     "requirements": _REQUIREMENTS,
     "preload": _PRELOAD["anyOf"][1],
+    "point_snap": _POINT_SNAP,
     "power_stiffness": _DEFS["stiffness"]["anyOf"][2],
 }
 
@@ -396,7 +424,8 @@ def section_keys(section: str) -> frozenset[str]:
     ----------
     section : str
         ``fixture`` (top level), ``part``, ``fixel``, ``tip``, ``load``,
-        ``requirements``, ``preload`` (the ``{forces}`` form) or ``power_stiffness``.
+        ``requirements``, ``preload`` (the ``{forces}`` form), ``power_stiffness`` or
+        ``point_snap`` (a fixel's ``point: {near, face}``).
 
     Returns
     -------

@@ -112,7 +112,7 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         )
     console.print(t)
 
-    fitted = [c for c in an.contacts if c.fit]
+    fitted = [c for c in an.contacts if "residual" in c.fit]  # mesh fits, not exact CAD
     if fitted:
         ft = Table(
             title="Contact geometry from the mesh (fit quality)", box=bx, title_justify="left"

@@ -1,0 +1,91 @@
+"""Snap a point onto a part: the contact point nearest to where a designer points.
+
+Used by ``point: {near: [...], face: n}`` in fixture files and by ``fixstiff locate``:
+the returned point is on the surface, so the contact is then located there exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fixstiff.errors import GeometryError
+from fixstiff.geometry.surface import SurfacePoint
+
+
+@dataclass(frozen=True)
+class Snap:
+    """A point snapped onto a part.
+
+    Attributes
+    ----------
+    surface : SurfacePoint
+        The part's geometry at the snapped point (``surface.point`` [m]).
+    where : str
+        The face it lies on, e.g. ``face 7 (cylinder)`` or ``triangle 1204``.
+    """
+
+    surface: SurfacePoint
+    where: str
+
+
+def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str) -> Snap:
+    """The closest point of a part to ``near`` (on face ``face`` if given), however far.
+
+    Parameters
+    ----------
+    locator : StepPart, PartMesh or Shape
+        The part (``fixture.part.mesh`` or ``fixture.part.shape``).
+    near : (3,) float [m]
+    face : int, optional
+        STEP part: face number (from 1); mesh: triangle index (from 0, as in ``fit.face``).
+        Not for analytic shapes.
+    field : str
+        Field named in errors.
+
+    Returns
+    -------
+    Snap
+
+    Raises
+    ------
+    GeometryError
+        A face on an analytic shape or out of range, or the snapped point lies on an edge
+        or a corner (the contact would be refused there).
+    """
+    from fixstiff.geometry.mesh import PartMesh
+    from fixstiff.geometry.step import StepPart
+
+    near = np.asarray(near, dtype=float)
+    if isinstance(locator, StepPart):
+        sp = locator.locate(near, field=field, max_distance=math.inf, face=face)
+        return Snap(sp, str(locator.faces[sp.fit["face"] - 1]))
+    if isinstance(locator, PartMesh):
+        if face is None:
+            sp = locator.locate(near, field=field, max_distance=math.inf)
+            return Snap(sp, f"triangle {sp.fit['face']}")
+        n = locator.n_faces
+        if isinstance(face, bool) or not isinstance(face, (int, np.integer)) or not 0 <= face < n:
+            raise GeometryError(
+                f"no triangle {face!r}: the mesh has triangles 0 to {n - 1}",
+                field=f"{field}.face",
+                value=face,
+                expected=f"a triangle index 0 to {n - 1} (`fixstiff locate` names them)",
+            )
+        import trimesh
+
+        tri = np.asarray(locator.mesh.triangles[int(face)], dtype=float)
+        q = trimesh.triangles.closest_point(tri[None], near[None])[0]
+        return Snap(locator.locate(q, field=field), f"triangle {face}")
+    if face is not None:
+        raise GeometryError(
+            "face applies to STEP and mesh parts; an analytic shape has no face numbers",
+            field=f"{field}.face",
+            value=face,
+            expected="near: [x, y, z] alone",
+        )
+    sp = locator.locate(near, field=field, max_distance=math.inf)
+    return Snap(sp, f"the {locator.type_name}")
