@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 
-from fixstiff.cli import analyze, check, info, sweep  # noqa: F401  (register the commands)
+from fixstiff.cli import analyze, check, info, locate, sweep  # noqa: F401  (register the commands)
 from fixstiff.cli.app import EXIT_BAD_INPUT, app, example_path
 
 __all__ = ["app", "example_path", "main"]

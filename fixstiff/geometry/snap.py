@@ -24,12 +24,25 @@ class Snap:
     ----------
     surface : SurfacePoint
         The part's geometry at the snapped point (``surface.point`` [m]).
-    where : str
-        The face it lies on, e.g. ``face 7 (cylinder)`` or ``triangle 1204``.
+    face : int or None
+        The face it lies on: a STEP face number (from 1), a mesh triangle (from 0); None
+        on an analytic shape.
+    face_type : str
+        ``plane``, ``cylinder``, ... (STEP), ``triangle`` (mesh) or the shape's type.
     """
 
     surface: SurfacePoint
-    where: str
+    face: int | None
+    face_type: str
+
+    @property
+    def where(self) -> str:
+        """``face 7 (cylinder)``, ``triangle 1204`` or ``the ellipsoid``."""
+        if self.face is None:
+            return f"the {self.face_type}"
+        if self.face_type == "triangle":
+            return f"triangle {self.face}"
+        return f"face {self.face} ({self.face_type})"
 
 
 def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str) -> Snap:
@@ -62,11 +75,11 @@ def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str)
     near = np.asarray(near, dtype=float)
     if isinstance(locator, StepPart):
         sp = locator.locate(near, field=field, max_distance=math.inf, face=face)
-        return Snap(sp, str(locator.faces[sp.fit["face"] - 1]))
+        return Snap(sp, sp.fit["face"], sp.fit["face_type"])
     if isinstance(locator, PartMesh):
         if face is None:
             sp = locator.locate(near, field=field, max_distance=math.inf)
-            return Snap(sp, f"triangle {sp.fit['face']}")
+            return Snap(sp, int(sp.fit["face"]), "triangle")
         n = locator.n_faces
         if isinstance(face, bool) or not isinstance(face, (int, np.integer)) or not 0 <= face < n:
             raise GeometryError(
@@ -79,7 +92,7 @@ def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str)
 
         tri = np.asarray(locator.mesh.triangles[int(face)], dtype=float)
         q = trimesh.triangles.closest_point(tri[None], near[None])[0]
-        return Snap(locator.locate(q, field=field), f"triangle {face}")
+        return Snap(locator.locate(q, field=field), int(face), "triangle")
     if face is not None:
         raise GeometryError(
             "face applies to STEP and mesh parts; an analytic shape has no face numbers",
@@ -88,4 +101,4 @@ def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str)
             expected="near: [x, y, z] alone",
         )
     sp = locator.locate(near, field=field, max_distance=math.inf)
-    return Snap(sp, f"the {locator.type_name}")
+    return Snap(sp, None, locator.type_name)

@@ -646,21 +646,25 @@ class StepPart:
                 for v in ends
                 if np.linalg.norm(np.array(BRep_Tool.Pnt_s(v).Coord()) - q) <= margin
             ]
-            if corner:
+            around = sorted(
+                {
+                    self._face_map.FindIndex(f)
+                    for v in corner
+                    for f in self._vertex_faces.FindFromKey(v)
+                }
+            )
+            if len(around) >= 3:  # a corner; a vertex on a seam or a split is still the edge
                 at = np.array(BRep_Tool.Pnt_s(corner[0]).Coord()) * self.to_m
-                around = sorted(
-                    {self._face_map.FindIndex(f) for f in self._vertex_faces.FindFromKey(corner[0])}
-                )
+                names = [str(self.faces[k - 1]) for k in around]
                 where = (
-                    f"at a vertex {self._pt(at)} where faces "
-                    f"{', '.join(str(self.faces[k - 1]) for k in around)} meet"
+                    f"at a vertex {self._pt(at)} where {', '.join(names[:-1])} and {names[-1]} meet"
                 )
             elif kind == "open":
                 where = f"on an open edge of {self.faces[faces[0]]} (the part is not closed there)"
             else:
                 where = f"on the edge between {' and '.join(str(self.faces[k]) for k in faces)}"
             raise GeometryError(
-                f"point is {where}, {d} from the contact",
+                f"point is {where} ({d} from it)",
                 field=field,
                 value=point,
                 expected=f"a point at least {self._len(margin * self.to_m)} from any edge",

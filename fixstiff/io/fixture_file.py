@@ -120,6 +120,10 @@ class FixtureDocument:
         The file name (``"<string>"`` for text).
     source_map : SourceMap
     warnings : list of str
+    length_unit : str or None
+        Length unit of the part's file (a STEP header's, a mesh's ``part.scale``; ``m``
+        for a mesh without scale), for messages in the fixture's own units; None without
+        a part file.
     """
 
     fixture: Fixture
@@ -127,6 +131,7 @@ class FixtureDocument:
     path: str
     source_map: SourceMap
     warnings: list[str] = field(default_factory=list)
+    length_unit: str | None = None
 
     def location(self, field_path: str | None) -> Location:
         """Shortcut for ``source_map.location(field_path)``."""
@@ -249,6 +254,7 @@ class _Reader:
         self.base_dir = base_dir
         self.planar = False
         self.warnings: list[str] = []
+        self.length_unit: str | None = None
 
     @property
     def n(self) -> int:
@@ -987,6 +993,7 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
         "locator": locator,
         "unit": _part_unit(r, locator, part_raw),
     }
+    r.length_unit = ctx["unit"]
     fixels_raw = r.sequence(
         r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"
     )
@@ -1081,7 +1088,7 @@ def parse_fixture(
         if err.location is None:
             err.located(smap.location(err.field))
         raise
-    return FixtureDocument(fixture, requirements, filename, smap, r.warnings)
+    return FixtureDocument(fixture, requirements, filename, smap, r.warnings, r.length_unit)
 
 
 def load_fixture(
