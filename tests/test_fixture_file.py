@@ -943,13 +943,14 @@ def test_schema_keys_are_the_parser_keys():
     parse(full)
     used = {
         "fixture": set(data),
-        "part": set(data["part"]) | {"mesh", "scale", "gravity"},
+        "part": set(data["part"]) | {"mesh", "scale", "gravity", "step"},  # test_step.py
         "fixel": set(data["fixels"][0]) | {"part_radius"},
         "tip": set(data["fixels"][0]["tip"]) | {"radius"},
         "load": {"name", "wrench"},
         "requirements": set(data["requirements"]),
         "preload": {"forces"},
         "power_stiffness": {"c", "p"},
+        "point_snap": {"near", "face"},  # test_locate.py
     }
     for section, keys in used.items():
         assert schema.section_keys(section) == keys, section
