@@ -421,3 +421,18 @@ def test_fixture_units_warnings(tmp_path):
     doc = step_fixture(tmp_path, part_extra=f", mass: {mass}, scale: 1 in")
     (w,) = [w for w in doc.warnings if "density" in w]
     assert w.startswith("part.step: part.mass") and "0.165 kg/m^3" in w and "part.scale: 1 mm" in w
+
+
+def test_iges_reads_like_step(tmp_path):
+    from OCP.IGESControl import IGESControl_Writer
+
+    writer = IGESControl_Writer("IN", 1)  # B-rep mode, inches
+    writer.AddShape(plate_with_hole())
+    writer.ComputeModel()
+    assert writer.Write(str(tmp_path / "p.igs"))
+    part = load_step(tmp_path / "p.igs")
+    assert part.unit == "in" and part.closed and len(part.faces) == 7
+    sp = part.locate([0.0, 8e-3, 0.005])
+    np.testing.assert_allclose(sp.point, [0.0, 8e-3, 0.005], atol=1e-14)
+    np.testing.assert_allclose(sp.normal, [0, 1, 0], atol=TOL)
+    assert sp.radii[0] == pytest.approx(-8e-3, rel=TOL) and sp.source == "step:cylinder"

@@ -110,8 +110,8 @@ def _load(target: Path, units: str | None) -> tuple[Any, str, str, list[str]]:
     if suffix in STEP_SUFFIXES + IGES_SUFFIXES:
         from fixstiff.geometry.step import load_step
 
-        part = load_step(target, field=str(target))
-        return part, "step", part.unit or "mm", list(part.warnings)
+        cad = load_step(target, field=str(target))
+        return cad, "step", cad.unit or "mm", list(cad.warnings)
     from fixstiff.geometry.mesh import load_mesh
 
     unit = units or MESH_DEFAULT_UNIT

@@ -21,7 +21,7 @@ OpenCASCADE's Python bindings (the optional extra ``fixstiff[cad]``, package
    ``TopAbs_REVERSED`` has its material on the other side, so the inward normal is
    ``+-(D1U x D1V)`` by orientation and the curvatures change sign with it: radii come out
    positive where the part is convex, negative where concave, ``inf`` where flat
-   (docs/equations.md, "Conventions").
+   (README.md, "Conventions and assumptions").
 
 Units: the reader converts the file to millimetres (OpenCASCADE's default session unit),
 reading the file's own length unit from its header (STEP ``LENGTH_UNIT``, the IGES global
@@ -503,7 +503,7 @@ class StepPart:
         from OCP.TopLoc import TopLoc_Location
 
         BRepMesh_IncrementalMesh(self.shape, _SAMPLE_DEFLECTION * self._lc_model, False, 0.1, False)
-        pts = []
+        pts: list[tuple[float, float, float]] = []
         for f in self._faces:
             loc = TopLoc_Location()
             tri = BRep_Tool.Triangulation_s(f, loc)
