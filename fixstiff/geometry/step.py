@@ -394,13 +394,6 @@ class StepPart:
             return None
         return self._volume_model * self.to_m**3
 
-    @property
-    def size(self) -> float:
-        """Largest bounding-box edge [m]."""
-        lo = np.min([b[0] for b in self._boxes], axis=0)
-        hi = np.max([b[1] for b in self._boxes], axis=0)
-        return float(np.max(hi - lo)) * self.to_m
-
     # ---------------------------------------------------------------- formatting
 
     def _len(self, x_m: float) -> str:
