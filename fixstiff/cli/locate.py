@@ -222,14 +222,10 @@ def _print(target, kind, unit, near, found, locator, warnings) -> None:
 
 
 def _to_json(target, kind, unit, near, found, locator, warnings) -> dict:
-    from fixstiff.render.report import json_array, json_number
+    from fixstiff.io.serialize import json_array, json_number, jsonable
 
     sp = found.surface
     _, residual = _fit_text(sp, locator, unit)
-    fit = {
-        k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
-        for k, v in sp.fit.items()
-    }
     return {
         "file": str(target),
         "kind": kind,
@@ -244,6 +240,6 @@ def _to_json(target, kind, unit, near, found, locator, warnings) -> dict:
         "directions": json_array(sp.directions),
         "geometry_source": sp.source,
         "residual": json_number(residual),
-        "fit": fit,
+        "fit": jsonable(sp.fit),
         "warnings": warnings,
     }
