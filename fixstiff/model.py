@@ -18,6 +18,7 @@ from fixstiff.vocabulary import Curvature, Model, Role
 if TYPE_CHECKING:  # annotations only: the model must not import the geometry stack
     from fixstiff.geometry.mesh import PartMesh
     from fixstiff.geometry.shapes import Shape
+    from fixstiff.geometry.step import StepPart
     from fixstiff.geometry.surface import Surface
     from fixstiff.mechanics.materials import Material
 
@@ -164,7 +165,7 @@ class Part:
     """
 
     material: Material
-    shape: Shape | None = None
+    shape: Shape | StepPart | None = None
     mesh: PartMesh | None = None
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mass: float | None = None

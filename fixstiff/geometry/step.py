@@ -21,7 +21,7 @@ OpenCASCADE's Python bindings (the optional extra ``fixstiff[cad]``, package
    ``TopAbs_REVERSED`` has its material on the other side, so the inward normal is
    ``+-(D1U x D1V)`` by orientation and the curvatures change sign with it: radii come out
    positive where the part is convex, negative where concave, ``inf`` where flat
-   (README.md, "Conventions and assumptions").
+   (docs/equations.md, Errata: signs).
 
 Units: the reader converts the file to millimetres (OpenCASCADE's default session unit),
 reading the file's own length unit from its header (STEP ``LENGTH_UNIT``, the IGES global

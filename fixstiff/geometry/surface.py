@@ -58,10 +58,12 @@ class SurfacePoint:
     distance : float [m]
         Distance from the requested point to the surface (0 for explicit geometry).
     source : str
-        Where the geometry came from: ``explicit``, ``shape:<type>`` or ``mesh``.
+        Where the geometry came from: ``explicit``, ``shape:<type>``, ``mesh`` or
+        ``step:<face type>`` (a CAD face: ``step:cylinder``, ``step:bspline``, ...).
     fit : dict
         Diagnostics of how the geometry was obtained (mesh fits: residual, neighbourhood
-        radius, vertex count, degree); empty for exact geometry.
+        radius, vertex count, degree; CAD faces: face number, face type, (u, v)); empty for
+        analytic shapes.
     """
 
     point: np.ndarray

@@ -985,15 +985,15 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
     part_spec = data.get("part")
     part, part_raw = _read_part(r, part_spec, "hertz" in models)
     located = part.shape is not None or part.mesh is not None
-    locator = part.mesh if part.mesh is not None else part.shape
+    locator = part.surface
+    r.length_unit = _part_unit(r, locator, part_raw)
     ctx = {
         "located": located,
         "needs_material": "hertz" in models,
         "models": models,
         "locator": locator,
-        "unit": _part_unit(r, locator, part_raw),
+        "unit": r.length_unit,
     }
-    r.length_unit = ctx["unit"]
     fixels_raw = r.sequence(
         r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"
     )
