@@ -436,3 +436,16 @@ def test_iges_reads_like_step(tmp_path):
     np.testing.assert_allclose(sp.point, [0.0, 8e-3, 0.005], atol=1e-14)
     np.testing.assert_allclose(sp.normal, [0, 1, 0], atol=TOL)
     assert sp.radii[0] == pytest.approx(-8e-3, rel=TOL) and sp.source == "step:cylinder"
+
+
+def test_sample_points_cover_curved_parts():
+    """Every sample lies on the part; its support function (the farthest sample along any
+    direction) is within the sampling sag (1e-3 l_c) of the part's."""
+    sphere = StepPart(nurbs_sphere(10.0))
+    pts = sphere.sample_points()
+    np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 0.01, rtol=1e-9)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(500, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    deficit = 0.01 - (pts @ u.T).max(axis=0)
+    assert deficit.min() >= -1e-12 and deficit.max() <= 1e-3 * sphere.characteristic_length

@@ -74,9 +74,11 @@ _UNIT_NAMES = {
 }
 #: Newton steps that polish the closest point (each squares the error; 4 reach round-off).
 _NEWTON_STEPS = 4
-#: Linear deflection of the tessellation behind :meth:`StepPart.sample_points`, over the
-#: part size: the maximal deflection is underestimated by at most this fraction.
-_SAMPLE_DEFLECTION = 1e-4
+#: Sag of the edge divisions and face tessellations behind :meth:`StepPart.sample_points`,
+#: over the part size l_c: a rotation omega's maximal point deflection is underestimated by
+#: at most |omega| * 1e-3 l_c (~0.1 %).  1e-4 costs 5-10x the time on B-spline faces
+#: (BRepMesh: 0.6 s -> 5 s for a NURBS sphere) for a digit nobody designs to.
+_SAMPLE_DEFLECTION = 1e-3
 #: OpenCASCADE's Precision::Confusion [mm]: coincident points, null derivatives.
 _CONFUSION = 1e-7
 
@@ -308,11 +310,11 @@ class StepPart:
             raise CadError("the CAD file holds no faces", field=field, expected="a solid part")
         self._faces = [TopoDS.Face(face_map.FindKey(i)) for i in range(1, face_map.Extent() + 1)]
         self._face_map = face_map
-        self.faces = tuple(
-            FaceInfo(i + 1, _FACE_TYPES.get(BRepAdaptor_Surface(f).GetType().name, "other"))
-            for i, f in enumerate(self._faces)
-        )
         self._adaptors = [BRepAdaptor_Surface(f) for f in self._faces]
+        self.faces = tuple(
+            FaceInfo(i + 1, _FACE_TYPES.get(ad.GetType().name, "other"))
+            for i, ad in enumerate(self._adaptors)
+        )
         self._boxes = []
         for f in self._faces:
             box = Bnd_Box()
@@ -483,33 +485,68 @@ class StepPart:
         )
 
     def sample_points(self) -> np.ndarray:
-        """Points (M, 3) [m] on the part for the maximal deflection: the vertices of a
-        tessellation with linear deflection ``_SAMPLE_DEFLECTION * size``.  Displacement
-        is convex in position, so its maximum is on the surface; tessellation nodes lie on
-        it and miss a bulge by at most the deflection."""
+        """Points (M, 3) [m] on the part for the maximal deflection.
+
+        A point's displacement ``|v + omega x r|`` is convex in r, so its maximum over the
+        part is at an extreme point of the part's convex hull.  On a B-rep those lie on
+        edges or inside faces that are convex there -- never inside a plane, nor inside a
+        cylinder, cone or sphere that is concave or flat.  So: every edge discretised with
+        a sag of at most ``_SAMPLE_DEFLECTION`` part sizes, and the nodes of a
+        tessellation with that deflection of every other face; a bulge between samples is
+        missed by at most that sag."""
         return self._samples.copy()
 
     @cached_property
     def _samples(self) -> np.ndarray:
         from OCP.BRep import BRep_Tool
+        from OCP.BRepAdaptor import BRepAdaptor_Curve
         from OCP.BRepMesh import BRepMesh_IncrementalMesh
+        from OCP.GCPnts import GCPnts_QuasiUniformDeflection
+        from OCP.TopExp import TopExp
         from OCP.TopLoc import TopLoc_Location
 
-        BRepMesh_IncrementalMesh(self.shape, _SAMPLE_DEFLECTION * self._lc_model, False, 0.1, False)
+        sag = _SAMPLE_DEFLECTION * self._lc_model
         pts: list[tuple[float, float, float]] = []
-        for f in self._faces:
+        for edge, _, _, _ in self._edges:
+            pts.append(BRep_Tool.Pnt_s(TopExp.FirstVertex_s(edge)).Coord())
+            pts.append(BRep_Tool.Pnt_s(TopExp.LastVertex_s(edge)).Coord())
+            division = GCPnts_QuasiUniformDeflection(BRepAdaptor_Curve(edge), sag)
+            if division.IsDone():
+                pts.extend(division.Value(k).Coord() for k in range(1, division.NbPoints() + 1))
+        for i, f in enumerate(self._faces):
+            if not self._may_bulge(i):
+                continue
+            BRepMesh_IncrementalMesh(f, sag, False, 0.1, False)
             loc = TopLoc_Location()
             tri = BRep_Tool.Triangulation_s(f, loc)
-            if tri is None:
-                continue
-            trsf = loc.Transformation()
-            pts.extend(tri.Node(k).Transformed(trsf).Coord() for k in range(1, tri.NbNodes() + 1))
-        for edge, _, _, _ in self._edges:  # edge vertices (faces that did not tessellate)
-            from OCP.TopExp import TopExp
-
-            for v in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
-                pts.append(BRep_Tool.Pnt_s(v).Coord())
+            if tri is not None:
+                trsf = loc.Transformation()
+                pts.extend(
+                    tri.Node(k).Transformed(trsf).Coord() for k in range(1, tri.NbNodes() + 1)
+                )
         return np.asarray(pts, dtype=float) * self.to_m
+
+    def _may_bulge(self, i: int) -> bool:
+        """Whether face ``i`` may hold an extreme point of the convex hull inside it: not a
+        plane, nor a cylinder, cone or sphere (one curvature sign over the whole face)
+        that is concave or flat at its centre."""
+        kind = self.faces[i].type
+        if kind == "plane":
+            return False
+        if kind not in ("cylinder", "cone", "sphere"):
+            return True
+        ad = self._adaptors[i]
+        uv = np.array(
+            [
+                0.5 * (ad.FirstUParameter() + ad.LastUParameter()),
+                0.5 * (ad.FirstVParameter() + ad.LastVParameter()),
+            ]
+        )
+        try:
+            _, radii, _ = self._geometry(i, uv, self.field, None)
+        except GeometryError:
+            return True
+        return bool(np.any(radii > 0))
 
     # ---------------------------------------------------------------- closest point
 
