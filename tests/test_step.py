@@ -449,3 +449,24 @@ def test_sample_points_cover_curved_parts():
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     deficit = 0.01 - (pts @ u.T).max(axis=0)
     assert deficit.min() >= -1e-12 and deficit.max() <= 1e-3 * sphere.characteristic_length
+
+
+@pytest.mark.parametrize("z, phi", [(2.0, 0.4), (9.0, 3.0), (15.0, 5.5)])
+def test_cone_against_closed_forms(z, phi):
+    """Frustum R1 = 20 mm (z = 0) to R2 = 10 mm (z = 20 mm): convex around the axis with
+    k = cos(alpha) / rho, flat along the generator; the outward normal tilts up by alpha."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeCone
+
+    part = StepPart(BRepPrimAPI_MakeCone(20.0, 10.0, 20.0).Shape())
+    alpha = math.atan2(10.0, 20.0)
+    rho = 20.0 - 10.0 * z / 20.0
+    radial = np.array([math.cos(phi), math.sin(phi), 0.0])
+    outward = math.cos(alpha) * radial + [0, 0, math.sin(alpha)]
+    q = (rho * radial + [0, 0, z]) * 1e-3
+    sp = part.locate(q + 1e-5 * outward)
+    np.testing.assert_allclose(sp.point, q, rtol=0, atol=1e-14)
+    assert np.linalg.norm(sp.normal + outward) <= TOL and sp.source == "step:cone"
+    assert 1.0 / sp.radii[0] == pytest.approx(math.cos(alpha) / (rho * 1e-3), rel=TOL)
+    assert math.isinf(sp.radii[1])
+    assert same_axis(sp.directions[0], np.cross([0, 0, 1], radial)) <= TOL
+    assert_frame(sp)
