@@ -22,6 +22,8 @@ OpenCASCADE's Python bindings (the optional extra ``fixstiff[cad]``, package
    ``+-(D1U x D1V)`` by orientation and the curvatures change sign with it: radii come out
    positive where the part is convex, negative where concave, ``inf`` where flat
    (docs/equations.md, Errata: signs).
+4. **Sample points** for the maximal deflection: edge divisions and the tessellation of
+   every face that can bulge out (see :meth:`StepPart.sample_points`).
 
 Units: the reader converts the file to millimetres (OpenCASCADE's default session unit),
 reading the file's own length unit from its header (STEP ``LENGTH_UNIT``, the IGES global
@@ -240,7 +242,10 @@ def load_step(
                 f"the file's length unit {names or '(none)'} is not known: read as millimetres"
             )
         to_m, unit = 1e-3, file_unit or "mm"
-    return StepPart(shape, to_m=to_m, unit=unit, warnings=warnings, field=field, tol=tol)
+    part = StepPart(shape, to_m=to_m, unit=unit, warnings=warnings, field=field, tol=tol)
+    for text in part.warnings:  # callers show StepPart.warnings; log for library users
+        log.info("%s: %s", path, text)
+    return part
 
 
 # --------------------------------------------------------------------------- the part
