@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import textwrap
@@ -875,12 +876,14 @@ def test_shipped_fixtures_parse(path):
     name, model, planarity, part geometry, fixels and loads in file order (unnamed fixels
     F1, F2, ... by position) and every requirement."""
     raw = yaml.safe_load(path.read_text())
+    if raw["part"].get("step") and importlib.util.find_spec("OCP") is None:
+        pytest.skip("a STEP part: OpenCASCADE is not installed: pip install 'fixstiff[cad]'")
     doc = load_fixture(path)
     fx = doc.fixture
     assert not doc.warnings
     assert fx.name == raw["name"]
     assert fx.model == raw.get("model", "hertz") and fx.planar == raw.get("planar", False)
-    assert (fx.part.shape is not None) == ("shape" in raw["part"])
+    assert (fx.part.shape is not None) == ("shape" in raw["part"] or "step" in raw["part"])
     assert (fx.part.mesh is not None) == ("mesh" in raw["part"])
     names = [x.get("name", f"F{i + 1}") for i, x in enumerate(raw["fixels"])]
     assert [f.name for f in fx.fixels] == names

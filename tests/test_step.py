@@ -336,9 +336,6 @@ def test_plate_fixture_matches_explicit_geometry():
     c = np.array([20e-3, 0.0, 6e-3])
     u = np.array([-1.0, -1.0, 0.0]) / math.sqrt(2)
     np.testing.assert_allclose(pin.point, c + 8e-3 * u, atol=1e-15)  # snapped onto face 11
-    assert any(
-        "snapped to (14.3431, -5.65685, 6) mm on face 11 (cylinder)" in w for w in doc.warnings
-    )
     normals = {
         "L1": [0, 0, 1],
         "L2": [0, 0, 1],

@@ -7,7 +7,7 @@ the returned point is on the surface, so the contact is then located there exact
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,8 @@ class Snap:
     Attributes
     ----------
     surface : SurfacePoint
-        The part's geometry at the snapped point (``surface.point`` [m]).
+        The part's geometry at the snapped point (``surface.point`` [m];
+        ``surface.distance`` [m] is how far it is from ``near``).
     face : int or None
         The face it lies on: a STEP face number (from 1), a mesh triangle (from 0); None
         on an analytic shape.
@@ -92,7 +93,8 @@ def snap(locator: Any, near: np.ndarray, *, face: int | None = None, field: str)
 
         tri = np.asarray(locator.mesh.triangles[int(face)], dtype=float)
         q = trimesh.triangles.closest_point(tri[None], near[None])[0]
-        return Snap(locator.locate(q, field=field), int(face), "triangle")
+        sp = locator.locate(q, field=field)
+        return Snap(replace(sp, distance=float(np.linalg.norm(near - q))), int(face), "triangle")
     if face is not None:
         raise GeometryError(
             "face applies to STEP and mesh parts; an analytic shape has no face numbers",

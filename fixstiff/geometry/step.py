@@ -99,7 +99,7 @@ _FACE_TYPES = {
 }
 
 
-def _ocp():
+def _ocp(field: str | None = None):
     """Import OpenCASCADE (the ``cad`` extra) and silence its console messages (the
     library never prints); MissingDependencyError naming the extra when absent."""
     try:
@@ -108,8 +108,8 @@ def _ocp():
         raise MissingDependencyError(
             "reading STEP or IGES parts needs OpenCASCADE (package cadquery-ocp-novtk), "
             "which is not installed",
+            field=field,
             value=str(err),
-            expected="pip install 'fixstiff[cad]'",
             hint="install it with: pip install 'fixstiff[cad]'",
         ) from err
     for printer in Message.DefaultMessenger_s().Printers():
@@ -188,7 +188,7 @@ def load_step(
             value=scale,
             expected="a positive factor from the file's numbers to metres",
         )
-    _ocp()
+    _ocp(field)
     from OCP.IFSelect import IFSelect_RetDone
 
     if suffix in STEP_SUFFIXES:
@@ -291,7 +291,7 @@ class StepPart:
         field: str = "part.step",
         tol: Tolerances | None = None,
     ) -> None:
-        _ocp()
+        _ocp(field)
         from OCP.Bnd import Bnd_Box
         from OCP.BRepAdaptor import BRepAdaptor_Surface
         from OCP.BRepBndLib import BRepBndLib

@@ -14,6 +14,7 @@ gravity; they are stored 3-D with z = 0 (wrenches stay ``[Fx, Fy, Tz]``).
 from __future__ import annotations
 
 import difflib
+import logging
 import math
 import re
 from collections.abc import Mapping
@@ -31,6 +32,8 @@ from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import format_length, format_point, parse_quantity, parse_vector, unit_of_scale
 from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model
+
+log = logging.getLogger(__name__)
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
 #: Keys :func:`load_fixture` accepts in ``overrides`` (CLI flags).
@@ -700,7 +703,8 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
 
 def _snap_point(r: _Reader, value: Mapping, field: str, ctx: dict) -> np.ndarray:
     """``point: {near: [x, y, z], face: n}``: the part's surface point nearest to ``near``
-    (on face ``n`` if given), snapped while the file is read (noted in the warnings)."""
+    (on face ``n`` if given), snapped while the file is read (logged; a warning when
+    ``near`` is farther from the part than a plain point may be)."""
     spec = r.mapping(value, field, "point_snap")
     near = r.point(
         r.require(spec, "near", field, "near: [x, y, z], a point near the part"), f"{field}.near"
@@ -717,11 +721,15 @@ def _snap_point(r: _Reader, value: Mapping, field: str, ctx: dict) -> np.ndarray
 
     face = spec.get("face")
     found = snap(ctx["locator"], near, face=face, field=field)
-    q, unit = found.surface.point, ctx["unit"]
-    r.warnings.append(
+    q, unit, moved = found.surface.point, ctx["unit"], found.surface.distance
+    note = (
         f"{field}: snapped to {format_point(q, unit)} on {found.where}, "
-        f"{format_length(found.surface.distance, unit)} from near"
+        f"{format_length(moved, unit)} from near"
     )
+    log.info("%s", note)
+    if moved > DEFAULT.on_surface * ctx["locator"].characteristic_length:
+        # farther than a plain point may be: the designer should see where it went
+        r.warnings.append(note)
     return np.array(q, dtype=float)
 
 
