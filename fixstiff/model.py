@@ -18,6 +18,7 @@ from fixstiff.vocabulary import Curvature, Model, Role
 if TYPE_CHECKING:  # annotations only: the model must not import the geometry stack
     from fixstiff.geometry.mesh import PartMesh
     from fixstiff.geometry.shapes import Shape
+    from fixstiff.geometry.step import StepPart
     from fixstiff.geometry.surface import Surface
     from fixstiff.mechanics.materials import Material
 
@@ -149,8 +150,8 @@ class Part:
     Attributes
     ----------
     material : materials.Material
-    shape : shapes.Shape or None
-        Analytic shape; contacts are located on it.
+    shape : shapes.Shape or step.StepPart or None
+        Analytic shape or CAD (STEP) part; contacts are located on it.
     mesh : mesh.PartMesh or None
         Triangle mesh; contacts are located on it.
     origin : (3,) float [m]
@@ -164,7 +165,7 @@ class Part:
     """
 
     material: Material
-    shape: Shape | None = None
+    shape: Shape | StepPart | None = None
     mesh: PartMesh | None = None
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mass: float | None = None
