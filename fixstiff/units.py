@@ -13,6 +13,7 @@ import math
 import numbers
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -90,6 +91,139 @@ EXAMPLES: dict[str, str] = {
     "angle": "an angle such as 3 deg or 0.05 (rad)",
     "dimensionless": "a plain number such as 0.3",
 }
+
+@dataclass(frozen=True)
+class Plausible:
+    """The magnitudes a quantity of one kind may have in a fixture description.
+
+    Attributes
+    ----------
+    smallest : float [SI]
+        Smallest magnitude of a *size* (a radius, a modulus, a preload, a stiffness: a
+        quantity that must be positive); ``0`` when there is no lower bound.  Coordinates
+        and load components may be as small as they like (``3e-18 mm`` is a round-off 0).
+    largest : float [SI]
+        Largest magnitude of any finite value of this kind.
+    why : str
+        What the bounds cover.
+    """
+
+    smallest: float
+    largest: float
+    why: str
+
+
+#: The plausible range of every kind of quantity, in one place (issue 16).  A finite value
+#: beyond ``largest`` (after the unit factor: ``1e308 kN`` is 1e311 N) or a size below
+#: ``smallest`` is refused at its key.  The bounds are far wider than any real fixture or
+#: grasp, and narrow enough that every product the analysis forms (``f' l^2`` in K, the
+#: Hertz ``E R^1/2 delta^3/2``, ``m g l``) stays dozens of decades inside double precision,
+#: so an absurd number is named at its key instead of surfacing as inf, NaN or a wrong
+#: verdict far downstream.  Keys are the dimensions of :data:`UNITS` plus three kinds with
+#: their own range (``scale``, ``power_coefficient``, ``exponent``).
+PLAUSIBLE: dict[str, Plausible] = {
+    "length": Plausible(1e-9, 1e4, "a 1 nm tip radius to a 10 km part"),
+    "force": Plausible(1e-9, 1e9, "micro-grippers to the largest presses"),
+    "pressure": Plausible(1.0, 1e13, "moduli and strengths from soft gels to beyond diamond"),
+    "mass": Plausible(1e-9, 1e9, "1 µg to a million tonnes"),
+    "stiffness": Plausible(1e-6, 1e15, "any contact or spring"),
+    "acceleration": Plausible(0.0, 1e7, "up to a million g, as in centrifuges"),
+    "torque": Plausible(0.0, 1e13, "the largest force times the largest length"),
+    "angle": Plausible(0.0, 1e3, "a few hundred turns"),
+    "dimensionless": Plausible(0.0, 1e12, "components, ratios and margins"),
+    "scale": Plausible(1e-9, 1e9, "mesh units to metres, 0.001 for millimetres"),
+    "power_coefficient": Plausible(1e-30, 1e60, "c of F = c delta^p in N/m^p: p varies"),
+    "exponent": Plausible(0.0, 10.0, "power-law exponents; Hertz is 1.5"),
+}
+
+_INF_HINT = "write .inf for an infinite value (a flat surface)"
+
+#: The SI unit of each dimension, for messages.
+SI_UNIT: dict[str, str] = {
+    "length": "m",
+    "force": "N",
+    "pressure": "Pa",
+    "mass": "kg",
+    "stiffness": "N/m",
+    "acceleration": "m/s^2",
+    "torque": "N*m",
+    "angle": "rad",
+    "dimensionless": "",
+}
+
+
+def _shown(x: float, dimension: str) -> str:
+    unit = SI_UNIT.get(dimension, "")
+    if unit == "kg":  # format_quantity shows kg as grams: "1e+12 g" reads badly
+        return f"{x:g} kg"
+    return format_quantity(x, unit)
+
+
+def check_plausible(
+    x: float,
+    dimension: str,
+    *,
+    field: str,
+    value: Any = None,
+    size: bool = False,
+    kind: str | None = None,
+    allow_inf: bool = False,
+) -> float:
+    """Refuse a finite SI value outside the plausible range of its kind (:data:`PLAUSIBLE`).
+
+    Parameters
+    ----------
+    x : float [SI]
+        The converted value; ``inf`` passes (whether it is allowed is the caller's rule).
+    dimension : str
+        Its dimension, for the message.
+    field : str
+        Path of the value, for the message.
+    value : Any
+        The value as written (default ``x``).
+    size : bool
+        ``x`` is a size (radius, modulus, preload, ...): also refuse ``0 < |x| < smallest``.
+    kind : str, optional
+        A :data:`PLAUSIBLE` key other than the dimension (``scale``, ...).
+    allow_inf : bool
+        Infinity is allowed here: a value too large says to write ``.inf``.
+
+    Returns
+    -------
+    x : float [SI]
+
+    Raises
+    ------
+    UnitError
+    """
+    if math.isinf(x):
+        return x
+    kind = kind or dimension
+    rng = PLAUSIBLE[kind]
+    what = dimension if kind == dimension else kind.replace("_", " ")
+    if abs(x) > rng.largest or (size and x != 0 and abs(x) < rng.smallest):
+        side = "beyond" if abs(x) > rng.largest else "below"
+        raise UnitError(
+            f"{_shown(x, dimension)} is {side} the plausible range of {_article(what)} {what}",
+            field=field,
+            value=x if value is None else value,
+            expected=plausible_text(dimension, size=size, kind=kind),
+            hint=_INF_HINT if allow_inf and side == "beyond" else None,
+        )
+    return x
+
+
+def plausible_text(dimension: str, *, size: bool = False, kind: str | None = None) -> str:
+    """The plausible range of a kind in words, for messages: ``1.00 nm to 10.0 km (...)``."""
+    rng = PLAUSIBLE[kind or dimension]
+    top = _shown(rng.largest, dimension)
+    span = (
+        f"{_shown(rng.smallest, dimension)} to {top}"
+        if size and rng.smallest > 0
+        else f"a magnitude up to {top}"
+    )
+    return f"{span}: {rng.why}"
+
 
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _INF = r"[+-]?\.?(?:infinity|inf)"
@@ -198,15 +332,33 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
         if "inf" in num.lower()
         else float(num)
     )
-    return _number(x, dimension, field, allow_inf) * factor
+    x = _number(x, dimension, field, allow_inf)
+    si = x * factor
+    if math.isinf(si) and not math.isinf(x):  # "1e308 kN": finite as written, inf in SI
+        raise UnitError(
+            f"{text!r} overflows to infinity in SI units",
+            field=field,
+            value=text,
+            expected=plausible_text(dimension),
+            hint=_INF_HINT if allow_inf else None,
+        )
+    return si
 
 
 def _article(word: str) -> str:
     return "an" if word[0] in "aeiou" else "a"
 
 
-def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = False) -> float:
-    """Read one quantity and return it in SI units.
+def parse_quantity(
+    value: Any,
+    dimension: str,
+    *,
+    field: str,
+    allow_inf: bool = False,
+    size: bool = False,
+    kind: str | None = None,
+) -> float:
+    """Read one quantity and return it in SI units, checked against :data:`PLAUSIBLE`.
 
     Parameters
     ----------
@@ -218,7 +370,13 @@ def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = 
     field : str
         Path of the value in the fixture description, for error messages.
     allow_inf : bool
-        Whether ``inf`` / ``.inf`` / ``-inf`` (and infinite floats) are accepted.
+        Whether ``inf`` / ``.inf`` / ``-inf`` (and infinite floats) are accepted; a finite
+        number that overflows in SI (``1e308 kN``) is never taken as infinite.
+    size : bool
+        The quantity is a size (must be positive to its caller): a magnitude below the
+        kind's ``smallest`` is refused too.
+    kind : str, optional
+        The :data:`PLAUSIBLE` range to use instead of the dimension's.
 
     Returns
     -------
@@ -227,8 +385,16 @@ def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = 
     Raises
     ------
     UnitError
-        Wrong dimension, unknown unit, unreadable text, bool, NaN, or inf where not allowed.
+        Wrong dimension, unknown unit, unreadable text, bool, NaN, inf where not allowed,
+        or a value outside the plausible range (after the unit factor).
     """
+    x = _read_quantity(value, dimension, field, allow_inf)
+    return check_plausible(
+        x, dimension, field=field, value=value, size=size, kind=kind, allow_inf=allow_inf
+    )
+
+
+def _read_quantity(value: Any, dimension: str, field: str, allow_inf: bool) -> float:
     _check_dimension(dimension)
     if isinstance(value, (bool, np.bool_)):
         raise UnitError(
@@ -250,7 +416,13 @@ def parse_quantity(value: Any, dimension: str, *, field: str, allow_inf: bool = 
 
 
 def parse_vector(
-    value: Any, n: int | None, dimension: str, *, field: str, allow_inf: bool = False
+    value: Any,
+    n: int | None,
+    dimension: str,
+    *,
+    field: str,
+    allow_inf: bool = False,
+    size: bool = False,
 ) -> np.ndarray:
     """Read a list of quantities (each item a number or a unit string) into SI.
 
@@ -267,6 +439,8 @@ def parse_vector(
         Path of the list; items are reported as ``field[i]``.
     allow_inf : bool
         Whether infinite items are accepted.
+    size : bool
+        The items are sizes (see :func:`parse_quantity`).
 
     Returns
     -------
@@ -292,7 +466,7 @@ def parse_vector(
         )
     return np.array(
         [
-            parse_quantity(v, dimension, field=f"{field}[{i}]", allow_inf=allow_inf)
+            parse_quantity(v, dimension, field=f"{field}[{i}]", allow_inf=allow_inf, size=size)
             for i, v in enumerate(value)
         ],
         dtype=float,

@@ -48,8 +48,8 @@ def test_yaml_and_number_corner_cases(tmp_path, text, needle):
 
 
 def test_scaling_out_of_range_is_refused_not_called_stable(tmp_path):
-    r, _ = run(tmp_path, EX7.replace("l_c: 30 mm", "l_c: 1e-300"))
-    assert bad(r) and "k_c or l_c is out of range" in r.stderr
+    r, f = run(tmp_path, EX7.replace("l_c: 30 mm", "l_c: 1e-300"))
+    assert bad(r) and f"{f}:8:6: l_c: 1.00e-300 m is below the plausible range" in r.stderr
 
 
 def test_verdict_does_not_depend_on_k_c(tmp_path):
@@ -64,7 +64,7 @@ def test_absurd_magnitudes_are_named(tmp_path):
 
 
 def test_overlap_beyond_tip_radius_names_the_fixel(tmp_path):
-    r, _ = run(tmp_path, EX7.replace("preload: 50 N", "preload: 1e12 N"))
+    r, _ = run(tmp_path, EX7.replace("preload: 50 N", "preload: 1e9 N"))
     assert bad(r) and "reaches the fingertip's radius" in r.stderr and "fixels[0].tip" in r.stderr
 
 
@@ -194,4 +194,4 @@ def test_null_document_and_absurd_radii(tmp_path):
         tmp_path,
         housing.replace("semi_axes: [60 mm, 40 mm, 30 mm]", "semi_axes: [1e308, 40 mm, 30 mm]"),
     )
-    assert bad(r) and f"{f}:12:5: fixels[0]: the ratio of the principal radii" in r.stderr
+    assert bad(r) and f"{f}:10:40: part.shape.semi_axes[0]: 1.00e+308 m is beyond" in r.stderr

@@ -166,6 +166,6 @@ def test_format(x, unit, text):
 
 
 def test_format_round_trips():
-    for x in [1.234e-7, 5.5e-3, 42.0, 7.7e4]:
+    for x in [1.234e-7, 5.5e-3, 42.0, 7.7e3]:
         text = format_quantity(x, "m", digits=6)
         assert parse_quantity(text, "length", field="f") == pytest.approx(x, rel=1e-5)

@@ -321,9 +321,16 @@ class _Reader:
 
     # -- quantities -----------------------------------------------------------------
     @staticmethod
-    def positive(value: Any, dimension: str, field: str, *, allow_zero: bool = False) -> float:
-        """A finite quantity > 0 (or >= 0)."""
-        x = parse_quantity(value, dimension, field=field)
+    def positive(
+        value: Any,
+        dimension: str,
+        field: str,
+        *,
+        allow_zero: bool = False,
+        kind: str | None = None,
+    ) -> float:
+        """A finite quantity > 0 (or >= 0) in the plausible range of a size of its kind."""
+        x = parse_quantity(value, dimension, field=field, size=True, kind=kind)
         if x < 0 or (x == 0 and not allow_zero):
             raise FixtureFileError(
                 f"must be {'>=' if allow_zero else '>'} 0, got {value!r}",
@@ -336,7 +343,7 @@ class _Reader:
     @staticmethod
     def radius(value: Any, field: str) -> float:
         """A signed radius: nonzero, ``inf`` allowed (flat)."""
-        r = parse_quantity(value, "length", field=field, allow_inf=True)
+        r = parse_quantity(value, "length", field=field, allow_inf=True, size=True)
         if r == 0:
             raise FixtureFileError(
                 "must be nonzero, got 0",
@@ -347,7 +354,7 @@ class _Reader:
         return r
 
     def radii(self, value: Any, field: str) -> np.ndarray:
-        v = parse_vector(value, 2, "length", field=field, allow_inf=True)
+        v = parse_vector(value, 2, "length", field=field, allow_inf=True, size=True)
         for i in range(2):
             self.radius(v[i], f"{field}[{i}]")
         return v
@@ -400,7 +407,7 @@ def _read_preload(r: _Reader, value: Any, k: int) -> tuple[float | None, np.ndar
     if isinstance(value, Mapping):
         spec = r.mapping(value, "preload", "preload")
         raw = r.require(spec, "forces", "preload", "forces: [F1, F2, ...] in fixel order")
-        forces = parse_vector(raw, None, "force", field="preload.forces")
+        forces = parse_vector(raw, None, "force", field="preload.forces", size=True)
         if len(forces) != k:
             raise FixtureFileError(
                 f"{len(forces)} forces for {k} fixels",
@@ -497,7 +504,7 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
     if spec.get("scale") is not None:
         raw = spec["scale"]
         dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
-        scale = r.positive(raw, dim, "part.scale")
+        scale = r.positive(raw, dim, "part.scale", kind=None if dim == "length" else "scale")
     from fixstiff.geometry.mesh import load_mesh
 
     mesh = load_mesh(path, scale, field="part.mesh")
@@ -707,10 +714,16 @@ def _read_stiffness(
     if isinstance(value, Mapping):
         spec = r.mapping(value, field, "power_stiffness")
         c = r.positive(
-            r.require(spec, "c", field, "c: coefficient in N/m^p"), "dimensionless", f"{field}.c"
+            r.require(spec, "c", field, "c: coefficient in N/m^p"),
+            "dimensionless",
+            f"{field}.c",
+            kind="power_coefficient",
         )
         p = parse_quantity(
-            r.require(spec, "p", field, "p: exponent >= 1"), "dimensionless", field=f"{field}.p"
+            r.require(spec, "p", field, "p: exponent >= 1"),
+            "dimensionless",
+            field=f"{field}.p",
+            kind="exponent",
         )
         if not p >= 1:
             raise FixtureFileError(
@@ -888,7 +901,7 @@ def _req_hertz(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
 
 
 def _req_preload_range(r: _Reader, raw: Any, field: str, _loads: Any) -> np.ndarray:
-    f = parse_vector(raw, 2, "force", field=field)
+    f = parse_vector(raw, 2, "force", field=field, size=True)
     if not 0 < f[0] < f[1]:
         raise FixtureFileError(
             f"expected 0 < f_min < f_max, got {raw!r}",

@@ -150,10 +150,10 @@ _VECTORS: dict[str, dict[type[Shape], int]] = {
 
 def _read(key: str, value: Any, cls: type[Shape], planar: bool) -> Any:
     """One spec value in SI: lengths, vectors of lengths, points, polygon vertices."""
-    if key in ("radius", "height"):
-        return parse_quantity(value, "length", field=key)
+    if key in ("radius", "height"):  # sizes: also the lower bound of PLAUSIBLE
+        return parse_quantity(value, "length", field=key, size=True)
     if key in _VECTORS:
-        return parse_vector(value, _VECTORS[key][cls], "length", field=key)
+        return parse_vector(value, _VECTORS[key][cls], "length", field=key, size=True)
     if key == "center":
         n = 2 if planar and np.ndim(value) == 1 and len(value) == 2 else 3
         return parse_vector(value, n, "length", field=key)
@@ -163,6 +163,6 @@ def _read(key: str, value: Any, cls: type[Shape], planar: bool) -> Any:
         return [parse_vector(v, 2, "length", field=f"vertices[{i}]") for i, v in enumerate(value)]
     if key == "edge_radii":
         if isinstance(value, (list, tuple)):
-            return parse_vector(value, len(value), "length", field=key, allow_inf=True)
-        return parse_quantity(value, "length", field=key, allow_inf=True)
+            return parse_vector(value, len(value), "length", field=key, allow_inf=True, size=True)
+        return parse_quantity(value, "length", field=key, allow_inf=True, size=True)
     raise AssertionError(f"unhandled shape key {key!r}")  # _check_keys admits only these

@@ -231,11 +231,11 @@ def _from_mapping(spec: Mapping[str, Any], field: str) -> Material:
         raise FixtureFileError(
             "give 'yield' or 'yield_strength', not both", field=field, value=dict(spec)
         )
-    E = parse_quantity(spec["E"], "pressure", field=f"{field}.E", allow_inf=True)
+    E = parse_quantity(spec["E"], "pressure", field=f"{field}.E", allow_inf=True, size=True)
     nu = parse_quantity(spec["nu"], "dimensionless", field=f"{field}.nu")
     ykey = "yield" if "yield" in spec else "yield_strength"
     y = spec.get(ykey)
-    y = None if y is None else parse_quantity(y, "pressure", field=f"{field}.{ykey}")
+    y = None if y is None else parse_quantity(y, "pressure", field=f"{field}.{ykey}", size=True)
     _validate(E, nu, y, field=field, ykey=ykey)
     return Material(str(spec.get("name", "custom")), E, nu, y, str(spec.get("source", "user")))
 
