@@ -92,6 +92,7 @@ EXAMPLES: dict[str, str] = {
     "dimensionless": "a plain number such as 0.3",
 }
 
+
 @dataclass(frozen=True)
 class Plausible:
     """The magnitudes a quantity of one kind may have in a fixture description.
@@ -327,14 +328,11 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
             expected=EXAMPLES[dimension],
             hint=f"units accepted here: {', '.join(u or '(none)' for u in table)}",
         )
-    x = (
-        math.copysign(math.inf, -1.0 if num.startswith("-") else 1.0)
-        if "inf" in num.lower()
-        else float(num)
-    )
-    x = _number(x, dimension, field, allow_inf)
-    si = x * factor
-    if math.isinf(si) and not math.isinf(x):  # "1e308 kN": finite as written, inf in SI
+    if "inf" in num.lower():
+        x = math.copysign(math.inf, -1.0 if num.startswith("-") else 1.0)
+        return _number(x, dimension, field, allow_inf)
+    si = float(num) * factor
+    if math.isinf(si):  # "1e308 kN", "1e400": finite as written, not "inf"
         raise UnitError(
             f"{text!r} overflows to infinity in SI units",
             field=field,
@@ -343,6 +341,12 @@ def _parse_string(text: str, dimension: str, field: str, allow_inf: bool) -> flo
             hint=_INF_HINT if allow_inf else None,
         )
     return si
+
+
+def has_unit(text: str) -> bool:
+    """Does a quantity string carry a unit (``"1 mm"``, not ``"1e-3"``)?"""
+    m = _QUANTITY.match(text)
+    return m is not None and bool(m.group("unit"))
 
 
 def _article(word: str) -> str:

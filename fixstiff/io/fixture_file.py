@@ -29,7 +29,7 @@ from fixstiff.io import schema
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
-from fixstiff.units import parse_quantity, parse_vector
+from fixstiff.units import PLAUSIBLE, has_unit, parse_quantity, parse_vector, plausible_text
 from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role
 
 #: Values of ``requirements.stability``: ``stable`` accepts either stable class.
@@ -38,6 +38,15 @@ OVERRIDE_KEYS = ("model", "preload", "forces", "k_c", "l_c", "curvature")
 COMMAND_LINE = "<command line>"
 
 _PATH_TOKEN = re.compile(r"\[\d+\]|\.?[^.\[]+")
+
+#: Bounds on a fixture file (issue 16).  A real fixture is a few kB and reuses an anchored
+#: tip or material a few dozen times; a 700-byte "billion laughs" document has 80 aliases
+#: that expand to 10^9 nodes.  Aliases are counted, and the nodes they repeat summed, while
+#: the YAML is composed -- before anything walks the expanded tree -- so such a file is
+#: refused in milliseconds, at the alias that crosses the bound.
+MAX_FILE_BYTES = 16 * 2**20
+MAX_ALIASES = 10_000
+MAX_ALIAS_NODES = 100_000
 
 
 # ----------------------------------------------------------------------------- source map
@@ -166,12 +175,113 @@ def _walk(node: yaml.Node, path: str, smap: SourceMap) -> None:
             _walk(item, f"{path}[{i}]", smap)
 
 
+def _node_count(node: yaml.Node, memo: dict[int, int]) -> int:
+    """Nodes in the tree below ``node`` with every alias expanded (memoised per node, so
+    the cost is the number of distinct nodes)."""
+    n = memo.get(id(node))
+    if n is None:
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [x for pair in node.value for x in pair]
+        else:
+            children = []
+        n = memo[id(node)] = 1 + sum(_node_count(c, memo) for c in children)
+    return n
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing alias cycles, alias expansions beyond
+    :data:`MAX_ALIASES` / :data:`MAX_ALIAS_NODES` and numbers a float cannot hold -- each
+    with the file, line and column of the offending text."""
+
+    def __init__(self, text: str, filename: str) -> None:
+        super().__init__(text)
+        self.filename = filename
+        self._open: set[str] = set()  # anchors whose node is being composed
+        self._sizes: dict[int, int] = {}
+        self._aliases = 0
+        self._repeated = 0
+
+    def _refuse(self, message: str, mark: yaml.Mark, **kw: Any) -> FixtureFileError:
+        return FixtureFileError(message, **kw).located(Location(self.filename, *_mark(mark)))
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            node = self.anchors.get(event.anchor)
+            if node is not None:  # an undefined alias: PyYAML's own message
+                self._count_alias(event, node)
+        return super().compose_node(parent, index)
+
+    def _count_alias(self, event: yaml.AliasEvent, node: yaml.Node) -> None:
+        if event.anchor in self._open:
+            raise self._refuse(
+                f"the alias *{event.anchor} is inside the node it names: an alias refers to "
+                "itself (a cycle)",
+                event.start_mark,
+                expected="aliases of finished nodes only",
+            )
+        self._aliases += 1
+        self._repeated += _node_count(node, self._sizes)
+        if self._aliases > MAX_ALIASES or self._repeated > MAX_ALIAS_NODES:
+            raise self._refuse(
+                f"the YAML aliases expand too far (more than {MAX_ALIASES} aliases or "
+                f"{MAX_ALIAS_NODES} repeated nodes): an alias bomb, not a fixture",
+                event.start_mark,
+                value=self._repeated,
+                expected="anchors and aliases that repeat a tip or a material, not nested "
+                "expansions",
+            )
+
+    def compose_sequence_node(self, anchor: str | None) -> Any:
+        return self._composing(anchor, super().compose_sequence_node)
+
+    def compose_mapping_node(self, anchor: str | None) -> Any:
+        return self._composing(anchor, super().compose_mapping_node)
+
+    def _composing(self, anchor: str | None, compose: Any) -> Any:
+        if anchor is None:
+            return compose(anchor)
+        self._open.add(anchor)
+        try:
+            return compose(anchor)
+        finally:
+            self._open.discard(anchor)
+
+    def construct_number(self, node: yaml.ScalarNode) -> Any:
+        """A number PyYAML cannot hold -- ``1.0e+400`` (it would read inf: a flat radius)
+        or a 5000-digit integer (beyond Python's int-from-text limit) -- stays text, so the
+        quantity reader refuses it at its key."""
+        try:
+            x = (
+                self.construct_yaml_float(node)
+                if node.tag.endswith(":float")
+                else self.construct_yaml_int(node)
+            )
+        except ValueError:
+            return node.value
+        if isinstance(x, float) and math.isinf(x) and "inf" not in node.value.lower():
+            return node.value
+        return x
+
+
+_BoundedLoader.add_constructor("tag:yaml.org,2002:float", _BoundedLoader.construct_number)
+_BoundedLoader.add_constructor("tag:yaml.org,2002:int", _BoundedLoader.construct_number)
+
+
 def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
     """YAML text -> (plain Python data, source map)."""
     smap = SourceMap(filename)
+    if len(text) > MAX_FILE_BYTES:
+        raise FixtureFileError(
+            f"the fixture file is {len(text)} characters long: too large for a fixture",
+            value=len(text),
+            expected=f"at most {MAX_FILE_BYTES // 2**20} MiB (meshes go in mesh files)",
+        ).located(Location(filename))
     loader = None
     try:
-        loader = yaml.SafeLoader(text)
+        loader = _BoundedLoader(text, filename)
         node = loader.get_single_node()
         if node is None:
             raise FixtureFileError(
@@ -503,11 +613,21 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
     scale = 1.0
     if spec.get("scale") is not None:
         raw = spec["scale"]
-        dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
+        dim = "length" if isinstance(raw, str) and has_unit(raw) else "dimensionless"
         scale = r.positive(raw, dim, "part.scale", kind=None if dim == "length" else "scale")
     from fixstiff.geometry.mesh import load_mesh
 
     mesh = load_mesh(path, scale, field="part.mesh")
+    size = float(mesh.characteristic_length)
+    if not PLAUSIBLE["length"].smallest <= size <= PLAUSIBLE["length"].largest:
+        raise FixtureFileError(
+            f"the mesh scaled by part.scale = {scale:g} has a characteristic length of "
+            f"{size:.3g} m, outside the plausible range of a part",
+            field="part.scale" if "scale" in spec else "part.mesh",
+            value=spec.get("scale", 1.0),
+            expected=plausible_text("length", size=True),
+            hint="part.scale converts the mesh's units to metres: 0.001 for millimetres",
+        )
     r.warnings.extend(f"part.mesh: {w}" for w in getattr(mesh, "warnings", ()) or ())
     return mesh
 
@@ -1094,13 +1214,38 @@ def load_fixture(
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as fh:  # bounded: /dev/zero or a 10 GB file must not be read
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise FixtureFileError(
             f"no such fixture file: {p}", value=str(p), expected="a YAML fixture file"
         ).located(Location(str(p))) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise FixtureFileError(f"cannot read the fixture file: {err}", value=str(p)).located(
-            Location(str(p))
-        ) from None
-    return parse_fixture(text, filename=str(path), base_dir=p.parent, overrides=overrides)
+    except OSError as err:
+        raise FixtureFileError(
+            f"cannot read the fixture file: {err.strerror or err}", value=str(p)
+        ).located(Location(str(p))) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise FixtureFileError(
+            "the fixture file is too large for a fixture",
+            value=str(p),
+            expected=f"at most {MAX_FILE_BYTES // 2**20} MiB (meshes go in mesh files)",
+        ).located(Location(str(p)))
+    return parse_fixture(
+        _decode(raw, str(path)), filename=str(path), base_dir=p.parent, overrides=overrides
+    )
+
+
+def _decode(raw: bytes, filename: str) -> str:
+    """UTF-8 text of a fixture file; a byte that is not UTF-8 is named at its line:column."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        start = raw.rfind(b"\n", 0, err.start) + 1
+        line = raw.count(b"\n", 0, err.start) + 1
+        column = len(raw[start : err.start].decode("utf-8", errors="replace")) + 1
+        raise FixtureFileError(
+            f"byte 0x{raw[err.start]:02x} is not UTF-8 text ({err.reason})",
+            value=raw[err.start : err.end],
+            expected="a UTF-8 text file",
+            hint="save the file as UTF-8 (a Latin-1 or Windows-1252 editor wrote this byte)",
+        ).located(Location(filename, line, column)) from None
