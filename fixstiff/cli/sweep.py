@@ -87,6 +87,11 @@ STYLE = {
     "neutral": "yellow",
 }
 ROWS = 12  # sampled rows per model table
+#: Most preload levels one sweep may have (issue 16).  Critical preloads are refined by
+#: bisection to 1e-6 whatever the number of levels, and neither a plot nor a table shows
+#: more than a few thousand; each level holds a few kB of batched matrices per model, so
+#: 10 000 levels stay near 100 MB where ``:1000000000`` asked for 15 GB.
+MAX_LEVELS = 10_000
 PLOT_FORMATS = (".png", ".svg")
 
 
@@ -97,27 +102,36 @@ def parse_range(spec: str, log: bool):
 
     from fixstiff.units import parse_quantity
 
+    shown = spec if len(spec) <= 60 else spec[:57] + "..."
     parts = spec.split(":")
     if len(parts) != 3:
-        raise fail(f"--preload {spec!r}: expected START:STOP:N, e.g. '100 N:5 kN:200'")
+        raise fail(f"--preload {shown!r}: expected START:STOP:N, e.g. '100 N:5 kN:200'")
     try:
-        start, stop = (parse_quantity(p.strip(), "force", field="--preload") for p in parts[:2])
+        start, stop = (
+            parse_quantity(p.strip(), "force", field="--preload", size=True) for p in parts[:2]
+        )
     except FixstiffError as err:
         raise fail(
-            f"--preload {spec!r}: {err.message}"
+            f"--preload {shown!r}: {err.message}"
             + (f" (expected {err.expected})" if err.expected else "")
         ) from None
     try:
-        n = int(parts[2].strip())
+        n = int(parts[2].strip().replace("_", ""))
     except ValueError:
         raise fail(
-            f"--preload {spec!r}: N must be a whole number of levels, got {parts[2].strip()!r}"
+            f"--preload {shown!r}: N must be a whole number of levels, got "
+            f"{parts[2].strip()[:20]!r}"
         ) from None
     if n < 2:
-        raise fail(f"--preload {spec!r}: N must be at least 2 levels, got {n}")
+        raise fail(f"--preload {shown!r}: N must be at least 2 levels, got {n}")
+    if n > MAX_LEVELS:
+        raise fail(
+            f"--preload {shown!r}: at most {MAX_LEVELS} levels, got {n} (critical preloads "
+            "are refined to 1e-6 between levels anyway, and each level costs memory)"
+        )
     if not 0 < start < stop:
         raise fail(
-            f"--preload {spec!r}: need 0 N < START < STOP, got START = {start:g} N, "
+            f"--preload {shown!r}: need 0 N < START < STOP, got START = {start:g} N, "
             f"STOP = {stop:g} N"
         )
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
@@ -382,7 +396,8 @@ def sweep(
         from fixstiff.units import parse_quantity
 
         nominal_n = guarded(
-            lambda: parse_quantity(nominal, "force", field="--nominal"), path=COMMAND_LINE
+            lambda: parse_quantity(nominal, "force", field="--nominal", size=True),
+            path=COMMAND_LINE,
         )
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
