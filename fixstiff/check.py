@@ -19,6 +19,11 @@ rule                      passes when
 ``model_independent``     the same stability class under every listed contact model
 ========================  ==============================================================
 
+A requirement is never passed on an invalid result: a deflection under a load that lifts a
+contact off (the linearised answer no longer holds), or a measured value that is not
+finite, fails the rule.  And whatever the rules say, a load case that lifts a contact off
+fails the check (:data:`LOADS_HELD`, added to the rules of every file that has any).
+
 Everything here returns data (:class:`RuleResult`, :class:`FileReport`,
 :class:`CheckReport`); :mod:`fixstiff.check_report` formats it and
 :mod:`fixstiff.cli_check` is the command.
@@ -50,6 +55,8 @@ RULES = (
 )
 #: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
 NO_REQUIREMENTS = "requirements"
+#: Rule name of the implicit result that fails a file when a load lifts a contact off.
+LOADS_HELD = "loads_held"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -176,6 +183,8 @@ def _stability(an, required: str, **_: Any) -> list[RuleResult]:
 
 def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
     lam = float(an.stability.eigenvalues[0])
+    if not np.isfinite(lam):
+        return [_not_finite("min_scaled_eigenvalue", lam, limit, "", "smallest scaled eigenvalue")]
     ok = lam >= limit
     rel = ">=" if ok else "<"
     return [
@@ -189,16 +198,36 @@ def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
     ]
 
 
+def _not_finite(rule: str, x: float, limit: Any, unit: str, what: str) -> RuleResult:
+    return RuleResult(rule, False, x, limit, unit, f"{what} is {x}: not a valid result")
+
+
+def lifted_off(d, names: Iterable[str]) -> list[str]:
+    """Names of the contacts a load case lifts off: force under the load at or below zero
+    (or not finite), where the linearised deflection no longer holds."""
+    if d.contact_forces is None:
+        return []
+    return [n for n, f in zip(names, d.contact_forces) if not f > 0]
+
+
 def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
     by_name = {d.name: d for d in an.loads}
     why = _no_deflection(an)
+    names = [c.name for c in an.contacts]
     if isinstance(limit, Mapping):
         return [
-            _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
+            _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why, names)
             for name, lim in limit.items()
         ]
-    worst = an.worst_load
-    return [_deflection_one("max_deflection", worst, float(limit), why)]
+    if not an.loads:
+        return [_deflection_one("max_deflection", None, float(limit), why, names)]
+    # every load against the one limit: an invalid one fails the rule, whichever is largest
+    each = [_deflection_one("max_deflection", d, float(limit), why, names) for d in an.loads]
+    bad = [r for r in each if not r.passed]
+    invalid = [r for r in bad if r.measured is None or not np.isfinite(r.measured)]
+    if invalid or bad:
+        return [(invalid or bad)[0]]
+    return [max(each, key=lambda r: r.measured)]
 
 
 def _no_deflection(an) -> str:
@@ -208,10 +237,23 @@ def _no_deflection(an) -> str:
     return f"deflections not computed: the grasp is {an.stability.cls}"
 
 
-def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
+def _deflection_one(rule: str, d, limit: float, why: str, names: list[str]) -> RuleResult:
     if d is None:
         return RuleResult(rule, False, None, limit, "m", why)
     x = float(d.max_point_deflection)
+    if not np.isfinite(x):
+        return _not_finite(rule, x, limit, "m", f"the deflection under load {d.name!r}")
+    lost = lifted_off(d, names)
+    if lost:
+        return RuleResult(
+            rule,
+            False,
+            None,
+            limit,
+            "m",
+            f"load {d.name!r} lifts {', '.join(lost)} off: the linearised deflection "
+            f"({_q(x, 'm')}) is not valid, so the limit cannot be met",
+        )
     ok = x <= limit
     rel = "<=" if ok else ">"
     return RuleResult(
@@ -236,6 +278,11 @@ def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
                 limit,
                 message=f"cannot be checked at {', '.join(unknown)}: {why}",
             )
+        ]
+    odd = [c for c in an.contacts if not np.isfinite(c.pressure_ratio)]
+    if odd:
+        return [
+            _not_finite(rule, float(odd[0].pressure_ratio), limit, "", f"{odd[0].name}'s ratio")
         ]
     worst = max(an.contacts, key=lambda c: c.pressure_ratio)
     x = float(worst.pressure_ratio)
@@ -270,6 +317,9 @@ def _hertz(an, required: bool, *, tol: Tolerances, **_: Any) -> list[RuleResult]
                 message=f"no Hertz contacts under model {an.fixture.model}",
             )
         ]
+    odd = [k for k, v in known.items() if not np.isfinite(v)]
+    if odd and required:
+        return [_not_finite(rule, known[odd[0]], limit, "", f"{odd[0]}'s size ratio")]
     name = max(known, key=known.__getitem__)
     x = known[name]
     ok = x <= limit or not required
@@ -474,7 +524,37 @@ def check_document(
     except FixstiffError as err:
         return _error_report(doc.path, err, doc, warnings)
     warnings += an.warnings
-    return FileReport(doc.path, _located(results, doc, flags), warnings=tuple(warnings))
+    located = _located(results, doc, flags) + loads_held(an, doc)
+    return FileReport(doc.path, located, warnings=tuple(warnings))
+
+
+def loads_held(analysis, doc: FixtureDocument | None = None) -> tuple[RuleResult, ...]:
+    """The implicit rule: one failing :data:`LOADS_HELD` result per load case that lifts a
+    contact off (none when every load is held), at the load's line in the file."""
+    names = [c.name for c in analysis.contacts]
+    index = {ld.name: i for i, ld in enumerate(analysis.fixture.loads)}
+    out = []
+    for d in analysis.loads:
+        lost = lifted_off(d, names)
+        if not lost:
+            continue
+        line = doc.location(f"loads[{index[d.name]}]").line if doc is not None else None
+        forces = ", ".join(
+            f"{n} {_q(float(f), 'N')}" for n, f in zip(names, d.contact_forces) if n in lost
+        )
+        out.append(
+            RuleResult(
+                f"{LOADS_HELD}.{d.name}",
+                False,
+                None,
+                "every contact force > 0 under the load",
+                "",
+                f"load {d.name!r} exceeds what the preload holds: {', '.join(lost)} would "
+                f"lift off (contact force {forces} to first order); raise the preload",
+                line=line or 1,
+            )
+        )
+    return tuple(out)
 
 
 def _no_requirements(path: str, warnings: list[str], strict: bool) -> FileReport:
@@ -572,6 +652,7 @@ def check_paths(
 
 
 __all__ = [
+    "LOADS_HELD",
     "RULES",
     "CheckReport",
     "FileReport",
@@ -581,5 +662,7 @@ __all__ = [
     "check_paths",
     "evaluate",
     "expand_paths",
+    "lifted_off",
+    "loads_held",
     "parse_flag_rules",
 ]

@@ -120,6 +120,7 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
     from rich import box
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     t = Table(box=box.SIMPLE_HEAVY if color else box.ASCII2, title_justify="left")
     for col in _COLUMNS:
@@ -127,7 +128,8 @@ def format_text(report: CheckReport, *, color: bool = False, width: int = 160) -
     styles = {"pass": "green", "FAIL": "bold red", "ERROR": "bold red"}
     for row in _rows(report):
         style = styles[row[-1]] if color else None
-        t.add_row(*row[:-1], f"[{style}]{row[-1]}[/]" if style else row[-1])
+        # cells hold file and load names as written: Text, never markup ("clamp [/]")
+        t.add_row(*(Text(c) for c in row[:-1]), f"[{style}]{row[-1]}[/]" if style else row[-1])
     buf = io.StringIO()
     con = Console(
         file=buf,
