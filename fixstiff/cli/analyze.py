@@ -12,6 +12,7 @@ from fixstiff.cli.app import (
     QuietOpt,
     VerboseOpt,
     app,
+    check_outputs,
     console,
     fail,
     guarded,
@@ -45,6 +46,7 @@ def analyze(
     from fixstiff.units import format_quantity as q
 
     doc, path = load_document(file, example, overrides_from(model, preload))
+    check_outputs([path, *doc.inputs], plot)
     an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)
     if plot is not None:
@@ -65,8 +67,8 @@ def analyze(
             if worst is None
             else f"; max deflection {q(worst.max_point_deflection, 'm')} ({worst.name})"
         )
-        con.print(f"{path}: {an.stability.cls}{tail}")
+        con.print(f"{path}: {an.stability.cls}{tail}", markup=False)
         return
     render(an, con, source=path, verbose=verbose, plain=plain_output())
     for w in doc.warnings:
-        con.print(f"warning: {w}")
+        con.print(f"warning: {w}", markup=False)

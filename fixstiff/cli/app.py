@@ -63,6 +63,7 @@ def console(stderr: bool = False):
         file=stream,
         no_color=plain,
         highlight=False,
+        emoji=False,  # names as written: ":ok:" in a fixel name stays ":ok:"
         soft_wrap=plain,
         width=160 if plain else None,
         force_terminal=False if plain else None,
@@ -86,6 +87,21 @@ def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
         raise fail(err.format()) from None
     except OSError as err:
         raise fail(f"{path or ''}: {err.strerror or err}") from None
+
+
+def check_outputs(inputs: list[str], *outputs: Path | None) -> None:
+    """Refuse (exit 2) an output file that is a directory, one of the run's ``inputs``, or
+    another output of the same run -- before any work is done."""
+    from fixstiff.io.atomic import check_output_path
+
+    given = [p for p in outputs if p is not None]
+    for i, out in enumerate(given):
+        try:
+            check_output_path(out, inputs)
+        except FixstiffError as err:  # the message starts with the path
+            raise fail(err.format()) from None
+        if any(out.resolve() == other.resolve() for other in given[:i]):
+            raise fail(f"{out}: given for two outputs of this run; one would overwrite the other")
 
 
 def example_path(name: str) -> Path:

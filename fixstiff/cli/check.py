@@ -12,7 +12,7 @@ from typing import Annotated, Any
 
 import typer
 
-from fixstiff.cli.app import app, fail, guarded, plain_output
+from fixstiff.cli.app import app, check_outputs, fail, guarded, plain_output
 
 FilesArg = Annotated[
     list[str],
@@ -167,7 +167,8 @@ def check(
     Flags add rules or replace the file's rule of the same name.  Exit 0 when every
     requirement is met, 1 when one fails, 2 on bad input.
     """
-    from fixstiff.check import check_paths, parse_flag_rules
+    from fixstiff.check import check_paths, expand_paths, parse_flag_rules
+    from fixstiff.io.atomic import atomic_write
     from fixstiff.render.check_formats import FORMATS, format_report
 
     fmt = fmt.lower()
@@ -183,14 +184,17 @@ def check(
         model_independent,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
+    check_outputs(expand_paths(files), output)  # `check f.yaml -o f.yaml` would destroy f
     report = check_paths(files, raw, strict=strict)
     if output is None:
         sys.stdout.write(format_report(report, fmt, color=fmt == "text" and not plain_output()))
     else:
-        guarded(
-            lambda: output.write_text(format_report(report, fmt), encoding="utf-8"),
-            path=str(output),
-        )
+
+        def write() -> None:
+            with atomic_write(output, "w") as fh:
+                fh.write(format_report(report, fmt))
+
+        guarded(write, path=str(output))
         if fmt != "text":
             sys.stdout.write(format_report(report, "text", color=not plain_output()))
     for f in report.files:  # bad input is also said on stderr, one line per file

@@ -19,6 +19,7 @@ from fixstiff.cli.app import (
     FileArg,
     JsonOpt,
     app,
+    check_outputs,
     console,
     fail,
     guarded,
@@ -195,7 +196,9 @@ def write_csv(results: dict, path: Path) -> None:
         + [f"lambda_{i + 1}" for i in range(n_eig)]
         + [f"deflection_{ld}_m" for ld in loads]
     )
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    from fixstiff.io.atomic import atomic_write
+
+    with atomic_write(path, "w") as fh:  # whole or not at all: a killed sweep keeps the old
         w = csv.writer(fh)
         w.writerow(head)
         for r in results.values():
@@ -240,6 +243,7 @@ def _sample_rows(r) -> list[int]:
 
 def _model_table(r, bx, plain: bool):
     from rich.table import Table
+    from rich.text import Text
 
     from fixstiff.units import format_quantity as q
 
@@ -258,8 +262,8 @@ def _model_table(r, bx, plain: bool):
     t.add_column("class")
     for j in range(r.eigenvalues.shape[1]):
         t.add_column(f"lambda~{j + 1}", justify="right")
-    for load in r.deflections:
-        t.add_column(f"{load} deflection", justify="right")
+    for load in r.deflections:  # a header string is markup: the name goes in as Text
+        t.add_column(Text(f"{load} deflection"), justify="right")
     for i in _sample_rows(r):
         cls = r.classes[i]
         style = "" if plain else STYLE[cls]
@@ -285,23 +289,26 @@ def render_sweep(
     """The human report: verdict changes first, then one table per model, then the
     comparison (where verdicts differ, deflection ratios and exponents)."""
     from rich import box
+    from rich.markup import escape
 
     bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
     f = next(iter(results.values())).preloads
-    con.print(f"[bold]{title}[/bold]" + (f"  ({source})" if source and title != source else ""))
-    con.print(f"preload sweep {_range_words(f, log)}; models: {', '.join(results)}")
+    head = f"[bold]{escape(title)}[/bold]"
+    con.print(head + (f"  ({escape(source)})" if source and title != source else ""))
+    con.print(f"preload sweep {_range_words(f, log)}; models: {', '.join(results)}", markup=False)
     flips = [(m, cp) for m, r in results.items() for cp in r.critical]
     if flips:
         head = "verdict changes inside the range:"
         con.print(head if plain else f"[bold red]{head}[/bold red]")
         for m, cp in flips:
-            con.print(f"  {m}: {cp.description}")
+            con.print(f"  {m}: {cp.description}", markup=False)
     else:
         con.print(
             "no critical preload in the range: "
             + "; ".join(
                 f"{m} {'/'.join(dict.fromkeys(r.classes))} throughout" for m, r in results.items()
-            )
+            ),
+            markup=False,
         )
     for r in results.values():
         con.print(_model_table(r, bx, plain))
@@ -321,10 +328,11 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
                 v = iv["verdicts"]
                 con.print(
                     f"{a} vs {b}: verdicts differ for f_T in {q(iv['start'], 'N')} .. "
-                    f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})"
+                    f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})",
+                    markup=False,
                 )
         else:
-            con.print(f"{a} vs {b}: same stability verdict at every level")
+            con.print(f"{a} vs {b}: same stability verdict at every level", markup=False)
         f = results[a].preloads
         for load, ratio in c["deflection_ratio"].items():
             ok = np.isfinite(ratio)
@@ -332,7 +340,8 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
                 i, j = np.flatnonzero(ok)[[0, -1]]
                 con.print(
                     f"  deflection ratio {a}/{b} ({load}): {ratio[i]:.3g} at "
-                    f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}"
+                    f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}",
+                    markup=False,
                 )
     lines = []
     for m, r in results.items():
@@ -342,7 +351,8 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
     if lines:
         con.print(
             "deflection vs preload (least-squares over stable levels; Example 8: "
-            "Hertz -1/3, linear ~0): " + "; ".join(lines)
+            "Hertz -1/3, linear ~0): " + "; ".join(lines),
+            markup=False,
         )
 
 
@@ -402,6 +412,7 @@ def sweep(
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
     doc, path = load_document(file, example)
+    check_outputs([path, *doc.inputs], csv, plot)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
@@ -448,7 +459,7 @@ def sweep(
     con = console()
     if quiet:
         for line in _quiet_lines(results, path):
-            con.print(line)
+            con.print(line, markup=False)
         return
     render_sweep(
         results,
@@ -460,4 +471,4 @@ def sweep(
         plain=plain_output(),
     )
     for w in doc.warnings:
-        con.print(f"warning: {w}")
+        con.print(f"warning: {w}", markup=False)

@@ -129,6 +129,8 @@ class FixtureDocument:
         The file name (``"<string>"`` for text).
     source_map : SourceMap
     warnings : list of str
+    inputs : tuple of str
+        Files the fixture reads besides itself (the mesh), which no output may overwrite.
     """
 
     fixture: Fixture
@@ -136,6 +138,7 @@ class FixtureDocument:
     path: str
     source_map: SourceMap
     warnings: list[str] = field(default_factory=list)
+    inputs: tuple[str, ...] = ()
 
     def location(self, field_path: str | None) -> Location:
         """Shortcut for ``source_map.location(field_path)``."""
@@ -359,6 +362,7 @@ class _Reader:
         self.base_dir = base_dir
         self.planar = False
         self.warnings: list[str] = []
+        self.inputs: list[str] = []
 
     @property
     def n(self) -> int:
@@ -617,6 +621,7 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
         scale = r.positive(raw, dim, "part.scale", kind=None if dim == "length" else "scale")
     from fixstiff.geometry.mesh import load_mesh
 
+    r.inputs.append(str(path))
     mesh = load_mesh(path, scale, field="part.mesh")
     size = float(mesh.characteristic_length)
     if not PLAUSIBLE["length"].smallest <= size <= PLAUSIBLE["length"].largest:
@@ -1193,7 +1198,7 @@ def parse_fixture(
         if err.location is None:
             err.located(smap.location(err.field))
         raise
-    return FixtureDocument(fixture, requirements, filename, smap, r.warnings)
+    return FixtureDocument(fixture, requirements, filename, smap, r.warnings, tuple(r.inputs))
 
 
 def load_fixture(

@@ -13,6 +13,7 @@ import numpy as np
 
 from fixstiff.linalg import length_scaling
 from fixstiff.mechanics.deflection import full_twist, point_displacements
+from fixstiff.render.figures import literal_text, save_figure
 from fixstiff.units import format_quantity
 
 FORMATS = ("png", "svg")
@@ -121,7 +122,7 @@ def fixture_figure(an, *, title: str = ""):
         ax.set_box_aspect(np.ptp(np.vstack([pts, tails]), axis=0) + 1e-12)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title or f"{an.fixture.name or 'fixture'}: {an.stability.cls}", fontsize=10)
-    return fig
+    return literal_text(fig)
 
 
 def save_fixture_plot(an, path: str | Path, *, title: str = "") -> Path:
@@ -134,5 +135,4 @@ def save_fixture_plot(an, path: str | Path, *, title: str = "") -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
-    fig.savefig(path, format=fmt, dpi=120, bbox_inches="tight")
-    return path
+    return save_figure(fig, path, fmt, dpi=120, bbox_inches="tight")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fixstiff.render.figures import literal_text, save_figure
 from fixstiff.sweep import SweepResult, verdict
 from fixstiff.units import format_quantity
 
@@ -172,7 +173,7 @@ def sweep_figure(results: dict[str, SweepResult], *, log: bool = False, title: s
         top.set_xscale("log")
     for ax in (top, bottom):
         ax.grid(True, which="both", alpha=0.25)
-    return fig
+    return literal_text(fig)
 
 
 def save_sweep_plot(
@@ -186,9 +187,7 @@ def save_sweep_plot(
             f"plot format {path.suffix or '(none)'!r} not supported: use "
             f"{' or '.join('.' + f for f in FORMATS)}"
         )
-    fig = sweep_figure(results, log=log, title=title)
-    fig.savefig(path, format=fmt, dpi=150)
-    return path
+    return save_figure(sweep_figure(results, log=log, title=title), path, fmt, dpi=150)
 
 
 __all__ = ["sweep_figure", "save_sweep_plot"]
