@@ -8,12 +8,17 @@ lives in :mod:`fixstiff.cli.app`; each command module registers itself on it.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 from fixstiff.cli import analyze, check, info, sweep  # noqa: F401  (register the commands)
 from fixstiff.cli.app import EXIT_BAD_INPUT, app, example_path
 
 __all__ = ["app", "example_path", "main"]
+
+
+def _terminated(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
 
 
 def main() -> None:
@@ -23,6 +28,9 @@ def main() -> None:
     # numerical warnings (inf radii of flat faces, 0/0 limits) are handled by the code and
     # checked for after; they must not clutter the one-message error contract
     warnings.simplefilter("ignore", RuntimeWarning)
+    # SIGTERM (a CI timeout, kill) unwinds like Ctrl-C, so atomic_write removes its
+    # temporary file and the previous output stays; the default action would just die
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         app(standalone_mode=True)
     except KeyboardInterrupt:

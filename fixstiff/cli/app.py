@@ -6,6 +6,7 @@ Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 from collections.abc import Callable
@@ -16,7 +17,47 @@ import typer
 
 from fixstiff.errors import FixstiffError
 
-app = typer.Typer(
+EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+#: Exit status after the reader of stdout went away (``fixstiff analyze f | head -1``):
+#: 128 + SIGPIPE, as a tool killed by the signal reports it.
+EXIT_CLOSED_PIPE = 141
+
+
+class _App(typer.Typer):
+    """The Typer app, whose commands end quietly when stdout is a closed pipe.
+
+    Typer exits 1 on a broken pipe -- the code of a failed check here -- so each command
+    catches it itself: stdout is pointed at devnull (so that the interpreter's last flush
+    cannot fail again, as the Python docs on SIGPIPE recommend) and the command exits
+    :data:`EXIT_CLOSED_PIPE`, or with the code it had already chosen (a failed check).
+    """
+
+    def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
+        register = super().command(*args, **kwargs)
+
+        def decorator(fn: Callable[..., Any]) -> Any:
+            @functools.wraps(fn)
+            def run(*a: Any, **k: Any) -> Any:
+                code = None
+                try:
+                    try:
+                        return fn(*a, **k)
+                    except typer.Exit as done:
+                        code = done.exit_code
+                        raise
+                    finally:  # buffered output meets the closed pipe here, not at exit
+                        sys.stdout.flush()
+                except BrokenPipeError:
+                    devnull = os.open(os.devnull, os.O_WRONLY)
+                    os.dup2(devnull, sys.stdout.fileno())
+                    raise typer.Exit(code or EXIT_CLOSED_PIPE) from None
+
+            return register(run)
+
+        return decorator
+
+
+app = _App(
     name="fixstiff",
     help="Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004).",
     no_args_is_help=True,
@@ -24,7 +65,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 COMMAND_LINE = "<command line>"
 
 
@@ -54,12 +94,25 @@ def plain_output(stream=None) -> bool:
     return bool(os.environ.get("NO_COLOR")) or not stream.isatty()
 
 
-def console(stderr: bool = False):
+@functools.cache
+def _console_class():
     from rich.console import Console
 
+    class QuietPipeConsole(Console):
+        """rich exits 1 on a broken pipe -- a failed check's code; hand it to the command
+        wrapper of :class:`_App` instead."""
+
+        def on_broken_pipe(self) -> None:
+            self.quiet = True
+            raise BrokenPipeError
+
+    return QuietPipeConsole
+
+
+def console(stderr: bool = False):
     stream = sys.stderr if stderr else sys.stdout
     plain = plain_output(stream)
-    return Console(
+    return _console_class()(
         file=stream,
         no_color=plain,
         highlight=False,
