@@ -84,13 +84,74 @@ def _positive_equilibrium_exists(Ws: np.ndarray, rhs: np.ndarray) -> bool:
     return bool(res.status == 0 and -res.fun > 0) or res.status == 3
 
 
-def _pulling(v: np.ndarray, names: list[str]) -> EquilibriumError:
+def _share(x: float, unit: str, tol: Tolerances) -> str:
+    """A normalised force in words; round-off (``|x| <= force_positive``) is no force, not
+    ``-1.1e-16``."""
+    return "no force" if abs(x) <= tol.force_positive else f"{x:+.3g}{unit}"
+
+
+def _escape(Ws: np.ndarray, scale: np.ndarray, names: list[str]) -> str:
+    """The motion no fixel resists, in words, when no positive equilibrium exists.
+
+    By Stiemke's alternative there is then a twist t with ``W^T t >= 0``, not all zero: the
+    part moves along the pushing direction of some fixels, leaving them, and no other fixel
+    is pressed.  Tried, in order of how well they read: a translation along the sum of the
+    pushes, that twist, then a linear program on the scaled (unit-free) wrenches over
+    translations and over all twists.  "" when none is found.
+    """
+    from scipy.optimize import linprog
+
+    from fixstiff.mechanics.deflection import describe_motion
+
+    n, k = Ws.shape
+    rot = n - (1 if n == 3 else 3)  # index of the first rotational DOF
+    push = Ws.sum(axis=1)
+    candidates = [np.r_[push[:rot], np.zeros(n - rot)], push]
+    for free in (rot, n):
+        bounds = [(-1.0, 1.0)] * free + [(0.0, 0.0)] * (n - free)
+        res = linprog(-push, A_ub=-Ws.T, b_ub=np.zeros(k), bounds=bounds, method="highs")
+        if res.status == 0:
+            candidates.append(res.x)
+    for t in candidates:
+        leave = Ws.T @ t
+        if leave.min() >= -1e-12 * k and leave.max() > 1e-9:
+            left = [names[i] for i in range(k) if leave[i] > 1e-9 * leave.max()]
+            motion = describe_motion(t * scale, n == 3, np.zeros(3), 1.0 / scale[-1])
+            return f"nothing opposes a {motion} of the part (it leaves {', '.join(left)})"
+    return ""
+
+
+def _coincident(Ws: np.ndarray, names: list[str], tol: Tolerances) -> EquilibriumError | None:
+    """Two fixels with the same contact wrench (one placed on the other, or on its line of
+    action, same direction): their split of the force is not fixed by anything."""
+    k = Ws.shape[1]
+    size = max(float(np.linalg.norm(Ws, axis=0).max()), 1e-300)
+    for j in range(k):
+        for i in range(j):
+            if np.linalg.norm(Ws[:, i] - Ws[:, j]) <= tol.rank * size:
+                return EquilibriumError(
+                    f"no equilibrium fixes the forces: {names[j]} coincides with {names[i]} "
+                    "(same contact point or line of action, same normal), so the geometry "
+                    "cannot tell how they share the force",
+                    field=f"fixels[{j}]",
+                    value=names[j],
+                    expected="fixels with distinct contact wrenches",
+                    hint=f"remove {names[j]} or move it off {names[i]}",
+                )
+    return None
+
+
+def _pulling(
+    v: np.ndarray, names: list[str], Ws: np.ndarray, scale: np.ndarray, tol: Tolerances
+) -> EquilibriumError:
     """The only force pattern that balances the part needs some fixels to pull."""
-    bad = [i for i in range(v.size) if v[i] <= 0]
-    listed = ", ".join(f"{names[i]} ({v[i]:+.3g})" for i in bad)
+    bad = [i for i in range(v.size) if v[i] <= tol.force_positive]
+    listed = ", ".join(f"{names[i]} ({_share(v[i], '', tol)})" for i in bad)
+    escape = _escape(Ws, scale, names)
     return EquilibriumError(
         "no equilibrium with all contact forces positive: the only force pattern that "
-        f"balances the part needs {listed} to pull (relative to the largest push, +1)",
+        f"balances the part needs {listed} to pull or carry nothing (relative to the "
+        "largest push, +1)" + (f"; {escape}" if escape else ""),
         field="fixels",
         value=v,
         expected="contact wrenches that positively span the origin",
@@ -98,13 +159,37 @@ def _pulling(v: np.ndarray, names: list[str]) -> EquilibriumError:
     )
 
 
+def _weight_exceeds_preload(
+    particular: np.ndarray, v: np.ndarray, total: float, names: list[str], tol: Tolerances
+) -> EquilibriumError | None:
+    """With gravity, forces ``particular + s v``: when the preload pattern v pushes at every
+    fixel, a larger f_T always makes the forces positive -- the weight, not the layout, is
+    to blame.  Returns None when v itself needs a fixel to pull."""
+    v = v / v[np.argmax(np.abs(v))]
+    if v.min() <= tol.force_positive:
+        return None
+    s_min = float(np.max(-particular / v))  # forces particular + s v > 0 for s > s_min
+    needed = float(particular.sum() + s_min * v.sum())
+    forces = particular + (total - particular.sum()) / v.sum() * v
+    bad = [names[i] for i in range(v.size) if forces[i] <= tol.force_positive * total]
+    return EquilibriumError(
+        f"the part's weight exceeds what the preload holds: with f_T = {total:.4g} N, "
+        f"{', '.join(bad)} would have to pull to carry it",
+        field="part.mass",
+        value=total,
+        expected=f"a preload f_T above {needed:.4g} N for this weight",
+        hint="raise the preload, or check part.mass and gravity",
+    )
+
+
 def _check_positive(forces: np.ndarray, total: float, names: list[str], tol: Tolerances) -> None:
     bad = [i for i, f in enumerate(forces) if f <= tol.force_positive * total]
     if bad:
-        listed = ", ".join(f"{names[i]} ({forces[i] / total:+.3g} f_T)" for i in bad)
+        listed = ", ".join(f"{names[i]} ({_share(forces[i] / total, ' f_T', tol)})" for i in bad)
         raise EquilibriumError(
             f"no equilibrium with all contact forces positive: {listed} would have to pull "
             "on the part",
+            field="fixels",
             value=forces,
             expected="contact wrenches that positively span the origin",
             hint="move or add fixels so that their normals oppose each other",
@@ -149,22 +234,28 @@ def distribute(
     null = _null_space(Ws, tol)
     nullity = null.shape[1]
     rhs = np.zeros(n) if gravity is None else -np.asarray(gravity, dtype=float) * scale
+    if nullity > 0:  # every coincident pair ends in one of the errors below: name it first
+        same = _coincident(Ws, names, tol)
+        if same is not None:
+            raise same
 
     if gravity is None or not np.any(gravity):
         if nullity == 0:
+            escape = _escape(Ws, scale, names)
             raise EquilibriumError(
                 f"no equilibrium: the {k} contact wrenches are linearly independent, so only "
-                "zero forces balance",
+                "zero forces balance" + (f"; {escape}" if escape else ""),
+                field="fixels",
                 value=k,
                 expected="contacts whose wrenches positively span the origin",
                 hint="add fixels whose normals oppose the existing ones",
             )
         if nullity > 1:
-            raise _non_essential(Ws, rhs, nullity)
+            raise _non_essential(Ws, rhs, nullity, scale, names)
         v = null[:, 0]
         v = v / v[np.argmax(np.abs(v))]  # largest component +1: signs are meaningful
         if v.min() <= tol.force_positive:
-            raise _pulling(v, names)
+            raise _pulling(v, names, Ws, scale, tol)
         if total is None:
             raise EquilibriumError(
                 "no total preload given",
@@ -206,14 +297,20 @@ def distribute(
         s = (total - particular.sum()) / v.sum()
         forces = particular + s * v
         source = "geometry"
+        if np.any(forces <= tol.force_positive * max(float(forces.sum()), 1e-300)):
+            heavy = _weight_exceeds_preload(particular, v, total, names, tol)
+            if heavy is not None:
+                raise heavy
     else:
-        raise _non_essential(Ws, rhs, nullity)
+        raise _non_essential(Ws, rhs, nullity, scale, names)
     f_T = float(forces.sum())
     _check_positive(forces, max(f_T, 1e-300), names, tol)
     return Preload(forces, forces / f_T, f_T, source, 0.0, nullity)
 
 
-def _non_essential(Ws: np.ndarray, rhs: np.ndarray, nullity: int) -> EquilibriumError:
+def _non_essential(
+    Ws: np.ndarray, rhs: np.ndarray, nullity: int, scale: np.ndarray, names: list[str]
+) -> EquilibriumError:
     if _positive_equilibrium_exists(Ws, rhs):
         return EquilibriumError(
             f"the grasp is not essential: the contact forces are not fixed by the geometry "
@@ -223,8 +320,10 @@ def _non_essential(Ws: np.ndarray, rhs: np.ndarray, nullity: int) -> Equilibrium
             expected="an essential grasp (at most 4 fixels in 2-D, 7 in 3-D, generically)",
             hint="give measured forces, preload: {forces: [F1, F2, ...]} in fixel order",
         )
+    escape = _escape(Ws, scale, names) if not np.any(rhs) else ""
     return EquilibriumError(
-        "no equilibrium with all contact forces positive exists for these contacts",
+        "no equilibrium with all contact forces positive exists for these contacts"
+        + (f"; {escape}" if escape else ""),
         field="fixels",
         expected="contact wrenches that positively span the origin",
         hint="move or add fixels so that their normals oppose each other",
