@@ -500,6 +500,8 @@ def format_quantity(x: float, unit: str, *, digits: int = 3) -> str:
         return f"{x:g} {unit}".rstrip()
     if unit in ("", "rad", "%", "deg"):
         return f"{_digits(x, digits)} {unit}".rstrip()
+    if not 1e-30 <= abs(x) <= 1e30:  # no prefix; and 10**exp3 of a subnormal x underflows
+        return f"{x:.{digits - 1}e} {unit}"
     exp3 = 3 * math.floor(math.log10(abs(x)) / 3)
     mantissa = x / 10.0**exp3
     rounded = float(_digits(mantissa, digits))
