@@ -37,8 +37,8 @@ RangeOpt = Annotated[
     typer.Option(
         "--preload",
         "-p",
-        help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200' "
-        "(default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).",
+        help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200', N at most "
+        "10000 (default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).",
     ),
 ]
 LogOpt = Annotated[bool, typer.Option("--log", help="Geometric spacing (log preload axis).")]
