@@ -206,7 +206,7 @@ class _BoundedLoader(yaml.SafeLoader):
         self._aliases = 0
         self._repeated = 0
 
-    def _refuse(self, message: str, mark: yaml.Mark, **kw: Any) -> FixtureFileError:
+    def _refuse(self, message: str, mark: yaml.Mark, **kw: Any) -> FixstiffError:
         return FixtureFileError(message, **kw).located(Location(self.filename, *_mark(mark)))
 
     def compose_node(self, parent: Any, index: Any) -> Any:
