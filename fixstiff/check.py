@@ -202,27 +202,30 @@ def _not_finite(rule: str, x: float, limit: Any, unit: str, what: str) -> RuleRe
     return RuleResult(rule, False, x, limit, unit, f"{what} is {x}: not a valid result")
 
 
-def lifted_off(d, names: Iterable[str]) -> list[str]:
-    """Names of the contacts a load case lifts off: force under the load at or below zero
-    (or not finite), where the linearised deflection no longer holds."""
-    if d.contact_forces is None:
-        return []
-    return [n for n, f in zip(names, d.contact_forces) if not f > 0]
+def not_held(d) -> str:
+    """Why the fixture does not hold the part under a load case, in words ("" when it
+    does): no equilibrium under the load, or contacts that lift off (the nonlinear solve of
+    :mod:`fixstiff.analysis`, :attr:`Deflection.holds`)."""
+    if d.escaped:
+        return "has no equilibrium under it (the part leaves the locators)"
+    if d.lifted_off:
+        at = "" if d.lift_off_factor is None else f" from {d.lift_off_factor:.3g} x the load"
+        return f"lifts {', '.join(d.lifted_off)} off{at}"
+    return ""
 
 
 def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
     by_name = {d.name: d for d in an.loads}
     why = _no_deflection(an)
-    names = [c.name for c in an.contacts]
     if isinstance(limit, Mapping):
         return [
-            _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why, names)
+            _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
             for name, lim in limit.items()
         ]
     if not an.loads:
-        return [_deflection_one("max_deflection", None, float(limit), why, names)]
+        return [_deflection_one("max_deflection", None, float(limit), why)]
     # every load against the one limit: an invalid one fails the rule, whichever is largest
-    each = [_deflection_one("max_deflection", d, float(limit), why, names) for d in an.loads]
+    each = [_deflection_one("max_deflection", d, float(limit), why) for d in an.loads]
     bad = [r for r in each if not r.passed]
     invalid = [r for r in bad if r.measured is None or not np.isfinite(r.measured)]
     if invalid or bad:
@@ -237,22 +240,22 @@ def _no_deflection(an) -> str:
     return f"deflections not computed: the grasp is {an.stability.cls}"
 
 
-def _deflection_one(rule: str, d, limit: float, why: str, names: list[str]) -> RuleResult:
+def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
     if d is None:
         return RuleResult(rule, False, None, limit, "m", why)
     x = float(d.max_point_deflection)
     if not np.isfinite(x):
         return _not_finite(rule, x, limit, "m", f"the deflection under load {d.name!r}")
-    lost = lifted_off(d, names)
-    if lost:
+    why_not = not_held(d)
+    if why_not:
         return RuleResult(
             rule,
             False,
             None,
             limit,
             "m",
-            f"load {d.name!r} lifts {', '.join(lost)} off: the linearised deflection "
-            f"({_q(x, 'm')}) is not valid, so the limit cannot be met",
+            f"load {d.name!r} {why_not}: the deflection ({_q(x, 'm')} to first order) is "
+            "not valid, so the limit cannot be met",
         )
     ok = x <= limit
     rel = "<=" if ok else ">"
@@ -529,28 +532,25 @@ def check_document(
 
 
 def loads_held(analysis, doc: FixtureDocument | None = None) -> tuple[RuleResult, ...]:
-    """The implicit rule: one failing :data:`LOADS_HELD` result per load case that lifts a
-    contact off (none when every load is held), at the load's line in the file."""
-    names = [c.name for c in analysis.contacts]
+    """The implicit rule: one failing :data:`LOADS_HELD` result per load case the fixture
+    does not hold (a contact lifts off, or no equilibrium), at the load's line in the file;
+    none when every load is held."""
     index = {ld.name: i for i, ld in enumerate(analysis.fixture.loads)}
     out = []
     for d in analysis.loads:
-        lost = lifted_off(d, names)
-        if not lost:
+        why_not = not_held(d)
+        if not why_not:
             continue
         line = doc.location(f"loads[{index[d.name]}]").line if doc is not None else None
-        forces = ", ".join(
-            f"{n} {_q(float(f), 'N')}" for n, f in zip(names, d.contact_forces) if n in lost
-        )
         out.append(
             RuleResult(
                 f"{LOADS_HELD}.{d.name}",
                 False,
                 None,
-                "every contact force > 0 under the load",
+                "every contact keeps a force under the load",
                 "",
-                f"load {d.name!r} exceeds what the preload holds: {', '.join(lost)} would "
-                f"lift off (contact force {forces} to first order); raise the preload",
+                f"load {d.name!r} exceeds what the fixture holds: it {why_not}; raise the "
+                "preload or clamp force",
                 line=line or 1,
             )
         )
@@ -662,7 +662,7 @@ __all__ = [
     "check_paths",
     "evaluate",
     "expand_paths",
-    "lifted_off",
     "loads_held",
+    "not_held",
     "parse_flag_rules",
 ]

@@ -182,7 +182,7 @@ def test_a_lifting_load_fails_whatever_the_other_rules_say(tmp_path):
     r = invoke("check", f, "--stability", "stable")
     assert r.exit_code == 1
     assert f"FAIL {f}:19: {LOADS_HELD}.drilling" in r.stdout
-    assert "west, east would lift off" in r.stdout
+    assert "it lifts west, east off" in r.stdout
 
 
 def test_invalid_measurements_fail_every_rule():
@@ -204,9 +204,16 @@ def test_invalid_measurements_fail_every_rule():
     )
     (res,) = evaluate(dataclasses.replace(an, stability=stab), {"min_scaled_eigenvalue": 0.0})
     assert not res.passed
-    lifted = dataclasses.replace(d0, contact_forces=np.r_[-1e-3, d0.contact_forces[1:]])
+    lifted = dataclasses.replace(d0, lifted_off=("L1",), lift_off_factor=0.5)
     (res,) = evaluate(dataclasses.replace(an, loads=(lifted, d1)), {"max_deflection": 1.0})
-    assert not res.passed and "lifts L1 off" in res.message
+    assert not res.passed and "lifts L1 off from 0.5 x the load" in res.message
+    escaped = dataclasses.replace(d0, escaped=True)
+    (res,) = evaluate(dataclasses.replace(an, loads=(escaped, d1)), {"max_deflection": 1.0})
+    assert not res.passed and "no equilibrium" in res.message
+    assert [r.rule for r in loads_held(dataclasses.replace(an, loads=(escaped, lifted)))] == [
+        f"{LOADS_HELD}.{d0.name}",
+        f"{LOADS_HELD}.{d0.name}",
+    ]
 
 
 # -------------------------------------------------------------- 3. bounded work on a small file
