@@ -206,8 +206,9 @@ class _BoundedLoader(yaml.SafeLoader):
         self._aliases = 0
         self._repeated = 0
 
-    def _refuse(self, message: str, mark: yaml.Mark, **kw: Any) -> FixstiffError:
-        return FixtureFileError(message, **kw).located(Location(self.filename, *_mark(mark)))
+    def _refuse(self, message: str, mark: Any, **kw: Any) -> FixstiffError:
+        where = Location(self.filename) if mark is None else Location(self.filename, *_mark(mark))
+        return FixtureFileError(message, **kw).located(where)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
@@ -237,10 +238,11 @@ class _BoundedLoader(yaml.SafeLoader):
                 "expansions",
             )
 
-    def compose_sequence_node(self, anchor: str | None) -> Any:
+    # types-PyYAML types ``anchor`` as a dict; PyYAML passes the anchor's name or None
+    def compose_sequence_node(self, anchor: Any) -> Any:
         return self._composing(anchor, super().compose_sequence_node)
 
-    def compose_mapping_node(self, anchor: str | None) -> Any:
+    def compose_mapping_node(self, anchor: Any) -> Any:
         return self._composing(anchor, super().compose_mapping_node)
 
     def _composing(self, anchor: str | None, compose: Any) -> Any:
