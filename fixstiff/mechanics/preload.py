@@ -124,21 +124,22 @@ def _escape(Ws: np.ndarray, scale: np.ndarray, names: list[str]) -> str:
 def _coincident(Ws: np.ndarray, names: list[str], tol: Tolerances) -> EquilibriumError | None:
     """Two fixels with the same contact wrench (one placed on the other, or on its line of
     action, same direction): their split of the force is not fixed by anything."""
-    k = Ws.shape[1]
+    from scipy.spatial import cKDTree  # pairs in O(k log k): a file may list many fixels
+
     size = max(float(np.linalg.norm(Ws, axis=0).max()), 1e-300)
-    for j in range(k):
-        for i in range(j):
-            if np.linalg.norm(Ws[:, i] - Ws[:, j]) <= tol.rank * size:
-                return EquilibriumError(
-                    f"no equilibrium fixes the forces: {names[j]} coincides with {names[i]} "
-                    "(same contact point or line of action, same normal), so the geometry "
-                    "cannot tell how they share the force",
-                    field=f"fixels[{j}]",
-                    value=names[j],
-                    expected="fixels with distinct contact wrenches",
-                    hint=f"remove {names[j]} or move it off {names[i]}",
-                )
-    return None
+    pairs = cKDTree(Ws.T).query_pairs(tol.rank * size, output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    j, i = min((max(p), min(p)) for p in pairs.tolist())  # the first fixel that repeats one
+    return EquilibriumError(
+        f"no equilibrium fixes the forces: {names[j]} coincides with {names[i]} (same "
+        "contact point or line of action, same normal), so the geometry cannot tell how "
+        "they share the force",
+        field=f"fixels[{j}]",
+        value=names[j],
+        expected="fixels with distinct contact wrenches",
+        hint=f"remove {names[j]} or move it off {names[i]}",
+    )
 
 
 def _pulling(
