@@ -338,6 +338,29 @@ def test_an_output_that_is_an_input_is_refused_before_work(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.yaml"]
 
 
+def test_links_and_streams_are_written_through_not_replaced(tmp_path):
+    from fixstiff.io.atomic import atomic_write
+
+    (tmp_path / "real.csv").write_text("old\n")
+    (tmp_path / "link.csv").symlink_to("real.csv")
+    (tmp_path / "null.csv").symlink_to(os.devnull)
+    os.mkfifo(tmp_path / "fifo")
+    reader = os.open(tmp_path / "fifo", os.O_RDONLY | os.O_NONBLOCK)
+    for name in ("link.csv", "null.csv", "fifo"):
+        with atomic_write(tmp_path / name) as fh:
+            fh.write("new\n")
+    assert os.read(reader, 100) == b"new\n"
+    os.close(reader)
+    assert (tmp_path / "link.csv").is_symlink() and (tmp_path / "null.csv").is_symlink()
+    assert (tmp_path / "real.csv").read_text() == "new\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "fifo",
+        "link.csv",
+        "null.csv",
+        "real.csv",
+    ]
+
+
 def test_the_mesh_is_an_input(tmp_path):
     (tmp_path / "housing.stl").write_bytes((EXAMPLES / "housing.stl").read_bytes())
     doc = load_fixture(write(tmp_path, MESH_FIXTURE))

@@ -68,4 +68,4 @@ def examples() -> None:
             name = (yaml.safe_load(p.read_text(encoding="utf-8")) or {}).get("name", "")
         except yaml.YAMLError:
             name = ""
-        con.print(f"{p.stem:32s} {name or first}")
+        con.print(f"{p.stem:32s} {name or first}", markup=False)

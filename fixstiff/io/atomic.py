@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -56,12 +57,23 @@ def atomic_write(
         ``"w"`` (text, UTF-8 unless ``encoding`` is given) or ``"wb"``.
 
     On any exception (KeyboardInterrupt and SystemExit included) the temporary file is
-    removed and the target is left as it was.
+    removed and the target is left as it was.  A symbolic link is written through (the
+    link stays, its target is replaced); a target that is not a regular file --
+    ``/dev/stdout``, a FIFO, ``/dev/null`` -- is a stream, opened and written directly
+    (renaming over it would replace the device, and cannot be atomic anyway).
     """
-    path = Path(path)
     if "b" not in mode:
         open_kw.setdefault("encoding", "utf-8")
         open_kw.setdefault("newline", "")
+    try:
+        is_stream = not stat.S_ISREG(os.stat(path).st_mode)
+    except FileNotFoundError:
+        is_stream = False
+    if is_stream:
+        with open(path, mode, **open_kw) as stream:
+            yield stream
+        return
+    path = Path(os.path.realpath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
         with os.fdopen(fd, mode, **open_kw) as fh:
