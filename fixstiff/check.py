@@ -40,6 +40,7 @@ import numpy as np
 
 from fixstiff.errors import FixstiffError, Location
 from fixstiff.io.fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
+from fixstiff.response import LINEAR_AGREEMENT
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.units import format_quantity as _q
 
@@ -257,10 +258,21 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
             f"load {d.name!r} {why_not}: the deflection ({_q(x, 'm')} to first order) is "
             "not valid, so the limit cannot be met",
         )
+    how = ""
+    nl = d.nonlinear_max_point_deflection
+    if nl is not None and np.isfinite(nl) and nl > x * (1 + LINEAR_AGREEMENT):
+        # the load is not small: K^-1 w is no valid answer here; the nonlinear one is larger
+        how = f", nonlinear; K^-1 w gives {_q(x, 'm')}"
+        x = float(nl)
     ok = x <= limit
     rel = "<=" if ok else ">"
     return RuleResult(
-        rule, ok, x, limit, "m", f"max deflection {_q(x, 'm')} ({d.name}) {rel} {_q(limit, 'm')}"
+        rule,
+        ok,
+        x,
+        limit,
+        "m",
+        f"max deflection {_q(x, 'm')} ({d.name}{how}) {rel} {_q(limit, 'm')}",
     )
 
 

@@ -207,6 +207,11 @@ def test_invalid_measurements_fail_every_rule():
     lifted = dataclasses.replace(d0, lifted_off=("L1",), lift_off_factor=0.5)
     (res,) = evaluate(dataclasses.replace(an, loads=(lifted, d1)), {"max_deflection": 1.0})
     assert not res.passed and "lifts L1 off from 0.5 x the load" in res.message
+    far = dataclasses.replace(d0, nonlinear_max_point_deflection=2 * d0.max_point_deflection)
+    limit = 1.5 * d0.max_point_deflection  # the linear answer meets it, the nonlinear not
+    (res,) = evaluate(dataclasses.replace(an, loads=(far,)), {"max_deflection": limit})
+    assert not res.passed and res.measured == 2 * d0.max_point_deflection
+    assert "nonlinear; K^-1 w gives" in res.message
     escaped = dataclasses.replace(d0, escaped=True)
     (res,) = evaluate(dataclasses.replace(an, loads=(escaped, d1)), {"max_deflection": 1.0})
     assert not res.passed and "no equilibrium" in res.message
