@@ -19,10 +19,13 @@ rule                      passes when
 ``model_independent``     the same stability class under every listed contact model
 ========================  ==============================================================
 
-A requirement is never passed on an invalid result: a deflection under a load that lifts a
-contact off (the linearised answer no longer holds), or a measured value that is not
-finite, fails the rule.  And whatever the rules say, a load case that lifts a contact off
-fails the check (:data:`LOADS_HELD`, added to the rules of every file that has any).
+A requirement is never passed on an invalid result: a deflection under a load the
+fixture does not hold (a contact lifts off, or no equilibrium: :attr:`Deflection.holds`),
+or a measured value that is not finite, fails the rule; where the load is not small (the
+nonlinear deflection exceeds ``K^-1 w`` by more than ``LINEAR_AGREEMENT``) the nonlinear
+deflection is the one compared.  And whatever the rules say, a load case the fixture does
+not hold fails the check (:data:`LOADS_HELD`, added to the rules of every file that has
+any).
 
 Everything here returns data (:class:`RuleResult`, :class:`FileReport`,
 :class:`CheckReport`); :mod:`fixstiff.check_report` formats it and

@@ -1,6 +1,7 @@
 """The shared Typer app and helpers of every command (the commands register on it).
 
-Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage.  Every
+Exit codes: 0 ok, 1 a check failed (``fixstiff check``), 2 bad input or usage, 141 stdout
+closed early (a pipe into ``head``).  Every
 :class:`~fixstiff.errors.FixstiffError` becomes one located message on stderr.
 """
 
