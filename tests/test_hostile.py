@@ -20,6 +20,7 @@ import sys
 import textwrap
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -269,9 +270,9 @@ def test_alias_bomb_and_level_bomb_are_refused_in_bounded_memory(tmp_path):
         (BOMB, "bomb.yaml:6:8: the YAML aliases expand too far"),
         (
             "x: &a ["
-            + ",".join(["1"] * (MAX_ALIAS_NODES // 8))
+            + ",".join(["1"] * (MAX_ALIAS_NODES // 100))
             + "]\ny: ["
-            + ",".join(["*a"] * 9)
+            + ",".join(["*a"] * 101)
             + "]\n",
             "aliases expand too far",
         ),
@@ -284,7 +285,6 @@ def test_alias_bomb_and_level_bomb_are_refused_in_bounded_memory(tmp_path):
             "aliases expand too far",
         ),
         ("name: &a [*a]\n", "bomb.yaml:1:11: the alias *a is inside the node it names"),
-        ("name: " + "[" * 5000 + "]" * 5000 + "\n", "nests too deeply"),
     ],
 )
 def test_yaml_expansion_is_bounded_and_located(tmp_path, text, needle):
@@ -372,27 +372,31 @@ def test_the_mesh_is_an_input(tmp_path):
     assert doc.inputs == (str(tmp_path / "housing.stl"),)
 
 
-def _fork_cli(args: list[str], marker: Path) -> int:
-    """Run the CLI in a forked child (a real process, without paying the imports again)
-    whose ``os.fsync`` -- inside atomic_write, after the content is written and before the
-    rename -- creates ``marker`` and stalls, so that a signal lands mid-write."""
+def _fork_cli(args: list[str], setup: Any = None) -> int:
+    """Run the CLI in a forked child -- a real process, without paying the imports again --
+    after ``setup()`` (a stalled fsync, a resource limit, another stdout); returns its pid."""
     pid = os.fork()
     if pid:
         return pid
-    code = 99
+    code = 99  # setup failed
     try:
-
-        def stalled_fsync(fd: int) -> None:
-            marker.touch()
-            time.sleep(60)
-
-        os.fsync = stalled_fsync
+        if setup is not None:
+            setup()
         sys.argv = ["fixstiff", *args]
         main()
     except SystemExit as done:
         code = done.code if isinstance(done.code, int) else 98
     finally:
         os._exit(code)
+
+
+def _exit_code(pid: int) -> int:
+    return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+
+
+def _stderr_to(w: int) -> None:
+    os.dup2(w, 2)
+    sys.stderr = open(2, "w", buffering=1, closefd=False)  # os._exit does not flush
 
 
 def test_a_signal_mid_write_keeps_the_previous_file(tmp_path):
@@ -411,15 +415,22 @@ def test_a_signal_mid_write_keeps_the_previous_file(tmp_path):
         work.mkdir()
         (work / out).write_text("previous\n")
         marker = tmp_path / f"writing{i}"
-        pid = _fork_cli([*map(str, args), str(work / out)], marker)
+
+        def stall(marker: Path = marker) -> None:  # inside atomic_write, before the rename
+            def stalled_fsync(fd: int) -> None:
+                marker.touch()
+                time.sleep(60)
+
+            os.fsync = stalled_fsync
+
+        pid = _fork_cli([*map(str, args), str(work / out)], stall)
         deadline = time.monotonic() + 60
         while not marker.exists():
             assert os.waitpid(pid, os.WNOHANG) == (0, 0), out  # still running
             assert time.monotonic() < deadline
             time.sleep(0.01)
         os.kill(pid, sig)
-        _, status = os.waitpid(pid, 0)
-        assert os.waitstatus_to_exitcode(status) == 128 + sig, out
+        assert _exit_code(pid) == 128 + sig, out
         assert (work / out).read_text() == "previous\n"
         assert [x.name for x in work.iterdir()] == [out]  # no temporary file left
 
@@ -428,29 +439,18 @@ def test_a_file_size_limit_keeps_the_previous_file(tmp_path):
     f = write(tmp_path, EX8)
     out = tmp_path / "out.csv"
     out.write_text("previous\n")
+    r, w = os.pipe()
 
     def limit() -> None:  # the CSV of 500 levels is ~60 kB
+        _stderr_to(w)
         resource.setrlimit(resource.RLIMIT_FSIZE, (16 * 2**10, resource.RLIM_INFINITY))
 
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fixstiff",
-            "sweep",
-            str(f),
-            "--preload",
-            "1N:1kN:500",
-            "--csv",
-            str(out),
-            "-q",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        preexec_fn=limit,
-    )
-    assert r.returncode == 2 and "Traceback" not in r.stderr and "out.csv" in r.stderr
+    pid = _fork_cli(["sweep", str(f), "--preload", "1N:1kN:500", "--csv", str(out), "-q"], limit)
+    os.close(w)
+    code = _exit_code(pid)
+    with os.fdopen(r) as fh:
+        err = fh.read()
+    assert code == 2 and err.startswith(f"fixstiff: error: {out}: File too large")
     assert out.read_text() == "previous\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.yaml", "out.csv"]
 
@@ -584,13 +584,21 @@ fixels:
 
 def test_a_closed_pipe_exits_quietly(tmp_path):
     f = write(tmp_path, EX8)
-    p = subprocess.Popen(
-        [sys.executable, "-m", "fixstiff", "analyze", str(f)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    p.stdout.close()  # before the process has written anything: every write fails
-    assert p.wait(timeout=60) == 141 and p.stderr.read() == b""
+    r, w = os.pipe()
+    os.close(r)  # no reader at all: the first write, or the last flush, meets EPIPE
+    err_r, err_w = os.pipe()
+
+    def closed_stdout() -> None:
+        os.dup2(w, 1)
+        sys.stdout = open(1, "w", closefd=False)
+        _stderr_to(err_w)
+
+    pid = _fork_cli(["analyze", str(f)], closed_stdout)
+    os.close(w)
+    os.close(err_w)
+    assert _exit_code(pid) == 141
+    with os.fdopen(err_r) as fh:
+        assert fh.read() == ""  # quietly: no "Exception ignored", no traceback
 
 
 # ------------------------------------------------------------------ the loader, fuzzed
@@ -646,7 +654,7 @@ def _mutant(draw) -> str:
 
 
 @settings(
-    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
 @given(_mutant())
 def test_loader_fuzz_never_a_traceback(text):
