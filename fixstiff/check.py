@@ -19,6 +19,14 @@ rule                      passes when
 ``model_independent``     the same stability class under every listed contact model
 ========================  ==============================================================
 
+A requirement is never passed on an invalid result: a deflection under a load the
+fixture does not hold (a contact lifts off, or no equilibrium: :attr:`Deflection.holds`),
+or a measured value that is not finite, fails the rule; where the load is not small (the
+nonlinear deflection exceeds ``K^-1 w`` by more than ``LINEAR_AGREEMENT``) the nonlinear
+deflection is the one compared.  And whatever the rules say, a load case the fixture does
+not hold fails the check (:data:`LOADS_HELD`, added to the rules of every file that has
+any).
+
 Everything here returns data (:class:`RuleResult`, :class:`FileReport`,
 :class:`CheckReport`); :mod:`fixstiff.check_report` formats it and
 :mod:`fixstiff.cli_check` is the command.
@@ -35,6 +43,7 @@ import numpy as np
 
 from fixstiff.errors import FixstiffError, Location
 from fixstiff.io.fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
+from fixstiff.response import LINEAR_AGREEMENT
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.units import format_quantity as _q
 
@@ -50,6 +59,8 @@ RULES = (
 )
 #: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
 NO_REQUIREMENTS = "requirements"
+#: Rule name of the implicit result that fails a file when a load lifts a contact off.
+LOADS_HELD = "loads_held"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -176,6 +187,8 @@ def _stability(an, required: str, **_: Any) -> list[RuleResult]:
 
 def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
     lam = float(an.stability.eigenvalues[0])
+    if not np.isfinite(lam):
+        return [_not_finite("min_scaled_eigenvalue", lam, limit, "", "smallest scaled eigenvalue")]
     ok = lam >= limit
     rel = ">=" if ok else "<"
     return [
@@ -189,6 +202,22 @@ def _min_eig(an, limit: float, **_: Any) -> list[RuleResult]:
     ]
 
 
+def _not_finite(rule: str, x: float, limit: Any, unit: str, what: str) -> RuleResult:
+    return RuleResult(rule, False, x, limit, unit, f"{what} is {x}: not a valid result")
+
+
+def not_held(d) -> str:
+    """Why the fixture does not hold the part under a load case, in words ("" when it
+    does): no equilibrium under the load, or contacts that lift off (the nonlinear solve of
+    :mod:`fixstiff.analysis`, :attr:`Deflection.holds`)."""
+    if d.escaped:
+        return "has no equilibrium under it (the part leaves the locators)"
+    if d.lifted_off:
+        at = "" if d.lift_off_factor is None else f" from {d.lift_off_factor:.3g} x the load"
+        return f"lifts {', '.join(d.lifted_off)} off{at}"
+    return ""
+
+
 def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
     by_name = {d.name: d for d in an.loads}
     why = _no_deflection(an)
@@ -197,8 +226,15 @@ def _deflection(an, limit: float | dict, **_: Any) -> list[RuleResult]:
             _deflection_one(f"max_deflection.{name}", by_name.get(name), lim, why)
             for name, lim in limit.items()
         ]
-    worst = an.worst_load
-    return [_deflection_one("max_deflection", worst, float(limit), why)]
+    if not an.loads:
+        return [_deflection_one("max_deflection", None, float(limit), why)]
+    # every load against the one limit: an invalid one fails the rule, whichever is largest
+    each = [_deflection_one("max_deflection", d, float(limit), why) for d in an.loads]
+    bad = [r for r in each if not r.passed]
+    invalid = [r for r in bad if r.measured is None or not np.isfinite(r.measured)]
+    if invalid or bad:
+        return [(invalid or bad)[0]]
+    return [max(each, key=lambda r: r.measured)]
 
 
 def _no_deflection(an) -> str:
@@ -212,10 +248,34 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
     if d is None:
         return RuleResult(rule, False, None, limit, "m", why)
     x = float(d.max_point_deflection)
+    if not np.isfinite(x):
+        return _not_finite(rule, x, limit, "m", f"the deflection under load {d.name!r}")
+    why_not = not_held(d)
+    if why_not:
+        return RuleResult(
+            rule,
+            False,
+            None,
+            limit,
+            "m",
+            f"load {d.name!r} {why_not}: the deflection ({_q(x, 'm')} to first order) is "
+            "not valid, so the limit cannot be met",
+        )
+    how = ""
+    nl = d.nonlinear_max_point_deflection
+    if nl is not None and np.isfinite(nl) and nl > x * (1 + LINEAR_AGREEMENT):
+        # the load is not small: K^-1 w is no valid answer here; the nonlinear one is larger
+        how = f", nonlinear; K^-1 w gives {_q(x, 'm')}"
+        x = float(nl)
     ok = x <= limit
     rel = "<=" if ok else ">"
     return RuleResult(
-        rule, ok, x, limit, "m", f"max deflection {_q(x, 'm')} ({d.name}) {rel} {_q(limit, 'm')}"
+        rule,
+        ok,
+        x,
+        limit,
+        "m",
+        f"max deflection {_q(x, 'm')} ({d.name}{how}) {rel} {_q(limit, 'm')}",
     )
 
 
@@ -236,6 +296,11 @@ def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
                 limit,
                 message=f"cannot be checked at {', '.join(unknown)}: {why}",
             )
+        ]
+    odd = [c for c in an.contacts if not np.isfinite(c.pressure_ratio)]
+    if odd:
+        return [
+            _not_finite(rule, float(odd[0].pressure_ratio), limit, "", f"{odd[0].name}'s ratio")
         ]
     worst = max(an.contacts, key=lambda c: c.pressure_ratio)
     x = float(worst.pressure_ratio)
@@ -270,6 +335,9 @@ def _hertz(an, required: bool, *, tol: Tolerances, **_: Any) -> list[RuleResult]
                 message=f"no Hertz contacts under model {an.fixture.model}",
             )
         ]
+    odd = [k for k, v in known.items() if not np.isfinite(v)]
+    if odd and required:
+        return [_not_finite(rule, known[odd[0]], limit, "", f"{odd[0]}'s size ratio")]
     name = max(known, key=known.__getitem__)
     x = known[name]
     ok = x <= limit or not required
@@ -474,7 +542,34 @@ def check_document(
     except FixstiffError as err:
         return _error_report(doc.path, err, doc, warnings)
     warnings += an.warnings
-    return FileReport(doc.path, _located(results, doc, flags), warnings=tuple(warnings))
+    located = _located(results, doc, flags) + loads_held(an, doc)
+    return FileReport(doc.path, located, warnings=tuple(warnings))
+
+
+def loads_held(analysis, doc: FixtureDocument | None = None) -> tuple[RuleResult, ...]:
+    """The implicit rule: one failing :data:`LOADS_HELD` result per load case the fixture
+    does not hold (a contact lifts off, or no equilibrium), at the load's line in the file;
+    none when every load is held."""
+    index = {ld.name: i for i, ld in enumerate(analysis.fixture.loads)}
+    out = []
+    for d in analysis.loads:
+        why_not = not_held(d)
+        if not why_not:
+            continue
+        line = doc.location(f"loads[{index[d.name]}]").line if doc is not None else None
+        out.append(
+            RuleResult(
+                f"{LOADS_HELD}.{d.name}",
+                False,
+                None,
+                "every contact keeps a force under the load",
+                "",
+                f"load {d.name!r} exceeds what the fixture holds: it {why_not}; raise the "
+                "preload or clamp force",
+                line=line or 1,
+            )
+        )
+    return tuple(out)
 
 
 def _no_requirements(path: str, warnings: list[str], strict: bool) -> FileReport:
@@ -572,6 +667,7 @@ def check_paths(
 
 
 __all__ = [
+    "LOADS_HELD",
     "RULES",
     "CheckReport",
     "FileReport",
@@ -581,5 +677,7 @@ __all__ = [
     "check_paths",
     "evaluate",
     "expand_paths",
+    "loads_held",
+    "not_held",
     "parse_flag_rules",
 ]

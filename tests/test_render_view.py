@@ -14,7 +14,7 @@ from fixstiff.analysis import analyze
 from fixstiff.geometry.shapes import Box, Cylinder, Ellipsoid
 from fixstiff.io.fixture_file import load_fixture
 from fixstiff.render import view3d
-from fixstiff.render.fixture_plot import ROLE_COLOURS, fixture_figure, mpl_text, save_fixture_plot
+from fixstiff.render.fixture_plot import ROLE_COLOURS, fixture_figure, save_fixture_plot
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "fixstiff" / "examples"
 
@@ -142,7 +142,8 @@ def test_names_drawn_as_written(tmp_path):
     fx = dataclasses.replace(fx, name="cost $5 [bold]x[/bold]")
     an = analyze(fx)
     fig = fixture_figure(an)
-    assert fig._suptitle.get_text().startswith(mpl_text("cost $5 [bold]x[/bold]"))
+    assert fig._suptitle.get_text().startswith("cost $5 [bold]x[/bold]")
+    assert not fig._suptitle.get_parse_math()
     out = save_fixture_plot(an, tmp_path / "sheet.png")  # mathtext would fail on a lone $
     assert out.stat().st_size > 10_000
 

@@ -13,6 +13,7 @@ from fixstiff.cli.app import (
     QuietOpt,
     VerboseOpt,
     app,
+    check_outputs,
     console,
     fail,
     guarded,
@@ -50,6 +51,7 @@ def analyze(
     show = wanted(quiet or json_out)
     with Progress("reading and analysing the fixture", enabled=show):
         doc, path = load_document(file, example, overrides_from(model, preload))
+        check_outputs([path, *doc.inputs], plot, html)
         an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)
     if plot is not None:
@@ -74,11 +76,11 @@ def analyze(
             if worst is None
             else f"; max deflection {q(worst.max_point_deflection, 'm')} ({worst.name})"
         )
-        con.print(f"{path}: {an.stability.cls}{tail}")
+        con.print(f"{path}: {an.stability.cls}{tail}", markup=False)
         return
     render(an, con, source=path, verbose=verbose, plain=plain_output())
     for w in doc.warnings:
-        con.print(f"warning: {w}")
+        con.print(f"warning: {w}", markup=False)
 
 
 def _write_html(an, doc, path: str, warnings: list[str], out) -> None:

@@ -12,7 +12,7 @@ from typing import Annotated, Any
 
 import typer
 
-from fixstiff.cli.app import app, fail, guarded, plain_output
+from fixstiff.cli.app import app, check_outputs, fail, guarded, plain_output
 
 FilesArg = Annotated[
     list[str],
@@ -167,7 +167,9 @@ def check(
     Flags add rules or replace the file's rule of the same name.  Exit 0 when every
     requirement is met, 1 when one fails, 2 on bad input.
     """
-    from fixstiff.check import parse_flag_rules
+    from fixstiff.check import CheckReport, check_file, expand_paths, parse_flag_rules
+    from fixstiff.cli.progress import Progress, wanted
+    from fixstiff.io.atomic import atomic_write
     from fixstiff.render.check_formats import FORMATS, format_report
 
     fmt = fmt.lower()
@@ -183,10 +185,8 @@ def check(
         model_independent,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
-    from fixstiff.check import CheckReport, check_file, expand_paths
-    from fixstiff.cli.progress import Progress, wanted
-
     paths = expand_paths(files)
+    check_outputs(paths, output)  # `check f.yaml -o f.yaml` would destroy f
     # as check_paths, file by file, so that a long run shows its progress
     with Progress("checking files", len(paths), enabled=wanted()) as bar:
         report = CheckReport(tuple(check_file(p, raw, strict=strict) for p in bar.track(paths)))
@@ -195,10 +195,12 @@ def check(
         color = fmt == "text" and not plain_output()
         sys.stdout.write(format_report(report, fmt, color=color, errors=False))
     else:
-        guarded(
-            lambda: output.write_text(format_report(report, fmt), encoding="utf-8"),
-            path=str(output),
-        )
+
+        def write() -> None:
+            with atomic_write(output, "w") as fh:
+                fh.write(format_report(report, fmt))
+
+        guarded(write, path=str(output))
         if fmt != "text":
             sys.stdout.write(format_report(report, "text", color=not plain_output(), errors=False))
     for f in report.files:

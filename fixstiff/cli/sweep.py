@@ -18,6 +18,7 @@ from fixstiff.cli.app import (
     FileArg,
     JsonOpt,
     app,
+    check_outputs,
     console,
     fail,
     guarded,
@@ -32,8 +33,8 @@ RangeOpt = Annotated[
     typer.Option(
         "--preload",
         "-p",
-        help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200' "
-        "(default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).",
+        help="Preload range START:STOP:N with units, e.g. '100 N:5 kN:200', N at most "
+        "10000 (default: f_T/10 : 10 f_T : 200 around the file's preload, with --log).",
     ),
 ]
 LogOpt = Annotated[bool, typer.Option("--log", help="Geometric spacing (log preload axis).")]
@@ -92,6 +93,11 @@ STYLE = {
     "neutral": "yellow",
 }
 ROWS = 12  # sampled rows per model table
+#: Most preload levels one sweep may have.  Critical preloads are refined by root
+#: finding to 1e-10 whatever the number of levels, and neither a plot nor a table shows
+#: more than a few thousand; each level holds a few kB of batched matrices per model, so
+#: 10 000 levels stay near 100 MB where ``:1000000000`` asked for 15 GB.
+MAX_LEVELS = 10_000
 PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
@@ -102,27 +108,36 @@ def parse_range(spec: str, log: bool):
 
     from fixstiff.units import parse_quantity
 
+    shown = spec if len(spec) <= 60 else spec[:57] + "..."
     parts = spec.split(":")
     if len(parts) != 3:
-        raise fail(f"--preload {spec!r}: expected START:STOP:N, e.g. '100 N:5 kN:200'")
+        raise fail(f"--preload {shown!r}: expected START:STOP:N, e.g. '100 N:5 kN:200'")
     try:
-        start, stop = (parse_quantity(p.strip(), "force", field="--preload") for p in parts[:2])
+        start, stop = (
+            parse_quantity(p.strip(), "force", field="--preload", size=True) for p in parts[:2]
+        )
     except FixstiffError as err:
         raise fail(
-            f"--preload {spec!r}: {err.message}"
+            f"--preload {shown!r}: {err.message}"
             + (f" (expected {err.expected})" if err.expected else "")
         ) from None
     try:
-        n = int(parts[2].strip())
+        n = int(parts[2].strip().replace("_", ""))
     except ValueError:
         raise fail(
-            f"--preload {spec!r}: N must be a whole number of levels, got {parts[2].strip()!r}"
+            f"--preload {shown!r}: N must be a whole number of levels, got "
+            f"{parts[2].strip()[:20]!r}"
         ) from None
     if n < 2:
-        raise fail(f"--preload {spec!r}: N must be at least 2 levels, got {n}")
+        raise fail(f"--preload {shown!r}: N must be at least 2 levels, got {n}")
+    if n > MAX_LEVELS:
+        raise fail(
+            f"--preload {shown!r}: at most {MAX_LEVELS} levels, got {n} (critical preloads "
+            "are refined to 1e-6 between levels anyway, and each level costs memory)"
+        )
     if not 0 < start < stop:
         raise fail(
-            f"--preload {spec!r}: need 0 N < START < STOP, got START = {start:g} N, "
+            f"--preload {shown!r}: need 0 N < START < STOP, got START = {start:g} N, "
             f"STOP = {stop:g} N"
         )
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
@@ -155,7 +170,9 @@ def write_csv(results: dict, path: Path) -> None:
         + [f"lambda_{i + 1}" for i in range(n_eig)]
         + [f"deflection_{ld}_m" for ld in loads]
     )
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    from fixstiff.io.atomic import atomic_write
+
+    with atomic_write(path, "w") as fh:  # whole or not at all: a killed sweep keeps the old
         w = csv.writer(fh)
         w.writerow(head)
         for r in results.values():
@@ -200,6 +217,7 @@ def _sample_rows(r) -> list[int]:
 
 def _model_table(r, bx, plain: bool):
     from rich.table import Table
+    from rich.text import Text
 
     from fixstiff.units import format_quantity as q
 
@@ -218,8 +236,8 @@ def _model_table(r, bx, plain: bool):
     t.add_column("class")
     for j in range(r.eigenvalues.shape[1]):
         t.add_column(f"lambda~{j + 1}", justify="right")
-    for load in r.deflections:
-        t.add_column(f"{load} deflection", justify="right")
+    for load in r.deflections:  # a header string is markup: the name goes in as Text
+        t.add_column(Text(f"{load} deflection"), justify="right")
     for i in _sample_rows(r):
         cls = r.classes[i]
         style = "" if plain else STYLE[cls]
@@ -245,23 +263,26 @@ def render_sweep(
     """The human report: verdict changes first, then one table per model, then the
     comparison (where verdicts differ, deflection ratios and exponents)."""
     from rich import box
+    from rich.markup import escape
 
     bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
     f = next(iter(results.values())).preloads
-    con.print(f"[bold]{title}[/bold]" + (f"  ({source})" if source and title != source else ""))
-    con.print(f"preload sweep {_range_words(f, log)}; models: {', '.join(results)}")
+    head = f"[bold]{escape(title)}[/bold]"
+    con.print(head + (f"  ({escape(source)})" if source and title != source else ""))
+    con.print(f"preload sweep {_range_words(f, log)}; models: {', '.join(results)}", markup=False)
     flips = [(m, cp) for m, r in results.items() for cp in r.critical]
     if flips:
         head = "verdict changes inside the range:"
         con.print(head if plain else f"[bold red]{head}[/bold red]")
         for m, cp in flips:
-            con.print(f"  {m}: {cp.description}")
+            con.print(f"  {m}: {cp.description}", markup=False)
     else:
         con.print(
             "no critical preload in the range: "
             + "; ".join(
                 f"{m} {'/'.join(dict.fromkeys(r.classes))} throughout" for m, r in results.items()
-            )
+            ),
+            markup=False,
         )
     for r in results.values():
         con.print(_model_table(r, bx, plain))
@@ -281,10 +302,11 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
                 v = iv["verdicts"]
                 con.print(
                     f"{a} vs {b}: verdicts differ for f_T in {q(iv['start'], 'N')} .. "
-                    f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})"
+                    f"{q(iv['stop'], 'N')} ({a} {v[a]}, {b} {v[b]})",
+                    markup=False,
                 )
         else:
-            con.print(f"{a} vs {b}: same stability verdict at every level")
+            con.print(f"{a} vs {b}: same stability verdict at every level", markup=False)
         f = results[a].preloads
         for load, ratio in c["deflection_ratio"].items():
             ok = np.isfinite(ratio)
@@ -292,7 +314,8 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
                 i, j = np.flatnonzero(ok)[[0, -1]]
                 con.print(
                     f"  deflection ratio {a}/{b} ({load}): {ratio[i]:.3g} at "
-                    f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}"
+                    f"{q(f[i], 'N')} .. {ratio[j]:.3g} at {q(f[j], 'N')}",
+                    markup=False,
                 )
     lines = []
     for m, r in results.items():
@@ -302,7 +325,8 @@ def _render_comparison(results: dict, comparison: list, con) -> None:
     if lines:
         con.print(
             "deflection vs preload (least-squares over stable levels; Example 8: "
-            "Hertz -1/3, linear ~0): " + "; ".join(lines)
+            "Hertz -1/3, linear ~0): " + "; ".join(lines),
+            markup=False,
         )
 
 
@@ -357,7 +381,8 @@ def sweep(
         from fixstiff.units import parse_quantity
 
         nominal_n = guarded(
-            lambda: parse_quantity(nominal, "force", field="--nominal"), path=COMMAND_LINE
+            lambda: parse_quantity(nominal, "force", field="--nominal", size=True),
+            path=COMMAND_LINE,
         )
         if not nominal_n > 0:
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
@@ -365,6 +390,7 @@ def sweep(
 
     with Progress("reading the fixture", enabled=wanted(json_out or quiet)):
         doc, path = load_document(file, example)
+    check_outputs([path, *doc.inputs], csv, plot, html)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
@@ -433,7 +459,7 @@ def sweep(
     con = console()
     if quiet:
         for line in _quiet_lines(results, path):
-            con.print(line)
+            con.print(line, markup=False)
         return
     render_sweep(
         results,
@@ -445,4 +471,4 @@ def sweep(
         plain=plain_output(),
     )
     for w in doc.warnings:
-        con.print(f"warning: {w}")
+        con.print(f"warning: {w}", markup=False)

@@ -30,7 +30,16 @@ from fixstiff.io import schema
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
 from fixstiff.tolerances import DEFAULT
-from fixstiff.units import format_length, format_point, parse_quantity, parse_vector, unit_of_scale
+from fixstiff.units import (
+    PLAUSIBLE,
+    format_length,
+    format_point,
+    has_unit,
+    parse_quantity,
+    parse_vector,
+    plausible_text,
+    unit_of_scale,
+)
 from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role
 
 log = logging.getLogger(__name__)
@@ -41,6 +50,15 @@ OVERRIDE_KEYS = ("model", "preload", "forces", "k_c", "l_c", "curvature")
 COMMAND_LINE = "<command line>"
 
 _PATH_TOKEN = re.compile(r"\[\d+\]|\.?[^.\[]+")
+
+#: Bounds on a fixture file (issue 16).  A real fixture is a few kB and reuses an anchored
+#: tip or material a few dozen times; a 700-byte "billion laughs" document has 80 aliases
+#: that expand to 10^9 nodes.  Aliases are counted, and the nodes they repeat summed, while
+#: the YAML is composed -- before anything walks the expanded tree -- so such a file is
+#: refused in milliseconds, at the alias that crosses the bound.
+MAX_FILE_BYTES = 16 * 2**20
+MAX_ALIASES = 10_000
+MAX_ALIAS_NODES = 100_000
 
 
 # ----------------------------------------------------------------------------- source map
@@ -127,6 +145,8 @@ class FixtureDocument:
         Length unit of the part's file (a STEP header's, a mesh's ``part.scale``; ``m``
         for a mesh without scale), for messages in the fixture's own units; None without
         a part file.
+    inputs : tuple of str
+        Files the fixture reads besides itself (the mesh), which no output may overwrite.
     """
 
     fixture: Fixture
@@ -135,6 +155,7 @@ class FixtureDocument:
     source_map: SourceMap
     warnings: list[str] = field(default_factory=list)
     length_unit: str | None = None
+    inputs: tuple[str, ...] = ()
 
     def location(self, field_path: str | None) -> Location:
         """Shortcut for ``source_map.location(field_path)``."""
@@ -174,12 +195,115 @@ def _walk(node: yaml.Node, path: str, smap: SourceMap) -> None:
             _walk(item, f"{path}[{i}]", smap)
 
 
+def _node_count(node: yaml.Node, memo: dict[int, int]) -> int:
+    """Nodes in the tree below ``node`` with every alias expanded (memoised per node, so
+    the cost is the number of distinct nodes)."""
+    n = memo.get(id(node))
+    if n is None:
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [x for pair in node.value for x in pair]
+        else:
+            children = []
+        n = memo[id(node)] = 1 + sum(_node_count(c, memo) for c in children)
+    return n
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing alias cycles, alias expansions beyond
+    :data:`MAX_ALIASES` / :data:`MAX_ALIAS_NODES` and numbers a float cannot hold -- each
+    with the file, line and column of the offending text."""
+
+    def __init__(self, text: str, filename: str) -> None:
+        super().__init__(text)
+        self.filename = filename
+        self._open: set[str] = set()  # anchors whose node is being composed
+        self._sizes: dict[int, int] = {}
+        self._aliases = 0
+        self._repeated = 0
+
+    def _refuse(self, message: str, mark: Any, **kw: Any) -> FixstiffError:
+        where = Location(self.filename) if mark is None else Location(self.filename, *_mark(mark))
+        return FixtureFileError(message, **kw).located(where)
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            node = self.anchors.get(event.anchor)
+            if node is not None:  # an undefined alias: PyYAML's own message
+                self._count_alias(event, node)
+        return super().compose_node(parent, index)
+
+    def _count_alias(self, event: yaml.AliasEvent, node: yaml.Node) -> None:
+        if event.anchor in self._open:
+            raise self._refuse(
+                f"the alias *{event.anchor} is inside the node it names: an alias refers to "
+                "itself (a cycle)",
+                event.start_mark,
+                expected="aliases of finished nodes only",
+            )
+        self._aliases += 1
+        self._repeated += _node_count(node, self._sizes)
+        if self._aliases > MAX_ALIASES or self._repeated > MAX_ALIAS_NODES:
+            raise self._refuse(
+                f"the YAML aliases expand too far (more than {MAX_ALIASES} aliases or "
+                f"{MAX_ALIAS_NODES} repeated nodes): an alias bomb, not a fixture",
+                event.start_mark,
+                value=self._repeated,
+                expected="anchors and aliases that repeat a tip or a material, not nested "
+                "expansions",
+            )
+
+    # types-PyYAML types ``anchor`` as a dict; PyYAML passes the anchor's name or None
+    def compose_sequence_node(self, anchor: Any) -> Any:
+        return self._composing(anchor, super().compose_sequence_node)
+
+    def compose_mapping_node(self, anchor: Any) -> Any:
+        return self._composing(anchor, super().compose_mapping_node)
+
+    def _composing(self, anchor: str | None, compose: Any) -> Any:
+        if anchor is None:
+            return compose(anchor)
+        self._open.add(anchor)
+        try:
+            return compose(anchor)
+        finally:
+            self._open.discard(anchor)
+
+    def construct_number(self, node: yaml.ScalarNode) -> Any:
+        """A number PyYAML cannot hold -- ``1.0e+400`` (it would read inf: a flat radius)
+        or a 5000-digit integer (beyond Python's int-from-text limit) -- stays text, so the
+        quantity reader refuses it at its key."""
+        try:
+            x = (
+                self.construct_yaml_float(node)
+                if node.tag.endswith(":float")
+                else self.construct_yaml_int(node)
+            )
+        except ValueError:
+            return node.value
+        if isinstance(x, float) and math.isinf(x) and "inf" not in node.value.lower():
+            return node.value
+        return x
+
+
+_BoundedLoader.add_constructor("tag:yaml.org,2002:float", _BoundedLoader.construct_number)
+_BoundedLoader.add_constructor("tag:yaml.org,2002:int", _BoundedLoader.construct_number)
+
+
 def _compose(text: str, filename: str) -> tuple[Any, SourceMap]:
     """YAML text -> (plain Python data, source map)."""
     smap = SourceMap(filename)
+    if len(text) > MAX_FILE_BYTES:
+        raise FixtureFileError(
+            f"the fixture file is {len(text)} characters long: too large for a fixture",
+            value=len(text),
+            expected=f"at most {MAX_FILE_BYTES // 2**20} MiB (meshes go in mesh files)",
+        ).located(Location(filename))
     loader = None
     try:
-        loader = yaml.SafeLoader(text)
+        loader = _BoundedLoader(text, filename)
         node = loader.get_single_node()
         if node is None:
             raise FixtureFileError(
@@ -258,6 +382,7 @@ class _Reader:
         self.planar = False
         self.warnings: list[str] = []
         self.length_unit: str | None = None
+        self.inputs: list[str] = []
 
     @property
     def n(self) -> int:
@@ -330,9 +455,16 @@ class _Reader:
 
     # -- quantities -----------------------------------------------------------------
     @staticmethod
-    def positive(value: Any, dimension: str, field: str, *, allow_zero: bool = False) -> float:
-        """A finite quantity > 0 (or >= 0)."""
-        x = parse_quantity(value, dimension, field=field)
+    def positive(
+        value: Any,
+        dimension: str,
+        field: str,
+        *,
+        allow_zero: bool = False,
+        kind: str | None = None,
+    ) -> float:
+        """A finite quantity > 0 (or >= 0) in the plausible range of a size of its kind."""
+        x = parse_quantity(value, dimension, field=field, size=True, kind=kind)
         if x < 0 or (x == 0 and not allow_zero):
             raise FixtureFileError(
                 f"must be {'>=' if allow_zero else '>'} 0, got {value!r}",
@@ -345,7 +477,7 @@ class _Reader:
     @staticmethod
     def radius(value: Any, field: str) -> float:
         """A signed radius: nonzero, ``inf`` allowed (flat)."""
-        r = parse_quantity(value, "length", field=field, allow_inf=True)
+        r = parse_quantity(value, "length", field=field, allow_inf=True, size=True)
         if r == 0:
             raise FixtureFileError(
                 "must be nonzero, got 0",
@@ -356,7 +488,7 @@ class _Reader:
         return r
 
     def radii(self, value: Any, field: str) -> np.ndarray:
-        v = parse_vector(value, 2, "length", field=field, allow_inf=True)
+        v = parse_vector(value, 2, "length", field=field, allow_inf=True, size=True)
         for i in range(2):
             self.radius(v[i], f"{field}[{i}]")
         return v
@@ -409,7 +541,7 @@ def _read_preload(r: _Reader, value: Any, k: int) -> tuple[float | None, np.ndar
     if isinstance(value, Mapping):
         spec = r.mapping(value, "preload", "preload")
         raw = r.require(spec, "forces", "preload", "forces: [F1, F2, ...] in fixel order")
-        forces = parse_vector(raw, None, "force", field="preload.forces")
+        forces = parse_vector(raw, None, "force", field="preload.forces", size=True)
         if len(forces) != k:
             raise FixtureFileError(
                 f"{len(forces)} forces for {k} fixels",
@@ -510,8 +642,8 @@ def _read_scale(r: _Reader, spec: dict) -> float | None:
     if spec.get("scale") is None:
         return None
     raw = spec["scale"]
-    dim = "length" if isinstance(raw, str) and re.search(r"[a-zA-Z]", raw) else "dimensionless"
-    return r.positive(raw, dim, "part.scale")
+    dim = "length" if isinstance(raw, str) and has_unit(raw) else "dimensionless"
+    return r.positive(raw, dim, "part.scale", kind=None if dim == "length" else "scale")
 
 
 def _read_step(r: _Reader, spec: dict) -> Any:
@@ -571,7 +703,18 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
     scale = _read_scale(r, spec)
     from fixstiff.geometry.mesh import load_mesh
 
+    r.inputs.append(str(path))
     mesh = load_mesh(path, 1.0 if scale is None else scale, field="part.mesh")
+    size = float(mesh.characteristic_length)
+    if not PLAUSIBLE["length"].smallest <= size <= PLAUSIBLE["length"].largest:
+        raise FixtureFileError(
+            f"the mesh scaled by part.scale = {1.0 if scale is None else scale:g} has a "
+            f"characteristic length of {size:.3g} m, outside the plausible range of a part",
+            field="part.scale" if "scale" in spec else "part.mesh",
+            value=spec.get("scale", 1.0),
+            expected=plausible_text("length", size=True),
+            hint="part.scale converts the mesh's units to metres: 0.001 for millimetres",
+        )
     r.warnings.extend(f"part.mesh: {w}" for w in getattr(mesh, "warnings", ()) or ())
     return mesh
 
@@ -812,10 +955,16 @@ def _read_stiffness(
     if isinstance(value, Mapping):
         spec = r.mapping(value, field, "power_stiffness")
         c = r.positive(
-            r.require(spec, "c", field, "c: coefficient in N/m^p"), "dimensionless", f"{field}.c"
+            r.require(spec, "c", field, "c: coefficient in N/m^p"),
+            "dimensionless",
+            f"{field}.c",
+            kind="power_coefficient",
         )
         p = parse_quantity(
-            r.require(spec, "p", field, "p: exponent >= 1"), "dimensionless", field=f"{field}.p"
+            r.require(spec, "p", field, "p: exponent >= 1"),
+            "dimensionless",
+            field=f"{field}.p",
+            kind="exponent",
         )
         if not p >= 1:
             raise FixtureFileError(
@@ -993,7 +1142,7 @@ def _req_hertz(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
 
 
 def _req_preload_range(r: _Reader, raw: Any, field: str, _loads: Any) -> np.ndarray:
-    f = parse_vector(raw, 2, "force", field=field)
+    f = parse_vector(raw, 2, "force", field=field, size=True)
     if not 0 < f[0] < f[1]:
         raise FixtureFileError(
             f"expected 0 < f_min < f_max, got {raw!r}",
@@ -1173,7 +1322,9 @@ def parse_fixture(
         if err.location is None:
             err.located(smap.location(err.field))
         raise
-    return FixtureDocument(fixture, requirements, filename, smap, r.warnings, r.length_unit)
+    return FixtureDocument(
+        fixture, requirements, filename, smap, r.warnings, r.length_unit, tuple(r.inputs)
+    )
 
 
 def load_fixture(
@@ -1194,13 +1345,38 @@ def load_fixture(
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as fh:  # bounded: /dev/zero or a 10 GB file must not be read
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise FixtureFileError(
             f"no such fixture file: {p}", value=str(p), expected="a YAML fixture file"
         ).located(Location(str(p))) from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise FixtureFileError(f"cannot read the fixture file: {err}", value=str(p)).located(
-            Location(str(p))
-        ) from None
-    return parse_fixture(text, filename=str(path), base_dir=p.parent, overrides=overrides)
+    except OSError as err:
+        raise FixtureFileError(
+            f"cannot read the fixture file: {err.strerror or err}", value=str(p)
+        ).located(Location(str(p))) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise FixtureFileError(
+            "the fixture file is too large for a fixture",
+            value=str(p),
+            expected=f"at most {MAX_FILE_BYTES // 2**20} MiB (meshes go in mesh files)",
+        ).located(Location(str(p)))
+    return parse_fixture(
+        _decode(raw, str(path)), filename=str(path), base_dir=p.parent, overrides=overrides
+    )
+
+
+def _decode(raw: bytes, filename: str) -> str:
+    """UTF-8 text of a fixture file; a byte that is not UTF-8 is named at its line:column."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        start = raw.rfind(b"\n", 0, err.start) + 1
+        line = raw.count(b"\n", 0, err.start) + 1
+        column = len(raw[start : err.start].decode("utf-8", errors="replace")) + 1
+        raise FixtureFileError(
+            f"byte 0x{raw[err.start]:02x} is not UTF-8 text ({err.reason})",
+            value=raw[err.start : err.end],
+            expected="a UTF-8 text file",
+            hint="save the file as UTF-8 (a Latin-1 or Windows-1252 editor wrote this byte)",
+        ).located(Location(filename, line, column)) from None

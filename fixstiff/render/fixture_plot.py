@@ -19,6 +19,7 @@ import numpy as np
 from fixstiff.linalg import length_scaling
 from fixstiff.mechanics.deflection import full_twist, point_displacements
 from fixstiff.render import view3d
+from fixstiff.render.figures import literal_text
 from fixstiff.units import format_quantity
 
 FORMATS = ("png", "svg", "pdf")
@@ -36,11 +37,6 @@ LIGHT = np.array([-0.35, 0.45, 0.82])  # screen coordinates: from the upper left
 DEFORM_FRACTION = 0.08
 #: Longest force arrow, as a fraction of the part's size.
 ARROW_FRACTION = 0.45
-
-
-def mpl_text(s: str) -> str:
-    """A user's name for matplotlib, shown as written: ``$`` would start mathtext."""
-    return s.replace("$", r"\$")
 
 
 def tip_kind(fixel) -> str:
@@ -278,7 +274,7 @@ def draw_view(ax, scene: Scene, view: view3d.View, norm, cmap, limits) -> list:
                     alpha=1.0 if visible else 0.4,
                 )
             )
-        text = f"{mpl_text(name)} {format_quantity(s.forces[i], 'N')}"
+        text = f"{name} {format_quantity(s.forces[i], 'N')}"
         if s.motion.forces is not None:
             fl = s.motion.forces[i]
             text += "\n-> lifts off" if fl <= 0 else f"\n-> {format_quantity(fl, 'N')}"
@@ -504,15 +500,15 @@ def fixture_figure(an, *, title: str = ""):
             _triad(ax, view)
         place_labels(ax, anchors)
     _legend(fig, scene, an, cmap, norm, limits, boxes)
-    name = mpl_text(an.fixture.name or "fixture")
+    name = an.fixture.name or "fixture"
     fig.suptitle(
-        title and mpl_text(title) or f"{name}: {an.stability.cls}",
+        title and title or f"{name}: {an.stability.cls}",
         x=0.05,
         y=0.975,
         ha="left",
         fontsize=12,
     )
-    return fig
+    return literal_text(fig)
 
 
 def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
@@ -525,10 +521,10 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
     if s.motion.load:
         unit, factor = _length_unit(float(norm.vmax))
         sm = ScalarMappable(norm=type(norm)(0.0, norm.vmax * factor), cmap=cmap)
-        label = f"|displacement| [{unit}], {mpl_text(s.motion.label)}"
+        label = f"|displacement| [{unit}], {s.motion.label}"
     else:  # a mode has no amplitude: relative colours
         sm = ScalarMappable(norm=type(norm)(0.0, 1.0), cmap=cmap)
-        label = f"relative |displacement|, {mpl_text(s.motion.label)}"
+        label = f"relative |displacement|, {s.motion.label}"
     cb = fig.colorbar(sm, cax=cax)
     cb.set_label(label, fontsize=8)
     cb.ax.tick_params(labelsize=7)
@@ -541,7 +537,7 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
     for r in roles:
         if r not in ROLE_COLOURS:
             handles.append(Line2D([], [], ls="", marker="o", ms=8, mfc=OTHER_ROLE, mec="0.1"))
-            labels.append(mpl_text(r))
+            labels.append(r)
     handles.append(Line2D([], [], color=DEFORMED, lw=1.2))
     if s.gain > 0:
         labels.append(

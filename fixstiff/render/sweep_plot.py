@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fixstiff.render.figures import literal_text, save_figure
 from fixstiff.sweep import SweepResult, verdict
 from fixstiff.units import format_quantity
 
@@ -306,7 +307,7 @@ def sweep_figure(
         top.set_xscale("log")
     for ax in (top, bottom):
         ax.grid(True, which="both", alpha=0.25)
-    return fig
+    return literal_text(fig)
 
 
 def _marks(top, bottom, results, physics, nominal, requirements) -> None:
@@ -408,8 +409,6 @@ def save_sweep_plot(
 ) -> Path:
     """Write :func:`sweep_figure` to ``path`` (``.png``, ``.svg`` or ``.pdf``) through
     :func:`fixstiff.io.atomic.atomic_write`; returns the path."""
-    from fixstiff.io.atomic import atomic_write
-
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
@@ -420,9 +419,7 @@ def save_sweep_plot(
     fig = sweep_figure(
         results, log=log, title=title, physics=physics, nominal=nominal, requirements=requirements
     )
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format=fmt, dpi=150)
-    return path
+    return save_figure(fig, path, fmt, dpi=150)
 
 
 __all__ = ["sweep_figure", "save_sweep_plot", "level_physics", "yield_onsets", "LevelPhysics"]
