@@ -56,6 +56,9 @@ RULES = (
     "hertz_valid",
     "stable_over_preload",
     "model_independent",
+    "min_contact_force",
+    "max_clamping_displacement",
+    "no_lift_off",
 )
 #: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
 NO_REQUIREMENTS = "requirements"
@@ -405,6 +408,71 @@ def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleRes
     return [RuleResult("model_independent", ok, verdicts, list(models), message=msg)]
 
 
+def _contact_force(an, limit: float | Mapping, **_: Any) -> list[RuleResult]:
+    """The smallest locator force under any load, against a force or a fraction of the
+    locator's base (clamped or preloaded) force."""
+    fraction = isinstance(limit, Mapping)
+    lim, unit = (float(limit["fraction"]), "") if fraction else (float(limit), "N")
+    if not an.loads:
+        return [RuleResult("min_contact_force", False, None, lim, unit, _no_deflection(an))]
+    base = np.array([c.force for c in an.contacts])
+    locators = np.array([c.role != "clamp" for c in an.contacts]) & (base > 0)
+    worst: tuple[float, str, str] | None = None
+    for d in an.loads:
+        why = not_held(d)
+        if why:
+            msg = f"load {d.name!r} {why}: the contact forces are not valid"
+            return [RuleResult("min_contact_force", False, None, lim, unit, msg)]
+        F = np.asarray(d.contact_forces, float)
+        value = F / np.where(base > 0, base, 1.0) if fraction else F
+        for i in np.flatnonzero(locators):
+            if worst is None or value[i] < worst[0]:
+                worst = (float(value[i]), an.contacts[i].name, d.name)
+    if worst is None:
+        msg = "no locator carries force"
+        return [RuleResult("min_contact_force", False, None, lim, unit, msg)]
+    x, contact, load = worst
+    if fraction:
+        f = float(limit["fraction"])
+        ok = x >= f
+        msg = (
+            f"{contact} keeps {100 * x:.3g} % of its clamped force under {load!r} "
+            f"({'>=' if ok else '<'} {100 * f:.3g} %)"
+        )
+        return [RuleResult("min_contact_force", ok, x, f, "", msg)]
+    ok = x >= float(limit)
+    msg = (
+        f"{contact} keeps {_q(x, 'N')} under {load!r} ({'>=' if ok else '<'} "
+        f"{_q(float(limit), 'N')})"
+    )
+    return [RuleResult("min_contact_force", ok, x, float(limit), "N", msg)]
+
+
+def _clamping(an, limit: float, **_: Any) -> list[RuleResult]:
+    c = an.clamping
+    x = 0.0 if c is None else float(c.max_point_displacement)
+    ok = x <= limit
+    src = "no clamps: the part is not moved by clamping" if c is None else "clamping displaces"
+    msg = f"{src} {_q(x, 'm')} at most ({'<=' if ok else '>'} {_q(limit, 'm')})"
+    if c is None:
+        msg = f"{src} ({_q(x, 'm')} <= {_q(limit, 'm')})"
+    return [RuleResult("max_clamping_displacement", ok, x, limit, "m", msg)]
+
+
+def _lift_off(an, factor: float, **_: Any) -> list[RuleResult]:
+    if not an.loads:
+        return [RuleResult("no_lift_off", False, None, factor, "", _no_deflection(an))]
+    worst = min(an.loads, key=lambda d: np.inf if d.lift_off_factor is None else d.lift_off_factor)
+    x = np.inf if worst.lift_off_factor is None else float(worst.lift_off_factor)
+    ok = x >= factor
+    if np.isinf(x):
+        msg = f"no contact lifts off below {1e3:g} x any load (>= {factor:g})"
+    else:
+        who = f"{worst.first_lift_off} lifts off" if worst.first_lift_off else "a contact lifts off"
+        msg = f"{who} at {x:.4g} x load {worst.name!r} ({'>=' if ok else '<'} {factor:g})"
+    return [RuleResult("no_lift_off", ok, x, factor, "", msg)]
+
+
 #: rule key -> evaluator(analysis, parsed rule value, *, tol) -> results
 _RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "stability": _stability,
@@ -414,6 +482,9 @@ _RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "hertz_valid": _hertz,
     "stable_over_preload": _preload_range,
     "model_independent": _models,
+    "min_contact_force": _contact_force,
+    "max_clamping_displacement": _clamping,
+    "no_lift_off": _lift_off,
 }
 
 

@@ -291,3 +291,54 @@ def test_clamp_file_errors_are_located(old, new, where, words):
         parse_fixture(CLAMP_FILE.replace(old, new), filename="plate.yaml")
     assert err.value.field == where and words in str(err.value)
     assert err.value.location is not None and err.value.location.line is not None
+
+
+def test_shipped_plate_examples_pass_and_fail_by_lift_off():
+    """The face-milling plate passes every requirement (clamp rules included); the
+    roughing cut fails by lift-off, naming the contact and the load factor."""
+    from pathlib import Path
+
+    from fixstiff.check import check_paths
+
+    root = Path(__file__).parent.parent / "fixtures"
+    report = check_paths(
+        [str(root / "plate_321_clamps.yaml"), str(root / "plate_321_roughing.yaml")]
+    )
+    ok, rough = report.files
+    assert ok.passed and {r.rule for r in ok.results} >= {
+        "min_contact_force",
+        "max_clamping_displacement",
+        "no_lift_off",
+    }
+    assert report.exit_code == 1
+    failed = {r.rule: r for r in rough.failures}
+    assert {"no_lift_off", "min_contact_force", "max_deflection", "loads_held.roughing"} <= set(
+        failed
+    )
+    assert "B2 lifts off at 0.645" in failed["no_lift_off"].message
+    assert failed["no_lift_off"].measured == pytest.approx(0.6451, abs=1e-4)
+
+
+def test_clamp_rules_as_flags():
+    from typer.testing import CliRunner
+
+    from fixstiff.cli import app
+
+    path = "fixtures/plate_321_clamps.yaml"
+    r = CliRunner().invoke(
+        app,
+        [
+            "check",
+            path,
+            "--no-lift-off",
+            "3",
+            "--max-clamping-displacement",
+            "10 um",
+            "--min-contact-force",
+            "150 N",
+        ],
+    )
+    assert r.exit_code == 1
+    assert "no_lift_off" in r.stdout and "max_clamping_displacement" in r.stdout
+    r = CliRunner().invoke(app, ["check", path, "--no-lift-off", "0.5"])
+    assert r.exit_code == 2 and ">= 1" in r.stderr

@@ -940,6 +940,9 @@ def test_schema_keys_are_the_parser_keys():
       hertz_valid: true
       stable_over_preload: [1, 10]
       model_independent: [hertz, linear]
+      min_contact_force: {fraction: 0.1}
+      max_clamping_displacement: 5 um
+      no_lift_off: 1.5
     """
     data = yaml.safe_load(textwrap.dedent(full))
     _validator().validate(data)

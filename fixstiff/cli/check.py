@@ -92,6 +92,30 @@ ModelsOpt = Annotated[
         show_default=False,
     ),
 ]
+ContactForceOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--min-contact-force",
+        help="Least locator force under every load, e.g. '20 N'.",
+        show_default=False,
+    ),
+]
+ClampingOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-clamping-displacement",
+        help="Largest displacement of the part by clamping, e.g. '5 um'.",
+        show_default=False,
+    ),
+]
+LiftOffOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--no-lift-off",
+        help="Safety factor on every load against lift-off, e.g. 1.5.",
+        show_default=False,
+    ),
+]
 StrictOpt = Annotated[bool, typer.Option("--strict", help="A file without any requirement fails.")]
 
 
@@ -127,6 +151,9 @@ def flag_rules(
     hertz_valid: bool | None = None,
     stable_over_preload: str | None = None,
     model_independent: str | None = None,
+    min_contact_force: str | None = None,
+    max_clamping_displacement: str | None = None,
+    no_lift_off: str | None = None,
 ) -> dict[str, Any]:
     """The rule flags as a raw requirements mapping (for :func:`fixstiff.check.check_paths`)."""
     models = (
@@ -144,6 +171,9 @@ def flag_rules(
         "hertz_valid": hertz_valid,
         "stable_over_preload": _range_flag(stable_over_preload),
         "model_independent": models,
+        "min_contact_force": min_contact_force,
+        "max_clamping_displacement": max_clamping_displacement,
+        "no_lift_off": True if str(no_lift_off).lower() == "true" else no_lift_off,
     }
     return {k: v for k, v in raw.items() if v is not None}
 
@@ -160,6 +190,9 @@ def check(
     hertz_valid: HertzOpt = None,
     stable_over_preload: PreloadRangeOpt = None,
     model_independent: ModelsOpt = None,
+    min_contact_force: ContactForceOpt = None,
+    max_clamping_displacement: ClampingOpt = None,
+    no_lift_off: LiftOffOpt = None,
     strict: StrictOpt = False,
 ) -> None:
     """Check fixture files against their requirements (and rule flags): a CI gate.
@@ -183,6 +216,9 @@ def check(
         hertz_valid,
         stable_over_preload,
         model_independent,
+        min_contact_force,
+        max_clamping_displacement,
+        no_lift_off,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
     paths = expand_paths(files)

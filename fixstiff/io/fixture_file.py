@@ -1166,6 +1166,39 @@ def _req_models(r: _Reader, raw: Any, field: str, _loads: Any) -> list[str]:
     return models
 
 
+def _req_contact_force(r: _Reader, raw: Any, field: str, _loads: Any) -> float | dict:
+    if not isinstance(raw, Mapping):
+        return r.positive(raw, "force", field)
+    spec = r.mapping(raw, field, "min_contact_force")
+    f = r.positive(
+        r.require(spec, "fraction", field, "{fraction: 0.1}"), "dimensionless", f"{field}.fraction"
+    )
+    if not f < 1.0:
+        raise FixtureFileError(
+            f"must be < 1, got {spec['fraction']!r}",
+            field=f"{field}.fraction",
+            value=spec["fraction"],
+            expected="a fraction 0 < f < 1 of the clamped force",
+        )
+    return {"fraction": f}
+
+
+def _req_clamping(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    return r.positive(raw, "length", field)
+
+
+def _req_lift_off(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
+    if factor < 1.0:
+        raise FixtureFileError(
+            f"a safety factor must be >= 1, got {raw!r}",
+            field=field,
+            value=raw,
+            expected="a factor >= 1 on every load, e.g. 1.5 (true: 1)",
+        )
+    return factor
+
+
 _REQUIREMENT_READERS = {
     "stability": _req_stability,
     "min_scaled_eigenvalue": _req_min_eig,
@@ -1174,6 +1207,9 @@ _REQUIREMENT_READERS = {
     "hertz_valid": _req_hertz,
     "stable_over_preload": _req_preload_range,
     "model_independent": _req_models,
+    "min_contact_force": _req_contact_force,
+    "max_clamping_displacement": _req_clamping,
+    "no_lift_off": _req_lift_off,
 }
 
 

@@ -316,6 +316,13 @@ _LOAD = {
 _STABILITY = list(STABILITY_REQUIREMENTS)
 _MODELS = list(Model.values())
 
+_FRACTION = {
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["fraction"],
+    "properties": {"fraction": _q("Fraction of the base force, 0 < f < 1.")},
+}
+
 _REQUIREMENTS = {
     "description": "Design rules checked by `fixstiff check`.",
     "type": "object",
@@ -356,6 +363,21 @@ _REQUIREMENTS = {
             "uniqueItems": True,
             "items": {"type": "string", "enum": _MODELS},
             "description": "Same stability verdict under all these models.",
+        },
+        "min_contact_force": {
+            "description": "Margin against lift-off: every locator keeps at least this force "
+            "under every load [N], or {fraction: f} of its force in the clamped (or preloaded) "
+            "state.",
+            "anyOf": [_QUANTITY, _FRACTION],
+        },
+        "max_clamping_displacement": _q(
+            "Largest admissible point displacement of the part caused by clamping [m] (a "
+            "locating error)."
+        ),
+        "no_lift_off": {
+            "description": "Safety factor against lift-off: no contact lifts off below this "
+            "multiple of every load (>= 1); true means 1.",
+            "anyOf": [_QUANTITY, {"const": True}],
         },
     },
 }
@@ -432,6 +454,7 @@ _SECTIONS = {
     "preload": _PRELOAD["anyOf"][1],
     "point_snap": _POINT_SNAP,
     "power_stiffness": _DEFS["stiffness"]["anyOf"][2],
+    "min_contact_force": _FRACTION,
 }
 
 

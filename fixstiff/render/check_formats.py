@@ -16,6 +16,9 @@ RELATION = {
     "max_deflection": "<=",
     "max_pressure_ratio": "<=",
     "hertz_valid": "<=",
+    "min_contact_force": ">=",
+    "max_clamping_displacement": "<=",
+    "no_lift_off": ">=",
 }
 _COLUMNS = ("file", "requirement", "measured", "limit", "result")
 
@@ -49,6 +52,12 @@ def value_text(value: Any, unit: str = "") -> str:
 
 def measured_text(r: RuleResult) -> str:
     """The "measured" column of a result."""
+    key = r.rule.split(".", 1)[0]
+    if key == "min_contact_force" and not r.unit and r.measured is not None:
+        return f"{100 * float(r.measured):.3g} % of clamped"
+    if key == "no_lift_off" and r.measured is not None:
+        x = float(r.measured)
+        return "none up to 1000 x" if x == float("inf") else f"{x:.4g} x the load"
     return value_text(r.measured, r.unit)
 
 
@@ -62,6 +71,10 @@ def limit_text(r: RuleResult) -> str:
         return "same class: " + ", ".join(r.limit)
     rel = RELATION.get(key)
     text = value_text(r.limit, r.unit)
+    if key == "min_contact_force" and not r.unit:
+        text = f"{100 * float(r.limit):.3g} %"
+    if key == "no_lift_off":
+        text = f"{float(r.limit):.4g} x"
     return f"{rel} {text}" if rel else text
 
 
