@@ -411,8 +411,10 @@ def _models(an, models: list[str], *, tol: Tolerances, **_: Any) -> list[RuleRes
 def _contact_force(an, limit: float | Mapping, **_: Any) -> list[RuleResult]:
     """The smallest locator force under any load, against a force or a fraction of the
     locator's base (clamped or preloaded) force."""
-    fraction = isinstance(limit, Mapping)
-    lim, unit = (float(limit["fraction"]), "") if fraction else (float(limit), "N")
+    if isinstance(limit, Mapping):
+        fraction, lim, unit = True, float(limit["fraction"]), ""
+    else:
+        fraction, lim, unit = False, float(limit), "N"
     if not an.loads:
         return [RuleResult("min_contact_force", False, None, lim, unit, _no_deflection(an))]
     base = np.array([c.force for c in an.contacts])
@@ -432,20 +434,16 @@ def _contact_force(an, limit: float | Mapping, **_: Any) -> list[RuleResult]:
         msg = "no locator carries force"
         return [RuleResult("min_contact_force", False, None, lim, unit, msg)]
     x, contact, load = worst
+    ok = x >= lim
+    rel = ">=" if ok else "<"
     if fraction:
-        f = float(limit["fraction"])
-        ok = x >= f
         msg = (
             f"{contact} keeps {100 * x:.3g} % of its clamped force under {load!r} "
-            f"({'>=' if ok else '<'} {100 * f:.3g} %)"
+            f"({rel} {100 * lim:.3g} %)"
         )
-        return [RuleResult("min_contact_force", ok, x, f, "", msg)]
-    ok = x >= float(limit)
-    msg = (
-        f"{contact} keeps {_q(x, 'N')} under {load!r} ({'>=' if ok else '<'} "
-        f"{_q(float(limit), 'N')})"
-    )
-    return [RuleResult("min_contact_force", ok, x, float(limit), "N", msg)]
+    else:
+        msg = f"{contact} keeps {_q(x, 'N')} under {load!r} ({rel} {_q(lim, 'N')})"
+    return [RuleResult("min_contact_force", ok, x, lim, unit, msg)]
 
 
 def _clamping(an, limit: float, **_: Any) -> list[RuleResult]:
