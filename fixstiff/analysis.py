@@ -287,7 +287,7 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
             axes = hz.semi_axes(delta[i])
             dirs = hz.directions
             p0 = float(hz.max_pressure(delta[i]))
-            py = _yield_pressure(fixture.fixels[i].material, fixture.part.material)
+            py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
         out.append(
             ContactResult(
                 name=cs.names[i],
@@ -312,7 +312,7 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
     return tuple(out)
 
 
-def _yield_pressure(a, b) -> float | None:
+def first_yield_pressure(a, b) -> float | None:
     """First-yield peak pressure of the two bodies: 1.60 x the smallest known yield
     strength of a deformable body (rigid bodies never yield; None when none is known)."""
     ys = [m.yield_strength for m in (a, b) if not np.isinf(m.E) and m.yield_strength]
@@ -451,7 +451,7 @@ def _clamp(fixture: Fixture, kern: kernel.Kernel) -> tuple[response_mod.BaseStat
     base = response_mod.clamped_state(kern, None if g is None else g[dof_indices(kern.planar)])
     assert kern.points is not None
     d, i = kernel.displacement(kern, base.q[None])
-    locators = ~kern.cs.controlled
+    locators = np.array([r == "locator" for r in kern.cs.roles], bool)
     lifted = tuple(kern.cs.names[j] for j in np.flatnonzero(locators & (base.forces <= 0)))
     return base, Clamping(
         base.q, float(d[0]), kern.points[i[0]], lifted, base.iterations, base.residual
@@ -592,4 +592,11 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     )
 
 
-__all__ = ["Analysis", "ContactResult", "analyze", "fixture_kernel", "hertz_size_ratio"]
+__all__ = [
+    "Analysis",
+    "ContactResult",
+    "analyze",
+    "first_yield_pressure",
+    "fixture_kernel",
+    "hertz_size_ratio",
+]

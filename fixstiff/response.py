@@ -14,12 +14,14 @@ matrix at a state comes from the one kernel (:mod:`fixstiff.kernel`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 
 import numpy as np
 
 from fixstiff import kernel
 from fixstiff.errors import EquilibriumError
 from fixstiff.mechanics import statics
+from fixstiff.vocabulary import Role
 
 #: Largest load factor searched for lift-off; beyond it the fixture is reported as
 #: holding (lift_off_factor None).
@@ -67,9 +69,56 @@ class BaseState:
         return self.state.forces[0]
 
 
+def seat(
+    kern: kernel.Kernel, clamp_force: np.ndarray, gravity: np.ndarray, *, strict: bool = True
+) -> tuple[statics.ContactModel, statics.Equilibrium]:
+    """The part seated by its clamps: B clamped states at once.
+
+    Every clamp holds its force while the part settles onto the locators (a screw clamp
+    is tightened to its force on the seated part); a spring clamp is then preset so that
+    it carries exactly that force at the seated pose q* and follows its spring from there.
+
+    Parameters
+    ----------
+    clamp_force : (B, k) float [N]
+        Each clamp's force (0 for locators).
+    gravity : (n,) float [N, N·m]
+        Weight over the analysed DOF.
+
+    Returns
+    -------
+    model : statics.ContactModel
+        The contacts about the nominal pose for loads (batched presets of spring clamps).
+    equilibrium : statics.Equilibrium
+        The seated states under ``model``.
+    """
+    cs = kern.cs
+    clamp = np.array([r == Role.CLAMP for r in cs.roles], bool)
+    F = np.atleast_2d(np.asarray(clamp_force, float))
+    base = kernel.static_model(kern, np.zeros(cs.k))
+    seating = dc_replace(base, controlled=clamp, clamp_force=F)
+    w = np.broadcast_to(np.asarray(gravity, float), (len(F), base.n))
+    # Hertz locators touching at zero force have zero stiffness: the first Newton step
+    # uses their secant stiffness at the mean force the clamps and the weight ask for
+    n_force = 2 if kern.planar else 3
+    elastic = ~clamp
+    demand = (F.sum(axis=1).max() + np.linalg.norm(w[0, :n_force])) / max(int(elastic.sum()), 1)
+    surrogate = np.where(elastic, demand / np.maximum(cs.law.finv(demand), 1e-300), 0.0)
+    eq = statics.solve(seating, w, surrogate=surrogate, strict=strict)
+    q = np.nan_to_num(eq.state.q)
+    moved = statics.approach(seating, q) - seating.delta0
+    spring = clamp & ~cs.controlled
+    target = cs.law.finv(F) + cs.compliance * F
+    delta0 = np.where(spring, target - moved, np.broadcast_to(base.delta0, F.shape))
+    model = dc_replace(base, clamp_force=F, delta0=delta0)
+    st = statics.state(model, q)
+    return model, statics.Equilibrium(statics.masked(st, eq.ok), eq.residual, eq.iterations, eq.ok)
+
+
 def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
     """The part under its clamps and gravity (restricted to the analysed DOF, [N, N·m]),
-    starting from the nominal pose where it touches every locator at zero force.
+    starting from the nominal pose where it touches every locator at zero force
+    (:func:`seat`).
 
     Raises
     ------
@@ -77,17 +126,17 @@ def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
         The locators cannot hold the clamps and the weight.
     """
     cs = kern.cs
-    model = kernel.static_model(kern, np.zeros(cs.k))
-    w = np.zeros(model.n) if gravity is None else np.asarray(gravity, float)
-    # Hertz locators touching at zero force have zero stiffness: the first Newton step
-    # uses their secant stiffness at the mean force the clamps and the weight ask for
-    elastic = ~cs.controlled
-    demand = (cs.clamp_force.sum() + np.linalg.norm(w[: len(w) // 2])) / max(elastic.sum(), 1)
-    surrogate = np.where(elastic, demand / np.maximum(cs.law.finv(demand), 1e-300), 0.0)
-    eq = statics.solve(model, w[None], surrogate=surrogate)
+    w = np.zeros(len(kern.grad[0])) if gravity is None else np.asarray(gravity, float)
+    model, eq = seat(kern, cs.clamp_force[None], w)
     st = eq.state
     return BaseState(
-        model, st.q[0], st, w, (st.forces[0] > 0) & elastic, eq.iterations, float(eq.residual[0])
+        model,
+        st.q[0],
+        st,
+        w,
+        (st.forces[0] > 0) & ~cs.controlled,
+        eq.iterations,
+        float(eq.residual[0]),
     )
 
 

@@ -30,7 +30,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from dataclasses import replace as dc_replace
 from itertools import combinations
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -146,6 +146,14 @@ def verdict(cls: str) -> str:
 
 
 # ------------------------------------------------------------------------ the levels
+class Family(Protocol):
+    """States along one scalar force level f [N]: total preload, total clamp force."""
+
+    def state(self, f: np.ndarray, *, vectors: bool = False) -> kernel.State: ...
+
+    def words(self, vec: np.ndarray) -> str: ...
+
+
 class _Levels:
     """One fixture's kernel (:mod:`fixstiff.kernel`) and its forces as affine functions of
     the total preload, ``F(f_T) = F_0 + f_T F_1``."""
@@ -420,7 +428,7 @@ def _run(kern: _Levels, f: np.ndarray, model: str, tick, kappa, src, nominal) ->
     lam1 = np.concatenate([p["lam1"] for p in parts])
     cls = np.concatenate([p["cls"] for p in parts])
     defl = {ld.name: np.concatenate([p["defl"][ld.name] for p in parts]) for ld in kern.loads}
-    crit = _critical(kern, f, cls)
+    crit = critical_levels(kern, f, cls)
     dof = DOF_NAMES_PLANAR if kern.planar else DOF_NAMES_3D
     return SweepResult(
         model=model,
@@ -454,7 +462,7 @@ def _boundary(a: int, b: int) -> tuple[str, float]:
     return "K", (1.0 if _STABLE in (ga, gb) else -1.0)
 
 
-def _crossing(kern: _Levels, which: str, offset: float):
+def _crossing(kern: Family, which: str, offset: float):
     """g(f) whose root is the class boundary; also returns the crossing eigenvector."""
 
     def g(x, vector=False):
@@ -491,7 +499,9 @@ def _transitions(cls: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _critical(kern: _Levels, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPreload, ...]:
+def critical_levels(kern: Family, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPreload, ...]:
+    """Every class change between neighbouring levels ``f`` (n,) [N] of a family of
+    states, refined by Brent's method on the crossing eigenvalue (Section VI)."""
     from scipy.optimize import brentq
 
     out = []

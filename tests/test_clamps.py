@@ -106,7 +106,8 @@ def test_overconstrained_layout_against_energy_minimisation():
     fx, n_loc = _overconstrained()
     an = analyze(fx)
     ref = plate.Reference(fx)
-    q_ref = ref.equilibrium(an.clamping.twist)
+    q_ref = ref.seat(an.clamping.twist)
+    assert an.contacts[-2].force == pytest.approx(300.0, rel=1e-12)  # the seated screw clamp
     q = an.clamping.twist
     scale = np.r_[np.ones(3), np.full(3, 0.05)]
     np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
@@ -134,7 +135,7 @@ def test_lift_off_factor_against_bisection_on_the_reference():
     assert d.lift_off_factor is not None and d.lift_off_factor < 1.0
     assert not d.holds
     ref = plate.Reference(fx, w_load=load.wrench)
-    q_base = ref.equilibrium(an.clamping.twist, 0.0)
+    q_base = ref.seat(an.clamping.twist)
     lo, hi, q_lo = 0.0, 1.0, q_base
 
     def held(s, q0):
@@ -315,8 +316,8 @@ def test_shipped_plate_examples_pass_and_fail_by_lift_off():
     assert {"no_lift_off", "min_contact_force", "max_deflection", "loads_held.roughing"} <= set(
         failed
     )
-    assert "B2 lifts off at 0.645" in failed["no_lift_off"].message
-    assert failed["no_lift_off"].measured == pytest.approx(0.6451, abs=1e-4)
+    assert "B2 lifts off at 0.6534" in failed["no_lift_off"].message
+    assert failed["no_lift_off"].measured == pytest.approx(0.6534, abs=1e-4)
 
 
 def test_clamp_rules_as_flags():

@@ -1,7 +1,7 @@
 # plate_321_clamps.yaml under a roughing cut: the same plate, locators and clamps, and a
 # 3 mm roughing pass of a 63 mm face mill whose lifting force and yawing moment take the
 # back-face locator B2 off.  `fixstiff check` fails (exit 1) on no_lift_off, min_contact_force
-# and max_deflection, naming B2 and the load factor (0.645) at which it lifts off.
+# and max_deflection, naming B2 and the load factor (0.653) at which it lifts off.
 #
 # A machined aluminium plate (5 x 2.5 x 1.375 in, plate.stl in inches) on a 3-2-1 locator
 # layout: three crowned rest buttons (R 100 mm) under it, two on the back face, one on the end,

@@ -49,7 +49,7 @@ class ContactModel:
         Overlap gradients at the reference pose (eq. 8).
     H : (k, n, n) float [1/m, 1, m]
         Overlap Hessians at the reference pose (eqs. 9-11).
-    delta0 : (k,) float [m]
+    delta0 : (k,) or (B, k) float [m]
         Approach at the reference pose (contact overlap plus series deflection): 0 for a
         locator touching at zero force, the preset of a spring clamp, the preload overlap
         of a paper grasp.
@@ -59,7 +59,7 @@ class ContactModel:
         Series compliance (locator support, clamp spring); 0 for none.
     controlled : (k,) bool
         Force-controlled clamps: force ``clamp_force`` whatever the overlap.
-    clamp_force : (k,) float [N]
+    clamp_force : (k,) or (B, k) float [N]
         Force of each controlled clamp (ignored elsewhere).
     D2U : (n, n) float [N·m/rad]
         Gravity Hessian (Lemma 4.6).
@@ -85,6 +85,19 @@ class ContactModel:
     @property
     def n(self) -> int:
         return self.g.shape[1]
+
+    def rows(self, index: np.ndarray) -> ContactModel:
+        """The model of some batch entries (``delta0`` and ``clamp_force`` may be given per
+        entry, (B, k), in a sweep over clamp forces)."""
+        from dataclasses import replace
+
+        return replace(
+            self,
+            delta0=self.delta0[index] if np.ndim(self.delta0) == 2 else self.delta0,
+            clamp_force=self.clamp_force[index]
+            if np.ndim(self.clamp_force) == 2
+            else self.clamp_force,
+        )
 
     @property
     def displacement_scale(self) -> np.ndarray:
@@ -220,11 +233,14 @@ class Equilibrium:
     residual : (B,) float
         Out-of-balance wrench (torques over l_c) over the force scale.
     iterations : int
+    ok : (B,) bool
+        Entries with an equilibrium (all, unless solved with ``strict=False``).
     """
 
     state: ContactState
     residual: np.ndarray
     iterations: int
+    ok: np.ndarray
 
 
 def _force_scale(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
@@ -253,6 +269,7 @@ def solve(
     rtol: float = 1e-12,
     max_displacement: float = 0.1,
     surrogate: np.ndarray | None = None,
+    strict: bool = True,
 ) -> Equilibrium:
     """Equilibria ``grad V(q) = 0`` for external wrenches w (B, n) [N, N·m].
 
@@ -273,6 +290,9 @@ def solve(
     surrogate : (k,) float [N/m], optional
         Contact stiffnesses for the first step where the true ones vanish (Hertz
         contacts at zero force, the clamped state's start).
+    strict : bool
+        Raise when an entry has no equilibrium; else mark it in ``Equilibrium.ok`` (NaN
+        state) and solve the others.
 
     Raises
     ------
@@ -286,20 +306,26 @@ def solve(
     # back inside it, so that the range test below judges the solve, not the guess
     size = np.max(np.abs(q * m.displacement_scale), axis=1)
     q *= np.minimum(1.0, 0.5 * max_displacement / np.where(size > 0, size, 1.0))[:, None]
+    ok = np.ones(B, bool)
     for it in range(MAX_ITERATIONS):
         st = state(m, q)
         r = residual(m, st, w)
         err = np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
-        if np.all(err <= rtol):
-            return Equilibrium(st, err, it)
+        done = (err <= rtol) | ~ok
+        if np.all(done):
+            return Equilibrium(masked(st, ok), np.where(ok, err, np.nan), it, ok)
         dF = st.stiffness
         if it == 0 and surrogate is not None:
             dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
         step = _newton_step(m, jacobian(m, st, dF), r)
-        step[err <= rtol] = 0.0
+        step[done] = 0.0
         q = _line_search(m, q, step, r, w)
         size = np.max(np.abs(q * m.displacement_scale), axis=1)
-        if np.any(size > max_displacement):
+        gone = size > max_displacement
+        if not strict:
+            ok &= ~gone
+            q[gone] = 0.0
+        elif np.any(gone):
             b = int(np.argmax(size))
             raise EquilibriumError(
                 "no equilibrium: the part moves away from the locators (more than "
@@ -310,12 +336,29 @@ def solve(
                 expected="locators that oppose every clamp force and load",
                 hint="check the locator layout and the clamp and load directions",
             )
+    if not strict:
+        ok &= err <= rtol
+        return Equilibrium(masked(st, ok), np.where(ok, err, np.nan), MAX_ITERATIONS, ok)
     raise EquilibriumError(
         f"the equilibrium solve did not converge in {MAX_ITERATIONS} iterations",
         field="fixels",
         value=float(np.max(err)),
         expected=f"an out-of-balance wrench below {rtol:g} of the forces",
     )
+
+
+def masked(st: ContactState, ok: np.ndarray) -> ContactState:
+    """NaN for the entries without an equilibrium."""
+    if np.all(ok):
+        return st
+    from dataclasses import fields, replace
+
+    def nan(a: np.ndarray) -> np.ndarray:
+        a = a.astype(float).copy()
+        a[~ok] = np.nan
+        return a
+
+    return replace(st, **{f.name: nan(getattr(st, f.name)) for f in fields(st)})
 
 
 def _line_search(
@@ -331,7 +374,7 @@ def _line_search(
         if not np.any(todo):
             break
         trial = q[todo] + t[todo, None] * step[todo]
-        ok = potential(m, trial, w[todo]) <= V0[todo] + 1e-4 * t[todo] * slope[todo]
+        ok = potential(m.rows(todo), trial, w[todo]) <= V0[todo] + 1e-4 * t[todo] * slope[todo]
         # round-off floor: at the minimum V changes below its own precision
         flat = np.abs(t[todo] * slope[todo]) <= 1e-15 * np.maximum(np.abs(V0[todo]), 1e-300)
         accept = ok | flat
@@ -348,6 +391,7 @@ __all__ = [
     "Equilibrium",
     "approach",
     "jacobian",
+    "masked",
     "potential",
     "residual",
     "series_energy",

@@ -111,13 +111,23 @@ class Reference:
             n_out[axis] = np.sign(p[axis])
             centre = p + R_TIP * n_out
             s = sum(1.0 / k for k in (f.support_stiffness, f.clamp_stiffness) if k)
-            kind = "force" if f.force_controlled else "elastic"
-            preset = 0.0
-            if f.is_clamp and not f.force_controlled:
-                preset = (f.force / self.c) ** (2 / 3) + s * f.force
-            self.items.append((centre, p, n_out, s, kind, f.force or 0.0, preset))
+            # every clamp holds its force while the part seats; see seat()
+            kind = "force" if f.is_clamp else "elastic"
+            self.items.append((centre, p, n_out, s, kind, f.force or 0.0, 0.0))
+        self.springs = [i for i, f in enumerate(fx.fixels) if f.is_clamp and not f.force_controlled]
         self.mass = fx.part.mass if fx.gravity is not None else 0.0
         self.w_load = np.zeros(6) if w_load is None else np.asarray(w_load, float)
+
+    def seat(self, q0: np.ndarray) -> np.ndarray:
+        """Seat the part with every clamp at its force, then preset each spring clamp so
+        that it carries that force at the seated pose and follows its spring from there;
+        returns the seated pose."""
+        q = self.equilibrium(q0, 0.0)
+        for i in self.springs:
+            centre, p, n_out, s, _, F, _ = self.items[i]
+            target = (F / self.c) ** (2 / 3) + s * F
+            self.items[i] = (centre, p, n_out, s, "elastic", F, target - self.overlap(q, i))
+        return q
 
     def overlap(self, q: np.ndarray, i: int) -> float:
         centre, p, n_out, _, _, _, preset = self.items[i]
