@@ -85,6 +85,15 @@ HtmlOpt = Annotated[
     ),
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="One line per model.")]
+ClampScaleOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--clamp-scale",
+        help="Scale every clamp force instead of the preload: START:STOP:N, e.g. "
+        "'0.2:3:100'; reports critical clamp forces, the least clamp force that holds "
+        "each load, and yield onset.",
+    ),
+]
 
 STYLE = {
     "first-order-stable": "green",
@@ -102,8 +111,9 @@ PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
 # ------------------------------------------------------------------------ parsing
-def parse_range(spec: str, log: bool):
-    """``START:STOP:N`` -> (n,) preloads [N]; exits 2 with a message naming --preload."""
+def parse_range(spec: str, log: bool, *, flag: str = "--preload", dimension: str = "force"):
+    """``START:STOP:N`` -> (n,) levels (preloads [N], or clamp-force scales); exits 2 with
+    a message naming the flag."""
     import numpy as np
 
     from fixstiff.units import parse_quantity
@@ -111,34 +121,36 @@ def parse_range(spec: str, log: bool):
     shown = spec if len(spec) <= 60 else spec[:57] + "..."
     parts = spec.split(":")
     if len(parts) != 3:
-        raise fail(f"--preload {shown!r}: expected START:STOP:N, e.g. '100 N:5 kN:200'")
+        example = "'100 N:5 kN:200'" if dimension == "force" else "'0.2:3:100'"
+        raise fail(f"{flag} {shown!r}: expected START:STOP:N, e.g. {example}")
     try:
         start, stop = (
-            parse_quantity(p.strip(), "force", field="--preload", size=True) for p in parts[:2]
+            parse_quantity(p.strip(), dimension, field=flag, size=dimension == "force")
+            for p in parts[:2]
         )
     except FixstiffError as err:
         raise fail(
-            f"--preload {shown!r}: {err.message}"
+            f"{flag} {shown!r}: {err.message}"
             + (f" (expected {err.expected})" if err.expected else "")
         ) from None
     try:
         n = int(parts[2].strip().replace("_", ""))
     except ValueError:
         raise fail(
-            f"--preload {shown!r}: N must be a whole number of levels, got "
-            f"{parts[2].strip()[:20]!r}"
+            f"{flag} {shown!r}: N must be a whole number of levels, got {parts[2].strip()[:20]!r}"
         ) from None
     if n < 2:
-        raise fail(f"--preload {shown!r}: N must be at least 2 levels, got {n}")
+        raise fail(f"{flag} {shown!r}: N must be at least 2 levels, got {n}")
     if n > MAX_LEVELS:
         raise fail(
-            f"--preload {shown!r}: at most {MAX_LEVELS} levels, got {n} (critical preloads "
+            f"{flag} {shown!r}: at most {MAX_LEVELS} levels, got {n} (critical preloads "
             "are refined to 1e-6 between levels anyway, and each level costs memory)"
         )
     if not 0 < start < stop:
         raise fail(
-            f"--preload {shown!r}: need 0 N < START < STOP, got START = {start:g} N, "
-            f"STOP = {stop:g} N"
+            f"{flag} {shown!r}: need 0 N < START < STOP, got START = {start:g} N, STOP = {stop:g} N"
+            if dimension == "force"
+            else f"{flag} {shown!r}: need 0 < START < STOP, got {start:g}, {stop:g}"
         )
     return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
 
@@ -362,6 +374,7 @@ def sweep(
     plot: PlotOpt = None,
     html: HtmlOpt = None,
     quiet: QuietOpt = False,
+    clamp_scale: ClampScaleOpt = None,
 ) -> None:
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
     each level, critical preloads (coin snapping, Section VI) and contact-model
@@ -375,6 +388,19 @@ def sweep(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
             "use a .png, .svg or .pdf file name"
         )
+    if clamp_scale is not None:
+        if preload is not None or model is not None:
+            raise fail("--clamp-scale sweeps the clamps: give no --preload or --model with it")
+        if plot is not None or html is not None:
+            raise fail(
+                "--plot and --html draw preload sweeps; a clamp-force sweep is reported as "
+                "text, --json or --csv"
+            )
+        from fixstiff.cli.clamp_sweep import run_clamp_sweep
+
+        scales = parse_range(clamp_scale, log, flag="--clamp-scale", dimension="dimensionless")
+        run_clamp_sweep(file, example, scales, json_out=json_out, csv=csv, quiet=quiet)
+        return
     preloads = None if preload is None else parse_range(preload, log)
     nominal_n = None
     if nominal is not None:

@@ -264,6 +264,43 @@ def sweep_to_dict(results: dict, comparison: list, path: str) -> dict[str, Any]:
     return out
 
 
+def clamp_sweep_to_dict(r) -> dict[str, Any]:
+    """The ``sweep --clamp-scale --json`` object (SI; NaN -> null)."""
+    return {
+        "scales": json_array(r.scales),
+        "clamp_force": json_array(r.clamp_force),
+        "classes": list(r.classes),
+        "eigenvalues": json_array(r.eigenvalues),
+        "eigenvalues_K1": json_array(r.eigenvalues_K1),
+        "softest_stiffness": json_array(r.softest_stiffness),
+        "clamping_displacement": json_array(r.clamping_displacement),
+        "max_pressure_ratio": json_array(r.max_pressure_ratio),
+        "deflections": {k: json_array(v) for k, v in r.deflections.items()},
+        "held": {k: json_array(v) for k, v in r.held.items()},
+        "min_clamp_scale": {k: json_number(v) for k, v in r.min_scale.items()},
+        "yield_onset_scale": json_number(r.yield_onset),
+        "critical": [
+            {
+                "clamp_force": c.preload,
+                "scale": c.preload / float(r.clamp_force[0] / r.scales[0]),
+                "before": c.before,
+                "after": c.after,
+                "mode": c.mode,
+                "description": c.description,
+            }
+            for c in r.critical
+        ],
+        "dof": list(r.dof),
+        "units": {
+            "clamp_force": "N",
+            "softest_stiffness": "N/m",
+            "clamping_displacement": "m",
+            "deflections": "m",
+            "eigenvalues": "dimensionless (S^T K S, Section V-A)",
+        },
+    }
+
+
 # --------------------------------------------------------------------------- check
 def rule_result_to_dict(r) -> dict[str, Any]:
     """One requirement's outcome (SI values; null: not measured, or infinite)."""
