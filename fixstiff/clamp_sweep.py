@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -215,8 +216,7 @@ def clamp_sweep(
         deflections={n: col[f"defl:{n}"] for n in names},
         held=held,
         min_scale={
-            n: _onset(fam, s, held[n], lambda x, j=j: _held_at(fam, x, j))
-            for j, n in enumerate(names)
+            n: _onset(fam, s, held[n], partial(_held_at, fam, j=j)) for j, n in enumerate(names)
         },
         yield_onset=_yield_onset(fam, s, col["ratio"]),
         critical=crit,
@@ -246,7 +246,7 @@ def _chunk(fam: _Scaled, s: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def _held_at(fam: _Scaled, x: float, j: int) -> bool:
+def _held_at(fam: _Scaled, x: float, *, j: int) -> bool:
     m, eq = fam.clamped(np.array([x]))
     return bool(eq.ok[0] and fam.held(m, eq, j)[0])
 
