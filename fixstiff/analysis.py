@@ -515,7 +515,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     K2_0 = kernel.K2_undeformed(kern, st)[0]
     psi_i = psi(hess, scaling, planar)
     margins_ = margins(
-        kern.grad,
+        st.grad[0] if st.grad.ndim == 3 else st.grad,
         df,
         spectral_norm(cs.L_A),
         spectral_norm(cs.L_B),

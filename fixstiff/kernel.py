@@ -149,6 +149,8 @@ class State:
         Unit eigenvectors of K~ and K~1 (columns), when asked for.
     zero : (B,) float
         Threshold below which a scaled eigenvalue counts as zero.
+    grad : (k, n) or (B, k, n) float
+        The overlap gradients used: the reference pose's, or a displaced part's.
     cls : (B,) int
         Class index into :class:`fixstiff.vocabulary.StabilityClass` order.
     """
@@ -171,6 +173,7 @@ class State:
     eigenvectors_K1: np.ndarray | None
     zero: np.ndarray
     cls: np.ndarray
+    grad: np.ndarray
 
     @property
     def stable(self) -> np.ndarray:
@@ -243,7 +246,8 @@ def evaluate(
     delta = cs.law.finv(F)
     df = contact_stiffness(cs, delta)
     hess = hessians(cs, delta, exact=kern.exact)
-    K1 = assemble_K1(df, kern.grad if grad is None else grad)
+    G = kern.grad if grad is None else np.asarray(grad, float)
+    K1 = assemble_K1(df, G)
     K2 = assemble_K2(F, hess)
     K = K1 + K2 + kern.K_g
     if not np.all(np.isfinite(K)):
@@ -260,7 +264,7 @@ def evaluate(
         Ks, K1s, K2s = (M * s[:, :, None] * s[:, None, :] for M in (K, K1, K2))
     lam, vec, lam1, vec1, zero, cls = classify_batch(K1s, Ks, kern.tol, vectors=vectors)
     return State(
-        F, delta, df, hess, K1, K2, K, k_c, s, Ks, K1s, K2s, lam, lam1, vec, vec1, zero, cls
+        F, delta, df, hess, K1, K2, K, k_c, s, Ks, K1s, K2s, lam, lam1, vec, vec1, zero, cls, G
     )
 
 
@@ -348,9 +352,10 @@ def respond(
     """
     if kern.features is None:
         raise ValueError("the kernel was built without deflection points")
-    K, F, df = state.K, state.forces, state.df
+    K, F, df, G = state.K, state.forces, state.df, state.grad
     if select is not None:
         K, F, df = K[select], F[select], df[select]
+        G = G[select] if G.ndim == 3 else G
     W = np.atleast_2d(np.asarray(wrenches, float))
     B, L = K.shape[0], W.shape[0]
     rhs = np.broadcast_to(W.T, (B,) + W.T.shape)
@@ -359,7 +364,8 @@ def respond(
     flat = full_twist(np.swapaxes(twist, 0, 1).reshape(L * B, -1), kern.planar)
     dmax, imax = max_displacement(flat, kern.features)
     dmax, imax = dmax.reshape(L, B).T, imax.reshape(L, B).T
-    loaded = F[:, None, :] + df[:, None, :] * np.einsum("kn,bln->blk", kern.grad, twist)
+    path = "bkn,bln->blk" if G.ndim == 3 else "kn,bln->blk"
+    loaded = F[:, None, :] + df[:, None, :] * np.einsum(path, G, twist)
     return Response(twist, dmax, imax, loaded)
 
 
