@@ -55,6 +55,12 @@ class Tolerances:
     mesh_edge_clearance : float
         A mesh contact closer than ``mesh_edge_clearance * l_c`` to a sharp edge, a corner
         or an open edge is refused: a Hertz contact there is not smooth.
+    mesh_merge : float
+        Mesh vertices closer than ``mesh_merge`` times the bounding-box diagonal are one
+        vertex.  CAD exports round the shared corners of adjacent faces separately (a
+        hole rim at z = -2.7e-16 on one face, 0 on the next): double round-off is
+        ~1e-16 relative, so 1e-9 merges it with seven decades to spare, and stays six
+        decades below the shortest edge of a 1M-face mesh (~1e-3 of the diagonal).
     cad_flat : float
         An exact (CAD) principal curvature with ``|kappa| * l_c <= cad_flat`` is round-off
         of a flat direction (a radius beyond 1e10 part sizes) and is reported as ``inf``.
@@ -77,6 +83,7 @@ class Tolerances:
     mesh_flat: float = 1e-3
     mesh_sharp_angle: float = 30.0
     mesh_edge_clearance: float = 1e-2
+    mesh_merge: float = 1e-9
     cad_flat: float = 1e-10
     cad_smooth: float = 1e-6
 

@@ -317,6 +317,20 @@ def _same_geometry(a, b):
     np.testing.assert_allclose(ka, kb, rtol=0, atol=1e-6 * np.abs(ka).max() + 1e-12)
 
 
+def _ascii_copy(binary, path):
+    """The faces of a binary STL as an ASCII STL with the same float32 values (a float32
+    printed through float64's repr reads back exactly)."""
+    records = np.frombuffer(
+        binary.read_bytes()[84:], dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]
+    )
+    lines = ["solid part"]
+    for tri in records["v"].astype(float):
+        lines += ["facet normal 0 0 0", "outer loop"]
+        lines += ["vertex " + " ".join(repr(float(c)) for c in v) for v in tri]
+        lines += ["endloop", "endfacet"]
+    path.write_text("\n".join(lines + ["endsolid part", ""]))
+
+
 @pytest.mark.parametrize(
     "make",
     [
@@ -324,16 +338,15 @@ def _same_geometry(a, b):
         lambda: trimesh.creation.cylinder(radius=20.0, height=60.0, sections=64),
     ],
 )
-def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
-    """The binary-STL reader (no trimesh) and trimesh's reader with the grid merge clean
-    the file into the same mesh and locate the same geometry."""
-    import fixstiff.geometry.mesh as mesh_module
-
+def test_binary_and_ascii_stl_readers_agree(tmp_path, make):
+    """The binary-STL reader (corners merged on float32 bits, vertices in hash order) and
+    the ASCII reader (corners merged as float64, first-occurrence order) clean the same
+    triangles into the same mesh and locate the same geometry."""
     path = tmp_path / "part.stl"
     make().export(path)
+    _ascii_copy(path, tmp_path / "ascii.stl")
     fast = load_mesh(path, scale=0.001)
-    monkeypatch.setattr(mesh_module, "_read_binary_stl", lambda p: None)
-    slow = load_mesh(path, scale=0.001)
+    slow = load_mesh(tmp_path / "ascii.stl", scale=0.001)
     assert (fast.n_vertices, fast.n_faces) == (slow.n_vertices, slow.n_faces)
     np.testing.assert_array_equal(
         np.unique(fast.sample_points(), axis=0), np.unique(slow.sample_points(), axis=0)
@@ -353,14 +366,14 @@ def test_fast_stl_reader_matches_trimesh_reader(tmp_path, monkeypatch, make):
 def test_block_and_bucket_sizes_change_nothing(tmp_path, monkeypatch):
     """The block-wise face data and the bucketed sorts give bit-identical results with
     many small blocks and buckets (as on a big mesh) and with one of each."""
-    import fixstiff.geometry.mesh as mesh_module
+    from fixstiff.geometry.mesh import arrays, topology
 
     path = tmp_path / "ellipsoid.stl"
     ico = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
     trimesh.Trimesh(ico.vertices * [60.0, 40.0, 30.0], ico.faces[:, ::-1]).export(path)
     ref = load_mesh(path, scale=0.001)  # inside out: the flipped topology is used too
-    monkeypatch.setattr(mesh_module, "_BLOCK", 700)
-    monkeypatch.setattr(mesh_module, "_ROWS_PER_BUCKET", 1000)
+    monkeypatch.setattr(arrays, "BLOCK", 700)
+    monkeypatch.setattr(topology, "ROWS_PER_BUCKET", 1000)
     small = load_mesh(path, scale=0.001)
     assert any("inverted" in w for w in small.warnings)
     np.testing.assert_array_equal(small.sample_points(), ref.sample_points())
@@ -376,13 +389,13 @@ def test_block_and_bucket_sizes_change_nothing(tmp_path, monkeypatch):
 def test_topology_against_unique_edges(monkeypatch):
     """Bucketed edge sort against np.unique of the sorted face edges; flip() against a
     rebuild of the reversed faces."""
-    import fixstiff.geometry.mesh as mesh_module
+    from fixstiff.geometry.mesh import topology as mesh_topology
 
-    monkeypatch.setattr(mesh_module, "_ROWS_PER_BUCKET", 500)
+    monkeypatch.setattr(mesh_topology, "ROWS_PER_BUCKET", 500)
     ico = trimesh.creation.icosphere(subdivisions=3)
     faces = np.vstack([ico.faces, ico.faces[:3]])  # three non-manifold (doubled) faces
     faces = np.ascontiguousarray(faces[1:], dtype=np.int32)  # and an open edge or two
-    topo = mesh_module._Topology(faces)
+    topo = mesh_topology.Topology(faces)
     rows = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
     edges, counts = np.unique(rows, axis=0, return_counts=True)
     assert topo.n_edges == len(edges)
@@ -390,13 +403,13 @@ def test_topology_against_unique_edges(monkeypatch):
     np.testing.assert_array_equal(topo.others, np.flatnonzero(counts != 2))
     np.testing.assert_array_equal(topo.other_counts, counts[counts != 2])
     np.testing.assert_array_equal(
-        mesh_module._edge_vertices(faces, topo.pair_a), edges[counts == 2]
+        mesh_topology.edge_vertices(faces, topo.pair_a), edges[counts == 2]
     )
     np.testing.assert_array_equal(
-        mesh_module._edge_vertices(faces, topo.pair_b), edges[counts == 2]
+        mesh_topology.edge_vertices(faces, topo.pair_b), edges[counts == 2]
     )
     flipped = np.ascontiguousarray(faces[:, ::-1])
-    rebuilt, moved = mesh_module._Topology(flipped), topo.flip()
+    rebuilt, moved = mesh_topology.Topology(flipped), topo.flip()
     for name in ("pairs", "others", "other_counts"):
         np.testing.assert_array_equal(getattr(moved, name), getattr(rebuilt, name))
     np.testing.assert_array_equal(

@@ -1,0 +1,78 @@
+"""Array helpers shared by the mesh modules: index type, block-wise loops, a 64-bit hash.
+
+Memory: indices are int32 and large per-face arrays are computed block by block, so that
+loading and locating on a 1M-face STL peaks at ~3x the mesh's own arrays (BENCHMARKS.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+#: Faces (or face-edge rows) per block when large per-face arrays are computed block by
+#: block: the temporaries of a block stay small (~1 MB) instead of several copies of the
+#: whole mesh.  Read at call time (tests shrink it to exercise the block boundaries).
+BLOCK = 1 << 15
+#: Vertex and face indices are stored as int32 (half the bytes of int64).
+INDEX = np.int32
+
+
+def blocks(n: int, factor: int = 1) -> Iterator[slice]:
+    """Slices covering range(n) in blocks of ``factor * BLOCK``."""
+    size = factor * BLOCK
+    for start in range(0, n, size):
+        yield slice(start, min(start + size, n))
+
+
+def mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64 finaliser: a well-spread 64-bit hash of uint64 keys."""
+    x = x ^ (x >> np.uint64(30))
+    x = x * np.uint64(0xBF58476D1CE4E5B9)
+    x = x ^ (x >> np.uint64(27))
+    x = x * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def row_vertex(flat: np.ndarray, rows: np.ndarray, shift: int) -> np.ndarray:
+    """Vertex ``shift`` corners after the start of face-edge rows ``rows`` (0: the
+    edge's start, 1: its end, 2: the face's third vertex); ``flat`` = faces.ravel()."""
+    k = rows % 3
+    return flat[rows - k + (k + shift) % 3]
+
+
+def face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:
+    """Per face (m faces): ``cross`` (m, 3) [m^2] = e0 x e1 (twice the area, along the
+    outward normal), ``longest_sq`` (m,) [m^2] and ``circum`` (m,) [m], the farthest
+    vertex from the centroid (:func:`centroids`; not kept: the face tree holds them).
+    Computed block by block (the temporaries would otherwise be ~12 face arrays)."""
+    m = len(faces)
+    out = {"cross": np.empty((m, 3)), "longest_sq": np.empty(m), "circum": np.empty(m)}
+    for b in blocks(m):
+        f = faces[b]
+        v0, v1, v2 = (vertices[f[:, k]] for k in range(3))
+        e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
+        out["longest_sq"][b] = np.maximum.reduce(
+            [np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)]
+        )
+        centroid = (v0 + v1 + v2) / 3.0
+        circum_sq = np.maximum.reduce(
+            [np.einsum("ij,ij->i", d, d) for d in (v0 - centroid, v1 - centroid, v2 - centroid)]
+        )
+        out["cross"][b] = np.cross(e0, e1)
+        out["circum"][b] = np.sqrt(circum_sq)
+    return out
+
+
+def centroids(vertices: np.ndarray, faces: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Centroids (k, 3) [m] of faces ``ids``, block by block."""
+    out = np.empty((len(ids), 3))
+    for b in blocks(len(ids)):
+        f = faces[ids[b]]
+        out[b] = (vertices[f[:, 0]] + vertices[f[:, 1]] + vertices[f[:, 2]]) / 3.0
+    return out
+
+
+def mm(x: np.ndarray) -> str:
+    """A point [m] as ``(x, y, z)`` in mm, for messages."""
+    return "(" + ", ".join(f"{v * 1e3:.4g}" for v in x) + ")"

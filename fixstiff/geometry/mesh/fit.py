@@ -1,0 +1,139 @@
+"""Local surface fits on a mesh: weighted least-squares height polynomials in the tangent
+frame of the contact, chosen among several degrees and radii by Lepski's rule.
+
+Normal, principal curvatures and directions follow from the fitted height function's
+first and second fundamental forms (:meth:`PartMesh._surface_point`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Vertices the smallest fit neighbourhood must hold (before the normal filter).
+MIN_VERTICES = 30
+#: Neighbourhood radius at least this many shortest edges of the closest face.
+MIN_EDGES = 3.0
+#: Faces whose normal is farther than this from the closest face's stay out of the fit [deg].
+NORMAL_WINDOW_DEG = 45.0
+#: Candidate fits: (polynomial degree, neighbourhood radius over the base radius), from the
+#: most flexible (least bias, most noise) to the smoothest (least noise, most bias).
+FIT_CANDIDATES: tuple[tuple[int, float], ...] = (
+    (4, 1.0),
+    (4, 1.5),
+    (3, 1.5),
+    (2, 1.7),
+    (2, 2.7),
+)
+#: Lepski's rule: two fits agree when their second derivatives differ by at most this many
+#: combined standard errors.
+AGREEMENT_SIGMAS = 4.0
+#: A curvature within this many standard errors of zero is reported flat.
+FLAT_SIGMAS = 3.0
+#: Neighbouring faces whose normals' cosine is within this of 1 are coplanar.
+PLANAR_COS = 1e-10
+
+
+def frame(n: np.ndarray) -> np.ndarray:
+    """Two unit tangent vectors (2, 3) orthogonal to ``n``."""
+    from fixstiff.geometry.surface import tangent_basis
+
+    return tangent_basis(n)
+
+
+def _monomials(degree: int) -> list[tuple[int, int]]:
+    return [(i, d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
+
+
+def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> dict | None:
+    """Weighted least-squares height fit ``h(u, v)`` of one degree on one neighbourhood.
+
+    Parameters
+    ----------
+    local : (n, 3) float [m]
+        Vertices in the local frame (u, v, h), origin at the contact.
+    r : (n,) float [m]
+        Their distances from the contact.
+    degree : int
+    radius : float [m]
+        Neighbourhood radius; Gaussian weights with standard deviation radius / 2.
+
+    Returns
+    -------
+    dict or None
+        ``gradient`` (2,), ``hessian`` (3,) [1/m] (h_uu, h_uv, h_vv), ``hessian_cov`` (3, 3),
+        ``offset`` [m], ``residual`` [m], ``radius``, ``n_vertices``, ``degree``, ``sigma``
+        (largest Hessian standard error); None if the neighbourhood is too small.
+    """
+    inside = r <= radius
+    terms = _monomials(degree)
+    n, p = int(inside.sum()), len(terms)
+    if n < p + 5:
+        return None
+    s = local[inside] / radius  # dimensionless: coefficients of similar size
+    wts = np.exp(-2.0 * (r[inside] / radius) ** 2)
+    a = np.column_stack([s[:, 0] ** i * s[:, 1] ** j for i, j in terms])
+    sw = np.sqrt(wts)
+    # tiny ridge growing with the degree: pins coefficients the data cannot see (CAD
+    # cylinders have vertices on two rims only) to zero, i.e. to "straight" there
+    deg = np.array([i + j for i, j in terms])
+    ridge = np.where(deg >= 2, 1e-6 * math.sqrt(wts.sum()) * 10.0 ** (deg - 2), 0.0)
+    design = np.vstack([a * sw[:, None], np.diag(ridge)])
+    pinv = np.linalg.pinv(design)[:, :n] * sw  # coefficients = pinv @ h
+    coef = pinv @ s[:, 2]
+    resid = s[:, 2] - a @ coef
+    # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P
+    m = np.eye(n) - a @ pinv
+    var = float(wts @ resid**2) / float(wts @ (m * m).sum(axis=1))
+    cov = var * (pinv @ pinv.T)
+    idx = {t: k for k, t in enumerate(terms)}
+    # h = radius * f(u / radius, v / radius): h_uu = f_ss / radius etc.
+    jac = np.zeros((3, p))
+    jac[0, idx[(2, 0)]], jac[1, idx[(1, 1)]], jac[2, idx[(0, 2)]] = 2.0, 1.0, 2.0
+    jac /= radius
+    hess = jac @ coef
+    hcov = jac @ cov @ jac.T
+    return {
+        "gradient": (float(coef[idx[(1, 0)]]), float(coef[idx[(0, 1)]])),
+        "hessian": tuple(float(h) for h in hess),
+        "hessian_cov": hcov,
+        "sigma": float(np.sqrt(np.max(np.diag(hcov)))),
+        "offset": float(coef[0] * radius),
+        "residual": float(math.sqrt(wts @ resid**2 / wts.sum()) * radius),
+        "radius": float(radius),
+        "n_vertices": n,
+        "degree": degree,
+    }
+
+
+def lepski(fits: list[dict]) -> dict:
+    """Lepski's rule: walking from the most flexible fit to the smoothest, the last fit
+    whose Hessian agrees with every more flexible one within their standard errors.
+
+    Residuals hold model misfit as well as noise, so a smooth fit that is biased on an
+    exact mesh disagrees with the (nearly exact) flexible fits and is not taken, while on
+    a noisy mesh the flexible fits' large errors let the smooth fit through."""
+    chosen = fits[0]
+    for k, cand in enumerate(fits[1:], start=1):
+        hk, vk = np.array(cand["hessian"]), np.diag(cand["hessian_cov"])
+        agrees = all(
+            np.all(
+                np.abs(hk - np.array(f["hessian"]))
+                <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f["hessian_cov"]))
+            )
+            for f in fits[:k]
+        )
+        if not agrees:
+            break
+        chosen = cand
+    return chosen
+
+
+def curvature_sigma(hcov: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """Standard errors (2,) [1/m] of the principal curvatures ``c^T H c`` (first order)."""
+    out = []
+    for c in coef.T:
+        g = np.array([c[0] ** 2, 2 * c[0] * c[1], c[1] ** 2])
+        out.append(math.sqrt(max(0.0, float(g @ hcov @ g))))
+    return np.array(out)

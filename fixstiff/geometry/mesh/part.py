@@ -1,0 +1,538 @@
+"""The part mesh: closest points, sharp features, shells and the local surface fit.
+
+:meth:`PartMesh.locate` turns a fixel point into a :class:`~fixstiff.surface.SurfacePoint`:
+
+1. **Closest point.**  Exact point-triangle distances over candidate faces that provably
+   include the closest one (:mod:`.proximity`).
+2. **Checks.**  Refused near a sharp, open or non-manifold edge, and on a shell that lies
+   inside another (:mod:`.shells`).
+3. **Neighbourhood.**  Faces reached from the closest face without crossing a sharp, open
+   or non-manifold edge and whose normals stay within 45 degrees of its normal (so a wall
+   on the other side of a thin plate or beyond an edge never enters the fit).
+4. **Local fit** (:mod:`.fit`) and **geometry**: normal, principal curvatures and
+   directions of the fitted surface (first and second fundamental forms).  Vertex
+   normals are not used: on CAD-style faceted cylinders they are ~20 degrees off.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from functools import cached_property
+
+import numpy as np
+
+from fixstiff import tolerances as _tolerances
+from fixstiff.errors import GeometryError, MeshError
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data, mm
+from fixstiff.geometry.mesh.fit import (
+    FIT_CANDIDATES,
+    FLAT_SIGMAS,
+    MIN_EDGES,
+    MIN_VERTICES,
+    NORMAL_WINDOW_DEG,
+    PLANAR_COS,
+    curvature_sigma,
+    fit_height,
+    lepski,
+)
+from fixstiff.geometry.mesh.fit import frame as fit_frame
+from fixstiff.geometry.mesh.proximity import BoundedTree, closest_points, segment_distances
+from fixstiff.geometry.mesh.shells import Shells
+from fixstiff.geometry.mesh.topology import Topology, edge_vertices
+from fixstiff.geometry.surface import SurfacePoint
+
+log = logging.getLogger(__name__)
+
+_KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
+
+
+class PartMesh:
+    """A cleaned part mesh that places fixels and fits the local surface geometry.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Already cleaned and oriented (see :func:`load_mesh`), in metres.
+    warnings : list of str
+        What loading noticed.
+    tol : Tolerances
+        Thresholds (``on_surface``, ``mesh_flat``, ``mesh_sharp_angle``,
+        ``mesh_edge_clearance``).
+    field : str
+        Fixture-file field of the mesh, named in mesh errors.
+
+    Attributes
+    ----------
+    mesh : trimesh.Trimesh
+        The mesh after scale, merge and winding fix; normals point out of the part.  For a
+        mesh from :func:`load_mesh` it is made (and trimesh imported) on first access.
+    warnings : list of str
+        E.g. ``"mesh size 120 m looks like millimetres: set part.scale: 0.001"``.
+    characteristic_length : float [m]
+        Half the bounding-box diagonal.
+    n_vertices, n_faces : int
+    """
+
+    def __init__(
+        self,
+        mesh,
+        *,
+        warnings: list[str] | None = None,
+        tol: _tolerances.Tolerances | None = None,
+        field: str = "part.mesh",
+    ) -> None:
+        self.mesh = mesh  # an instance attribute: the lazy property below is not used
+        faces = np.ascontiguousarray(mesh.faces, dtype=INDEX)
+        self._setup(np.asarray(mesh.vertices, dtype=float), faces, {}, warnings, tol, field)
+
+    @classmethod
+    def _from_arrays(
+        cls,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        parts: dict,
+        *,
+        warnings: list[str] | None = None,
+        tol: _tolerances.Tolerances | None = None,
+        field: str = "part.mesh",
+    ) -> PartMesh:
+        """A PartMesh of cleaned arrays, without trimesh; ``parts`` may hold the
+        ``topology``, ``face_data`` and ``shells`` of these faces (taken out of the dict)."""
+        self = cls.__new__(cls)
+        self._setup(vertices, faces, parts, warnings, tol, field)
+        return self
+
+    def _setup(
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        parts: dict,
+        warnings: list[str] | None,
+        tol: _tolerances.Tolerances | None,
+        field: str,
+    ) -> None:
+        self.warnings = list(warnings or [])
+        self.tol = tol or _tolerances.DEFAULT
+        self.field = field
+        self._vertices, self._faces = vertices, faces
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
+        data = parts.pop("face_data", None) or face_data(vertices, faces)
+        normals = data["cross"]  # normalised in place: no second (m, 3) array
+        normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
+        self._normals, self._circum = normals, data["circum"]
+        del data
+        topo = parts.pop("topology", None) or Topology(faces)
+        shells = parts.pop("shells", None)
+        if shells is None:  # a mesh given in memory: said here what load_mesh warns of
+            shells = Shells.build(vertices, faces, topo)
+            self.warnings.extend(shells.warnings())
+        self._shells = shells
+        self._build_edges(topo)
+        del topo
+        self._face_tree = BoundedTree(lambda ids: centroids(vertices, faces, ids), self._circum)
+        self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
+
+    @cached_property
+    def mesh(self):
+        """The cleaned mesh as a ``trimesh.Trimesh`` (made on first access)."""
+        import trimesh
+
+        return trimesh.Trimesh(self._vertices.copy(), self._faces, process=False)
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self._vertices)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self._faces)
+
+    # ---------------------------------------------------------------- topology
+
+    def _build_edges(self, topo: Topology) -> None:
+        """Per face-edge neighbour across smooth edges, and the tree of feature edges."""
+        nf = len(self._faces)
+        cos_sharp = math.cos(math.radians(self.tol.mesh_sharp_angle))
+        neighbour = np.full(3 * nf, -1, dtype=INDEX)
+        sharp_ids, sharp_rows, sharp_angle = [], [], []
+        for b in blocks(len(topo.pairs), 8):
+            fe_a, fe_b = topo.pair_a[b], topo.pair_b[b]
+            fa, fb = fe_a // 3, fe_b // 3
+            cosang = np.einsum("ij,ij->i", self._normals[fa], self._normals[fb])
+            smooth = cosang >= cos_sharp
+            neighbour[fe_a[smooth]] = fb[smooth]
+            neighbour[fe_b[smooth]] = fa[smooth]
+            sharp = ~smooth
+            sharp_ids.append(topo.pairs[b][sharp])
+            sharp_rows.append(fe_a[sharp])
+            sharp_angle.append(np.degrees(np.arccos(np.clip(cosang[sharp], -1, 1))))
+        self._neighbour = neighbour.reshape(nf, 3)
+        n_other = len(topo.others)
+        ids = np.concatenate(sharp_ids + [topo.others])
+        rows = np.concatenate(sharp_rows + [topo.other_first_rows()])
+        kind = np.concatenate(
+            [
+                np.full(len(ids) - n_other, _KIND_SHARP, dtype=np.int8),
+                np.where(topo.other_counts > 2, _KIND_NONMANIFOLD, _KIND_OPEN).astype(np.int8),
+            ]
+        )
+        angle = np.concatenate(sharp_angle + [np.full(n_other, np.nan)])
+        order = np.argsort(ids, kind="stable")  # feature edges in edge order
+        self._feat_vertices = edge_vertices(self._faces, rows[order])
+        self._feat_ends = self._vertices[self._feat_vertices]  # (k, 2, 3)
+        self._feat_kind = kind[order]
+        self._feat_angle = angle[order]
+        mid = self._feat_ends.mean(axis=1)
+        half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
+        self._feat_tree = BoundedTree(mid, half)
+        self.n_sharp_edges = int((self._feat_kind == _KIND_SHARP).sum())
+        self.n_open_edges = int((self._feat_kind == _KIND_OPEN).sum())
+        self.n_nonmanifold_edges = int((self._feat_kind == _KIND_NONMANIFOLD).sum())
+
+    # ---------------------------------------------------------------- public API
+
+    def locate(
+        self, point, *, field: str = "fixels[0].point", max_distance: float | None = None
+    ) -> SurfacePoint:
+        """Closest surface point of a fixel with the fitted normal and curvature.
+
+        Parameters
+        ----------
+        point : (3,) float [m]
+            The fixel's contact point, in the part's frame.
+        field : str
+            Fixture-file field named in errors.
+        max_distance : float [m], optional
+            Farthest the point may be from the surface; default
+            ``tol.on_surface * characteristic_length``.
+
+        Returns
+        -------
+        SurfacePoint
+            ``point`` on the mesh, inward ``normal`` and principal ``radii`` /
+            ``directions`` of the fitted surface (``inf`` where flat), ``distance``,
+            ``source="mesh"`` and ``fit`` = {residual [m], radius [m], n_vertices, degree,
+            face, offset [m], curvature_sigma [1/m], normal_deviation_deg, candidates}.
+
+        Raises
+        ------
+        GeometryError
+            The point is farther than ``max_distance`` from the surface, or within
+            ``tol.mesh_edge_clearance * characteristic_length`` of a sharp edge or corner,
+            or too few vertices surround it to fit a surface.
+        MeshError
+            The mesh is non-manifold or open where the fixel sits.
+        """
+        p = np.asarray(point, dtype=float).reshape(-1)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise GeometryError(
+                "a fixel point must be 3 finite coordinates",
+                field=field,
+                value=point,
+                expected="[x, y, z] in metres",
+            )
+        face, x, dist = self._closest(p)
+        limit = (
+            self.tol.on_surface * self.characteristic_length
+            if max_distance is None
+            else float(max_distance)
+        )
+        if dist > limit:
+            raise GeometryError(
+                f"point is {dist * 1e3:.4g} mm from the part surface (closest surface point "
+                f"{mm(x)} mm); at most {limit * 1e3:.3g} mm is accepted",
+                field=field,
+                value=p.tolist(),
+                expected="a point on the part surface",
+            )
+        self._check_features(x, field)
+        self._check_shell(face, x, field)
+        return self._fit_surface(face, x, dist, field)
+
+    def locate_many(self, points, *, fields=None) -> list[SurfacePoint]:
+        """:meth:`locate` for each row of ``points``.
+
+        Parameters
+        ----------
+        points : (M, 3) float [m]
+        fields : sequence of str, optional
+            One field name per point; default ``fixels[i].point``.
+
+        Returns
+        -------
+        list of SurfacePoint
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        if fields is None:
+            fields = [f"fixels[{i}].point" for i in range(len(pts))]
+        return [self.locate(p, field=f) for p, f in zip(pts, fields, strict=True)]
+
+    def sample_points(self) -> np.ndarray:
+        """Points (M, 3) [m] of the part for maximal deflection: all its vertices.
+
+        A point's displacement ``|v + omega x r|`` is convex in r, so its maximum over the
+        part is at a vertex of the convex hull -- one of the mesh's vertices.  Taking them
+        all is exact and, at ~2 ms a load, much cheaper than building the hull (0.5 s at
+        100k faces)."""
+        return self._vertices.copy()
+
+    # ---------------------------------------------------------------- closest point
+
+    def _closest(self, p: np.ndarray) -> tuple[int, np.ndarray, float]:
+        """(face id, closest point (3,) [m], distance [m]) by exact search."""
+        seed = self._face_tree.nearest_centres(p)
+        _, _, d_seed = self._exact(seed, p)
+        candidates = self._face_tree.within(p, float(d_seed.min()) * (1 + 1e-12))
+        ids, pts, dist = self._exact(candidates, p)
+        best = int(np.argmin(dist))
+        return int(ids[best]), pts[best], float(dist[best])
+
+    def _exact(self, ids: np.ndarray, p: np.ndarray):
+        pts = closest_points(self._vertices[self._faces[ids]], np.broadcast_to(p, (len(ids), 3)))
+        return ids, pts, np.linalg.norm(pts - p, axis=1)
+
+    # ---------------------------------------------------------------- sharp features
+
+    def _features_near(self, x: np.ndarray, radius: float):
+        """(feature ids, distances, segment parameters) of feature edges within radius."""
+        ids = self._feat_tree.within(x, radius)
+        if len(ids) == 0:
+            return ids, np.empty(0), np.empty(0)
+        ends = self._feat_ends[ids]
+        dist, t = segment_distances(x, ends[:, 0], ends[:, 1])
+        keep = dist <= radius
+        return ids[keep], dist[keep], t[keep]
+
+    def _check_features(self, x: np.ndarray, field: str) -> None:
+        """Refuse a contact on or near a sharp edge, corner, open or non-manifold edge."""
+        clearance = self.tol.mesh_edge_clearance * self.characteristic_length
+        ids, dist, t = self._features_near(x, clearance)
+        if len(ids) == 0:
+            return
+        worst = int(np.argmin(dist))
+        i, d = int(ids[worst]), float(dist[worst])
+        a, b = self._feat_ends[i]
+        kind = int(self._feat_kind[i])
+        where = f"{d * 1e3:.3g} mm from the contact; keep at least {clearance * 1e3:.3g} mm away"
+        edge = f"edge {mm(a)}-{mm(b)} mm (vertices {self._feat_vertices[i].tolist()})"
+        if kind == _KIND_NONMANIFOLD:
+            raise MeshError(
+                f"mesh is non-manifold at the contact: {edge} is shared by more "
+                f"than two faces, {d * 1e3:.3g} mm from the contact",
+                field=field,
+                value=x.tolist(),
+                expected="a manifold surface",
+            )
+        if kind == _KIND_OPEN:
+            raise MeshError(
+                f"mesh is open at the contact: boundary {edge}, {d * 1e3:.3g} mm from the contact",
+                field=field,
+                value=x.tolist(),
+                expected="a closed surface",
+            )
+        tw = float(t[worst])
+        if min(tw, 1 - tw) * np.linalg.norm(b - a) <= clearance:
+            corner = a if tw < 0.5 else b
+            near = np.linalg.norm(self._feat_ends[ids] - corner, axis=2).min(axis=1) == 0
+            if near.sum() >= 2:
+                raise GeometryError(
+                    f"point is at a corner of the part ({mm(corner)} mm, where "
+                    f"{int(near.sum())} sharp edges meet), {where}",
+                    field=field,
+                    value=x.tolist(),
+                    expected="a point on a smooth face",
+                )
+        raise GeometryError(
+            f"point is on a sharp {edge}, angle between faces "
+            f"{self._feat_angle[i]:.1f} deg, {where}",
+            field=field,
+            value=x.tolist(),
+            expected="a point on a smooth face",
+        )
+
+    def _check_shell(self, face: int, x: np.ndarray, field: str) -> None:
+        """Refuse a contact whose closest point lies inside another closed shell (a
+        doubly covered, overlapping or buried surface: see :mod:`.shells`)."""
+        shells = self._shells
+        s = int(shells.label[face])
+        around = shells.enclosing(x, s, self._vertices, self._faces)
+        if around < 0:
+            return
+        if shells.container[s] == around and not shells.covered(s):
+            what = f"an enclosed cavity inside {shells.describe(around)}: no fixel can reach it"
+        else:
+            what = (
+                f"which lies inside {shells.describe(around)}: a surface inside the part "
+                "(a doubly covered, overlapping or second shell), not the part's surface"
+            )
+        raise MeshError(
+            f"the contact's closest point is on {shells.describe(s)}, {what}",
+            field=field,
+            value=x.tolist(),
+            expected="a point on the outer surface of the part",
+        )
+
+    # ---------------------------------------------------------------- neighbourhood
+
+    def _region(self, face: int, x: np.ndarray, radius: float) -> np.ndarray:
+        """Faces reachable from ``face`` across smooth edges, within ``radius`` of ``x``
+        and within NORMAL_WINDOW_DEG of its normal."""
+        n0 = self._normals[face]
+        cos_window = math.cos(math.radians(NORMAL_WINDOW_DEG))
+        mask = self._mask
+        mask[face] = True
+        kept = [np.array([face])]
+        visited = [kept[0]]
+        frontier = kept[0]
+        try:
+            while len(frontier):
+                nb = self._neighbour[frontier].ravel()
+                nb = np.unique(nb[nb >= 0])
+                nb = nb[~mask[nb]]
+                mask[nb] = True  # visited, whether kept or not
+                visited.append(nb)
+                near = (
+                    np.linalg.norm(self._face_tree.centres_of(nb) - x, axis=1) - self._circum[nb]
+                ) <= radius
+                facing = self._normals[nb] @ n0 >= cos_window
+                frontier = nb[near & facing]
+                kept.append(frontier)
+        finally:
+            mask[np.concatenate(visited)] = False  # scratch stays all-False between calls
+        return np.concatenate(kept)
+
+    # ---------------------------------------------------------------- fitting
+
+    def _fit_surface(self, face: int, x: np.ndarray, dist: float, field: str) -> SurfacePoint:
+        """Fit the candidates, pick one by Lepski's rule, return its geometry."""
+        n_out = self._normals[face]
+        frame = fit_frame(n_out)
+        base = self._base_radius(face, x)
+        big = base * max(f for _, f in FIT_CANDIDATES)
+        faces = self._region(face, x, big)
+        vids = np.unique(self._faces[faces])
+        rel = self._vertices[vids] - x
+        r = np.linalg.norm(rel, axis=1)
+        if np.min(self._normals[faces] @ n_out) >= 1.0 - PLANAR_COS:
+            # CAD flats are a few big triangles: too few vertices to fit, and exactly flat
+            return self._flat_point(frame, n_out, face, x, dist, rel, r)
+        if (r <= base).sum() < MIN_VERTICES and len(vids) > (r <= base).sum():
+            # the normal window or an edge cut the neighbourhood: widen within the region
+            base = max(base, float(np.sort(r)[min(MIN_VERTICES, len(r)) - 1]))
+        local = np.column_stack([rel @ frame[0], rel @ frame[1], rel @ n_out])
+        fits = [
+            f
+            for f in (fit_height(local, r, deg, base * factor) for deg, factor in FIT_CANDIDATES)
+            if f is not None
+        ]
+        if not fits:
+            raise GeometryError(
+                f"too few mesh vertices around the contact to fit a surface ({len(vids)} "
+                f"within {big * 1e3:.3g} mm)",
+                field=field,
+                value=x.tolist(),
+                expected="a finer mesh near the contact",
+            )
+        chosen = lepski(fits)
+        return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
+
+    def _base_radius(self, face: int, x: np.ndarray) -> float:
+        """Smallest neighbourhood: MIN_VERTICES vertices, and MIN_EDGES shortest edges."""
+        tri = self._vertices[self._faces[face]]
+        shortest = float(np.linalg.norm(tri - np.roll(tri, 1, axis=0), axis=1).min())
+        k = min(MIN_VERTICES, len(self._vertices))
+        r_k = float(np.atleast_1d(self._vertex_tree.query(x, k=k)[0])[-1])
+        return max(MIN_EDGES * shortest, r_k)
+
+    def _flat_point(
+        self,
+        frame: np.ndarray,
+        n_out: np.ndarray,
+        face: int,
+        x: np.ndarray,
+        dist: float,
+        rel: np.ndarray,
+        r: np.ndarray,
+    ) -> SurfacePoint:
+        """SurfacePoint of a contact whose whole neighbourhood is one plane."""
+        info = {
+            "residual": float(np.max(np.abs(rel @ n_out))),
+            "radius": float(r.max()),
+            "n_vertices": len(r),
+            "degree": 1,
+            "face": face,
+            "offset": 0.0,
+            "curvature_sigma": [0.0, 0.0],
+            "normal_deviation_deg": 0.0,
+            "candidates": [],
+        }
+        return SurfacePoint(
+            point=x.copy(),
+            normal=-n_out,
+            radii=np.array([np.inf, np.inf]),
+            directions=frame.copy(),
+            distance=dist,
+            source="mesh",
+            fit=info,
+        )
+
+    @cached_property
+    def _vertex_tree(self):
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self._vertices, balanced_tree=False, compact_nodes=False)
+
+    def _surface_point(
+        self,
+        fit: dict,
+        fits: list[dict],
+        frame: np.ndarray,
+        n_out: np.ndarray,
+        face: int,
+        x: np.ndarray,
+        dist: float,
+    ) -> SurfacePoint:
+        """SurfacePoint of the fitted height function at the origin of the local frame."""
+        gu, gv = fit["gradient"]
+        huu, huv, hvv = fit["hessian"]
+        w = math.sqrt(1.0 + gu * gu + gv * gv)
+        xu, xv = frame[0] + gu * n_out, frame[1] + gv * n_out
+        inward = -(n_out - gu * frame[0] - gv * frame[1]) / w
+        first = np.array([[1 + gu * gu, gu * gv], [gu * gv, 1 + gv * gv]])
+        # second fundamental form against the inward normal: convex -> positive curvature
+        second = -np.array([[huu, huv], [huv, hvv]]) / w
+        from scipy.linalg import eigh
+
+        kappa, coef = eigh(second, first)  # coef.T @ first @ coef = I: unit 3-D directions
+        dirs = coef.T @ np.vstack([xu, xv])
+        sigma = curvature_sigma(fit["hessian_cov"], coef)
+        order = np.argsort(-np.abs(kappa))
+        kappa, dirs, sigma = kappa[order], dirs[order], sigma[order]
+        flat_limit = self.tol.mesh_flat / self.characteristic_length
+        flat = np.abs(kappa) <= np.maximum(flat_limit, FLAT_SIGMAS * sigma)
+        with np.errstate(divide="ignore"):
+            radii = np.where(flat, np.inf, 1.0 / kappa)
+        deviation = math.degrees(math.acos(min(1.0, 1.0 / w)))
+        info = {
+            "residual": fit["residual"],
+            "radius": fit["radius"],
+            "n_vertices": fit["n_vertices"],
+            "degree": fit["degree"],
+            "face": face,
+            "offset": fit["offset"],
+            "curvature_sigma": sigma.tolist(),
+            "normal_deviation_deg": deviation,
+            "candidates": [(f["degree"], f["radius"], f["n_vertices"]) for f in fits],
+        }
+        log.debug("mesh fit at %s: %s", x, info)
+        return SurfacePoint(
+            point=x.copy(),
+            normal=inward,
+            radii=radii,
+            directions=dirs,
+            distance=dist,
+            source="mesh",
+            fit=info,
+        )

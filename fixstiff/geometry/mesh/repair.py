@@ -1,0 +1,258 @@
+"""Mesh repair at load: merge coincident vertices, drop degenerate and duplicate faces,
+make the winding consistent and the normals point out of the part.
+
+Everything here is numpy/scipy: no trimesh repair function is used (``fix_winding`` and
+``fix_normals`` need networkx, which fixstiff does not depend on).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fixstiff.errors import MeshError
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, face_data, mix, mm, row_vertex
+from fixstiff.geometry.mesh.shells import Shells
+from fixstiff.geometry.mesh.topology import Topology
+
+#: A face is degenerate when its height is below this fraction of its longest edge.
+DEGENERATE_HEIGHT = 1e-10
+#: Sizes [m] outside this range draw a unit warning.
+PLAUSIBLE_SIZE = (1e-3, 5.0)
+
+
+def _first_occurrence(first: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber groups so that they appear in the order of their first member."""
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(len(order), dtype=INDEX)
+    rank[order] = np.arange(len(order), dtype=INDEX)
+    return first[order], rank[inverse]
+
+
+def merge_exact(corners: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge bit-identical vertices (``-0.0`` is ``0.0``), in first-occurrence order.
+
+    Parameters
+    ----------
+    corners : (n, 3) float64
+    faces : (m, 3) int
+
+    Returns
+    -------
+    vertices : (u, 3) float64
+    faces : (m, 3) int32
+    """
+    rows = corners + 0.0
+    bits = rows.view(np.uint64)
+    key = mix(mix(mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
+    order = np.argsort(key)
+    ks = key[order]
+    new = np.empty(len(ks), dtype=bool)
+    new[0], new[1:] = True, ks[1:] != ks[:-1]
+    inverse = np.empty(len(ks), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    first = order[new]
+    if not np.array_equal(rows[first][inverse], rows):  # a 64-bit hash collision
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.ravel()
+    first, inverse = _first_occurrence(first, inverse)
+    return rows[first], inverse[faces].astype(INDEX)
+
+
+def merge_close(
+    vertices: np.ndarray, faces: np.ndarray, relative: float
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Merge vertices closer than ``relative`` times the bounding-box diagonal.
+
+    Vertices within the distance are linked (a k-d tree's pairs) and each connected group
+    becomes its lowest-numbered vertex, so the order of the kept vertices is unchanged and
+    a mesh with nothing to merge comes back as it was.  A rounding grid would split pairs
+    that straddle a cell boundary (0.0 vs -2.7e-16 does, on any grid).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float [m]
+    faces : (m, 3) int
+    relative : float
+        :attr:`~fixstiff.tolerances.Tolerances.mesh_merge`.
+
+    Returns
+    -------
+    vertices : (u, 3) float, faces : (m, 3) int32, merged : int
+        The number of vertices merged away.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    radius = relative * diagonal
+    if radius == 0.0 or len(vertices) < 2:
+        return vertices, faces.astype(INDEX, copy=False), 0
+    pairs = cKDTree(vertices, balanced_tree=False, compact_nodes=False).query_pairs(
+        radius, output_type="ndarray"
+    )
+    if len(pairs) == 0:
+        return vertices, faces.astype(INDEX, copy=False), 0
+    n = len(vertices)
+    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), (n, n))
+    n_groups, label = connected_components(graph, directed=False)
+    # the lowest vertex of each group represents it
+    first = np.full(n_groups, n, dtype=np.int64)
+    np.minimum.at(first, label, np.arange(n))
+    first, inverse = _first_occurrence(first, label)
+    return vertices[first], inverse[faces], n - n_groups
+
+
+def drop_degenerate(
+    vertices: np.ndarray, faces: np.ndarray, field: str, warnings: list[str]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
+    does not depend on units) and their :func:`face_data` (without ``longest_sq``);
+    MeshError if there are none."""
+    data = face_data(vertices, faces)
+    cross = data["cross"]
+    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
+    if not good.any():
+        raise MeshError(
+            "mesh has only degenerate (zero-area) faces",
+            field=field,
+            value=f"{len(good)} faces",
+            expected="triangles with area",
+        )
+    if not good.all():
+        warnings.append(f"removed {int((~good).sum())} degenerate (zero-area) faces")
+        faces = faces[good]
+        data = {k: v[good] for k, v in data.items()}
+    return faces, data
+
+
+def drop_duplicates(
+    faces: np.ndarray, topo: Topology, warnings: list[str]
+) -> tuple[np.ndarray, Topology]:
+    """Remove faces on the same three vertices.  Such faces sit on edges with more than two
+    faces, or are the two faces of a manifold edge, so only those are examined."""
+    flat = faces.ravel()
+    # the two faces of an edge are twins when their third vertices coincide
+    twin = np.empty(len(topo.pair_a), dtype=bool)
+    for b in blocks(len(twin), 8):
+        twin[b] = row_vertex(flat, topo.pair_a[b], 2) == row_vertex(flat, topo.pair_b[b], 2)
+    suspects = np.union1d(
+        topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3
+    )
+    if len(suspects) == 0:
+        return faces, topo
+    _, keep = np.unique(np.sort(faces[suspects], axis=1), axis=0, return_index=True)
+    drop = np.setdiff1d(suspects, suspects[keep])
+    if len(drop) == 0:
+        return faces, topo
+    warnings.append(f"removed {len(drop)} duplicate faces")
+    faces = np.delete(faces, drop, axis=0)
+    del topo
+    return faces, Topology(faces)
+
+
+def consistent_winding(
+    vertices: np.ndarray, faces: np.ndarray, topo: Topology, field: str
+) -> np.ndarray | None:
+    """Faces to flip (an (m,) bool mask) so that every manifold edge is walked in opposite
+    directions by its two faces, or None if the winding is already consistent.
+
+    A breadth-first search over the faces would give each face the parity of its path to
+    a root; the same parities come from the connected components of the *orientation
+    double cover*: face ``f`` has two copies, ``f+`` (as wound) and ``f-`` (flipped); an
+    edge whose faces agree links ``a+``-``b+`` and ``a-``-``b-``, one whose faces disagree
+    links ``a+``-``b-`` and ``a-``-``b+``.  A shell is orientable exactly when ``f+`` and
+    ``f-`` fall in different components; the faces in the component of the shell's larger
+    half keep their winding (fewest flips: a CAD export with a few flipped faces keeps
+    the exporter's orientation), the others are flipped.
+
+    Raises
+    ------
+    MeshError
+        A shell is non-orientable (a Moebius strip): its inside is undefined.
+    """
+    agree = np.concatenate([topo.consistent_pairs(faces, b) for b in blocks(len(topo.pair_a), 8)])
+    if agree.all():
+        return None
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    fa, fb = topo.pair_a // 3, topo.pair_b // 3
+    cross = np.where(agree, 0, m).astype(INDEX)  # a disagreeing edge crosses to the copies
+    rows = np.concatenate([fa, fa + m])
+    cols = np.concatenate([fb + cross, (fb + m - cross)])
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), (2 * m, 2 * m))
+    _, label = connected_components(graph, directed=False)
+    plus, minus = label[:m], label[m:]
+    twisted = plus == minus
+    if twisted.any():
+        face = int(np.flatnonzero(twisted)[0])
+        raise MeshError(
+            "face winding cannot be made consistent (non-orientable surface, e.g. a "
+            f"Moebius strip, through face {face} at {mm(vertices[faces[face]].mean(axis=0))} "
+            "mm): the inside of the part is undefined",
+            field=field,
+            value=f"{int(twisted.sum())} faces on non-orientable shells",
+            expected="an orientable (closed) surface",
+        )
+    size = np.bincount(plus, minlength=2 * m)  # faces kept as wound if that half is kept
+    # keep the larger half; on a tie, the half holding the lower-numbered component
+    keep_plus = (size[plus] > size[minus]) | ((size[plus] == size[minus]) & (plus < minus))
+    return ~keep_plus
+
+
+def orient(
+    vertices: np.ndarray, faces: np.ndarray, topo: Topology, field: str, warnings: list[str]
+) -> tuple[np.ndarray, Topology, Shells, bool]:
+    """Consistent winding, normals out of the part.
+
+    Returns (faces, topology, shells, whether any face was flipped).  Each closed shell
+    is turned so that the material lies inside the outermost shells and outside the
+    cavities nested in them: outermost shells get a positive volume; a nested shell keeps
+    its winding relative to the shell around it (CAD exports wind a cavity inward), so it
+    is flipped only together with an inside-out outermost shell.  Open shells keep their
+    winding: their inside is what the winding says.
+    """
+    flips = consistent_winding(vertices, faces, topo, field)
+    flipped = flips is not None
+    if flips is not None:
+        faces = faces.copy()
+        faces[flips] = faces[flips, ::-1]
+        topo = topo.flip(flips)
+        warnings.append(f"face winding was inconsistent: fixed ({int(flips.sum())} faces flipped)")
+    shells = Shells.build(vertices, faces, topo)
+    turn = shells.turn_out()
+    if turn is not None:
+        mask = turn[shells.label]
+        if mask.all():
+            faces = faces[:, ::-1].copy()
+            topo = topo.flip()
+        else:
+            faces = faces.copy()
+            faces[mask] = faces[mask, ::-1]
+            topo = topo.flip(mask)
+        shells = shells.turned(turn)
+        flipped = True
+        warnings.append("face normals pointed into the part: inverted")
+    if not topo.watertight:
+        warnings.append(
+            "mesh is not watertight: the inside is taken from the face winding; "
+            "contacts at open edges are refused"
+        )
+    warnings.extend(shells.warnings())
+    return faces, topo, shells, flipped
+
+
+def check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> None:
+    """Warn when the part size [m] looks like the wrong unit."""
+    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
+    low, high = PLAUSIBLE_SIZE
+    if size > high:
+        hint = "set part.scale: 0.001" if scale == 1.0 else "check part.scale"
+        warnings.append(f"mesh size {size:.4g} m looks like millimetres: {hint}")
+    elif size < low:
+        warnings.append(
+            f"mesh size {size:.4g} m is very small: check part.scale (is the "
+            "file already in metres?)"
+        )

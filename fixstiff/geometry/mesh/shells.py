@@ -1,0 +1,202 @@
+"""Shells of a part mesh (faces connected across manifold edges) and how they nest.
+
+A solid part's boundary is a set of closed shells whose material count is 0 or 1
+everywhere: an outer shell wound outward and cavities nested in it wound inward (into the
+void).  Two defects break that and change an analysis silently, because a fixel point is
+snapped to the nearest face whatever shell it is on (issue: a second overlapping shell
+moved the answer 30 %):
+
+- a shell nested in another and wound as a solid (a second body inside the part, or a
+  cavity wound the wrong way): the part is covered twice inside it;
+- two shells that overlap (partly inside each other): the surface of each inside the
+  other is no surface of the part.
+
+Both are **warnings** at load, not errors: a multi-body CAD export often carries such
+bodies, and contacts on the outer surface of the part are still right (the analysis
+uses the surface only at the contacts; the maximal deflection over all vertices is
+taken on the convex hull, which inner vertices do not change).  A contact whose closest
+point lies *inside another shell* is an **error** naming both shells (see
+:meth:`PartMesh.locate`): its normal and curvature would be those of a buried surface.
+The load-time classification tests up to :data:`SAMPLES` vertices of each shell; the
+contact test is exact at the contact point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mm
+from fixstiff.geometry.mesh.proximity import winding_numbers
+from fixstiff.geometry.mesh.topology import Topology
+
+#: Vertices of a shell tested against every other closed shell at load.
+SAMPLES = 32
+#: A winding number above this is inside, below 1 - INSIDE outside, between: on the surface.
+INSIDE = 0.75
+
+
+@dataclass(frozen=True)
+class Shells:
+    """Shells of a mesh.
+
+    Attributes
+    ----------
+    label : (m,) int32
+        Shell of each face.
+    closed : (n,) bool
+        No edge of the shell is open or non-manifold.
+    volume : (n,) float [m^3]
+        Signed volume of each shell (meaningful for closed shells).
+    n_faces : (n,) int
+    lo, hi : (n, 3) float [m]
+        Bounding box of each shell.
+    container : (n,) int
+        Innermost closed shell that contains the shell (all its sampled vertices), -1 none.
+    depth : (n,) int
+        Number of closed shells that contain it.
+    overlaps : tuple of (int, int)
+        Closed shells partly inside each other.
+    order, start : (m,) int32, (n + 1,) int
+        Faces sorted by shell: shell ``s`` has faces ``order[start[s]:start[s + 1]]``.
+    """
+
+    label: np.ndarray
+    closed: np.ndarray
+    volume: np.ndarray
+    n_faces: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    container: np.ndarray
+    depth: np.ndarray
+    overlaps: tuple[tuple[int, int], ...]
+    order: np.ndarray
+    start: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.closed)
+
+    @classmethod
+    def build(cls, vertices: np.ndarray, faces: np.ndarray, topo: Topology) -> Shells:
+        """Label the shells, measure them and find which closed shells nest or overlap."""
+        m = len(faces)
+        n, label = topo.shell_labels(m)
+        closed = np.ones(n, dtype=bool)
+        closed[label[topo.other_rows // 3]] = False
+        six_v = np.empty(m)
+        for b in blocks(m):
+            v0, v1, v2 = (vertices[faces[b, k]] for k in range(3))
+            six_v[b] = np.einsum("ij,ij->i", v0, np.cross(v1, v2))
+        volume = np.bincount(label, weights=six_v, minlength=n) / 6.0
+        del six_v
+        if n == 1:  # the common case: nothing to sort or nest
+            lo, hi = vertices.min(axis=0)[None], vertices.max(axis=0)[None]
+            order, start = np.arange(m, dtype=INDEX), np.array([0, m])
+        else:
+            order = np.argsort(label, kind="stable").astype(INDEX)
+            start = np.searchsorted(label[order], np.arange(n + 1))
+            corner = vertices[faces]
+            lo = np.minimum.reduceat(corner.min(axis=1)[order], start[:-1], axis=0)
+            hi = np.maximum.reduceat(corner.max(axis=1)[order], start[:-1], axis=0)
+            del corner
+        shells = cls(
+            label=label,
+            closed=closed,
+            volume=volume,
+            n_faces=np.diff(start),
+            lo=lo,
+            hi=hi,
+            container=np.full(n, -1),
+            depth=np.zeros(n, dtype=int),
+            overlaps=(),
+            order=order,
+            start=start,
+        )
+        return shells._nest(vertices, faces) if closed.sum() > 1 else shells
+
+    def faces_of(self, s: int | np.integer) -> np.ndarray:
+        return self.order[self.start[s] : self.start[s + 1]]
+
+    def _nest(self, vertices: np.ndarray, faces: np.ndarray) -> Shells:
+        """Containment of closed shells in one another, from sampled vertices."""
+        ids = np.flatnonzero(self.closed)
+        container, depth = self.container.copy(), self.depth.copy()
+        overlaps = []
+        for i in ids:
+            own = self.faces_of(i)
+            pick = own[np.linspace(0, len(own) - 1, min(SAMPLES, len(own))).astype(int)]
+            samples = vertices[faces[pick, 0]]
+            for j in ids:
+                if j == i or np.any(self.lo[i] > self.hi[j]) or np.any(self.hi[i] < self.lo[j]):
+                    continue
+                w = winding_numbers(samples, vertices, faces[self.faces_of(j)])
+                w *= np.sign(self.volume[j])
+                inside, outside = w > INSIDE, w < 1.0 - INSIDE
+                if inside.all():
+                    depth[i] += 1
+                    if container[i] < 0 or abs(self.volume[j]) < abs(self.volume[container[i]]):
+                        container[i] = j
+                elif inside.any() or not outside.any():  # partly inside, or coincident
+                    overlaps.append((int(min(i, j)), int(max(i, j))))
+        return replace(
+            self, container=container, depth=depth, overlaps=tuple(sorted(set(overlaps)))
+        )
+
+    def turn_out(self) -> np.ndarray | None:
+        """(n,) bool: shells to flip so that the outermost closed shells have a positive
+        volume, each nested shell flipped with its outermost container (its winding
+        relative to it is the file's); None if none."""
+        outer = self.closed & (self.depth == 0)
+        turn = outer & (self.volume < 0)
+        for s in np.flatnonzero(self.container >= 0):
+            top = s
+            while self.container[top] >= 0:
+                top = self.container[top]
+            turn[s] = turn[top]
+        return turn if turn.any() else None
+
+    def turned(self, turn: np.ndarray) -> Shells:
+        return replace(self, volume=np.where(turn, -self.volume, self.volume))
+
+    def covered(self, s: int) -> bool:
+        """Shell ``s`` is nested and wound as a solid where a cavity must be wound inward
+        (outermost positive, then alternating): the part is covered twice inside it."""
+        if self.container[s] < 0:
+            return False
+        return bool((self.volume[s] > 0) != (self.depth[s] % 2 == 0))
+
+    def describe(self, s: int) -> str:
+        """``shell 2 (240 faces, around (x, y, z) mm)``."""
+        centre = 0.5 * (self.lo[s] + self.hi[s])
+        return f"shell {s} ({int(self.n_faces[s])} faces, around {mm(centre)} mm)"
+
+    def warnings(self) -> list[str]:
+        """One warning per covered shell and per overlapping pair."""
+        out = []
+        for s in range(self.n):
+            if self.covered(s):
+                out.append(
+                    f"{self.describe(s)} lies inside {self.describe(int(self.container[s]))} "
+                    "and is wound as a solid, not as a cavity: the part is covered twice "
+                    "there (a second body inside the part?); contacts on it are refused"
+                )
+        for i, j in self.overlaps:
+            out.append(
+                f"{self.describe(i)} and {self.describe(j)} overlap: the surface of each "
+                "inside the other is not the part's surface; contacts there are refused"
+            )
+        return out
+
+    def enclosing(self, x: np.ndarray, s: int, vertices: np.ndarray, faces: np.ndarray) -> int:
+        """A closed shell other than ``s`` that contains point ``x`` [m], or -1."""
+        if self.n == 1:
+            return -1
+        for j in np.flatnonzero(self.closed):
+            if j == s or np.any(x < self.lo[j]) or np.any(x > self.hi[j]):
+                continue
+            w = winding_numbers(x[None], vertices, faces[self.faces_of(j)])[0]
+            if w * np.sign(self.volume[j]) > 0.5:
+                return int(j)
+        return -1

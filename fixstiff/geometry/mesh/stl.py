@@ -1,0 +1,234 @@
+"""STL files, binary and ASCII, read here in full (no trimesh, no fallback loader).
+
+A binary STL is an 80-byte header, a uint32 face count ``N`` and ``N`` 50-byte records, so
+its size is exactly ``84 + 50 N``; anything else is either an ASCII STL (text starting with
+``solid``) or a damaged file, refused with what is wrong ("truncated STL: header says N
+faces, the file holds M").  Some binary exporters (SolidWorks) also start the header with
+``solid``: the exact size decides first.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from fixstiff.errors import MeshError
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix
+
+_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+#: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
+_BUCKET_BITS = 4
+#: Bytes looked at to tell text from binary data.
+_SNIFF = 4096
+#: Bytes that do not occur in text (control characters other than white space).
+_CONTROL = bytes(range(9)) + bytes(range(14, 32)) + b"\x7f"
+
+_FLOAT = rb"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+_VERTEX = rb"vertex\s+" + rb"\s+".join([_FLOAT] * 3)
+#: One ASCII facet; the normal is not read (it is recomputed from the winding), so any
+#: token is accepted there (some exporters write ``nan`` for degenerate faces).
+_FACET = re.compile(
+    rb"facet\s+normal\s+\S+\s+\S+\s+\S+\s+outer\s+loop\s+"
+    + rb"\s+".join([_VERTEX] * 3)
+    + rb"\s+endloop\s+endfacet\b",
+    re.IGNORECASE,
+)
+#: What may stand between facets: white space and ``solid name`` / ``endsolid name`` lines.
+_GAP = re.compile(rb"(?:\s+|(?:end)?solid\b[^\n]*)*", re.IGNORECASE)
+
+
+def read_stl(path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces of a binary or ASCII STL, bit-identical corners merged.
+
+    Parameters
+    ----------
+    path : Path
+    field : str
+        Fixture-file field named in errors.
+
+    Returns
+    -------
+    vertices : (n, 3) float64 [file units]
+    faces : (m, 3) int32
+
+    Raises
+    ------
+    MeshError
+        Truncated or over-long binary STL, malformed or truncated ASCII STL, a text file
+        that is not an STL, no triangles, non-finite coordinates.
+    """
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        head = fh.read(max(84, _SNIFF))
+    count = int(np.frombuffer(head, dtype="<u4", count=1, offset=80)[0]) if size >= 84 else -1
+    if count >= 0 and size == 84 + 50 * count:
+        if count == 0:
+            raise MeshError(
+                "STL holds no triangles (its header says 0 faces)",
+                field=field,
+                value=str(path),
+                expected="a mesh with triangles",
+            )
+        return _read_binary(path, count, field)
+    if _is_text(head):
+        if head.lstrip()[:5].lower() == b"solid":
+            return _read_ascii(path.read_bytes(), path, field)
+        raise MeshError(
+            "not an STL file: it is text but does not start with 'solid' (another format "
+            "saved as .stl?)",
+            field=field,
+            value=str(path),
+            expected="a binary STL, or an ASCII STL starting with 'solid'",
+        )
+    if size < 84:
+        raise MeshError(
+            f"truncated STL: {size} bytes, shorter than the 84-byte binary STL header",
+            field=field,
+            value=str(path),
+            expected="a complete STL file",
+        )
+    if size < 84 + 50 * count:
+        whole, extra = divmod(size - 84, 50)
+        part = f" and {extra} bytes of another" if extra else ""
+        raise MeshError(
+            f"truncated STL: header says {count} faces, the file holds {whole}{part}",
+            field=field,
+            value=str(path),
+            expected="a complete STL file",
+        )
+    raise MeshError(
+        f"STL header says {count} faces ({84 + 50 * count} bytes), but the file has {size} "
+        "bytes: not a valid binary STL",
+        field=field,
+        value=str(path),
+        expected="a binary STL of 84 + 50 x (faces) bytes",
+    )
+
+
+def _is_text(data: bytes) -> bool:
+    """True when ``data`` holds no control bytes other than white space (binary float
+    records almost always do)."""
+    return len(data) > 0 and len(data.translate(None, _CONTROL)) == len(data)
+
+
+def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """Binary STL read straight into arrays (trimesh's reader is ~5x slower).
+
+    STL repeats each shared vertex with identical floats, so corners are merged on their
+    float32 bit patterns (through a 64-bit hash, collisions checked) and only the unique
+    vertices are converted to float64.  The file is read in blocks into the corner array
+    and the hashes; the hashes are then sorted bucket by bucket (their top bits), which
+    numbers the vertices in hash order as one sort would, with small temporaries.
+    """
+    from fixstiff.geometry.mesh import arrays
+
+    corners = np.empty((3 * count, 3), dtype=np.float32)
+    key = np.empty(3 * count, dtype=np.uint64)
+    per_block = arrays.BLOCK
+    with path.open("rb") as fh:
+        fh.seek(84)
+        buf = bytearray(per_block * _RECORD.itemsize)
+        for block in blocks(count):
+            n = block.stop - block.start
+            view = memoryview(buf)[: n * _RECORD.itemsize]
+            if fh.readinto(view) != len(view):  # the file shrank while being read
+                raise MeshError("STL file changed while being read", field=field, value=str(path))
+            records = np.frombuffer(buf, dtype=_RECORD, count=n)
+            rows = slice(3 * block.start, 3 * block.stop)
+            c = corners[rows]
+            np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
+            if not np.all(np.isfinite(c)):
+                raise MeshError(
+                    "mesh has non-finite vertex coordinates",
+                    field=field,
+                    value=str(path),
+                    expected="finite coordinates",
+                )
+            key[rows] = _corner_key(c)
+        del buf, records, view
+    top = (key >> np.uint64(64 - _BUCKET_BITS)).astype(np.uint8)
+    inverse = np.empty(len(key), dtype=INDEX)
+    first, n_groups = [], 0
+    for bucket in range(1 << _BUCKET_BITS):
+        members = np.flatnonzero(top == bucket)
+        if len(members) == 0:
+            continue
+        kb = key[members]
+        order = np.argsort(kb)
+        kb, members = kb[order], members[order]
+        del order
+        new = np.empty(len(kb), dtype=bool)
+        new[0] = True
+        np.not_equal(kb[1:], kb[:-1], out=new[1:])
+        inverse[members] = np.cumsum(new, dtype=INDEX) + (n_groups - 1)
+        first.append(members[new])
+        n_groups += int(np.count_nonzero(new))
+        del kb, members, new
+    del key, top
+    unique = corners[np.concatenate(first)]
+    del first
+    for block in blocks(len(corners), 8):  # a 64-bit hash collision: sort rows
+        if not np.array_equal(unique[inverse[block]], corners[block]):
+            _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
+            unique, inverse = corners[first_row], inv.ravel().astype(INDEX)
+            break
+    del corners
+    return unique.astype(float), inverse.reshape(-1, 3)
+
+
+def _corner_key(corners: np.ndarray) -> np.ndarray:
+    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns."""
+    bits = corners.view(np.uint32).astype(np.uint64)
+    return mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ mix(bits[:, 2] + np.uint64(1))
+
+
+def _line(data: bytes, pos: int) -> int:
+    return data.count(b"\n", 0, pos) + 1
+
+
+def _read_ascii(data: bytes, path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """ASCII STL: ``solid``, facets of three vertices, ``endsolid`` (several solids may
+    follow one another).  Every byte must belong to a facet or to the gaps between them,
+    so a truncated or damaged file is refused at the line where it goes wrong."""
+    coords: list[tuple[bytes, ...]] = []
+    pos = 0
+    for match in _FACET.finditer(data):
+        if not _GAP.fullmatch(data, pos, match.start()):
+            break
+        coords.append(match.groups())
+        pos = match.end()
+    tail = _GAP.fullmatch(data, pos)
+    if tail is None or not coords:
+        gap = _GAP.match(data, pos)
+        bad = gap.end() if gap is not None else pos
+        what = "no facet" if not coords else f"after facet {len(coords)}"
+        snippet = data[bad : bad + 40].split(b"\n", 1)[0].decode("ascii", "replace")
+        raise MeshError(
+            f"malformed ASCII STL at line {_line(data, bad)} ({what}): '{snippet}'"
+            if bad < len(data)
+            else f"truncated ASCII STL: the file ends {what}",
+            field=field,
+            value=str(path),
+            expected="facet normal ... outer loop, 3 x vertex x y z, endloop, endfacet",
+        )
+    if not re.search(rb"endsolid\b[^\n]*\s*$", data[pos:], re.IGNORECASE):
+        raise MeshError(
+            f"truncated ASCII STL: no 'endsolid' after facet {len(coords)} "
+            f"(line {_line(data, pos)})",
+            field=field,
+            value=str(path),
+            expected="an ASCII STL ending with 'endsolid'",
+        )
+    corners = np.array(coords, dtype="S").astype(np.float64).reshape(-1, 3)
+    if not np.all(np.isfinite(corners)):
+        raise MeshError(
+            "mesh has non-finite vertex coordinates",
+            field=field,
+            value=str(path),
+            expected="finite coordinates",
+        )
+    from fixstiff.geometry.mesh.repair import merge_exact
+
+    return merge_exact(corners, np.arange(len(corners), dtype=INDEX).reshape(-1, 3))

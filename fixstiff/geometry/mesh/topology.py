@@ -1,0 +1,153 @@
+"""Edge topology of a triangle mesh: manifold edges (two faces), open and non-manifold ones."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex
+
+#: Face-edge rows sorted at a time when the edge topology is built: a bucket of this size
+#: sorts ~2x faster than one sort of all rows (cache), and its temporaries stay small.
+ROWS_PER_BUCKET = 1 << 18
+
+
+class Topology:
+    """Edges of a triangle mesh, from a sort of the face edges.
+
+    Face-edge row ``r = 3f + k`` is the directed edge ``faces[f, k] -> faces[f, (k+1) % 3]``.
+    Edge ids number the unique undirected edges by (lower vertex, higher vertex).  Only
+    compact int32 tables are kept (no per-row copy of the edges): the rows are sorted in
+    buckets of lower-vertex ranges, which gives the same edge order as one sort.
+
+    Attributes
+    ----------
+    n_edges : int
+    pairs : (k,) int32
+        Ids of the manifold edges (two faces), ascending.
+    pair_a, pair_b : (k,) int32
+        The two face-edge rows of each manifold edge.
+    others : (j,) int32
+        Ids of the other edges, ascending: open (one face) or non-manifold (more).
+    other_counts : (j,) int32
+        Faces on each of them.
+    other_rows : (sum(other_counts),) int32
+        Their face-edge rows, edge after edge.
+    """
+
+    def __init__(self, faces: np.ndarray) -> None:
+        m = len(faces)
+        n_vertices = int(faces.max()) + 1
+        n_buckets = max(1, min(255, (3 * m) // ROWS_PER_BUCKET))
+        # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
+        # made bucket by bucket (holding them all would double this method's memory)
+        bucket_of = np.empty((m, 3), dtype=np.uint8)
+        for b in blocks(m):
+            f = faces[b].astype(np.int64)
+            for k in range(3):
+                bucket_of[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
+        bucket = bucket_of.ravel()
+        flat = faces.ravel()
+        parts: dict[str, list[np.ndarray]] = {
+            name: []
+            for name in ("pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")
+        }
+
+        def add(name: str, values: np.ndarray) -> None:
+            parts[name].append(values.astype(INDEX))
+
+        n_edges = 0
+        for bk in range(n_buckets):
+            rows = np.flatnonzero(bucket == bk)
+            if len(rows) == 0:
+                continue
+            start_v = row_vertex(flat, rows, 0).astype(np.int64)
+            end_v = row_vertex(flat, rows, 1).astype(np.int64)
+            kb = np.minimum(start_v, end_v) * n_vertices + np.maximum(start_v, end_v)
+            del start_v, end_v
+            order = np.argsort(kb)
+            kb, rows = kb[order], rows[order]
+            new = np.empty(len(kb), dtype=bool)
+            new[0] = True
+            np.not_equal(kb[1:], kb[:-1], out=new[1:])
+            start = np.flatnonzero(new)
+            counts = np.diff(np.append(start, len(kb)))
+            two = counts == 2
+            add("pairs", n_edges + np.flatnonzero(two))
+            add("pair_a", rows[start[two]])
+            add("pair_b", rows[start[two] + 1])
+            if not two.all():
+                ids = np.flatnonzero(~two)
+                add("others", n_edges + ids)
+                add("other_counts", counts[ids])
+                add("other_rows", rows[np.repeat(~two, counts)])
+            n_edges += len(start)
+            del kb, rows, order, new, start, counts, two
+        del bucket, bucket_of
+
+        def joined(name: str) -> np.ndarray:
+            values = parts.pop(name)
+            return np.concatenate(values) if values else np.empty(0, INDEX)
+
+        self.n_edges = n_edges
+        self.pairs = joined("pairs")
+        self.pair_a = joined("pair_a")
+        self.pair_b = joined("pair_b")
+        self.others = joined("others")
+        self.other_counts = joined("other_counts")
+        self.other_rows = joined("other_rows")
+
+    def winding_consistent(self, faces: np.ndarray) -> bool:
+        """Each manifold edge is walked in opposite directions by its two faces."""
+        return all(self.consistent_pairs(faces, b).all() for b in blocks(len(self.pair_a), 8))
+
+    def consistent_pairs(self, faces: np.ndarray, which: slice = slice(None)) -> np.ndarray:
+        """(k,) bool: the two faces of manifold edge ``pairs[which]`` walk it in opposite
+        directions (their windings agree)."""
+        flat = faces.ravel()
+        return row_vertex(flat, self.pair_a[which], 0) == row_vertex(flat, self.pair_b[which], 1)
+
+    def shell_labels(self, n_faces: int) -> tuple[int, np.ndarray]:
+        """Connected components of the faces across manifold edges: (count, (m,) int32
+        label of each face).  A shell is one such component."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        graph = coo_matrix(
+            (np.ones(len(self.pair_a), dtype=np.int8), (self.pair_a // 3, self.pair_b // 3)),
+            shape=(n_faces, n_faces),
+        )
+        n, labels = connected_components(graph, directed=False)
+        return int(n), labels.astype(INDEX)
+
+    @property
+    def watertight(self) -> bool:
+        return len(self.others) == 0
+
+    def other_first_rows(self) -> np.ndarray:
+        """One face-edge row of each of ``others``."""
+        return self.other_rows[np.cumsum(self.other_counts) - self.other_counts]
+
+    def nonmanifold_faces(self) -> np.ndarray:
+        """Faces on the edges shared by more than two faces."""
+        member = np.repeat(self.other_counts > 2, self.other_counts)
+        return np.unique(self.other_rows[member] // 3)
+
+    def flip(self, faces: np.ndarray | None = None) -> Topology:
+        """The topology after faces ``(a, b, c)`` became ``(c, b, a)`` (all faces, or those
+        where the (m,) bool mask ``faces`` is set): the same edges; row ``k`` of a flipped
+        face becomes row ``(1, 0, 2)[k]`` (``(a, b)`` is now ``(b, a)``)."""
+        new_k = np.array([1, 0, 2], dtype=INDEX)
+        for rows in (self.pair_a, self.pair_b, self.other_rows):
+            k = rows % 3
+            shift = new_k[k] - k
+            if faces is not None:
+                shift *= faces[rows // 3]
+            rows += shift
+        return self
+
+
+def edge_vertices(faces: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """(lower, higher) vertex (k, 2) of the edges of face-edge rows ``rows``."""
+    flat = faces.ravel()
+    a, b = row_vertex(flat, rows, 0), row_vertex(flat, rows, 1)
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)])
