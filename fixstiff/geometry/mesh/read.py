@@ -73,18 +73,30 @@ def read_mesh_file(path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
-def _read_trimesh(path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
+def _json_text(path: Path) -> bytes:
+    """The JSON of a glTF file, or of a GLB file's first chunk (12-byte header, then
+    chunks of uint32 length, uint32 type, data: glTF 2.0 specification, section 4.4)."""
+    data = path.read_bytes()
     if path.suffix.lower() == ".gltf":
+        return data
+    if len(data) < 20 or data[:4] != b"glTF":
+        return b""  # not a GLB: trimesh says so
+    length = int.from_bytes(data[12:16], "little")
+    return data[20 : 20 + length]
+
+
+def _read_trimesh(path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
+    if path.suffix.lower() in (".gltf", ".glb"):
         # trimesh decodes non-UTF-8 text through charset_normalizer (not a dependency);
-        # glTF is UTF-8 JSON by its specification
+        # glTF's JSON is UTF-8 by its specification
         try:
-            path.read_bytes().decode("utf-8")
+            _json_text(path).decode("utf-8")
         except UnicodeDecodeError as exc:
             raise MeshError(
-                f"glTF file is not UTF-8 text (byte {exc.start})",
+                f"glTF JSON is not UTF-8 text (byte {exc.start} of it)",
                 field=field,
                 value=str(path),
-                expected="a glTF file (UTF-8 JSON)",
+                expected="a glTF/GLB file (UTF-8 JSON)",
             ) from exc
     import trimesh  # ~0.3 s on top of scipy: only for the formats read by trimesh
 

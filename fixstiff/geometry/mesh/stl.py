@@ -72,22 +72,23 @@ def read_stl(path: Path, field: str) -> tuple[np.ndarray, np.ndarray]:
                 expected="a mesh with triangles",
             )
         return _read_binary(path, count, field)
-    if _is_text(head):
-        if head.lstrip()[:5].lower() == b"solid":
-            return _read_ascii(path.read_bytes(), path, field)
-        raise MeshError(
-            "not an STL file: it is text but does not start with 'solid' (another format "
-            "saved as .stl?)",
-            field=field,
-            value=str(path),
-            expected="a binary STL, or an ASCII STL starting with 'solid'",
-        )
+    text = _is_text(head)
+    if text and head.lstrip()[:5].lower() == b"solid":
+        return _read_ascii(path.read_bytes(), path, field)
     if size < 84:
         raise MeshError(
             f"truncated STL: {size} bytes, shorter than the 84-byte binary STL header",
             field=field,
             value=str(path),
             expected="a complete STL file",
+        )
+    if text:
+        raise MeshError(
+            "not an STL file: it is text but does not start with 'solid' (another format "
+            "saved as .stl?)",
+            field=field,
+            value=str(path),
+            expected="a binary STL, or an ASCII STL starting with 'solid'",
         )
     if size < 84 + 50 * count:
         whole, extra = divmod(size - 84, 50)
@@ -203,12 +204,21 @@ def _read_ascii(data: bytes, path: Path, field: str) -> tuple[np.ndarray, np.nda
     if tail is None or not coords:
         gap = _GAP.match(data, pos)
         bad = gap.end() if gap is not None else pos
-        what = "no facet" if not coords else f"after facet {len(coords)}"
-        snippet = data[bad : bad + 40].split(b"\n", 1)[0].decode("ascii", "replace")
+        line = _line(data, bad)
+        if bad >= len(data) or not re.search(rb"endfacet", data[bad:], re.IGNORECASE):
+            message = (
+                f"truncated ASCII STL: the file ends inside facet {len(coords) + 1} "
+                f"(begun at line {line})"
+                if bad < len(data)
+                else "ASCII STL holds no facet"
+            )
+        else:
+            snippet = data[bad : bad + 40].split(b"\n", 1)[0].decode("ascii", "replace")
+            message = (
+                f"malformed ASCII STL at line {line} (facet {len(coords) + 1}): '{snippet}'"
+            )
         raise MeshError(
-            f"malformed ASCII STL at line {_line(data, bad)} ({what}): '{snippet}'"
-            if bad < len(data)
-            else f"truncated ASCII STL: the file ends {what}",
+            message,
             field=field,
             value=str(path),
             expected="facet normal ... outer loop, 3 x vertex x y z, endloop, endfacet",
