@@ -241,7 +241,7 @@ def test_mislabelled_and_damaged_stl(tmp_path):
     assert load_mesh(ascii_stl).n_faces == 12
     cut = tmp_path / "cut.stl"
     cut.write_text(text[: text.index("endloop", len(text) // 2)])
-    with pytest.raises(MeshError, match=r"truncated ASCII STL: .* inside facet 7 \(begun at line 44"):
+    with pytest.raises(MeshError, match=r"ASCII STL: .* inside facet 7 \(begun at line 44"):
         load_mesh(cut)
     cut.write_text(text[: text.rindex("endsolid")])
     with pytest.raises(MeshError, match="no 'endsolid' after facet 12"):

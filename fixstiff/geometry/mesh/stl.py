@@ -214,9 +214,7 @@ def _read_ascii(data: bytes, path: Path, field: str) -> tuple[np.ndarray, np.nda
             )
         else:
             snippet = data[bad : bad + 40].split(b"\n", 1)[0].decode("ascii", "replace")
-            message = (
-                f"malformed ASCII STL at line {line} (facet {len(coords) + 1}): '{snippet}'"
-            )
+            message = f"malformed ASCII STL at line {line} (facet {len(coords) + 1}): '{snippet}'"
         raise MeshError(
             message,
             field=field,
