@@ -9,6 +9,7 @@ mesh loader on good and on damaged files of every format it reads.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.metadata as md
 import pkgutil
@@ -56,20 +57,21 @@ def _modules_of(distributions: set[str]) -> set[str]:
     return {m for m, dists in owners.items() if any(_normal(d) in distributions for d in dists)}
 
 
-def _allowed_modules() -> set[str]:
+@functools.cache
+def _allowed_modules() -> frozenset[str]:
     """Top-level modules fixstiff may import: the standard library and the modules of
     fixstiff's declared run-time requirements (no dev extra), recursively; and the test
     harness's own (pytest, hypothesis), which fixstiff does not import."""
     runtime = _modules_of(_closure("fixstiff"))
     harness = _modules_of(_closure("pytest", "hypothesis")) | {"_pytest", "pytest"}
     stdlib = set(sys.stdlib_module_names) | set(sys.builtin_module_names)
-    return runtime | harness | stdlib | {"fixstiff"}
+    return frozenset(runtime | harness | stdlib | {"fixstiff"})
 
 
 class _Refuse:
     """Meta-path finder: an undeclared top-level module cannot be imported."""
 
-    def __init__(self, allowed: set[str]) -> None:
+    def __init__(self, allowed: frozenset[str]) -> None:
         self.allowed = allowed
         self.reached: list[str] = []
 
