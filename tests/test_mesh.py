@@ -1,8 +1,10 @@
 """Tests of fixstiff.mesh: loading, closest points, normals and principal curvatures.
 
 Accuracy targets: icosphere radii 0.5 %, normals 0.2 deg; ellipsoid radii 1 %,
-normals 0.2 deg; faceted cylinder circumferential radius 5 %, axial flat, normals
-0.5 deg; noisy sphere 5 %.  All meshes are in metres, as the part meshes are after scale.
+normals 0.2 deg; noisy sphere 5 %.  A faceted cylinder is recognised as one:
+circumferential radius to 1e-12, axial flat, normals 0.01 deg (the snapped point is on a
+facet, the normal is the radius through it).  All meshes are in metres, as the part
+meshes are after scale.
 """
 
 from __future__ import annotations
@@ -90,10 +92,10 @@ def test_faceted_cylinder(cylinder):
         sp = cylinder.locate(p)
         finite = sp.radii[np.isfinite(sp.radii)]
         assert len(finite) == 1, sp.radii  # axial: flat
-        assert finite[0] == pytest.approx(0.02, rel=0.05)
+        assert finite[0] == pytest.approx(0.02, rel=1e-12)
         axial = sp.directions[np.isinf(sp.radii)][0]
-        assert abs(axial[2]) == pytest.approx(1.0, abs=1e-6)
-        assert _angle_deg(sp.normal, -radial) <= 0.5
+        assert abs(axial[2]) == pytest.approx(1.0, abs=1e-12)
+        assert _angle_deg(sp.normal, -radial) <= 0.01
 
 
 def test_noisy_sphere():

@@ -137,3 +137,68 @@ def curvature_sigma(hcov: np.ndarray, coef: np.ndarray) -> np.ndarray:
         g = np.array([c[0] ** 2, 2 * c[0] * c[1], c[1] ** 2])
         out.append(math.sqrt(max(0.0, float(g @ hcov @ g))))
     return np.array(out)
+
+
+#: The neighbourhood's faces are a faceted cylinder when the smallest eigenvalue of their
+#: normals' scatter matrix is below this fraction of the middle one (the normals' spread
+#: along the axis under 1e-3 of their spread around it; float32 corners of a CAD export
+#: leave ~1e-9 here).
+CYLINDER_AXIS = 1e-6
+#: ... and their vertices, seen along the axis, lie on one circle to this fraction of its
+#: radius (CAD tessellations put the vertices on the surface; noisy meshes fail this and
+#: are fitted by the height polynomials).
+CYLINDER_RESIDUAL = 1e-4
+
+
+def fit_cylinder(normals: np.ndarray, points: np.ndarray, x: np.ndarray) -> dict | None:
+    """A circular cylinder through the neighbourhood of a contact, or None.
+
+    A CAD cylinder is tessellated as long strips whose vertices all lie on the two rims:
+    a height polynomial then sees the surface only along two lines and its curvature is
+    off by ~15 % (every vertex is far along the axis).  The facets themselves say what
+    the surface is: their normals are all perpendicular to the axis (the null direction
+    of their scatter matrix), and the vertices project along the axis onto a circle,
+    fitted here by algebraic least squares (Kasa, IEEE Trans. Instrum. Meas. 25(1),
+    1976; exact for points on a circle).
+
+    Parameters
+    ----------
+    normals : (k, 3) float
+        Unit outward normals of the neighbourhood's faces.
+    points : (n, 3) float [m]
+        Their vertices.
+    x : (3,) float [m]
+        The contact (closest point on the mesh).
+
+    Returns
+    -------
+    dict or None
+        ``axis`` (3,), ``centre`` (3,) [m] (the axis point nearest ``x``), ``radius`` [m],
+        ``residual`` [m] (rms distance of the vertices from the circle), ``span`` [m]
+        (farthest vertex from ``x``); None when the faces are not a faceted cylinder.
+    """
+    if len(normals) < 3:
+        return None
+    lam, vec = np.linalg.eigh(normals.T @ normals)
+    if lam[0] > CYLINDER_AXIS * lam[1]:
+        return None
+    axis, plane = vec[:, 0], vec[:, 1:].T
+    q = (points - x) @ plane.T  # (n, 2): along the axis every vertex projects onto a circle
+    design = np.column_stack([2.0 * q, np.ones(len(q))])
+    if len(q) < 4 or np.linalg.matrix_rank(design) < 3:
+        return None
+    sol = np.linalg.lstsq(design, np.einsum("ij,ij->i", q, q), rcond=None)[0]
+    centre2, c = sol[:2], sol[2]
+    radius = math.sqrt(max(c + float(centre2 @ centre2), 0.0))
+    if radius == 0.0:
+        return None
+    residual = float(np.sqrt(np.mean((np.linalg.norm(q - centre2, axis=1) - radius) ** 2)))
+    if residual > CYLINDER_RESIDUAL * radius:
+        return None
+    return {
+        "axis": axis,
+        "centre": x + centre2 @ plane,
+        "radius": radius,
+        "residual": residual,
+        "span": float(np.linalg.norm(points - x, axis=1).max()),
+    }

@@ -33,6 +33,7 @@ from fixstiff.geometry.mesh.fit import (
     NORMAL_WINDOW_DEG,
     PLANAR_COS,
     curvature_sigma,
+    fit_cylinder,
     fit_height,
     lepski,
 )
@@ -418,6 +419,9 @@ class PartMesh:
         if np.min(self._normals[faces] @ n_out) >= 1.0 - PLANAR_COS:
             # CAD flats are a few big triangles: too few vertices to fit, and exactly flat
             return self._flat_point(frame, n_out, face, x, dist, rel, r)
+        cylinder = fit_cylinder(self._normals[faces], self._vertices[vids], x)
+        if cylinder is not None:
+            return self._cylinder_point(cylinder, n_out, face, x, dist, len(vids))
         if (r <= base).sum() < MIN_VERTICES and len(vids) > (r <= base).sum():
             # the normal window or an edge cut the neighbourhood: widen within the region
             base = max(base, float(np.sort(r)[min(MIN_VERTICES, len(r)) - 1]))
@@ -473,6 +477,43 @@ class PartMesh:
             normal=-n_out,
             radii=np.array([np.inf, np.inf]),
             directions=frame.copy(),
+            distance=dist,
+            source="mesh",
+            fit=info,
+        )
+
+    def _cylinder_point(
+        self, cyl: dict, n_out: np.ndarray, face: int, x: np.ndarray, dist: float, n: int
+    ) -> SurfacePoint:
+        """SurfacePoint of a contact on a faceted cylinder (:func:`fit_cylinder`): inward
+        normal along the radius, curvature 1/R around the axis (convex when the faces
+        point away from the axis), flat along it."""
+        radial = x - cyl["centre"]
+        radial -= (radial @ cyl["axis"]) * cyl["axis"]
+        away = radial / np.linalg.norm(radial)
+        convex = float(away @ n_out) > 0.0
+        inward = -away if convex else away
+        radius = cyl["radius"] if convex else -cyl["radius"]
+        if 1.0 / cyl["radius"] <= self.tol.mesh_flat / self.characteristic_length:
+            radius = math.inf
+        around = np.cross(cyl["axis"], inward)
+        info = {
+            "residual": cyl["residual"],
+            "radius": cyl["span"],
+            "n_vertices": n,
+            "degree": 2,
+            "primitive": "cylinder",
+            "face": face,
+            "offset": float(np.linalg.norm(radial)) - cyl["radius"],
+            "curvature_sigma": [cyl["residual"] / cyl["radius"] ** 2, 0.0],
+            "normal_deviation_deg": math.degrees(math.acos(min(1.0, abs(float(inward @ n_out))))),
+            "candidates": [],
+        }
+        return SurfacePoint(
+            point=x.copy(),
+            normal=inward,
+            radii=np.array([radius, math.inf]),
+            directions=np.vstack([around, cyl["axis"]]),
             distance=dist,
             source="mesh",
             fit=info,
