@@ -1,5 +1,5 @@
 """Meshes as CAD exports them: seams rounded differently on either side, faces wound
-inconsistently, nested, doubled and overlapping shells, damaged files (issues 10, 14, 16).
+inconsistently, nested, doubled and overlapping shells, damaged files.
 
 All meshes are made here; sizes in metres unless a scale is given.
 """
@@ -37,7 +37,7 @@ def _angle(a, b):
     return float(np.degrees(np.arccos(np.clip(cos, -1, 1))))
 
 
-# ------------------------------------------------------------------ merge (issue 14 §3)
+# ------------------------------------------------------------------ vertex merge
 
 
 def _seamed_tube(tmp_path):
@@ -86,7 +86,7 @@ def test_merge_keeps_distinct_vertices():
     np.testing.assert_array_equal(merged, v[:4])
 
 
-# ------------------------------------------------------------------ winding (issue 10 §1)
+# ------------------------------------------------------------------ winding
 
 
 def test_inconsistent_faces_take_the_majority_winding(tmp_path):
@@ -133,7 +133,7 @@ def test_non_orientable_names_a_face(tmp_path):
         load_mesh(path)
 
 
-# ------------------------------------------------------------------ shells (issues 14 §3, 16 §1)
+# ------------------------------------------------------------------ shells
 
 
 def _two_spheres(offset, r2=0.03, inward=False):
@@ -158,8 +158,8 @@ def test_second_solid_inside_the_part_is_reported():
 
 
 def test_doubled_shell_slightly_larger():
-    """The same part exported twice, the copy 0.2 % larger (the 30 % case of issue 16):
-    contacts on the original are buried in the copy."""
+    """The same part exported twice, the copy 0.2 % larger: contacts on the original are
+    buried in the copy (an answer 30 % off, unannounced, before)."""
     a = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
     v = np.vstack([a.vertices, np.asarray(a.vertices) * 1.002])
     part = PartMesh(trimesh.Trimesh(v, np.vstack([a.faces, a.faces + len(a.vertices)])))

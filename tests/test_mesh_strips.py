@@ -1,4 +1,4 @@
-"""Curvature on strip tessellations (issue 14 §4): a long cylindrical hole exported as long
+"""Curvature on strip tessellations: a long cylindrical hole exported as long
 strips, every fit vertex on the two rims.  The height polynomials were 13-17 % off there;
 the faceted cylinder is now recognised from its face normals and fitted as a cylinder.
 """
@@ -11,7 +11,7 @@ import trimesh
 
 from fixstiff.geometry.mesh import PartMesh, fit, load_mesh
 
-R_IN = 0.1947  # the issue's hole radius [in]
+R_IN = 0.1947  # the hole radius of a real export [in]
 INCH = 0.0254
 
 

@@ -18,6 +18,11 @@ from fixstiff.geometry.mesh.topology import Topology
 DEGENERATE_HEIGHT = 1e-10
 #: Sizes [m] outside this range draw a unit warning.
 PLAUSIBLE_SIZE = (1e-3, 5.0)
+#: Direction of the sweep that finds candidate pairs for the vertex merge: generic, so
+#: that no grid or symmetry plane of a CAD part is perpendicular to it.
+_SWEEP = np.array([0.5410027, 0.6201943, 0.5681234]) / np.linalg.norm(
+    [0.5410027, 0.6201943, 0.5681234]
+)
 
 
 def _first_occurrence(first: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -63,10 +68,13 @@ def merge_close(
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Merge vertices closer than ``relative`` times the bounding-box diagonal.
 
-    Vertices within the distance are linked (a k-d tree's pairs) and each connected group
-    becomes its lowest-numbered vertex, so the order of the kept vertices is unchanged and
-    a mesh with nothing to merge comes back as it was.  A rounding grid would split pairs
-    that straddle a cell boundary (0.0 vs -2.7e-16 does, on any grid).
+    Vertices within the distance are linked and each connected group becomes its
+    lowest-numbered vertex, so the order of the kept vertices is unchanged and a mesh
+    with nothing to merge comes back as it was.  A rounding grid would split pairs that
+    straddle a cell boundary (0.0 vs -2.7e-16 does, on any grid).  The pairs: two
+    vertices within ``r`` have projections on any direction within ``r``, so only the
+    vertices in runs of sorted projections with gaps <= ``r`` can pair; a k-d tree finds
+    the pairs among those (on a generic direction, none at all for most meshes).
 
     Parameters
     ----------
@@ -88,11 +96,20 @@ def merge_close(
     radius = relative * diagonal
     if radius == 0.0 or len(vertices) < 2:
         return vertices, faces.astype(INDEX, copy=False), 0
-    pairs = cKDTree(vertices, balanced_tree=False, compact_nodes=False).query_pairs(
-        radius, output_type="ndarray"
-    )
+    proj = vertices @ _SWEEP
+    order = np.argsort(proj)
+    close = np.diff(proj[order]) <= radius
+    if not close.any():
+        return vertices, faces.astype(INDEX, copy=False), 0
+    member = np.zeros(len(vertices), dtype=bool)
+    member[:-1] |= close
+    member[1:] |= close
+    candidates = np.sort(order[member])
+    del proj, order, close, member
+    pairs = cKDTree(vertices[candidates]).query_pairs(radius, output_type="ndarray")
     if len(pairs) == 0:
         return vertices, faces.astype(INDEX, copy=False), 0
+    pairs = candidates[pairs]
     n = len(vertices)
     graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), (n, n))
     n_groups, label = connected_components(graph, directed=False)

@@ -3,8 +3,8 @@
 A solid part's boundary is a set of closed shells whose material count is 0 or 1
 everywhere: an outer shell wound outward and cavities nested in it wound inward (into the
 void).  Two defects break that and change an analysis silently, because a fixel point is
-snapped to the nearest face whatever shell it is on (issue: a second overlapping shell
-moved the answer 30 %):
+snapped to the nearest face whatever shell it is on (a second overlapping shell has moved
+an answer by 30 %):
 
 - a shell nested in another and wound as a solid (a second body inside the part, or a
   cavity wound the wrong way): the part is covered twice inside it;

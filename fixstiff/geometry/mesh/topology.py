@@ -115,7 +115,7 @@ class Topology:
         graph = coo_matrix(
             (np.ones(len(self.pair_a), dtype=np.int8), (self.pair_a // 3, self.pair_b // 3)),
             shape=(n_faces, n_faces),
-        )
+        ).tocsr()  # ~2x faster to traverse than the coo matrix
         n, labels = connected_components(graph, directed=False)
         return int(n), labels.astype(INDEX)
 
