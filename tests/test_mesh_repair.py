@@ -273,3 +273,16 @@ def test_off_reader(tmp_path):
     path.write_text("OFF\n4 4 6\n0 0 0\n0.1 0 0\n0 0.1 0\n0 0 0.1\n3 0 2 1\n")
     with pytest.raises(MeshError, match="truncated OFF: header says 4 vertices and 4 faces"):
         load_mesh(path)
+
+
+def test_many_shells_are_not_nested_but_said_so(monkeypatch):
+    """Past MAX_NESTED closed shells the quadratic nesting test is skipped, with a warning
+    (not silently): each shell is then turned outward on its own."""
+    from fixstiff.geometry.mesh import shells
+
+    monkeypatch.setattr(shells, "MAX_NESTED", 1)
+    part = _two_spheres([0.005, 0.0, 0.0])
+    assert part.warnings == [
+        "2 closed shells: whether they lie inside one another is not checked (each is "
+        "turned outward on its own)"
+    ]

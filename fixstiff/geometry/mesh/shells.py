@@ -33,6 +33,9 @@ from fixstiff.geometry.mesh.topology import Topology
 
 #: Vertices of a shell tested against every other closed shell at load.
 SAMPLES = 32
+#: More closed shells than this are not tested against one another (the test is
+#: quadratic in their number; a part has a few, a mesh of loose particles thousands).
+MAX_NESTED = 2000
 #: A winding number above this is inside, below 1 - INSIDE outside, between: on the surface.
 INSIDE = 0.75
 
@@ -60,6 +63,8 @@ class Shells:
         Closed shells partly inside each other.
     order, start : (m,) int32, (n + 1,) int
         Faces sorted by shell: shell ``s`` has faces ``order[start[s]:start[s + 1]]``.
+    notes : tuple of str
+        What was not checked, for the warnings.
     """
 
     label: np.ndarray
@@ -73,6 +78,7 @@ class Shells:
     overlaps: tuple[tuple[int, int], ...]
     order: np.ndarray
     start: np.ndarray
+    notes: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -114,6 +120,12 @@ class Shells:
             order=order,
             start=start,
         )
+        if closed.sum() > MAX_NESTED:
+            note = (
+                f"{int(closed.sum())} closed shells: whether they lie inside one another "
+                "is not checked (each is turned outward on its own)"
+            )
+            return replace(shells, notes=(note,))
         return shells._nest(vertices, faces) if closed.sum() > 1 else shells
 
     def faces_of(self, s: int | np.integer) -> np.ndarray:
@@ -124,13 +136,18 @@ class Shells:
         ids = np.flatnonzero(self.closed)
         container, depth = self.container.copy(), self.depth.copy()
         overlaps = []
+        lo, hi = self.lo[ids].T.copy(), self.hi[ids].T.copy()  # (3, k): contiguous rows
         for i in ids:
+            h, low = self.hi[i], self.lo[i]
+            boxes = (lo[0] <= h[0]) & (lo[1] <= h[1]) & (lo[2] <= h[2])
+            boxes &= (hi[0] >= low[0]) & (hi[1] >= low[1]) & (hi[2] >= low[2])
+            others = ids[boxes & (ids != i)]
+            if len(others) == 0:
+                continue
             own = self.faces_of(i)
             pick = own[np.linspace(0, len(own) - 1, min(SAMPLES, len(own))).astype(int)]
             samples = vertices[faces[pick, 0]]
-            for j in ids:
-                if j == i or np.any(self.lo[i] > self.hi[j]) or np.any(self.hi[i] < self.lo[j]):
-                    continue
+            for j in others:
                 w = winding_numbers(samples, vertices, faces[self.faces_of(j)])
                 w *= np.sign(self.volume[j])
                 inside, outside = w > INSIDE, w < 1.0 - INSIDE
@@ -174,7 +191,7 @@ class Shells:
 
     def warnings(self) -> list[str]:
         """One warning per covered shell and per overlapping pair."""
-        out = []
+        out = list(self.notes)
         for s in range(self.n):
             if self.covered(s):
                 out.append(
@@ -193,9 +210,9 @@ class Shells:
         """A closed shell other than ``s`` that contains point ``x`` [m], or -1."""
         if self.n == 1:
             return -1
-        for j in np.flatnonzero(self.closed):
-            if j == s or np.any(x < self.lo[j]) or np.any(x > self.hi[j]):
-                continue
+        boxes = np.all(self.lo <= x, axis=1) & np.all(self.hi >= x, axis=1)
+        boxes[s] = False
+        for j in np.flatnonzero(self.closed & boxes):
             w = winding_numbers(x[None], vertices, faces[self.faces_of(j)])[0]
             if w * np.sign(self.volume[j]) > 0.5:
                 return int(j)
