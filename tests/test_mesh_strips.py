@@ -46,9 +46,10 @@ def test_strip_bore_radius_and_directions(tmp_path):
 
 
 def test_strip_bore_height_fit_alone_is_wrong(tmp_path, monkeypatch):
-    """Without the cylinder the same points are fitted >10 % off: the test above tests
-    the detection, not an easy mesh."""
+    """Without the cylinder (and cone) fit the same points are fitted >10 % off: the test
+    above tests the detection, not an easy mesh."""
     monkeypatch.setattr(fit, "CYLINDER_AXIS", -1.0)
+    monkeypatch.setattr(fit, "CONE_PLANE", -1.0)
     part = load_mesh(_strip_bore(tmp_path), scale=INCH)
     errors = [abs(abs(part.locate(p).radii[0]) / (R_IN * INCH) - 1) for p in _points(R_IN)]
     assert min(errors) > 0.1
@@ -90,3 +91,45 @@ def test_ellipsoid_is_not_a_cylinder():
     for d in np.random.default_rng(3).normal(size=(6, 3)):
         p = d / np.sqrt(np.sum(d**2 / np.array([0.06, 0.04, 0.03]) ** 2))
         assert "primitive" not in part.locate(p).fit
+
+
+def _strip_frustum(r_bottom=0.03, r_top=0.012, length=0.04, sections=64):
+    """A closed frustum (z = -length/2 .. length/2) whose side is one strip per section,
+    capped by triangle fans: the conical seat of a tapered locator."""
+    th = np.arange(sections) * 2 * np.pi / sections
+    ring = np.column_stack([np.cos(th), np.sin(th)])
+    bottom = np.column_stack([r_bottom * ring, np.full(sections, -length / 2)])
+    top = np.column_stack([r_top * ring, np.full(sections, length / 2)])
+    v = np.vstack([bottom, top, [[0, 0, -length / 2], [0, 0, length / 2]]])
+    i = np.arange(sections)
+    j = (i + 1) % sections
+    side = np.vstack([np.c_[i, j, j + sections], np.c_[i, j + sections, i + sections]])
+    centre = np.full(sections, 2 * sections)
+    caps = np.vstack([np.c_[j, i, centre], np.c_[i + sections, j + sections, centre + 1]])
+    return v, np.vstack([side, caps]), (r_top - r_bottom) / length
+
+
+def test_strip_cone_radius_and_directions(tmp_path):
+    """Convex (the frustum) and concave (its side seen from inside, as a countersink):
+    the radius around the axis is rho / cos(half-angle) at the contact's height."""
+    v, f, k = _strip_frustum()
+    path = tmp_path / "frustum.stl"
+    trimesh.Trimesh(v, f, process=False).export(path)
+    part = load_mesh(path)
+    assert part.warnings == [] and part.n_open_edges == 0
+    side = f[: 2 * 64]
+    inside = PartMesh(trimesh.Trimesh(v, side[:, ::-1], process=False))
+    for sign, mesh in ((1, part), (-1, inside)):
+        for ang, z in ((0.2, -0.012), (2.5, 0.0), (4.4, 0.013)):
+            rho = 0.03 + k * (z + 0.02)
+            p = [rho * np.cos(ang), rho * np.sin(ang), z]
+            sp = mesh.locate(p)
+            assert sp.fit["primitive"] == "cone"
+            expected = (0.03 + k * (sp.point[2] + 0.02)) * np.sqrt(1 + k * k)
+            assert sp.radii[0] == pytest.approx(sign * expected, rel=1e-6)  # float32 STL
+            assert np.isinf(sp.radii[1])
+            e_r = np.array([np.cos(ang), np.sin(ang), 0.0])
+            generator = (np.array([0, 0, 1.0]) + k * e_r) / np.sqrt(1 + k * k)
+            assert abs(sp.directions[1] @ generator) == pytest.approx(1.0, abs=1e-6)
+            outward = (e_r - k * np.array([0, 0, 1.0])) / np.sqrt(1 + k * k)
+            np.testing.assert_allclose(sp.normal, -sign * outward, atol=2e-3)  # facet chord

@@ -196,9 +196,77 @@ def fit_cylinder(normals: np.ndarray, points: np.ndarray, x: np.ndarray) -> dict
     if residual > CYLINDER_RESIDUAL * radius:
         return None
     return {
+        "primitive": "cylinder",
         "axis": axis,
         "centre": x + centre2 @ plane,
         "radius": radius,
+        "slope": 0.0,
+        "residual": residual,
+        "span": float(np.linalg.norm(points - x, axis=1).max()),
+    }
+
+
+#: A faceted cone: the tips of its face normals lie on a plane (a circle on the unit
+#: sphere around the axis) to this fraction of their spread in it (the variance ratio).
+CONE_PLANE = 1e-6
+#: ... and spread over at least this angle around the axis [deg]: a small patch of any
+#: smooth surface has a nearly planar normal image, a cone's stays exactly planar.
+CONE_SPREAD_DEG = 10.0
+
+
+def fit_cone(normals: np.ndarray, points: np.ndarray, x: np.ndarray) -> dict | None:
+    """A circular cone through the neighbourhood of a contact, or None.
+
+    The strip tessellation of a conical face (a countersink, a tapered seat) has the
+    same defect as a cylinder's (:func:`fit_cylinder`).  The facets of a regularly
+    tessellated cone are congruent, so the tips of their normals lie on a circle around
+    the axis: the axis is the smallest eigenvector of their centred scatter.  (Their
+    angle to the axis is not the cone's: a facet is a chord plane.)  The vertices lie on
+    the cone: seen along the axis they are on circles about one centre ``c``, fitted as
+    ``|q|^2 = 2 c.q + g(h)`` with ``g`` a quadratic in the height ``h`` along the axis
+    (the Kasa fit of :func:`fit_cylinder`, one circle per height), and their distances
+    ``rho = |q - c|`` from the axis are a line ``rho0 + k h``.
+
+    Returns
+    -------
+    dict or None
+        As :func:`fit_cylinder`, with ``radius`` the distance ``rho0`` [m] from the axis
+        to the surface at the contact's height and ``slope`` ``k = d rho / d h``.
+    """
+    if len(normals) < 4:
+        return None
+    mean = normals.mean(axis=0)
+    lam, vec = np.linalg.eigh((normals - mean).T @ (normals - mean))
+    if lam[1] <= 0.0 or lam[0] > CONE_PLANE * lam[1]:
+        return None
+    axis, plane = vec[:, 0], vec[:, 1:].T
+    around = normals @ plane.T  # the normals' directions around the axis
+    around /= np.linalg.norm(around, axis=1)[:, None]
+    centre_dir = around.mean(axis=0)
+    centre_dir /= np.linalg.norm(centre_dir)
+    spread = 2.0 * math.degrees(math.acos(min(1.0, float((around @ centre_dir).min()))))
+    if spread < CONE_SPREAD_DEG:
+        return None
+    rel = points - x
+    q, h = rel @ plane.T, rel @ axis
+    scale = float(np.abs(h).max()) or 1.0
+    design = np.column_stack([2.0 * q, np.ones(len(q)), h / scale, (h / scale) ** 2])
+    if len(q) < 6 or np.linalg.matrix_rank(design[:, :4]) < 4:  # two heights at least
+        return None
+    centre2 = np.linalg.lstsq(design, np.einsum("ij,ij->i", q, q), rcond=None)[0][:2]
+    rho = np.linalg.norm(q - centre2, axis=1)
+    (rho0, slope), *_ = np.linalg.lstsq(np.column_stack([np.ones(len(h)), h]), rho, rcond=None)
+    if rho0 <= 0.0:
+        return None
+    residual = float(np.sqrt(np.mean((rho - rho0 - slope * h) ** 2)))
+    if residual > CYLINDER_RESIDUAL * rho0:
+        return None
+    return {
+        "primitive": "cone",
+        "axis": axis,
+        "centre": x + centre2 @ plane,
+        "radius": float(rho0),
+        "slope": float(slope),
         "residual": residual,
         "span": float(np.linalg.norm(points - x, axis=1).max()),
     }

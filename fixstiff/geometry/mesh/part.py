@@ -33,6 +33,7 @@ from fixstiff.geometry.mesh.fit import (
     NORMAL_WINDOW_DEG,
     PLANAR_COS,
     curvature_sigma,
+    fit_cone,
     fit_cylinder,
     fit_height,
     lepski,
@@ -419,9 +420,10 @@ class PartMesh:
         if np.min(self._normals[faces] @ n_out) >= 1.0 - PLANAR_COS:
             # CAD flats are a few big triangles: too few vertices to fit, and exactly flat
             return self._flat_point(frame, n_out, face, x, dist, rel, r)
-        cylinder = fit_cylinder(self._normals[faces], self._vertices[vids], x)
-        if cylinder is not None:
-            return self._cylinder_point(cylinder, n_out, face, x, dist, len(vids))
+        normals, points = self._normals[faces], self._vertices[vids]
+        revolution = fit_cylinder(normals, points, x) or fit_cone(normals, points, x)
+        if revolution is not None:
+            return self._revolution_point(revolution, n_out, face, x, dist, len(vids))
         if (r <= base).sum() < MIN_VERTICES and len(vids) > (r <= base).sum():
             # the normal window or an edge cut the neighbourhood: widen within the region
             base = max(base, float(np.sort(r)[min(MIN_VERTICES, len(r)) - 1]))
@@ -482,30 +484,37 @@ class PartMesh:
             fit=info,
         )
 
-    def _cylinder_point(
-        self, cyl: dict, n_out: np.ndarray, face: int, x: np.ndarray, dist: float, n: int
+    def _revolution_point(
+        self, fit: dict, n_out: np.ndarray, face: int, x: np.ndarray, dist: float, n: int
     ) -> SurfacePoint:
-        """SurfacePoint of a contact on a faceted cylinder (:func:`fit_cylinder`): inward
-        normal along the radius, curvature 1/R around the axis (convex when the faces
-        point away from the axis), flat along it."""
-        radial = x - cyl["centre"]
-        radial -= (radial @ cyl["axis"]) * cyl["axis"]
-        away = radial / np.linalg.norm(radial)
+        """SurfacePoint of a contact on a faceted cylinder or cone (:func:`fit_cylinder`,
+        :func:`fit_cone`): the surface ``rho = rho0 + k h`` around the axis has the normal
+        ``(e_r - k a) / sqrt(1 + k^2)`` (``e_r`` away from the axis), principal radius
+        ``rho0 sqrt(1 + k^2)`` around the axis (Meusnier: the parallel circle's radius over
+        the cosine of the normal's tilt) and none along the generator.  Convex when the
+        faces point away from the axis."""
+        axis, k = fit["axis"], fit["slope"]
+        e_r = x - fit["centre"]
+        e_r -= (e_r @ axis) * axis
+        e_r /= np.linalg.norm(e_r)
+        scale = math.sqrt(1.0 + k * k)
+        away = (e_r - k * axis) / scale
         convex = float(away @ n_out) > 0.0
         inward = -away if convex else away
-        radius = cyl["radius"] if convex else -cyl["radius"]
-        if 1.0 / cyl["radius"] <= self.tol.mesh_flat / self.characteristic_length:
+        radius = fit["radius"] * scale if convex else -fit["radius"] * scale
+        if 1.0 / abs(radius) <= self.tol.mesh_flat / self.characteristic_length:
             radius = math.inf
-        around = np.cross(cyl["axis"], inward)
+        around = np.cross(axis, e_r)
+        generator = (axis + k * e_r) / scale
         info = {
-            "residual": cyl["residual"],
-            "radius": cyl["span"],
+            "residual": fit["residual"],
+            "radius": fit["span"],
             "n_vertices": n,
             "degree": 2,
-            "primitive": "cylinder",
+            "primitive": fit["primitive"],
             "face": face,
-            "offset": float(np.linalg.norm(radial)) - cyl["radius"],
-            "curvature_sigma": [cyl["residual"] / cyl["radius"] ** 2, 0.0],
+            "offset": float(np.linalg.norm(x - fit["centre"])) - fit["radius"],
+            "curvature_sigma": [fit["residual"] / radius**2, 0.0],
             "normal_deviation_deg": math.degrees(math.acos(min(1.0, abs(float(inward @ n_out))))),
             "candidates": [],
         }
@@ -513,7 +522,7 @@ class PartMesh:
             point=x.copy(),
             normal=inward,
             radii=np.array([radius, math.inf]),
-            directions=np.vstack([around, cyl["axis"]]),
+            directions=np.vstack([around, generator]),
             distance=dist,
             source="mesh",
             fit=info,
