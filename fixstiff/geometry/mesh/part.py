@@ -9,8 +9,10 @@
 3. **Neighbourhood.**  Faces reached from the closest face without crossing a sharp, open
    or non-manifold edge and whose normals stay within 45 degrees of its normal (so a wall
    on the other side of a thin plate or beyond an edge never enters the fit).
-4. **Local fit** (:mod:`.fit`) and **geometry**: normal, principal curvatures and
-   directions of the fitted surface (first and second fundamental forms).  Vertex
+4. **Local fit** (:mod:`.fit`) and **geometry**: a faceted cylinder or cone (a CAD
+   strip tessellation, every vertex on two rims) is fitted as one; any other surface by
+   height polynomials, whose normal, principal curvatures and directions follow from
+   the first and second fundamental forms.  Vertex
    normals are not used: on CAD-style faceted cylinders they are ~20 degrees off.
 """
 
@@ -408,7 +410,8 @@ class PartMesh:
     # ---------------------------------------------------------------- fitting
 
     def _fit_surface(self, face: int, x: np.ndarray, dist: float, field: str) -> SurfacePoint:
-        """Fit the candidates, pick one by Lepski's rule, return its geometry."""
+        """The geometry at the contact: exactly flat, a faceted cylinder or cone (fitted as
+        one), or else the height-fit candidates, one picked by Lepski's rule."""
         n_out = self._normals[face]
         frame = fit_frame(n_out)
         base = self._base_radius(face, x)
