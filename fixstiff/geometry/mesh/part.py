@@ -12,8 +12,8 @@
 4. **Local fit** (:mod:`.fit`) and **geometry**: a faceted cylinder or cone (a CAD
    strip tessellation, every vertex on two rims) is fitted as one; any other surface by
    height polynomials, whose normal, principal curvatures and directions follow from
-   the first and second fundamental forms.  Vertex
-   normals are not used: on CAD-style faceted cylinders they are ~20 degrees off.
+   the first and second fundamental forms.  Vertex normals are not used: on CAD-style
+   faceted cylinders they are ~20 degrees off.
 """
 
 from __future__ import annotations
