@@ -11,6 +11,8 @@ import struct
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh import PartMesh, load_mesh
@@ -286,3 +288,44 @@ def test_many_shells_are_not_nested_but_said_so(monkeypatch):
         "2 closed shells: whether they lie inside one another is not checked (each is "
         "turned outward on its own)"
     ]
+
+
+def test_absurd_sizes_refused_at_the_scale(tmp_path):
+    path = tmp_path / "s.stl"
+    trimesh.creation.icosphere(subdivisions=1, radius=0.05).export(path)
+    with pytest.raises(MeshError, match=r"scale 1e\+307 makes the mesh inf m across") as info:
+        load_mesh(path, scale=1e307)
+    assert info.value.field == "part.scale"
+    with pytest.raises(MeshError, match=r"makes the mesh 1.73e-13 m across"):
+        load_mesh(path, scale=1e-12)
+    huge = tmp_path / "huge.obj"
+    huge.write_text("v 1e308 0 0\nv -1e308 0 0\nv 0 1e308 0\nf 1 2 3\n")
+    with pytest.raises(MeshError, match="the mesh is inf m across: not a part") as info:
+        load_mesh(huge)
+    assert info.value.field == "part.mesh"
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    suffix=st.sampled_from([".stl", ".obj", ".off"]),
+    cut=st.floats(0.0, 1.0),
+    flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=6),
+)
+def test_loader_fuzz(tmp_path_factory, suffix, cut, flips):
+    """Truncated and corrupted files of every format read here: a mesh or a MeshError."""
+    d = tmp_path_factory.mktemp("fuzz")
+    path = d / f"good{suffix}"
+    box = trimesh.creation.box(extents=(0.1, 0.06, 0.04))
+    if suffix == ".obj":
+        write_obj(path, box.vertices, box.faces)
+    else:
+        box.export(path)
+    data = bytearray(path.read_bytes()[: max(1, int(cut * path.stat().st_size))])
+    for at, byte in flips:
+        data[at % len(data)] = byte
+    bad = d / f"bad{suffix}"
+    bad.write_bytes(bytes(data))
+    try:
+        load_mesh(bad)
+    except MeshError:
+        pass

@@ -67,7 +67,10 @@ def load_mesh(
         )
     tol = tol or _tolerances.DEFAULT
     vertices, faces = read_mesh_file(Path(path), field)
-    vertices = vertices * float(scale)
+    with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+        vertices = vertices * float(scale)
+        size = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    repair.check_size(size, scale, field)
     warnings: list[str] = []
     vertices, faces, merged = repair.merge_close(vertices, faces, tol.mesh_merge)
     if merged:

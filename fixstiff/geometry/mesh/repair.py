@@ -7,6 +7,8 @@ Everything here is numpy/scipy: no trimesh repair function is used (``fix_windin
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from fixstiff.errors import MeshError
@@ -18,6 +20,9 @@ from fixstiff.geometry.mesh.topology import Topology
 DEGENERATE_HEIGHT = 1e-10
 #: Sizes [m] outside this range draw a unit warning.
 PLAUSIBLE_SIZE = (1e-3, 5.0)
+#: Sizes [m] outside this range are refused: no part is a nanometre or a thousand
+#: kilometres across, and areas and volumes of such numbers overflow or underflow.
+SIZE_LIMITS = (1e-9, 1e6)
 #: Direction of the sweep that finds candidate pairs for the vertex merge: generic, so
 #: that no grid or symmetry plane of a CAD part is perpendicular to it.
 _SWEEP = np.array([0.5410027, 0.6201943, 0.5681234]) / np.linalg.norm(
@@ -259,6 +264,25 @@ def orient(
         )
     warnings.extend(shells.warnings())
     return faces, topo, shells, flipped
+
+
+def check_size(size: float, scale: float, field: str) -> None:
+    """Refuse a bounding-box diagonal [m] outside SIZE_LIMITS (or not finite): every later
+    step (areas, volumes, tolerances relative to the size) would overflow or underflow.
+    Blamed on ``scale`` when one was given."""
+    low, high = SIZE_LIMITS
+    if math.isfinite(size) and low <= size <= high:
+        return
+    if scale != 1.0:
+        where, what = field.rsplit(".", 1)[0] + ".scale", f"scale {scale:g} makes the mesh"
+    else:
+        where, what = field, "the mesh is"
+    raise MeshError(
+        f"{what} {size:.3g} m across: not a part",
+        field=where,
+        value=scale if scale != 1.0 else f"{size:.3g} m",
+        expected=f"a part between {low:g} m and {high:g} m across",
+    )
 
 
 def check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> None:
