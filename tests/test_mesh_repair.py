@@ -290,17 +290,23 @@ def test_many_shells_are_not_nested_but_said_so(monkeypatch):
     ]
 
 
-def test_absurd_sizes_refused_at_the_scale(tmp_path):
+def test_sizes_beyond_float64_refused_at_the_scale(tmp_path):
+    """Sizes whose areas or volumes overflow (or underflow) float64 are refused by
+    load_mesh itself, blamed on the scale when one is given (the plausible size of a part
+    is the fixture reader's check)."""
     path = tmp_path / "s.stl"
     trimesh.creation.icosphere(subdivisions=1, radius=0.05).export(path)
-    with pytest.raises(MeshError, match=r"scale 1e\+307 makes the mesh inf m across") as info:
+    with pytest.raises(
+        MeshError, match=r"scale 1e\+307 makes the mesh 1.73e\+306 m across"
+    ) as info:
         load_mesh(path, scale=1e307)
     assert info.value.field == "part.scale"
-    with pytest.raises(MeshError, match=r"makes the mesh 1.73e-13 m across"):
-        load_mesh(path, scale=1e-12)
+    with pytest.raises(MeshError, match=r"scale 1e-300 makes the mesh 1.73e-301 m across"):
+        load_mesh(path, scale=1e-300)
+    assert load_mesh(path, scale=1e20).characteristic_length == pytest.approx(8.66e18, rel=1e-3)
     huge = tmp_path / "huge.obj"
     huge.write_text("v 1e308 0 0\nv -1e308 0 0\nv 0 1e308 0\nf 1 2 3\n")
-    with pytest.raises(MeshError, match="the mesh is inf m across: not a part") as info:
+    with pytest.raises(MeshError, match="the mesh is inf m across: beyond what") as info:
         load_mesh(huge)
     assert info.value.field == "part.mesh"
 

@@ -178,6 +178,11 @@ def _fit_text(sp, locator, unit: str) -> tuple[str, float | None]:
     if "residual" in fit:
         if fit.get("degree") == 1:
             how = f"plane through {fit['n_vertices']} vertices (all faces coplanar)"
+        elif fit.get("primitive"):  # a faceted cylinder or cone, fitted as one
+            how = (
+                f"{fit['primitive']} through {fit['n_vertices']} vertices within "
+                f"{format_length(fit['radius'], unit)}"
+            )
         else:
             how = (
                 f"degree-{fit['degree']} height fit of {fit['n_vertices']} vertices within "

@@ -69,7 +69,8 @@ def load_mesh(
     vertices, faces = read_mesh_file(Path(path), field)
     with np.errstate(over="ignore", invalid="ignore"):  # checked just below
         vertices = vertices * float(scale)
-        size = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+        ext = vertices.max(axis=0) - vertices.min(axis=0)
+        size = float(np.hypot(np.hypot(ext[0], ext[1]), ext[2]))  # no underflow in squares
     repair.check_size(size, scale, field)
     warnings: list[str] = []
     vertices, faces, merged = repair.merge_close(vertices, faces, tol.mesh_merge)

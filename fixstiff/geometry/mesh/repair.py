@@ -20,9 +20,11 @@ from fixstiff.geometry.mesh.topology import Topology
 DEGENERATE_HEIGHT = 1e-10
 #: Sizes [m] outside this range draw a unit warning.
 PLAUSIBLE_SIZE = (1e-3, 5.0)
-#: Sizes [m] outside this range are refused: no part is a nanometre or a thousand
-#: kilometres across, and areas and volumes of such numbers overflow or underflow.
-SIZE_LIMITS = (1e-9, 1e6)
+#: Sizes [m] outside this range are refused by :func:`load_mesh` itself, before its
+#: areas, volumes and relative tolerances overflow or underflow (size^3 stays within
+#: float64).  The plausible size of a part is checked where the fixture file is read
+#: (``units.PLAUSIBLE["length"]``), with the file's location.
+SIZE_LIMITS = (1e-30, 1e30)
 #: Direction of the sweep that finds candidate pairs for the vertex merge: generic, so
 #: that no grid or symmetry plane of a CAD part is perpendicular to it.
 _SWEEP = np.array([0.5410027, 0.6201943, 0.5681234]) / np.linalg.norm(
@@ -267,8 +269,8 @@ def orient(
 
 
 def check_size(size: float, scale: float, field: str) -> None:
-    """Refuse a bounding-box diagonal [m] outside SIZE_LIMITS (or not finite): every later
-    step (areas, volumes, tolerances relative to the size) would overflow or underflow.
+    """Refuse a bounding-box diagonal [m] outside SIZE_LIMITS (or not finite): the later
+    steps (areas, volumes, tolerances relative to the size) would overflow or underflow.
     Blamed on ``scale`` when one was given."""
     low, high = SIZE_LIMITS
     if math.isfinite(size) and low <= size <= high:
@@ -278,10 +280,10 @@ def check_size(size: float, scale: float, field: str) -> None:
     else:
         where, what = field, "the mesh is"
     raise MeshError(
-        f"{what} {size:.3g} m across: not a part",
+        f"{what} {size:.3g} m across: beyond what can be computed with",
         field=where,
         value=scale if scale != 1.0 else f"{size:.3g} m",
-        expected=f"a part between {low:g} m and {high:g} m across",
+        expected=f"a mesh between {low:g} m and {high:g} m across",
     )
 
 
