@@ -313,19 +313,21 @@ def test_sizes_beyond_float64_refused_at_the_scale(tmp_path):
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    suffix=st.sampled_from([".stl", ".obj", ".off"]),
+    kind=st.sampled_from(["stl", "ascii stl", "obj", "off", "ply", "glb"]),
     cut=st.floats(0.0, 1.0),
     flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=6),
 )
-def test_loader_fuzz(tmp_path_factory, suffix, cut, flips):
-    """Truncated and corrupted files of every format read here: a mesh or a MeshError."""
+def test_loader_fuzz(tmp_path_factory, kind, cut, flips):
+    """Truncated and corrupted files of every format: a mesh or a MeshError, nothing else
+    (run with 1500 examples when the readers change)."""
     d = tmp_path_factory.mktemp("fuzz")
+    suffix = "." + kind.split()[-1]
     path = d / f"good{suffix}"
     box = trimesh.creation.box(extents=(0.1, 0.06, 0.04))
-    if suffix == ".obj":
+    if kind == "obj":
         write_obj(path, box.vertices, box.faces)
     else:
-        box.export(path)
+        box.export(path, file_type="stl_ascii" if kind == "ascii stl" else None)
     data = bytearray(path.read_bytes()[: max(1, int(cut * path.stat().st_size))])
     for at, byte in flips:
         data[at % len(data)] = byte

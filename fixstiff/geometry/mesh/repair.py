@@ -195,6 +195,8 @@ def consistent_winding(
     MeshError
         A shell is non-orientable (a Moebius strip): its inside is undefined.
     """
+    if len(topo.pair_a) == 0:  # no face shares an edge with another: nothing to agree on
+        return None
     agree = np.concatenate([topo.consistent_pairs(faces, b) for b in blocks(len(topo.pair_a), 8)])
     if agree.all():
         return None
