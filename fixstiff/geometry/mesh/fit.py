@@ -1,0 +1,272 @@
+"""Local surface fits on a mesh: weighted least-squares height polynomials in the tangent
+frame of the contact, chosen among several degrees and radii by Lepski's rule.
+
+Normal, principal curvatures and directions follow from the fitted height function's
+first and second fundamental forms (:meth:`PartMesh._surface_point`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Vertices the smallest fit neighbourhood must hold (before the normal filter).
+MIN_VERTICES = 30
+#: Neighbourhood radius at least this many shortest edges of the closest face.
+MIN_EDGES = 3.0
+#: Faces whose normal is farther than this from the closest face's stay out of the fit [deg].
+NORMAL_WINDOW_DEG = 45.0
+#: Candidate fits: (polynomial degree, neighbourhood radius over the base radius), from the
+#: most flexible (least bias, most noise) to the smoothest (least noise, most bias).
+FIT_CANDIDATES: tuple[tuple[int, float], ...] = (
+    (4, 1.0),
+    (4, 1.5),
+    (3, 1.5),
+    (2, 1.7),
+    (2, 2.7),
+)
+#: Lepski's rule: two fits agree when their second derivatives differ by at most this many
+#: combined standard errors.
+AGREEMENT_SIGMAS = 4.0
+#: A curvature within this many standard errors of zero is reported flat.
+FLAT_SIGMAS = 3.0
+#: Neighbouring faces whose normals' cosine is within this of 1 are coplanar.
+PLANAR_COS = 1e-10
+
+
+def frame(n: np.ndarray) -> np.ndarray:
+    """Two unit tangent vectors (2, 3) orthogonal to ``n``."""
+    from fixstiff.geometry.surface import tangent_basis
+
+    return tangent_basis(n)
+
+
+def _monomials(degree: int) -> list[tuple[int, int]]:
+    return [(i, d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
+
+
+def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> dict | None:
+    """Weighted least-squares height fit ``h(u, v)`` of one degree on one neighbourhood.
+
+    Parameters
+    ----------
+    local : (n, 3) float [m]
+        Vertices in the local frame (u, v, h), origin at the contact.
+    r : (n,) float [m]
+        Their distances from the contact.
+    degree : int
+    radius : float [m]
+        Neighbourhood radius; Gaussian weights with standard deviation radius / 2.
+
+    Returns
+    -------
+    dict or None
+        ``gradient`` (2,), ``hessian`` (3,) [1/m] (h_uu, h_uv, h_vv), ``hessian_cov`` (3, 3),
+        ``offset`` [m], ``residual`` [m], ``radius``, ``n_vertices``, ``degree``, ``sigma``
+        (largest Hessian standard error); None if the neighbourhood is too small.
+    """
+    inside = r <= radius
+    terms = _monomials(degree)
+    n, p = int(inside.sum()), len(terms)
+    if n < p + 5:
+        return None
+    s = local[inside] / radius  # dimensionless: coefficients of similar size
+    wts = np.exp(-2.0 * (r[inside] / radius) ** 2)
+    a = np.column_stack([s[:, 0] ** i * s[:, 1] ** j for i, j in terms])
+    sw = np.sqrt(wts)
+    # tiny ridge growing with the degree: pins coefficients the data cannot see (CAD
+    # cylinders have vertices on two rims only) to zero, i.e. to "straight" there
+    deg = np.array([i + j for i, j in terms])
+    ridge = np.where(deg >= 2, 1e-6 * math.sqrt(wts.sum()) * 10.0 ** (deg - 2), 0.0)
+    design = np.vstack([a * sw[:, None], np.diag(ridge)])
+    pinv = np.linalg.pinv(design)[:, :n] * sw  # coefficients = pinv @ h
+    coef = pinv @ s[:, 2]
+    resid = s[:, 2] - a @ coef
+    # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P
+    m = np.eye(n) - a @ pinv
+    var = float(wts @ resid**2) / float(wts @ (m * m).sum(axis=1))
+    cov = var * (pinv @ pinv.T)
+    idx = {t: k for k, t in enumerate(terms)}
+    # h = radius * f(u / radius, v / radius): h_uu = f_ss / radius etc.
+    jac = np.zeros((3, p))
+    jac[0, idx[(2, 0)]], jac[1, idx[(1, 1)]], jac[2, idx[(0, 2)]] = 2.0, 1.0, 2.0
+    jac /= radius
+    hess = jac @ coef
+    hcov = jac @ cov @ jac.T
+    return {
+        "gradient": (float(coef[idx[(1, 0)]]), float(coef[idx[(0, 1)]])),
+        "hessian": tuple(float(h) for h in hess),
+        "hessian_cov": hcov,
+        "sigma": float(np.sqrt(np.max(np.diag(hcov)))),
+        "offset": float(coef[0] * radius),
+        "residual": float(math.sqrt(wts @ resid**2 / wts.sum()) * radius),
+        "radius": float(radius),
+        "n_vertices": n,
+        "degree": degree,
+    }
+
+
+def lepski(fits: list[dict]) -> dict:
+    """Lepski's rule: walking from the most flexible fit to the smoothest, the last fit
+    whose Hessian agrees with every more flexible one within their standard errors.
+
+    Residuals hold model misfit as well as noise, so a smooth fit that is biased on an
+    exact mesh disagrees with the (nearly exact) flexible fits and is not taken, while on
+    a noisy mesh the flexible fits' large errors let the smooth fit through."""
+    chosen = fits[0]
+    for k, cand in enumerate(fits[1:], start=1):
+        hk, vk = np.array(cand["hessian"]), np.diag(cand["hessian_cov"])
+        agrees = all(
+            np.all(
+                np.abs(hk - np.array(f["hessian"]))
+                <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f["hessian_cov"]))
+            )
+            for f in fits[:k]
+        )
+        if not agrees:
+            break
+        chosen = cand
+    return chosen
+
+
+def curvature_sigma(hcov: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """Standard errors (2,) [1/m] of the principal curvatures ``c^T H c`` (first order)."""
+    out = []
+    for c in coef.T:
+        g = np.array([c[0] ** 2, 2 * c[0] * c[1], c[1] ** 2])
+        out.append(math.sqrt(max(0.0, float(g @ hcov @ g))))
+    return np.array(out)
+
+
+#: The neighbourhood's faces are a faceted cylinder when the smallest eigenvalue of their
+#: normals' scatter matrix is below this fraction of the middle one (the normals' spread
+#: along the axis under 1e-3 of their spread around it; float32 corners of a CAD export
+#: leave ~1e-9 here).
+CYLINDER_AXIS = 1e-6
+#: ... and their vertices, seen along the axis, lie on one circle to this fraction of its
+#: radius (CAD tessellations put the vertices on the surface; noisy meshes fail this and
+#: are fitted by the height polynomials).
+CYLINDER_RESIDUAL = 1e-4
+
+
+def fit_cylinder(normals: np.ndarray, points: np.ndarray, x: np.ndarray) -> dict | None:
+    """A circular cylinder through the neighbourhood of a contact, or None.
+
+    A CAD cylinder is tessellated as long strips whose vertices all lie on the two rims:
+    a height polynomial then sees the surface only along two lines and its curvature is
+    off by ~15 % (every vertex is far along the axis).  The facets themselves say what
+    the surface is: their normals are all perpendicular to the axis (the null direction
+    of their scatter matrix), and the vertices project along the axis onto a circle,
+    fitted here by algebraic least squares (Kasa, IEEE Trans. Instrum. Meas. 25(1),
+    1976; exact for points on a circle).
+
+    Parameters
+    ----------
+    normals : (k, 3) float
+        Unit outward normals of the neighbourhood's faces.
+    points : (n, 3) float [m]
+        Their vertices.
+    x : (3,) float [m]
+        The contact (closest point on the mesh).
+
+    Returns
+    -------
+    dict or None
+        ``axis`` (3,), ``centre`` (3,) [m] (the axis point nearest ``x``), ``radius`` [m],
+        ``residual`` [m] (rms distance of the vertices from the circle), ``span`` [m]
+        (farthest vertex from ``x``); None when the faces are not a faceted cylinder.
+    """
+    if len(normals) < 3:
+        return None
+    lam, vec = np.linalg.eigh(normals.T @ normals)
+    if lam[0] > CYLINDER_AXIS * lam[1]:
+        return None
+    axis, plane = vec[:, 0], vec[:, 1:].T
+    q = (points - x) @ plane.T  # (n, 2): along the axis every vertex projects onto a circle
+    design = np.column_stack([2.0 * q, np.ones(len(q))])
+    if len(q) < 4 or np.linalg.matrix_rank(design) < 3:
+        return None
+    sol = np.linalg.lstsq(design, np.einsum("ij,ij->i", q, q), rcond=None)[0]
+    centre2, c = sol[:2], sol[2]
+    radius = math.sqrt(max(c + float(centre2 @ centre2), 0.0))
+    if radius == 0.0:
+        return None
+    residual = float(np.sqrt(np.mean((np.linalg.norm(q - centre2, axis=1) - radius) ** 2)))
+    if residual > CYLINDER_RESIDUAL * radius:
+        return None
+    return {
+        "primitive": "cylinder",
+        "axis": axis,
+        "centre": x + centre2 @ plane,
+        "radius": radius,
+        "slope": 0.0,
+        "residual": residual,
+        "span": float(np.linalg.norm(points - x, axis=1).max()),
+    }
+
+
+#: A faceted cone: the tips of its face normals lie on a plane (a circle on the unit
+#: sphere around the axis) to this fraction of their spread in it (the variance ratio).
+CONE_PLANE = 1e-6
+#: ... and spread over at least this angle around the axis [deg]: a small patch of any
+#: smooth surface has a nearly planar normal image, a cone's stays exactly planar.
+CONE_SPREAD_DEG = 10.0
+
+
+def fit_cone(normals: np.ndarray, points: np.ndarray, x: np.ndarray) -> dict | None:
+    """A circular cone through the neighbourhood of a contact, or None.
+
+    The strip tessellation of a conical face (a countersink, a tapered seat) has the
+    same defect as a cylinder's (:func:`fit_cylinder`).  The facets of a regularly
+    tessellated cone are congruent, so the tips of their normals lie on a circle around
+    the axis: the axis is the smallest eigenvector of their centred scatter.  (Their
+    angle to the axis is not the cone's: a facet is a chord plane.)  The vertices lie on
+    the cone: seen along the axis they are on circles about one centre ``c``, fitted as
+    ``|q|^2 = 2 c.q + g(h)`` with ``g`` a quadratic in the height ``h`` along the axis
+    (the Kasa fit of :func:`fit_cylinder`, one circle per height), and their distances
+    ``rho = |q - c|`` from the axis are a line ``rho0 + k h``.
+
+    Returns
+    -------
+    dict or None
+        As :func:`fit_cylinder`, with ``radius`` the distance ``rho0`` [m] from the axis
+        to the surface at the contact's height and ``slope`` ``k = d rho / d h``.
+    """
+    if len(normals) < 4:
+        return None
+    mean = normals.mean(axis=0)
+    lam, vec = np.linalg.eigh((normals - mean).T @ (normals - mean))
+    if lam[1] <= 0.0 or lam[0] > CONE_PLANE * lam[1]:
+        return None
+    axis, plane = vec[:, 0], vec[:, 1:].T
+    around = normals @ plane.T  # the normals' directions around the axis
+    around /= np.linalg.norm(around, axis=1)[:, None]
+    centre_dir = around.mean(axis=0)
+    centre_dir /= np.linalg.norm(centre_dir)
+    spread = 2.0 * math.degrees(math.acos(min(1.0, float((around @ centre_dir).min()))))
+    if spread < CONE_SPREAD_DEG:
+        return None
+    rel = points - x
+    q, h = rel @ plane.T, rel @ axis
+    scale = float(np.abs(h).max()) or 1.0
+    design = np.column_stack([2.0 * q, np.ones(len(q)), h / scale, (h / scale) ** 2])
+    if len(q) < 6 or np.linalg.matrix_rank(design[:, :4]) < 4:  # two heights at least
+        return None
+    centre2 = np.linalg.lstsq(design, np.einsum("ij,ij->i", q, q), rcond=None)[0][:2]
+    rho = np.linalg.norm(q - centre2, axis=1)
+    (rho0, slope), *_ = np.linalg.lstsq(np.column_stack([np.ones(len(h)), h]), rho, rcond=None)
+    if rho0 <= 0.0:
+        return None
+    residual = float(np.sqrt(np.mean((rho - rho0 - slope * h) ** 2)))
+    if residual > CYLINDER_RESIDUAL * rho0:
+        return None
+    return {
+        "primitive": "cone",
+        "axis": axis,
+        "centre": x + centre2 @ plane,
+        "radius": float(rho0),
+        "slope": float(slope),
+        "residual": residual,
+        "span": float(np.linalg.norm(points - x, axis=1).max()),
+    }
