@@ -344,10 +344,11 @@ def _load_warnings(d: Deflection) -> list[str]:
         ]
     out = []
     if d.lifted_off:
+        lifted = f"{', '.join(d.lifted_off)} would lift off under the full load"
         out.append(
-            f"load {d.name!r} exceeds what the preload and clamps hold: {first} "
-            f"({', '.join(d.lifted_off)} would lift off under the full load), so the fixture "
-            "does not hold the part under this load; raise the preload or clamp force"
+            f"load {d.name!r} exceeds what the preload and clamps hold: "
+            f"{first + ' (' + lifted + ')' if first else lifted}, so the fixture does not "
+            "hold the part under this load; raise the preload or clamp force"
         )
     nl = d.nonlinear_max_point_deflection
     if nl is not None and np.isfinite(nl) and d.max_point_deflection > 0:

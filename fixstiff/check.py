@@ -43,7 +43,7 @@ import numpy as np
 
 from fixstiff.errors import FixstiffError, Location
 from fixstiff.io.fixture_file import COMMAND_LINE, FixtureDocument, load_fixture, parse_requirements
-from fixstiff.response import LINEAR_AGREEMENT
+from fixstiff.response import LINEAR_AGREEMENT, MAX_LOAD_FACTOR
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.units import format_quantity as _q
 
@@ -464,7 +464,7 @@ def _lift_off(an, factor: float, **_: Any) -> list[RuleResult]:
     x = np.inf if worst.lift_off_factor is None else float(worst.lift_off_factor)
     ok = x >= factor
     if np.isinf(x):
-        msg = f"no contact lifts off below {1e3:g} x any load (>= {factor:g})"
+        msg = f"no contact lifts off below {MAX_LOAD_FACTOR:g} x any load (>= {factor:g})"
     else:
         who = f"{worst.first_lift_off} lifts off" if worst.first_lift_off else "a contact lifts off"
         msg = f"{who} at {x:.4g} x load {worst.name!r} ({'>=' if ok else '<'} {factor:g})"

@@ -342,4 +342,4 @@ def test_clamp_rules_as_flags():
     assert r.exit_code == 1
     assert "no_lift_off" in r.stdout and "max_clamping_displacement" in r.stdout
     r = CliRunner().invoke(app, ["check", path, "--no-lift-off", "0.5"])
-    assert r.exit_code == 2 and ">= 1" in r.stderr
+    assert r.exit_code == 2 and "between 1 and 1000" in r.stderr

@@ -1188,13 +1188,16 @@ def _req_clamping(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
 
 
 def _req_lift_off(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    from fixstiff.response import MAX_LOAD_FACTOR
+
     factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
-    if factor < 1.0:
+    if not 1.0 <= factor <= MAX_LOAD_FACTOR:
         raise FixtureFileError(
-            f"a safety factor must be >= 1, got {raw!r}",
+            f"a safety factor must be between 1 and {MAX_LOAD_FACTOR:g}, got {raw!r}",
             field=field,
             value=raw,
-            expected="a factor >= 1 on every load, e.g. 1.5 (true: 1)",
+            expected=f"a factor >= 1 on every load, e.g. 1.5 (true: 1); lift-off is searched "
+            f"up to {MAX_LOAD_FACTOR:g} x",
         )
     return factor
 

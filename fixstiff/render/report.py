@@ -76,6 +76,15 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         f"{len(an.contacts)} fixels, preload f_T = {q(an.preload.total, 'N')} "
         f"({an.preload.source}), curvature {fx.curvature}"
     )
+    c = an.clamping
+    if c is not None:
+        lifted = f"; no force on {', '.join(c.lifted_off)}" if c.lifted_off else ""
+        console.print(
+            f"clamped state: the clamps move the part by up to "
+            f"{q(c.max_point_displacement, 'm')} (at "
+            f"{_same_unit(c.max_point[: 2 if fx.planar else 3], 'm')}){lifted}",
+            markup=False,
+        )
 
     t = Table(title="Contacts", box=bx, title_justify="left")
     for col in (
@@ -172,7 +181,8 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         lt = Table(
             title="Load cases (twist = K^-1 w about the origin)", box=bx, title_justify="left"
         )
-        for col in ("load", "translation", "rotation", "max point deflection", "at point"):
+        cols = ("load", "translation", "rotation", "max point deflection", "at point")
+        for col in (*cols, "nonlinear", "lift-off at"):
             lt.add_column(col, justify="left" if col == "load" else "right")
         worst = an.worst_load
         for d in an.loads:
@@ -182,7 +192,18 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             wt = "(" + ", ".join(f"{x * 1e6:.3g}" for x in w) + ") µrad"
             mark = " (worst)" if d is worst and len(an.loads) > 1 else ""
             pt = _same_unit(d.max_point[: 2 if fx.planar else 3], "m")
-            lt.add_row(escape(d.name) + mark, vt, wt, q(d.max_point_deflection, "m"), pt)
+            nl = d.nonlinear_max_point_deflection
+            nonlinear = "no equilibrium" if d.escaped else ("-" if nl is None else q(nl, "m"))
+            factor = d.lift_off_factor
+            lift = (
+                "-"
+                if factor is None
+                else f"{factor:.3g} x"
+                + (f" ({escape(d.first_lift_off)})" if d.first_lift_off else "")
+            )
+            lt.add_row(
+                escape(d.name) + mark, vt, wt, q(d.max_point_deflection, "m"), pt, nonlinear, lift
+            )
         console.print(lt)
         _render_load_forces(an, console, bx)
     for w in an.warnings:
@@ -190,8 +211,8 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
 
 
 def _render_load_forces(an, console, bx) -> None:
-    """Contact forces under each load case (first order, eq. in Deflection); a force at or
-    below zero is a fixel lifting off."""
+    """Contact forces under each load case (the nonlinear equilibrium of the unilateral
+    contacts, :mod:`fixstiff.response`); zero is a fixel that lifts off."""
     from rich.markup import escape
     from rich.table import Table
 
@@ -200,14 +221,17 @@ def _render_load_forces(an, console, bx) -> None:
         return
     t = Table(title="Contact forces under each load", box=bx, title_justify="left")
     t.add_column("fixel")
-    t.add_column("preload", justify="right")
+    t.add_column("clamped" if an.clamping is not None else "preload", justify="right")
     for d in loads:
         t.add_column(escape(d.name), justify="right")
     for i, c in enumerate(an.contacts):
         cells = []
         for d in loads:
             f = float(d.contact_forces[i])
-            cells.append(q(f, "N") + (" lifts off" if f <= 0 else ""))
+            if d.escaped:
+                cells.append("-")
+            else:
+                cells.append(q(f, "N") + (" lifts off" if f <= 0 else ""))
         t.add_row(escape(c.name), q(c.force, "N"), *cells)
     console.print(t)
 
