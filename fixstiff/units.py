@@ -114,7 +114,7 @@ class Plausible:
     why: str
 
 
-#: The plausible range of every kind of quantity, in one place (issue 16).  A finite value
+#: The plausible range of every kind of quantity, in one place.  A finite value
 #: beyond ``largest`` (after the unit factor: ``1e308 kN`` is 1e311 N) or a size below
 #: ``smallest`` is refused at its key.  The bounds are far wider than any real fixture or
 #: grasp, and narrow enough that every product the analysis forms (``f' l^2`` in K, the

@@ -1,4 +1,4 @@
-"""Hostile input (issue 16): no confident wrong answer, no memory bomb, no half-written file,
+"""Hostile input: no confident wrong answer, no memory bomb, no half-written file,
 names as written, located messages, a quiet closed pipe.
 
 Each class of defect has its cases here.  Bad input must give one located message and

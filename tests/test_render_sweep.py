@@ -1,4 +1,4 @@
-"""Sweep plot that speaks (issue 15): yield onset and physical stiffness from the sweep,
+"""Sweep plot that speaks: yield onset and physical stiffness from the sweep,
 against direct analyses; the marks on the figure; plus the small CLI fixes (help width,
 per-load contact forces, progress off when not a terminal)."""
 

@@ -23,11 +23,6 @@ def _terminated(signum: int, frame: object) -> None:
 
 def main() -> None:
     """Console-script entry point."""
-    import warnings
-
-    # numerical warnings (inf radii of flat faces, 0/0 limits) are handled by the code and
-    # checked for after; they must not clutter the one-message error contract
-    warnings.simplefilter("ignore", RuntimeWarning)
     # SIGTERM (a CI timeout, kill) unwinds like Ctrl-C, so atomic_write removes its
     # temporary file and the previous output stays; the default action would just die
     signal.signal(signal.SIGTERM, _terminated)

@@ -51,7 +51,7 @@ COMMAND_LINE = "<command line>"
 
 _PATH_TOKEN = re.compile(r"\[\d+\]|\.?[^.\[]+")
 
-#: Bounds on a fixture file (issue 16).  A real fixture is a few kB and reuses an anchored
+#: Bounds on a fixture file.  A real fixture is a few kB and reuses an anchored
 #: tip or material a few dozen times; a 700-byte "billion laughs" document has 80 aliases
 #: that expand to 10^9 nodes.  Aliases are counted, and the nodes they repeat summed, while
 #: the YAML is composed -- before anything walks the expanded tree -- so such a file is
