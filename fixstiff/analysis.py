@@ -75,6 +75,10 @@ class ContactResult:
     fit : dict
     role : str
         ``locator`` or ``clamp``.
+    tip_type : str
+        ``sphere`` or ``pad`` (:class:`fixstiff.vocabulary.TipType`).
+    tilt_stiffness : float [N·m/rad] or None
+        A pad's tilting stiffness about each tangent axis.
     """
 
     name: str
@@ -94,6 +98,8 @@ class ContactResult:
     source: str
     fit: dict
     role: str = "locator"
+    tip_type: str = "sphere"
+    tilt_stiffness: float | None = None
 
     @property
     def pressure_ratio(self) -> float | None:
@@ -282,11 +288,11 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
     out = []
     for i, sp in enumerate(cs.surface):
         axes = dirs = p0 = py = None
-        if cs.hertz is not None:
-            hz = cs.hertz[i]
+        hz = None if cs.hertz is None else cs.hertz[i]
+        if hz is not None:
             axes = hz.semi_axes(delta[i])
             dirs = hz.directions
-            p0 = float(hz.max_pressure(delta[i]))
+            p0 = float(hz.max_pressure(delta[i])) if delta[i] > 0 else 0.0
             py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
         out.append(
             ContactResult(
@@ -307,6 +313,8 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
                 source=sp.source,
                 fit=dict(sp.fit),
                 role=cs.roles[i],
+                tip_type=str(fixture.fixels[i].tip.kind),
+                tilt_stiffness=float(cs.tilt[i]) if cs.pads[i] else None,
             )
         )
     return tuple(out)
@@ -329,6 +337,48 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
         return None
     radii = np.abs(np.r_[contact.part_radii, contact.tip_radii])
     return float(contact.semi_axes[0] / min(radii.min(), l_c))
+
+
+def pad_tilt_margin(kern: kernel.Kernel, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """(k,) float -- per flat pad ``1 - 3 |M| / (F a)``, with M the tilting moment of its
+    springs at displacement q: a rigid flat punch keeps its whole face in contact while
+    |M| <= F a / 3 (the pressure ``P / (2 pi a sqrt(a^2 - r^2))`` plus the moment's
+    ``3 M x / (2 pi a^3 sqrt(a^2 - r^2))`` stays >= 0 at the edge; docs/equations.md "Flat
+    pads"); NaN for other contacts."""
+    cs = kern.cs
+    tilt = np.einsum("kjn,n->kj", kern.tilt_rows, np.asarray(q, float))
+    M = cs.tilt * np.linalg.norm(tilt, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # NaN radius: not a pad
+        margin = 1.0 - 3.0 * M / (np.asarray(forces, float) * cs.pad_radius)
+    return np.where(cs.pads, np.where(forces > 0, margin, -np.inf), np.nan)
+
+
+def _pad_warnings(d: Deflection, names: tuple[str, ...]) -> list[str]:
+    if d.pad_tilt_margin is None:
+        return []
+    return [
+        f"load {d.name!r}: pad {names[i]} tilts so far that its edge lifts (tilting moment "
+        "above F a / 3): the flat-punch stiffness no longer holds there"
+        for i in np.flatnonzero(np.nan_to_num(d.pad_tilt_margin, nan=1.0) < 0)
+    ]
+
+
+#: A flat pad's law is the flat punch's while its radius is below this fraction of the
+#: face's smallest radius of curvature (the gap at its edge a^2 / 2R below 2.5 % of a).
+PAD_FLAT_FACE = 0.05
+
+
+def _curved_pads(cs: ContactSet) -> list[str]:
+    out = []
+    for i in np.flatnonzero(cs.pads):
+        R = float(np.min(np.abs(cs.surface[i].radii)))
+        if np.isfinite(R) and cs.pad_radius[i] / R > PAD_FLAT_FACE:
+            out.append(
+                f"{cs.names[i]}: a flat pad of radius {cs.pad_radius[i] * 1e3:.3g} mm on a "
+                f"face of radius {R * 1e3:.3g} mm: the flat-punch law assumes a flat face "
+                f"(a / R = {cs.pad_radius[i] / R:.2g} > {PAD_FLAT_FACE:g})"
+            )
+    return out
 
 
 def _load_warnings(d: Deflection) -> list[str]:
@@ -554,15 +604,18 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
                     if nl.first_lift_off is None
                     else cs.names[nl.first_lift_off],
                     escaped=nl.escaped,
+                    pad_tilt_margin=None
+                    if nl.escaped
+                    else pad_tilt_margin(kern, base.q + nl.twist, nl.contact_forces),
                 )
                 loads.append(d)
-                warnings += _load_warnings(d)
+                warnings += _load_warnings(d) + _pad_warnings(d, cs.names)
         else:
             warnings.append(
                 f"deflections not computed: the grasp is {stab.cls}, so K has "
                 "no positive-definite inverse"
             )
-    warnings += _warnings(results, stab, scaling, tol)
+    warnings += _warnings(results, stab, scaling, tol) + _curved_pads(cs)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(
             f"non-essential grasp ({pre.nullity} independent force patterns): "

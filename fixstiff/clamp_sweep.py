@@ -146,6 +146,8 @@ class _Scaled:
         delta = cs.law.finv(np.nan_to_num(eq.state.forces))
         ratios = []
         for i, hz in enumerate(cs.hertz):
+            if hz is None:  # a flat pad: its rigid-punch edge pressure is singular
+                continue
             py = first_yield_pressure(fx.fixels[i].material, fx.part.material)
             if py is None:
                 continue

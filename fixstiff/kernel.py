@@ -23,8 +23,10 @@ from fixstiff.mechanics.overlap import (
     finger_curvature_under_load,
     grad_delta,
     hess_delta,
+    hess_delta_pad,
     hess_delta_planar,
     max_tip_curvature,
+    tilt_rows,
 )
 from fixstiff.mechanics.stability import classify_batch
 from fixstiff.mechanics.stiffness import K1 as assemble_K1
@@ -57,6 +59,9 @@ class Kernel:
     features : (10, M) float or None
         Quadratic features of ``points`` (:func:`fixstiff.mechanics.deflection.point_features`).
     tol : Tolerances
+    tilt_rows : (k, 2, n) float
+        The tilts of each contact's face (rotations about its tangent axes) over the DOF;
+        a pad's tilting springs act on them (zeros in planar fixtures).
     """
 
     cs: ContactSet
@@ -70,6 +75,7 @@ class Kernel:
     points: np.ndarray | None
     features: np.ndarray | None
     tol: Tolerances
+    tilt_rows: np.ndarray
 
     @property
     def length(self) -> np.ndarray:
@@ -118,6 +124,7 @@ def build(
         points=pts,
         features=None if pts is None else point_features(pts, origin),
         tol=tol,
+        tilt_rows=np.zeros((cs.k, 2, n)) if cs.planar else tilt_rows(cs.N)[:, :, dof],
     )
 
 
@@ -215,8 +222,13 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
         kA = cs.kappa_A_inplane
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
         return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
-    L_Abar = finger_curvature_under_load(cs.L_A, cs.N, d, exact=exact)
-    return hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
+    pads = cs.pads
+    L_A = np.where(pads[:, None, None], np.eye(3), cs.L_A)  # eq. (9) is not a pad's
+    L_Abar = finger_curvature_under_load(L_A, cs.N, np.where(pads, 0.0, d), exact=exact)
+    H = hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
+    if np.any(pads):
+        H = np.where(pads[:, None, None], hess_delta_pad(cs.p, cs.N), H)
+    return H
 
 
 def contact_stiffness(cs: ContactSet, delta: np.ndarray) -> np.ndarray:
@@ -247,7 +259,7 @@ def evaluate(
     df = contact_stiffness(cs, delta)
     hess = hessians(cs, delta, exact=kern.exact)
     G = kern.grad if grad is None else np.asarray(grad, float)
-    K1 = assemble_K1(df, G)
+    K1 = assemble_K1(df, G) + tilt_stiffness(kern, F)
     K2 = assemble_K2(F, hess)
     K = K1 + K2 + kern.K_g
     if not np.all(np.isfinite(K)):
@@ -284,6 +296,17 @@ def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return max_displacement(full_twist(np.atleast_2d(twists), kern.planar), kern.features)
 
 
+def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
+    """(B, n, n) [N·m/rad] -- the pads' tilting springs ``sum k_t t t^T`` over the rotations
+    about their tangent axes, for the pads that carry force (docs/equations.md "Flat
+    pads"); zero without pads."""
+    cs = kern.cs
+    active = np.where(np.atleast_2d(forces) > 0, cs.tilt, 0.0)  # (B, k)
+    B, k = active.shape
+    rows = kern.tilt_rows.reshape(2 * k, -1)
+    return assemble_K1(np.repeat(active, 2, axis=1), rows)
+
+
 def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:
     """(B,) [N/m] -- the default k_c: mean stiffness of the elastic contacts carrying force
     (every contact of a paper grasp; a clamp's constant force has no stiffness)."""
@@ -316,6 +339,8 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
         clamp_force=cs.clamp_force,
         D2U=kern.K_g,
         scale=kern.length,
+        tilt=cs.tilt,
+        tilt_rows=kern.tilt_rows,
     )
 
 

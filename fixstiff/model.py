@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fixstiff.errors import FixtureError
-from fixstiff.vocabulary import Curvature, Model, Role
+from fixstiff.vocabulary import Curvature, Model, Role, TipType
 
 if TYPE_CHECKING:  # annotations only: the model must not import the geometry stack
     from fixstiff.geometry.mesh import PartMesh
@@ -37,16 +37,39 @@ class Tip:
         the part's principal directions at the contact.
     radius : float [m] or None
         A sphere's radius: ``Tip(radius=0.005)`` is ``Tip((0.005, 0.005))``.
+    pad_radius : float [m] or None
+        A flat circular pad of this radius (a rigid flat punch on the part's face,
+        docs/equations.md "Flat pads"); its radii are then flat (``inf``).
     """
 
     radii: tuple[float, float] = (np.inf, np.inf)
     directions: np.ndarray | None = None
     radius: float | None = None
+    pad_radius: float | None = None
 
     def __post_init__(self) -> None:
         # Tip(radius=r) is a sphere, the common case, beside the general radii
         if self.radius is not None:
             object.__setattr__(self, "radii", (float(self.radius), float(self.radius)))
+        if self.pad_radius is not None:
+            if not (np.isfinite(self.pad_radius) and self.pad_radius > 0):
+                raise FixtureError(
+                    "a pad radius must be finite and > 0",
+                    field="tip.radius",
+                    value=self.pad_radius,
+                    expected="the pad's radius, e.g. 10 mm",
+                )
+            object.__setattr__(self, "radii", (np.inf, np.inf))
+
+    @property
+    def kind(self) -> str:
+        """``pad`` or ``sphere`` (:class:`fixstiff.vocabulary.TipType`)."""
+        return TipType.PAD if self.pad_radius is not None else TipType.SPHERE
+
+    @classmethod
+    def pad(cls, radius: float) -> Tip:
+        """A flat circular pad of ``radius`` [m]."""
+        return cls(pad_radius=float(radius))
 
     @classmethod
     def sphere(cls, radius: float) -> Tip:

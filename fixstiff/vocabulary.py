@@ -65,6 +65,14 @@ class Role(StrEnum):
     CLAMP = "clamp"
 
 
+class TipType(StrEnum):
+    """What touches the part: a curved tip (sphere or general radii: a Hertz point contact)
+    or a flat circular pad (a rigid flat punch: normal and tilting stiffness)."""
+
+    SPHERE = "sphere"
+    PAD = "pad"
+
+
 class Curvature(StrEnum):
     """Fingertip curvature used in K2: the compressed finger's ``L_Abar`` (Section IV-C) or
     the undeformed ``L_A`` (Howard and Kumar's approximation)."""

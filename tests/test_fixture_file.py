@@ -953,7 +953,7 @@ def test_schema_keys_are_the_parser_keys():
         # the clamp keys are read in tests/test_clamps.py::test_clamp_file
         "fixel": set(data["fixels"][0])
         | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"},
-        "tip": set(data["fixels"][0]["tip"]) | {"radius"},
+        "tip": set(data["fixels"][0]["tip"]) | {"radius", "type"},  # type: test_pads.py
         "load": {"name", "wrench", "force", "at", "torque"},
         "requirements": set(data["requirements"]),
         "preload": {"forces"},

@@ -137,6 +137,7 @@ def test_unstable_json_still_lists_loads(tmp_path):
             "lifted_off": [],
             "lift_off_factor": None,
             "first_lift_off": None,
+            "pad_tilt_margin": None,
             "holds": None,
             "nonlinear": None,
         }

@@ -40,8 +40,8 @@ class ContactSet:
     tip_radii : (k, 2) float [m]
         Fingertip principal radii.
     law : contact_models.StiffnessLaw
-    hertz : tuple of HertzGeometry or None
-        Hertz geometry per contact (model ``hertz`` only).
+    hertz : tuple of (HertzGeometry or None) or None
+        Hertz geometry per contact (model ``hertz`` only; None for a pad).
     model : str
     planar : bool
     roles : tuple of str
@@ -52,6 +52,10 @@ class ContactSet:
         Force-controlled clamps.
     clamp_force : (k,) float [N]
         A clamp's force (0 for locators).
+    pad_radius : (k,) float [m]
+        Radius of a flat pad (NaN for other tips).
+    tilt : (k,) float [N·m/rad]
+        A pad's tilting stiffness about each tangent axis (0 for other tips).
     """
 
     names: tuple[str, ...]
@@ -62,13 +66,20 @@ class ContactSet:
     L_B: np.ndarray
     tip_radii: np.ndarray
     law: contact_models.StiffnessLaw
-    hertz: tuple[HertzGeometry, ...] | None
+    hertz: tuple[HertzGeometry | None, ...] | None
     model: str
     planar: bool
     roles: tuple[str, ...]
     compliance: np.ndarray
     controlled: np.ndarray
     clamp_force: np.ndarray
+    pad_radius: np.ndarray
+    tilt: np.ndarray
+
+    @property
+    def pads(self) -> np.ndarray:
+        """(k,) bool -- flat pads."""
+        return np.isfinite(self.pad_radius)
 
     @property
     def k(self) -> int:
@@ -221,18 +232,57 @@ def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
     return curvature_matrix(radii, dirs)
 
 
-def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances):
+def _E_star(fixture: Fixture, i: int) -> float:
+    try:
+        return effective_modulus(fixture.fixels[i].material, fixture.part.material)
+    except MaterialError as err:
+        err.field = err.field or f"fixels[{i}].material"
+        raise
+
+
+def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat circular pads (a rigid flat punch on an elastic half-space, Johnson sec. 3.8;
+    docs/equations.md "Flat pads"): per fixel the pad radius a [m] (NaN for other tips),
+    the normal stiffness ``2 a E*`` [N/m] and the tilting stiffness ``4/3 E* a^3``
+    [N·m/rad] about each tangent axis (0 for other tips)."""
     k = len(fixture.fixels)
-    if fixture.model == "hertz":
-        geoms = []
-        for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
-            try:
-                E_star = effective_modulus(fx.material, fixture.part.material)
-            except MaterialError as err:
-                err.field = err.field or f"fixels[{i}].material"
-                raise
+    a, k_n, k_t = np.full(k, np.nan), np.zeros(k), np.zeros(k)
+    for i, fx in enumerate(fixture.fixels):
+        if fx.tip.pad_radius is None:
+            continue
+        E = _E_star(fixture, i)
+        if not np.isfinite(E):
+            raise ContactError(
+                f"{fx.name}: a pad on a rigid part has no contact compliance",
+                field=f"fixels[{i}].material",
+                expected="a deformable pad or part material",
+            )
+        a[i] = fx.tip.pad_radius
+        k_n[i] = 2.0 * a[i] * E
+        k_t[i] = 4.0 / 3.0 * E * a[i] ** 3
+    return a, k_n, k_t
+
+
+def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, pad_k: np.ndarray):
+    """Stiffness laws F = c delta^p per contact: a pad's flat punch (unless the linear or
+    power model gives it a stiffness), Hertz, or the fixel's own."""
+    k = len(fixture.fixels)
+    c, p = np.empty(k), np.empty(k)
+    geoms: list[HertzGeometry | None] = []
+    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
+        pad = fx.tip.pad_radius is not None
+        if pad and (fixture.model == "hertz" or fx.stiffness is None):
+            c[i], p[i] = pad_k[i], 1.0
+            geoms.append(None)
+            continue
+        if fixture.model == "hertz":
             g = hertz_geometry(
-                L_A[i], L_B[i], sp.normal, E_star, field=f"fixels[{i}]", xtol=tol.eccentricity_xtol
+                L_A[i],
+                L_B[i],
+                sp.normal,
+                _E_star(fixture, i),
+                field=f"fixels[{i}]",
+                xtol=tol.eccentricity_xtol,
             )
             if not (np.isfinite(g.c) and g.c > 0):
                 raise ContactError(
@@ -243,49 +293,54 @@ def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances):
                     value=g.c,
                     expected="radii and moduli of real bodies",
                 )
+            c[i], p[i] = g.c, 1.5
             geoms.append(g)
-        law = contact_models.StiffnessLaw(np.array([g.c for g in geoms]), np.full(k, 1.5))
-        return law, tuple(geoms)
-    c, p = np.empty(k), np.empty(k)
-    for i, fx in enumerate(fixture.fixels):
-        s = fx.stiffness
-        field = f"fixels[{i}].stiffness"
-        if s is None:
-            want = "kappa in N/m" if fixture.model == "linear" else "{c: ..., p: ...}"
+            continue
+        c[i], p[i] = _own_law(fixture, fx.stiffness, f"fixels[{i}].stiffness")
+    hertz = tuple(geoms) if fixture.model == "hertz" else None
+    return contact_models.StiffnessLaw(c, p), hertz
+
+
+def _own_law(fixture: Fixture, s, field: str) -> tuple[float, float]:
+    """A fixel's own stiffness for the linear (kappa) or power ({c, p}) model."""
+    if s is None:
+        want = "kappa in N/m" if fixture.model == "linear" else "{c: ..., p: ...}"
+        raise ContactError(
+            f"model {fixture.model} needs a stiffness for every fixel",
+            field=field,
+            expected=want,
+        )
+    if fixture.model == "linear":
+        if not isinstance(s, (int, float, np.number)):
             raise ContactError(
-                f"model {fixture.model} needs a stiffness for every fixel",
+                "model linear takes one spring stiffness",
                 field=field,
-                expected=want,
+                value=s,
+                expected="kappa in N/m, e.g. 2e6 or '2 N/um'",
             )
-        if fixture.model == "linear":
-            if not isinstance(s, (int, float, np.number)):
-                raise ContactError(
-                    "model linear takes one spring stiffness",
-                    field=field,
-                    value=s,
-                    expected="kappa in N/m, e.g. 2e6 or '2 N/um'",
-                )
-            c[i], p[i] = float(s), 1.0
-        else:
-            if isinstance(s, (int, float, np.number)):
-                raise ContactError(
-                    "model power takes {c, p}",
-                    field=field,
-                    value=s,
-                    expected="{c: coefficient in N/m^p, p: exponent >= 1}",
-                )
-            c[i], p[i] = s
-        if not (c[i] > 0 and np.isfinite(c[i])):
-            raise ContactError("stiffness must be finite and > 0", field=field, value=c[i])
-        if not p[i] >= 1:
-            raise ContactError("power-law exponent must be >= 1", field=field, value=p[i])
-    return contact_models.StiffnessLaw(c, p), None
+        c, p = float(s), 1.0
+    else:
+        if isinstance(s, (int, float, np.number)):
+            raise ContactError(
+                "model power takes {c, p}",
+                field=field,
+                value=s,
+                expected="{c: coefficient in N/m^p, p: exponent >= 1}",
+            )
+        c, p = float(s[0]), float(s[1])
+    if not (c > 0 and np.isfinite(c)):
+        raise ContactError("stiffness must be finite and > 0", field=field, value=c)
+    if not p >= 1:
+        raise ContactError("power-law exponent must be >= 1", field=field, value=p)
+    return c, p
 
 
 def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
     """The 3-D overlap Hessian (eq. 9) needs L_rel positive definite on the tangent plane,
     whatever the stiffness law; Hertz checks it in :func:`hertz.relative_curvature`."""
     for i, sp in enumerate(surfaces):
+        if fixture.fixels[i].tip.pad_radius is not None:
+            continue  # a flat pad on a face: no point contact (docs/equations.md "Flat pads")
         try:
             relative_curvature(L_A[i], L_B[i], sp.normal, field=f"fixels[{i}]")
         except ContactError as err:
@@ -319,9 +374,17 @@ def build(
             for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))
         ]
     )
+    pad_a, pad_k, tilt = pad_laws(fixture)
+    if fixture.planar and np.any(np.isfinite(pad_a)):
+        i = int(np.flatnonzero(np.isfinite(pad_a))[0])
+        raise GeometryError(
+            "flat pads are 3-D contacts (they carry tilting moments)",
+            field=f"fixels[{i}].tip",
+            expected="a sphere tip in a planar fixture, or a 3-D fixture",
+        )
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
-    law, hz = _law(fixture, surfaces, L_A, L_B, tol)
+    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pad_k)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
         surface=tuple(surfaces),
@@ -338,4 +401,6 @@ def build(
         compliance=np.array([fx.compliance for fx in fixture.fixels], float),
         controlled=np.array([fx.force_controlled for fx in fixture.fixels], bool),
         clamp_force=np.array([fx.force or 0.0 for fx in fixture.fixels], float),
+        pad_radius=pad_a,
+        tilt=tilt,
     )

@@ -40,7 +40,7 @@ from fixstiff.units import (
     plausible_text,
     unit_of_scale,
 )
-from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role
+from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role, TipType
 
 log = logging.getLogger(__name__)
 
@@ -721,6 +721,29 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
 
 def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
     spec = r.mapping(value, field, "tip")
+    kind = r.choice(spec.get("type", TipType.SPHERE), f"{field}.type", TipType.values())
+    if kind == TipType.PAD:
+        for key in ("radii", "directions"):
+            if key in spec:
+                raise FixtureFileError(
+                    f"a flat pad has no {key}",
+                    field=f"{field}.{key}",
+                    value=spec[key],
+                    expected="{type: pad, radius: a}: the pad's radius",
+                )
+        a = r.positive(
+            r.require(spec, "radius", field, "radius: the pad's radius, e.g. 10 mm"),
+            "length",
+            f"{field}.radius",
+        )
+        if r.planar:
+            raise FixtureFileError(
+                "flat pads are 3-D contacts (they carry tilting moments)",
+                field=f"{field}.type",
+                value=kind,
+                expected="a sphere tip in a planar fixture",
+            )
+        return Tip.pad(a)
     if "radius" in spec and "radii" in spec:
         raise FixtureFileError("give tip.radius or tip.radii, not both", field=f"{field}.radii")
     if "radius" in spec:

@@ -18,6 +18,7 @@ from fixstiff.vocabulary import (
     Model,
     Role,
     ShapeType,
+    TipType,
 )
 
 SCHEMA_ID = "urn:fixstiff:fixture-file"
@@ -137,15 +138,21 @@ _DEFS: dict[str, Any] = {
 }
 
 _TIP = {
-    "description": "Fingertip geometry: {radius: r} for a sphere ({radius: .inf} a flat "
-    "pad), or {radii: [r1, r2], directions: [[...], [...]]}.",
+    "description": "Fingertip geometry: {radius: r} for a sphere, {type: pad, radius: a} "
+    "for a flat circular pad (a rigid flat punch: normal and tilting stiffness), or "
+    "{radii: [r1, r2], directions: [[...], [...]]}.",
     "type": "object",
     "additionalProperties": False,
     "properties": {
+        "type": {
+            "type": "string",
+            "enum": list(TipType.values()),
+            "description": "sphere (default: a curved tip, Hertz) or pad (flat, circular).",
+        },
         "radius": {
             **_RADIUS,
-            "description": "Radius of a spherical tip [m]; .inf is a flat "
-            "pad; negative a concave cup.",
+            "description": "Radius of a spherical tip [m] (.inf flat, negative a concave "
+            "cup), or of a flat pad (type: pad).",
         },
         "radii": _list(
             _RADIUS,

@@ -77,6 +77,8 @@ def contact_to_dict(c) -> dict[str, Any]:
         "chi": json_number(c.chi),
         "geometry_source": c.source,
         "role": c.role,
+        "tip_type": c.tip_type,
+        "tilt_stiffness": json_number(c.tilt_stiffness),
         "fit": {
             k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
             for k, v in c.fit.items()
@@ -96,6 +98,7 @@ def deflection_to_dict(d) -> dict[str, Any]:
         "lifted_off": list(d.lifted_off),
         "lift_off_factor": json_number(d.lift_off_factor),
         "first_lift_off": d.first_lift_off,
+        "pad_tilt_margin": json_array(d.pad_tilt_margin),
         "holds": d.holds,
         "nonlinear": {
             "twist": json_array(d.nonlinear_twist),
@@ -193,6 +196,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
                 "lifted_off": [],
                 "lift_off_factor": None,
                 "first_lift_off": None,
+                "pad_tilt_margin": None,
                 "holds": None,
                 "nonlinear": None,
             }

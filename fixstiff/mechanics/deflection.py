@@ -47,6 +47,9 @@ class Deflection:
         The contact that lifts off first as the load grows to ``lift_off_factor``.
     escaped : bool
         No equilibrium under the load: the contacts cannot hold it.
+    pad_tilt_margin : (k,) float or None
+        Per flat pad ``1 - 3 |M| / (F a)`` under the load (< 0: its edge lifts); NaN for
+        other contacts.
     """
 
     name: str
@@ -63,6 +66,7 @@ class Deflection:
     nonlinear_max_point: np.ndarray | None = None
     first_lift_off: str | None = None
     escaped: bool = False
+    pad_tilt_margin: np.ndarray | None = None
 
     @property
     def holds(self) -> bool:

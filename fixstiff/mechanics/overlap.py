@@ -157,3 +157,44 @@ def hess_delta_planar(
     H[..., 2, :2] = H[..., :2, 2]
     H[..., 2, 2] = c22
     return H
+
+
+def hess_delta_pad(p: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """Overlap Hessians of flat pads on flat faces (docs/equations.md, "Flat pads").
+
+    The overlap of a pad is measured at its centre c = p, fixed in space, against the
+    part's face moving with x -> R x + d: ``delta = (R n) . (R p + d - c)`` with n = -N the
+    outward normal; to second order
+
+        D^2 delta = [[O, N_hat], [N_hat^T, (N p^T)_s - (N . p) I]]
+
+    Parameters
+    ----------
+    p : (k, 3) float [m]
+        Pad centres relative to the body origin.
+    N : (k, 3) float
+        Inward unit normals.
+
+    Returns
+    -------
+    (k, 6, 6) float
+    """
+    k = len(p)
+    H = np.zeros((k, 6, 6))
+    Nh = hat(N)
+    H[:, :3, 3:] = Nh
+    H[:, 3:, :3] = np.swapaxes(Nh, -1, -2)
+    outer = N[:, :, None] * p[:, None, :]
+    H[:, 3:, 3:] = sym(outer) - np.einsum("ki,ki->k", N, p)[:, None, None] * np.eye(3)
+    return H
+
+
+def tilt_rows(N: np.ndarray) -> np.ndarray:
+    """(k, 2, 6) float -- a pad's tilts as rows over the DOF: rotations about the two
+    tangent axes of its face, ``[0, t_j]`` (the pad's tilting springs act on them)."""
+    from fixstiff.geometry.surface import tangent_basis
+
+    T = np.array([tangent_basis(n) for n in N])
+    rows = np.zeros((len(N), 2, 6))
+    rows[:, :, 3:] = T
+    return rows

@@ -65,6 +65,11 @@ class ContactModel:
         Gravity Hessian (Lemma 4.6).
     scale : (n,) float [1, 1/m]
         diag(I, I/l_c) (Section V-A): torques over l_c in residual norms.
+    tilt : (k,) float [N·m/rad]
+        Tilting stiffness of a flat pad about each tangent axis (0 for other contacts);
+        it acts while the pad carries force.
+    tilt_rows : (k, 2, n) float
+        The two tilts of each contact's face as rows over the DOF.
     """
 
     g: np.ndarray
@@ -77,6 +82,8 @@ class ContactModel:
     clamp_force: np.ndarray
     D2U: np.ndarray
     scale: np.ndarray
+    tilt: np.ndarray
+    tilt_rows: np.ndarray
 
     @property
     def k(self) -> int:
@@ -207,12 +214,20 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity - np.sum(w * q, axis=1)
+    tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a), q)
+    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
+
+
+def _tilt_matrix(m: ContactModel, approach_: np.ndarray) -> np.ndarray:
+    """(B, n, n) [N·m/rad] -- the tilting springs of the pads in contact."""
+    active = np.where(approach_ > 0, m.tilt, 0.0)
+    return np.einsum("bk,kjn,kjm->bnm", active, m.tilt_rows, m.tilt_rows)
 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
     """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
-    return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T - w
+    tilts = np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach), st.q)
+    return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T + tilts - w
 
 
 def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = None) -> np.ndarray:
@@ -220,7 +235,7 @@ def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = N
     Hessians of the reference pose; ``stiffness`` (B, k) replaces the contacts' own."""
     dF = st.stiffness if stiffness is None else stiffness
     H = np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
-    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U
+    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U + _tilt_matrix(m, st.approach)
 
 
 @dataclass(frozen=True)
@@ -255,9 +270,15 @@ def _newton_step(m: ContactModel, J: np.ndarray, r: np.ndarray) -> np.ndarray:
     Js = J * S[:, None] * S[None, :]
     lam, V = np.linalg.eigh(Js)
     top = np.max(np.abs(lam), axis=1, keepdims=True)
+    free = np.abs(lam) <= 1e-12 * np.where(top > 0, top, 1.0)
     lam = np.maximum(np.abs(lam), 1e-12 * np.where(top > 0, top, 1.0))
     rs = r * S
-    ys = -np.einsum("bij,bj->bi", V, np.einsum("bji,bj->bi", V, rs) / lam)
+    along = np.einsum("bji,bj->bi", V, rs)
+    # a free motion (no contact opposes it, e.g. a frictionless slide) with no force along
+    # it is left alone: stepping along round-off would push the part away for nothing
+    norm = np.linalg.norm(rs, axis=1, keepdims=True)
+    along = np.where(free & (np.abs(along) <= 1e-9 * norm), 0.0, along)
+    ys = -np.einsum("bij,bj->bi", V, along / lam)
     return ys * S
 
 

@@ -60,14 +60,17 @@ CLAMPS_3 = [
 ]
 
 
-def fixels(locators, clamps, *, support=None, clamp_springs=None) -> tuple[Fixel, ...]:
-    """Fixels on the plate; ``support`` / ``clamp_springs`` map names to stiffness [N/m]."""
+def fixels(locators, clamps, *, support=None, clamp_springs=None, pads=None) -> tuple[Fixel, ...]:
+    """Fixels on the plate; ``support`` / ``clamp_springs`` map names to stiffness [N/m],
+    ``pads`` names to a flat pad radius [m] (else a sphere of R_TIP)."""
     support = support or {}
     clamp_springs = clamp_springs or {}
+    pads = pads or {}
     out = []
     for name, face, u, v in locators:
         p, _ = _on(face, u, v)
-        out.append(Fixel(name, p, Tip(radius=R_TIP), STEEL, support_stiffness=support.get(name)))
+        tip = Tip.pad(pads[name]) if name in pads else Tip(radius=R_TIP)
+        out.append(Fixel(name, p, tip, STEEL, support_stiffness=support.get(name)))
     for name, face, u, v, force in clamps:
         p, _ = _on(face, u, v)
         out.append(
@@ -104,12 +107,19 @@ class Reference:
         self.E = 1.0 / ((1 - STEEL.nu**2) / STEEL.E + (1 - ALU.nu**2) / ALU.E)
         self.c = 4.0 / 3.0 * self.E * np.sqrt(R_TIP)
         self.items = []
-        for f in fx.fixels:
+        self.pads = {}
+        for i, f in enumerate(fx.fixels):
             p = np.asarray(f.point, float)
             axis = int(np.argmax(np.abs(p) / HALF))
             n_out = np.zeros(3)
             n_out[axis] = np.sign(p[axis])
-            centre = p + R_TIP * n_out
+            a = f.tip.pad_radius
+            # a sphere's centre lies R_TIP outside the face; a pad's overlap is taken at
+            # its own centre, on the face
+            centre = p + (R_TIP if a is None else 0.0) * n_out
+            if a is not None:
+                tangents = np.eye(3)[[j for j in range(3) if j != axis]]
+                self.pads[i] = (2 * a * self.E, 4 / 3 * self.E * a**3, tangents)
             s = sum(1.0 / k for k in (f.support_stiffness, f.clamp_stiffness) if k)
             # every clamp holds its force while the part seats; see seat()
             kind = "force" if f.is_clamp else "elastic"
@@ -133,7 +143,8 @@ class Reference:
         centre, p, n_out, _, _, _, preset = self.items[i]
         R = Rotation.from_rotvec(q[3:]).as_matrix()
         n = R @ n_out
-        return preset + R_TIP - n @ (centre - (R @ p + q[:3]))
+        reach = 0.0 if i in self.pads else R_TIP
+        return preset + reach - n @ (centre - (R @ p + q[:3]))
 
     def series(self, a: float, s: float) -> tuple[float, float]:
         """(u, F) of the series law at approach a."""
@@ -146,12 +157,19 @@ class Reference:
 
     def force(self, q: np.ndarray, i: int) -> float:
         _, _, _, s, kind, F, _ = self.items[i]
+        if i in self.pads:
+            return max(self.pads[i][0] * self.overlap(q, i), 0.0)
         return F if kind == "force" else self.series(self.overlap(q, i), s)[1]
 
     def potential(self, q: np.ndarray, scale: float = 1.0) -> float:
         V = 0.0
         for i, (_, _, _, s, kind, F, _) in enumerate(self.items):
             a = self.overlap(q, i)
+            if i in self.pads:  # a flat punch: normal and tilting springs while in contact
+                k_n, k_t, tangents = self.pads[i]
+                if a > 0:
+                    V += 0.5 * k_n * a**2 + 0.5 * k_t * float(np.sum((tangents @ q[3:]) ** 2))
+                continue
             if kind == "force":
                 V += F * a
             else:
@@ -161,9 +179,10 @@ class Reference:
         return V - scale * self.w_load @ q
 
     def gradient(self, q: np.ndarray, scale: float = 1.0) -> np.ndarray:
-        """Fourth-order central differences of the potential (steps 1e-7 m, 2e-6 rad:
-        truncation ~h^4, round-off ~1e-11 N)."""
-        steps = np.r_[np.full(3, 1e-7), np.full(3, 2e-6)]
+        """Fourth-order central differences of the potential (steps 1e-9 m, 2e-8 rad:
+        below the smallest overlap of stiff pads, ~1e-7 m, so no step crosses a contact's
+        lift-off; round-off ~1e-9 N)."""
+        steps = np.r_[np.full(3, 1e-9), np.full(3, 2e-8)]
         g = np.empty(6)
         V = self.potential
         for k in range(6):
