@@ -21,6 +21,7 @@ from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
 from fixstiff.mechanics.deflection import Deflection, describe_motion
+from fixstiff.mechanics.locating import Locating, locate
 from fixstiff.mechanics.preload import Preload
 from fixstiff.mechanics.scaling import (
     Margins,
@@ -34,6 +35,7 @@ from fixstiff.mechanics.stability import Stability, stability
 from fixstiff.mechanics.stiffness import gravity_hessian, gravity_wrench
 from fixstiff.model import Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import Role
 
 log = logging.getLogger(__name__)
 
@@ -157,6 +159,9 @@ class Analysis:
         The clamped state of a fixture with clamps.
     margins : Margins
     warnings : tuple of str
+    locating : Locating or None
+        Locating accuracy of the locators (every fixel of a grasp without roles) at the
+        nominal pose (:mod:`fixstiff.mechanics.locating`).
     """
 
     fixture: Fixture
@@ -178,6 +183,7 @@ class Analysis:
     margins: Margins
     warnings: tuple[str, ...] = field(default=())
     clamping: Clamping | None = None
+    locating: Locating | None = None
 
     @property
     def worst_load(self) -> Deflection | None:
@@ -470,12 +476,33 @@ def _clamped_preload(
     return Preload(F, F / F.sum(), float(F.sum()), "clamped", base.residual, cs.k - rank)
 
 
+def locating_accuracy(fixture: Fixture, kern: kernel.Kernel, tol: Tolerances = DEFAULT) -> Locating:
+    """Locating accuracy (docs/equations.md, "Locating accuracy") from the kernel's overlap
+    gradients of the locators at the nominal pose, over its deflection points (the
+    fixture's own when the kernel was built without them)."""
+    cs = kern.cs
+    mask = np.array([r != Role.CLAMP for r in cs.roles], bool)
+    t = np.array([np.nan if fx.tolerance is None else fx.tolerance for fx in fixture.fixels])
+    points = kern.points if kern.points is not None else deflection_points(fixture, cs)
+    return locate(
+        kern.grad[mask],
+        [n for n, m in zip(cs.names, mask) if m],
+        t[mask],
+        points,
+        kern.origin,
+        planar=kern.planar,
+        l_c=kern.l_c,
+        tol=tol,
+    )
+
+
 def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
     notes = _check_vectors(fixture)
     cs = contacts_mod.build(fixture, tol=tol)
     planar = fixture.planar
     l_c = fixture.l_c or default_length(fixture, cs)
     kern = fixture_kernel(fixture, cs, l_c, tol)
+    located = locating_accuracy(fixture, kern, tol)
     base: response_mod.BaseState | None = None
     clamping = None
     grad = None
@@ -590,6 +617,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         margins=margins_,
         warnings=tuple(warnings),
         clamping=clamping,
+        locating=located,
     )
 
 
@@ -600,4 +628,5 @@ __all__ = [
     "first_yield_pressure",
     "fixture_kernel",
     "hertz_size_ratio",
+    "locating_accuracy",
 ]

@@ -17,6 +17,9 @@ rule                      passes when
 ``stable_over_preload``   no critical preload in ``[f_min, f_max]``
                           (:func:`fixstiff.sweep.critical_preloads`)
 ``model_independent``     the same stability class under every listed contact model
+``deterministic_location`` the locators fix every DOF (locating Jacobian of full rank)
+``max_locating_error``    the worst-case point error of the part over the locators'
+                          tolerance box is at most the limit [m]
 ========================  ==============================================================
 
 A requirement is never passed on an invalid result: a deflection under a load the
@@ -59,6 +62,8 @@ RULES = (
     "min_contact_force",
     "max_clamping_displacement",
     "no_lift_off",
+    "deterministic_location",
+    "max_locating_error",
 )
 #: Rule name of the synthetic result that ``strict`` adds for a file without requirements.
 NO_REQUIREMENTS = "requirements"
@@ -471,6 +476,42 @@ def _lift_off(an, factor: float, **_: Any) -> list[RuleResult]:
     return [RuleResult("no_lift_off", ok, x, factor, "", msg)]
 
 
+def _deterministic(an, required: bool, **_: Any) -> list[RuleResult]:
+    loc = an.locating
+    n = loc.jacobian.shape[1]
+    ok = loc.deterministic or not required
+    if loc.deterministic:
+        msg = f"the locators fix all {n} DOF (rank {n})"
+    else:
+        msg = f"the locators fix {loc.rank} of {n} DOF; free: {'; '.join(loc.unconstrained)}"
+    tail = "" if required else " (not required)"
+    # measured: the rank, against n (0 when not required, which any rank meets)
+    return [
+        RuleResult("deterministic_location", ok, loc.rank, n if required else 0, "", msg + tail)
+    ]
+
+
+def _locating_error(an, limit: float, **_: Any) -> list[RuleResult]:
+    rule, loc = "max_locating_error", an.locating
+    if not loc.deterministic:
+        free = "; ".join(loc.unconstrained)
+        msg = f"the location is not deterministic (free: {free}): the error is unbounded"
+        return [RuleResult(rule, False, None, limit, "m", msg)]
+    if loc.missing_tolerances:
+        msg = (
+            f"no tolerance on {', '.join(loc.missing_tolerances)}: give tolerance: on each "
+            "locator or a locating_tolerance: default"
+        )
+        return [RuleResult(rule, False, None, limit, "m", msg)]
+    x = float(loc.worst_point_error)
+    if not np.isfinite(x):
+        return [_not_finite(rule, x, limit, "m", "the worst-case locating error")]
+    ok = x <= limit
+    bound = "" if loc.worst_exact else " (an upper bound)"
+    msg = f"worst-case locating error {_q(x, 'm')}{bound} {'<=' if ok else '>'} {_q(limit, 'm')}"
+    return [RuleResult(rule, ok, x, limit, "m", msg)]
+
+
 #: rule key -> evaluator(analysis, parsed rule value, *, tol) -> results
 _RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "stability": _stability,
@@ -483,6 +524,8 @@ _RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "min_contact_force": _contact_force,
     "max_clamping_displacement": _clamping,
     "no_lift_off": _lift_off,
+    "deterministic_location": _deterministic,
+    "max_locating_error": _locating_error,
 }
 
 

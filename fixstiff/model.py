@@ -82,6 +82,9 @@ class Fixel:
         A screw or toggle clamp's spring (in series with its contact), preloaded to
         ``force`` at the nominal pose; None: a force-controlled clamp (hydraulic,
         pneumatic) whose force stays ``force``.
+    tolerance : float [m] or None
+        A locator's position tolerance along its normal, ``|d_i| <= t_i`` (locating
+        accuracy, :mod:`fixstiff.mechanics.locating`); refused for clamps.
     """
 
     name: str
@@ -96,6 +99,7 @@ class Fixel:
     force: float | None = None
     support_stiffness: float | None = None
     clamp_stiffness: float | None = None
+    tolerance: float | None = None
 
     @property
     def is_clamp(self) -> bool:
@@ -295,6 +299,15 @@ def _check_fixel(fx: Fixel, field: str) -> None:
             field=f"{field}.clamp_stiffness",
             value=fx.clamp_stiffness,
             expected="support_stiffness for a locator's body",
+        )
+    if fx.tolerance is not None and (
+        fx.is_clamp or not (np.isfinite(fx.tolerance) and fx.tolerance >= 0)
+    ):
+        raise FixtureError(
+            "a locating tolerance must be finite and >= 0, and only a locator has one",
+            field=f"{field}.tolerance",
+            value=fx.tolerance,
+            expected="a locator's tolerance along its normal, e.g. 5 um",
         )
     for key in ("support_stiffness", "clamp_stiffness"):
         s = getattr(fx, key)

@@ -27,6 +27,15 @@ class Tolerances:
     rank : float
         Relative singular-value threshold for the rank and null space of the (scaled)
         unit-wrench matrix in the preload distribution (Lemma 4.2).
+    locating_rank : float
+        Rank of the locating Jacobian (docs/equations.md, "Locating accuracy"): a singular
+        value of the scaled Jacobian ``J diag(I, I/l_c)`` counts as zero when it is at most
+        ``locating_rank`` times the largest.  An exactly singular layout (a missing
+        locator, two locators on one line of action, three rest buttons in a line) gives
+        round-off, ~1e-16; a real layout's smallest singular value is of the order of its
+        locator spacing over l_c (>= 1e-3 for buttons a thousandth of the part apart):
+        1e-9 is six decades from either.  Below it a locator error of 1 um would move the
+        part by more than 1 km: not a location.
     force_positive : float
         A normalised force gamma_i at or below ``force_positive`` is not a positive
         contact force: the grasp has no equilibrium with all fingers pushing.
@@ -73,6 +82,7 @@ class Tolerances:
     eig_zero: float = 1e-11
     marginal: float = 1e-3
     rank: float = 1e-9
+    locating_rank: float = 1e-9
     force_positive: float = 1e-9
     equilibrium_residual_warn: float = 1e-6
     equilibrium_residual_error: float = 1e-2

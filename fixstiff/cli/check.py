@@ -116,6 +116,22 @@ LiftOffOpt = Annotated[
         show_default=False,
     ),
 ]
+DeterministicOpt = Annotated[
+    bool | None,
+    typer.Option(
+        "--deterministic-location/--no-deterministic-location",
+        help="Require the locators to fix every DOF (Asada and By).",
+        show_default=False,
+    ),
+]
+LocatingErrorOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--max-locating-error",
+        help="Largest worst-case point error from the locator tolerances, e.g. '10 um'.",
+        show_default=False,
+    ),
+]
 StrictOpt = Annotated[bool, typer.Option("--strict", help="A file without any requirement fails.")]
 
 
@@ -154,6 +170,8 @@ def flag_rules(
     min_contact_force: str | None = None,
     max_clamping_displacement: str | None = None,
     no_lift_off: str | None = None,
+    deterministic_location: bool | None = None,
+    max_locating_error: str | None = None,
 ) -> dict[str, Any]:
     """The rule flags as a raw requirements mapping (for :func:`fixstiff.check.check_paths`)."""
     models = (
@@ -174,6 +192,8 @@ def flag_rules(
         "min_contact_force": min_contact_force,
         "max_clamping_displacement": max_clamping_displacement,
         "no_lift_off": True if str(no_lift_off).lower() == "true" else no_lift_off,
+        "deterministic_location": deterministic_location,
+        "max_locating_error": max_locating_error,
     }
     return {k: v for k, v in raw.items() if v is not None}
 
@@ -193,6 +213,8 @@ def check(
     min_contact_force: ContactForceOpt = None,
     max_clamping_displacement: ClampingOpt = None,
     no_lift_off: LiftOffOpt = None,
+    deterministic_location: DeterministicOpt = None,
+    max_locating_error: LocatingErrorOpt = None,
     strict: StrictOpt = False,
 ) -> None:
     """Check fixture files against their requirements (and rule flags): a CI gate.
@@ -219,6 +241,8 @@ def check(
         min_contact_force,
         max_clamping_displacement,
         no_lift_off,
+        deterministic_location,
+        max_locating_error,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
     paths = expand_paths(files)

@@ -15,13 +15,16 @@ part:
   scale: 1 in
   mass: 0.59 kg
 gravity: [0, 0, -9.81]
+# ground rest buttons and back stops within 5 um of nominal along their normals; the end
+# stop E1 is an adjustable screw, 10 um
+locating_tolerance: 5 um
 fixels:
   - {name: R1, point: [-1.9 in, -0.8 in, -0.6875 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
   - {name: R2, point: [1.9 in, -0.8 in, -0.6875 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
   - {name: R3, point: [0.1 in, 0.9 in, -0.6875 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
   - {name: B1, point: [-1.6 in, -1.25 in, -0.1 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
   - {name: B2, point: [1.6 in, -1.25 in, -0.1 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
-  - {name: E1, point: [-2.5 in, 0.05 in, -0.1 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um}
+  - {name: E1, point: [-2.5 in, 0.05 in, -0.1 in], tip: {radius: 100 mm}, material: steel-4140, support_stiffness: 200 N/um, tolerance: 10 um}
   - {name: C1, role: clamp, force: 900 N, point: [-1.7 in, -0.3 in, 0.6875 in], tip: {radius: 100 mm}, material: steel-4140}
   - {name: C2, role: clamp, force: 900 N, point: [1.7 in, -0.3 in, 0.6875 in], tip: {radius: 100 mm}, material: steel-4140}
   - {name: C3, role: clamp, force: 600 N, point: [0.0 in, 1.25 in, -0.05 in], tip: {radius: 100 mm}, material: steel-4140}
@@ -36,3 +39,5 @@ requirements:
   min_contact_force: {fraction: 0.2}
   no_lift_off: 1.5
   max_pressure_ratio: 1.0
+  deterministic_location: true
+  max_locating_error: 25 um

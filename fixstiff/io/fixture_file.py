@@ -18,7 +18,7 @@ import logging
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -868,6 +868,16 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
             value=spec["clamp_stiffness"],
             expected="support_stiffness for a locator's body",
         )
+    tolerance = None
+    if spec.get("tolerance") is not None:
+        if clamp:
+            raise FixtureFileError(
+                "a clamp does not locate the part: only a locator has a locating tolerance",
+                field=f"{field}.tolerance",
+                value=spec["tolerance"],
+                expected="tolerance: on locators (role: locator)",
+            )
+        tolerance = r.positive(spec["tolerance"], "length", f"{field}.tolerance", allow_zero=True)
     return Fixel(
         name=name,
         point=point,
@@ -881,6 +891,7 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         force=force,
         support_stiffness=_optional_positive(r, spec, "support_stiffness", "stiffness", field),
         clamp_stiffness=clamp_stiffness,
+        tolerance=tolerance,
     )
 
 
@@ -1088,7 +1099,8 @@ def parse_requirements(
         Only the keys given, SI values: ``stability`` str, ``min_scaled_eigenvalue``
         float, ``max_deflection`` float [m] or dict load -> float [m],
         ``max_pressure_ratio`` float, ``hertz_valid`` bool, ``stable_over_preload``
-        (2,) float [N], ``model_independent`` list of str.
+        (2,) float [N], ``model_independent`` list of str, ``deterministic_location``
+        bool, ``max_locating_error`` float [m].
     """
     r = _Reader(source_map or SourceMap(COMMAND_LINE), Path.cwd())
     spec = r.mapping(value, field, "requirements")
@@ -1202,6 +1214,14 @@ def _req_lift_off(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
     return factor
 
 
+def _req_deterministic(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
+    return r.boolean(raw, field)
+
+
+def _req_locating_error(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    return r.positive(raw, "length", field)
+
+
 _REQUIREMENT_READERS = {
     "stability": _req_stability,
     "min_scaled_eigenvalue": _req_min_eig,
@@ -1213,6 +1233,8 @@ _REQUIREMENT_READERS = {
     "min_contact_force": _req_contact_force,
     "max_clamping_displacement": _req_clamping,
     "no_lift_off": _req_lift_off,
+    "deterministic_location": _req_deterministic,
+    "max_locating_error": _req_locating_error,
 }
 
 
@@ -1271,6 +1293,7 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
         r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"
     )
     fixels = tuple(_read_fixel(r, fx, i, ctx) for i, fx in enumerate(fixels_raw))
+    fixels = _default_tolerance(r, data, fixels)
     _unique([fx.name for fx in fixels], "fixels", "fixel")
     gravity = _read_gravity(r, data, part_raw)
     _check_counts(r, fixels, part, gravity)
@@ -1298,6 +1321,17 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
         curvature=curvature,
     )
     return fixture, requirements
+
+
+def _default_tolerance(r: _Reader, data: dict, fixels: tuple[Fixel, ...]) -> tuple[Fixel, ...]:
+    """``locating_tolerance:`` for every locator without its own ``tolerance:``."""
+    if data.get("locating_tolerance") is None:
+        return fixels
+    t = r.positive(data["locating_tolerance"], "length", "locating_tolerance", allow_zero=True)
+    return tuple(
+        replace(fx, tolerance=t) if not fx.is_clamp and fx.tolerance is None else fx
+        for fx in fixels
+    )
 
 
 def _check_counts(

@@ -239,6 +239,10 @@ _FIXEL = {
             "preloaded to force; without it a clamp is force-controlled (hydraulic, "
             "pneumatic).  Under model hertz a clamp's stiffness: means the same."
         ),
+        "tolerance": _q(
+            "A locator's position tolerance along its normal [m], |d| <= t (locating "
+            "accuracy; default locating_tolerance).  Refused for clamps."
+        ),
     },
 }
 
@@ -379,6 +383,15 @@ _REQUIREMENTS = {
             "multiple of every load (>= 1); true means 1.",
             "anyOf": [_QUANTITY, {"const": True}],
         },
+        "deterministic_location": {
+            "type": "boolean",
+            "description": "Require the locators to fix every DOF (locating Jacobian of "
+            "full rank, Asada and By).",
+        },
+        "max_locating_error": _q(
+            "Largest admissible worst-case point error of the part [m] from the locators' "
+            "tolerances."
+        ),
     },
 }
 
@@ -430,6 +443,9 @@ _FIXTURE = {
         },
         "k_c": _q("Characteristic contact stiffness [N/m] for scaling (default mean f')."),
         "l_c": _q("Characteristic length [m] for scaling (default from the part)."),
+        "locating_tolerance": _q(
+            "Default position tolerance [m] of every locator without its own tolerance."
+        ),
         "part": _PART,
         "fixels": {
             "type": "array",

@@ -120,6 +120,29 @@ def clamping_to_dict(c) -> dict[str, Any] | None:
     }
 
 
+def locating_to_dict(loc) -> dict[str, Any] | None:
+    """Locating accuracy of the locators (docs/equations.md, "Locating accuracy"); the
+    errors are null when the location is not deterministic or a tolerance is missing."""
+    if loc is None:
+        return None
+    return {
+        "deterministic": bool(loc.deterministic),
+        "rank": loc.rank,
+        "dof": int(loc.jacobian.shape[1]),
+        "unconstrained": list(loc.unconstrained),
+        "locators": list(loc.names),
+        "tolerances": {n: json_number(t) for n, t in zip(loc.names, loc.tolerances)},
+        "singular_values": json_array(loc.singular_values),
+        "worst_twist": json_array(loc.worst_twist),
+        "worst_point_error": json_number(loc.worst_point_error),
+        "worst_point": json_array(loc.worst_point),
+        "worst_exact": None if loc.worst_point_error is None else bool(loc.worst_exact),
+        "rms_distribution": loc.distribution,
+        "rms_point_error": json_number(loc.rms_point_error),
+        "rms_point": json_array(loc.rms_point),
+    }
+
+
 def analysis_to_dict(an) -> dict[str, Any]:
     """The ``--json`` object of ``fixstiff analyze`` (a contract for users' scripts; SI units)."""
     st, sc, m = an.stability, an.scaling, an.margins
@@ -150,6 +173,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
         },
         "contacts": [contact_to_dict(c) for c in an.contacts],
         "clamping": clamping_to_dict(an.clamping),
+        "locating": locating_to_dict(an.locating),
         "scaled": {
             "k_c": json_number(sc.k_c),
             "l_c": json_number(sc.l_c),

@@ -19,6 +19,8 @@ RELATION = {
     "min_contact_force": ">=",
     "max_clamping_displacement": "<=",
     "no_lift_off": ">=",
+    "deterministic_location": ">=",
+    "max_locating_error": "<=",
 }
 _COLUMNS = ("file", "requirement", "measured", "limit", "result")
 

@@ -156,6 +156,9 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         f"Softest motion: {escape(an.softest_mode)} (scaled eigenvalue {st.eigenvalues[0]:.4g})"
     )
 
+    if an.locating is not None:
+        console.print("Locating: " + escape(locating_line(an.locating)))
+
     km = Table(
         title="Stiffness matrix K = K1 + K2" + (" + gravity" if an.K_gravity.any() else ""),
         box=bx,
@@ -208,6 +211,26 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
         _render_load_forces(an, console, bx)
     for w in an.warnings:
         console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + escape(w))
+
+
+def locating_line(loc) -> str:
+    """The locating accuracy in one line (docs/equations.md, "Locating accuracy")."""
+    n = loc.jacobian.shape[1]
+    if not loc.deterministic:
+        return f"not deterministic (rank {loc.rank} of {n}): the locators leave free " + "; ".join(
+            loc.unconstrained
+        )
+    head = f"deterministic (rank {n})"
+    missing = loc.missing_tolerances
+    if missing:
+        return f"{head}; no tolerance on {', '.join(missing)} (tolerance: or locating_tolerance:)"
+    bound = "" if loc.worst_exact else " (upper bound: too many locators to enumerate)"
+    pt = _same_unit(loc.worst_point, "m")
+    return (
+        f"{head}; worst-case point error {q(loc.worst_point_error, 'm')}{bound} at {pt}, "
+        f"RMS {q(loc.rms_point_error, 'm')} ({loc.distribution}), from locator tolerances "
+        + _same_unit(loc.tolerances, "m")
+    )
 
 
 def _render_load_forces(an, console, bx) -> None:
