@@ -909,6 +909,7 @@ def test_schema_keys_are_the_parser_keys():
     gravity: [0, 0, -9.81]
     k_c: 1e6
     l_c: 0.05
+    locating_tolerance: 5 um
     part:
       material: {E: 70 GPa, nu: 0.33, yield: 200 MPa, name: al, source: me}
       shape: {type: sphere, radius: 0.01, center: [0, 0, 0]}
@@ -925,6 +926,7 @@ def test_schema_keys_are_the_parser_keys():
         tip: {radii: [0.005, 0.005], directions: [[1, 0, 0], [0, 1, 0]]}
         material: rigid
         stiffness: 1e6
+        tolerance: 2 um
       - name: b
         point: [0, 0, -0.01]
         tip: {radius: 0.005}
@@ -943,6 +945,8 @@ def test_schema_keys_are_the_parser_keys():
       min_contact_force: {fraction: 0.1}
       max_clamping_displacement: 5 um
       no_lift_off: 1.5
+      deterministic_location: false
+      max_locating_error: 1 mm
     """
     data = yaml.safe_load(textwrap.dedent(full))
     _validator().validate(data)
