@@ -165,7 +165,7 @@ def locate(
     origin = np.asarray(origin, float)
     points = np.asarray(points, float)
     length = length_scaling(planar, l_c)
-    # dimensionless columns (rotations times l_c) so that the threshold is relative
+    # dimensionless columns (the moments p x N over l_c) so that the threshold is relative
     U, s, Vt = np.linalg.svd(J * length[None, :], full_matrices=True)
     rank = int(np.sum(s > tol.locating_rank * s[0])) if s.size and s[0] > 0 else 0
     free = tuple(describe_motion(v * length, planar, origin, l_c) for v in Vt[rank:])
