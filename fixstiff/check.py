@@ -289,7 +289,12 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
 
 def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
     rule = "max_pressure_ratio"
-    unknown = [c.name for c in an.contacts if c.pressure_ratio is None]
+    # a flat pad is a rigid punch: its edge pressure is singular and not a Hertz ratio
+    points = [c for c in an.contacts if c.tip_type != "pad"]
+    if not points:
+        msg = "no Hertz point contacts: every fixel is a flat pad (a rigid punch)"
+        return [RuleResult(rule, False, None, limit, message=msg)]
+    unknown = [c.name for c in points if c.pressure_ratio is None]
     if unknown:
         why = (
             "no Hertz pressure under model " + an.fixture.model
@@ -305,13 +310,12 @@ def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:
                 message=f"cannot be checked at {', '.join(unknown)}: {why}",
             )
         ]
-    odd = [c for c in an.contacts if not np.isfinite(c.pressure_ratio)]
+    ratios = {c.name: float(c.pressure_ratio or 0.0) for c in points}
+    odd = [c for c in points if not np.isfinite(ratios[c.name])]
     if odd:
-        return [
-            _not_finite(rule, float(odd[0].pressure_ratio), limit, "", f"{odd[0].name}'s ratio")
-        ]
-    worst = max(an.contacts, key=lambda c: c.pressure_ratio)
-    x = float(worst.pressure_ratio)
+        return [_not_finite(rule, ratios[odd[0].name], limit, "", f"{odd[0].name}'s ratio")]
+    worst = max(points, key=lambda c: ratios[c.name])
+    x = ratios[worst.name]
     ok = x <= limit
     rel = "<=" if ok else ">"
     return [
