@@ -22,33 +22,16 @@ from fixstiff.sweep import (
     deflection_exponents,
     sweep,
 )
+from helpers import paper_examples
 from helpers.builders import STEEL, planar, unit
 
 R_B, R_A, C = 0.05, 0.01, 0.02  # Example 9 lens: arcs r_B centred at (+-c, 0)
 
 
 def four_finger(phi, f_T=100.0, model="hertz", stiffness=None, k_c=None, l_c=0.04):
-    """Examples 7 (continued) and 9 (as tests/test_paper_examples.py builds it)."""
-    s, co = np.sin(phi), np.cos(phi)
-    pts, nrm = [], []
-    for side in (1, -1):
-        for sy in (1, -1):
-            pts.append([side * (C - R_B * co), sy * R_B * s])
-            nrm.append([side * co, -sy * s])
-    return planar(
-        pts,
-        nrm,
-        R_B,
-        R_A,
-        preload=f_T,
-        model=model,
-        stiffness=stiffness,
-        k_c=k_c,
-        l_c=l_c,
-        part_material=STEEL,
-        tip_material=STEEL,
-        loads=[[0.0, 10.0, 0.0]],
-        points_of_part=[[-0.03, 0, 0], [0.03, 0, 0]],
+    """Examples 7 (continued) and 9 with a 10 N push along y."""
+    return paper_examples.four_finger(
+        phi, R_B, R_A, C, f_T, model, stiffness, k_c, l_c, loads=[[0.0, 10.0, 0.0]]
     )
 
 

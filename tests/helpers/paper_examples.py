@@ -21,7 +21,7 @@ def triangle(rho, r_A, f_T, **kw):
     )
 
 
-def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, l_c=0.04):
+def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, l_c=0.04, loads=()):
     """Examples 7 (continued) and 9: a lens bounded by arcs of radius r_B centred at
     (+-c, 0); fingers at angle phi from the x axis on each arc."""
     s, co = np.sin(phi), np.cos(phi)
@@ -42,4 +42,5 @@ def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, 
         l_c=l_c,
         part_material=STEEL,
         tip_material=STEEL,
+        loads=loads,
     )
