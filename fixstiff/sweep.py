@@ -115,6 +115,12 @@ class SweepResult:
         Names of the eigenvalue's DOF space (``x, y, z, rx, ry, rz`` or ``x, y, theta``).
     eigenvalues_K1 : (n, dof) float
         Eigenvalues of K~1 (ascending).
+    held : dict of str -> (n,) bool
+        Per load, every contact's first-order force under it stays positive (False where
+        the grasp is not stable).
+    lift_off_onset : dict of str -> float [N] or None
+        Per load, the smallest preload in the range from which it is held (None: held
+        nowhere in the range).
     """
 
     model: str
@@ -128,6 +134,8 @@ class SweepResult:
     nominal_preload: float | None = None
     dof: tuple[str, ...] = ()
     eigenvalues_K1: np.ndarray | None = field(default=None, repr=False)
+    held: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    lift_off_onset: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def stable(self) -> np.ndarray:
@@ -190,10 +198,18 @@ class _Levels:
         if self.loads:
             ok = st.stable
             d = np.full((len(f), len(self.loads)), np.nan)
+            held = np.zeros((len(f), len(self.loads)), bool)
             if np.any(ok):
-                d[ok] = kernel.respond(self.kern, st, self.wrenches, ok).max_point_deflection
+                resp = kernel.respond(self.kern, st, self.wrenches, ok)
+                d[ok] = resp.max_point_deflection
+                held[ok] = np.all(resp.contact_forces > 0, axis=-1)
             out["defl"] = {ld.name: d[:, j] for j, ld in enumerate(self.loads)}
+            out["held"] = {ld.name: held[:, j] for j, ld in enumerate(self.loads)}
         return out
+
+    def holds(self, f: float, j: int) -> bool:
+        """Load j held at preload f [N] (every first-order contact force positive)."""
+        return bool(self.evaluate(np.array([f])).get("held", {}).get(self.loads[j].name, [0])[0])
 
     def words(self, vec: np.ndarray) -> str:
         """A scaled eigenvector in words (as :func:`analyze` describes it)."""
@@ -428,7 +444,9 @@ def _run(kern: _Levels, f: np.ndarray, model: str, tick, kappa, src, nominal) ->
     lam1 = np.concatenate([p["lam1"] for p in parts])
     cls = np.concatenate([p["cls"] for p in parts])
     defl = {ld.name: np.concatenate([p["defl"][ld.name] for p in parts]) for ld in kern.loads}
+    held = {ld.name: np.concatenate([p["held"][ld.name] for p in parts]) for ld in kern.loads}
     crit = critical_levels(kern, f, cls)
+    onset = {ld.name: _lift_off_onset(kern, f, held[ld.name], j) for j, ld in enumerate(kern.loads)}
     dof = DOF_NAMES_PLANAR if kern.planar else DOF_NAMES_3D
     return SweepResult(
         model=model,
@@ -442,7 +460,25 @@ def _run(kern: _Levels, f: np.ndarray, model: str, tick, kappa, src, nominal) ->
         nominal_preload=nominal,
         dof=dof,
         eigenvalues_K1=lam1,
+        held=held,
+        lift_off_onset=onset,
     )
+
+
+def _lift_off_onset(kern: _Levels, f: np.ndarray, held: np.ndarray, j: int) -> float | None:
+    """The smallest preload [N] in the range from which load j is held -- below it a
+    contact's first-order force under the load reaches zero (it lifts off) -- refined by
+    bisection to :data:`CRITICAL_RTOL`; None when it is held nowhere in the range."""
+    if not np.any(held):
+        return None
+    i = int(np.argmax(held))
+    if i == 0:
+        return float(f[0])
+    lo, hi = float(f[i - 1]), float(f[i])
+    while hi - lo > CRITICAL_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if kern.holds(mid, j) else (mid, hi)
+    return hi
 
 
 # ------------------------------------------------------------------ critical preloads

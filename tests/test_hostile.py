@@ -521,7 +521,14 @@ def test_coloured_check_table_and_figures_show_names_as_written(tmp_path):
     fx = load_fixture(f).fixture
     figs = [fixture_figure(analyze(fx)), sweep_figure(sweep(fx, np.linspace(100, 1000, 4)))]
     for fig in figs:
-        texts = fig.findobj(Text)
+        ticks = {
+            id(lab)
+            for ax in fig.axes
+            for axis in (ax.xaxis, ax.yaxis)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks()
+            for lab in (tick.label1, tick.label2)
+        }
+        texts = [t for t in fig.findobj(Text) if id(t) not in ticks]  # ticks are ours
         assert any("[/] $" in t.get_text() for t in texts)  # a fixel or load name
         assert all(not t.get_usetex() and not t.get_parse_math() for t in texts)
         fig.canvas.draw()  # mathtext would raise on "$^$"

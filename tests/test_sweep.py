@@ -397,3 +397,20 @@ def test_cli_bad_model_exit_2():
         ["sweep", "--example", "example4_triangle", "--preload", "1:10:3", "--model", "springs"],
     )
     assert r.exit_code == 2 and "springs" in r.stderr
+
+
+def test_lift_off_onset_is_where_the_first_order_forces_stay_positive():
+    """Below the onset a contact's first-order force under the load is negative (analyze's
+    contact_forces_linear), above it all are positive; refined to CRITICAL_RTOL."""
+    from pathlib import Path
+
+    from fixstiff import load_fixture
+
+    fx = load_fixture(Path(__file__).parent.parent / "fixtures" / "housing_7fixel.yaml").fixture
+    r = sweep(fx, np.geomspace(1.0, 200.0, 40))["hertz"]
+    onset = r.lift_off_onset["finishing"]
+    assert onset is not None and 1.0 < onset < 200.0
+    above = analyze(fx.replace(preload=onset * (1 + 1e-8))).loads[0]
+    below = analyze(fx.replace(preload=onset * (1 - 1e-8))).loads[0]
+    assert above.contact_forces_linear.min() > 0 > below.contact_forces_linear.min()
+    assert r.held["finishing"][-1] and not r.held["finishing"][0]

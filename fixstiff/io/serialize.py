@@ -256,6 +256,8 @@ def result_to_dict(r) -> dict[str, Any]:
         "linear_stiffness": None if r.linear_stiffness is None else json_array(r.linear_stiffness),
         "linear_from": r.linear_from,
         "nominal_preload": None if r.nominal_preload is None else json_number(r.nominal_preload),
+        "held": {k: json_array(v) for k, v in r.held.items()},
+        "lift_off_onset": {k: json_number(v) for k, v in r.lift_off_onset.items()},
     }
 
 

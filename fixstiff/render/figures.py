@@ -18,7 +18,15 @@ def literal_text(fig: Any) -> Any:
     """
     from matplotlib.text import Text
 
+    # tick labels are matplotlib's own (log axes write 10^k in mathtext): left as they are
+    ticks = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tick.label1), id(tick.label2)))
     for artist in fig.findobj(Text):
+        if id(artist) in ticks:
+            continue
         artist.set_parse_math(False)
         artist.set_usetex(False)
     return fig

@@ -327,6 +327,25 @@ def _marks(top, bottom, results, physics, nominal, requirements) -> None:
             ha="left",
             rotation=90,
         )
+    for res in results.values():  # first-order lift-off: below it the load is not held
+        for load, f_l in res.lift_off_onset.items():
+            if f_l is None or f_l <= res.preloads[0]:
+                continue
+            for ax in (top, bottom):
+                ax.axvline(f_l, color="#6a3d9a", ls="-.", lw=1.2)
+            top.axvspan(res.preloads[0], f_l, color="#6a3d9a", alpha=0.05, lw=0)
+            top.annotate(
+                f"{load} ({res.model}): lifts off below {format_quantity(f_l, 'N')}",
+                xy=(f_l, 0.45),
+                xycoords=trans,
+                xytext=(-2, 0),
+                textcoords="offset points",
+                rotation=90,
+                fontsize=7,
+                color="#6a3d9a",
+                ha="right",
+                va="bottom",
+            )
     for name, ph in physics.items():
         for f_y, who in yield_onsets(ph, results[name].preloads):
             for ax in (top, bottom):
