@@ -19,7 +19,7 @@ def literal_text(fig: Any) -> Any:
     from matplotlib.text import Text
 
     # tick labels are matplotlib's own (log axes write 10^k in mathtext): left as they are
-    ticks = set()
+    ticks: set[int] = set()
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             for tick in axis.get_major_ticks() + axis.get_minor_ticks():
