@@ -168,3 +168,17 @@ def test_every_format_loads_and_fails_cleanly(tmp_path, declared_only, suffix):
             load_mesh(bad)
         except MeshError as exc:
             assert "No module named" not in str(exc)
+
+
+def test_the_cli_starts_without_numpy():
+    """`fixstiff --help` needs no numerics: importing the CLI (every command registered)
+    must not import numpy, scipy, trimesh or matplotlib."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, fixstiff.cli; "
+        "print(sorted(m for m in ('numpy', 'scipy', 'trimesh', 'matplotlib') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -11,12 +11,14 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 
 from fixstiff.cli.app import COMMAND_LINE, JsonOpt, app, fail, guarded, write_json
+
+if TYPE_CHECKING:  # numpy is imported where it is used: `--help` must not pay for it
+    import numpy as np
 
 #: Suffixes read as fixture files; every other one is a part file (mesh or CAD).
 FIXTURE_SUFFIXES = (".yaml", ".yml")
@@ -144,6 +146,8 @@ def _kind(locator: Any) -> str:
 def _parse_point(text: str, factor: float) -> np.ndarray:
     """``x,y,z`` in the unit of ``factor`` [m per unit]; an item with letters carries its
     own unit."""
+    import numpy as np
+
     from fixstiff.errors import UnitError
     from fixstiff.units import parse_quantity
 
@@ -201,6 +205,8 @@ def _radius_text(r: float, unit: str) -> str:
 
 
 def _vec(v: np.ndarray) -> str:
+    import numpy as np
+
     return "(" + ", ".join(f"{x:.6g}" for x in np.where(np.abs(v) < 1e-15, 0.0, v)) + ")"
 
 
