@@ -32,6 +32,7 @@ from fixstiff.linalg import dof_indices
 from fixstiff.mechanics import statics
 from fixstiff.mechanics.deflection import describe_motion
 from fixstiff.model import Fixture
+from fixstiff.numerics import bracketed_root
 from fixstiff.response import seat
 from fixstiff.sweep import CriticalPreload, critical_levels
 from fixstiff.tolerances import DEFAULT, Tolerances
@@ -270,8 +271,6 @@ def _onset(fam: _Scaled, s: np.ndarray, held: np.ndarray, test: Callable[[float]
 
 def _yield_onset(fam: _Scaled, s: np.ndarray, ratio: np.ndarray) -> float | None:
     """The smallest scale where the largest pressure ratio reaches 1 (Brent's method)."""
-    from scipy.optimize import brentq
-
     over = np.nan_to_num(ratio, nan=-np.inf) >= 1.0
     if not np.any(over):
         return None
@@ -282,7 +281,7 @@ def _yield_onset(fam: _Scaled, s: np.ndarray, ratio: np.ndarray) -> float | None
     def g(x: float) -> float:
         return float(fam.pressure_ratio(fam.clamped(np.array([x]), strict=True)[1])[0]) - 1.0
 
-    return float(brentq(g, float(s[i - 1]), float(s[i]), rtol=ONSET_RTOL))
+    return bracketed_root(g, float(s[i - 1]), float(s[i]), rtol=ONSET_RTOL)
 
 
 __all__ = ["ClampSweepResult", "clamp_sweep"]

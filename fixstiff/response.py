@@ -21,6 +21,7 @@ import numpy as np
 from fixstiff import kernel
 from fixstiff.errors import EquilibriumError
 from fixstiff.mechanics import statics
+from fixstiff.numerics import bracketed_root
 from fixstiff.vocabulary import Role
 
 #: Largest load factor searched for lift-off; beyond it the fixture is reported as
@@ -230,8 +231,6 @@ def lift_off_factor(base: BaseState, wrench: np.ndarray, linear: np.ndarray) -> 
     """Smallest ``s > 0`` at which a contact holding at the base state reaches zero force
     under ``s * wrench`` (root of the smallest approach in s, Brent's method to
     :data:`LIFT_OFF_RTOL`); None when none does up to :data:`MAX_LOAD_FACTOR`."""
-    from scipy.optimize import brentq
-
     if not np.any(base.in_contact) or not np.any(wrench):
         return None
     lo, hi = 0.0, 1.0
@@ -259,7 +258,7 @@ def lift_off_factor(base: BaseState, wrench: np.ndarray, linear: np.ndarray) -> 
     h_lo, h_hi = h(lo), h(hi)
     if np.isfinite(h_hi) and h_lo > 0 > h_hi:
         try:
-            return float(brentq(h, lo, hi, xtol=LIFT_OFF_RTOL * hi, rtol=LIFT_OFF_RTOL))
+            return bracketed_root(h, lo, hi, rtol=LIFT_OFF_RTOL)
         except ValueError:  # h is not single-valued on the bracket
             pass
     while hi - lo > LIFT_OFF_RTOL * hi:

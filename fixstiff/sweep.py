@@ -50,6 +50,7 @@ from fixstiff.mechanics import contact_models
 from fixstiff.mechanics.deflection import describe_motion
 from fixstiff.mechanics.stability import CLASSES
 from fixstiff.model import Fixture
+from fixstiff.numerics import bracketed_root
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.vocabulary import LinearFrom, Model
 
@@ -538,8 +539,6 @@ def _transitions(cls: np.ndarray) -> list[tuple[int, int]]:
 def critical_levels(kern: Family, f: np.ndarray, cls: np.ndarray) -> tuple[CriticalPreload, ...]:
     """Every class change between neighbouring levels ``f`` (n,) [N] of a family of
     states, refined by Brent's method on the crossing eigenvalue (Section VI)."""
-    from scipy.optimize import brentq
-
     out = []
     for i, j in _transitions(cls):
         a, b = int(cls[i]), int(cls[j])
@@ -550,7 +549,7 @@ def critical_levels(kern: Family, f: np.ndarray, cls: np.ndarray) -> tuple[Criti
         if ga == 0.0 or gb == 0.0 or np.sign(ga) == np.sign(gb):
             root = lo if ga == 0.0 else hi
         else:
-            root = brentq(g, lo, hi, xtol=CRITICAL_RTOL * lo, rtol=CRITICAL_RTOL, maxiter=200)
+            root = bracketed_root(g, lo, hi, rtol=CRITICAL_RTOL)
         mode = kern.words(g(root, vector=True))
         k1_pd = bool(kern.state(np.array([hi])).eigenvalues_K1[0, 0] > 0)
         out.append(

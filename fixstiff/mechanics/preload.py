@@ -124,13 +124,14 @@ def _escape(Ws: np.ndarray, scale: np.ndarray, names: list[str]) -> str:
 def _coincident(Ws: np.ndarray, names: list[str], tol: Tolerances) -> EquilibriumError | None:
     """Two fixels with the same contact wrench (one placed on the other, or on its line of
     action, same direction): their split of the force is not fixed by anything."""
-    from scipy.spatial import cKDTree  # pairs in O(k log k): a file may list many fixels
-
     size = max(float(np.linalg.norm(Ws, axis=0).max()), 1e-300)
-    pairs = cKDTree(Ws.T).query_pairs(tol.rank * size, output_type="ndarray")
-    if len(pairs) == 0:
+    # all pairs at once: k^2 n numbers (a fixture has tens of fixels); scipy's k-d tree
+    # would cost a quarter second of import on every analysis for this one check
+    gap = np.linalg.norm(Ws.T[:, None, :] - Ws.T[None, :, :], axis=-1)
+    j_all, i_all = np.nonzero(np.tril(gap <= tol.rank * size, k=-1))
+    if len(j_all) == 0:
         return None
-    j, i = min((max(p), min(p)) for p in pairs.tolist())  # the first fixel that repeats one
+    j, i = min(zip(j_all.tolist(), i_all.tolist()))  # the first fixel that repeats one
     return EquilibriumError(
         f"no equilibrium fixes the forces: {names[j]} coincides with {names[i]} (same "
         "contact point or line of action, same normal), so the geometry cannot tell how "
