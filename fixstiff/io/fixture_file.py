@@ -705,6 +705,8 @@ def _read_mesh(r: _Reader, spec: dict) -> Any:
 
     r.inputs.append(str(path))
     mesh = load_mesh(path, 1.0 if scale is None else scale, field="part.mesh")
+    # messages about the mesh in the file's own unit (a scale that names one), else mm
+    mesh.unit = None if scale is None else unit_of_scale(scale)
     size = float(mesh.characteristic_length)
     if not PLAUSIBLE["length"].smallest <= size <= PLAUSIBLE["length"].largest:
         raise FixtureFileError(

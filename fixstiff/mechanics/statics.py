@@ -98,13 +98,11 @@ class ContactModel:
         entry, (B, k), in a sweep over clamp forces)."""
         from dataclasses import replace
 
-        return replace(
-            self,
-            delta0=self.delta0[index] if np.ndim(self.delta0) == 2 else self.delta0,
-            clamp_force=self.clamp_force[index]
-            if np.ndim(self.clamp_force) == 2
-            else self.clamp_force,
-        )
+        def take(a: np.ndarray) -> np.ndarray:
+            # one row per entry; a single row is shared by every entry (broadcast)
+            return a[index] if np.ndim(a) == 2 and len(a) > 1 else a
+
+        return replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
 
     @property
     def displacement_scale(self) -> np.ndarray:

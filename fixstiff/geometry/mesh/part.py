@@ -26,7 +26,7 @@ import numpy as np
 
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import GeometryError, MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data, mm
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data
 from fixstiff.geometry.mesh.fit import (
     FIT_CANDIDATES,
     FLAT_SIGMAS,
@@ -89,6 +89,21 @@ class PartMesh:
         self.mesh = mesh  # an instance attribute: the lazy property below is not used
         faces = np.ascontiguousarray(mesh.faces, dtype=INDEX)
         self._setup(np.asarray(mesh.vertices, dtype=float), faces, {}, warnings, tol, field)
+
+    #: Length unit of the mesh file (``part.scale``) for messages; None: millimetres.
+    unit: str | None = None
+
+    def _len(self, x: float, digits: int = 4) -> str:
+        """A length [m] in the file's unit for messages (mm beside inches)."""
+        from fixstiff.units import format_length
+
+        return format_length(x, self.unit, digits=digits)
+
+    def _pt(self, x: np.ndarray) -> str:
+        """A point [m] in the file's unit for messages."""
+        from fixstiff.units import format_point
+
+        return format_point(x, self.unit, digits=4)
 
     @classmethod
     def _from_arrays(
@@ -245,8 +260,8 @@ class PartMesh:
         )
         if dist > limit:
             raise GeometryError(
-                f"point is {dist * 1e3:.4g} mm from the part surface (closest surface point "
-                f"{mm(x)} mm); at most {limit * 1e3:.3g} mm is accepted",
+                f"point is {self._len(dist)} from the part surface (closest surface point "
+                f"{self._pt(x)}); at most {self._len(limit, 3)} is accepted",
                 field=field,
                 value=p.tolist(),
                 expected="a point on the part surface",
@@ -319,19 +334,19 @@ class PartMesh:
         i, d = int(ids[worst]), float(dist[worst])
         a, b = self._feat_ends[i]
         kind = int(self._feat_kind[i])
-        where = f"{d * 1e3:.3g} mm from the contact; keep at least {clearance * 1e3:.3g} mm away"
-        edge = f"edge {mm(a)}-{mm(b)} mm (vertices {self._feat_vertices[i].tolist()})"
+        where = f"{self._len(d, 3)} from the contact; keep at least {self._len(clearance, 3)} away"
+        edge = f"edge {self._pt(a)}-{self._pt(b)} (vertices {self._feat_vertices[i].tolist()})"
         if kind == _KIND_NONMANIFOLD:
             raise MeshError(
                 f"mesh is non-manifold at the contact: {edge} is shared by more "
-                f"than two faces, {d * 1e3:.3g} mm from the contact",
+                f"than two faces, {self._len(d, 3)} from the contact",
                 field=field,
                 value=x.tolist(),
                 expected="a manifold surface",
             )
         if kind == _KIND_OPEN:
             raise MeshError(
-                f"mesh is open at the contact: boundary {edge}, {d * 1e3:.3g} mm from the contact",
+                f"mesh is open at the contact: boundary {edge}, {self._len(d, 3)} from the contact",
                 field=field,
                 value=x.tolist(),
                 expected="a closed surface",
@@ -342,7 +357,7 @@ class PartMesh:
             near = np.linalg.norm(self._feat_ends[ids] - corner, axis=2).min(axis=1) == 0
             if near.sum() >= 2:
                 raise GeometryError(
-                    f"point is at a corner of the part ({mm(corner)} mm, where "
+                    f"point is at a corner of the part ({self._pt(corner)}, where "
                     f"{int(near.sum())} sharp edges meet), {where}",
                     field=field,
                     value=x.tolist(),
@@ -439,7 +454,7 @@ class PartMesh:
         if not fits:
             raise GeometryError(
                 f"too few mesh vertices around the contact to fit a surface ({len(vids)} "
-                f"within {big * 1e3:.3g} mm)",
+                f"within {self._len(big, 3)})",
                 field=field,
                 value=x.tolist(),
                 expected="a finer mesh near the contact",
