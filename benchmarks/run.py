@@ -13,10 +13,16 @@ One run measures, each comparison in the same process and run:
    and the fitted growth exponents (``benchmarks/bench_mesh.py``);
 5. batch tolerance study: 1,000 variants of the housing example with perturbed fixel
    positions through the Python API, one process and a pool of 2 workers.
+6. clamped fixtures (issue 11): the clamped-state solve, one nonlinear load solve (alone
+   and with the lift-off search) and a 1,000-level clamp-force sweep on a 13-contact plate
+   and the shipped 10-contact plate on a mesh, against their targets.
+
+Section 1 also has issue 18's kernel ratio: one K of ``housing_7fixel`` against the FD
+Hessian (target >= 1000x) and the per-K time of a batch of 4096.
 
 Timings are medians of several runs with (min-max) beside them.  Output is Markdown.
 
-Run: ``python benchmarks/run.py [--quick] [--only 1,2,...]``
+Run: ``python benchmarks/run.py [--quick] [--only 1,6,...]``
 """
 
 from __future__ import annotations
@@ -153,7 +159,104 @@ def bench_closed_form(cfg) -> dict:
         )
     )
     say()
+    out["housing"] = bench_kernel_target(cfg)
     return out
+
+
+#: Issue 18: one K for seven contacts >= 1000x faster than the FD Hessian, a whole
+#: analytic ``analyze`` >= 100x.
+KERNEL_RATIO_TARGET = 1000.0
+ANALYZE_RATIO_TARGET = 100.0
+#: Batch of the batched per-K time (the sweep's chunk).
+KERNEL_BATCH = 4096
+
+
+def seconds(t: float) -> str:
+    return f"{t * 1e3:g} ms" if t < 1 else f"{t:g} s"
+
+
+def met(ok: bool) -> str:
+    return "met" if ok else "**NOT met**"
+
+
+def bench_kernel_target(cfg) -> dict:
+    """Issue 18's kernel ratio on the shipped ``housing_7fixel`` example."""
+    import test_finite_difference as tfd
+    from fixstiff import kernel, load_fixture
+    from fixstiff.analysis import analyze, fixture_kernel
+    from fixstiff.cli import example_path
+    from fixstiff.geometry import contacts
+
+    fx = load_fixture(example_path("housing_7fixel")).fixture
+    radii = {r for f in fx.fixels for r in f.tip.radii}
+    assert len(radii) == 1, "the FD reference needs equal sphere tips"
+    r_A = radii.pop()
+    an = analyze(fx)
+    kern = fixture_kernel(fx, contacts.build(fx), an.scaling.l_c)
+    F = an.preload.forces
+    assert np.allclose(kernel.evaluate(kern, F[None]).K[0], an.K)
+    # a batch of preload levels: forces of a paper grasp scale with f_T
+    FB = np.geomspace(0.5, 2.0, KERNEL_BATCH)[:, None] * F[None, :]
+    H = tfd.fd_stiffness(an, r_A)
+    err = tfd.compare(an.K, H)
+    t = interleaved(
+        {
+            "kernel": lambda: kernel.evaluate(kern, F[None]),
+            "batch": lambda: kernel.evaluate(kern, FB),
+            "analyze": lambda: analyze(fx),
+            "fd": lambda: tfd.fd_stiffness(an, r_A),
+        },
+        cfg.repeat,
+        number={"kernel": 200, "analyze": 5},
+    )
+    per_k = t["batch"].per(KERNEL_BATCH)
+    r_kernel = t["fd"].median / t["kernel"].median
+    r_batch = t["fd"].median / per_k.median
+    r_analyze = t["fd"].median / t["analyze"].median
+    say(
+        f"Issue 18's kernel target on the shipped `housing_7fixel` example (7 Hertz contacts, "
+        f"r_A = {r_A * 1e3:g} mm, f_T = {an.preload.total:g} N, 2 load cases): "
+        "`kernel.evaluate(kern, forces)` (K1, K2, K, K~, eigenvalues, classes; contacts "
+        "and `fixture_kernel` built once) against the same FD Hessian of the exact energy at "
+        f"the analysed state (agreement {err:.1e}). Batched: {KERNEL_BATCH} preload levels "
+        "(f_T x 0.5..2) in one call, per K.\n"
+    )
+    rows = [
+        [
+            "`kernel.evaluate`, batch of one",
+            t["kernel"].fmt(),
+            ratio(t["fd"].median, t["kernel"].median),
+            f">= {KERNEL_RATIO_TARGET:g}x",
+            met(r_kernel >= KERNEL_RATIO_TARGET),
+        ],
+        [
+            f"`kernel.evaluate`, batch of {KERNEL_BATCH}, per K",
+            per_k.fmt(),
+            ratio(t["fd"].median, per_k.median),
+            "",
+            "",
+        ],
+        [
+            "full `analyze` (includes the nonlinear load solves and lift-off search)",
+            t["analyze"].fmt(),
+            ratio(t["fd"].median, t["analyze"].median),
+            f">= {ANALYZE_RATIO_TARGET:g}x",
+            met(r_analyze >= ANALYZE_RATIO_TARGET),
+        ],
+        ["FD Hessian of the exact energy", t["fd"].fmt(), "1x", "", "reference"],
+    ]
+    say(table(["method", "time per K", "FD time / this", "target", ""], rows, "lrrrl"))
+    say()
+    return {
+        "kernel": t["kernel"],
+        "per_k": per_k,
+        "analyze": t["analyze"],
+        "fd": t["fd"],
+        "ratio": r_kernel,
+        "ratio_batch": r_batch,
+        "ratio_analyze": r_analyze,
+        "err": err,
+    }
 
 
 # ---------------------------------------------------------------------------------------
@@ -695,6 +798,161 @@ def _noop(x):
 
 
 # ---------------------------------------------------------------------------------------
+# 6. clamped fixtures: clamped state, nonlinear load solve, clamp-force sweep
+# ---------------------------------------------------------------------------------------
+
+#: Issue 11's speed targets [s]: each solve after geometry, the sweep as a whole.
+CLAMP_TARGETS = {"clamped": 2e-3, "solve": 2e-3, "respond": 2e-3, "sweep": 1.0}
+CLAMP_SWEEP_LEVELS = 1000
+
+
+def clamp_fixtures():
+    """(label, description, fixture) of the clamped fixtures timed in section 6."""
+    import test_clamps
+    from fixstiff import load_fixture
+    from fixstiff.cli import example_path
+    from helpers import plate
+
+    fx, _ = test_clamps._overconstrained()
+    mill = plate.cutting_load(
+        "face-milling", [-180.0, 120.0, -420.0], [0.01, 0.005, float(plate.HALF[2])]
+    )
+    shipped = load_fixture(example_path("plate_321_clamps")).fixture
+    return [
+        (
+            f"{len(fx.fixels)}-contact plate",
+            "`tests/test_clamps.py::_overconstrained` (analytic box 5 x 2.5 x 1.375 in, "
+            "8 locators + 5 clamps, support springs on 3 fixels, a screw clamp, gravity) "
+            "with a face-milling load at the tool tip added",
+            fx.replace(loads=(mill,)),
+        ),
+        (
+            f"`plate_321_clamps` ({len(shipped.fixels)} contacts)",
+            f"the shipped example on its {shipped.part.mesh.n_faces:,}-face plate mesh "
+            "(3-2-1 locators + 4 clamps, gravity, its face-milling load)",
+            shipped,
+        ),
+    ]
+
+
+def bench_clamped(cfg) -> dict:
+    from fixstiff import kernel, response
+    from fixstiff.analysis import analyze, default_length, fixture_kernel, gravity_load
+    from fixstiff.clamp_sweep import clamp_sweep
+    from fixstiff.geometry import contacts
+    from fixstiff.linalg import dof_indices
+    from fixstiff.mechanics import statics
+
+    say("## 6. Clamped fixtures: clamped state, nonlinear load solve, clamp-force sweep\n")
+    say(
+        "Issue 11's targets: the clamped-state solve and one nonlinear load solve each "
+        f"< {CLAMP_TARGETS['clamped'] * 1e3:g} ms after geometry (`contacts.build` and "
+        "`analysis.fixture_kernel` done once, outside the timing), a clamp-scale sweep of "
+        f"{CLAMP_SWEEP_LEVELS:,} levels < {CLAMP_TARGETS['sweep']:g} s. Timed: "
+        "`response.clamped_state(kern, gravity)` (seating Newton solve, spring-clamp "
+        "presets, the contact state at q*); `statics.solve` for the load on top of the "
+        "clamped state from the linear guess (the solve `response.respond` makes at load "
+        "factor 1); `response.respond(kern, base, w, K^-1 w)` as `analyze` calls it per "
+        "load (that solve + the lift-off factor search by Brent's method + a probe past "
+        "the lift-off), and `response.lift_off_factor` alone; `clamp_sweep(fixture, "
+        f"linspace(0.2, 3, {CLAMP_SWEEP_LEVELS}))` as a whole (contacts located once, "
+        "batched seated states, K, classes, held / lift-off per load, onsets); a whole "
+        "`analyze` for scale. Interleaved rounds, per call.\n"
+    )
+    rows, out = [], {}
+    for label, description, fx in clamp_fixtures():
+        cs = contacts.build(fx)
+        kern = fixture_kernel(fx, cs, fx.l_c or default_length(fx, cs))
+        g = gravity_load(fx)
+        g = None if g is None else g[dof_indices(fx.planar)]
+        base = response.clamped_state(kern, g)
+        st = kernel.evaluate(kern, base.forces[None], grad=base.state.grad)
+        w = np.asarray(fx.loads[0].wrench, float)
+        lin = kernel.respond(kern, st, w[None]).twist[0, 0]
+        nl = response.respond(kern, base, w, lin)
+        # the benchmark times what analyze does
+        an = analyze(fx)
+        assert np.allclose([c.force for c in an.contacts], base.forces, rtol=1e-12, atol=0)
+        assert an.loads[0].lift_off_factor == nl.lift_off_factor
+        levels = np.linspace(0.2, 3.0, CLAMP_SWEEP_LEVELS)
+
+        solves = [0]
+        solve = statics.solve
+
+        def counted(*a, _solve=solve, _n=solves, **k):
+            _n[0] += 1
+            return _solve(*a, **k)
+
+        statics.solve = counted
+        try:
+            response.respond(kern, base, w, lin)
+        finally:
+            statics.solve = solve
+        n_solves = solves[0]
+        loaded = statics.solve(base.model, (base.wrench + w)[None], (base.q + lin)[None])
+
+        t = interleaved(
+            {
+                "clamped": lambda kern=kern, g=g: response.clamped_state(kern, g),
+                "solve": lambda base=base, w=w, lin=lin: statics.solve(
+                    base.model, (base.wrench + w)[None], (base.q + lin)[None]
+                ),
+                "respond": lambda kern=kern, base=base, w=w, lin=lin: response.respond(
+                    kern, base, w, lin
+                ),
+                "lift_off": lambda base=base, w=w, lin=lin: response.lift_off_factor(base, w, lin),
+                "sweep": lambda fx=fx, levels=levels: clamp_sweep(fx, levels),
+                "analyze": lambda fx=fx: analyze(fx),
+            },
+            cfg.repeat,
+            number={"clamped": 20, "solve": 20, "respond": 3, "lift_off": 3, "analyze": 3},
+        )
+        res = clamp_sweep(fx, levels)
+        factor = "none" if nl.lift_off_factor is None else f"{nl.lift_off_factor:.4g}"
+        what = {
+            "clamped": f"`clamped_state` ({base.iterations} Newton iterations)",
+            "solve": f"`statics.solve`, one load ({loaded.iterations} Newton iterations)",
+            "respond": f"`respond`, one load ({n_solves} `statics.solve` calls; "
+            f"lift-off factor {factor})",
+            "lift_off": "of which `lift_off_factor`",
+            "sweep": f"`clamp_sweep`, {CLAMP_SWEEP_LEVELS:,} levels "
+            f"({1e6 * t['sweep'].median / CLAMP_SWEEP_LEVELS:.0f} us/level)",
+            "analyze": f"whole `analyze` ({len(fx.loads)} load)",
+        }
+        for key, desc in what.items():
+            target = CLAMP_TARGETS.get(key)
+            rows.append(
+                [
+                    label if key == "clamped" else "",
+                    desc,
+                    "" if target is None else f"< {seconds(target)}",
+                    t[key].fmt(),
+                    "" if target is None else met(t[key].median < target),
+                ]
+            )
+        out[label] = {
+            "k": cs.k,
+            "t": t,
+            "solves": n_solves,
+            "sweep": res,
+        }
+        say(
+            f"- {label}: {description}. Clamped state residual {base.residual:.1e}, "
+            "clamping displacement "
+            f"{1e6 * float(kernel.displacement(kern, base.q[None])[0][0]):.2f} um; sweep: "
+            f"{len(res.critical)} class changes, least scale holding "
+            + ", ".join(
+                f"{n} {'none' if v is None else f'{v:.4g}'}" for n, v in res.min_scale.items()
+            )
+            + f", yield onset {'none' if res.yield_onset is None else f'{res.yield_onset:.4g}'}"
+        )
+    say()
+    say(table(["fixture", "operation", "target", "time, median (min-max)", ""], rows, "llrrl"))
+    say()
+    return out
+
+
+# ---------------------------------------------------------------------------------------
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -706,8 +964,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--only",
-        default="1,2,3,4,5",
-        help="comma-separated sections to run (default all: 1,2,3,4,5)",
+        default="1,2,3,4,5,6",
+        help="comma-separated sections to run (default all: 1,2,3,4,5,6)",
     )
     args = parser.parse_args(argv)
     only = {int(s) for s in args.only.split(",") if s.strip()}
@@ -739,6 +997,8 @@ def main(argv: list[str] | None = None) -> None:
             results[4] = bench_mesh_growth(cfg, tmp)
         if 5 in only:
             results[5] = bench_batch(cfg, results.get(2))
+        if 6 in only:
+            results[6] = bench_clamped(cfg)
     summary(results)
     say(
         f"Benchmark wall time {time.perf_counter() - t0:.0f} s; load average at the start "
@@ -756,6 +1016,16 @@ def summary(results: dict) -> None:
             f"kernel {ratio(r['fd'].median, r['kernel'].median)} faster, full "
             f"`analyze` {ratio(r['fd'].median, r['analyze'].median)} faster; max "
             f"relative difference {r['err']:.1e}"
+        )
+    if 1 in results and "housing" in results[1]:
+        r = results[1]["housing"]
+        lines.append(
+            f"kernel target (issue 18, `housing_7fixel`): one K {r['kernel'].fmt()} = "
+            f"{r['ratio']:.3g}x faster than FD (target >= {KERNEL_RATIO_TARGET:g}x: "
+            f"{met(r['ratio'] >= KERNEL_RATIO_TARGET)}); batched ({KERNEL_BATCH}) "
+            f"{r['per_k'].fmt()} per K = {r['ratio_batch']:.3g}x; whole `analyze` "
+            f"{r['ratio_analyze']:.3g}x (target >= {ANALYZE_RATIO_TARGET:g}x: "
+            f"{met(r['ratio_analyze'] >= ANALYZE_RATIO_TARGET)})"
         )
     if 2 in results:
         r = results[2]
@@ -785,6 +1055,15 @@ def summary(results: dict) -> None:
             f"batch: {r['n']:,} variants at {r['n'] / r['single'].median:,.0f}/s in one "
             f"process, {r['n'] / r['pool'].median:,.0f}/s with 2 workers "
             f"({ratio(r['single'].median, r['pool'].median)})"
+        )
+    for r in results.get(6, {}).values():
+        t = r["t"]
+        lines.append(
+            f"clamped, {r['k']} contacts: "
+            + ", ".join(
+                f"{key} {t[key].fmt()} ({met(t[key].median < target)})"
+                for key, target in CLAMP_TARGETS.items()
+            )
         )
     if lines:
         say("## Summary\n")
