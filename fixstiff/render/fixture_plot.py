@@ -512,6 +512,7 @@ def fixture_figure(an, *, title: str = ""):
 
 
 def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
+    base = "clamped" if an.clamping is not None else "preload"
     from matplotlib.cm import ScalarMappable
     from matplotlib.lines import Line2D
     from matplotlib.patches import FancyArrowPatch
@@ -584,7 +585,7 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
         fig.text(
             x0 + length_in / W + 0.01,
             y0,
-            f"= {format_quantity(f_ref, 'N')} contact force (preload)",
+            f"= {format_quantity(f_ref, 'N')} contact force ({base})",
             fontsize=8,
             va="center",
         )
@@ -592,7 +593,7 @@ def _legend(fig, scene: Scene, an, cmap, norm, limits, boxes) -> None:
             fig.text(
                 x0,
                 y0 - 0.025,
-                "labels: preload force -> force under the load",
+                f"labels: {base} force -> force under the load",
                 fontsize=7,
                 color="0.3",
             )
