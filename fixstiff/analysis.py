@@ -20,7 +20,7 @@ from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
-from fixstiff.mechanics.deflection import Deflection, describe_motion
+from fixstiff.mechanics.deflection import Deflection, FrictionalDeflection, describe_motion
 from fixstiff.mechanics.locating import Locating, locate
 from fixstiff.mechanics.preload import Preload
 from fixstiff.mechanics.scaling import (
@@ -81,6 +81,9 @@ class ContactResult:
         ``sphere`` or ``pad`` (:class:`fixstiff.vocabulary.TipType`).
     tilt_stiffness : float [N·m/rad] or None
         A pad's tilting stiffness about each tangent axis.
+    tangential_stiffness : float [N/m] or None
+        A frictional contact's no-slip tangential stiffness k_t (docs/equations.md
+        "Friction"); None for frictionless contacts.
     """
 
     name: str
@@ -102,6 +105,7 @@ class ContactResult:
     role: str = "locator"
     tip_type: str = "sphere"
     tilt_stiffness: float | None = None
+    tangential_stiffness: float | None = None
 
     @property
     def pressure_ratio(self) -> float | None:
@@ -168,6 +172,12 @@ class Analysis:
     locating : Locating or None
         Locating accuracy of the locators (every fixel of a grasp without roles) at the
         nominal pose (:mod:`fixstiff.mechanics.locating`).
+    K_friction : (n, n) float or None
+        ``K + K_t``: K with the frictional contacts' tangential springs
+        (docs/equations.md "Friction"); None without friction.  K stays eq. (7).
+    friction : tuple of FrictionalDeflection
+        The frictional response to each load, in load order, when ``K_friction`` is
+        positive definite (empty otherwise, and without friction).
     """
 
     fixture: Fixture
@@ -190,6 +200,8 @@ class Analysis:
     warnings: tuple[str, ...] = field(default=())
     clamping: Clamping | None = None
     locating: Locating | None = None
+    K_friction: np.ndarray | None = None
+    friction: tuple[FrictionalDeflection, ...] = ()
 
     @property
     def worst_load(self) -> Deflection | None:
@@ -284,7 +296,7 @@ def deflection_points(fixture: Fixture, cs: ContactSet) -> np.ndarray:
     return np.vstack(pts)
 
 
-def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResult, ...]:
+def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[ContactResult, ...]:
     chi = None
     if cs.planar:
         with np.errstate(divide="ignore"):
@@ -321,6 +333,7 @@ def _contact_results(fixture, cs, pre, delta, df, scaling) -> tuple[ContactResul
                 role=cs.roles[i],
                 tip_type=str(fixture.fixels[i].tip.kind),
                 tilt_stiffness=float(cs.tilt[i]) if cs.pads[i] else None,
+                tangential_stiffness=float(k_t[i]) if cs.frictional[i] else None,
             )
         )
     return tuple(out)
@@ -385,6 +398,53 @@ def _curved_pads(cs: ContactSet) -> list[str]:
                 f"(a / R = {cs.pad_radius[i] / R:.2g} > {PAD_FLAT_FACE:g})"
             )
     return out
+
+
+def _friction(
+    fixture: Fixture, kern: kernel.Kernel, st: kernel.State, forces: np.ndarray
+) -> tuple[np.ndarray | None, np.ndarray, tuple[FrictionalDeflection, ...]]:
+    """``K + K_t``, the k_t per contact and the frictional response to every load when
+    ``K + K_t`` is positive definite (docs/equations.md "Friction")."""
+    cs = kern.cs
+    K_t, k_t = kernel.friction_stiffness(kern, forces[None])
+    if not np.any(cs.frictional):
+        return None, k_t[0], ()
+    K_f = st.K[0] + K_t[0]
+    s = st.s[0]
+    lam = np.linalg.eigvalsh(K_f * s[:, None] * s[None, :])
+    if not fixture.loads or lam[0] <= st.zero[0]:
+        return K_f, k_t[0], ()
+    assert kern.points is not None
+    wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads])
+    r = kernel.respond_friction(kern, st, K_t, k_t, wrenches)
+    out = []
+    for j, ld in enumerate(fixture.loads):
+        factor = float(r.slip_factor[0, j])
+        first = int(r.first_slip[0, j])
+        out.append(
+            FrictionalDeflection(
+                ld.name,
+                r.twist[0, j],
+                float(r.max_point_deflection[0, j]),
+                kern.points[r.max_point[0, j]],
+                r.tangential_forces[0, j],
+                r.normal_forces[0, j],
+                r.slip_margin[0, j],
+                factor if np.isfinite(factor) else None,
+                cs.names[first] if first >= 0 else None,
+            )
+        )
+    return K_f, k_t[0], tuple(out)
+
+
+def _slip_warnings(f: FrictionalDeflection) -> list[str]:
+    if not f.slips:
+        return []
+    return [
+        f"load {f.name!r} makes {f.first_slip} slip at {f.slip_factor:.3g} x the load "
+        "(tangential force above mu times the normal force): friction does not hold the "
+        "part there and the frictional deflection is not valid"
+    ]
 
 
 def _load_warnings(d: Deflection) -> list[str]:
@@ -603,7 +663,8 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         tol.rank,
     )
 
-    results = _contact_results(fixture, cs, pre, delta, df, scaling)
+    K_friction, k_t, frictional = _friction(fixture, kern, st, pre.forces)
+    results = _contact_results(fixture, cs, pre, delta, df, scaling, k_t)
     loads: list[Deflection] = []
     if fixture.loads:
         if stab.stable:
@@ -637,11 +698,19 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
                 )
                 loads.append(d)
                 warnings += _load_warnings(d) + _pad_warnings(d, cs.names)
+        elif frictional:
+            warnings.append(
+                f"frictionless deflections not computed: the grasp is {stab.cls} without "
+                "friction; friction holds it (K + K_t is positive definite), so only the "
+                "frictional response to the loads is given"
+            )
         else:
             warnings.append(
                 f"deflections not computed: the grasp is {stab.cls}, so K has "
                 "no positive-definite inverse"
             )
+        for f in frictional:
+            warnings += _slip_warnings(f)
     warnings += _warnings(results, stab, scaling, tol) + _curved_pads(cs)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(
@@ -671,6 +740,8 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         warnings=tuple(warnings),
         clamping=clamping,
         locating=located,
+        K_friction=K_friction,
+        friction=frictional,
     )
 
 

@@ -62,6 +62,8 @@ RULES = (
     "min_contact_force",
     "max_clamping_displacement",
     "no_lift_off",
+    "min_slip_margin",
+    "no_slip",
     "deterministic_location",
     "max_locating_error",
 )
@@ -480,6 +482,53 @@ def _lift_off(an, factor: float, **_: Any) -> list[RuleResult]:
     return [RuleResult("no_lift_off", ok, x, factor, "", msg)]
 
 
+def _no_friction(an) -> str:
+    """Why a friction rule has nothing to measure (empty: it has)."""
+    if not any(c.tangential_stiffness is not None for c in an.contacts):
+        return "no contact has friction (friction: on the fixels or the fixture)"
+    if not an.fixture.loads:
+        return "no loads: nothing can make a contact slip"
+    if not an.friction:
+        return "no frictional response: K + K_t is not positive definite"
+    return ""
+
+
+def _slip_margin(an, limit: float, **_: Any) -> list[RuleResult]:
+    why = _no_friction(an)
+    if why:
+        return [RuleResult("min_slip_margin", False, None, limit, "", why)]
+    worst: tuple[float, str, str] | None = None
+    for f in an.friction:
+        m = np.asarray(f.slip_margin, float)
+        for i in np.flatnonzero(~np.isnan(m)):
+            if worst is None or m[i] < worst[0]:
+                worst = (float(m[i]), an.contacts[i].name, f.name)
+    if worst is None:
+        msg = "no frictional contact carries force"
+        return [RuleResult("min_slip_margin", False, None, limit, "", msg)]
+    x, contact, load = worst
+    if not np.isfinite(x):
+        msg = f"{contact} loses its normal force under {load!r}: it slips"
+        return [RuleResult("min_slip_margin", False, None, limit, "", msg)]
+    ok = x >= limit
+    msg = f"{contact} has slip margin {x:.4g} under {load!r} ({'>=' if ok else '<'} {limit:g})"
+    return [RuleResult("min_slip_margin", ok, x, limit, "", msg)]
+
+
+def _slip(an, factor: float, **_: Any) -> list[RuleResult]:
+    why = _no_friction(an)
+    if why:
+        return [RuleResult("no_slip", False, None, factor, "", why)]
+    worst = min(an.friction, key=lambda f: np.inf if f.slip_factor is None else f.slip_factor)
+    x = np.inf if worst.slip_factor is None else float(worst.slip_factor)
+    ok = x >= factor
+    if np.isinf(x):
+        msg = f"no contact slips under any multiple of any load (>= {factor:g})"
+    else:
+        msg = f"{worst.first_slip} slips at {x:.4g} x load {worst.name!r} ({'>=' if ok else '<'} {factor:g})"
+    return [RuleResult("no_slip", ok, x, factor, "", msg)]
+
+
 def _deterministic(an, required: bool, **_: Any) -> list[RuleResult]:
     loc = an.locating
     n = loc.jacobian.shape[1]
@@ -528,6 +577,8 @@ _RULE_FUNCTIONS: dict[str, Callable[..., list[RuleResult]]] = {
     "min_contact_force": _contact_force,
     "max_clamping_displacement": _clamping,
     "no_lift_off": _lift_off,
+    "min_slip_margin": _slip_margin,
+    "no_slip": _slip,
     "deterministic_location": _deterministic,
     "max_locating_error": _locating_error,
 }

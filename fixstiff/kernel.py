@@ -62,6 +62,10 @@ class Kernel:
     tilt_rows : (k, 2, n) float
         The tilts of each contact's face (rotations about its tangent axes) over the DOF;
         a pad's tilting springs act on them (zeros in planar fixtures).
+    tangent_rows : (k, 2, n) float [1, m]
+        The tangential unit wrenches ``[t_j, p x t_j]`` of each contact over the DOF: the
+        part's tangential displacement at the contact is ``tangent_rows @ q``; the
+        friction springs act on them (planar: one tangent ``ez x N``, the second row 0).
     """
 
     cs: ContactSet
@@ -76,6 +80,7 @@ class Kernel:
     features: np.ndarray | None
     tol: Tolerances
     tilt_rows: np.ndarray
+    tangent_rows: np.ndarray
 
     @property
     def length(self) -> np.ndarray:
@@ -125,7 +130,21 @@ def build(
         features=None if pts is None else point_features(pts, origin),
         tol=tol,
         tilt_rows=np.zeros((cs.k, 2, n)) if cs.planar else tilt_rows(cs.N)[:, :, dof],
+        tangent_rows=tangent_rows(cs)[:, :, dof],
     )
+
+
+def tangent_rows(cs: ContactSet) -> np.ndarray:
+    """(k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
+    displacement ``t_j . (d + theta x p)`` at each contact (docs/equations.md
+    "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row."""
+    from fixstiff.geometry.surface import tangent_basis
+
+    if cs.planar:
+        T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
+    else:
+        T = np.array([tangent_basis(n) for n in cs.N])
+    return np.concatenate([T, np.cross(cs.p[:, None, :], T)], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -307,6 +326,107 @@ def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
     return assemble_K1(np.repeat(active, 2, axis=1), rows)
 
 
+def tangential_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
+    """(B, k) [N/m] -- no-slip tangential stiffness of each frictional contact that
+    carries force (Mindlin; Johnson, *Contact Mechanics*, sec. 7.2; docs/equations.md
+    "Friction"): ``8 G* sqrt(a b)`` of a Hertz contact's ellipse at its force, a pad's
+    ``8 G* a_p`` or the given ``stiffness_t``; 0 for frictionless contacts and contacts
+    without force (a contact that is not pressed carries no friction)."""
+    cs = kern.cs
+    F = np.atleast_2d(np.asarray(forces, float))
+    k_t = np.broadcast_to(np.nan_to_num(cs.tangential_fixed), F.shape).copy()
+    for i in np.flatnonzero(cs.frictional & np.isnan(cs.tangential_fixed)):
+        assert cs.hertz is not None and cs.hertz[i] is not None
+        ab = cs.hertz[i].semi_axes(np.maximum(cs.law.finv(F[:, i]), 0.0))
+        k_t[:, i] = 8.0 * cs.shear_modulus[i] * np.sqrt(ab[:, 0] * ab[:, 1])
+    return np.where((F > 0) & cs.frictional, k_t, 0.0)
+
+
+def friction_stiffness(kern: Kernel, forces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The frictional stiffness ``K_t = sum_i k_t,i W_t,i W_t,i^T`` (B, n, n) [N/m, N,
+    N·m/rad] over the tangential unit wrenches ``kern.tangent_rows``, and the k_t,i (B, k)
+    [N/m] of :func:`tangential_stiffness` (docs/equations.md "Friction": symmetric, no
+    curvature terms, zero without friction)."""
+    k_t = tangential_stiffness(kern, forces)
+    B, k = k_t.shape
+    rows = kern.tangent_rows.reshape(2 * k, -1)
+    return assemble_K1(np.repeat(k_t, 2, axis=1), rows), k_t
+
+
+@dataclass(frozen=True)
+class FrictionResponse:
+    """Linear frictional response of B states to L wrenches (docs/equations.md "Friction").
+
+    Attributes
+    ----------
+    twist : (B, L, n) float [m, rad]
+        ``(K + K_t)^-1 w``.
+    max_point_deflection : (B, L) float [m]
+    max_point : (B, L) int
+        Index into ``Kernel.points``.
+    tangential_forces : (B, L, k, 2) float [N]
+        ``f_t = k_t W_t^T dq``: the tangential force the part puts on each contact along
+        its tangents (zero for frictionless contacts).
+    normal_forces : (B, L, k) float [N]
+        ``F_n + f'_n g . dq``.
+    slip_margin : (B, L, k) float
+        ``1 - |f_t| / (mu f_n)`` of the frictional contacts that carry force (< 0: the
+        contact slips; -inf: it loses its normal force); NaN for the others.
+    slip_factor : (B, L) float
+        Smallest load multiple s > 0 at which a contact slips,
+        ``|s f_t| = mu (F_n + s dF_n)``; inf when none does.
+    first_slip : (B, L) int
+        The contact that slips first (-1: none).
+    """
+
+    twist: np.ndarray
+    max_point_deflection: np.ndarray
+    max_point: np.ndarray
+    tangential_forces: np.ndarray
+    normal_forces: np.ndarray
+    slip_margin: np.ndarray
+    slip_factor: np.ndarray
+    first_slip: np.ndarray
+
+
+def respond_friction(
+    kern: Kernel, state: State, K_t: np.ndarray, k_t: np.ndarray, wrenches: np.ndarray
+) -> FrictionResponse:
+    """Linear frictional response of ``state`` (frictional stiffness ``K_t``, (B, n, n),
+    and ``k_t``, (B, k), from :func:`friction_stiffness`; ``K + K_t`` positive definite)
+    to ``wrenches`` (L, n) [N, N·m], from the base state and without slip."""
+    if kern.features is None:
+        raise ValueError("the kernel was built without deflection points")
+    cs = kern.cs
+    W = np.atleast_2d(np.asarray(wrenches, float))
+    K = state.K + K_t
+    B, L = K.shape[0], W.shape[0]
+    twist = np.swapaxes(np.linalg.solve(K, np.broadcast_to(W.T, (B,) + W.T.shape)), -1, -2)
+    flat = full_twist(np.swapaxes(twist, 0, 1).reshape(L * B, -1), kern.planar)
+    dmax, imax = max_displacement(flat, kern.features)
+    G = state.grad
+    path = "bkn,bln->blk" if G.ndim == 3 else "kn,bln->blk"
+    dF = state.df[:, None, :] * np.einsum(path, G, twist)  # (B, L, k)
+    F_n = state.forces[:, None, :]
+    f_t = k_t[:, None, :, None] * np.einsum("kjn,bln->blkj", kern.tangent_rows, twist)
+    ft = np.linalg.norm(f_t, axis=-1)
+    mu = cs.friction
+    active = np.broadcast_to(k_t[:, None, :] > 0, ft.shape)
+    f_n = F_n + dF
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.where(f_n > 0, 1.0 - ft / (mu * f_n), -np.inf)
+        # |s f_t| = mu (F_n + s dF_n) for s > 0: s = mu F_n / (|f_t| - mu dF_n)
+        denom = ft - mu * dF
+        s = np.where(denom > 0, mu * F_n / denom, np.inf)
+    margin = np.where(active, margin, np.nan)
+    s = np.where(active, s, np.inf)
+    factor = np.min(s, axis=-1) if cs.k else np.full((B, L), np.inf)
+    first = np.where(np.isfinite(factor), np.argmin(s, axis=-1), -1)
+    return FrictionResponse(
+        twist, dmax.reshape(L, B).T, imax.reshape(L, B).T, f_t, f_n, margin, factor, first
+    )
+
+
 def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:
     """(B,) [N/m] -- the default k_c: mean stiffness of the elastic contacts carrying force
     (every contact of a paper grasp; a clamp's constant force has no stiffness)."""
@@ -398,6 +518,11 @@ __all__ = [
     "K2_undeformed",
     "contact_stiffness",
     "displacement",
+    "friction_stiffness",
+    "respond_friction",
+    "tangent_rows",
+    "tangential_stiffness",
+    "FrictionResponse",
     "static_model",
     "Kernel",
     "Response",

@@ -108,6 +108,13 @@ class Fixel:
     tolerance : float [m] or None
         A locator's position tolerance along its normal, ``|d_i| <= t_i`` (locating
         accuracy, :mod:`fixstiff.mechanics.locating`); refused for clamps.
+    friction : float or None
+        Coefficient of friction mu >= 0 of the contact; None: frictionless (the paper's
+        model).  A frictional contact adds a tangential stiffness (docs/equations.md,
+        "Friction").
+    stiffness_t : float [N/m] or None
+        Tangential stiffness of a frictional contact under the linear or power model
+        (Hertz contacts and pads get Mindlin's ``8 G* a``).
     """
 
     name: str
@@ -123,6 +130,8 @@ class Fixel:
     support_stiffness: float | None = None
     clamp_stiffness: float | None = None
     tolerance: float | None = None
+    friction: float | None = None
+    stiffness_t: float | None = None
 
     @property
     def is_clamp(self) -> bool:
@@ -332,7 +341,14 @@ def _check_fixel(fx: Fixel, field: str) -> None:
             value=fx.tolerance,
             expected="a locator's tolerance along its normal, e.g. 5 um",
         )
-    for key in ("support_stiffness", "clamp_stiffness"):
+    if fx.friction is not None and not (np.isfinite(fx.friction) and fx.friction >= 0):
+        raise FixtureError(
+            "a coefficient of friction must be finite and >= 0",
+            field=f"{field}.friction",
+            value=fx.friction,
+            expected="a coefficient of friction, e.g. 0.2 (steel on steel, dry)",
+        )
+    for key in ("support_stiffness", "clamp_stiffness", "stiffness_t"):
         s = getattr(fx, key)
         if s is not None and not (np.isfinite(s) and s > 0):
             raise FixtureError(

@@ -952,14 +952,15 @@ def test_schema_keys_are_the_parser_keys():
     _validator().validate(data)
     parse(full)
     used = {
-        "fixture": set(data),
+        "fixture": set(data) | {"friction"},  # the friction keys: tests/test_friction.py
         "part": set(data["part"]) | {"mesh", "scale", "gravity", "step"},  # test_step.py
         # the clamp keys are read in tests/test_clamps.py::test_clamp_file
         "fixel": set(data["fixels"][0])
-        | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"},
+        | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"}
+        | {"friction", "stiffness_t"},
         "tip": set(data["fixels"][0]["tip"]) | {"radius", "type"},  # type: test_pads.py
         "load": {"name", "wrench", "force", "at", "torque"},
-        "requirements": set(data["requirements"]),
+        "requirements": set(data["requirements"]) | {"min_slip_margin", "no_slip"},
         "preload": {"forces"},
         "power_stiffness": {"c", "p"},
         "point_snap": {"near", "face"},  # test_locate.py

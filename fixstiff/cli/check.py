@@ -116,6 +116,24 @@ LiftOffOpt = Annotated[
         show_default=False,
     ),
 ]
+SlipMarginOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--min-slip-margin",
+        help="Smallest slip margin 1 - |f_t| / (mu f_n) of every frictional contact under "
+        "every load, e.g. 0.3.",
+        show_default=False,
+    ),
+]
+NoSlipOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--no-slip",
+        help="Safety factor on every load against slip of a frictional contact, e.g. 2 "
+        "(true: 1).",
+        show_default=False,
+    ),
+]
 DeterministicOpt = Annotated[
     bool | None,
     typer.Option(
@@ -172,6 +190,8 @@ def flag_rules(
     no_lift_off: str | None = None,
     deterministic_location: bool | None = None,
     max_locating_error: str | None = None,
+    min_slip_margin: str | None = None,
+    no_slip: str | None = None,
 ) -> dict[str, Any]:
     """The rule flags as a raw requirements mapping (for :func:`fixstiff.check.check_paths`)."""
     models = (
@@ -194,6 +214,8 @@ def flag_rules(
         "no_lift_off": True if str(no_lift_off).lower() == "true" else no_lift_off,
         "deterministic_location": deterministic_location,
         "max_locating_error": max_locating_error,
+        "min_slip_margin": min_slip_margin,
+        "no_slip": True if str(no_slip).lower() == "true" else no_slip,
     }
     return {k: v for k, v in raw.items() if v is not None}
 
@@ -215,6 +237,8 @@ def check(
     no_lift_off: LiftOffOpt = None,
     deterministic_location: DeterministicOpt = None,
     max_locating_error: LocatingErrorOpt = None,
+    min_slip_margin: SlipMarginOpt = None,
+    no_slip: NoSlipOpt = None,
     strict: StrictOpt = False,
 ) -> None:
     """Check fixture files against their requirements (and rule flags): a CI gate.
@@ -243,6 +267,8 @@ def check(
         no_lift_off,
         deterministic_location,
         max_locating_error,
+        min_slip_margin=min_slip_margin,
+        no_slip=no_slip,
     )
     guarded(lambda: parse_flag_rules(raw))  # a bad flag is a usage error, once
     paths = expand_paths(files)

@@ -15,7 +15,7 @@ from fixstiff.errors import ContactError, GeometryError, MaterialError
 from fixstiff.geometry.surface import SurfacePoint, curvature_matrix, tangent_basis
 from fixstiff.mechanics import contact_models
 from fixstiff.mechanics.hertz import HertzGeometry, hertz_geometry, relative_curvature
-from fixstiff.mechanics.materials import effective_modulus
+from fixstiff.mechanics.materials import effective_modulus, effective_shear_modulus
 from fixstiff.model import Fixel, Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
 
@@ -56,6 +56,14 @@ class ContactSet:
         Radius of a flat pad (NaN for other tips).
     tilt : (k,) float [N·m/rad]
         A pad's tilting stiffness about each tangent axis (0 for other tips).
+    friction : (k,) float
+        Coefficient of friction mu (NaN: a frictionless contact).
+    shear_modulus : (k,) float [Pa]
+        Mindlin's effective shear modulus G* of a frictional Hertz contact (NaN otherwise).
+    tangential_fixed : (k,) float [N/m]
+        A frictional contact's force-independent tangential stiffness: the given
+        ``stiffness_t`` or a pad's ``8 G* a`` (NaN: Hertz's ``8 G* sqrt(a b)``, or
+        frictionless); docs/equations.md "Friction".
     """
 
     names: tuple[str, ...]
@@ -75,6 +83,14 @@ class ContactSet:
     clamp_force: np.ndarray
     pad_radius: np.ndarray
     tilt: np.ndarray
+    friction: np.ndarray
+    shear_modulus: np.ndarray
+    tangential_fixed: np.ndarray
+
+    @property
+    def frictional(self) -> np.ndarray:
+        """(k,) bool -- contacts with friction."""
+        return np.isfinite(self.friction)
 
     @property
     def pads(self) -> np.ndarray:
@@ -263,6 +279,46 @@ def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return a, k_n, k_t
 
 
+def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per fixel the coefficient of friction (NaN: frictionless), Mindlin's G* for a
+    frictional Hertz contact and the fixed tangential stiffness of the others (the given
+    ``stiffness_t``, or a pad's no-slip ``8 G* a``; docs/equations.md "Friction"), NaN
+    where they do not apply.
+
+    Raises
+    ------
+    ContactError
+        A frictional point contact of the linear or power model without ``stiffness_t``.
+    """
+    k = len(fixture.fixels)
+    mu, G, fixed = np.full(k, np.nan), np.full(k, np.nan), np.full(k, np.nan)
+    for i, fx in enumerate(fixture.fixels):
+        if fx.friction is None:
+            continue
+        mu[i] = fx.friction
+        if fx.stiffness_t is not None:
+            fixed[i] = fx.stiffness_t
+            continue
+        pad = fx.tip.pad_radius is not None
+        if not pad and fixture.model != "hertz":
+            raise ContactError(
+                f"{fx.name}: a frictional contact of the {fixture.model} model needs its "
+                "tangential stiffness",
+                field=f"fixels[{i}].stiffness_t",
+                expected="stiffness_t: the contact's tangential stiffness in N/m",
+            )
+        try:
+            g_star = effective_shear_modulus(fx.material, fixture.part.material)
+        except MaterialError as err:
+            err.field = err.field or f"fixels[{i}].material"
+            raise
+        if pad:
+            fixed[i] = 8.0 * g_star * fx.tip.pad_radius
+        else:
+            G[i] = g_star
+    return mu, G, fixed
+
+
 def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, pad_k: np.ndarray):
     """Stiffness laws F = c delta^p per contact: a pad's flat punch (unless the linear or
     power model gives it a stiffness), Hertz, or the fixel's own."""
@@ -385,6 +441,7 @@ def build(
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
     law, hz = _law(fixture, surfaces, L_A, L_B, tol, pad_k)
+    mu, g_star, k_t = friction_laws(fixture)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
         surface=tuple(surfaces),
@@ -403,4 +460,7 @@ def build(
         clamp_force=np.array([fx.force or 0.0 for fx in fixture.fixels], float),
         pad_radius=pad_a,
         tilt=tilt,
+        friction=mu,
+        shear_modulus=g_star,
+        tangential_fixed=k_t,
     )

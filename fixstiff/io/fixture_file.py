@@ -903,6 +903,18 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
                 expected="tolerance: on locators (role: locator)",
             )
         tolerance = r.positive(spec["tolerance"], "length", f"{field}.tolerance", allow_zero=True)
+    friction = None
+    if spec.get("friction") is not None:
+        friction = r.positive(spec["friction"], "dimensionless", f"{field}.friction", allow_zero=True)
+    stiffness_t = _optional_positive(r, spec, "stiffness_t", "stiffness", field)
+    if stiffness_t is not None and friction is None and ctx["friction"] is None:
+        raise FixtureFileError(
+            "stiffness_t is a frictional contact's tangential stiffness: the contact has "
+            "no friction",
+            field=f"{field}.stiffness_t",
+            value=spec["stiffness_t"],
+            expected="friction: mu on the fixel (or the fixture's friction:) with it",
+        )
     return Fixel(
         name=name,
         point=point,
@@ -917,6 +929,8 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         support_stiffness=_optional_positive(r, spec, "support_stiffness", "stiffness", field),
         clamp_stiffness=clamp_stiffness,
         tolerance=tolerance,
+        friction=ctx["friction"] if friction is None else friction,
+        stiffness_t=stiffness_t,
     )
 
 
@@ -1125,7 +1139,8 @@ def parse_requirements(
         float, ``max_deflection`` float [m] or dict load -> float [m],
         ``max_pressure_ratio`` float, ``hertz_valid`` bool, ``stable_over_preload``
         (2,) float [N], ``model_independent`` list of str, ``deterministic_location``
-        bool, ``max_locating_error`` float [m].
+        bool, ``max_locating_error`` float [m], ``min_slip_margin`` float, ``no_slip``
+        float.
     """
     r = _Reader(source_map or SourceMap(COMMAND_LINE), Path.cwd())
     spec = r.mapping(value, field, "requirements")
@@ -1239,6 +1254,30 @@ def _req_lift_off(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
     return factor
 
 
+def _req_slip_margin(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    m = r.positive(raw, "dimensionless", field, allow_zero=True)
+    if not m < 1.0:
+        raise FixtureFileError(
+            f"a slip margin is below 1, got {raw!r}",
+            field=field,
+            value=raw,
+            expected="a margin 0 <= m < 1 of 1 - |f_t| / (mu f_n), e.g. 0.3",
+        )
+    return m
+
+
+def _req_no_slip(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
+    factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
+    if not factor >= 1.0:
+        raise FixtureFileError(
+            f"a safety factor must be >= 1, got {raw!r}",
+            field=field,
+            value=raw,
+            expected="a factor >= 1 on every load, e.g. 2 (true: 1)",
+        )
+    return factor
+
+
 def _req_deterministic(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
     return r.boolean(raw, field)
 
@@ -1258,6 +1297,8 @@ _REQUIREMENT_READERS = {
     "min_contact_force": _req_contact_force,
     "max_clamping_displacement": _req_clamping,
     "no_lift_off": _req_lift_off,
+    "min_slip_margin": _req_slip_margin,
+    "no_slip": _req_no_slip,
     "deterministic_location": _req_deterministic,
     "max_locating_error": _req_locating_error,
 }
@@ -1313,6 +1354,9 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
         "models": models,
         "locator": locator,
         "unit": r.length_unit,
+        "friction": None
+        if data.get("friction") is None
+        else r.positive(data["friction"], "dimensionless", "friction", allow_zero=True),
     }
     fixels_raw = r.sequence(
         r.require(data, "fixels", "", "a list of fixels"), "fixels", "a list of fixels"

@@ -250,6 +250,15 @@ _FIXEL = {
             "A locator's position tolerance along its normal [m], |d| <= t (locating "
             "accuracy; default locating_tolerance).  Refused for clamps."
         ),
+        "friction": _q(
+            "Coefficient of friction mu >= 0 of the contact (default: the fixture's "
+            "friction; absent: frictionless).  Adds Mindlin's tangential stiffness and "
+            "the slip results (docs/equations.md, Friction)."
+        ),
+        "stiffness_t": _q(
+            "Tangential stiffness [N/m] of a frictional contact; required for point "
+            "contacts of the linear and power models (Hertz and pads: 8 G* a)."
+        ),
     },
 }
 
@@ -390,6 +399,15 @@ _REQUIREMENTS = {
             "multiple of every load (>= 1); true means 1.",
             "anyOf": [_QUANTITY, {"const": True}],
         },
+        "min_slip_margin": _q(
+            "Every frictional contact keeps a slip margin 1 - |f_t| / (mu f_n) of at least "
+            "this (0 <= m < 1) under every load (docs/equations.md, Friction)."
+        ),
+        "no_slip": {
+            "description": "Safety factor against slip: no frictional contact slips below "
+            "this multiple of every load (>= 1); true means 1.",
+            "anyOf": [_QUANTITY, {"const": True}],
+        },
         "deterministic_location": {
             "type": "boolean",
             "description": "Require the locators to fix every DOF (locating Jacobian of "
@@ -452,6 +470,10 @@ _FIXTURE = {
         "l_c": _q("Characteristic length [m] for scaling (default from the part)."),
         "locating_tolerance": _q(
             "Default position tolerance [m] of every locator without its own tolerance."
+        ),
+        "friction": _q(
+            "Default coefficient of friction of every fixel without its own friction "
+            "(absent: frictionless)."
         ),
         "part": _PART,
         "fixels": {

@@ -79,6 +79,7 @@ def contact_to_dict(c) -> dict[str, Any]:
         "role": c.role,
         "tip_type": c.tip_type,
         "tilt_stiffness": json_number(c.tilt_stiffness),
+        "tangential_stiffness": json_number(c.tangential_stiffness),
         "fit": {
             k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)
             for k, v in c.fit.items()
@@ -105,6 +106,26 @@ def deflection_to_dict(d) -> dict[str, Any]:
             "max_point_deflection": json_number(d.nonlinear_max_point_deflection),
             "max_point": json_array(d.nonlinear_max_point),
             "escaped": d.escaped,
+        },
+    }
+
+
+def friction_to_dict(f) -> dict[str, Any]:
+    """The frictional keys of one load (docs/equations.md "Friction"): all null when the
+    load has no frictional response (a frictionless fixture, or K + K_t not positive
+    definite)."""
+    if f is None:
+        return {"slip_margin": None, "slip_factor": None, "first_slip": None, "friction": None}
+    return {
+        "slip_margin": json_array(f.slip_margin),
+        "slip_factor": json_number(f.slip_factor),
+        "first_slip": f.first_slip,
+        "friction": {
+            "twist": json_array(f.twist),
+            "max_point_deflection": json_number(f.max_point_deflection),
+            "max_point": json_array(f.max_point),
+            "tangential_forces": json_array(f.tangential_forces),
+            "normal_forces": json_array(f.normal_forces),
         },
     }
 
@@ -167,6 +188,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
         "K1": json_array(an.K1),
         "K2": json_array(an.K2),
         "K_gravity": json_array(an.K_gravity),
+        "K_friction": json_array(an.K_friction),
         "preload": {
             "total": json_number(an.preload.total),
             "forces": json_array(an.preload.forces),
@@ -206,8 +228,11 @@ def analysis_to_dict(an) -> dict[str, Any]:
             "prop_7_2_lambda_min": json_number(m.null_curvature),
             "prop_7_2_threshold": json_number((sc.delta_c / sc.l_c) ** 2),
         },
-        "loads": [deflection_to_dict(d) for d in an.loads]
-        or [
+        "loads": [
+            {**d, **friction_to_dict(an.friction[j] if an.friction else None)}
+            for j, d in enumerate(
+                [deflection_to_dict(d) for d in an.loads]
+                or [
             # not computed (K not positive definite): every load case, with null values
             {
                 "name": ld.name,
@@ -225,6 +250,8 @@ def analysis_to_dict(an) -> dict[str, Any]:
                 "nonlinear": None,
             }
             for ld in an.fixture.loads
+                ]
+            )
         ],
         "worst_load": None if worst is None else worst.name,
         "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),

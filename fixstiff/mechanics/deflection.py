@@ -5,6 +5,8 @@ moves by ``v + omega x (x - origin)``.  The *maximal deflection* is the largest 
 displacement over the part's points.  Friction only stiffens a frictionless grasp
 (Section VIII), so by eq. (24) the frictionless worst-case displacement over unit wrenches
 bounds the frictional one: the numbers here are conservative when friction is present.
+:class:`FrictionalDeflection` is the frictional response itself (docs/equations.md
+"Friction").
 """
 
 from __future__ import annotations
@@ -73,6 +75,47 @@ class Deflection:
         """The fixture holds the part under this load: an equilibrium exists and no
         contact lifts off."""
         return not self.escaped and not self.lifted_off
+
+
+@dataclass(frozen=True)
+class FrictionalDeflection:
+    """Linear frictional response of the part to one load case, without slip
+    (docs/equations.md "Friction").
+
+    Attributes
+    ----------
+    name : str
+    twist : (n,) float [m, rad]
+        ``(K + K_t)^-1 w`` from the base state.
+    max_point_deflection : float [m]
+    max_point : (3,) float [m]
+    tangential_forces : (k, 2) float [N]
+        ``k_t W_t^T dq`` along each contact's tangents (0 for frictionless contacts).
+    normal_forces : (k,) float [N]
+        ``F_n + f'_n g . dq``.
+    slip_margin : (k,) float
+        ``1 - |f_t| / (mu f_n)`` (< 0: slips); NaN for frictionless contacts and
+        contacts without force.
+    slip_factor : float or None
+        Smallest multiple of the load at which a contact slips (None: none does).
+    first_slip : str or None
+        That contact.
+    """
+
+    name: str
+    twist: np.ndarray
+    max_point_deflection: float
+    max_point: np.ndarray
+    tangential_forces: np.ndarray
+    normal_forces: np.ndarray
+    slip_margin: np.ndarray
+    slip_factor: float | None
+    first_slip: str | None
+
+    @property
+    def slips(self) -> bool:
+        """A contact slips under the load (slip factor <= 1)."""
+        return self.slip_factor is not None and self.slip_factor <= 1.0
 
 
 def full_twist(twist: np.ndarray, planar: bool) -> np.ndarray:

@@ -305,6 +305,32 @@ def effective_modulus(a: Material, b: Material) -> float:
     return 1.0 / c
 
 
+def effective_shear_modulus(a: Material, b: Material) -> float:
+    """Effective shear modulus G* of Mindlin's tangential contact stiffness (Johnson,
+    *Contact Mechanics*, 1985, sec. 7.2): ``1/G* = (2 - nu_a)/G_a + (2 - nu_b)/G_b`` with
+    ``G = E / (2 (1 + nu))``; a rigid body contributes nothing (docs/equations.md
+    "Friction").
+
+    Returns
+    -------
+    G_star : float [Pa]
+
+    Raises
+    ------
+    MaterialError
+        Both bodies rigid.
+    """
+    c = sum(2.0 * (1.0 + m.nu) * (2.0 - m.nu) / m.E for m in (a, b) if not m.rigid)
+    if c == 0.0:
+        raise MaterialError(
+            f"two rigid bodies ({a.name} on {b.name}) have no tangential compliance",
+            value=(a.name, b.name),
+            expected="at least one deformable body",
+            hint="give the part or the fixel a real material, or stiffness_t",
+        )
+    return 1.0 / c
+
+
 def softer(a: Material, b: Material) -> Material:
     """The body that yields first: the lower yield strength.
 

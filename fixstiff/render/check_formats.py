@@ -19,6 +19,8 @@ RELATION = {
     "min_contact_force": ">=",
     "max_clamping_displacement": "<=",
     "no_lift_off": ">=",
+    "min_slip_margin": ">=",
+    "no_slip": ">=",
     "deterministic_location": ">=",
     "max_locating_error": "<=",
 }
@@ -60,6 +62,9 @@ def measured_text(r: RuleResult) -> str:
     if key == "no_lift_off" and r.measured is not None:
         x = float(r.measured)
         return "none up to 1000 x" if x == float("inf") else f"{x:.4g} x the load"
+    if key == "no_slip" and r.measured is not None:
+        x = float(r.measured)
+        return "none" if x == float("inf") else f"{x:.4g} x the load"
     return value_text(r.measured, r.unit)
 
 
@@ -75,7 +80,7 @@ def limit_text(r: RuleResult) -> str:
     text = value_text(r.limit, r.unit)
     if key == "min_contact_force" and not r.unit:
         text = f"{100 * float(r.limit):.3g} %"
-    if key == "no_lift_off":
+    if key in ("no_lift_off", "no_slip"):
         text = f"{float(r.limit):.4g} x"
     return f"{rel} {text}" if rel else text
 

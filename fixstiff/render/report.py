@@ -209,6 +209,7 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             )
         console.print(lt)
         _render_load_forces(an, console, bx)
+    _render_friction(an, console, bx)
     for w in an.warnings:
         console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + escape(w))
 
@@ -256,6 +257,38 @@ def _render_load_forces(an, console, bx) -> None:
             else:
                 cells.append(q(f, "N") + (" lifts off" if f <= 0 else ""))
         t.add_row(escape(c.name), q(c.force, "N"), *cells)
+    console.print(t)
+
+
+def _render_friction(an, console, bx) -> None:
+    """The frictional response to each load ((K + K_t)^-1 w, no slip; docs/equations.md
+    "Friction"): deflection, slip factor, and the slip margin of every frictional
+    contact."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    if not an.friction:
+        return
+    frictional = [i for i, c in enumerate(an.contacts) if c.tangential_stiffness is not None]
+    t = Table(
+        title="With friction (twist = (K + K_t)^-1 w, no slip)", box=bx, title_justify="left"
+    )
+    t.add_column("load")
+    t.add_column("max point deflection", justify="right")
+    t.add_column("slips at", justify="right")
+    for i in frictional:
+        t.add_column(f"margin {escape(an.contacts[i].name)}", justify="right")
+    for f in an.friction:
+        slip = (
+            "-"
+            if f.slip_factor is None
+            else f"{f.slip_factor:.3g} x" + (f" ({escape(f.first_slip)})" if f.first_slip else "")
+        )
+        margins = []
+        for i in frictional:
+            m = float(f.slip_margin[i])
+            margins.append("-" if math.isnan(m) else ("slips" if m < 0 else f"{m:.3g}"))
+        t.add_row(escape(f.name), q(f.max_point_deflection, "m"), slip, *margins)
     console.print(t)
 
 
