@@ -410,9 +410,7 @@ def _friction(
     if not np.any(cs.frictional):
         return None, k_t[0], ()
     K_f = st.K[0] + K_t[0]
-    s = st.s[0]
-    lam = np.linalg.eigvalsh(K_f * s[:, None] * s[None, :])
-    if not fixture.loads or lam[0] <= st.zero[0]:
+    if not fixture.loads or not kernel.friction_holds(st, K_t)[0]:
         return K_f, k_t[0], ()
     assert kern.points is not None
     wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads])

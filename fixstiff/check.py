@@ -525,7 +525,8 @@ def _slip(an, factor: float, **_: Any) -> list[RuleResult]:
     if np.isinf(x):
         msg = f"no contact slips under any multiple of any load (>= {factor:g})"
     else:
-        msg = f"{worst.first_slip} slips at {x:.4g} x load {worst.name!r} ({'>=' if ok else '<'} {factor:g})"
+        rel = ">=" if ok else "<"
+        msg = f"{worst.first_slip} slips at {x:.4g} x load {worst.name!r} ({rel} {factor:g})"
     return [RuleResult("no_slip", ok, x, factor, "", msg)]
 
 

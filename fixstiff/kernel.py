@@ -335,9 +335,11 @@ def tangential_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
     cs = kern.cs
     F = np.atleast_2d(np.asarray(forces, float))
     k_t = np.broadcast_to(np.nan_to_num(cs.tangential_fixed), F.shape).copy()
-    for i in np.flatnonzero(cs.frictional & np.isnan(cs.tangential_fixed)):
+    hertz = np.flatnonzero(cs.frictional & np.isnan(cs.tangential_fixed))
+    delta = np.maximum(cs.law.finv(F), 0.0) if len(hertz) else F
+    for i in hertz:
         assert cs.hertz is not None and cs.hertz[i] is not None
-        ab = cs.hertz[i].semi_axes(np.maximum(cs.law.finv(F[:, i]), 0.0))
+        ab = cs.hertz[i].semi_axes(delta[:, i])
         k_t[:, i] = 8.0 * cs.shear_modulus[i] * np.sqrt(ab[:, 0] * ab[:, 1])
     return np.where((F > 0) & cs.frictional, k_t, 0.0)
 
@@ -351,6 +353,14 @@ def friction_stiffness(kern: Kernel, forces: np.ndarray) -> tuple[np.ndarray, np
     B, k = k_t.shape
     rows = kern.tangent_rows.reshape(2 * k, -1)
     return assemble_K1(np.repeat(k_t, 2, axis=1), rows), k_t
+
+
+def friction_holds(state: State, K_t: np.ndarray) -> np.ndarray:
+    """(B,) bool -- ``K + K_t`` positive definite: the smallest eigenvalue of its scaled
+    form (Section V-A, the state's S) above the state's zero threshold."""
+    s = state.s
+    K_f = (state.K + K_t) * s[:, :, None] * s[:, None, :]
+    return np.linalg.eigvalsh(K_f)[:, 0] > state.zero
 
 
 @dataclass(frozen=True)
@@ -518,6 +528,7 @@ __all__ = [
     "K2_undeformed",
     "contact_stiffness",
     "displacement",
+    "friction_holds",
     "friction_stiffness",
     "respond_friction",
     "tangent_rows",

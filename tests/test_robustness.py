@@ -140,6 +140,10 @@ def test_unstable_json_still_lists_loads(tmp_path):
             "pad_tilt_margin": None,
             "holds": None,
             "nonlinear": None,
+            "slip_margin": None,  # frictionless: tests/test_friction.py
+            "slip_factor": None,
+            "first_slip": None,
+            "friction": None,
         }
     ]
 

@@ -129,8 +129,7 @@ NoSlipOpt = Annotated[
     str | None,
     typer.Option(
         "--no-slip",
-        help="Safety factor on every load against slip of a frictional contact, e.g. 2 "
-        "(true: 1).",
+        help="Safety factor on every load against slip of a frictional contact, e.g. 2 (true: 1).",
         show_default=False,
     ),
 ]

@@ -280,8 +280,9 @@ def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per fixel the coefficient of friction (NaN: frictionless), Mindlin's G* for a
-    frictional Hertz contact and the fixed tangential stiffness of the others (the given
+    """Per fixel the coefficient of friction (NaN: frictionless, also for mu = 0),
+    Mindlin's G* for a frictional Hertz contact and the fixed tangential stiffness of the
+    others (the given
     ``stiffness_t``, or a pad's no-slip ``8 G* a``; docs/equations.md "Friction"), NaN
     where they do not apply.
 
@@ -293,7 +294,7 @@ def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     k = len(fixture.fixels)
     mu, G, fixed = np.full(k, np.nan), np.full(k, np.nan), np.full(k, np.nan)
     for i, fx in enumerate(fixture.fixels):
-        if fx.friction is None:
+        if not fx.friction:  # mu = 0 is frictionless: no tangential spring either
             continue
         mu[i] = fx.friction
         if fx.stiffness_t is not None:

@@ -905,7 +905,9 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
         tolerance = r.positive(spec["tolerance"], "length", f"{field}.tolerance", allow_zero=True)
     friction = None
     if spec.get("friction") is not None:
-        friction = r.positive(spec["friction"], "dimensionless", f"{field}.friction", allow_zero=True)
+        friction = r.positive(
+            spec["friction"], "dimensionless", f"{field}.friction", allow_zero=True
+        )
     stiffness_t = _optional_positive(r, spec, "stiffness_t", "stiffness", field)
     if stiffness_t is not None and friction is None and ctx["friction"] is None:
         raise FixtureFileError(

@@ -233,23 +233,23 @@ def analysis_to_dict(an) -> dict[str, Any]:
             for j, d in enumerate(
                 [deflection_to_dict(d) for d in an.loads]
                 or [
-            # not computed (K not positive definite): every load case, with null values
-            {
-                "name": ld.name,
-                "wrench": json_array(ld.wrench),
-                "twist": None,
-                "max_point_deflection": None,
-                "max_point": None,
-                "contact_forces": None,
-                "contact_forces_linear": None,
-                "lifted_off": [],
-                "lift_off_factor": None,
-                "first_lift_off": None,
-                "pad_tilt_margin": None,
-                "holds": None,
-                "nonlinear": None,
-            }
-            for ld in an.fixture.loads
+                    # not computed (K not positive definite): every load case, with null values
+                    {
+                        "name": ld.name,
+                        "wrench": json_array(ld.wrench),
+                        "twist": None,
+                        "max_point_deflection": None,
+                        "max_point": None,
+                        "contact_forces": None,
+                        "contact_forces_linear": None,
+                        "lifted_off": [],
+                        "lift_off_factor": None,
+                        "first_lift_off": None,
+                        "pad_tilt_margin": None,
+                        "holds": None,
+                        "nonlinear": None,
+                    }
+                    for ld in an.fixture.loads
                 ]
             )
         ],

@@ -270,9 +270,7 @@ def _render_friction(an, console, bx) -> None:
     if not an.friction:
         return
     frictional = [i for i, c in enumerate(an.contacts) if c.tangential_stiffness is not None]
-    t = Table(
-        title="With friction (twist = (K + K_t)^-1 w, no slip)", box=bx, title_justify="left"
-    )
+    t = Table(title="With friction (twist = (K + K_t)^-1 w, no slip)", box=bx, title_justify="left")
     t.add_column("load")
     t.add_column("max point deflection", justify="right")
     t.add_column("slips at", justify="right")
