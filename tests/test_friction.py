@@ -52,7 +52,7 @@ def shear_modulus_by_hand(*names: str) -> float:
 
 
 def mindlin_force(delta_t, mu, P, G, a):
-    """Mindlin's partial-slip law (Johnson eq. 7.48, the loading curve):
+    """Mindlin's partial-slip law (Johnson sec. 7.2, the loading curve):
     ``Q = mu P (1 - (1 - 16 G* a delta_t / (3 mu P))^(3/2))``."""
     return mu * P * (1.0 - (1.0 - 16.0 * G * a * delta_t / (3.0 * mu * P)) ** 1.5)
 
@@ -178,7 +178,7 @@ def sphere_contact(force: float, mu: float = 0.3):
 
 
 def test_hertz_k_t_is_8_G_a_with_the_hertz_radius():
-    """Sphere on flat: a = (3 P R / (4 E*))^(1/3) (Johnson eq. 4.22)."""
+    """Sphere on flat: a = (3 P R / (4 E*))^(1/3) (Johnson sec. 4.2)."""
     P, R = 500.0, 0.150
     c = sphere_contact(P)
     steel, alu = (get_material(n, field="") for n in ("steel-4140", "aluminium-6061"))
