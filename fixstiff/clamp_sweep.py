@@ -5,14 +5,16 @@ solved (:mod:`fixstiff.mechanics.statics`, all levels at once) and the stiffness
 stability class and deflections come from the one kernel (:mod:`fixstiff.kernel`).  The
 sweep reports where the verdict changes (critical total clamp forces, refined as critical
 preloads are), the smallest scale at which each load is held without lift-off -- the
-minimum clamping force for the operation -- and the scale at which a contact's peak
-pressure first reaches first yield (docs/equations.md, "Clamped state and loads").
+minimum clamping force for the operation -- with friction also the smallest scale at
+which no contact slips under each load (docs/equations.md, "Friction"), and the scale at
+which a contact's peak pressure first reaches first yield (docs/equations.md, "Clamped
+state and loads").
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
@@ -71,6 +73,14 @@ class ClampSweepResult:
     min_scale : dict of str -> float or None
         Per load, the smallest scale in the range at which the load is held (refined to
         :data:`ONSET_RTOL`); None when it is held nowhere in the range.
+    no_slip : dict of str -> (n,) bool
+        Per load, with friction: ``K + K_t`` positive definite and no frictional contact
+        slips under the load (slip factor > 1, the linear frictional response); empty
+        without friction.
+    min_slip_scale : dict of str -> float or None
+        Per load, with friction: the smallest scale in the range from which the load does
+        not make the part slip (refined to :data:`ONSET_RTOL`); None when it slips
+        everywhere in the range; empty without friction.
     yield_onset : float or None
         The smallest scale at which a peak pressure reaches first yield; None when none
         does in the range.
@@ -93,6 +103,8 @@ class ClampSweepResult:
     yield_onset: float | None
     critical: tuple[CriticalPreload, ...]
     dof: tuple[str, ...]
+    no_slip: dict[str, np.ndarray] = field(default_factory=dict)
+    min_slip_scale: dict[str, float | None] = field(default_factory=dict)
 
 
 class _Scaled:
@@ -109,6 +121,7 @@ class _Scaled:
         self.gravity = np.zeros(n) if g is None else g[dof_indices(fixture.planar)]
         self.total = float(self.cs.clamp_force.sum())
         self.wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads])
+        self.frictional = bool(np.any(self.cs.frictional))
 
     def clamped(
         self, s: np.ndarray, *, strict: bool = False
@@ -138,6 +151,17 @@ class _Scaled:
         )
         gap = np.where(in_contact, loaded.state.approach, np.inf)
         return eq.ok & loaded.ok & np.all(np.nan_to_num(gap, nan=-1.0) > 0, axis=1)
+
+    def slip_free(self, st: kernel.State) -> np.ndarray:
+        """(B, L) bool: ``K + K_t`` positive definite and no contact slips under load j
+        (slip factor > 1) at the states ``st`` (docs/equations.md "Friction")."""
+        K_t, k_t = kernel.friction_stiffness(self.kern, st.forces)
+        ok = kernel.friction_holds(st, K_t)
+        out = np.zeros((len(ok), len(self.wrenches)), bool)
+        if np.any(ok) and len(self.wrenches):
+            r = kernel.respond_friction(self.kern, st, K_t, k_t, self.wrenches, ok)
+            out[ok] = r.slip_factor > 1.0
+        return out
 
     def pressure_ratio(self, eq: statics.Equilibrium) -> np.ndarray:
         """(B,) largest p0 / first-yield pressure in the clamped states."""
@@ -207,6 +231,7 @@ def clamp_sweep(
     cls = col["cls"].astype(int)
     crit = critical_levels(fam, s * fam.total, cls)
     held = {n: col[f"held:{n}"].astype(bool) for n in names}
+    no_slip = {n: col[f"slip:{n}"].astype(bool) for n in names if fam.frictional}
     return ClampSweepResult(
         scales=s,
         clamp_force=s * fam.total,
@@ -224,6 +249,12 @@ def clamp_sweep(
         yield_onset=_yield_onset(fam, s, col["ratio"]),
         critical=crit,
         dof=DOF_NAMES_PLANAR if fixture.planar else DOF_NAMES_3D,
+        no_slip=no_slip,
+        min_slip_scale={
+            n: _onset(fam, s, no_slip[n], partial(_slip_free_at, fam, j=j))
+            for j, n in enumerate(names)
+            if fam.frictional
+        },
     )
 
 
@@ -246,7 +277,19 @@ def _chunk(fam: _Scaled, s: np.ndarray) -> dict[str, np.ndarray]:
     for j, ld in enumerate(fam.fixture.loads):
         out[f"defl:{ld.name}"] = defl[:, j]
         out[f"held:{ld.name}"] = fam.held(m, eq, j)
+    if fam.frictional:
+        free = fam.slip_free(st)
+        for j, ld in enumerate(fam.fixture.loads):
+            out[f"slip:{ld.name}"] = free[:, j]
     return out
+
+
+def _slip_free_at(fam: _Scaled, x: float, *, j: int) -> bool:
+    _, eq = fam.clamped(np.array([x]))
+    if not eq.ok[0]:
+        return False
+    st = kernel.evaluate(fam.kern, eq.state.forces, grad=eq.state.grad)
+    return bool(fam.slip_free(st)[0, j])
 
 
 def _held_at(fam: _Scaled, x: float, *, j: int) -> bool:

@@ -400,24 +400,36 @@ class FrictionResponse:
 
 
 def respond_friction(
-    kern: Kernel, state: State, K_t: np.ndarray, k_t: np.ndarray, wrenches: np.ndarray
+    kern: Kernel,
+    state: State,
+    K_t: np.ndarray,
+    k_t: np.ndarray,
+    wrenches: np.ndarray,
+    select: np.ndarray | None = None,
 ) -> FrictionResponse:
     """Linear frictional response of ``state`` (frictional stiffness ``K_t``, (B, n, n),
-    and ``k_t``, (B, k), from :func:`friction_stiffness`; ``K + K_t`` positive definite)
-    to ``wrenches`` (L, n) [N, N·m], from the base state and without slip."""
+    and ``k_t``, (B, k), from :func:`friction_stiffness`) to ``wrenches`` (L, n) [N, N·m],
+    from the base state and without slip.
+
+    ``select`` : (B,) bool picks the batch entries to solve (default: all); for each
+    ``K + K_t`` must be positive definite (:func:`friction_holds`).  The result has one
+    row per selected entry.
+    """
     if kern.features is None:
         raise ValueError("the kernel was built without deflection points")
     cs = kern.cs
     W = np.atleast_2d(np.asarray(wrenches, float))
-    K = state.K + K_t
+    K, F, df, G = state.K + K_t, state.forces, state.df, state.grad
+    if select is not None:
+        K, F, df, k_t = K[select], F[select], df[select], k_t[select]
+        G = G[select] if G.ndim == 3 else G
     B, L = K.shape[0], W.shape[0]
     twist = np.swapaxes(np.linalg.solve(K, np.broadcast_to(W.T, (B,) + W.T.shape)), -1, -2)
     flat = full_twist(np.swapaxes(twist, 0, 1).reshape(L * B, -1), kern.planar)
     dmax, imax = max_displacement(flat, kern.features)
-    G = state.grad
     path = "bkn,bln->blk" if G.ndim == 3 else "kn,bln->blk"
-    dF = state.df[:, None, :] * np.einsum(path, G, twist)  # (B, L, k)
-    F_n = state.forces[:, None, :]
+    dF = df[:, None, :] * np.einsum(path, G, twist)  # (B, L, k)
+    F_n = F[:, None, :]
     f_t = k_t[:, None, :, None] * np.einsum("kjn,bln->blkj", kern.tangent_rows, twist)
     ft = np.linalg.norm(f_t, axis=-1)
     mu = cs.friction

@@ -309,3 +309,33 @@ def test_json_keys_of_a_frictionless_example_are_null():
     doc = json.loads(run.stdout)
     assert doc["K_friction"] is None
     assert {ld["slip_factor"] for ld in doc["loads"]} == {None}
+
+
+# ------------------------------------------------------------------------ clamp sweep
+
+
+def test_clamp_sweep_finds_the_clamp_force_below_which_the_part_slips(tmp_path):
+    """The vise slips while 2 mu (s F) < Q: the minimum clamp scale is Q / (2 mu F) = 0.3,
+    refined to the sweep's 1e-9."""
+    from fixstiff.clamp_sweep import clamp_sweep
+
+    r = clamp_sweep(vise(), np.linspace(0.1, 2.0, 8))
+    assert r.min_slip_scale["push"] == pytest.approx(Q / (2 * MU * F_CLAMP), rel=2e-9)
+    np.testing.assert_array_equal(r.no_slip["push"], r.scales > Q / (2 * MU * F_CLAMP))
+    assert r.min_scale["push"] is None  # frictionless, nothing holds it along y
+    path = tmp_path / "vise.yaml"
+    path.write_text(VISE)
+    run = CliRunner().invoke(app, ["sweep", str(path), "--clamp-scale", "0.1:2:8", "--json"])
+    assert run.exit_code == 0, run.output
+    out = json.loads(run.stdout)
+    assert out["min_clamp_scale_slip"]["push"] == pytest.approx(0.3, rel=2e-9)
+    text = CliRunner().invoke(app, ["sweep", str(path), "--clamp-scale", "0.1:2:8"])
+    assert "no slip from x0.3 of the clamp forces (total 900 N)" in text.stdout
+
+
+def test_frictionless_clamp_sweep_has_no_slip_results():
+    from fixstiff.clamp_sweep import clamp_sweep
+
+    fx = load_fixture(ROOT / "fixtures" / "plate_321_roughing.yaml").fixture
+    r = clamp_sweep(fx, [0.5, 1.0])
+    assert r.no_slip == {} and r.min_slip_scale == {}

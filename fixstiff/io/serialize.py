@@ -335,6 +335,8 @@ def clamp_sweep_to_dict(r) -> dict[str, Any]:
         "deflections": {k: json_array(v) for k, v in r.deflections.items()},
         "held": {k: json_array(v) for k, v in r.held.items()},
         "min_clamp_scale": {k: json_number(v) for k, v in r.min_scale.items()},
+        "no_slip": {k: json_array(v) for k, v in r.no_slip.items()},
+        "min_clamp_scale_slip": {k: json_number(v) for k, v in r.min_slip_scale.items()},
         "yield_onset_scale": json_number(r.yield_onset),
         "critical": [
             {

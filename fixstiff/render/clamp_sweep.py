@@ -29,13 +29,24 @@ def clamp_sweep_lines(r, source: str) -> list[str]:
     total = r.clamp_force[0] / r.scales[0]
     for load, s in r.min_scale.items():
         if s is None:
-            lines.append(f"  load {load!r}: not held anywhere in the range (a contact lifts off)")
+            why = "frictionless statics" if r.min_slip_scale else "a contact lifts off"
+            lines.append(f"  load {load!r}: not held anywhere in the range ({why})")
         elif s <= r.scales[0]:
             lines.append(f"  load {load!r}: held over the whole range")
         else:
             lines.append(
                 f"  load {load!r}: held from x{s:.4g} of the clamp forces (total "
                 f"{q(s * total, 'N')}): below it a contact lifts off"
+            )
+    for load, s in r.min_slip_scale.items():
+        if s is None:
+            lines.append(f"  load {load!r}: the part slips everywhere in the range")
+        elif s <= r.scales[0]:
+            lines.append(f"  load {load!r}: no contact slips over the whole range")
+        else:
+            lines.append(
+                f"  load {load!r}: no slip from x{s:.4g} of the clamp forces (total "
+                f"{q(s * total, 'N')}): below it a frictional contact slips"
             )
     if r.yield_onset is None:
         lines.append("  no contact reaches first yield in the range")
