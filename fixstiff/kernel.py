@@ -338,8 +338,9 @@ def tangential_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
     hertz = np.flatnonzero(cs.frictional & np.isnan(cs.tangential_fixed))
     delta = np.maximum(cs.law.finv(F), 0.0) if len(hertz) else F
     for i in hertz:
-        assert cs.hertz is not None and cs.hertz[i] is not None
-        ab = cs.hertz[i].semi_axes(delta[:, i])
+        hz = None if cs.hertz is None else cs.hertz[i]
+        assert hz is not None  # friction_laws: Hertz point contacts only
+        ab = hz.semi_axes(delta[:, i])
         k_t[:, i] = 8.0 * cs.shear_modulus[i] * np.sqrt(ab[:, 0] * ab[:, 1])
     return np.where((F > 0) & cs.frictional, k_t, 0.0)
 

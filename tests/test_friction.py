@@ -339,3 +339,16 @@ def test_frictionless_clamp_sweep_has_no_slip_results():
     fx = load_fixture(ROOT / "fixtures" / "plate_321_roughing.yaml").fixture
     r = clamp_sweep(fx, [0.5, 1.0])
     assert r.no_slip == {} and r.min_slip_scale == {}
+
+
+def test_the_vise_file_is_valid_under_the_schema():
+    import jsonschema
+    import yaml
+
+    from fixstiff.io.schema import fixture_schema
+
+    jsonschema.validate(yaml.safe_load(VISE), fixture_schema())
+    bad = yaml.safe_load(VISE)
+    bad["fixels"][0]["fricton"] = 0.2
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, fixture_schema())

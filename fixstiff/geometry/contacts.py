@@ -300,7 +300,8 @@ def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         if fx.stiffness_t is not None:
             fixed[i] = fx.stiffness_t
             continue
-        pad = fx.tip.pad_radius is not None
+        a_pad = fx.tip.pad_radius
+        pad = a_pad is not None
         if not pad and fixture.model != "hertz":
             raise ContactError(
                 f"{fx.name}: a frictional contact of the {fixture.model} model needs its "
@@ -313,8 +314,8 @@ def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         except MaterialError as err:
             err.field = err.field or f"fixels[{i}].material"
             raise
-        if pad:
-            fixed[i] = 8.0 * g_star * fx.tip.pad_radius
+        if a_pad is not None:
+            fixed[i] = 8.0 * g_star * a_pad
         else:
             G[i] = g_star
     return mu, G, fixed
