@@ -262,32 +262,41 @@ def _render_load_forces(an, console, bx) -> None:
 
 def _render_friction(an, console, bx) -> None:
     """The frictional response to each load ((K + K_t)^-1 w, no slip; docs/equations.md
-    "Friction"): deflection, slip factor, and the slip margin of every frictional
-    contact."""
+    "Friction"): deflection and slip factor per load, then the slip margin of every
+    frictional contact under each load."""
     from rich.markup import escape
     from rich.table import Table
 
     if not an.friction:
         return
-    frictional = [i for i, c in enumerate(an.contacts) if c.tangential_stiffness is not None]
     t = Table(title="With friction (twist = (K + K_t)^-1 w, no slip)", box=bx, title_justify="left")
-    t.add_column("load")
-    t.add_column("max point deflection", justify="right")
-    t.add_column("slips at", justify="right")
-    for i in frictional:
-        t.add_column(f"margin {escape(an.contacts[i].name)}", justify="right")
+    for col in ("load", "max point deflection", "at point", "slips at"):
+        t.add_column(col, justify="left" if col == "load" else "right")
     for f in an.friction:
         slip = (
             "-"
             if f.slip_factor is None
             else f"{f.slip_factor:.3g} x" + (f" ({escape(f.first_slip)})" if f.first_slip else "")
         )
-        margins = []
-        for i in frictional:
-            m = float(f.slip_margin[i])
-            margins.append("-" if math.isnan(m) else ("slips" if m < 0 else f"{m:.3g}"))
-        t.add_row(escape(f.name), q(f.max_point_deflection, "m"), slip, *margins)
+        pt = _same_unit(f.max_point[: 2 if an.fixture.planar else 3], "m")
+        t.add_row(escape(f.name), q(f.max_point_deflection, "m"), pt, slip)
     console.print(t)
+    m = Table(
+        title="Slip margins 1 - |f_t| / (mu f_n) under each load", box=bx, title_justify="left"
+    )
+    m.add_column("fixel")
+    m.add_column("k_t", justify="right")
+    for f in an.friction:
+        m.add_column(escape(f.name), justify="right")
+    for i, c in enumerate(an.contacts):
+        if c.tangential_stiffness is None:
+            continue
+        cells = []
+        for f in an.friction:
+            x = float(f.slip_margin[i])
+            cells.append("-" if math.isnan(x) else ("slips" if x < 0 else f"{x:.3g}"))
+        m.add_row(escape(c.name), q(c.tangential_stiffness, "N/m"), *cells)
+    console.print(m)
 
 
 def _render_verbose(an, console, bx) -> None:
