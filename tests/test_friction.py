@@ -352,3 +352,28 @@ def test_the_vise_file_is_valid_under_the_schema():
     bad["fixels"][0]["fricton"] = 0.2
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(bad, fixture_schema())
+
+
+def test_slip_factor_is_the_root_of_the_slip_condition_with_changing_normal_forces():
+    """block_on_pads with friction 0.2: the normal forces change under the loads
+    (dF_n != 0), so the root of |s f_t| = mu (F + s dF_n) is not mu F / |f_t|.  At the
+    reported factor the first contact is exactly at the limit, every other one inside it;
+    just below it none slips."""
+    fx = load_fixture(ROOT / "fixtures" / "block_on_pads.yaml").fixture
+    fx = fx.replace(fixels=tuple(replace(f, friction=0.2) for f in fx.fixels))
+    an = analyze(fx)
+    F = np.array([c.force for c in an.contacts])
+    names = [c.name for c in an.contacts]
+    for f in an.friction:
+        ft = np.linalg.norm(f.tangential_forces, axis=1)
+        dF = f.normal_forces - F
+        assert np.max(np.abs(dF) / F) > 1e-2  # the normal forces do change
+
+        def room(s):
+            return 0.2 * (F + s * dF) - s * ft  # >= 0: no slip at s x the load
+
+        s = f.slip_factor
+        i = names.index(f.first_slip)
+        assert room(s)[i] == pytest.approx(0.0, abs=1e-9 * 0.2 * F[i])
+        assert np.all(room(s * (1 - 1e-9)) > 0)
+        np.testing.assert_allclose(f.slip_margin, 1 - ft / (0.2 * f.normal_forces), rtol=1e-12)
