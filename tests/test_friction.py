@@ -369,7 +369,7 @@ def test_slip_factor_is_the_root_of_the_slip_condition_with_changing_normal_forc
         dF = f.normal_forces - F
         assert np.max(np.abs(dF) / F) > 1e-2  # the normal forces do change
 
-        def room(s):
+        def room(s, dF=dF, ft=ft):
             return 0.2 * (F + s * dF) - s * ft  # >= 0: no slip at s x the load
 
         s = f.slip_factor
