@@ -209,6 +209,7 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
             )
         console.print(lt)
         _render_load_forces(an, console, bx)
+    _render_friction(an, console, bx)
     for w in an.warnings:
         console.print(("warning: " if plain else "[yellow]warning:[/yellow] ") + escape(w))
 
@@ -257,6 +258,45 @@ def _render_load_forces(an, console, bx) -> None:
                 cells.append(q(f, "N") + (" lifts off" if f <= 0 else ""))
         t.add_row(escape(c.name), q(c.force, "N"), *cells)
     console.print(t)
+
+
+def _render_friction(an, console, bx) -> None:
+    """The frictional response to each load ((K + K_t)^-1 w, no slip; docs/equations.md
+    "Friction"): deflection and slip factor per load, then the slip margin of every
+    frictional contact under each load."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    if not an.friction:
+        return
+    t = Table(title="With friction (twist = (K + K_t)^-1 w, no slip)", box=bx, title_justify="left")
+    for col in ("load", "max point deflection", "at point", "slips at"):
+        t.add_column(col, justify="left" if col == "load" else "right")
+    for f in an.friction:
+        slip = (
+            "-"
+            if f.slip_factor is None
+            else f"{f.slip_factor:.3g} x" + (f" ({escape(f.first_slip)})" if f.first_slip else "")
+        )
+        pt = _same_unit(f.max_point[: 2 if an.fixture.planar else 3], "m")
+        t.add_row(escape(f.name), q(f.max_point_deflection, "m"), pt, slip)
+    console.print(t)
+    m = Table(
+        title="Slip margins 1 - |f_t| / (mu f_n) under each load", box=bx, title_justify="left"
+    )
+    m.add_column("fixel")
+    m.add_column("k_t", justify="right")
+    for f in an.friction:
+        m.add_column(escape(f.name), justify="right")
+    for i, c in enumerate(an.contacts):
+        if c.tangential_stiffness is None:
+            continue
+        cells = []
+        for f in an.friction:
+            x = float(f.slip_margin[i])
+            cells.append("-" if math.isnan(x) else ("slips" if x < 0 else f"{x:.3g}"))
+        m.add_row(escape(c.name), q(c.tangential_stiffness, "N/m"), *cells)
+    console.print(m)
 
 
 def _render_verbose(an, console, bx) -> None:
