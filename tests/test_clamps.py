@@ -343,3 +343,22 @@ def test_clamp_rules_as_flags():
     assert "no_lift_off" in r.stdout and "max_clamping_displacement" in r.stdout
     r = CliRunner().invoke(app, ["check", path, "--no-lift-off", "0.5"])
     assert r.exit_code == 2 and "between 1 and 1000" in r.stderr
+
+
+def test_a_clamp_stiffness_read_as_a_contact_law_is_said():
+    """With the linear model in use, a clamp's stiffness: is its contact law: the file
+    says so, since under Hertz alone it would have been the clamp's spring."""
+    from fixstiff.io.fixture_file import parse_fixture
+
+    text = CLAMP_FILE.replace(
+        "loads:", "requirements: {model_independent: [hertz, linear]}\nloads:", 1
+    )
+    for old, new in (
+        ("material: steel-4140}", "material: steel-4140, stiffness: 1e8 N/m}"),
+        ("support_stiffness: 2e8 N/m}", "support_stiffness: 2e8 N/m, stiffness: 1e8 N/m}"),
+        ("clamp_stiffness: 4e7 N/m}", "clamp_stiffness: 4e7 N/m, stiffness: 1e8 N/m}"),
+    ):
+        text = text.replace(old, new)
+    doc = parse_fixture(text, filename="plate.yaml")
+    assert any("fixels[7].stiffness: read as the contact law" in w for w in doc.warnings)
+    assert doc.fixture.fixels[7].force_controlled

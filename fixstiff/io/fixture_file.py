@@ -871,6 +871,13 @@ def _read_fixel(r: _Reader, value: Any, i: int, ctx: dict) -> Fixel:
             )
         clamp_stiffness = r.positive(raw_stiffness, "stiffness", f"{field}.stiffness")
         raw_stiffness = None
+    elif clamp and raw_stiffness is not None and clamp_stiffness is None:
+        # with a linear or power model in use, stiffness: is the contact law, not a spring
+        r.warnings.append(
+            f"{field}.stiffness: read as the contact law of model "
+            f"{'/'.join(m for m in ctx['models'] if m != Model.HERTZ)}; the clamp is "
+            "force-controlled under Hertz (give clamp_stiffness: for a screw clamp's spring)"
+        )
     stiffness = _read_stiffness(r, raw_stiffness, f"{field}.stiffness", ctx["models"])
     force = _optional_positive(r, spec, "force", "force", field)
     if clamp and force is None:
