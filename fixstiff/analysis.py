@@ -419,6 +419,9 @@ def _friction(
     for j, ld in enumerate(fixture.loads):
         factor = float(r.slip_factor[0, j])
         first = int(r.first_slip[0, j])
+        after = None
+        if np.isfinite(factor) and factor <= 1.0:
+            after = kernel.slip_path(kern, st, K_t, k_t, wrenches[j])
         out.append(
             FrictionalDeflection(
                 ld.name,
@@ -430,6 +433,8 @@ def _friction(
                 r.slip_margin[0, j],
                 factor if np.isfinite(factor) else None,
                 cs.names[first] if first >= 0 else None,
+                after,
+                () if after is None else tuple(cs.names[i] for i in after.slipped),
             )
         )
     return K_f, k_t[0], tuple(out)
@@ -438,10 +443,22 @@ def _friction(
 def _slip_warnings(f: FrictionalDeflection) -> list[str]:
     if not f.slips:
         return []
-    return [
+    head = (
         f"load {f.name!r} makes {f.first_slip} slip at {f.slip_factor:.3g} x the load "
-        "(tangential force above mu times the normal force): friction does not hold the "
-        "part there and the frictional deflection is not valid"
+        "(tangential force above mu times the normal force)"
+    )
+    p = f.after_slip
+    if p is None:
+        return [head + ": the no-slip frictional deflection is not valid"]
+    names = ", ".join(f.slipped)
+    if p.holds:
+        return [
+            f"{head}; with {names} sliding the fixture still holds the part, deflecting "
+            f"{p.max_point_deflection * 1e6:.3g} um at most"
+        ]
+    return [
+        f"{head}; with {names} sliding the part slides away at {p.reached:.3g} x the "
+        "load: friction does not hold it"
     ]
 
 

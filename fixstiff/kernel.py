@@ -450,6 +450,120 @@ def respond_friction(
     )
 
 
+@dataclass(frozen=True)
+class SlipPath:
+    """The part under a growing load once contacts start to slip (docs/equations.md
+    "Friction", sliding).
+
+    Attributes
+    ----------
+    holds : bool
+        An equilibrium exists up to the full load: the sticking contacts and the sliding
+        ones (carrying ``mu f_n`` along their slip direction) still hold the part.
+    reached : float
+        The load factor the path reached (1 when it holds; where the part starts to slide
+        away otherwise).
+    slipped : tuple of int
+        Contacts that slip, in the order they do.
+    twist : (n,) float [m, rad]
+        Displacement at ``reached`` from the base state.
+    max_point_deflection : float [m]
+    """
+
+    holds: bool
+    reached: float
+    slipped: tuple[int, ...]
+    twist: np.ndarray
+    max_point_deflection: float
+
+
+def slip_path(
+    kern: Kernel, state: State, K_t: np.ndarray, k_t: np.ndarray, wrench: np.ndarray
+) -> SlipPath:
+    """Follow the load ``s w`` (s from 0 to 1) of entry 0 of ``state`` past slip.
+
+    Piecewise linear (first order, monotonic loading): on each stretch the sticking
+    contacts keep their tangential springs and a sliding contact i carries
+    ``mu_i f_n,i(q) e_i`` along its slip direction e_i, so ``A q = s w - b`` with
+    ``A = K + sum_stick k_t R^T R + sum_slide mu f'_n R^T e g^T`` (non-symmetric) and
+    ``b = sum_slide mu F_n R^T e``; the next contact slips where
+    ``|f_t(s)| = mu f_n(s)`` (a quadratic in s).  The part slides away where the
+    symmetric part of A stops being positive definite or a normal force reaches zero.
+    """
+    cs = kern.cs
+    mu = cs.friction
+    K = state.K[0]
+    G = state.grad[0] if state.grad.ndim == 3 else state.grad
+    F, df, kt = state.forces[0], state.df[0], k_t[0]
+    R = kern.tangent_rows  # (k, 2, n)
+    w = np.asarray(wrench, float)
+    stick = kt > 0
+    slide = np.zeros(cs.k, bool)
+    e = np.zeros((cs.k, 2))
+    s0, order = 0.0, list[int]()
+    scale = state.s[0]
+    q = np.zeros(len(w))
+    while True:
+        A = K + np.einsum("k,kjn,kjm->nm", np.where(stick, kt, 0.0), R, R)
+        b = np.zeros(len(w))
+        for i in np.flatnonzero(slide):
+            Re = e[i] @ R[i]  # (n,) the slip direction's row
+            A = A + mu[i] * df[i] * np.outer(Re, G[i])
+            b = b + mu[i] * F[i] * Re
+        As = A * scale[:, None] * scale[None, :]
+        if np.linalg.eigvalsh(0.5 * (As + As.T))[0] <= state.zero[0]:
+            return _slip_end(kern, False, s0, order, q)
+        q0 = np.linalg.solve(A, -b)  # q(s) = q0 + s q1 on this stretch
+        q1 = np.linalg.solve(A, w)
+        fn0, fn1 = F + df * (G @ q0), df * (G @ q1)
+        nxt, who = 1.0, []
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lift = np.where(fn1 < 0, -fn0 / fn1, np.inf)
+        if np.any(lift[stick | slide] <= 1.0):
+            s_lift = float(np.min(lift[stick | slide]))
+            if s_lift > s0:
+                nxt = min(nxt, s_lift)
+        for i in np.flatnonzero(stick):
+            a0, a1 = kt[i] * (R[i] @ q0), kt[i] * (R[i] @ q1)  # f_t = a0 + s a1
+            # |a0 + s a1|^2 = mu^2 (fn0 + s fn1)^2: a quadratic c2 s^2 + c1 s + c0 = 0
+            c2 = a1 @ a1 - (mu[i] * fn1[i]) ** 2
+            c1 = 2 * (a0 @ a1) - 2 * mu[i] ** 2 * fn0[i] * fn1[i]
+            c0 = a0 @ a0 - (mu[i] * fn0[i]) ** 2
+            real = _real_roots(c2, c1, c0)
+            ahead = [r for r in real if r > s0 * (1 + 1e-12) + 1e-15]
+            if ahead and min(ahead) < nxt * (1 - 1e-9):
+                nxt, who = min(ahead), [i]
+            elif ahead and abs(min(ahead) - nxt) <= 1e-9 * nxt:
+                who.append(i)  # slips together with the one found (a symmetric layout)
+        q = q0 + nxt * q1
+        if not who:
+            if nxt < 1.0:  # a normal force reaches zero: the part leaves that contact
+                return _slip_end(kern, False, nxt, order, q)
+            return _slip_end(kern, True, 1.0, order, q)
+        for i in who:
+            f = kt[i] * (R[i] @ q)
+            e[i] = f / max(float(np.linalg.norm(f)), 1e-300)
+            stick[i], slide[i] = False, True
+            order.append(int(i))
+        s0 = nxt
+
+
+def _real_roots(c2: float, c1: float, c0: float) -> list[float]:
+    """Real roots of ``c2 s^2 + c1 s + c0``."""
+    if c2 == 0.0:
+        return [] if c1 == 0.0 else [-c0 / c1]
+    disc = c1 * c1 - 4.0 * c2 * c0
+    if disc < 0.0:
+        return []
+    r = np.sqrt(disc)
+    return [(-c1 - r) / (2.0 * c2), (-c1 + r) / (2.0 * c2)]
+
+
+def _slip_end(kern: Kernel, holds: bool, s: float, order: list[int], q: np.ndarray) -> SlipPath:
+    d, _ = displacement(kern, q[None])
+    return SlipPath(holds, float(s), tuple(order), q, float(d[0]))
+
+
 def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:
     """(B,) [N/m] -- the default k_c: mean stiffness of the elastic contacts carrying force
     (every contact of a paper grasp; a clamp's constant force has no stiffness)."""
@@ -539,6 +653,8 @@ def respond(
 
 __all__ = [
     "K2_undeformed",
+    "SlipPath",
+    "slip_path",
     "contact_stiffness",
     "displacement",
     "friction_holds",

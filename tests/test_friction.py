@@ -377,3 +377,36 @@ def test_slip_factor_is_the_root_of_the_slip_condition_with_changing_normal_forc
         assert room(s)[i] == pytest.approx(0.0, abs=1e-9 * 0.2 * F[i])
         assert np.all(room(s * (1 - 1e-9)) > 0)
         np.testing.assert_allclose(f.slip_margin, 1 - ft / (0.2 * f.normal_forces), rtol=1e-12)
+
+
+def test_after_slip_both_jaws_slide_and_the_vise_lets_go():
+    """Q = 1200 N > 2 mu F: both jaws reach mu F together at 2 mu F / Q; sliding, nothing
+    else holds y, so the part slides away there."""
+    an = analyze(vise(VISE.replace("300 N, 0, 0, 0, 0]", "1200 N, 0, 0, 0, 0]")))
+    (f,) = an.friction
+    p = f.after_slip
+    assert p is not None and not p.holds
+    assert p.reached == pytest.approx(MU * F_CLAMP * 2 / 1200.0, rel=1e-9)
+    assert set(f.slipped) == {"J1", "J2"}
+    assert any("slides away" in w for w in an.warnings)
+
+
+def test_after_slip_one_jaw_slides_and_the_fixture_still_holds():
+    """Jaws of mu 0.1 and 0.5 under Q = 800 N: J1 slips first, at Q = 2 (0.1 F) = 400 N
+    (0.5 x the load), then slides carrying 0.1 F; J2 and the curvature terms hold the part
+    the rest of the way (its moment about J2 turns it), with a larger deflection than the
+    no-slip answer."""
+    text = VISE.replace("300 N, 0, 0, 0, 0]", "800 N, 0, 0, 0, 0]")
+    text = text.replace(
+        "material: steel-4140, friction: 0.25}", "material: steel-4140, friction: 0.1}", 1
+    )
+    text = text.replace("friction: 0.25}", "friction: 0.5}", 1)
+    an = analyze(vise(text))
+    (f,) = an.friction
+    assert f.slip_factor == pytest.approx(400.0 / 800.0, rel=1e-9) and f.first_slip == "J1"
+    p = f.after_slip
+    assert p is not None and p.holds and f.slipped == ("J1",)
+    assert p.max_point_deflection > f.max_point_deflection
+    assert any("still holds" in w for w in an.warnings)
+    out = analysis_to_dict(an)["loads"][0]["friction"]["after_slip"]
+    assert out["holds"] is True and out["slipped"] == ["J1"]

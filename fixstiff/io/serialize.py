@@ -126,6 +126,15 @@ def friction_to_dict(f) -> dict[str, Any]:
             "max_point": json_array(f.max_point),
             "tangential_forces": json_array(f.tangential_forces),
             "normal_forces": json_array(f.normal_forces),
+            "after_slip": None
+            if f.after_slip is None
+            else {
+                "holds": f.after_slip.holds,
+                "reached": json_number(f.after_slip.reached),
+                "slipped": list(f.slipped),
+                "twist": json_array(f.after_slip.twist),
+                "max_point_deflection": json_number(f.after_slip.max_point_deflection),
+            },
         },
     }
 

@@ -12,6 +12,7 @@ bounds the frictional one: the numbers here are conservative when friction is pr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -100,6 +101,11 @@ class FrictionalDeflection:
         Smallest multiple of the load at which a contact slips (None: none does).
     first_slip : str or None
         That contact.
+    after_slip : fixstiff.kernel.SlipPath or None
+        When a contact slips under the load: the load followed past slip (sliding
+        contacts carry mu f_n): whether the fixture still holds, and its deflection.
+    slipped : tuple of str
+        The contacts that slip on that path, in order.
     """
 
     name: str
@@ -111,6 +117,8 @@ class FrictionalDeflection:
     slip_margin: np.ndarray
     slip_factor: float | None
     first_slip: str | None
+    after_slip: Any = None
+    slipped: tuple[str, ...] = ()
 
     @property
     def slips(self) -> bool:
