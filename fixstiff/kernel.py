@@ -468,6 +468,10 @@ class SlipPath:
     twist : (n,) float [m, rad]
         Displacement at ``reached`` from the base state.
     max_point_deflection : float [m]
+    asymmetry : float
+        ``||A - A^T|| / ||A + A^T||`` of the last stretch's stiffness (scaled, Section V-A):
+        how far sliding takes it from symmetric (0 while every contact sticks); its
+        symmetric part decides whether the fixture holds.
     """
 
     holds: bool
@@ -475,6 +479,7 @@ class SlipPath:
     slipped: tuple[int, ...]
     twist: np.ndarray
     max_point_deflection: float
+    asymmetry: float = 0.0
 
 
 def slip_path(
@@ -511,8 +516,9 @@ def slip_path(
             A = A + mu[i] * df[i] * np.outer(Re, G[i])
             b = b + mu[i] * F[i] * Re
         As = A * scale[:, None] * scale[None, :]
+        asym = float(np.linalg.norm(As - As.T) / np.linalg.norm(As + As.T))
         if np.linalg.eigvalsh(0.5 * (As + As.T))[0] <= state.zero[0]:
-            return _slip_end(kern, False, s0, order, q)
+            return _slip_end(kern, False, s0, order, q, asym)
         q0 = np.linalg.solve(A, -b)  # q(s) = q0 + s q1 on this stretch
         q1 = np.linalg.solve(A, w)
         fn0, fn1 = F + df * (G @ q0), df * (G @ q1)
@@ -538,8 +544,8 @@ def slip_path(
         q = q0 + nxt * q1
         if not who:
             if nxt < 1.0:  # a normal force reaches zero: the part leaves that contact
-                return _slip_end(kern, False, nxt, order, q)
-            return _slip_end(kern, True, 1.0, order, q)
+                return _slip_end(kern, False, nxt, order, q, asym)
+            return _slip_end(kern, True, 1.0, order, q, asym)
         for i in who:
             f = kt[i] * (R[i] @ q)
             e[i] = f / max(float(np.linalg.norm(f)), 1e-300)
@@ -559,9 +565,11 @@ def _real_roots(c2: float, c1: float, c0: float) -> list[float]:
     return [(-c1 - r) / (2.0 * c2), (-c1 + r) / (2.0 * c2)]
 
 
-def _slip_end(kern: Kernel, holds: bool, s: float, order: list[int], q: np.ndarray) -> SlipPath:
+def _slip_end(
+    kern: Kernel, holds: bool, s: float, order: list[int], q: np.ndarray, asym: float
+) -> SlipPath:
     d, _ = displacement(kern, q[None])
-    return SlipPath(holds, float(s), tuple(order), q, float(d[0]))
+    return SlipPath(holds, float(s), tuple(order), q, float(d[0]), asym)
 
 
 def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:

@@ -410,3 +410,4 @@ def test_after_slip_one_jaw_slides_and_the_fixture_still_holds():
     assert any("still holds" in w for w in an.warnings)
     out = analysis_to_dict(an)["loads"][0]["friction"]["after_slip"]
     assert out["holds"] is True and out["slipped"] == ["J1"]
+    assert 0 < out["asymmetry"] < 1  # a sliding contact makes the stiffness non-symmetric

@@ -134,6 +134,7 @@ def friction_to_dict(f) -> dict[str, Any]:
                 "slipped": list(f.slipped),
                 "twist": json_array(f.after_slip.twist),
                 "max_point_deflection": json_number(f.after_slip.max_point_deflection),
+                "asymmetry": json_number(f.after_slip.asymmetry),
             },
         },
     }
