@@ -70,6 +70,17 @@ class Tolerances:
         hole rim at z = -2.7e-16 on one face, 0 on the next): double round-off is
         ~1e-16 relative, so 1e-9 merges it with seven decades to spare, and stays six
         decades below the shortest edge of a 1M-face mesh (~1e-3 of the diagonal).
+    mesh_noise : float
+        A mesh is noisy at a contact when the most flexible height fit's (degree 4 on the
+        smallest neighbourhood, :mod:`fixstiff.geometry.mesh.fit`) largest Hessian
+        standard error, estimated from its residual, exceeds ``mesh_noise`` times its
+        largest Hessian entry (or ``1 / l_c``) -- its curvature is uncertain by more than
+        1 % -- and that residual is noise, not misfit (it does not grow with the radius,
+        ``fit.NOISE_GROWTH``).  The neighbourhood is then chosen among larger degree-4
+        fits (``fit.NOISY_CANDIDATES``).  Exact tessellations: at most 2e-3 (housing,
+        icosphere-4/5 ellipsoids, 20k-face torus); 0.02 % vertex noise: 1.3e-2 to 0.2
+        (icosphere 4 and 5).  Icosphere 3 and coarser (a neighbourhood spanning a radian)
+        reach 7e-2 from misfit, and a few of their contacts take the noisy fits.
     cad_flat : float
         An exact (CAD) principal curvature with ``|kappa| * l_c <= cad_flat`` is round-off
         of a flat direction (a radius beyond 1e10 part sizes) and is reported as ``inf``.
@@ -94,6 +105,7 @@ class Tolerances:
     mesh_sharp_angle: float = 30.0
     mesh_edge_clearance: float = 1e-2
     mesh_merge: float = 1e-9
+    mesh_noise: float = 1e-2
     cad_flat: float = 1e-10
     cad_smooth: float = 1e-6
 

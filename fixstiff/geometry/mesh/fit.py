@@ -26,6 +26,14 @@ FIT_CANDIDATES: tuple[tuple[int, float], ...] = (
     (2, 1.7),
     (2, 2.7),
 )
+#: Candidate fits on a noisy mesh (``Tolerances.mesh_noise``): degree 4 on growing
+#: neighbourhoods.  Its bias stays ~0.1 % of the curvature out to 2.2 base radii on an
+#: exact icosphere-5 ellipsoid (degree 2-3 are biased by 1-4 % from 1.5 base radii), while
+#: the Hessian's noise falls as radius^-3 (radius^-2 from the lever, radius^-1 from the
+#: vertex count); Lepski's rule stops where the bias shows.
+NOISY_CANDIDATES: tuple[tuple[int, float], ...] = tuple(
+    (4, f) for f in (1.0, 1.5, 2.2, 3.3, 5.0, 7.5)
+)
 #: Lepski's rule: two fits agree when their second derivatives differ by at most this many
 #: combined standard errors.
 AGREEMENT_SIGMAS = 4.0
@@ -62,7 +70,8 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     Returns
     -------
     dict or None
-        ``gradient`` (2,), ``hessian`` (3,) [1/m] (h_uu, h_uv, h_vv), ``hessian_cov`` (3, 3),
+        ``gradient`` (2,), ``gradient_cov`` (2, 2), ``hessian`` (3,) [1/m] (h_uu, h_uv,
+        h_vv), ``hessian_cov`` (3, 3) [1/m^2],
         ``offset`` [m], ``residual`` [m], ``radius``, ``n_vertices``, ``degree``, ``sigma``
         (largest Hessian standard error); None if the neighbourhood is too small.
     """
@@ -94,8 +103,10 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     jac /= radius
     hess = jac @ coef
     hcov = jac @ cov @ jac.T
+    grad_ids = [idx[(1, 0)], idx[(0, 1)]]  # h_u = f_s: slopes are scale-free
     return {
         "gradient": (float(coef[idx[(1, 0)]]), float(coef[idx[(0, 1)]])),
+        "gradient_cov": cov[np.ix_(grad_ids, grad_ids)],
         "hessian": tuple(float(h) for h in hess),
         "hessian_cov": hcov,
         "sigma": float(np.sqrt(np.max(np.diag(hcov)))),
@@ -107,20 +118,21 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     }
 
 
-def lepski(fits: list[dict]) -> dict:
+def lepski(fits: list[dict], key: str = "hessian") -> dict:
     """Lepski's rule: walking from the most flexible fit to the smoothest, the last fit
-    whose Hessian agrees with every more flexible one within their standard errors.
+    whose ``key`` (``"hessian"`` or ``"gradient"``) agrees with every more flexible one
+    within their standard errors (``key + "_cov"``).
 
     Residuals hold model misfit as well as noise, so a smooth fit that is biased on an
     exact mesh disagrees with the (nearly exact) flexible fits and is not taken, while on
     a noisy mesh the flexible fits' large errors let the smooth fit through."""
     chosen = fits[0]
     for k, cand in enumerate(fits[1:], start=1):
-        hk, vk = np.array(cand["hessian"]), np.diag(cand["hessian_cov"])
+        hk, vk = np.array(cand[key]), np.diag(cand[key + "_cov"])
         agrees = all(
             np.all(
-                np.abs(hk - np.array(f["hessian"]))
-                <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f["hessian_cov"]))
+                np.abs(hk - np.array(f[key]))
+                <= AGREEMENT_SIGMAS * np.sqrt(vk + np.diag(f[key + "_cov"]))
             )
             for f in fits[:k]
         )
@@ -128,6 +140,68 @@ def lepski(fits: list[dict]) -> dict:
             break
         chosen = cand
     return chosen
+
+
+#: Goldenshluger-Lepski selection on noisy meshes: differences within this many combined
+#: standard errors are noise, and a fit's noise counts at this many standard errors.
+#: 3 beats 2 and 4 on the noisy ellipsoids of ``benchmarks/bench_curvature_noise.py``.
+GL_SIGMAS = 3.0
+
+
+def goldenshluger_lepski(fits: list[dict]) -> dict:
+    """The fit minimising a bias bound plus its noise (Goldenshluger and Lepski, "Bandwidth
+    selection in kernel density estimation", Ann. Statist. 39(3), 2011).
+
+    Fit k's bias is bounded by how far its Hessian is from every more flexible fit's
+    beyond their combined noise, ``A_k = max_{j<k} max(|H_k - H_j| - c sqrt(v_k + v_j))+``
+    (per component), its noise by ``c max sqrt(v_k)``; the fit minimising ``A_k + c max
+    sqrt(v_k)`` (``c`` = :data:`GL_SIGMAS`) is taken.  Unlike :func:`lepski`'s walk, one
+    chance disagreement among many noisy flexible fits does not stop the neighbourhood's
+    growth: it only adds its excess to the score."""
+    hess = [np.array(f["hessian"]) for f in fits]
+    var = [np.diag(f["hessian_cov"]) for f in fits]
+    best, best_score = fits[0], math.inf
+    for k, fit in enumerate(fits):
+        bias = max(
+            [0.0]
+            + [
+                float(np.max(np.abs(hess[k] - hess[j]) - GL_SIGMAS * np.sqrt(var[k] + var[j])))
+                for j in range(k)
+            ]
+        )
+        score = bias + GL_SIGMAS * math.sqrt(float(var[k].max()))
+        if score < best_score:
+            best, best_score = fit, score
+    return best
+
+
+#: A residual that grows by less than this factor from the smallest degree-4 fit to the
+#: next (1.5 times the radius) is noise: noise leaves the residual unchanged (1.0-2.2 on
+#: noisy ellipsoids), while the misfit of an exact tessellation grows as radius^5
+#: (1.5^5 = 7.6; at least 5.1 on clean icosphere-4/5, housing, torus and capsule meshes,
+#: down to 1.7 on an icosphere 3 whose smallest neighbourhood spans a radian).
+NOISE_GROWTH = 2.5
+
+
+def noise_level(fits: list[dict], length: float) -> float:
+    """The relative curvature noise of a contact's fits, 0 when their residual is misfit.
+
+    The most flexible fit's largest Hessian standard error (from its residual) over its
+    largest Hessian entry (at least ``1 / length``), when its residual grows by less than
+    :data:`NOISE_GROWTH` to the next degree-4 fit; compared with ``Tolerances.mesh_noise``.
+
+    Parameters
+    ----------
+    fits : list of dict
+        :func:`fit_height` results of :data:`FIT_CANDIDATES`, most flexible first.
+    length : float [m]
+        The part's characteristic length (a flat patch is compared with ``1 / length``).
+    """
+    flexible = [f for f in fits if f["degree"] == 4]
+    if len(flexible) < 2 or flexible[1]["residual"] >= NOISE_GROWTH * flexible[0]["residual"]:
+        return 0.0
+    f = flexible[0]
+    return f["sigma"] / max(float(np.abs(f["hessian"]).max()), 1.0 / length)
 
 
 def curvature_sigma(hcov: np.ndarray, coef: np.ndarray) -> np.ndarray:

@@ -32,13 +32,16 @@ from fixstiff.geometry.mesh.fit import (
     FLAT_SIGMAS,
     MIN_EDGES,
     MIN_VERTICES,
+    NOISY_CANDIDATES,
     NORMAL_WINDOW_DEG,
     PLANAR_COS,
     curvature_sigma,
     fit_cone,
     fit_cylinder,
     fit_height,
+    goldenshluger_lepski,
     lepski,
+    noise_level,
 )
 from fixstiff.geometry.mesh.fit import frame as fit_frame
 from fixstiff.geometry.mesh.proximity import BoundedTree, closest_points, segment_distances
@@ -459,6 +462,20 @@ class PartMesh:
                 value=x.tolist(),
                 expected="a finer mesh near the contact",
             )
+        noise = noise_level(fits, self.characteristic_length)
+        if noise > self.tol.mesh_noise:
+            # noisy: the flexible fits are noise, the smooth ones biased; larger degree-4
+            # neighbourhoods average the noise out at a small bias (NOISY_CANDIDATES)
+            faces = self._region(face, x, base * max(f for _, f in NOISY_CANDIDATES))
+            rel = self._vertices[np.unique(self._faces[faces])] - x
+            r = np.linalg.norm(rel, axis=1)
+            local = np.column_stack([rel @ frame[0], rel @ frame[1], rel @ n_out])
+            noisy = [fit_height(local, r, deg, base * factor) for deg, factor in NOISY_CANDIDATES]
+            fits = [f for f in noisy if f is not None] or fits
+            # the slope's noise falls as radius^-2, the Hessian's as radius^-3: the
+            # normal's best neighbourhood is smaller, chosen by its own Lepski walk
+            chosen = {**goldenshluger_lepski(fits), "gradient": lepski(fits, "gradient")["gradient"]}
+            return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
         chosen = lepski(fits)
         return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
 
