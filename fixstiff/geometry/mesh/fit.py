@@ -1,5 +1,8 @@
 """Local surface fits on a mesh: weighted least-squares height polynomials in the tangent
-frame of the contact, chosen among several degrees and radii by Lepski's rule.
+frame of the contact, chosen among several degrees and radii by Lepski's rule.  Where
+the mesh is noisy (:func:`noise_level`) the neighbourhood grows with the noise: degree-4
+fits on up to 7.5 times the radius (:data:`NOISY_CANDIDATES`), the curvature's chosen by
+:func:`goldenshluger_lepski`, the normal's by :func:`lepski` on the slope.
 
 Normal, principal curvatures and directions follow from the fitted height function's
 first and second fundamental forms (:meth:`PartMesh._surface_point`).

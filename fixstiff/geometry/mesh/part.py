@@ -12,8 +12,10 @@
 4. **Local fit** (:mod:`.fit`) and **geometry**: a faceted cylinder or cone (a CAD
    strip tessellation, every vertex on two rims) is fitted as one; any other surface by
    height polynomials, whose normal, principal curvatures and directions follow from
-   the first and second fundamental forms.  Vertex normals are not used: on CAD-style
-   faceted cylinders they are ~20 degrees off.
+   the first and second fundamental forms.  On a noisy mesh (the flexible fits'
+   residual is noise, ``Tolerances.mesh_noise``) larger degree-4 neighbourhoods are
+   fitted, the curvature's chosen by Goldenshluger-Lepski and the normal's by Lepski.
+   Vertex normals are not used: on CAD-style faceted cylinders they are ~20 degrees off.
 """
 
 from __future__ import annotations
@@ -429,7 +431,9 @@ class PartMesh:
 
     def _fit_surface(self, face: int, x: np.ndarray, dist: float, field: str) -> SurfacePoint:
         """The geometry at the contact: exactly flat, a faceted cylinder or cone (fitted as
-        one), or else the height-fit candidates, one picked by Lepski's rule."""
+        one), or else the height-fit candidates, one picked by Lepski's rule; where their
+        residual is noise (:func:`noise_level` above ``tol.mesh_noise``), the noisy
+        candidates instead (:data:`NOISY_CANDIDATES`)."""
         n_out = self._normals[face]
         frame = fit_frame(n_out)
         base = self._base_radius(face, x)
@@ -474,7 +478,8 @@ class PartMesh:
             fits = [f for f in noisy if f is not None] or fits
             # the slope's noise falls as radius^-2, the Hessian's as radius^-3: the
             # normal's best neighbourhood is smaller, chosen by its own Lepski walk
-            chosen = {**goldenshluger_lepski(fits), "gradient": lepski(fits, "gradient")["gradient"]}
+            slope = lepski(fits, "gradient")["gradient"]
+            chosen = {**goldenshluger_lepski(fits), "gradient": slope}
             return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
         chosen = lepski(fits)
         return self._surface_point(chosen, fits, frame, n_out, face, x, dist)
