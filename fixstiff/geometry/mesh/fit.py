@@ -181,8 +181,9 @@ def goldenshluger_lepski(fits: list[dict]) -> dict:
 #: A residual that grows by less than this factor from the smallest degree-4 fit to the
 #: next (1.5 times the radius) is noise: noise leaves the residual unchanged (1.0-2.2 on
 #: noisy ellipsoids), while the misfit of an exact tessellation grows as radius^5
-#: (1.5^5 = 7.6; at least 5.1 on clean icosphere-4/5, housing, torus and capsule meshes,
-#: down to 1.7 on an icosphere 3 whose smallest neighbourhood spans a radian).
+#: (1.5^5 = 7.6; 3.7-53 on clean icosphere-4/5 ellipsoids, the housing, a 20k-face torus
+#: and a capsule; down to 1.7 on an icosphere 3 and 2.6 on a 2k-face torus, whose
+#: smallest neighbourhoods span most of a radian).
 NOISE_GROWTH = 2.5
 
 
