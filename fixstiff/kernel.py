@@ -23,6 +23,7 @@ from fixstiff.mechanics.overlap import (
     finger_curvature_under_load,
     grad_delta,
     hess_delta,
+    hess_delta_line,
     hess_delta_pad,
     hess_delta_planar,
     max_tip_curvature,
@@ -129,7 +130,7 @@ def build(
         points=pts,
         features=None if pts is None else point_features(pts, origin),
         tol=tol,
-        tilt_rows=np.zeros((cs.k, 2, n)) if cs.planar else tilt_rows(cs.N)[:, :, dof],
+        tilt_rows=np.zeros((cs.k, 2, n)) if cs.planar else tilt_rows(cs.N, cs.line_axis)[:, :, dof],
         tangent_rows=tangent_rows(cs)[:, :, dof],
     )
 
@@ -241,12 +242,16 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
         kA = cs.kappa_A_inplane
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
         return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
-    pads = cs.pads
-    L_A = np.where(pads[:, None, None], np.eye(3), cs.L_A)  # eq. (9) is not a pad's
-    L_Abar = finger_curvature_under_load(L_A, cs.N, np.where(pads, 0.0, d), exact=exact)
+    pads, lines = cs.pads, cs.lines
+    flat = pads | lines
+    L_A = np.where(flat[:, None, None], np.eye(3), cs.L_A)  # eq. (9) is not a pad's or line's
+    L_Abar = finger_curvature_under_load(L_A, cs.N, np.where(flat, 0.0, d), exact=exact)
     H = hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
     if np.any(pads):
         H = np.where(pads[:, None, None], hess_delta_pad(cs.p, cs.N), H)
+    if np.any(lines):
+        R = np.where(lines, cs.tip_radii[:, 0], 0.0)
+        H = np.where(lines[:, None, None], hess_delta_line(cs.p, cs.N, cs.line_axis, R), H)
     return H
 
 
@@ -316,11 +321,14 @@ def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
-    """(B, n, n) [N·m/rad] -- the pads' tilting springs ``sum k_t t t^T`` over the rotations
-    about their tangent axes, for the pads that carry force (docs/equations.md "Flat
-    pads"); zero without pads."""
+    """(B, n, n) [N·m/rad] -- the tilting springs ``sum k_t t t^T`` of the pads (about
+    their tangent axes, docs/equations.md "Flat pads") and line contacts (about the axis
+    across the line, ``k_t = L^2 / 12 f'``, "Line contacts") that carry force; zero
+    without them."""
     cs = kern.cs
-    active = np.where(np.atleast_2d(forces) > 0, cs.tilt, 0.0)  # (B, k)
+    F = np.atleast_2d(forces)
+    k_t = cs.tilt + cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
+    active = np.where(F > 0, k_t, 0.0)  # (B, k)
     B, k = active.shape
     rows = kern.tilt_rows.reshape(2 * k, -1)
     return assemble_K1(np.repeat(active, 2, axis=1), rows)
@@ -606,6 +614,7 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
         scale=kern.length,
         tilt=cs.tilt,
         tilt_rows=kern.tilt_rows,
+        tilt_lever=cs.tilt_lever,
     )
 
 

@@ -40,12 +40,24 @@ class Tip:
     pad_radius : float [m] or None
         A flat circular pad of this radius (a rigid flat punch on the part's face,
         docs/equations.md "Flat pads"); its radii are then flat (``inf``).
+    cylinder_radius : float [m] or None
+        A cylindrical rest of this radius lying on the part's face: a line contact
+        (docs/equations.md "Line contacts"); its radii are then ``(R, inf)`` (across and
+        along the line).
+    cylinder_length : float [m] or None
+        The cylinder's length in contact, L.
+    cylinder_axis : (3,) float or None
+        The cylinder's axis in the body frame (unit); it must lie in the face's tangent
+        plane (checked where the face is known, :func:`fixstiff.geometry.contacts.build`).
     """
 
     radii: tuple[float, float] = (np.inf, np.inf)
     directions: np.ndarray | None = None
     radius: float | None = None
     pad_radius: float | None = None
+    cylinder_radius: float | None = None
+    cylinder_length: float | None = None
+    cylinder_axis: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         # Tip(radius=r) is a sphere, the common case, beside the general radii
@@ -60,16 +72,57 @@ class Tip:
                     expected="the pad's radius, e.g. 10 mm",
                 )
             object.__setattr__(self, "radii", (np.inf, np.inf))
+        if self.cylinder_radius is not None:
+            if self.pad_radius is not None:
+                raise FixtureError(
+                    "a tip is a pad or a cylinder, not both",
+                    field="tip.type",
+                    expected="pad_radius or cylinder_radius",
+                )
+            self._check_cylinder(self.cylinder_radius)
+
+    def _check_cylinder(self, radius: float) -> None:
+        for name, value in (("radius", self.cylinder_radius), ("length", self.cylinder_length)):
+            if value is None or not (np.isfinite(value) and value > 0):
+                raise FixtureError(
+                    f"a cylinder's {name} must be finite and > 0",
+                    field=f"tip.{name}",
+                    value=value,
+                    expected=f"the cylinder's {name}, e.g. 10 mm",
+                )
+        axis = np.asarray(np.nan if self.cylinder_axis is None else self.cylinder_axis, float)
+        norm = float(np.linalg.norm(axis)) if axis.shape == (3,) else 0.0
+        if not (np.isfinite(norm) and norm > 0):
+            raise FixtureError(
+                "a cylinder needs its axis as a nonzero 3-vector",
+                field="tip.axis",
+                value=None if self.cylinder_axis is None else axis.tolist(),
+                expected="[ax, ay, az] in the body frame, in the face's tangent plane",
+            )
+        object.__setattr__(self, "cylinder_axis", axis / norm)
+        object.__setattr__(self, "radii", (float(radius), np.inf))
 
     @property
     def kind(self) -> str:
-        """``pad`` or ``sphere`` (:class:`fixstiff.vocabulary.TipType`)."""
-        return TipType.PAD if self.pad_radius is not None else TipType.SPHERE
+        """``pad``, ``cylinder`` or ``sphere`` (:class:`fixstiff.vocabulary.TipType`)."""
+        if self.pad_radius is not None:
+            return TipType.PAD
+        return TipType.CYLINDER if self.cylinder_radius is not None else TipType.SPHERE
 
     @classmethod
     def pad(cls, radius: float) -> Tip:
         """A flat circular pad of ``radius`` [m]."""
         return cls(pad_radius=float(radius))
+
+    @classmethod
+    def cylinder(cls, radius: float, length: float, axis) -> Tip:
+        """A cylindrical rest of ``radius`` and ``length`` [m] with ``axis`` (3,) in the
+        body frame, lying on the part's face (a line contact)."""
+        return cls(
+            cylinder_radius=float(radius),
+            cylinder_length=float(length),
+            cylinder_axis=np.asarray(axis, float),
+        )
 
     @classmethod
     def sphere(cls, radius: float) -> Tip:

@@ -66,11 +66,13 @@ class Role(StrEnum):
 
 
 class TipType(StrEnum):
-    """What touches the part: a curved tip (sphere or general radii: a Hertz point contact)
-    or a flat circular pad (a rigid flat punch: normal and tilting stiffness)."""
+    """What touches the part: a curved tip (sphere or general radii: a Hertz point contact),
+    a flat circular pad (a rigid flat punch: normal and tilting stiffness) or a
+    cylindrical rest lying on a flat face (a line contact)."""
 
     SPHERE = "sphere"
     PAD = "pad"
+    CYLINDER = "cylinder"
 
 
 class Curvature(StrEnum):

@@ -958,7 +958,8 @@ def test_schema_keys_are_the_parser_keys():
         "fixel": set(data["fixels"][0])
         | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"}
         | {"friction", "stiffness_t"},
-        "tip": set(data["fixels"][0]["tip"]) | {"radius", "type"},  # type: test_pads.py
+        # type: test_pads.py; length, axis: test_line_contacts.py
+        "tip": set(data["fixels"][0]["tip"]) | {"radius", "type", "length", "axis"},
         "load": {"name", "wrench", "force", "at", "torque"},
         "requirements": set(data["requirements"]) | {"min_slip_margin", "no_slip"},
         "preload": {"forces"},

@@ -64,6 +64,10 @@ class ContactSet:
         A frictional contact's force-independent tangential stiffness: the given
         ``stiffness_t`` or a pad's ``8 G* a`` (NaN: Hertz's ``8 G* sqrt(a b)``, or
         frictionless); docs/equations.md "Friction".
+    line_length : (k,) float [m]
+        Length L of a cylindrical rest's line contact (NaN for other tips).
+    line_axis : (k, 3) float
+        A line contact's unit axis in the face's tangent plane (NaN for other tips).
     """
 
     names: tuple[str, ...]
@@ -86,6 +90,8 @@ class ContactSet:
     friction: np.ndarray
     shear_modulus: np.ndarray
     tangential_fixed: np.ndarray
+    line_length: np.ndarray
+    line_axis: np.ndarray
 
     @property
     def frictional(self) -> np.ndarray:
@@ -96,6 +102,18 @@ class ContactSet:
     def pads(self) -> np.ndarray:
         """(k,) bool -- flat pads."""
         return np.isfinite(self.pad_radius)
+
+    @property
+    def lines(self) -> np.ndarray:
+        """(k,) bool -- line contacts (cylindrical rests)."""
+        return np.isfinite(self.line_length)
+
+    @property
+    def tilt_lever(self) -> np.ndarray:
+        """(k,) float [m^2] -- ``L^2 / 12`` of a line contact (0 for other tips): its
+        tilting stiffness about the in-plane axis across the line is ``L^2 / 12`` times its
+        normal stiffness (docs/equations.md "Line contacts")."""
+        return np.where(self.lines, np.nan_to_num(self.line_length) ** 2 / 12.0, 0.0)
 
     @property
     def k(self) -> int:
@@ -279,6 +297,114 @@ def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return a, k_n, k_t
 
 
+#: Palmgren's line-contact law for steel, ``delta = A P^0.9 / L^0.8`` with delta in mm,
+#: P in N and L in mm (Palmgren, *Ball and Roller Bearing Engineering*, 3rd ed., SKF
+#: Industries, 1959; docs/equations.md "Line contacts").
+PALMGREN_A = 3.84e-5
+#: Its exponent as a power law ``F = c delta^p``: p = 1 / 0.9.
+PALMGREN_P = 1.0 / 0.9
+#: The law is an empirical fit for bearing steel on bearing steel (E about 207 GPa,
+#: nu about 0.3): each body's modulus must be within this relative range of 207 GPa and
+#: its Poisson's ratio within PALMGREN_NU, else it is refused.
+PALMGREN_STEEL_E = (207e9, 0.10)
+PALMGREN_NU = (0.25, 0.35)
+
+
+def palmgren_coefficient(length: float) -> float:
+    """c [N/m^p] of Palmgren's law as ``F = c delta^p`` (SI): from
+    ``1e3 delta = A F^0.9 / (1e3 L)^0.8`` (delta and L in m),
+    ``c = ((1e3 L)^0.8 / (1e-3 A))^(1/0.9)``."""
+    return float(((1e3 * length) ** 0.8 / (1e-3 * PALMGREN_A)) ** PALMGREN_P)
+
+
+def _check_steel(fixture: Fixture, i: int) -> None:
+    E0, rel = PALMGREN_STEEL_E
+    for where, m in (
+        (f"fixels[{i}].material", fixture.fixels[i].material),
+        ("part.material", fixture.part.material),
+    ):
+        if not (abs(m.E / E0 - 1.0) <= rel and PALMGREN_NU[0] <= m.nu <= PALMGREN_NU[1]):
+            raise ContactError(
+                f"{fixture.fixels[i].name}: Palmgren's line-contact law is for steel on "
+                f"steel; {m.name} has E = {m.E / 1e9:.4g} GPa, nu = {m.nu:.3g}",
+                field=where,
+                value=m.name,
+                expected=f"a steel (E within {rel:.0%} of {E0 / 1e9:.0f} GPa, nu in "
+                f"[{PALMGREN_NU[0]}, {PALMGREN_NU[1]}]), or give the cylinder its own "
+                "stiffness under the linear or power model",
+            )
+
+
+def line_laws(
+    fixture: Fixture, surfaces, tol: Tolerances
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cylindrical rests lying on flat faces (line contacts, docs/equations.md "Line
+    contacts"): per fixel the line length L [m] and unit axis (k, 3) in the face's tangent
+    plane (NaN for other tips), and Palmgren's coefficient c [N/m^p] (NaN for other tips
+    and for cylinders that the linear or power model gives their own stiffness).
+
+    Raises
+    ------
+    GeometryError
+        An axis off the face's tangent plane (``|a . N| > tol.unit_normal``), a curved
+        face, a planar fixture.
+    ContactError
+        A cylinder as a clamp, frictional without ``stiffness_t``, or not steel on steel
+        under Palmgren's law.
+    """
+    k = len(fixture.fixels)
+    L, axis, c = np.full(k, np.nan), np.full((k, 3), np.nan), np.full(k, np.nan)
+    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
+        tip = fx.tip
+        if tip.cylinder_radius is None:
+            continue
+        field = f"fixels[{i}].tip"
+        if fixture.planar:
+            raise GeometryError(
+                "cylindrical rests are 3-D contacts (they carry a tilting moment)",
+                field=f"{field}.type",
+                expected="a sphere tip in a planar fixture, or a 3-D fixture",
+            )
+        a = np.asarray(tip.cylinder_axis, float)
+        off = float(a @ sp.normal)
+        if abs(off) > tol.unit_normal:
+            raise GeometryError(
+                f"{fx.name}: the cylinder's axis is not in the face's tangent plane "
+                f"(axis . normal = {off:.3g})",
+                field=f"{field}.axis",
+                value=a.tolist(),
+                expected=f"an axis perpendicular to the face's normal {sp.normal.tolist()} "
+                f"(|axis . normal| <= {tol.unit_normal:g})",
+            )
+        if np.any(np.isfinite(sp.radii)):
+            raise GeometryError(
+                f"{fx.name}: a cylindrical rest needs a flat face; this one has radii "
+                f"{np.asarray(sp.radii).tolist()} m",
+                field=f"{field}.type",
+                expected="a cylinder on a flat face (curved faces are not modelled)",
+            )
+        if fx.is_clamp:
+            raise ContactError(
+                f"{fx.name}: cylindrical tips are rests (locators)",
+                field=f"fixels[{i}].role",
+                value=str(fx.role),
+                expected="role: locator, or a sphere or pad tip on a clamp",
+            )
+        if fx.friction and fx.stiffness_t is None:
+            raise ContactError(
+                f"{fx.name}: a frictional line contact needs its tangential stiffness",
+                field=f"fixels[{i}].stiffness_t",
+                expected="stiffness_t: the contact's tangential stiffness in N/m",
+            )
+        a = a - off * sp.normal
+        axis[i] = a / np.linalg.norm(a)
+        L[i] = tip.cylinder_length
+        if fixture.model == "hertz" or fx.stiffness is None:
+            _check_steel(fixture, i)
+            c[i] = palmgren_coefficient(L[i])
+    return L, axis, c
+
+
 def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per fixel the coefficient of friction (NaN: frictionless, also for mu = 0),
     Mindlin's G* for a frictional Hertz contact and the fixed tangential stiffness of the
@@ -321,9 +447,18 @@ def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return mu, G, fixed
 
 
-def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, pad_k: np.ndarray):
-    """Stiffness laws F = c delta^p per contact: a pad's flat punch (unless the linear or
-    power model gives it a stiffness), Hertz, or the fixel's own."""
+def _law(
+    fixture: Fixture,
+    surfaces,
+    L_A,
+    L_B,
+    tol: Tolerances,
+    pad_k: np.ndarray,
+    line_c: np.ndarray,
+):
+    """Stiffness laws F = c delta^p per contact: a pad's flat punch or a cylinder's
+    Palmgren law (unless the linear or power model gives it a stiffness), Hertz, or the
+    fixel's own."""
     k = len(fixture.fixels)
     c, p = np.empty(k), np.empty(k)
     geoms: list[HertzGeometry | None] = []
@@ -331,6 +466,10 @@ def _law(fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, pad_k: np.ndarra
         pad = fx.tip.pad_radius is not None
         if pad and (fixture.model == "hertz" or fx.stiffness is None):
             c[i], p[i] = pad_k[i], 1.0
+            geoms.append(None)
+            continue
+        if np.isfinite(line_c[i]):
+            c[i], p[i] = line_c[i], PALMGREN_P
             geoms.append(None)
             continue
         if fixture.model == "hertz":
@@ -397,8 +536,9 @@ def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
     """The 3-D overlap Hessian (eq. 9) needs L_rel positive definite on the tangent plane,
     whatever the stiffness law; Hertz checks it in :func:`hertz.relative_curvature`."""
     for i, sp in enumerate(surfaces):
-        if fixture.fixels[i].tip.pad_radius is not None:
-            continue  # a flat pad on a face: no point contact (docs/equations.md "Flat pads")
+        tip = fixture.fixels[i].tip
+        if tip.pad_radius is not None or tip.cylinder_radius is not None:
+            continue  # a pad or a line on a face: no point contact (docs/equations.md)
         try:
             relative_curvature(L_A[i], L_B[i], sp.normal, field=f"fixels[{i}]")
         except ContactError as err:
@@ -440,9 +580,15 @@ def build(
             field=f"fixels[{i}].tip",
             expected="a sphere tip in a planar fixture, or a 3-D fixture",
         )
+    line_L, line_axis, line_c = line_laws(fixture, surfaces, tol)
+    for i, fx in enumerate(fixture.fixels):
+        if fx.tip.cylinder_radius is not None:
+            # across the line the tip is a circle of radius R, along it straight
+            across = np.cross(N[i], line_axis[i])
+            L_A[i] = np.outer(across, across) / fx.tip.cylinder_radius
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
-    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pad_k)
+    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pad_k, line_c)
     mu, g_star, k_t = friction_laws(fixture)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
@@ -465,4 +611,6 @@ def build(
         friction=mu,
         shear_modulus=g_star,
         tangential_fixed=k_t,
+        line_length=line_L,
+        line_axis=line_axis,
     )

@@ -746,6 +746,16 @@ def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
                 expected="a sphere tip in a planar fixture",
             )
         return Tip.pad(a)
+    if kind == TipType.CYLINDER:
+        return _read_cylinder(r, spec, field)
+    for key in ("length", "axis"):
+        if key in spec:
+            raise FixtureFileError(
+                f"only a cylinder has a {key}",
+                field=f"{field}.{key}",
+                value=spec[key],
+                expected="{type: cylinder, radius: R, length: L, axis: [ax, ay, az]}",
+            )
     if "radius" in spec and "radii" in spec:
         raise FixtureFileError("give tip.radius or tip.radii, not both", field=f"{field}.radii")
     if "radius" in spec:
@@ -774,6 +784,43 @@ def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
             "with the part's principal directions"
         )
     return Tip((float(radii[0]), float(radii[1])), directions)
+
+
+def _read_cylinder(r: _Reader, spec: dict, field: str) -> Tip:
+    """``{type: cylinder, radius, length, axis}``: a cylindrical rest lying on the face (a
+    line contact, docs/equations.md "Line contacts"); the axis is checked against the
+    face's tangent plane once the face is known (:func:`fixstiff.geometry.contacts.build`)."""
+    for key in ("radii", "directions"):
+        if key in spec:
+            raise FixtureFileError(
+                f"a cylinder has no {key}",
+                field=f"{field}.{key}",
+                value=spec[key],
+                expected="{type: cylinder, radius: R, length: L, axis: [ax, ay, az]}",
+            )
+    if r.planar:
+        raise FixtureFileError(
+            "cylindrical rests are 3-D contacts (they carry a tilting moment)",
+            field=f"{field}.type",
+            value=TipType.CYLINDER.value,
+            expected="a sphere tip in a planar fixture",
+        )
+    radius = r.positive(
+        r.require(spec, "radius", field, "radius: the cylinder's radius, e.g. 10 mm"),
+        "length",
+        f"{field}.radius",
+    )
+    length = r.positive(
+        r.require(spec, "length", field, "length: the cylinder's length in contact"),
+        "length",
+        f"{field}.length",
+    )
+    axis = r.unit_vector(
+        r.require(spec, "axis", field, "axis: [ax, ay, az], in the face's tangent plane"),
+        f"{field}.axis",
+        3,
+    )
+    return Tip.cylinder(radius, length, axis)
 
 
 def _directions(r: _Reader, value: Any, field: str, normal: np.ndarray | None) -> np.ndarray:

@@ -139,7 +139,9 @@ _DEFS: dict[str, Any] = {
 
 _TIP = {
     "description": "Fingertip geometry: {radius: r} for a sphere, {type: pad, radius: a} "
-    "for a flat circular pad (a rigid flat punch: normal and tilting stiffness), or "
+    "for a flat circular pad (a rigid flat punch: normal and tilting stiffness), "
+    "{type: cylinder, radius: R, length: L, axis: [ax, ay, az]} for a cylindrical rest "
+    "on a flat face (a line contact), or "
     "{radii: [r1, r2], directions: [[...], [...]]}.",
     "type": "object",
     "additionalProperties": False,
@@ -147,12 +149,22 @@ _TIP = {
         "type": {
             "type": "string",
             "enum": list(TipType.values()),
-            "description": "sphere (default: a curved tip, Hertz) or pad (flat, circular).",
+            "description": "sphere (default: a curved tip, Hertz), pad (flat, circular) "
+            "or cylinder (a line contact).",
         },
         "radius": {
             **_RADIUS,
             "description": "Radius of a spherical tip [m] (.inf flat, negative a concave "
-            "cup), or of a flat pad (type: pad).",
+            "cup), of a flat pad (type: pad) or of a cylinder (type: cylinder).",
+        },
+        "length": {
+            **_RADIUS,
+            "description": "A cylinder's length in contact [m] (type: cylinder).",
+        },
+        "axis": {
+            "$ref": "#/$defs/direction",
+            "description": "A cylinder's axis in the body frame (unit; type: cylinder); it "
+            "must lie in the face's tangent plane.",
         },
         "radii": _list(
             _RADIUS,

@@ -189,12 +189,53 @@ def hess_delta_pad(p: np.ndarray, N: np.ndarray) -> np.ndarray:
     return H
 
 
-def tilt_rows(N: np.ndarray) -> np.ndarray:
-    """(k, 2, 6) float -- a pad's tilts as rows over the DOF: rotations about the two
-    tangent axes of its face, ``[0, t_j]`` (the pad's tilting springs act on them)."""
+def hess_delta_line(p: np.ndarray, N: np.ndarray, axis: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Overlap Hessians of cylindrical rests on flat faces (docs/equations.md, "Line
+    contacts").
+
+    The overlap is measured at the line's centre: the slice of the cylinder (axis a,
+    radius R, its axis fixed in space at c = p - R N) through p, against the face moving
+    with x -> R x + d: ``delta = (R n) . (R p + d - c) - R + R sqrt(1 - ((R n) . a)^2)``.
+    The first terms are a pad's at p; to second order ``(R n) . n = 1 - |omega x n|^2 / 2``
+    and ``((R n) . a)^2 = (omega . (n x a))^2``, with ``a a^T + b b^T + n n^T = I``
+    (b = n x a) the rest adds ``R (omega . a)^2 / 2``: rolling about the axis is a sphere's
+    of radius R, tilting across it none (it is the line's distributed load, the tilt spring):
+
+        D^2 delta = D^2 delta_pad + [[O, O], [O, R a a^T]]
+
+    Parameters
+    ----------
+    p : (k, 3) float [m]
+        Line centres relative to the body origin.
+    N : (k, 3) float
+        Inward unit normals.
+    axis : (k, 3) float
+        Unit axes, in the tangent planes.
+    R : (k,) float [m]
+        Cylinder radii.
+
+    Returns
+    -------
+    (k, 6, 6) float
+    """
+    H = hess_delta_pad(p, N)
+    H[:, 3:, 3:] += R[:, None, None] * axis[:, :, None] * axis[:, None, :]
+    return H
+
+
+def tilt_rows(N: np.ndarray, line_axis: np.ndarray | None = None) -> np.ndarray:
+    """(k, 2, 6) float -- a contact's tilts as rows over the DOF: a pad's rotations about
+    the two tangent axes of its face, ``[0, t_j]``; a line contact's (``line_axis`` (k, 3)
+    finite) one rotation about ``N x a``, the in-plane axis across the line, and a zero
+    row (the tilting springs act on them)."""
     from fixstiff.geometry.surface import tangent_basis
 
     T = np.array([tangent_basis(n) for n in N])
+    if line_axis is not None:
+        line = np.all(np.isfinite(line_axis), axis=1)
+        across = np.cross(N, np.nan_to_num(line_axis))
+        T[line, 0] = across[line]
+        T[line, 1] = 0.0
     rows = np.zeros((len(N), 2, 6))
     rows[:, :, 3:] = T
     return rows

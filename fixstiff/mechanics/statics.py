@@ -70,6 +70,10 @@ class ContactModel:
         it acts while the pad carries force.
     tilt_rows : (k, 2, n) float
         The two tilts of each contact's face as rows over the DOF.
+    tilt_lever : (k,) float [m^2]
+        ``L^2 / 12`` of a line contact (0 for others): its tilting stiffness is this
+        times its contact stiffness at the current approach (docs/equations.md "Line
+        contacts").
     """
 
     g: np.ndarray
@@ -84,6 +88,7 @@ class ContactModel:
     scale: np.ndarray
     tilt: np.ndarray
     tilt_rows: np.ndarray
+    tilt_lever: np.ndarray
 
     @property
     def k(self) -> int:
@@ -212,19 +217,23 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a), q)
+    stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
+    tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
     return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
 
 
-def _tilt_matrix(m: ContactModel, approach_: np.ndarray) -> np.ndarray:
-    """(B, n, n) [N·m/rad] -- the tilting springs of the pads in contact."""
-    active = np.where(approach_ > 0, m.tilt, 0.0)
+def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """(B, n, n) [N·m/rad] -- the tilting springs of the pads and line contacts in contact,
+    a line's ``L^2 / 12`` times its contact ``stiffness`` (B, k) [N/m].  The line's spring
+    is that of its distributed load at zero tilt (docs/equations.md "Line contacts"); its
+    change with the approach is not differentiated here (second order in the tilt)."""
+    active = np.where(approach_ > 0, m.tilt + m.tilt_lever * stiffness, 0.0)
     return np.einsum("bk,kjn,kjm->bnm", active, m.tilt_rows, m.tilt_rows)
 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
     """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
-    tilts = np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach), st.q)
+    tilts = np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
     return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T + tilts - w
 
 
@@ -233,7 +242,7 @@ def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = N
     Hessians of the reference pose; ``stiffness`` (B, k) replaces the contacts' own."""
     dF = st.stiffness if stiffness is None else stiffness
     H = np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
-    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U + _tilt_matrix(m, st.approach)
+    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U + _tilt_matrix(m, st.approach, st.stiffness)
 
 
 @dataclass(frozen=True)

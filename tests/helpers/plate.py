@@ -8,6 +8,13 @@ coordinates).  The exact overlap is ``r - distance(centre, moved plane)``; conta
 follow Hertz for a sphere on a flat, ``F = 4/3 E* sqrt(r) u^1.5``, in series with a
 support compliance (inverted by a root solve); force-controlled clamps contribute
 ``F delta(q)``; gravity the exact ``-m g . x_cm(q)``.
+
+A cylindrical rest (radius R, length L, axis a) is a rigid cylinder whose axis is fixed in
+space R outside the face: each slice at s along the axis overlaps the moved plane by the
+exact ``R sqrt(1 - (n' . a)^2) - n' . (c + s a - x')`` and carries Palmgren's law per
+unit length (a Winkler line: the whole line's law ``F = c delta^p`` shared over L, edge
+loading ignored); its energy is ``(1/L) int c delta(s)^(p+1) / (p+1) ds`` (Gauss-Legendre,
+16 nodes: exact at zero tilt, where delta(s) is uniform).
 """
 
 from __future__ import annotations
@@ -60,16 +67,22 @@ CLAMPS_3 = [
 ]
 
 
-def fixels(locators, clamps, *, support=None, clamp_springs=None, pads=None) -> tuple[Fixel, ...]:
+def fixels(
+    locators, clamps, *, support=None, clamp_springs=None, pads=None, cylinders=None
+) -> tuple[Fixel, ...]:
     """Fixels on the plate; ``support`` / ``clamp_springs`` map names to stiffness [N/m],
-    ``pads`` names to a flat pad radius [m] (else a sphere of R_TIP)."""
+    ``pads`` names to a flat pad radius [m], ``cylinders`` names to a cylindrical rest's
+    (radius [m], length [m], axis (3,)) (else a sphere of R_TIP)."""
     support = support or {}
     clamp_springs = clamp_springs or {}
     pads = pads or {}
+    cylinders = cylinders or {}
     out = []
     for name, face, u, v in locators:
         p, _ = _on(face, u, v)
         tip = Tip.pad(pads[name]) if name in pads else Tip(radius=R_TIP)
+        if name in cylinders:
+            tip = Tip.cylinder(*cylinders[name])
         out.append(Fixel(name, p, tip, STEEL, support_stiffness=support.get(name)))
     for name, face, u, v, force in clamps:
         p, _ = _on(face, u, v)
@@ -88,8 +101,8 @@ def fixels(locators, clamps, *, support=None, clamp_springs=None, pads=None) -> 
     return tuple(out)
 
 
-def fixture(fx: tuple[Fixel, ...], loads=(), gravity: bool = True) -> Fixture:
-    part = Part(material=ALU, shape=Box(SIZE), mass=MASS if gravity else None)
+def fixture(fx: tuple[Fixel, ...], loads=(), gravity: bool = True, material=ALU) -> Fixture:
+    part = Part(material=material, shape=Box(SIZE), mass=MASS if gravity else None)
     return Fixture(
         part=part, fixels=fx, gravity=G if gravity else None, loads=tuple(loads), name="plate"
     )
@@ -104,10 +117,12 @@ class Reference:
     """The exact potential of a plate fixture (module docstring)."""
 
     def __init__(self, fx: Fixture, w_load: np.ndarray | None = None):
-        self.E = 1.0 / ((1 - STEEL.nu**2) / STEEL.E + (1 - ALU.nu**2) / ALU.E)
+        part = fx.part.material
+        self.E = 1.0 / ((1 - STEEL.nu**2) / STEEL.E + (1 - part.nu**2) / part.E)
         self.c = 4.0 / 3.0 * self.E * np.sqrt(R_TIP)
         self.items = []
         self.pads = {}
+        self.lines = {}
         for i, f in enumerate(fx.fixels):
             p = np.asarray(f.point, float)
             axis = int(np.argmax(np.abs(p) / HALF))
@@ -117,6 +132,12 @@ class Reference:
             # a sphere's centre lies R_TIP outside the face; a pad's overlap is taken at
             # its own centre, on the face
             centre = p + (R_TIP if a is None else 0.0) * n_out
+            if f.tip.cylinder_radius is not None:
+                R, L = f.tip.cylinder_radius, f.tip.cylinder_length
+                # Palmgren, delta [mm] = 3.84e-5 F^0.9 / L[mm]^0.8, as F = c delta^p in SI
+                c_line = ((1e3 * L) ** 0.8 / 3.84e-8) ** (1 / 0.9)
+                self.lines[i] = (R, L, f.tip.cylinder_axis, c_line, 1 / 0.9)
+                centre = p + R * n_out
             if a is not None:
                 tangents = np.eye(3)[[j for j in range(3) if j != axis]]
                 self.pads[i] = (2 * a * self.E, 4 / 3 * self.E * a**3, tangents)
@@ -146,6 +167,17 @@ class Reference:
         reach = 0.0 if i in self.pads else R_TIP
         return preset + reach - n @ (centre - (R @ p + q[:3]))
 
+    def slices(self, q: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(overlaps (16,) [m], Gauss-Legendre weights (16,) summing to 1) along line i."""
+        centre, p, n_out, _, _, _, _ = self.items[i]
+        R, L, axis, _, _ = self.lines[i]
+        s, w = np.polynomial.legendre.leggauss(16)
+        Rm = Rotation.from_rotvec(q[3:]).as_matrix()
+        n, x = Rm @ n_out, Rm @ p + q[:3]
+        across = R * np.sqrt(1.0 - (n @ axis) ** 2)
+        cuts = centre[None, :] + (0.5 * L * s)[:, None] * axis[None, :]
+        return across - (cuts - x[None, :]) @ n, w / 2
+
     def series(self, a: float, s: float) -> tuple[float, float]:
         """(u, F) of the series law at approach a."""
         if a <= 0:
@@ -159,11 +191,20 @@ class Reference:
         _, _, _, s, kind, F, _ = self.items[i]
         if i in self.pads:
             return max(self.pads[i][0] * self.overlap(q, i), 0.0)
+        if i in self.lines:
+            d, w = self.slices(q, i)
+            _, _, _, c, p = self.lines[i]
+            return float(w @ (c * np.maximum(d, 0.0) ** p))
         return F if kind == "force" else self.series(self.overlap(q, i), s)[1]
 
     def potential(self, q: np.ndarray, scale: float = 1.0) -> float:
         V = 0.0
         for i, (_, _, _, s, kind, F, _) in enumerate(self.items):
+            if i in self.lines:  # a Winkler line of Palmgren's law
+                d, w = self.slices(q, i)
+                _, _, _, c, p = self.lines[i]
+                V += float(w @ (c * np.maximum(d, 0.0) ** (p + 1) / (p + 1)))
+                continue
             a = self.overlap(q, i)
             if i in self.pads:  # a flat punch: normal and tilting springs while in contact
                 k_n, k_t, tangents = self.pads[i]
