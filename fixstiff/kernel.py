@@ -327,7 +327,9 @@ def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
     without them."""
     cs = kern.cs
     F = np.atleast_2d(forces)
-    k_t = cs.tilt + cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
+    k_t = cs.tilt
+    if np.any(cs.lines):  # a line's spring follows its contact stiffness
+        k_t = k_t + cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
     active = np.where(F > 0, k_t, 0.0)  # (B, k)
     B, k = active.shape
     rows = kern.tilt_rows.reshape(2 * k, -1)

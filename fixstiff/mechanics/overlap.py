@@ -195,8 +195,9 @@ def hess_delta_line(p: np.ndarray, N: np.ndarray, axis: np.ndarray, R: np.ndarra
 
     The overlap is measured at the line's centre: the slice of the cylinder (axis a,
     radius R, its axis fixed in space at c = p - R N) through p, against the face moving
-    with x -> R x + d: ``delta = (R n) . (R p + d - c) - R + R sqrt(1 - ((R n) . a)^2)``.
-    The first terms are a pad's at p; to second order ``(R n) . n = 1 - |omega x n|^2 / 2``
+    with x -> R x + d: ``delta = (R n) . (R p + d - c) + R sqrt(1 - ((R n) . a)^2)``, i.e.
+    a pad's overlap at p plus ``R (sqrt(1 - ((R n) . a)^2) - (R n) . n)``; to second order
+    ``(R n) . n = 1 - |omega x n|^2 / 2``
     and ``((R n) . a)^2 = (omega . (n x a))^2``, with ``a a^T + b b^T + n n^T = I``
     (b = n x a) the rest adds ``R (omega . a)^2 / 2``: rolling about the axis is a sphere's
     of radius R, tilting across it none (it is the line's distributed load, the tilt spring):

@@ -217,7 +217,9 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
+    stiffness = np.zeros_like(a)
+    if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
+        stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
     tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
     return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
 
