@@ -1295,19 +1295,27 @@ def _req_clamping(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
     return r.positive(raw, "length", field)
 
 
+def _safety_factor(
+    r: _Reader, raw: Any, field: str, example: str, most: float = math.inf, why: str = ""
+) -> float:
+    """A factor >= 1 (``true`` meaning 1) on every load, at most ``most``."""
+    factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
+    if not 1.0 <= factor <= most:
+        bound = ">= 1" if math.isinf(most) else f"between 1 and {most:g}"
+        raise FixtureFileError(
+            f"a safety factor must be {bound}, got {raw!r}",
+            field=field,
+            value=raw,
+            expected=f"a factor >= 1 on every load, e.g. {example} (true: 1){why}",
+        )
+    return factor
+
+
 def _req_lift_off(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
     from fixstiff.response import MAX_LOAD_FACTOR
 
-    factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
-    if not 1.0 <= factor <= MAX_LOAD_FACTOR:
-        raise FixtureFileError(
-            f"a safety factor must be between 1 and {MAX_LOAD_FACTOR:g}, got {raw!r}",
-            field=field,
-            value=raw,
-            expected=f"a factor >= 1 on every load, e.g. 1.5 (true: 1); lift-off is searched "
-            f"up to {MAX_LOAD_FACTOR:g} x",
-        )
-    return factor
+    why = f"; lift-off is searched up to {MAX_LOAD_FACTOR:g} x"
+    return _safety_factor(r, raw, field, "1.5", MAX_LOAD_FACTOR, why)
 
 
 def _req_slip_margin(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
@@ -1323,15 +1331,7 @@ def _req_slip_margin(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
 
 
 def _req_no_slip(r: _Reader, raw: Any, field: str, _loads: Any) -> float:
-    factor = 1.0 if raw is True else r.positive(raw, "dimensionless", field)
-    if not factor >= 1.0:
-        raise FixtureFileError(
-            f"a safety factor must be >= 1, got {raw!r}",
-            field=field,
-            value=raw,
-            expected="a factor >= 1 on every load, e.g. 2 (true: 1)",
-        )
-    return factor
+    return _safety_factor(r, raw, field, "2")
 
 
 def _req_deterministic(r: _Reader, raw: Any, field: str, _loads: Any) -> bool:
