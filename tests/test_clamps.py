@@ -11,7 +11,6 @@ from scipy.spatial.transform import Rotation
 from fixstiff import analyze
 from fixstiff.errors import FixtureError
 from helpers import plate
-from helpers.exact_overlap import fd_hessian
 
 
 def _reactions_at(ref: plate.Reference, q: np.ndarray, n_loc: int) -> np.ndarray:
@@ -105,20 +104,9 @@ def test_overconstrained_layout_against_energy_minimisation():
     softest entry (rx, rx) 1.2e-6 -- the others agree to 4e-7."""
     fx, n_loc = _overconstrained()
     an = analyze(fx)
-    ref = plate.Reference(fx)
-    q_ref = ref.seat(an.clamping.twist)
     assert an.contacts[-2].force == pytest.approx(300.0, rel=1e-12)  # the seated screw clamp
-    q = an.clamping.twist
-    scale = np.r_[np.ones(3), np.full(3, 0.05)]
-    np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
-    F = np.array([c.force for c in an.contacts])
-    F_ref = np.array([ref.force(q_ref, i) for i in range(len(F))])
-    np.testing.assert_allclose(F, F_ref, atol=1e-6 * F.max())
     steps = np.r_[np.full(3, 1e-7), np.full(3, 2e-6)]
-    H = fd_hessian(ref.potential, q_ref, steps)
-    d = np.sqrt(np.abs(np.diag(H)))
-    err = np.abs(an.K - H) / np.outer(d, d)
-    assert err.max() < 2e-6, err.max()
+    plate.assert_matches_reference(an, fx, steps, k_tol=2e-6)
     assert len(an.contacts) == 13 and an.stability.stable
 
 

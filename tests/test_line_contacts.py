@@ -13,7 +13,6 @@ from fixstiff.geometry.shapes import Box
 from fixstiff.io.fixture_file import parse_fixture
 from fixstiff.model import Fixel, Fixture, Part, Tip
 from helpers import plate
-from helpers.exact_overlap import fd_hessian
 
 P = 1 / 0.9  # Palmgren's exponent as F = c delta^p
 
@@ -104,17 +103,8 @@ def test_line_rests_on_the_plate_against_the_exact_reference():
         plate.fixels(LINE_LOCATORS, LINE_CLAMPS, cylinders=rests), material=plate.STEEL
     )
     an = analyze(fx)
-    ref = plate.Reference(fx)
-    q_ref = ref.seat(an.clamping.twist)
-    q = an.clamping.twist
-    scale = np.r_[np.ones(3), np.full(3, 0.05)]
-    np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
-    F = np.array([c.force for c in an.contacts])
-    F_ref = np.array([ref.force(q_ref, i) for i in range(len(F))])
-    np.testing.assert_allclose(F, F_ref, atol=1e-6 * F.max())
-    H = fd_hessian(ref.potential, q_ref, np.r_[np.full(3, 4e-8), np.full(3, 8e-7)])
-    d = np.sqrt(np.abs(np.diag(H)))
-    assert (np.abs(an.K - H) / np.outer(d, d)).max() < 2e-6
+    steps = np.r_[np.full(3, 4e-8), np.full(3, 8e-7)]
+    plate.assert_matches_reference(an, fx, steps, k_tol=2e-6)
     # the tilt about y is held only by the rests' tilt springs and the force terms
     k = np.array([c.stiffness for c in an.contacts[:2]])
     assert an.K[4, 4] > np.sum(k) * 0.04**2 / 12

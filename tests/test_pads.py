@@ -12,7 +12,6 @@ from fixstiff.geometry.shapes import Box
 from fixstiff.io.fixture_file import parse_fixture
 from fixstiff.model import Fixel, Part, Tip
 from helpers import plate
-from helpers.exact_overlap import fd_hessian
 
 
 def _block_on_four_pads(a: float, clamp: float = 2000.0):
@@ -64,17 +63,8 @@ def test_pads_on_the_plate_against_the_exact_reference():
     pads = {"L1": 0.008, "L2": 0.008, "L3": 0.008}
     fx = plate.fixture(plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3, pads=pads))
     an = analyze(fx)
-    ref = plate.Reference(fx)
-    q_ref = ref.seat(an.clamping.twist)
-    q = an.clamping.twist
-    scale = np.r_[np.ones(3), np.full(3, 0.05)]
-    np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
-    F = np.array([c.force for c in an.contacts])
-    F_ref = np.array([ref.force(q_ref, i) for i in range(len(F))])
-    np.testing.assert_allclose(F, F_ref, atol=1e-6 * F.max())
-    H = fd_hessian(ref.potential, q_ref, np.r_[np.full(3, 4e-8), np.full(3, 8e-7)])
-    d = np.sqrt(np.abs(np.diag(H)))
-    assert (np.abs(an.K - H) / np.outer(d, d)).max() < 3e-6
+    steps = np.r_[np.full(3, 4e-8), np.full(3, 8e-7)]
+    plate.assert_matches_reference(an, fx, steps, k_tol=3e-6)
 
 
 def test_pad_tends_to_a_point_contact():

@@ -26,6 +26,7 @@ from scipy.spatial.transform import Rotation
 from fixstiff.geometry.shapes import Box
 from fixstiff.mechanics.materials import get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
+from helpers.exact_overlap import fd_hessian
 
 IN = 0.0254
 SIZE = np.array([5.0, 2.5, 1.375]) * IN
@@ -247,3 +248,21 @@ class Reference:
             options={"xtol": 1e-14},
         )
         return sol.x
+
+
+def assert_matches_reference(an, fx: Fixture, steps: np.ndarray, k_tol: float) -> None:
+    """The clamped pose q* and the reactions to 1e-6 (of |q*|, rotations scaled by 5 cm, and
+    of the largest force) and K to ``k_tol`` per entry of sqrt(|K_ii K_jj|), against the
+    exact reference's equilibrium and its finite-difference Hessian with ``steps``."""
+    ref = Reference(fx)
+    q = an.clamping.twist
+    q_ref = ref.seat(q)
+    scale = np.r_[np.ones(3), np.full(3, 0.05)]
+    np.testing.assert_allclose(q * scale, q_ref * scale, atol=1e-6 * np.abs(q * scale).max())
+    F = np.array([c.force for c in an.contacts])
+    F_ref = np.array([ref.force(q_ref, i) for i in range(len(F))])
+    np.testing.assert_allclose(F, F_ref, atol=1e-6 * F.max())
+    H = fd_hessian(ref.potential, q_ref, steps)
+    d = np.sqrt(np.abs(np.diag(H)))
+    err = np.abs(an.K - H) / np.outer(d, d)
+    assert err.max() < k_tol, err.max()
