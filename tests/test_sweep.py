@@ -301,19 +301,11 @@ def test_plot_figure_axes_and_files(tmp_path):
 runner = CliRunner()
 
 
+EXAMPLE9 = ["sweep", "--example", "example9_four_fingers"]
+
+
 def test_cli_json_single_and_several(tmp_path):
-    r = runner.invoke(
-        app,
-        [
-            "sweep",
-            "--example",
-            "example9_four_fingers",
-            "--preload",
-            "100 N:10 kN:40",
-            "--log",
-            "--json",
-        ],
-    )
+    r = runner.invoke(app, [*EXAMPLE9, "--preload", "100 N:10 kN:40", "--log", "--json"])
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert {"preloads", "eigenvalues", "classes", "critical_preloads"} <= set(out)
@@ -322,17 +314,7 @@ def test_cli_json_single_and_several(tmp_path):
     assert isinstance(out["critical_preloads"][0], float)
     r = runner.invoke(
         app,
-        [
-            "sweep",
-            "--example",
-            "example9_four_fingers",
-            "--preload",
-            "100 N:10 kN:40",
-            "--log",
-            "--model",
-            "hertz,linear",
-            "--json",
-        ],
+        [*EXAMPLE9, "--preload", "100 N:10 kN:40", "--log", "--model", "hertz,linear", "--json"],
     )
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
@@ -344,23 +326,8 @@ def test_cli_json_single_and_several(tmp_path):
 
 def test_cli_report_csv_and_plot(tmp_path):
     csv, png = tmp_path / "s.csv", tmp_path / "s.png"
-    r = runner.invoke(
-        app,
-        [
-            "sweep",
-            "--example",
-            "example9_four_fingers",
-            "--preload",
-            "100:10000:30",
-            "--log",
-            "--model",
-            "all",
-            "--csv",
-            str(csv),
-            "--plot",
-            str(png),
-        ],
-    )
+    argv = [*EXAMPLE9, "--preload", "100:10000:30", "--log", "--model", "all"]
+    r = runner.invoke(app, [*argv, "--csv", str(csv), "--plot", str(png)])
     assert r.exit_code == 0, r.output
     head = r.stdout.splitlines()[:6]
     assert any("verdict changes" in line for line in head), head
