@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import trimesh
@@ -33,25 +35,14 @@ from fixstiff.errors import GeometryError
 from fixstiff.geometry.mesh import PartMesh
 from fixstiff.tolerances import Tolerances
 
+# the analytic ellipsoid is the tests' reference (tests/helpers/exact_overlap.py)
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from helpers.exact_overlap import ellipsoid_curvatures  # noqa: E402
+
 AXES = np.array([0.06, 0.04, 0.03])  # [m]
 NOISE = (2e-4, 2e-3)  # sigma over the mean semi-axis
 SUBDIVISIONS = (4, 5)
 N_POINTS = 50
-
-
-def exact(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Outward unit normal (3,) and principal curvatures (2,) [1/m], ascending, of the
-    ellipsoid at surface point p: the shape operator T Hf T^T / |grad F| of
-    F = sum x_i^2 / a_i^2 on the tangent plane."""
-    inv2 = 1.0 / AXES**2
-    grad = 2 * p * inv2
-    n_out = grad / np.linalg.norm(grad)
-    helper = np.array([1.0, 0, 0]) if abs(n_out[0]) < 0.9 else np.array([0, 1.0, 0])
-    t1 = np.cross(helper, n_out)
-    t1 /= np.linalg.norm(t1)
-    t = np.vstack([t1, np.cross(n_out, t1)])
-    shape = t @ np.diag(2 * inv2) @ t.T / np.linalg.norm(grad)
-    return n_out, np.sort(np.linalg.eigvalsh(shape))
 
 
 def _curvature_error(kappa: np.ndarray, k: np.ndarray) -> float:
@@ -80,7 +71,7 @@ def measure(sub: int, noise: float, seed: int, igl) -> dict[str, list[tuple[floa
     out["libigl"] = []
     out["refused"] = []
     for i in np.random.default_rng(seed + 100).choice(len(v), N_POINTS, replace=False):
-        n_out, k = exact(clean[i])
+        n_out, k = ellipsoid_curvatures(AXES, clean[i])
         try:
             located = {name: part.locate(v[i]) for name, part in parts.items()}
         except GeometryError:

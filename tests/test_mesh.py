@@ -15,6 +15,7 @@ import trimesh
 
 from fixstiff.errors import GeometryError, MeshError
 from fixstiff.geometry.mesh import PartMesh, load_mesh
+from helpers.exact_overlap import ellipsoid_curvatures
 
 R_SPHERE = 0.05
 
@@ -26,21 +27,6 @@ def _angle_deg(a, b):
 def _directions(n, seed):
     d = np.random.default_rng(seed).normal(size=(n, 3))
     return d / np.linalg.norm(d, axis=1)[:, None]
-
-
-def _ellipsoid_exact(axes, p):
-    """Inward normal and principal radii (ascending) of an ellipsoid at surface point p:
-    shape operator T Hf T^T / |grad F| of F = sum x_i^2 / a_i^2 on the tangent plane."""
-    inv2 = 1.0 / np.asarray(axes) ** 2
-    grad = 2 * p * inv2
-    n_out = grad / np.linalg.norm(grad)
-    helper = np.array([1.0, 0, 0]) if abs(n_out[0]) < 0.9 else np.array([0, 1.0, 0])
-    t1 = np.cross(helper, n_out)
-    t1 /= np.linalg.norm(t1)
-    t = np.vstack([t1, np.cross(n_out, t1)])
-    shape = t @ np.diag(2 * inv2) @ t.T / np.linalg.norm(grad)
-    kappa = np.linalg.eigvalsh(shape)
-    return -n_out, np.sort(1.0 / kappa)
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +65,8 @@ def test_ellipsoid_radii_and_normals():
     part = PartMesh(trimesh.Trimesh(ico.vertices * axes, ico.faces))
     for d in _directions(10, 1):
         p = d / np.sqrt(np.sum(d**2 / axes**2))  # on the analytic ellipsoid
-        normal, radii = _ellipsoid_exact(axes, p)
+        n_out, kappa = ellipsoid_curvatures(axes, p)
+        normal, radii = -n_out, np.sort(1.0 / kappa)
         sp = part.locate(p)
         np.testing.assert_allclose(np.sort(sp.radii), radii, rtol=1e-2)
         assert _angle_deg(sp.normal, normal) <= 0.2

@@ -26,23 +26,10 @@ import trimesh
 from fixstiff.geometry.mesh import PartMesh
 from fixstiff.geometry.mesh.fit import noise_level
 from fixstiff.tolerances import DEFAULT, Tolerances
+from helpers.exact_overlap import ellipsoid_curvatures
 
 AXES = np.array([0.06, 0.04, 0.03])
 NOISE = 2e-4  # sigma over the mean semi-axis
-
-
-def _exact(p):
-    """Outward normal and ascending principal curvatures [1/m] of the ellipsoid at p
-    (shape operator of F = sum x_i^2 / a_i^2 on the tangent plane)."""
-    inv2 = 1.0 / AXES**2
-    grad = 2 * p * inv2
-    n_out = grad / np.linalg.norm(grad)
-    helper = np.array([1.0, 0, 0]) if abs(n_out[0]) < 0.9 else np.array([0, 1.0, 0])
-    t1 = np.cross(helper, n_out)
-    t1 /= np.linalg.norm(t1)
-    t = np.vstack([t1, np.cross(n_out, t1)])
-    shape = t @ np.diag(2 * inv2) @ t.T / np.linalg.norm(grad)
-    return n_out, np.sort(np.linalg.eigvalsh(shape))
 
 
 def _ellipsoid(sub, noise, seed=0):
@@ -56,7 +43,7 @@ def _errors(part, clean, noisy, n=50, seed=100):
     """Curvature errors max_i |k_i / k_i,exact - 1| and normal errors [deg] at n vertices."""
     k_err, n_err = [], []
     for i in np.random.default_rng(seed).choice(len(clean), n, replace=False):
-        n_out, k = _exact(clean[i])
+        n_out, k = ellipsoid_curvatures(AXES, clean[i])
         sp = part.locate(noisy[i])
         kappa = np.sort(np.where(np.isfinite(sp.radii), 1.0 / sp.radii, 0.0))
         k_err.append(float(np.max(np.abs(kappa - k) / k)))

@@ -28,6 +28,21 @@ def ellipsoid_distance(x: np.ndarray, axes: np.ndarray) -> float:
     return float(np.linalg.norm(x - y))
 
 
+def ellipsoid_curvatures(axes: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normal (3,) and ascending principal curvatures (2,) [1/m] of the
+    ellipsoid with semi-axes ``axes`` at surface point p: the shape operator
+    T Hf T^T / |grad F| of F = sum x_i^2 / a_i^2 on the tangent plane."""
+    inv2 = 1.0 / np.asarray(axes, dtype=float) ** 2
+    grad = 2 * p * inv2
+    n_out = grad / np.linalg.norm(grad)
+    helper = np.array([1.0, 0, 0]) if abs(n_out[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = np.cross(helper, n_out)
+    t1 /= np.linalg.norm(t1)
+    t = np.vstack([t1, np.cross(n_out, t1)])
+    shape = t @ np.diag(2 * inv2) @ t.T / np.linalg.norm(grad)
+    return n_out, np.sort(np.linalg.eigvalsh(shape))
+
+
 def ellipsoid_surface(axes: np.ndarray, direction: np.ndarray):
     """Point on the ellipsoid along ``direction`` from its centre, its inward normal, and
     its principal radii and directions (from the second fundamental form)."""
