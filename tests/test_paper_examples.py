@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 
 from fixstiff.analysis import analyze
 from helpers.builders import RIGID, STEEL, planar, slab_as_3d, unit
-from helpers.paper_examples import four_finger, triangle
+from helpers.paper_examples import four_finger, square_plate, triangle
 
 REL = 1e-12
 
@@ -190,27 +190,6 @@ def test_example9_interval_where_hertz_stable_and_linear_unstable():
 
 
 # ----------------------------------------------------------------------------- Example 8
-def square_plate(a, r_A, f_T, model="hertz", stiffness=None, tau=1.0):
-    """Fig. 1: four spherical fingers on a square plate of edge 2a, normals +-x, +-y with
-    lever arms a (K1 = f' diag(2, 2, 4a^2)); deflection points: the plate's vertices."""
-    pts = [[-a, -a], [a, a], [-a, -a], [a, a]]
-    nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
-    vertices = np.array([[a, a, 0], [-a, a, 0], [-a, -a, 0], [a, -a, 0]], float)
-    return planar(
-        pts,
-        nrm,
-        np.inf,
-        r_A,
-        preload=f_T,
-        model=model,
-        stiffness=stiffness,
-        part_material=STEEL,
-        tip_material=STEEL,
-        loads=[[0, 0, tau]],
-        points_of_part=vertices,
-    )
-
-
 @pytest.mark.parametrize("model", ["hertz", "linear"])
 def test_example8_deflection(model):
     a, r_A, tau = 0.05, 0.005, 2.0

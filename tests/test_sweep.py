@@ -23,7 +23,7 @@ from fixstiff.sweep import (
     sweep,
 )
 from helpers import paper_examples
-from helpers.builders import STEEL, planar, unit
+from helpers.paper_examples import square_plate, triangle
 
 R_B, R_A, C = 0.05, 0.01, 0.02  # Example 9 lens: arcs r_B centred at (+-c, 0)
 
@@ -44,37 +44,7 @@ def coin_critical(phi, c_hertz):
     return 4 * c_hertz * delta**1.5
 
 
-def triangle(rho=0.02, r_A=0.005, f_T=30.0):
-    """Example 4: three spherical fingers on a flat-sided triangle, second-order stable."""
-    angles = [90, 210, 330]
-    return planar(
-        [rho * unit(a) for a in angles],
-        [-unit(a) for a in angles],
-        np.inf,
-        r_A,
-        preload=f_T,
-        l_c=2 * rho,
-    )
-
-
-def square_plate(a=0.05, r_A=0.005, model="hertz", stiffness=None, tau=2.0):
-    """Example 8 / Fig. 1 (as tests/test_paper_examples.py builds it)."""
-    pts = [[-a, -a], [a, a], [-a, -a], [a, a]]
-    nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
-    vertices = np.array([[a, a, 0], [-a, a, 0], [-a, -a, 0], [a, -a, 0]], float)
-    return planar(
-        pts,
-        nrm,
-        np.inf,
-        r_A,
-        preload=100.0,
-        model=model,
-        stiffness=stiffness,
-        part_material=STEEL,
-        tip_material=STEEL,
-        loads=[[0, 0, tau]],
-        points_of_part=vertices,
-    )
+TRIANGLE = triangle(0.02, 0.005, 30.0)  # Example 4: second-order stable
 
 
 # ------------------------------------------------------------------ consistency
@@ -125,7 +95,7 @@ def test_sweep_equals_analyze_3d_with_gravity_and_fixed_kc():
 
 def test_progress_and_sorting():
     calls = []
-    res = sweep(triangle(), [300.0, 10.0, 30.0], progress=lambda d, t: calls.append((d, t)))
+    res = sweep(TRIANGLE, [300.0, 10.0, 30.0], progress=lambda d, t: calls.append((d, t)))
     assert list(res["hertz"].preloads) == [10.0, 30.0, 300.0]
     assert calls[-1] == (3, 3)
 
@@ -133,7 +103,7 @@ def test_progress_and_sorting():
 @pytest.mark.parametrize("bad", [[], [0.0, 10.0], [-1.0], [np.nan]])
 def test_bad_preloads_are_refused(bad):
     with pytest.raises(ValueError, match="preload"):
-        sweep(triangle(), bad)
+        sweep(TRIANGLE, bad)
 
 
 # ------------------------------------------------------------------ coin snapping
@@ -163,10 +133,10 @@ def test_coin_snapping_critical_preload_closed_form(phi_deg):
 
 def test_second_order_stable_triangle_stays_stable():
     """Example 4: K~1 = diag(1, 1, 0) for any preload, K~2 stabilises the rotation."""
-    res = sweep(triangle(), np.geomspace(0.1, 1e5, 300))["hertz"]
+    res = sweep(TRIANGLE, np.geomspace(0.1, 1e5, 300))["hertz"]
     assert set(res.classes) == {"second-order-stable"}
     assert res.critical == ()
-    assert critical_preloads(triangle(), 0.1, 1e5) == ()
+    assert critical_preloads(TRIANGLE, 0.1, 1e5) == ()
     assert np.all(res.eigenvalues[:, 0] > 0)
 
 
@@ -242,10 +212,10 @@ def test_models_all_and_user_stiffness():
 def test_example8_hertz_deflection_falls_as_cube_root_linear_constant():
     a, r_A, tau, kappa = 0.05, 0.005, 2.0, 5e7
     f = np.geomspace(100.0, 1e4, 41)
-    res = sweep(square_plate(a, r_A, stiffness=kappa, tau=tau), f, models="hertz,linear")
+    res = sweep(square_plate(a, r_A, 100.0, stiffness=kappa, tau=tau), f, models="hertz,linear")
     hz, ln = res["hertz"].deflections["load1"], res["linear"].deflections["load1"]
     # exact: sqrt(2) a tau / (4 a^2 f' + f_T (r_A - delta + a)) (eq. 11 with r_B = inf)
-    cs = contacts.build(square_plate(a, r_A))
+    cs = contacts.build(square_plate(a, r_A, 100.0))
     delta = cs.law.finv(np.outer(f / 4, np.ones(4)))[:, 0]
     fp = cs.law.df(np.outer(delta, np.ones(4)))[:, 0]
     exact = np.sqrt(2) * a * tau / (4 * a**2 * fp + f * (r_A - delta + a))

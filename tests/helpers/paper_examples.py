@@ -1,5 +1,6 @@
 """Fixtures of the paper's planar examples that several test modules build (Lin, Burdick,
-Rimon 2004): Example 4's triangle grasp, the lens of Examples 7 (continued) and 9."""
+Rimon 2004): Example 4's triangle grasp, the lens of Examples 7 (continued) and 9,
+Example 8's square plate."""
 
 import numpy as np
 
@@ -43,4 +44,25 @@ def four_finger(phi, r_B, r_A, c, f_T, model="hertz", stiffness=None, k_c=None, 
         part_material=STEEL,
         tip_material=STEEL,
         loads=loads,
+    )
+
+
+def square_plate(a, r_A, f_T, model="hertz", stiffness=None, tau=1.0):
+    """Fig. 1: four spherical fingers on a square plate of edge 2a, normals +-x, +-y with
+    lever arms a (K1 = f' diag(2, 2, 4a^2)); deflection points: the plate's vertices."""
+    pts = [[-a, -a], [a, a], [-a, -a], [a, a]]
+    nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
+    vertices = np.array([[a, a, 0], [-a, a, 0], [-a, -a, 0], [a, -a, 0]], float)
+    return planar(
+        pts,
+        nrm,
+        np.inf,
+        r_A,
+        preload=f_T,
+        model=model,
+        stiffness=stiffness,
+        part_material=STEEL,
+        tip_material=STEEL,
+        loads=[[0, 0, tau]],
+        points_of_part=vertices,
     )
