@@ -23,15 +23,15 @@ GEO = [ellipsoid_surface(AXES, np.asarray(d, float)) for d in SEVEN]
 I3, ZERO = np.eye(3), np.zeros(3)
 
 
-def fixture(R=I3, shift=ZERO, order=range(7), origin=ZERO, **kw):
-    g = [GEO[i] for i in order]
+def fixture(R=I3, shift=ZERO, order=range(7), origin=ZERO, geo=GEO, preload=40.0, **kw):
+    g = [geo[i] for i in order]
     return spatial(
         [R @ x[0] + shift for x in g],
         [R @ x[1] for x in g],
         [x[2] for x in g],
         [x[3] @ R.T for x in g],
         0.005,
-        preload=40.0,
+        preload=preload,
         part_material=PART,
         tip_material=TIP,
         origin=R @ origin + shift,
@@ -116,33 +116,14 @@ def test_gravity_hessian_and_balance():
 
 def test_no_positive_equilibrium_is_named():
     # three of the seven contacts alone cannot balance with positive forces
-    g = GEO[:3]
-    fx = spatial(
-        [x[0] for x in g],
-        [x[1] for x in g],
-        [x[2] for x in g],
-        [x[3] for x in g],
-        0.005,
-        preload=10.0,
-        part_material=PART,
-        tip_material=TIP,
-    )
+    fx = fixture(order=range(3), preload=10.0)
     with pytest.raises(EquilibriumError, match="no equilibrium"):
         analyze(fx)
 
 
 def test_non_essential_grasp_asks_for_measured_forces():
     g = GEO + [ellipsoid_surface(AXES, np.array([0.1, -1.0, 0.2]))]
-    fx = spatial(
-        [x[0] for x in g],
-        [x[1] for x in g],
-        [x[2] for x in g],
-        [x[3] for x in g],
-        0.005,
-        preload=10.0,
-        part_material=PART,
-        tip_material=TIP,
-    )
+    fx = fixture(order=range(len(g)), geo=g, preload=10.0)
     with pytest.raises(EquilibriumError, match="not essential") as err:
         analyze(fx)
     assert "forces" in err.value.hint
