@@ -272,11 +272,10 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
             "not valid, so the limit cannot be met",
         )
     how = ""
-    nl = d.nonlinear_max_point_deflection
-    if nl is not None and np.isfinite(nl) and nl > x * (1 + LINEAR_AGREEMENT):
-        # the load is not small: K^-1 w is no valid answer here; the nonlinear one is larger
+    compared = compared_deflection(d)
+    if compared != x:
         how = f", nonlinear; K^-1 w gives {_q(x, 'm')}"
-        x = float(nl)
+        x = compared
     ok = x <= limit
     rel = "<=" if ok else ">"
     return RuleResult(
@@ -287,6 +286,17 @@ def _deflection_one(rule: str, d, limit: float, why: str) -> RuleResult:
         "m",
         f"max deflection {_q(x, 'm')} ({d.name}{how}) {rel} {_q(limit, 'm')}",
     )
+
+
+def compared_deflection(d) -> float:
+    """The deflection [m] a limit is compared with: the largest point deflection
+    ``K^-1 w``, or the nonlinear one where the load is not small (it exceeds ``K^-1 w`` by
+    more than ``LINEAR_AGREEMENT``: K^-1 w is no valid answer there)."""
+    x = float(d.max_point_deflection)
+    nl = d.nonlinear_max_point_deflection
+    if nl is not None and np.isfinite(nl) and nl > x * (1 + LINEAR_AGREEMENT):
+        return float(nl)
+    return x
 
 
 def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:

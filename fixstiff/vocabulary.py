@@ -109,3 +109,25 @@ SHAPE_ALIASES: dict[str, ShapeType] = {
     "disc": ShapeType.DISK,
     "cuboid": ShapeType.BOX,
 }
+
+
+class Distribution(StrEnum):
+    """How a study scatters a quantity (``study:`` section): ``normal`` with the given
+    standard deviation (truncated at ``fixstiff.study.sampling.TRUNCATION`` sigmas), ``uniform``
+    over plus or minus the given half-width."""
+
+    NORMAL = "normal"
+    UNIFORM = "uniform"
+
+
+class Scatter(StrEnum):
+    """What a study scatters, per fixel (``point`` in the tangent plane; the others are
+    relative: a factor ``1 + x`` on the nominal value) or per fixture (``preload``, and
+    each load case's scale)."""
+
+    POINT = "point"
+    TIP_RADIUS = "tip_radius"
+    MODULUS = "modulus"
+    FORCE = "force"
+    PRELOAD = "preload"
+    LOAD = "load"

@@ -29,6 +29,7 @@ from fixstiff.errors import FixstiffError, FixtureFileError, Location, MeshError
 from fixstiff.io import schema
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
+from fixstiff.study.spec import StudySpec
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import (
     PLAUSIBLE,
@@ -147,6 +148,8 @@ class FixtureDocument:
         a part file.
     inputs : tuple of str
         Files the fixture reads besides itself (the mesh), which no output may overwrite.
+    study : StudySpec or None
+        The ``study:`` section of ``fixstiff study`` (:mod:`fixstiff.io.study_spec`).
     """
 
     fixture: Fixture
@@ -156,6 +159,7 @@ class FixtureDocument:
     warnings: list[str] = field(default_factory=list)
     length_unit: str | None = None
     inputs: tuple[str, ...] = ()
+    study: StudySpec | None = None
 
     def location(self, field_path: str | None) -> Location:
         """Shortcut for ``source_map.location(field_path)``."""
@@ -1395,7 +1399,7 @@ def _used_models(r: _Reader, data: dict, model: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys([model, *extra]))
 
 
-def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
+def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict, StudySpec | None]:
     data = r.mapping(data, "", "fixture")
     model, r.planar, curvature = _read_model(r, data)
     models = _used_models(r, data, model)
@@ -1445,7 +1449,12 @@ def _build(data: Any, r: _Reader, name: str) -> tuple[Fixture, dict]:
         l_c=None if data.get("l_c") is None else r.positive(data["l_c"], "length", "l_c"),
         curvature=curvature,
     )
-    return fixture, requirements
+    study = None
+    if data.get("study") is not None:
+        from fixstiff.io.study_spec import parse_study
+
+        study = parse_study(r, data["study"], fixture)
+    return fixture, requirements, study
 
 
 def _default_tolerance(r: _Reader, data: dict, fixels: tuple[Fixel, ...]) -> tuple[Fixel, ...]:
@@ -1515,13 +1524,13 @@ def parse_fixture(
     stem = "" if filename.startswith("<") else Path(filename).stem
     try:
         data = _apply_overrides(data, overrides, smap) if isinstance(data, dict) else data
-        fixture, requirements = _build(data, r, stem)
+        fixture, requirements, study = _build(data, r, stem)
     except FixstiffError as err:
         if err.location is None:
             err.located(smap.location(err.field))
         raise
     return FixtureDocument(
-        fixture, requirements, filename, smap, r.warnings, r.length_unit, tuple(r.inputs)
+        fixture, requirements, filename, smap, r.warnings, r.length_unit, tuple(r.inputs), study
     )
 
 

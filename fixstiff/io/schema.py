@@ -15,8 +15,10 @@ from fixstiff.vocabulary import (
     SHAPE_ALIASES,
     STABILITY_REQUIREMENTS,
     Curvature,
+    Distribution,
     Model,
     Role,
+    Scatter,
     ShapeType,
     TipType,
 )
@@ -432,6 +434,79 @@ _REQUIREMENTS = {
     },
 }
 
+_SPREAD_ONE = {
+    "type": "object",
+    "additionalProperties": False,
+    "minProperties": 1,
+    "maxProperties": 1,
+    "properties": {
+        str(d): _q(
+            f"{d} scatter: " + ("standard deviation" if d == Distribution.NORMAL else "half-width")
+        )
+        for d in Distribution
+    },
+}
+_SPREAD = {
+    "description": "A scatter: a quantity (normal, its standard deviation) or "
+    "{normal: sigma} / {uniform: half-width}.  Points take lengths; the rest is relative "
+    "('5 %' or 0.05).",
+    "anyOf": [_QUANTITY, _SPREAD_ONE],
+}
+_SCATTER = {
+    "description": "Scatter of one fixel (or, under scatter:, of every fixel; force: of "
+    "every clamp).",
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        str(Scatter.POINT): {
+            **_SPREAD,
+            "description": "Point scatter [m] along each tangent direction at the nominal contact.",
+        },
+        str(Scatter.TIP_RADIUS): {**_SPREAD, "description": "Relative tip radius scatter."},
+        str(Scatter.MODULUS): {
+            **_SPREAD,
+            "description": "Relative scatter of the fixel material's Young's modulus.",
+        },
+        str(Scatter.FORCE): {
+            **_SPREAD,
+            "description": "Relative clamp force scatter (clamps only).",
+        },
+    },
+}
+_STUDY_FIXELS = {
+    "description": "Per-fixel scatter by fixel name, over the scatter: defaults (0: none).",
+    "type": "object",
+    "additionalProperties": _SCATTER,
+}
+_STUDY = {
+    "description": "A tolerance (Monte Carlo) study for `fixstiff study`.",
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        "samples": {
+            "type": "integer",
+            "minimum": 1,
+            "description": "Number of samples (default 1000).",
+        },
+        "seed": {"type": "integer", "minimum": 0, "description": "Random seed (default 0)."},
+        "max_failure_probability": _q(
+            "The study fails when the upper end of the 95 % interval of the probability "
+            "of failing the requirements exceeds this."
+        ),
+        "scatter": _SCATTER,
+        "fixels": _STUDY_FIXELS,
+        str(Scatter.PRELOAD): {
+            **_SPREAD,
+            "description": "Relative scatter of the total preload f_T.",
+        },
+        "loads": {
+            "description": "Relative scatter of every load case's magnitude, or a mapping "
+            "load name -> spread.",
+            "anyOf": [_QUANTITY, _SPREAD_ONE, {"type": "object", "additionalProperties": _SPREAD}],
+        },
+    },
+}
+
 _PRELOAD = {
     "description": "Total preload f_T [N] (> 0), or measured contact forces in fixel order.",
     "anyOf": [
@@ -496,6 +571,7 @@ _FIXTURE = {
         },
         "loads": {"type": "array", "items": _LOAD, "description": "Load cases."},
         "requirements": _REQUIREMENTS,
+        "study": _STUDY,
     },
     "$defs": _DEFS,
 }
@@ -512,6 +588,9 @@ _SECTIONS = {
     "point_snap": _POINT_SNAP,
     "power_stiffness": _DEFS["stiffness"]["anyOf"][2],
     "min_contact_force": _FRACTION,
+    "study": _STUDY,
+    "scatter": _SCATTER,
+    "spread": _SPREAD_ONE,
 }
 
 

@@ -1,0 +1,294 @@
+"""Running a study: samples in chunks, in this process or on a Dask cluster.
+
+The samples are cut into chunks of :data:`CHUNK`; a chunk is one task
+(:func:`run_chunk`), which draws its samples (:mod:`fixstiff.study.sampling`) and
+evaluates them (:mod:`fixstiff.study.evaluate`).  Serially the chunks run here; with
+``workers > 1`` on a ``dask.distributed`` ``LocalCluster`` of that many processes, or with
+``scheduler`` on an existing cluster.  Either way the chunks reach ``sink`` in sample
+order, so the streamed sample file and the result are the same sample for sample.
+
+An interrupt (Ctrl-C, SIGTERM) ends the run after the last chunk in order: the result
+holds the samples done so far and says it was interrupted.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fixstiff.errors import FixstiffError, MissingDependencyError
+from fixstiff.model import Fixture
+from fixstiff.study.evaluate import Measure, evaluate_sample, invalid, measures, rule_keys
+from fixstiff.study.sampling import sample_values, tangent_frames, variant
+from fixstiff.study.spec import StudySpec
+from fixstiff.tolerances import DEFAULT, Tolerances
+
+log = logging.getLogger(__name__)
+
+#: Samples per task: large enough that a task's overhead (scheduling, pickling the
+#: results) is small against its ~6 ms per sample, small enough to keep two workers
+#: busy and the progress bar moving on a few hundred samples.
+CHUNK = 32
+#: Chunks in flight per worker on a cluster: enough to hide the scheduler's latency,
+#: few enough that the reorder buffer (and memory) stays small.
+IN_FLIGHT = 4
+#: Environment variable naming a Dask scheduler, as dask.distributed reads it.
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+
+
+@dataclass(frozen=True)
+class Job:
+    """Everything a worker needs to evaluate samples (pickled once per cluster)."""
+
+    fixture: Fixture
+    frames: np.ndarray
+    spec: StudySpec
+    requirements: dict
+    measures: tuple[Measure, ...]
+    tol: Tolerances = DEFAULT
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """The evaluated samples ``start .. start + len(values) - 1``.
+
+    Attributes
+    ----------
+    start : int
+    values : (n, n_variables) float
+        The sampled values (:func:`fixstiff.study.sampling.sample_values`).
+    columns : dict
+        Measure name -> (n,) array (float, bool or str).
+    errors : tuple of str
+        Per sample: ``""`` or why it is invalid.
+    """
+
+    start: int
+    values: np.ndarray
+    columns: dict[str, np.ndarray]
+    errors: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.values)
+
+
+def make_job(
+    fixture: Fixture, spec: StudySpec, requirements: dict, tol: Tolerances = DEFAULT
+) -> Job:
+    """The study's job: the nominal tangent frames and the measures of the fixture."""
+    ms = measures(fixture, rule_keys(requirements, fixture))
+    return Job(fixture, tangent_frames(fixture), spec, dict(requirements), ms, tol)
+
+
+def run_chunk(job: Job, start: int, stop: int) -> Chunk:
+    """Draw and evaluate samples ``start .. stop - 1`` (a Dask task)."""
+    values = np.array([sample_values(job.spec, i) for i in range(start, stop)], float)
+    values = values.reshape(stop - start, len(job.spec.variables))
+    rows, errors = [], []
+    for x in values:
+        try:
+            fx = variant(job.fixture, job.frames, job.spec.variables, x)
+        except FixstiffError as error:  # a moved point off the part, at an edge
+            row, err = invalid(job.measures, error)
+        else:
+            row, err = evaluate_sample(fx, job.requirements, job.measures, job.tol)
+        rows.append(row)
+        errors.append(err)
+    columns = {m.name: _column(m, [r[m.name] for r in rows]) for m in job.measures}
+    return Chunk(start, values, columns, tuple(errors))
+
+
+def _column(m: Measure, items: list) -> np.ndarray:
+    dtype = {"float": float, "bool": bool, "str": object}[m.kind]
+    return np.array(items, dtype=dtype)
+
+
+def _ranges(n: int) -> list[tuple[int, int]]:
+    return [(a, min(a + CHUNK, n)) for a in range(0, n, CHUNK)]
+
+
+def _serial(job: Job, ranges: list[tuple[int, int]]) -> Iterator[Chunk]:
+    for a, b in ranges:
+        yield run_chunk(job, a, b)
+
+
+def _client(workers: int, scheduler: str | None):
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as err:
+        raise MissingDependencyError(
+            "a parallel or distributed study needs dask.distributed",
+            field="--workers" if scheduler is None else "--scheduler",
+            value=scheduler or workers,
+            expected="pip install 'fixstiff[dask]', or --workers 1 (serial)",
+        ) from err
+    if scheduler is not None:
+        return Client(scheduler), None
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    return Client(cluster), cluster
+
+
+def _distributed(
+    job: Job, ranges: list[tuple[int, int]], workers: int, scheduler: str | None
+) -> Iterator[Chunk]:
+    from dask.distributed import as_completed
+
+    client, cluster = _client(workers, scheduler)
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
+        remote_job = client.scatter(job, broadcast=True)
+        todo = iter(enumerate(ranges))
+        index: dict[Any, int] = {}
+
+        def submit() -> Any:
+            nxt = next(todo, None)
+            if nxt is None:
+                return None
+            i, (a, b) = nxt
+            fut = client.submit(run_chunk, remote_job, a, b, pure=False)
+            index[fut] = i
+            return fut
+
+        first = [f for f in (submit() for _ in range(IN_FLIGHT * n_workers)) if f is not None]
+        done: dict[int, Chunk] = {}
+        turn = 0
+        pending = as_completed(first)
+        for fut in pending:
+            done[index.pop(fut)] = fut.result()
+            more = submit()
+            if more is not None:
+                pending.add(more)
+            while turn in done:
+                yield done.pop(turn)
+                turn += 1
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """The evaluated samples of a study (the first ``n`` of ``spec.samples``).
+
+    Attributes
+    ----------
+    spec : StudySpec
+    measures : tuple of Measure
+    values : (n, n_variables) float
+        Sampled values: point offsets [m], factors otherwise.
+    columns : dict
+        Measure name -> (n,) array.
+    errors : tuple of (int, str)
+        Invalid samples: index and message.
+    interrupted : bool
+        The run was stopped before ``spec.samples`` were done.
+    elapsed : float [s]
+    workers : int
+        Worker processes (1: this process).
+    """
+
+    spec: StudySpec
+    measures: tuple[Measure, ...]
+    values: np.ndarray
+    columns: dict[str, np.ndarray]
+    errors: tuple[tuple[int, str], ...] = ()
+    interrupted: bool = False
+    elapsed: float = 0.0
+    workers: int = 1
+    fixture_name: str = ""
+    requirements: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.values)
+
+
+def execute(
+    job: Job,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    sink: Callable[[Chunk], None] | None = None,
+) -> StudyResult:
+    """Run a study.
+
+    Parameters
+    ----------
+    job : Job
+        :func:`make_job`.
+    workers : int
+        1: serially in this process; more: a local Dask cluster of that many processes.
+    scheduler : str, optional
+        Address of a running ``dask.distributed`` scheduler (``tcp://host:8786``); the
+        default is ``DASK_SCHEDULER_ADDRESS`` when ``workers > 1`` is not asked for.
+    progress : callable, optional
+        ``progress(done, total)`` after each chunk.
+    sink : callable, optional
+        Receives each chunk in sample order (the sample file writer).
+
+    Returns
+    -------
+    StudyResult
+    """
+    if scheduler is None and workers <= 1:
+        scheduler = os.environ.get(SCHEDULER_ENV) or None
+    n = job.spec.samples
+    ranges = _ranges(n)
+    chunks = (
+        _serial(job, ranges)
+        if scheduler is None and workers <= 1
+        else _distributed(job, ranges, workers, scheduler)
+    )
+    t0 = time.perf_counter()
+    got: list[Chunk] = []
+    done, interrupted = 0, False
+    try:
+        for chunk in chunks:
+            if sink is not None:
+                sink(chunk)
+            got.append(chunk)
+            done += len(chunk)
+            if progress is not None:
+                progress(done, n)
+    except KeyboardInterrupt:
+        interrupted = True
+        log.warning("study interrupted after %d of %d samples", done, n)
+    finally:
+        close = getattr(chunks, "close", None)
+        if close is not None:
+            close()
+    return _collect(job, got, interrupted, time.perf_counter() - t0, workers, scheduler)
+
+
+def _collect(
+    job: Job, got: list[Chunk], interrupted: bool, elapsed: float, workers: int, scheduler
+) -> StudyResult:
+    nv = len(job.spec.variables)
+    values = np.concatenate([c.values for c in got]) if got else np.zeros((0, nv))
+    columns = {
+        m.name: (np.concatenate([c.columns[m.name] for c in got]) if got else _column(m, []))
+        for m in job.measures
+    }
+    errors = tuple((c.start + j, e) for c in got for j, e in enumerate(c.errors) if e)
+    return StudyResult(
+        job.spec,
+        job.measures,
+        values,
+        columns,
+        errors,
+        interrupted,
+        elapsed,
+        workers if scheduler is None else 0,
+        job.fixture.name,
+        job.requirements,
+    )

@@ -1,0 +1,134 @@
+"""Samples of a tolerance study and the fixture variants they describe.
+
+Sample ``i`` of a study draws its values from its own generator,
+``numpy.random.default_rng([seed, i])``, variable by variable in
+:attr:`StudySpec.variables` order.  A sample is therefore the same whichever worker runs
+it and however the run is split into chunks: a distributed study equals the serial one
+sample for sample.
+
+A point is scattered in the tangent plane of the part at the nominal contact, along the
+principal directions there (``u`` along the first, ``v`` along the second; planar: ``u``
+only, in the plane), then located on the part again (its closest surface point; a fixel
+with explicit geometry and no part surface stays in its tangent plane).  The other
+quantities are relative: the variant's value is ``(1 + x)`` times the nominal one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from fixstiff.model import Fixel, Fixture, Tip
+from fixstiff.study.spec import Spread, StudySpec, Variable
+from fixstiff.vocabulary import Distribution, Scatter
+
+#: A normal scatter is truncated at this many standard deviations (a rejected draw is
+#: drawn again, probability 6.3e-5): a part measured in tolerance has no unbounded
+#: errors, and a relative scatter below 1/TRUNCATION keeps every factor positive.
+TRUNCATION = 4.0
+
+
+def draw(spread: Spread, rng: np.random.Generator) -> float:
+    """One draw of ``spread``: [m] for a point, the relative deviation ``x`` otherwise."""
+    if spread.distribution == Distribution.UNIFORM:
+        return float(rng.uniform(-spread.width, spread.width))
+    while True:
+        z = float(rng.standard_normal())
+        if abs(z) <= TRUNCATION:
+            return spread.width * z
+
+
+def sample_values(spec: StudySpec, i: int) -> np.ndarray:
+    """The values of sample ``i``.
+
+    Returns
+    -------
+    (n_variables,) float
+        Point offsets [m]; factors ``1 + x`` for the relative variables.
+    """
+    rng = np.random.default_rng([spec.seed, i])
+    return np.array(
+        [(1.0 if v.relative else 0.0) + draw(v.spread, rng) for v in spec.variables], float
+    )
+
+
+def tangent_frames(fixture: Fixture) -> np.ndarray:
+    """The principal directions of the part at each nominal contact.
+
+    Returns
+    -------
+    (k, 2, 3) float
+        Unit tangents ``u``, ``v`` per fixel (body frame).
+    """
+    from fixstiff.geometry.contacts import locate
+
+    return np.array([sp.directions for sp in locate(fixture)], float)
+
+
+def _tip(tip: Tip, f: float) -> Tip:
+    if tip.pad_radius is not None:
+        return replace(tip, pad_radius=tip.pad_radius * f)
+    if tip.cylinder_radius is not None:
+        return replace(tip, cylinder_radius=tip.cylinder_radius * f)
+    radius = None if tip.radius is None else tip.radius * f
+    return replace(tip, radius=radius, radii=(tip.radii[0] * f, tip.radii[1] * f))
+
+
+def _fixel(
+    fx: Fixel, frame: np.ndarray, changes: list[tuple[Variable, float]], surface, field: str
+) -> Fixel:
+    out = fx
+    moved = False
+    for var, x in changes:
+        if var.kind == Scatter.POINT:
+            out = replace(out, point=np.asarray(out.point, float) + x * frame[var.axis])
+            moved = True
+        elif var.kind == Scatter.TIP_RADIUS:
+            out = replace(out, tip=_tip(out.tip, x))
+        elif var.kind == Scatter.MODULUS:
+            out = replace(out, material=replace(out.material, E=out.material.E * x))
+        elif var.kind == Scatter.FORCE:
+            assert out.force is not None  # the reader allows force scatter on clamps only
+            out = replace(out, force=out.force * x)
+    if moved and surface is not None:
+        # back onto a curved face: the tangent-plane offset leaves it by ~ offset^2 / 2R
+        out = replace(
+            out, point=surface.locate(out.point, field=f"{field}.point", max_distance=np.inf).point
+        )
+    return out
+
+
+def variant(
+    fixture: Fixture, frames: np.ndarray, variables: tuple[Variable, ...], values: np.ndarray
+) -> Fixture:
+    """The fixture of one sample.
+
+    Parameters
+    ----------
+    fixture : Fixture
+        The nominal fixture.
+    frames : (k, 2, 3) float
+        :func:`tangent_frames` of the nominal fixture.
+    variables : tuple of Variable
+    values : (n_variables,) float
+        :func:`sample_values`.
+    """
+    per_fixel: dict[int, list[tuple[Variable, float]]] = {}
+    changes: dict[str, object] = {}
+    loads = list(fixture.loads)
+    for var, x in zip(variables, values):
+        if var.kind == Scatter.PRELOAD:
+            assert fixture.preload is not None  # the reader refuses it otherwise
+            changes["preload"] = fixture.preload * x
+        elif var.kind == Scatter.LOAD:
+            ld = loads[var.index]
+            loads[var.index] = replace(ld, wrench=np.asarray(ld.wrench, float) * x)
+        else:
+            per_fixel.setdefault(var.index, []).append((var, float(x)))
+    surface = fixture.part.surface
+    fixels = tuple(
+        _fixel(fx, frames[i], per_fixel[i], surface, f"fixels[{i}]") if i in per_fixel else fx
+        for i, fx in enumerate(fixture.fixels)
+    )
+    return fixture.replace(fixels=fixels, loads=tuple(loads), **changes)
