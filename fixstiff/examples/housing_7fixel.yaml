@@ -24,3 +24,13 @@ requirements:
   max_deflection: {finishing: 2 um, probe: 0.5 um}
   max_pressure_ratio: 1.0
   hertz_valid: true
+study:                          # `fixstiff study`: what the tolerances of the fixture do
+  samples: 200
+  seed: 1
+  max_failure_probability: 5 %
+  scatter:
+    point: 0.2 mm               # locating error of each fixel, along each tangent direction
+    tip_radius: {uniform: 2 %}
+    modulus: 2 %
+  preload: 10 %                 # the fingers' total force
+  loads: 15 %

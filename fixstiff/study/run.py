@@ -139,9 +139,9 @@ def _client(workers: int, scheduler: str | None):
 def _distributed(
     job: Job, ranges: list[tuple[int, int]], workers: int, scheduler: str | None
 ) -> Iterator[Chunk]:
+    client, cluster = _client(workers, scheduler)
     from dask.distributed import as_completed
 
-    client, cluster = _client(workers, scheduler)
     try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
         remote_job = client.scatter(job, broadcast=True)
