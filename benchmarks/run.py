@@ -11,8 +11,8 @@ One run measures, each comparison in the same process and run:
 3. preload sweep: vectorised ``fixstiff.sweep.sweep`` against a loop over ``analyze``;
 4. mesh pipeline (load + 7 fixels) against face count, 10k..1M faces: time, peak memory
    and the fitted growth exponents (``benchmarks/bench_mesh.py``);
-5. batch tolerance study: 1,000 variants of the housing example with perturbed fixel
-   positions through the Python API, one process and a pool of 2 workers.
+5. tolerance study (``fixstiff study``) of the housing example: the analyze loop, the study
+   in one process and on a Dask LocalCluster of 2 workers.
 6. clamped fixtures (issue 11): the clamped-state solve, one nonlinear load solve (alone
    and with the lift-off search) and a 1,000-level clamp-force sweep on a 13-contact plate
    and the shipped 10-contact plate on a mesh, against their targets.
@@ -28,8 +28,6 @@ Run: ``python benchmarks/run.py [--quick] [--only 1,6,...]``
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import multiprocessing
 import os
 import shutil
 import sys
@@ -679,122 +677,70 @@ def bench_mesh_growth(cfg, tmp: Path) -> dict:
 # 5. batch tolerance study
 # ---------------------------------------------------------------------------------------
 
-_BASE = None  # the base fixture in each worker (set by _init)
-
-
-def _init(base) -> None:
-    global _BASE
-    _BASE = base
-
-
-def perturbed(base, offsets: np.ndarray):
-    """The base fixture with fixel i moved by offsets[i] (3,) [m] in the tangent plane of
-    the ellipsoid and pulled back onto its surface (radial projection)."""
-    axes = np.asarray(base.part.shape.semi_axes, float)
-    fixels = []
-    for fxl, d in zip(base.fixels, offsets):
-        p = np.asarray(fxl.point, float)
-        n = p / axes**2
-        n /= np.linalg.norm(n)
-        q = p + d - (d @ n) * n
-        q = q / np.sqrt(np.sum(q**2 / axes**2))
-        fixels.append(dataclasses.replace(fxl, point=q))
-    return base.replace(fixels=tuple(fixels))
-
-
-def analyse_variant(offsets: np.ndarray) -> tuple[str, float, float]:
-    """(stability class, smallest scaled eigenvalue, worst max point deflection [m])."""
-    from fixstiff.analysis import analyze
-
-    an = analyze(perturbed(_BASE, offsets))
-    worst = an.worst_load
-    return (
-        an.stability.cls,
-        float(an.stability.eigenvalues[0]),
-        float("nan") if worst is None else worst.max_point_deflection,
-    )
+#: Issue 17's scale target: variants per second on one core, geometry included.
+STUDY_TARGET = 20_000
 
 
 def bench_batch(cfg, cli: dict | None = None) -> dict:
+    """``fixstiff study`` of the shipped housing example: the bare ``analyze`` loop over the
+    same variants (the floor of the study's pipeline), the study serially, and on a local
+    Dask cluster of 2 workers (start-up included) when the dask extra is installed."""
     from fixstiff import load_fixture
+    from fixstiff.analysis import analyze
     from fixstiff.cli import example_path
+    from fixstiff.study import run as study_run
+    from fixstiff.study.sampling import sample_values, variant
 
-    n, sigma = cfg.variants, 0.2e-3
-    say(f"## 5. Batch: {n:,} fixture variants (tolerance study)\n")
-    base = load_fixture(example_path("housing_7fixel")).fixture
-    rng = np.random.default_rng(7)
-    offsets = rng.normal(0.0, sigma, size=(n, len(base.fixels), 3))
-    _init(base)
+    n = cfg.variants
+    say(f"## 5. Tolerance study: {n:,} variants (`fixstiff study`)\n")
+    doc = load_fixture(example_path("housing_7fixel"))
+    spec = doc.study.replace(samples=n)
+    job = study_run.make_job(doc.fixture, spec, doc.requirements)
 
-    def single():
-        return [analyse_variant(o) for o in offsets]
+    def loop():
+        for i in range(n):
+            analyze(variant(job.fixture, job.frames, spec.variables, sample_values(spec, i)))
 
-    ctx = multiprocessing.get_context("fork")
-
-    def pooled(workers=2):
-        with ctx.Pool(workers, initializer=_init, initargs=(base,)) as pool:
-            return pool.map(analyse_variant, offsets, chunksize=max(1, n // (8 * workers)))
-
-    results = single()
-    assert pooled() == results
-    t = interleaved({"single": single, "pool": pooled}, cfg.batch_repeat, warmup=0)
-    t_single, t_pool = t["single"], t["pool"]
-    load = os.getloadavg()[0]
-    rep = cfg.batch_repeat
-    t0 = time.perf_counter()
-    with ctx.Pool(2, initializer=_init, initargs=(base,)) as pool:
-        pool.map(_noop, range(2))
-    t_pool_start = time.perf_counter() - t0
-    rows = []
-    for label, st in (
-        ("one process, `analyze` in a loop", t_single),
-        ("multiprocessing pool, 2 workers (fork; start-up included)", t_pool),
-    ):
-        rows.append(
-            [
-                label,
-                st.fmt(),
-                f"{n / st.median:,.0f} ({n / st.max:,.0f}-{n / st.min:,.0f})",
-                f"{1e3 * st.median / n:.2f}",
-            ]
-        )
+    modes = {"loop": loop, "serial": lambda: study_run.execute(job)}
+    dask = _importable("dask.distributed")
+    if dask:
+        modes["dask"] = lambda: study_run.execute(job, workers=2)
+    t = interleaved(modes, cfg.batch_repeat, warmup=0)
+    labels = {
+        "loop": "`analyze` of each variant in a loop (no requirements, no statistics)",
+        "serial": "`study`, this process (analyze + check rules per sample)",
+        "dask": "`study --workers 2`, Dask LocalCluster (start-up included)",
+    }
+    rows = [
+        [
+            labels[k],
+            st.fmt(),
+            f"{n / st.median:,.0f} ({n / st.max:,.0f}-{n / st.min:,.0f})",
+            f"{1e3 * st.median / n:.2f}",
+        ]
+        for k, st in t.items()
+    ]
     say(
-        f"`housing_7fixel` (analytic ellipsoid, 7 fixels, 2 load cases): every fixel moved by "
-        f"N(0, {sigma * 1e3:g} mm) per axis in its tangent plane and projected back onto the "
-        f"surface, then `analyze` through the Python API (contacts located, Hertz geometry, "
-        f"preload, K, stability, deflections). {rep} runs of all {n:,} variants.\n"
+        f"`housing_7fixel` and its `study:` section ({len(spec.variables)} variables: points "
+        "in the tangent plane re-located on the ellipsoid, tip radii, moduli, preload, "
+        f"loads; 2 load cases, 4 requirements). {cfg.batch_repeat} runs of all {n:,}.\n"
     )
     say(table(["mode", "time for all", "variants/s", "ms/variant"], rows))
+    rate = n / t["serial"].median
     say(
-        f"\nPool speed-up {ratio(t_single.median, t_pool.median)} on 2 "
-        f"workers (starting and stopping an idle pool of 2: {1e3 * t_pool_start:.0f} ms; "
-        f"1-min load average after this section {load:.2f}: with other work on the machine "
-        "the pool has no free core). "
-        "The CLI has no `--jobs` option (nor a batch mode); a loop of `fixstiff analyze` "
-        "processes would pay the whole-process time of section 2 per variant"
+        f"\nIssue 17's target, {STUDY_TARGET:,} variants/s on one core: "
+        f"{met(rate >= STUDY_TARGET)} ({rate:,.0f}/s, {STUDY_TARGET / rate:,.0f}x short). "
+        "Each sample is a full `analyze` (the nonlinear lift-off search of each load case "
+        "takes most of it) -- the batched kernel is not yet fed variant geometry."
         + (
-            f" (estimate, not measured: {n:,} x {cli['analytic'].median:.2f} s = "
-            f"{n * cli['analytic'].median:,.0f} s)"
-            if cli
-            else ""
+            f" Dask speed-up {ratio(t['serial'].median, t['dask'].median)} on 2 workers "
+            f"(1-min load average {os.getloadavg()[0]:.2f})."
+            if dask
+            else " (dask not installed: `pip install 'fixstiff[dask]'` for the 2-worker row.)"
         )
-        + "."
+        + "\n"
     )
-    cls = [r[0] for r in results]
-    defl = np.array([r[2] for r in results])
-    eig = np.array([r[1] for r in results])
-    stable = sum(c == "first-order-stable" for c in cls)
-    say(
-        f"\nThe study itself: {stable}/{n} variants first-order stable; worst-load max "
-        f"deflection median {np.nanmedian(defl) * 1e6:.2f} um, 5-95 % "
-        f"{np.nanpercentile(defl, 5) * 1e6:.2f}-{np.nanpercentile(defl, 95) * 1e6:.2f} um; "
-        f"smallest scaled eigenvalue {eig.min():.3g}-{eig.max():.3g}.\n"
-    )
-    return {"single": t_single, "pool": t_pool, "n": n}
-
-
-def _noop(x):
-    return x
+    return {"single": t["serial"], "pool": t.get("dask"), "n": n}
 
 
 # ---------------------------------------------------------------------------------------
@@ -975,7 +921,7 @@ def main(argv: list[str] | None = None) -> None:
         if args.quick
         else (10_000, 30_000, 100_000, 300_000, 1_000_000),
         mesh_repeat=2 if args.quick else 3,
-        variants=200 if args.quick else 1000,
+        variants=int(os.environ.get("FIXSTIFF_BENCH_VARIANTS", 200 if args.quick else 1000)),
         batch_repeat=2 if args.quick else 3,
         sweep_levels=(10, 100) if args.quick else (10, 100, 1000, 10_000),
         process_repeat=3 if args.quick else 5,
@@ -1052,9 +998,14 @@ def summary(results: dict) -> None:
     if 5 in results:
         r = results[5]
         lines.append(
-            f"batch: {r['n']:,} variants at {r['n'] / r['single'].median:,.0f}/s in one "
-            f"process, {r['n'] / r['pool'].median:,.0f}/s with 2 workers "
-            f"({ratio(r['single'].median, r['pool'].median)})"
+            f"study: {r['n']:,} variants at {r['n'] / r['single'].median:,.0f}/s in one "
+            "process"
+            + (
+                ""
+                if r["pool"] is None
+                else f", {r['n'] / r['pool'].median:,.0f}/s with 2 Dask workers "
+                f"({ratio(r['single'].median, r['pool'].median)})"
+            )
         )
     for r in results.get(6, {}).values():
         t = r["t"]

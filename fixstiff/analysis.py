@@ -31,7 +31,7 @@ from fixstiff.mechanics.scaling import (
     psi,
     spectral_norm,
 )
-from fixstiff.mechanics.stability import Stability, stability
+from fixstiff.mechanics.stability import Stability, softest_vector, stability
 from fixstiff.mechanics.stiffness import gravity_hessian, gravity_wrench
 from fixstiff.model import Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
@@ -519,7 +519,9 @@ def _warnings(results, stability, scaling, tol: Tolerances) -> list[str]:
     return out
 
 
-def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
+def analyze(
+    fixture: Fixture, *, tol: Tolerances = DEFAULT, lift_off_search: bool = True
+) -> Analysis:
     """Analyse a fixture: stiffness matrix (Theorem 4.1), stability and deflections.
 
     Parameters
@@ -527,6 +529,11 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
     fixture : Fixture
         In-memory description (see :mod:`fixstiff.model`, or
         :func:`fixstiff.fixture_file.load_fixture` for YAML files).
+    tol : Tolerances
+    lift_off_search : bool
+        Search each load's lift-off factor (a root search of nonlinear solves, most of
+        the time of a fixture with loads); False leaves ``Deflection.lift_off_factor``
+        NaN (not searched) -- whether the load is held is still solved.
 
     Returns
     -------
@@ -538,7 +545,7 @@ def analyze(fixture: Fixture, *, tol: Tolerances = DEFAULT) -> Analysis:
         Geometry, contact, equilibrium or numerical trouble, named.
     """
     try:
-        return _analyze(fixture, tol)
+        return _analyze(fixture, tol, lift_off_search)
     except np.linalg.LinAlgError as err:
         raise ContactError(
             f"the stiffness computation failed numerically ({err}): some "
@@ -621,7 +628,7 @@ def locating_accuracy(fixture: Fixture, kern: kernel.Kernel, tol: Tolerances = D
     )
 
 
-def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
+def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analysis:
     notes = _check_vectors(fixture)
     cs = contacts_mod.build(fixture, tol=tol)
     planar = fixture.planar
@@ -662,7 +669,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         tol,
         describe=words,
     )
-    softest = words(stab.eigenvectors[:, 0])
+    softest = words(softest_vector(stab.eigenvalues, stab.eigenvectors, tol))
 
     # Proposition 7.2 uses K~2 with delta_i = 0 (L_A for L_Abar)
     K2_0 = kernel.K2_undeformed(kern, st)[0]
@@ -689,7 +696,9 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
             if base is None:
                 base = response_mod.preloaded_state(kern, pre.forces)
             for j, ld in enumerate(fixture.loads):
-                nl = response_mod.respond(kern, base, wrenches[j], resp.twist[0, j])
+                nl = response_mod.respond(
+                    kern, base, wrenches[j], resp.twist[0, j], search=lift_off_search
+                )
                 d = Deflection(
                     ld.name,
                     wrenches[j],

@@ -167,7 +167,7 @@ class LoadResponse:
         Contacts in contact at the base state that carry no force under the load.
     lift_off_factor : float or None
         Smallest multiple of the load at which a contact lifts off (None: none up to
-        :data:`MAX_LOAD_FACTOR`).
+        :data:`MAX_LOAD_FACTOR`; NaN: not searched).
     first_lift_off : int or None
         The contact that lifts off first.
     escaped : bool
@@ -205,13 +205,21 @@ def _margin(base: BaseState, st: statics.ContactState | None) -> float:
     return float(np.min(st.approach[0][base.in_contact]))
 
 
-def respond(kern: kernel.Kernel, base: BaseState, wrench: np.ndarray, linear: np.ndarray):
+def respond(
+    kern: kernel.Kernel,
+    base: BaseState,
+    wrench: np.ndarray,
+    linear: np.ndarray,
+    *,
+    search: bool = True,
+):
     """Nonlinear response to ``wrench`` (n,) [N, N·m], started from the linear twist
-    ``linear`` (n,) [m, rad] (K^-1 w at the base state)."""
+    ``linear`` (n,) [m, rad] (K^-1 w at the base state).  ``search=False`` skips the
+    lift-off factor (most of the cost: a root search of nonlinear solves); it is then NaN."""
     st = _solve_at(base, wrench, 1.0, base.q + linear)
-    factor = lift_off_factor(base, wrench, linear)
+    factor = lift_off_factor(base, wrench, linear) if search else np.nan
     first = None
-    if factor is not None:
+    if factor is not None and not np.isnan(factor):
         at = _solve_at(base, wrench, factor * (1.0 + 1e-6), base.q + factor * linear)
         if at is not None:
             gap = np.where(base.in_contact, at.approach[0], np.inf)

@@ -21,6 +21,12 @@ class Tolerances:
         when its magnitude is at most ``eig_zero * max(||K~1||, ||K~||)``.  Curvature terms
         are of order delta_c / l_c (>= 1e-8 for any real preload), round-off of order
         1e-15, so 1e-11 separates the two by three decades on each side.
+    eig_degenerate : float
+        Scaled eigenvalues within ``eig_degenerate * max |lambda|`` of each other are one
+        (degenerate) eigenvalue: the softest mode is then described canonically
+        (:func:`fixstiff.mechanics.stability.softest_vector`), not by ``eigh``'s round-off
+        basis.  Equal stiffnesses by symmetry agree to ~1e-15; distinct modes of real
+        fixtures differ by far more than 1e-9.
     marginal : float
         A stable grasp whose smallest scaled eigenvalue is below ``marginal`` is reported
         as near-marginal (a warning, not a different class).
@@ -91,6 +97,7 @@ class Tolerances:
     """
 
     eig_zero: float = 1e-11
+    eig_degenerate: float = 1e-9
     marginal: float = 1e-3
     rank: float = 1e-9
     locating_rank: float = 1e-9

@@ -105,17 +105,20 @@ def test_overconstrained_layout_against_energy_minimisation():
     fx, n_loc = _overconstrained()
     an = analyze(fx)
     assert an.contacts[-2].force == pytest.approx(300.0, rel=1e-12)  # the seated screw clamp
-    steps = np.r_[np.full(3, 1e-7), np.full(3, 2e-6)]
+    # steps: the FD error of (rx, rx) settles at 1.4e-6 from 2e-7 m / 4e-6 rad up (4x: the
+    # same); half these steps it grows to 2.1e-6 and more with the machine's round-off
+    steps = np.r_[np.full(3, 2e-7), np.full(3, 4e-6)]
     plate.assert_matches_reference(an, fx, steps, k_tol=2e-6)
     assert len(an.contacts) == 13 and an.stability.stable
 
 
 def test_lift_off_factor_against_bisection_on_the_reference():
     """A load lifting the plate off L3: the factor at which L3's force reaches zero, against
-    a bisection (to 1e-7) on the exact reference's equilibria.  Tolerance 1e-4 relative:
+    a bisection (to 1e-7) on the exact reference's equilibria.  Tolerance 3e-4 relative:
     the reference's root finder works on a finite-difference gradient whose noise (1e-11
     of the forces) blurs the equilibrium along the mode that a Hertz contact at zero
-    force no longer stiffens; fixstiff's Newton solve is analytic."""
+    force no longer stiffens; fixstiff's Newton solve is analytic.  The blur depends on
+    the machine's round-off: 1.2e-4 on an AMD EPYC, below 1e-4 on the Xeon before it."""
     load = plate.cutting_load("pull", [0.0, 0.0, 2500.0], [0.005, 0.02, plate.HALF[2]])
     fx = plate.fixture(plate.fixels(plate.LOCATORS_321, plate.CLAMPS_3), loads=[load])
     an = analyze(fx)
@@ -134,7 +137,7 @@ def test_lift_off_factor_against_bisection_on_the_reference():
         mid = 0.5 * (lo + hi)
         ok, q = held(mid, q_lo)
         lo, hi, q_lo = (mid, hi, q) if ok else (lo, mid, q_lo)
-    assert d.lift_off_factor == pytest.approx(0.5 * (lo + hi), rel=1e-4)
+    assert d.lift_off_factor == pytest.approx(0.5 * (lo + hi), rel=3e-4)
     assert d.first_lift_off == "L3"
     assert any("L3 lifts off at 0.161 x" in w for w in an.warnings)
 

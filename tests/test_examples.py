@@ -133,3 +133,19 @@ def test_shipped_requirements_pass():
     )
     assert report.exit_code == 0
     assert sum(len(f.results) for f in report.files) == 16
+
+
+def test_degenerate_softest_mode_is_described_canonically():
+    # Example 8's K~ = diag(2, 2, ~4): x and y are equally soft; eigh's basis of that plane
+    # is round-off (it differs between machines), the reported mode is not
+    from fixstiff.mechanics.stability import softest_vector
+
+    lam = np.array([2.0, 2.0 * (1 + 1e-15), 4.0])
+    for angle in (0.0, 0.3, 1.2, np.pi / 2):
+        c, s = np.cos(angle), np.sin(angle)
+        vec = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        assert np.allclose(softest_vector(lam, vec), [1.0, 0.0, 0.0], atol=1e-15)
+    # a distinct smallest eigenvalue keeps its own eigenvector
+    vec = np.eye(3)[:, [1, 0, 2]]
+    assert np.array_equal(softest_vector(np.array([1.0, 2.0, 4.0]), vec), vec[:, 0])
+    assert run("example8_square_plate").softest_mode == "translation along x"

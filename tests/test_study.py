@@ -25,30 +25,10 @@ from fixstiff.study import study, summarize
 from fixstiff.study.sampling import TRUNCATION, draw, sample_values, variant
 from fixstiff.study.spec import Spread, StudySpec, Variable
 from fixstiff.study.stats import spearman, wilson
+from helpers.study import PLATE, plate_study
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
-
-# Paper Example 8 (four fingers on a square plate, edge 2a = 100 mm): the drilling torque's
-# deflection is K^-1 w, linear in the load, Delta = sqrt(2)/(4a) tau / f' at the vertices.
-PLATE = """\
-name: plate
-planar: true
-model: hertz
-preload: 400 N
-part:
-  material: steel-1045
-  points: [[50 mm, 50 mm], [-50 mm, 50 mm], [-50 mm, -50 mm], [50 mm, -50 mm]]
-fixels:
-  - {name: west, point: [-50 mm, -50 mm], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: east, point: [50 mm, 50 mm], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: south, point: [-50 mm, -50 mm], normal: [0, 1], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: north, point: [50 mm, 50 mm], normal: [0, -1], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-loads:
-  - {name: drilling, wrench: [0, 0, 2 N*m]}
-requirements:
-  max_deflection: 0.45 um
-"""  # noqa: E501
 
 # Three fingers on a steel sphere of radius 40 mm (3-D, located on the analytic shape),
 # with the four-finger layout's twin on the equator: point scatter moves them on the sphere.
@@ -65,10 +45,6 @@ fixels:
   - {name: D, point: [0, 0, 40 mm], tip: {radius: 10 mm}, material: steel-4140}
   - {name: E, point: [0, 0, -40 mm], tip: {radius: 10 mm}, material: steel-4140}
 """
-
-
-def plate_study(study_yaml: str) -> str:
-    return PLATE + "study:\n" + "".join(f"  {ln}\n" for ln in study_yaml.splitlines())
 
 
 def doc_of(text: str, tmp_path: Path | None = None):
@@ -174,7 +150,12 @@ def test_load_scatter_scales_the_deflection_exactly():
 
 
 def test_a_sample_is_the_analysis_of_its_variant(tmp_path):
-    doc = doc_of(plate_study("samples: 6\nseed: 2\nscatter: {point: 0.2 mm, tip_radius: 5 %, modulus: 3 %}\npreload: 10 %"))  # noqa: E501
+    doc = doc_of(
+        plate_study(
+            "samples: 6\nseed: 2\npreload: 10 %\n"
+            "scatter: {point: 0.2 mm, tip_radius: 5 %, modulus: 3 %}"
+        )
+    )
     res = study(doc.fixture, doc.study, doc.requirements)
     frames = study_run.tangent_frames(doc.fixture)
     for i in (0, 5):
@@ -184,6 +165,22 @@ def test_a_sample_is_the_analysis_of_its_variant(tmp_path):
         assert res.columns["min_scaled_eigenvalue"][i] == an.stability.eigenvalues[0]
         assert res.columns["deflection.drilling"][i] == an.loads[0].max_point_deflection
         assert res.columns["class"][i] == an.stability.cls
+
+
+def test_lift_off_factors_are_searched_on_request():
+    doc = doc_of(plate_study("samples: 3\nscatter: {point: 0.2 mm}"))
+    fast = study(doc.fixture, doc.study, doc.requirements)
+    assert "lift_off_factor.drilling" not in fast.columns
+    slow = study(doc.fixture, doc.study.replace(lift_off_factors=True), doc.requirements)
+    frames = study_run.tangent_frames(doc.fixture)
+    x = sample_values(doc.study, 2)
+    an = analyze(variant(doc.fixture, frames, doc.study.variables, x))
+    factor = an.loads[0].lift_off_factor
+    assert slow.columns["lift_off_factor.drilling"][2] == (np.inf if factor is None else factor)
+    # the measures the search does not touch are the same
+    assert np.array_equal(fast.columns["deflection.drilling"], slow.columns["deflection.drilling"])
+    rules = {**doc.requirements, "no_lift_off": 1.5}
+    assert "lift_off_factor.drilling" in study(doc.fixture, doc.study, rules).columns
 
 
 def test_the_split_into_chunks_does_not_change_a_sample(monkeypatch):
@@ -197,9 +194,8 @@ def test_the_split_into_chunks_does_not_change_a_sample(monkeypatch):
 
 
 def test_invalid_samples_are_kept_and_fail():
-    # a fixel scattered by centimetres leaves the plate's flat face: moving it off the
-    # sphere is impossible, so use a finger that cannot hold: a tip far too soft? no --
-    # push D (the pole) 30 mm sideways: the five-finger grasp loses equilibrium
+    # the pole finger D scattered by up to 35 mm on a 40 mm ball: the grasp loses its
+    # equilibrium with positive forces in some samples (an error of the analysis)
     doc = doc_of(SPHERE + "study:\n  samples: 8\n  fixels:\n    D: {point: {uniform: 35 mm}}\n")
     res = study(doc.fixture, doc.study, {"stability": "stable"})
     summary = summarize(res)
@@ -274,7 +270,12 @@ def test_preload_scatter_needs_a_preload():
 
 
 def test_study_section_defaults_and_overrides():
-    doc = doc_of(plate_study("scatter: {point: 0.1 mm, tip_radius: {uniform: 2 %}}\nfixels: {east: {point: 0, modulus: 1 %}}"))  # noqa: E501
+    doc = doc_of(
+        plate_study(
+            "scatter: {point: 0.1 mm, tip_radius: {uniform: 2 %}}\n"
+            "fixels: {east: {point: 0, modulus: 1 %}}"
+        )
+    )
     spec = doc.study
     assert (spec.samples, spec.seed, spec.max_failure_probability) == (1000, 0, None)
     by = {v.name: v for v in spec.variables}
@@ -290,7 +291,9 @@ def test_schema_accepts_the_study_section():
 
     from fixstiff.io.schema import fixture_schema
 
-    data = yaml.safe_load(plate_study("samples: 10\nscatter: {point: 0.1 mm}\nloads: {drilling: {uniform: 5 %}}"))  # noqa: E501
+    data = yaml.safe_load(
+        plate_study("samples: 10\nscatter: {point: 0.1 mm}\nloads: {drilling: {uniform: 5 %}}")
+    )
     jsonschema.validate(data, fixture_schema())
 
 
@@ -324,10 +327,19 @@ def test_cli_report_json_csv_and_plot(tmp_path):
 
 def test_cli_exit_code_follows_max_failure_probability(tmp_path):
     # every sample fails 0.45 um under 50-90 % more torque; none fails under 10 % less
-    hot = write(tmp_path, plate_study("samples: 4\nloads: {uniform: 5 %}\nmax_failure_probability: 1 %").replace("2 N*m", "3 N*m"))  # noqa: E501
+    hot = write(
+        tmp_path,
+        plate_study("samples: 4\nloads: {uniform: 5 %}\nmax_failure_probability: 1 %").replace(
+            "2 N*m", "3 N*m"
+        ),
+    )
     r = runner.invoke(app, ["study", str(hot), "-q"])
     assert r.exit_code == 1 and r.output.startswith("FAIL: P(fail) = 100.000%")
-    cold = write(tmp_path, plate_study("samples: 4\nloads: {uniform: 5 %}").replace("2 N*m", "1 N*m"), "cold.yaml")  # noqa: E501
+    cold = write(
+        tmp_path,
+        plate_study("samples: 4\nloads: {uniform: 5 %}").replace("2 N*m", "1 N*m"),
+        "cold.yaml",
+    )
     assert runner.invoke(app, ["study", str(cold), "-q"]).exit_code == 0
     # n = 4 with no failure: the Wilson upper bound is 49 %, above a 10 % limit
     r = runner.invoke(app, ["study", str(cold), "-q", "--max-failure-probability", "10 %"])

@@ -72,6 +72,14 @@ SchedulerOpt = Annotated[
         show_default=False,
     ),
 ]
+LiftOffOpt = Annotated[
+    bool,
+    typer.Option(
+        "--lift-off-factors",
+        help="Search every sample's lift-off factor per load (several times slower; "
+        "always with a no_lift_off requirement).",
+    ),
+]
 PMaxOpt = Annotated[
     str | None,
     typer.Option(
@@ -93,6 +101,7 @@ def study(
     workers: WorkersOpt = 1,
     scheduler: SchedulerOpt = None,
     max_failure_probability: PMaxOpt = None,
+    lift_off_factors: LiftOffOpt = False,
     json_out: JsonOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
@@ -110,6 +119,8 @@ def study(
             "  study:\n    samples: 1000\n    scatter: {point: 0.05 mm, force: 10 %}"
         )
     spec = _overridden(doc.study, samples, seed, max_failure_probability)
+    if lift_off_factors:
+        spec = spec.replace(lift_off_factors=True)
     check_outputs([path, *doc.inputs], output, plot)
     if output is not None:
         from fixstiff.io.sample_file import sample_format

@@ -493,6 +493,11 @@ _STUDY = {
             "The study fails when the upper end of the 95 % interval of the probability "
             "of failing the requirements exceeds this."
         ),
+        "lift_off_factors": {
+            "type": "boolean",
+            "description": "Search every sample's lift-off factor per load (slower; "
+            "always with requirements.no_lift_off).",
+        },
         "scatter": _SCATTER,
         "fixels": _STUDY_FIXELS,
         str(Scatter.PRELOAD): {

@@ -202,4 +202,6 @@ def parse_study(r: _Reader, value: Any, fixture: Fixture) -> StudySpec:
             expected="scatter: {point: 0.05 mm, ...}, fixels:, preload: or loads: with a "
             "spread > 0",
         )
-    return StudySpec(tuple(variables), samples, seed, p_max)
+    lift_off = spec.get("lift_off_factors")
+    lift_off = False if lift_off is None else r.boolean(lift_off, "study.lift_off_factors")
+    return StudySpec(tuple(variables), samples, seed, p_max, lift_off)

@@ -40,7 +40,8 @@ class Deflection:
         Contacts that held at the base state and carry no force under the load.
     lift_off_factor : float or None
         Smallest multiple of the load at which a contact lifts off (None: none up to
-        1000 x); at or below 1 the fixture does not hold the part under this load.
+        1000 x; NaN: not searched, ``analyze(lift_off_search=False)``); at or below 1 the
+        fixture does not hold the part under this load.
     nonlinear_twist : (n,) float [m, rad] or None
         Displacement under the load from the nonlinear solve.
     nonlinear_max_point_deflection : float [m] or None

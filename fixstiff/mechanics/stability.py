@@ -151,6 +151,31 @@ def classify_batch(
     return lam, vec, lam1, vec1, zero, cls
 
 
+#: A DOF axis counts as lying in a degenerate eigenspace when its squared projection on it
+#: is within this of the largest (an axis in the space projects to 1, round-off aside).
+_AXIS_IN_SPACE = 1e-6
+
+
+def softest_vector(lam: np.ndarray, vec: np.ndarray, tol: Tolerances = DEFAULT) -> np.ndarray:
+    """The softest mode's eigenvector (n,), unique even where the smallest eigenvalue is
+    degenerate.
+
+    ``lam`` (n,) ascending and ``vec`` (n, n) from ``eigh``.  Eigenvalues within
+    ``tol.eig_degenerate * max |lam|`` of the smallest span one eigenspace, in which
+    ``eigh``'s basis is round-off (it differs between machines: a square plate's two equal
+    translations come out as x on one, y on another).  The mode reported is then the
+    projection of the first DOF axis that lies in that space (or is closest to it).
+    """
+    scale = float(np.max(np.abs(lam))) or 1.0
+    m = int(np.sum(lam - lam[0] <= tol.eig_degenerate * scale))
+    if m == 1:
+        return vec[:, 0]
+    P = vec[:, :m] @ vec[:, :m].T
+    d = np.diag(P)
+    j = int(np.flatnonzero(d >= d.max() - _AXIS_IN_SPACE)[0])
+    return P[:, j] / np.linalg.norm(P[:, j])
+
+
 def stability(
     lam: np.ndarray,
     vec: np.ndarray,
@@ -166,7 +191,7 @@ def stability(
     words (for the reason line).
     """
     cls = CLASSES[int(cls_index)]
-    words = describe(vec[:, 0]) if describe else "the softest mode"
+    words = describe(softest_vector(lam, vec, tol)) if describe else "the softest mode"
     n_null = int(np.sum(np.abs(lam1) <= zero))
     destabilised = bool(cls == "unstable" and lam1[0] > zero)
     if cls == "first-order-stable":

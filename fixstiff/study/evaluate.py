@@ -48,8 +48,11 @@ class Measure:
     description: str
 
 
-def measures(fixture: Fixture, rules: tuple[str, ...]) -> tuple[Measure, ...]:
-    """The result columns of a study of ``fixture`` with requirement keys ``rules``."""
+def measures(
+    fixture: Fixture, rules: tuple[str, ...], lift_off: bool = True
+) -> tuple[Measure, ...]:
+    """The result columns of a study of ``fixture`` with requirement keys ``rules``
+    (``lift_off``: with each load's lift-off factor)."""
     out = [
         Measure("class", "", "str", "stability class"),
         Measure("min_scaled_eigenvalue", "", "float", "smallest eigenvalue of the scaled K"),
@@ -58,14 +61,15 @@ def measures(fixture: Fixture, rules: tuple[str, ...]) -> tuple[Measure, ...]:
         out.append(
             Measure(f"deflection.{ld.name}", "m", "float", f"largest point deflection, {ld.name}")
         )
-        out.append(
-            Measure(
-                f"lift_off_factor.{ld.name}",
-                "",
-                "float",
-                f"multiple of {ld.name} at which a contact lifts off (inf: none)",
+        if lift_off:
+            out.append(
+                Measure(
+                    f"lift_off_factor.{ld.name}",
+                    "",
+                    "float",
+                    f"multiple of {ld.name} at which a contact lifts off (inf: none)",
+                )
             )
-        )
     friction = any(fx.friction is not None for fx in fixture.fixels)
     if friction:
         for ld in fixture.loads:
@@ -127,7 +131,11 @@ def _values(an: Any) -> dict[str, Any]:
 
 
 def evaluate_sample(
-    fixture: Fixture, requirements: dict, ms: tuple[Measure, ...], tol: Tolerances = DEFAULT
+    fixture: Fixture,
+    requirements: dict,
+    ms: tuple[Measure, ...],
+    tol: Tolerances = DEFAULT,
+    lift_off: bool = True,
 ) -> tuple[dict[str, Any], str]:
     """Analyse one variant and measure it.
 
@@ -140,6 +148,8 @@ def evaluate_sample(
     ms : tuple of Measure
         :func:`measures` of the study.
     tol : Tolerances
+    lift_off : bool
+        Search the lift-off factors (``analyze(lift_off_search=...)``).
 
     Returns
     -------
@@ -153,7 +163,7 @@ def evaluate_sample(
     from fixstiff.check import evaluate, loads_held
 
     try:
-        an = analyze(fixture, tol=tol)
+        an = analyze(fixture, tol=tol, lift_off_search=lift_off)
         results = evaluate(an, requirements, tol=tol) + loads_held(an)
     except FixstiffError as err:
         return invalid(ms, err)

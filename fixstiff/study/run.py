@@ -52,6 +52,7 @@ class Job:
     requirements: dict
     measures: tuple[Measure, ...]
     tol: Tolerances = DEFAULT
+    lift_off: bool = True
 
 
 @dataclass(frozen=True)
@@ -81,9 +82,11 @@ class Chunk:
 def make_job(
     fixture: Fixture, spec: StudySpec, requirements: dict, tol: Tolerances = DEFAULT
 ) -> Job:
-    """The study's job: the nominal tangent frames and the measures of the fixture."""
-    ms = measures(fixture, rule_keys(requirements, fixture))
-    return Job(fixture, tangent_frames(fixture), spec, dict(requirements), ms, tol)
+    """The study's job: the nominal tangent frames and the measures of the fixture; the
+    lift-off factors are searched when the spec asks or the rules need them."""
+    lift_off = spec.lift_off_factors or "no_lift_off" in requirements
+    ms = measures(fixture, rule_keys(requirements, fixture), lift_off)
+    return Job(fixture, tangent_frames(fixture), spec, dict(requirements), ms, tol, lift_off)
 
 
 def run_chunk(job: Job, start: int, stop: int) -> Chunk:
@@ -97,7 +100,7 @@ def run_chunk(job: Job, start: int, stop: int) -> Chunk:
         except FixstiffError as error:  # a moved point off the part, at an edge
             row, err = invalid(job.measures, error)
         else:
-            row, err = evaluate_sample(fx, job.requirements, job.measures, job.tol)
+            row, err = evaluate_sample(fx, job.requirements, job.measures, job.tol, job.lift_off)
         rows.append(row)
         errors.append(err)
     columns = {m.name: _column(m, [r[m.name] for r in rows]) for m in job.measures}
@@ -131,7 +134,7 @@ def _client(workers: int, scheduler: str | None):
     if scheduler is not None:
         return Client(scheduler), None
     cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     return Client(cluster), cluster
 

@@ -83,12 +83,17 @@ class StudySpec:
     max_failure_probability : float or None
         The study fails (exit 1) when the upper end of the confidence interval of the
         probability of failing the requirements exceeds this.
+    lift_off_factors : bool
+        Search every sample's lift-off factor per load (a root search of nonlinear solves,
+        several times the rest of a sample); always done when the requirements have
+        ``no_lift_off``.  Whether each load is held is solved either way.
     """
 
     variables: tuple[Variable, ...]
     samples: int = 1000
     seed: int = 0
     max_failure_probability: float | None = None
+    lift_off_factors: bool = False
 
     def replace(self, **changes) -> StudySpec:
         from dataclasses import replace

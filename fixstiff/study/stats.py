@@ -200,7 +200,7 @@ def summarize(result: StudyResult) -> Summary:
         if m.kind == "float":
             dists.append(distribution(m.name, m.unit, col))
             drivers[m.name] = _drivers(result, m.name, col)
-        elif m.kind == "bool":
+        elif m.name.startswith("pass.") or m.name == "passed":
             k = int(n - np.count_nonzero(col))
             lo, hi = wilson(k, n)
             rule = m.name.removeprefix("pass.")
