@@ -53,8 +53,15 @@ def _histogram(ax, result: StudyResult, name: str) -> None:
     label, scale = _label(name)
     x = result.columns[name].astype(float)
     x = x[np.isfinite(x)] * scale
-    ax.hist(x, bins=min(BINS, max(5, len(x) // 10)), color="#4878a8", edgecolor="white")
     limit = _limit(result.requirements, name)
+    # the bins span the axis (the data and the limit line), so bars keep one width
+    span = (
+        (x.min(), x.max())
+        if limit is None
+        else (min(x.min(), limit * scale), max(x.max(), limit * scale))
+    )
+    bins = min(BINS, max(5, len(x) // 10))
+    ax.hist(x, bins=bins, range=span, color="#4878a8", edgecolor="white")
     if limit is not None:
         ax.axvline(limit * scale, color="#c03030", lw=2, label="requirement")
         ax.legend(loc="best", fontsize=8)
