@@ -701,14 +701,17 @@ def _bisect_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
     """Root s of ``sum (r_i z_i / (s + r_i))^2 = 1`` (Eberly 2013, GetRoot), by bisection
     down to adjacent floats; ``r`` ends with 1 (the smallest axis)."""
     n = r * z
-    s0 = z[-1] - 1.0
+    s0 = float(z[-1]) - 1.0
     s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
     s = 0.0
+    # plain floats, not 3-element arrays: the same IEEE operations in the same order (a
+    # left-to-right sum, as numpy's for so few), so the same root, ~10x faster
+    terms = tuple(zip(n.tolist(), r.tolist()))
     for _ in range(_MAX_BISECT):
         s = 0.5 * (s0 + s1)
         if s in (s0, s1):
             break
-        g = float(np.sum((n / (s + r)) ** 2)) - 1.0
+        g = sum((ni / (s + ri)) ** 2 for ni, ri in terms) - 1.0
         if g > 0.0:
             s0 = s
         elif g < 0.0:

@@ -106,8 +106,10 @@ def tangent_basis(normal: np.ndarray) -> np.ndarray:
     with it (t1 x t2 = normal)."""
     n = np.asarray(normal, dtype=float)
     n = n / np.linalg.norm(n)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(helper, n)
+    # helper x (or y) crossed with n, written out: np.cross costs ~20 us on 3-vectors
+    t1 = np.array([0.0, -n[2], n[1]]) if abs(n[0]) < 0.9 else np.array([n[2], 0.0, -n[0]])
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
+    t2 = np.array(
+        [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]]
+    )
     return np.vstack([t1, t2])
