@@ -415,3 +415,37 @@ def test_shipped_study_example_runs():
     assert doc.study is not None and doc.study.samples >= 100
     res = study(doc.fixture, replace(doc.study, samples=3), doc.requirements)
     assert res.n == 3 and not res.errors
+
+
+def test_sigterm_ends_the_study_with_the_samples_done(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = write(tmp_path, plate_study("samples: 100000\nscatter: {point: 0.2 mm}"))
+    out = tmp_path / "s.csv"
+    cmd = [sys.executable, "-c", "from fixstiff.cli import main; main()"]
+    proc = subprocess.Popen(
+        [*cmd, "study", str(p), "-o", str(out), "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while True:  # until the temporary sample file holds two chunks
+        tmp = [x for x in tmp_path.iterdir() if x.name.startswith(".s.csv.")]
+        if tmp and tmp[0].read_text().count("\n") > 2 * study_run.CHUNK:
+            break
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    report = json.loads(stdout)
+    assert report["interrupted"] and 0 < report["samples"] < 100000
+    rows = list(csv.DictReader(out.open()))
+    assert [int(r["sample"]) for r in rows] == list(range(report["samples"]))
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["s.csv", "study.yaml"]

@@ -2,12 +2,14 @@
 section.
 
 Exit codes: 0 done (and ``max_failure_probability`` met, when given), 1 the failure
-probability's upper bound exceeds ``max_failure_probability``, 2 bad input, 130
-interrupted (the sample file then holds the samples done so far).
+probability's upper bound exceeds ``max_failure_probability``, 2 bad input, 130 / 143
+interrupted by SIGINT / SIGTERM (the report covers, and the sample file holds, the samples
+done so far).
 """
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 from typing import Annotated
 
@@ -28,8 +30,9 @@ from fixstiff.cli.app import (
     write_json,
 )
 
-#: Exit status of an interrupted study (128 + SIGINT, as the other commands).
-EXIT_INTERRUPTED = 130
+#: The signal that stopped the run (SIGINT unless SIGTERM did): the exit status is 128 plus
+#: it, as for the other commands.
+_STOPPED_BY: dict[str, int] = {}
 
 SamplesOpt = Annotated[
     int | None,
@@ -147,7 +150,7 @@ def study(
             for w in doc.warnings:
                 con.print(f"warning: {w}", markup=False)
     if result.interrupted:
-        raise typer.Exit(EXIT_INTERRUPTED)
+        raise typer.Exit(128 + _STOPPED_BY.get("signal", signal.SIGINT))
     if ok is False:
         raise typer.Exit(EXIT_CHECK_FAILED)
 
@@ -175,6 +178,11 @@ def _overridden(spec, samples: int | None, seed: int | None, p_max: str | None):
     return spec.replace(**changes) if changes else spec
 
 
+def _stop(signum: int, frame: object) -> None:
+    _STOPPED_BY["signal"] = signum
+    raise KeyboardInterrupt
+
+
 def _run(doc, spec, output: Path | None, workers: int, scheduler: str | None, show: bool):
     import contextlib
 
@@ -190,6 +198,9 @@ def _run(doc, spec, output: Path | None, workers: int, scheduler: str | None, sh
             writer = sample_writer(output, spec.variables, job.measures)
             sink = guarded(lambda: stack.enter_context(writer), path=str(output))
         bar = stack.enter_context(Progress("sampling", spec.samples, enabled=show))
+        # SIGTERM (a CI timeout) ends the run like Ctrl-C: the samples done are kept
+        previous = signal.signal(signal.SIGTERM, _stop)
+        stack.callback(signal.signal, signal.SIGTERM, previous)
         return guarded(
             lambda: execute(job, workers=workers, scheduler=scheduler, progress=bar, sink=sink),
             doc=doc,
