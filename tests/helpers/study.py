@@ -2,26 +2,14 @@
 
 from __future__ import annotations
 
-# Paper Example 8 (four fingers on a square plate, edge 2a = 100 mm): the drilling torque's
-# deflection is K^-1 w, linear in the load, Delta = sqrt(2)/(4a) tau / f' at the vertices.
-PLATE = """\
-name: plate
-planar: true
-model: hertz
-preload: 400 N
-part:
-  material: steel-1045
-  points: [[50 mm, 50 mm], [-50 mm, 50 mm], [-50 mm, -50 mm], [50 mm, -50 mm]]
-fixels:
-  - {name: west, point: [-50 mm, -50 mm], normal: [1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: east, point: [50 mm, 50 mm], normal: [-1, 0], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: south, point: [-50 mm, -50 mm], normal: [0, 1], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-  - {name: north, point: [50 mm, 50 mm], normal: [0, -1], part_radius: .inf, tip: {radius: 5 mm}, material: steel-4140}
-loads:
-  - {name: drilling, wrench: [0, 0, 2 N*m]}
-requirements:
-  max_deflection: 0.45 um
-"""  # noqa: E501
+from pathlib import Path
+
+# Paper Example 8, the shipped file (four fingers on a square plate, edge 2a = 100 mm):
+# the drilling torque's deflection is K^-1 w, linear in the load,
+# Delta = sqrt(2)/(4a) tau / f' at the vertices; a deflection limit to fail some samples.
+PLATE = (Path(__file__).resolve().parents[2] / "fixtures" / "example8_square_plate.yaml").read_text(
+    encoding="utf-8"
+) + "requirements:\n  max_deflection: 0.45 um\n"
 
 
 def plate_study(study_yaml: str) -> str:
