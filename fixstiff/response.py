@@ -217,7 +217,7 @@ def respond(
     ``linear`` (n,) [m, rad] (K^-1 w at the base state).  ``search=False`` skips the
     lift-off factor (most of the cost: a root search of nonlinear solves); it is then NaN."""
     st = _solve_at(base, wrench, 1.0, base.q + linear)
-    factor = lift_off_factor(base, wrench, linear) if search else np.nan
+    factor = lift_off_factor(base, wrench, linear, st) if search else np.nan
     first = None
     if factor is not None and not np.isnan(factor):
         at = _solve_at(base, wrench, factor * (1.0 + 1e-6), base.q + factor * linear)
@@ -235,16 +235,26 @@ def respond(
     return LoadResponse(twist, float(d[0]), int(i[0]), st.forces[0], lifted, factor, first, False)
 
 
-def lift_off_factor(base: BaseState, wrench: np.ndarray, linear: np.ndarray) -> float | None:
+def lift_off_factor(
+    base: BaseState,
+    wrench: np.ndarray,
+    linear: np.ndarray,
+    at_one: statics.ContactState | None,
+) -> float | None:
     """Smallest ``s > 0`` at which a contact holding at the base state reaches zero force
     under ``s * wrench`` (root of the smallest approach in s, Brent's method to
-    :data:`LIFT_OFF_RTOL`); None when none does up to :data:`MAX_LOAD_FACTOR`."""
+    :data:`LIFT_OFF_RTOL`); None when none does up to :data:`MAX_LOAD_FACTOR`.
+    ``at_one`` is the state under the whole load, ``_solve_at(base, wrench, 1.0, base.q +
+    linear)`` (None: no equilibrium), which the caller has solved already."""
     if not np.any(base.in_contact) or not np.any(wrench):
         return None
     lo, hi = 0.0, 1.0
     guess_lo = base.q
     while True:
-        st = _solve_at(base, wrench, hi, base.q + hi * linear)
+        if hi == 1.0:
+            st = at_one
+        else:
+            st = _solve_at(base, wrench, hi, base.q + hi * linear)
         if _margin(base, st) <= 0.0:
             break
         if hi >= MAX_LOAD_FACTOR:
