@@ -22,6 +22,7 @@ from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
 from fixstiff.mechanics.deflection import Deflection, FrictionalDeflection, describe_motion
 from fixstiff.mechanics.locating import Locating, locate
+from fixstiff.mechanics.overlap import tilt_rows
 from fixstiff.mechanics.preload import Preload
 from fixstiff.mechanics.scaling import (
     Margins,
@@ -80,7 +81,15 @@ class ContactResult:
     tip_type : str
         ``sphere`` or ``pad`` (:class:`fixstiff.vocabulary.TipType`).
     tilt_stiffness : float [N·m/rad] or None
-        A pad's tilting stiffness about each tangent axis.
+        A circular pad's tilting stiffness about each tangent axis, a line contact's
+        about the axis across the line (``f' L^2 / 12`` at its force), a rectangular
+        pad's smaller one (both in ``tilt_stiffnesses``).
+    tilt_stiffnesses : (2,) float [N·m/rad] or None
+        Pads and lines: the tilting stiffnesses about ``tilt_axes`` (a line's second is
+        0: it rolls about its axis, a curvature term).
+    tilt_axes : (2, 3) float or None
+        The axes of ``tilt_stiffnesses`` (a rectangle's side-w direction first; a line's
+        axis across the line first).
     tangential_stiffness : float [N/m] or None
         A frictional contact's no-slip tangential stiffness k_t (docs/equations.md
         "Friction"); None for frictionless contacts.
@@ -106,6 +115,8 @@ class ContactResult:
     tip_type: str = "sphere"
     tilt_stiffness: float | None = None
     tangential_stiffness: float | None = None
+    tilt_stiffnesses: np.ndarray | None = None
+    tilt_axes: np.ndarray | None = None
 
     @property
     def pressure_ratio(self) -> float | None:
@@ -304,8 +315,11 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
             r_B = 1.0 / cs.kappa_B_inplane
         chi = curvature_indicator(r_A, r_B, scaling)
     out = []
+    k_tilt = _tilt_springs(cs, df)
+    rows = tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, 3:] if not cs.planar else None
     for i, sp in enumerate(cs.surface):
         axes = dirs = p0 = py = None
+        tilting = not cs.planar and bool(cs.pads[i] or cs.lines[i])
         hz = None if cs.hertz is None else cs.hertz[i]
         if hz is not None:
             axes = hz.semi_axes(delta[i])
@@ -332,8 +346,10 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
                 fit=dict(sp.fit),
                 role=cs.roles[i],
                 tip_type=str(fixture.fixels[i].tip.kind),
-                tilt_stiffness=float(cs.tilt[i]) if cs.pads[i] else None,
+                tilt_stiffness=float(_tilt_reported(cs, k_tilt, i)) if tilting else None,
                 tangential_stiffness=float(k_t[i]) if cs.frictional[i] else None,
+                tilt_stiffnesses=k_tilt[i].copy() if tilting else None,
+                tilt_axes=rows[i].copy() if tilting and rows is not None else None,
             )
         )
     return tuple(out)
@@ -358,28 +374,73 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
     return float(contact.semi_axes[0] / min(radii.min(), l_c))
 
 
+def _tilt_springs(cs: ContactSet, df: np.ndarray) -> np.ndarray:
+    """(k, 2) [N·m/rad] -- each contact's tilting springs about its two tilt rows: a pad's
+    ``cs.tilt``, a line's ``L^2 / 12 f'`` (its series stiffness ``df``) about the axis
+    across it (docs/equations.md "Line contacts")."""
+    k_t = np.array(cs.tilt, float, copy=True)
+    k_t[:, 0] += cs.tilt_lever * np.asarray(df, float)
+    return k_t
+
+
+def _tilt_reported(cs: ContactSet, k_tilt: np.ndarray, i: int) -> float:
+    """The one tilting stiffness of ``ContactResult.tilt_stiffness``: a line's across it,
+    a rectangle's smaller, a circle's (both equal)."""
+    if cs.lines[i]:
+        return float(k_tilt[i, 0])
+    return float(np.min(k_tilt[i]))
+
+
 def pad_tilt_margin(kern: kernel.Kernel, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
-    """(k,) float -- per flat pad ``1 - 3 |M| / (F a)``, with M the tilting moment of its
-    springs at displacement q: a rigid flat punch keeps its whole face in contact while
-    |M| <= F a / 3 (the pressure ``P / (2 pi a sqrt(a^2 - r^2))`` plus the moment's
-    ``3 M x / (2 pi a^3 sqrt(a^2 - r^2))`` stays >= 0 at the edge; docs/equations.md "Flat
-    pads"); NaN for other contacts."""
+    """(k,) float -- per flat pad and line contact the edge-lift margin at displacement q,
+    with M the tilting moment of its springs (docs/equations.md "Flat pads",
+    "Rectangular pads", "Line contacts"):
+
+    - a circular pad ``1 - 3 |M| / (F a)``: a rigid flat punch keeps its whole face in
+      contact while |M| <= F a / 3 (the pressure ``P / (2 pi a sqrt(a^2 - r^2))`` plus
+      the moment's ``3 M x / (2 pi a^3 sqrt(a^2 - r^2))`` stays >= 0 at the edge);
+    - a rectangular pad ``1 - max (|M_1| lever_1 + |M_2| lever_2) / F`` over its edge
+      cells (:func:`fixstiff.mechanics.punch.tilt_margin`);
+    - a line ``1 - 6 |M| / (F L)``: its uniform-plus-linear load ``F/L + 12 M s / L^3``
+      stays >= 0 at the ends while ``|M| <= F L / 6``;
+
+    -inf for one without force, NaN for other contacts."""
+    from fixstiff.mechanics.punch import tilt_margin
+
     cs = kern.cs
+    F = np.asarray(forces, float)
     tilt = np.einsum("kjn,n->kj", kern.tilt_rows, np.asarray(q, float))
-    M = cs.tilt * np.linalg.norm(tilt, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):  # NaN radius: not a pad
-        margin = 1.0 - 3.0 * M / (np.asarray(forces, float) * cs.pad_radius)
-    return np.where(cs.pads, np.where(forces > 0, margin, -np.inf), np.nan)
+    df = kernel.contact_stiffness(cs, cs.law.finv(np.maximum(F, 0.0)))
+    M = _tilt_springs(cs, df) * np.abs(tilt)  # (k, 2) [N·m]
+    with np.errstate(divide="ignore", invalid="ignore"):  # NaN radius or length: not one
+        margin = np.where(
+            cs.lines,
+            1.0 - 6.0 * M[:, 0] / (F * cs.line_length),
+            1.0 - 3.0 * np.linalg.norm(M, axis=1) / (F * cs.pad_radius),
+        )
+    for i in np.flatnonzero(cs.rectangles):
+        lever = cs.pad_lever[i]
+        assert lever is not None  # every rectangle has its levers (contacts.pad_laws)
+        margin[i] = tilt_margin(lever, float(F[i]), M[i])
+    return np.where(cs.pads | cs.lines, np.where(F > 0, margin, -np.inf), np.nan)
 
 
-def _pad_warnings(d: Deflection, names: tuple[str, ...]) -> list[str]:
+def _pad_warnings(d: Deflection, names: tuple[str, ...], lines: np.ndarray) -> list[str]:
     if d.pad_tilt_margin is None:
         return []
     return [
-        f"load {d.name!r}: pad {names[i]} tilts so far that its edge lifts (tilting moment "
-        "above F a / 3): the flat-punch stiffness no longer holds there"
+        f"load {d.name!r}: {what} {names[i]} tilts so far that its edge lifts (tilting "
+        f"moment above {limit}): the {law} no longer holds there"
         for i in np.flatnonzero(np.nan_to_num(d.pad_tilt_margin, nan=1.0) < 0)
+        for what, limit, law in [_LIFT_TEXT[bool(lines[i])]]
     ]
+
+
+#: How a pad's and a line's edge lift is said (docs/equations.md).
+_LIFT_TEXT = {
+    False: ("pad", "F a / 3", "flat-punch stiffness"),
+    True: ("line contact", "F L / 6", "line's tilt spring"),
+}
 
 
 #: A flat pad's law is the flat punch's while its radius is below this fraction of the
@@ -391,11 +452,15 @@ def _curved_pads(cs: ContactSet) -> list[str]:
     out = []
     for i in np.flatnonzero(cs.pads):
         R = float(np.min(np.abs(cs.surface[i].radii)))
-        if np.isfinite(R) and cs.pad_radius[i] / R > PAD_FLAT_FACE:
+        if cs.rectangles[i]:  # its half-diagonal: the farthest point from its centre
+            a, what = 0.5 * float(np.hypot(*cs.pad_size[i])), "half-diagonal"
+        else:
+            a, what = float(cs.pad_radius[i]), "radius"
+        if np.isfinite(R) and a / R > PAD_FLAT_FACE:
             out.append(
-                f"{cs.names[i]}: a flat pad of radius {cs.pad_radius[i] * 1e3:.3g} mm on a "
+                f"{cs.names[i]}: a flat pad of {what} {a * 1e3:.3g} mm on a "
                 f"face of radius {R * 1e3:.3g} mm: the flat-punch law assumes a flat face "
-                f"(a / R = {cs.pad_radius[i] / R:.2g} > {PAD_FLAT_FACE:g})"
+                f"(a / R = {a / R:.2g} > {PAD_FLAT_FACE:g})"
             )
     return out
 
@@ -712,7 +777,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
                     else pad_tilt_margin(kern, base.q + nl.twist, nl.contact_forces),
                 )
                 loads.append(d)
-                warnings += _load_warnings(d) + _pad_warnings(d, cs.names)
+                warnings += _load_warnings(d) + _pad_warnings(d, cs.names, cs.lines)
         elif frictional:
             warnings.append(
                 f"frictionless deflections not computed: the grasp is {stab.cls} without "

@@ -130,7 +130,9 @@ def build(
         points=pts,
         features=None if pts is None else point_features(pts, origin),
         tol=tol,
-        tilt_rows=np.zeros((cs.k, 2, n)) if cs.planar else tilt_rows(cs.N, cs.line_axis)[:, :, dof],
+        tilt_rows=np.zeros((cs.k, 2, n))
+        if cs.planar
+        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, dof],
         tangent_rows=tangent_rows(cs)[:, :, dof],
     )
 
@@ -322,18 +324,20 @@ def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
     """(B, n, n) [N·m/rad] -- the tilting springs ``sum k_t t t^T`` of the pads (about
-    their tangent axes, docs/equations.md "Flat pads") and line contacts (about the axis
+    their tangent axes, docs/equations.md "Flat pads", a rectangle's two different,
+    "Rectangular pads") and line contacts (about the axis
     across the line, ``k_t = L^2 / 12 f'``, "Line contacts") that carry force; zero
     without them."""
     cs = kern.cs
     F = np.atleast_2d(forces)
-    k_t = cs.tilt
-    if np.any(cs.lines):  # a line's spring follows its contact stiffness
-        k_t = k_t + cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
-    active = np.where(F > 0, k_t, 0.0)  # (B, k)
-    B, k = active.shape
+    k_t = np.broadcast_to(cs.tilt, F.shape + (2,))
+    if np.any(cs.lines):  # a line's spring follows its contact stiffness (its first row)
+        line = cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
+        k_t = k_t + np.stack([line, np.zeros_like(line)], axis=-1)
+    active = np.where((F > 0)[..., None], k_t, 0.0)  # (B, k, 2)
+    B, k = F.shape
     rows = kern.tilt_rows.reshape(2 * k, -1)
-    return assemble_K1(np.repeat(active, 2, axis=1), rows)
+    return assemble_K1(active.reshape(B, 2 * k), rows)
 
 
 def tangential_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:

@@ -40,6 +40,12 @@ class Tip:
     pad_radius : float [m] or None
         A flat circular pad of this radius (a rigid flat punch on the part's face,
         docs/equations.md "Flat pads"); its radii are then flat (``inf``).
+    pad_size : (2,) float [m] or None
+        A flat rectangular pad of these sides ``(w, h)`` (docs/equations.md "Rectangular
+        pads"); its radii are then flat.
+    pad_axis : (3,) float or None
+        A rectangular pad's side ``w`` direction in the body frame (unit); it must lie in
+        the face's tangent plane (checked where the face is known).
     cylinder_radius : float [m] or None
         A cylindrical rest of this radius lying on the part's face: a line contact
         (docs/equations.md "Line contacts"); its radii are then ``(R, inf)`` (across and
@@ -55,6 +61,8 @@ class Tip:
     directions: np.ndarray | None = None
     radius: float | None = None
     pad_radius: float | None = None
+    pad_size: tuple[float, float] | None = None
+    pad_axis: np.ndarray | None = None
     cylinder_radius: float | None = None
     cylinder_length: float | None = None
     cylinder_axis: np.ndarray | None = None
@@ -72,14 +80,35 @@ class Tip:
                     expected="the pad's radius, e.g. 10 mm",
                 )
             object.__setattr__(self, "radii", (np.inf, np.inf))
+        if self.pad_size is not None or self.pad_axis is not None:
+            self._check_rectangle()
         if self.cylinder_radius is not None:
-            if self.pad_radius is not None:
+            if self.pad_radius is not None or self.pad_size is not None:
                 raise FixtureError(
                     "a tip is a pad or a cylinder, not both",
                     field="tip.type",
                     expected="pad_radius or cylinder_radius",
                 )
             self._check_cylinder(self.cylinder_radius)
+
+    def _check_rectangle(self) -> None:
+        if self.pad_radius is not None:
+            raise FixtureError(
+                "a pad is circular (radius) or rectangular (size), not both",
+                field="tip.size",
+                expected="radius: a, or size: [w, h] with axis",
+            )
+        size = np.asarray(np.nan if self.pad_size is None else self.pad_size, float)
+        if size.shape != (2,) or not np.all(np.isfinite(size) & (size > 0)):
+            raise FixtureError(
+                "a rectangular pad's size must be two finite lengths > 0",
+                field="tip.size",
+                value=None if self.pad_size is None else size.tolist(),
+                expected="[w, h]: the pad's sides, e.g. [20 mm, 10 mm]",
+            )
+        object.__setattr__(self, "pad_size", (float(size[0]), float(size[1])))
+        object.__setattr__(self, "pad_axis", _unit_axis(self.pad_axis, "the side w"))
+        object.__setattr__(self, "radii", (np.inf, np.inf))
 
     def _check_cylinder(self, radius: float) -> None:
         for name, value in (("radius", self.cylinder_radius), ("length", self.cylinder_length)):
@@ -90,22 +119,13 @@ class Tip:
                     value=value,
                     expected=f"the cylinder's {name}, e.g. 10 mm",
                 )
-        axis = np.asarray(np.nan if self.cylinder_axis is None else self.cylinder_axis, float)
-        norm = float(np.linalg.norm(axis)) if axis.shape == (3,) else 0.0
-        if not (np.isfinite(norm) and norm > 0):
-            raise FixtureError(
-                "a cylinder needs its axis as a nonzero 3-vector",
-                field="tip.axis",
-                value=None if self.cylinder_axis is None else axis.tolist(),
-                expected="[ax, ay, az] in the body frame, in the face's tangent plane",
-            )
-        object.__setattr__(self, "cylinder_axis", axis / norm)
+        object.__setattr__(self, "cylinder_axis", _unit_axis(self.cylinder_axis, "its axis"))
         object.__setattr__(self, "radii", (float(radius), np.inf))
 
     @property
     def kind(self) -> str:
         """``pad``, ``cylinder`` or ``sphere`` (:class:`fixstiff.vocabulary.TipType`)."""
-        if self.pad_radius is not None:
+        if self.pad_radius is not None or self.pad_size is not None:
             return TipType.PAD
         return TipType.CYLINDER if self.cylinder_radius is not None else TipType.SPHERE
 
@@ -113,6 +133,13 @@ class Tip:
     def pad(cls, radius: float) -> Tip:
         """A flat circular pad of ``radius`` [m]."""
         return cls(pad_radius=float(radius))
+
+    @classmethod
+    def rectangular_pad(cls, size, axis) -> Tip:
+        """A flat rectangular pad of sides ``size = (w, h)`` [m], side w along ``axis``
+        (3,) in the body frame (in the face's tangent plane)."""
+        w, h = (float(x) for x in size)
+        return cls(pad_size=(w, h), pad_axis=np.asarray(axis, float))
 
     @classmethod
     def cylinder(cls, radius: float, length: float, axis) -> Tip:
@@ -127,6 +154,20 @@ class Tip:
     @classmethod
     def sphere(cls, radius: float) -> Tip:
         return cls((float(radius), float(radius)))
+
+
+def _unit_axis(value, what: str) -> np.ndarray:
+    """A tip's axis normalised; a nonzero 3-vector or FixtureError on ``tip.axis``."""
+    axis = np.asarray(np.nan if value is None else value, float)
+    norm = float(np.linalg.norm(axis)) if axis.shape == (3,) else 0.0
+    if not (np.isfinite(norm) and norm > 0):
+        raise FixtureError(
+            f"the tip needs {what} as a nonzero 3-vector",
+            field="tip.axis",
+            value=None if value is None else axis.tolist(),
+            expected="[ax, ay, az] in the body frame, in the face's tangent plane",
+        )
+    return axis / norm
 
 
 @dataclass(frozen=True)

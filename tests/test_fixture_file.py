@@ -958,8 +958,8 @@ def test_schema_keys_are_the_parser_keys():
         "fixel": set(data["fixels"][0])
         | {"part_radius", "role", "force", "support_stiffness", "clamp_stiffness"}
         | {"friction", "stiffness_t"},
-        # type: test_pads.py; length, axis: test_line_contacts.py
-        "tip": set(data["fixels"][0]["tip"]) | {"radius", "type", "length", "axis"},
+        # type: test_pads.py; length, axis: test_line_contacts.py; size: test_rect_pads.py
+        "tip": set(data["fixels"][0]["tip"]) | {"radius", "type", "length", "axis", "size"},
         "load": {"name", "wrench", "force", "at", "torque"},
         "requirements": set(data["requirements"]) | {"min_slip_margin", "no_slip"},
         "preload": {"forces"},

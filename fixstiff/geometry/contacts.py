@@ -18,6 +18,7 @@ from fixstiff.mechanics.hertz import HertzGeometry, hertz_geometry, relative_cur
 from fixstiff.mechanics.materials import effective_modulus, effective_shear_modulus
 from fixstiff.model import Fixel, Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import TipType
 
 
 @dataclass(frozen=True)
@@ -53,9 +54,10 @@ class ContactSet:
     clamp_force : (k,) float [N]
         A clamp's force (0 for locators).
     pad_radius : (k,) float [m]
-        Radius of a flat pad (NaN for other tips).
-    tilt : (k,) float [N·m/rad]
-        A pad's tilting stiffness about each tangent axis (0 for other tips).
+        Radius of a flat circular pad (NaN for other tips).
+    tilt : (k, 2) float [N·m/rad]
+        A pad's tilting stiffness about its two tangent axes (the rows of
+        :func:`fixstiff.mechanics.overlap.tilt_rows`; 0 for other tips).
     friction : (k,) float
         Coefficient of friction mu (NaN: a frictionless contact).
     shear_modulus : (k,) float [Pa]
@@ -68,6 +70,13 @@ class ContactSet:
         Length L of a cylindrical rest's line contact (NaN for other tips).
     line_axis : (k, 3) float
         A line contact's unit axis in the face's tangent plane (NaN for other tips).
+    pad_size : (k, 2) float [m]
+        A rectangular pad's sides (w, h) (NaN for other tips).
+    pad_axis : (k, 3) float
+        A rectangular pad's side-w direction in the face's tangent plane (NaN for other
+        tips).
+    pad_lever : tuple of ((M, 2) float [1/m] or None)
+        A rectangular pad's edge-lift levers (:func:`fixstiff.mechanics.punch.tilt_margin`).
     """
 
     names: tuple[str, ...]
@@ -92,6 +101,9 @@ class ContactSet:
     tangential_fixed: np.ndarray
     line_length: np.ndarray
     line_axis: np.ndarray
+    pad_size: np.ndarray
+    pad_axis: np.ndarray
+    pad_lever: tuple[np.ndarray | None, ...]
 
     @property
     def frictional(self) -> np.ndarray:
@@ -100,8 +112,13 @@ class ContactSet:
 
     @property
     def pads(self) -> np.ndarray:
-        """(k,) bool -- flat pads."""
-        return np.isfinite(self.pad_radius)
+        """(k,) bool -- flat pads (circular or rectangular)."""
+        return np.isfinite(self.pad_radius) | self.rectangles
+
+    @property
+    def rectangles(self) -> np.ndarray:
+        """(k,) bool -- rectangular pads."""
+        return np.isfinite(self.pad_size[:, 0])
 
     @property
     def lines(self) -> np.ndarray:
@@ -274,15 +291,54 @@ def _E_star(fixture: Fixture, i: int) -> float:
         raise
 
 
-def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flat circular pads (a rigid flat punch on an elastic half-space, Johnson sec. 3.8;
-    docs/equations.md "Flat pads"): per fixel the pad radius a [m] (NaN for other tips),
-    the normal stiffness ``2 a E*`` [N/m] and the tilting stiffness ``4/3 E* a^3``
-    [N·m/rad] about each tangent axis (0 for other tips)."""
+@dataclass(frozen=True)
+class PadLaws:
+    """The flat pads of a fixture, per fixel (NaN or 0 for other tips).
+
+    Attributes
+    ----------
+    radius : (k,) float [m]
+        A circular pad's radius.
+    size : (k, 2) float [m]
+        A rectangular pad's sides (w, h).
+    axis : (k, 3) float
+        A rectangular pad's side-w direction in the face's tangent plane.
+    normal : (k,) float [N/m]
+        Normal stiffness.
+    tilt : (k, 2) float [N·m/rad]
+        Tilting stiffness about the pad's two tangent axes (a circle's are equal).
+    lever : tuple of ((M, 2) float [1/m] or None)
+        A rectangular pad's edge-lift levers (:func:`fixstiff.mechanics.punch.tilt_margin`).
+    """
+
+    radius: np.ndarray
+    size: np.ndarray
+    axis: np.ndarray
+    normal: np.ndarray
+    tilt: np.ndarray
+    lever: tuple[np.ndarray | None, ...]
+
+
+def pad_laws(fixture: Fixture, surfaces, tol: Tolerances = DEFAULT) -> PadLaws:
+    """Flat pads (a rigid flat punch on an elastic half-space): a circle of radius a
+    (Johnson sec. 3.8; docs/equations.md "Flat pads") has the normal stiffness ``2 a E*``
+    and the tilting stiffness ``4/3 E* a^3`` about each tangent axis; a w x h rectangle
+    those of :func:`fixstiff.mechanics.punch.rectangular_pad` ("Rectangular pads").
+
+    Raises
+    ------
+    GeometryError
+        A rectangle's axis off the face's tangent plane (``|a . N| > tol.unit_normal``).
+    ContactError
+        A pad on a rigid part.
+    """
     k = len(fixture.fixels)
-    a, k_n, k_t = np.full(k, np.nan), np.zeros(k), np.zeros(k)
-    for i, fx in enumerate(fixture.fixels):
-        if fx.tip.pad_radius is None:
+    a, size, axis = np.full(k, np.nan), np.full((k, 2), np.nan), np.full((k, 3), np.nan)
+    k_n, k_t = np.zeros(k), np.zeros((k, 2))
+    lever: list[np.ndarray | None] = [None] * k
+    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
+        tip = fx.tip
+        if tip.pad_radius is None and tip.pad_size is None:
             continue
         E = _E_star(fixture, i)
         if not np.isfinite(E):
@@ -291,10 +347,35 @@ def pad_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                 field=f"fixels[{i}].material",
                 expected="a deformable pad or part material",
             )
-        a[i] = fx.tip.pad_radius
-        k_n[i] = 2.0 * a[i] * E
-        k_t[i] = 4.0 / 3.0 * E * a[i] ** 3
-    return a, k_n, k_t
+        if tip.pad_radius is not None:
+            a[i] = tip.pad_radius
+            k_n[i] = 2.0 * a[i] * E
+            k_t[i] = 4.0 / 3.0 * E * a[i] ** 3
+            continue
+        from fixstiff.mechanics.punch import rectangular_pad
+
+        axis[i] = _in_tangent_plane(fx, sp, np.asarray(tip.pad_axis), f"fixels[{i}].tip", tol)
+        size[i] = tip.pad_size
+        k_n[i], k_t[i], lever[i] = rectangular_pad(size[i, 0], size[i, 1], E)
+    return PadLaws(a, size, axis, k_n, k_t, tuple(lever))
+
+
+def _in_tangent_plane(
+    fx: Fixel, sp: SurfacePoint, a: np.ndarray, field: str, tol: Tolerances
+) -> np.ndarray:
+    """A tip's unit axis checked to lie in the face's tangent plane, projected onto it."""
+    off = float(a @ sp.normal)
+    if abs(off) > tol.unit_normal:
+        raise GeometryError(
+            f"{fx.name}: the {fx.tip.kind}'s axis is not in the face's tangent plane "
+            f"(axis . normal = {off:.3g})",
+            field=f"{field}.axis",
+            value=a.tolist(),
+            expected=f"an axis perpendicular to the face's normal {sp.normal.tolist()} "
+            f"(|axis . normal| <= {tol.unit_normal:g})",
+        )
+    a = a - off * sp.normal
+    return a / np.linalg.norm(a)
 
 
 #: Palmgren's line-contact law for steel, ``delta = A P^0.9 / L^0.8`` with delta in mm,
@@ -365,17 +446,7 @@ def line_laws(
                 field=f"{field}.type",
                 expected="a sphere tip in a planar fixture, or a 3-D fixture",
             )
-        a = np.asarray(tip.cylinder_axis, float)
-        off = float(a @ sp.normal)
-        if abs(off) > tol.unit_normal:
-            raise GeometryError(
-                f"{fx.name}: the cylinder's axis is not in the face's tangent plane "
-                f"(axis . normal = {off:.3g})",
-                field=f"{field}.axis",
-                value=a.tolist(),
-                expected=f"an axis perpendicular to the face's normal {sp.normal.tolist()} "
-                f"(|axis . normal| <= {tol.unit_normal:g})",
-            )
+        a = _in_tangent_plane(fx, sp, np.asarray(tip.cylinder_axis, float), field, tol)
         if np.any(np.isfinite(sp.radii)):
             raise GeometryError(
                 f"{fx.name}: a cylindrical rest needs a flat face; this one has radii "
@@ -396,8 +467,7 @@ def line_laws(
                 field=f"fixels[{i}].stiffness_t",
                 expected="stiffness_t: the contact's tangential stiffness in N/m",
             )
-        a = a - off * sp.normal
-        axis[i] = a / np.linalg.norm(a)
+        axis[i] = a
         L[i] = tip.cylinder_length
         if fixture.model == "hertz" or fx.stiffness is None:
             _check_steel(fixture, i)
@@ -428,6 +498,13 @@ def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]
             continue
         a_pad = fx.tip.pad_radius
         pad = a_pad is not None
+        if fx.tip.pad_size is not None:
+            raise ContactError(
+                f"{fx.name}: a frictional rectangular pad needs its tangential stiffness "
+                "(Mindlin's 8 G* a is a circle's)",
+                field=f"fixels[{i}].stiffness_t",
+                expected="stiffness_t: the contact's tangential stiffness in N/m",
+            )
         if not pad and fixture.model != "hertz":
             raise ContactError(
                 f"{fx.name}: a frictional contact of the {fixture.model} model needs its "
@@ -463,7 +540,7 @@ def _law(
     c, p = np.empty(k), np.empty(k)
     geoms: list[HertzGeometry | None] = []
     for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
-        pad = fx.tip.pad_radius is not None
+        pad = fx.tip.kind == TipType.PAD
         if pad and (fixture.model == "hertz" or fx.stiffness is None):
             c[i], p[i] = pad_k[i], 1.0
             geoms.append(None)
@@ -537,7 +614,7 @@ def _check_point_contacts(fixture: Fixture, surfaces, L_A, L_B) -> None:
     whatever the stiffness law; Hertz checks it in :func:`hertz.relative_curvature`."""
     for i, sp in enumerate(surfaces):
         tip = fixture.fixels[i].tip
-        if tip.pad_radius is not None or tip.cylinder_radius is not None:
+        if tip.kind != TipType.SPHERE:
             continue  # a pad or a line on a face: no point contact (docs/equations.md)
         try:
             relative_curvature(L_A[i], L_B[i], sp.normal, field=f"fixels[{i}]")
@@ -572,9 +649,10 @@ def build(
             for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))
         ]
     )
-    pad_a, pad_k, tilt = pad_laws(fixture)
-    if fixture.planar and np.any(np.isfinite(pad_a)):
-        i = int(np.flatnonzero(np.isfinite(pad_a))[0])
+    pads = pad_laws(fixture, surfaces, tol)
+    is_pad = np.isfinite(pads.radius) | np.isfinite(pads.size[:, 0])
+    if fixture.planar and np.any(is_pad):
+        i = int(np.flatnonzero(is_pad)[0])
         raise GeometryError(
             "flat pads are 3-D contacts (they carry tilting moments)",
             field=f"fixels[{i}].tip",
@@ -588,7 +666,7 @@ def build(
             L_A[i] = np.outer(across, across) / fx.tip.cylinder_radius
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
-    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pad_k, line_c)
+    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pads.normal, line_c)
     mu, g_star, k_t = friction_laws(fixture)
     return ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
@@ -606,11 +684,14 @@ def build(
         compliance=np.array([fx.compliance for fx in fixture.fixels], float),
         controlled=np.array([fx.force_controlled for fx in fixture.fixels], bool),
         clamp_force=np.array([fx.force or 0.0 for fx in fixture.fixels], float),
-        pad_radius=pad_a,
-        tilt=tilt,
+        pad_radius=pads.radius,
+        tilt=pads.tilt,
         friction=mu,
         shear_modulus=g_star,
         tangential_fixed=k_t,
         line_length=line_L,
         line_axis=line_axis,
+        pad_size=pads.size,
+        pad_axis=pads.axis,
+        pad_lever=pads.lever,
     )

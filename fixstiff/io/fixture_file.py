@@ -725,30 +725,10 @@ def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
     spec = r.mapping(value, field, "tip")
     kind = r.choice(spec.get("type", TipType.SPHERE), f"{field}.type", TipType.values())
     if kind == TipType.PAD:
-        for key in ("radii", "directions"):
-            if key in spec:
-                raise FixtureFileError(
-                    f"a flat pad has no {key}",
-                    field=f"{field}.{key}",
-                    value=spec[key],
-                    expected="{type: pad, radius: a}: the pad's radius",
-                )
-        a = r.positive(
-            r.require(spec, "radius", field, "radius: the pad's radius, e.g. 10 mm"),
-            "length",
-            f"{field}.radius",
-        )
-        if r.planar:
-            raise FixtureFileError(
-                "flat pads are 3-D contacts (they carry tilting moments)",
-                field=f"{field}.type",
-                value=kind,
-                expected="a sphere tip in a planar fixture",
-            )
-        return Tip.pad(a)
+        return _read_pad(r, spec, field)
     if kind == TipType.CYLINDER:
         return _read_cylinder(r, spec, field)
-    for key in ("length", "axis"):
+    for key in ("length", "axis", "size"):
         if key in spec:
             raise FixtureFileError(
                 f"only a cylinder has a {key}",
@@ -786,11 +766,66 @@ def _read_tip(r: _Reader, value: Any, field: str) -> Tip:
     return Tip((float(radii[0]), float(radii[1])), directions)
 
 
+def _read_pad(r: _Reader, spec: dict, field: str) -> Tip:
+    """``{type: pad, radius}`` (a circular flat punch, docs/equations.md "Flat pads") or
+    ``{type: pad, size: [w, h], axis}`` (a rectangle with side w along axis, "Rectangular
+    pads"); the axis is checked against the face's tangent plane once the face is known."""
+    pad = "{type: pad, radius: a} or {type: pad, size: [w, h], axis: [ax, ay, az]}"
+    for key in ("radii", "directions", "length"):
+        if key in spec:
+            raise FixtureFileError(
+                f"a flat pad has no {key}", field=f"{field}.{key}", value=spec[key], expected=pad
+            )
+    if r.planar:
+        raise FixtureFileError(
+            "flat pads are 3-D contacts (they carry tilting moments)",
+            field=f"{field}.type",
+            value=TipType.PAD.value,
+            expected="a sphere tip in a planar fixture",
+        )
+    if "size" not in spec:
+        if "axis" in spec:
+            raise FixtureFileError(
+                "a circular pad has no axis",
+                field=f"{field}.axis",
+                value=spec["axis"],
+                expected="size: [w, h] with the axis for a rectangular pad",
+            )
+        a = r.positive(
+            r.require(spec, "radius", field, "radius: the pad's radius, e.g. 10 mm"),
+            "length",
+            f"{field}.radius",
+        )
+        return Tip.pad(a)
+    if "radius" in spec:
+        raise FixtureFileError(
+            "give a pad's radius (circular) or its size (rectangular), not both",
+            field=f"{field}.size",
+            value=spec["size"],
+            expected=pad,
+        )
+    items = spec["size"]
+    if not isinstance(items, list) or len(items) != 2:
+        raise FixtureFileError(
+            "a rectangular pad's size is two lengths",
+            field=f"{field}.size",
+            value=items,
+            expected="[w, h]: the pad's sides, e.g. [20 mm, 10 mm]",
+        )
+    w, h = (r.positive(v, "length", f"{field}.size[{j}]") for j, v in enumerate(items))
+    axis = r.unit_vector(
+        r.require(spec, "axis", field, "axis: [ax, ay, az], the side w's direction"),
+        f"{field}.axis",
+        3,
+    )
+    return Tip.rectangular_pad((w, h), axis)
+
+
 def _read_cylinder(r: _Reader, spec: dict, field: str) -> Tip:
     """``{type: cylinder, radius, length, axis}``: a cylindrical rest lying on the face (a
     line contact, docs/equations.md "Line contacts"); the axis is checked against the
     face's tangent plane once the face is known (:func:`fixstiff.geometry.contacts.build`)."""
-    for key in ("radii", "directions"):
+    for key in ("radii", "directions", "size"):
         if key in spec:
             raise FixtureFileError(
                 f"a cylinder has no {key}",

@@ -140,6 +140,8 @@ _DEFS: dict[str, Any] = {
 _TIP = {
     "description": "Fingertip geometry: {radius: r} for a sphere, {type: pad, radius: a} "
     "for a flat circular pad (a rigid flat punch: normal and tilting stiffness), "
+    "{type: pad, size: [w, h], axis: [ax, ay, az]} for a flat rectangular pad (side w "
+    "along axis), "
     "{type: cylinder, radius: R, length: L, axis: [ax, ay, az]} for a cylindrical rest "
     "on a flat face (a line contact), or "
     "{radii: [r1, r2], directions: [[...], [...]]}.",
@@ -149,8 +151,8 @@ _TIP = {
         "type": {
             "type": "string",
             "enum": list(TipType.values()),
-            "description": "sphere (default: a curved tip, Hertz), pad (flat, circular) "
-            "or cylinder (a line contact).",
+            "description": "sphere (default: a curved tip, Hertz), pad (flat, circular "
+            "or rectangular) or cylinder (a line contact).",
         },
         "radius": {
             **_RADIUS,
@@ -163,9 +165,15 @@ _TIP = {
         },
         "axis": {
             "$ref": "#/$defs/direction",
-            "description": "A cylinder's axis in the body frame (unit; type: cylinder); it "
-            "must lie in the face's tangent plane.",
+            "description": "A cylinder's axis (type: cylinder) or a rectangular pad's side "
+            "w direction (type: pad with size) in the body frame (unit); it must lie in the "
+            "face's tangent plane.",
         },
+        "size": _list(
+            _RADIUS,
+            2,
+            "A rectangular pad's sides [w, h] [m] (type: pad; w along axis).",
+        ),
         "radii": _list(
             _RADIUS,
             2,
@@ -178,7 +186,7 @@ _TIP = {
             "Principal directions of radii (3-D only); default: the part's principal directions.",
         ),
     },
-    "oneOf": [{"required": ["radius"]}, {"required": ["radii"]}],
+    "oneOf": [{"required": ["radius"]}, {"required": ["radii"]}, {"required": ["size"]}],
 }
 
 _POINT_SNAP = {

@@ -79,6 +79,8 @@ def contact_to_dict(c) -> dict[str, Any]:
         "role": c.role,
         "tip_type": c.tip_type,
         "tilt_stiffness": json_number(c.tilt_stiffness),
+        "tilt_stiffnesses": json_array(c.tilt_stiffnesses),
+        "tilt_axes": json_array(c.tilt_axes),
         "tangential_stiffness": json_number(c.tangential_stiffness),
         "fit": {
             k: (json_array(v) if isinstance(v, (int, float, np.ndarray, np.number)) else v)

@@ -51,8 +51,9 @@ class Deflection:
     escaped : bool
         No equilibrium under the load: the contacts cannot hold it.
     pad_tilt_margin : (k,) float or None
-        Per flat pad ``1 - 3 |M| / (F a)`` under the load (< 0: its edge lifts); NaN for
-        other contacts.
+        Per flat pad and line contact the edge-lift margin under the load, e.g. a circular
+        pad's ``1 - 3 |M| / (F a)`` (< 0: its edge lifts; ``analysis.pad_tilt_margin``);
+        NaN for other contacts.
     """
 
     name: str

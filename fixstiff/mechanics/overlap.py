@@ -224,14 +224,22 @@ def hess_delta_line(p: np.ndarray, N: np.ndarray, axis: np.ndarray, R: np.ndarra
     return H
 
 
-def tilt_rows(N: np.ndarray, line_axis: np.ndarray | None = None) -> np.ndarray:
+def tilt_rows(
+    N: np.ndarray, line_axis: np.ndarray | None = None, pad_axis: np.ndarray | None = None
+) -> np.ndarray:
     """(k, 2, 6) float -- a contact's tilts as rows over the DOF: a pad's rotations about
-    the two tangent axes of its face, ``[0, t_j]``; a line contact's (``line_axis`` (k, 3)
-    finite) one rotation about ``N x a``, the in-plane axis across the line, and a zero
-    row (the tilting springs act on them)."""
+    the two tangent axes of its face, ``[0, t_j]`` (a rectangular pad's, ``pad_axis``
+    (k, 3) finite: about its side w's direction a and about ``N x a``); a line
+    contact's (``line_axis`` (k, 3) finite) one rotation about ``N x a``, the in-plane
+    axis across the line, and a zero row (the tilting springs act on them)."""
     from fixstiff.geometry.surface import tangent_basis
 
     T = np.array([tangent_basis(n) for n in N])
+    if pad_axis is not None:
+        rect = np.all(np.isfinite(pad_axis), axis=1)
+        a = np.nan_to_num(pad_axis)
+        T[rect, 0] = a[rect]
+        T[rect, 1] = np.cross(N, a)[rect]
     if line_axis is not None:
         line = np.all(np.isfinite(line_axis), axis=1)
         across = np.cross(N, np.nan_to_num(line_axis))

@@ -65,9 +65,9 @@ class ContactModel:
         Gravity Hessian (Lemma 4.6).
     scale : (n,) float [1, 1/m]
         diag(I, I/l_c) (Section V-A): torques over l_c in residual norms.
-    tilt : (k,) float [N·m/rad]
-        Tilting stiffness of a flat pad about each tangent axis (0 for other contacts);
-        it acts while the pad carries force.
+    tilt : (k, 2) float [N·m/rad]
+        Tilting stiffness of a flat pad about its two tangent axes (the rows of
+        ``tilt_rows``; 0 for other contacts); it acts while the pad carries force.
     tilt_rows : (k, 2, n) float
         The two tilts of each contact's face as rows over the DOF.
     tilt_lever : (k,) float [m^2]
@@ -229,8 +229,9 @@ def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) 
     a line's ``L^2 / 12`` times its contact ``stiffness`` (B, k) [N/m].  The line's spring
     is that of its distributed load at zero tilt (docs/equations.md "Line contacts"); its
     change with the approach is not differentiated here (second order in the tilt)."""
-    active = np.where(approach_ > 0, m.tilt + m.tilt_lever * stiffness, 0.0)
-    return np.einsum("bk,kjn,kjm->bnm", active, m.tilt_rows, m.tilt_rows)
+    k_t = m.tilt[None] + np.stack([m.tilt_lever * stiffness, np.zeros_like(stiffness)], -1)
+    active = np.where((approach_ > 0)[..., None], k_t, 0.0)  # a line: its one row (across)
+    return np.einsum("bkj,kjn,kjm->bnm", active, m.tilt_rows, m.tilt_rows)
 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:

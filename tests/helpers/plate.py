@@ -72,7 +72,8 @@ def fixels(
     locators, clamps, *, support=None, clamp_springs=None, pads=None, cylinders=None
 ) -> tuple[Fixel, ...]:
     """Fixels on the plate; ``support`` / ``clamp_springs`` map names to stiffness [N/m],
-    ``pads`` names to a flat pad radius [m], ``cylinders`` names to a cylindrical rest's
+    ``pads`` names to a flat pad radius [m] or a rectangular pad's ((w, h) [m], axis (3,)),
+    ``cylinders`` names to a cylindrical rest's
     (radius [m], length [m], axis (3,)) (else a sphere of R_TIP)."""
     support = support or {}
     clamp_springs = clamp_springs or {}
@@ -81,7 +82,10 @@ def fixels(
     out = []
     for name, face, u, v in locators:
         p, _ = _on(face, u, v)
-        tip = Tip.pad(pads[name]) if name in pads else Tip(radius=R_TIP)
+        pad = pads.get(name)
+        tip = Tip(radius=R_TIP)
+        if pad is not None:
+            tip = Tip.pad(pad) if np.isscalar(pad) else Tip.rectangular_pad(*pad)
         if name in cylinders:
             tip = Tip.cylinder(*cylinders[name])
         out.append(Fixel(name, p, tip, STEEL, support_stiffness=support.get(name)))
@@ -130,9 +134,10 @@ class Reference:
             n_out = np.zeros(3)
             n_out[axis] = np.sign(p[axis])
             a = f.tip.pad_radius
+            flat = f.tip.kind == "pad"
             # a sphere's centre lies R_TIP outside the face; a pad's overlap is taken at
             # its own centre, on the face
-            centre = p + (R_TIP if a is None else 0.0) * n_out
+            centre = p + (0.0 if flat else R_TIP) * n_out
             if f.tip.cylinder_radius is not None:
                 R, L = f.tip.cylinder_radius, f.tip.cylinder_length
                 # Palmgren, delta [mm] = 3.84e-5 F^0.9 / L[mm]^0.8, as F = c delta^p in SI
@@ -141,7 +146,13 @@ class Reference:
                 centre = p + R * n_out
             if a is not None:
                 tangents = np.eye(3)[[j for j in range(3) if j != axis]]
-                self.pads[i] = (2 * a * self.E, 4 / 3 * self.E * a**3, tangents)
+                self.pads[i] = (2 * a * self.E, np.full(2, 4 / 3 * self.E * a**3), tangents)
+            elif flat:  # a rectangle: the punch's stiffnesses about its own two axes
+                from fixstiff.mechanics.punch import rectangular_pad
+
+                k_n, k_t, _ = rectangular_pad(*f.tip.pad_size, self.E)
+                t1 = f.tip.pad_axis
+                self.pads[i] = (k_n, k_t, np.array([t1, np.cross(n_out, t1)]))
             s = sum(1.0 / k for k in (f.support_stiffness, f.clamp_stiffness) if k)
             # every clamp holds its force while the part seats; see seat()
             kind = "force" if f.is_clamp else "elastic"
@@ -210,7 +221,7 @@ class Reference:
             if i in self.pads:  # a flat punch: normal and tilting springs while in contact
                 k_n, k_t, tangents = self.pads[i]
                 if a > 0:
-                    V += 0.5 * k_n * a**2 + 0.5 * k_t * float(np.sum((tangents @ q[3:]) ** 2))
+                    V += 0.5 * k_n * a**2 + 0.5 * float(k_t @ (tangents @ q[3:]) ** 2)
                 continue
             if kind == "force":
                 V += F * a
