@@ -22,6 +22,7 @@ from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
 from fixstiff.mechanics.deflection import Deflection, FrictionalDeflection, describe_motion
 from fixstiff.mechanics.locating import Locating, locate
+from fixstiff.mechanics.materials import effective_modulus
 from fixstiff.mechanics.overlap import tilt_rows
 from fixstiff.mechanics.preload import Preload
 from fixstiff.mechanics.scaling import (
@@ -45,6 +46,9 @@ DOF_NAMES_PLANAR = ("x", "y", "theta")
 # Johnson, Contact Mechanics, sec. 6.2: first yield of a point contact at p0 = 1.60 Y
 # (nu = 0.3, Tresca); used as the pressure limit of the softer body.
 POINT_CONTACT_YIELD_FACTOR = 1.60
+# Johnson, sec. 6.2: first yield of a line contact (two-dimensional Hertz) at p0 = 1.67 Y
+# (Tresca, as above).
+LINE_CONTACT_YIELD_FACTOR = 1.67
 
 
 @dataclass(frozen=True)
@@ -326,6 +330,8 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
             dirs = hz.directions
             p0 = float(hz.max_pressure(delta[i])) if delta[i] > 0 else 0.0
             py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
+        elif cs.lines[i]:
+            p0, py = line_pressure(fixture, cs, i, float(pre.forces[i]))
         out.append(
             ContactResult(
                 name=cs.names[i],
@@ -355,11 +361,25 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
     return tuple(out)
 
 
-def first_yield_pressure(a, b) -> float | None:
-    """First-yield peak pressure of the two bodies: 1.60 x the smallest known yield
-    strength of a deformable body (rigid bodies never yield; None when none is known)."""
+def first_yield_pressure(a, b, factor: float = POINT_CONTACT_YIELD_FACTOR) -> float | None:
+    """First-yield peak pressure of the two bodies: ``factor`` (a point contact's 1.60) x
+    the smallest known yield strength of a deformable body (rigid bodies never yield;
+    None when none is known)."""
     ys = [m.yield_strength for m in (a, b) if not np.isinf(m.E) and m.yield_strength]
-    return POINT_CONTACT_YIELD_FACTOR * min(ys) if ys else None
+    return factor * min(ys) if ys else None
+
+
+def line_pressure(
+    fixture: Fixture, cs: ContactSet, i: int, force: float
+) -> tuple[float, float | None]:
+    """Peak pressure [Pa] of line contact i under ``force`` [N] and its first-yield
+    pressure: the two-dimensional Hertz ``p0 = sqrt(F E* / (pi L R))`` (Johnson, *Contact
+    Mechanics*, eq. 4.45, load per length F / L, relative radius R: the cylinder's on a
+    flat face; docs/equations.md "Line contacts"), against 1.67 Y of the softer body."""
+    fx = fixture.fixels[i]
+    E = effective_modulus(fx.material, fixture.part.material)
+    p0 = float(np.sqrt(max(force, 0.0) * E / (np.pi * cs.line_length[i] * cs.tip_radii[i, 0])))
+    return p0, first_yield_pressure(fx.material, fixture.part.material, LINE_CONTACT_YIELD_FACTOR)
 
 
 def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:

@@ -133,3 +133,19 @@ def test_shipped_requirements_pass():
     )
     assert report.exit_code == 0
     assert sum(len(f.results) for f in report.files) == 16
+
+
+def test_block_on_pads_and_pins_passes_its_requirements():
+    """The catalogue 3-2-1 block on rectangular rest pads and cylindrical pins: every
+    requirement passes, the pins' pressures are the line contacts' (docs/equations.md
+    "Line contacts"), and every pad and pin keeps its edges down under both loads."""
+    from fixstiff.check import check_paths
+
+    report = check_paths([str(EXAMPLES / "block_on_pads_and_pins.yaml")])
+    assert report.exit_code == 0
+    assert sum(len(f.results) for f in report.files) == 8
+    an = run("block_on_pads_and_pins")
+    assert [c.tip_type for c in an.contacts[:6]] == ["pad"] * 3 + ["cylinder"] * 3
+    assert all(c.pressure_ratio is not None for c in an.contacts[3:6])
+    for d in an.loads:
+        assert np.all(d.pad_tilt_margin[:6] > 0)

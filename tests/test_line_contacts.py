@@ -232,3 +232,47 @@ def test_linear_model_line_by_hand():
     assert Fi == pytest.approx(F / 2, rel=1e-12)
     by_hand = 2 * kappa * (L**2 / 12 - y**2) - 2 * Fi * R
     assert an.K[4, 4] - an.K[3, 3] == pytest.approx(by_hand, abs=1e-9 * an.K[3, 3])
+
+
+def test_a_line_reports_its_tilt_stiffness_pressure_and_edge_margin():
+    """A rest reports its tilt spring ``f' L^2 / 12`` about the axis across it (JSON
+    ``tilt_stiffness``, ``tilt_stiffnesses``, ``tilt_axes``), the 2-D Hertz peak pressure
+    ``sqrt(F E* / (pi L R))`` against 1.67 Y (Johnson eq. 4.45, sec. 6.2), and under a
+    tilting load the edge margin ``1 - 6 |M| / (F L)`` with M its spring's moment, all by
+    hand to 1e-9; the margin changes sign between 0.5 and 1.5 times the moment that
+    lifts an end, with its warning."""
+    from fixstiff.io.serialize import contact_to_dict
+    from fixstiff.model import Load
+
+    R, L = 0.005, 0.04
+    rests = {"L1": (R, L, [1.0, 0, 0]), "L2": (R, L, [1.0, 0, 0])}
+    fx = plate.fixture(
+        plate.fixels(LINE_LOCATORS, LINE_CLAMPS, cylinders=rests), material=plate.STEEL
+    )
+    an = analyze(fx)
+    c = an.contacts[0]
+    E = 1.0 / (2 * (1 - plate.STEEL.nu**2) / plate.STEEL.E)
+    assert c.tilt_stiffness == pytest.approx(c.stiffness * L**2 / 12, rel=1e-12)
+    np.testing.assert_allclose(c.tilt_axes[0], np.cross([0, 0, 1.0], [1.0, 0, 0]), atol=1e-15)
+    assert c.tilt_stiffnesses[1] == 0.0
+    assert contact_to_dict(c)["tilt_stiffness"] == pytest.approx(c.tilt_stiffness, rel=1e-15)
+    assert c.max_pressure == pytest.approx(np.sqrt(c.force * E / (np.pi * L * R)), rel=1e-9)
+    assert c.yield_pressure == pytest.approx(1.67 * plate.STEEL.yield_strength, rel=1e-12)
+    # a moment about y (across both rests) tilts them; their ends lift past F L / 6
+    F0 = c.force
+    margins = []
+    for m in (0.5, 1.5):
+        M = m * 2 * F0 * L / 6  # both rests' share, at their unloaded forces
+        an = analyze(fx.replace(loads=(Load("tilt", np.array([0, 0, 0, 0, M, 0])),)))
+        d = an.loads[0]
+        F = d.contact_forces[0]
+        delta = 1e-3 * 3.84e-5 * F**0.9 / (1e3 * L) ** 0.8
+        k_tilt = P * F / delta * L**2 / 12
+        # the spring's tilt from the nominal pose: the clamped pose's plus the load's
+        theta = an.contacts[0].tilt_axes[0] @ (an.clamping.twist + d.nonlinear_twist)[3:]
+        by_hand = 1.0 - 6.0 * k_tilt * abs(theta) / (F * L)
+        assert d.pad_tilt_margin[0] == pytest.approx(by_hand, rel=1e-9)
+        margins.append(d.pad_tilt_margin[0])
+        lifts = any("line contact L1 tilts" in w for w in an.warnings)
+        assert lifts == (margins[-1] < 0), an.warnings
+    assert margins[0] > 0 > margins[1]

@@ -170,7 +170,7 @@ def test_a_tilting_load_lifts_a_rectangular_pad_edge():
         an = analyze(fx.replace(loads=(Load("tilt", np.array([0, 0, 0, m * limit, 0, 0])),)))
         d = an.loads[0]
         c = an.contacts[0]
-        tilt = c.tilt_axes @ d.nonlinear_twist[3:]
+        tilt = c.tilt_axes @ (an.clamping.twist + d.nonlinear_twist)[3:]  # from nominal
         k_t = punch.rectangular_pad(w, h, E_STAR)[1]
         by_hand = 1.0 - np.max(lever @ np.abs(k_t * tilt)) / d.contact_forces[0]
         assert d.pad_tilt_margin[0] == pytest.approx(by_hand, rel=1e-9)
