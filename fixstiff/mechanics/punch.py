@@ -26,8 +26,9 @@ import numpy as np
 
 #: Cells per half-side of the coarse grid; the fine grid has twice as many.  The
 #: extrapolated factors agree with a 24/48 extrapolation to 1.5e-4 with 8 cells, 4.3e-5
-#: with 12 (aspect 0.1 to 1, measured); 10 costs about 0.1 s per aspect ratio (cached)
-#: and tests/test_rect_pads.py checks it against a 16/32 extrapolation to 1e-4.
+#: with 12, 7.7e-5 with 10 (aspect 0.1 to 1, measured); 10 costs about half a second per
+#: aspect ratio (cached), and tests/test_rect_pads.py checks it against a 16/32
+#: extrapolation to 1e-4.
 PUNCH_CELLS = 10
 
 
