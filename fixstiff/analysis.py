@@ -369,17 +369,50 @@ def first_yield_pressure(a, b, factor: float = POINT_CONTACT_YIELD_FACTOR) -> fl
     return factor * min(ys) if ys else None
 
 
+def _line_hertz(fixture: Fixture, cs: ContactSet, i: int, force: float) -> tuple[float, float]:
+    """(p0 [Pa], b [m]) of line contact i under ``force`` [N]: the two-dimensional Hertz
+    peak pressure ``sqrt(F E* / (pi L R))`` and half-width ``sqrt(4 F R / (pi L E*))``
+    (Johnson, *Contact Mechanics*, eqs. 4.43 and 4.45, load per length F / L) with the
+    relative radius ``1 / R = 1 / R_tip + 1 / R_part`` (signed: a hole's < 0)."""
+    fx = fixture.fixels[i]
+    E = effective_modulus(fx.material, fixture.part.material)
+    R = 1.0 / (1.0 / cs.tip_radii[i, 0] + cs.line_kappa_B[i])
+    per_length = max(force, 0.0) / cs.line_length[i]
+    return float(np.sqrt(per_length * E / (np.pi * R))), float(
+        np.sqrt(4.0 * per_length * R / (np.pi * E))
+    )
+
+
 def line_pressure(
     fixture: Fixture, cs: ContactSet, i: int, force: float
 ) -> tuple[float, float | None]:
-    """Peak pressure [Pa] of line contact i under ``force`` [N] and its first-yield
-    pressure: the two-dimensional Hertz ``p0 = sqrt(F E* / (pi L R))`` (Johnson, *Contact
-    Mechanics*, eq. 4.45, load per length F / L, relative radius R: the cylinder's on a
-    flat face; docs/equations.md "Line contacts"), against 1.67 Y of the softer body."""
+    """Peak pressure [Pa] of line contact i under ``force`` [N] (:func:`_line_hertz`;
+    docs/equations.md "Line contacts") and its first-yield pressure, 1.67 Y of the softer
+    body."""
     fx = fixture.fixels[i]
-    E = effective_modulus(fx.material, fixture.part.material)
-    p0 = float(np.sqrt(max(force, 0.0) * E / (np.pi * cs.line_length[i] * cs.tip_radii[i, 0])))
+    p0, _ = _line_hertz(fixture, cs, i, force)
     return p0, first_yield_pressure(fx.material, fixture.part.material, LINE_CONTACT_YIELD_FACTOR)
+
+
+def _conformal_lines(fixture: Fixture, cs: ContactSet, forces, tol: Tolerances) -> list[str]:
+    """Line contacts whose Hertz half-width b exceeds ``tol.line_size_ratio`` of the
+    smaller radius of the two bodies (a pin in a hole of nearly its size: too conformal
+    for half-space theory; docs/equations.md "Line contacts")."""
+    out = []
+    for i in np.flatnonzero(cs.lines):
+        radii = np.abs(
+            [cs.tip_radii[i, 0], 1.0 / cs.line_kappa_B[i] if cs.line_kappa_B[i] else np.inf]
+        )
+        _, b = _line_hertz(fixture, cs, int(i), float(forces[i]))
+        R = float(np.min(radii))
+        if b > tol.line_size_ratio * R:
+            out.append(
+                f"{cs.names[i]}: the line contact is too conformal for half-space theory: "
+                f"its half-width {b * 1e3:.3g} mm is {b / R:.2g} x the smaller radius "
+                f"{R * 1e3:.4g} mm (> {tol.line_size_ratio:g}); Palmgren's approach and the "
+                "Hertz pressure overestimate the compliance and the pressure"
+            )
+    return out
 
 
 def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
@@ -812,6 +845,7 @@ def _analyze(fixture: Fixture, tol: Tolerances) -> Analysis:
         for f in frictional:
             warnings += _slip_warnings(f)
     warnings += _warnings(results, stab, scaling, tol) + _curved_pads(cs)
+    warnings += _conformal_lines(fixture, cs, pre.forces, tol)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(
             f"non-essential grasp ({pre.nullity} independent force patterns): "

@@ -252,8 +252,17 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
     if np.any(pads):
         H = np.where(pads[:, None, None], hess_delta_pad(cs.p, cs.N), H)
     if np.any(lines):
-        R = np.where(lines, cs.tip_radii[:, 0], 0.0)
-        H = np.where(lines[:, None, None], hess_delta_line(cs.p, cs.N, cs.line_axis, R), H)
+        rows = np.flatnonzero(lines)
+        H_line = hess_delta_line(
+            cs.p[rows],
+            cs.N[rows],
+            cs.line_axis[rows],
+            cs.tip_radii[rows, 0],
+            cs.line_kappa_B[rows],
+            cs.line_length[rows],
+        )
+        H = np.array(np.broadcast_to(H, d.shape + H.shape[-2:]))
+        H[..., rows, :, :] = H_line
     return H
 
 

@@ -47,9 +47,10 @@ class Tip:
         A rectangular pad's side ``w`` direction in the body frame (unit); it must lie in
         the face's tangent plane (checked where the face is known).
     cylinder_radius : float [m] or None
-        A cylindrical rest of this radius lying on the part's face: a line contact
+        A cylindrical rest or pin of this radius lying on the part's face: a line contact
         (docs/equations.md "Line contacts"); its radii are then ``(R, inf)`` (across and
-        along the line).
+        along the line).  ``inf``: a flat face touching a cylindrical part along a line
+        (a V-block's face).
     cylinder_length : float [m] or None
         The cylinder's length in contact, L.
     cylinder_axis : (3,) float or None
@@ -111,13 +112,18 @@ class Tip:
         object.__setattr__(self, "radii", (np.inf, np.inf))
 
     def _check_cylinder(self, radius: float) -> None:
-        for name, value in (("radius", self.cylinder_radius), ("length", self.cylinder_length)):
-            if value is None or not (np.isfinite(value) and value > 0):
+        for name, value, flat in (
+            ("radius", self.cylinder_radius, True),
+            ("length", self.cylinder_length, False),
+        ):
+            # a radius of inf is a flat face touching a curved part along a line (a V-block)
+            if value is None or not (value > 0 and (np.isfinite(value) or flat)):
                 raise FixtureError(
-                    f"a cylinder's {name} must be finite and > 0",
+                    f"a cylinder's {name} must be {'> 0' if flat else 'finite and > 0'}",
                     field=f"tip.{name}",
                     value=value,
-                    expected=f"the cylinder's {name}, e.g. 10 mm",
+                    expected=f"the cylinder's {name}, e.g. 10 mm"
+                    + (" (.inf: a flat face along a line, as a V-block's)" if flat else ""),
                 )
         object.__setattr__(self, "cylinder_axis", _unit_axis(self.cylinder_axis, "its axis"))
         object.__setattr__(self, "radii", (float(radius), np.inf))

@@ -53,6 +53,13 @@ class Tolerances:
         Table I accepts ``sqrt(ab)/r_A <= 0.08`` and ``sqrt(ab)/l_c <= 0.24``
         (docs/equations.md, E5: its "a" is sqrt(ab)); the major axis is what runs into an
         edge or a change of curvature.
+    line_size_ratio : float
+        Half-space validity of a line contact (docs/equations.md "Line contacts"): the
+        two-dimensional Hertz half-width b must be at most this fraction of the smaller
+        radius of the two bodies (Johnson, *Contact Mechanics*, sec. 4.1: the contact
+        small against the bodies' radii; a pin in a hole of nearly its size widens b as
+        ``sqrt(R_rel)`` while the hole's radius stays); the point contacts' 0.1
+        (``hertz_size_ratio``).  Beyond it a warning names the contact.
     eccentricity_xtol : float
         Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
     mesh_flat : float
@@ -100,6 +107,7 @@ class Tolerances:
     on_surface: float = 1e-3
     unit_normal: float = 1e-3
     hertz_size_ratio: float = 0.1
+    line_size_ratio: float = 0.1
     eccentricity_xtol: float = 1e-14
     mesh_flat: float = 1e-3
     mesh_sharp_angle: float = 30.0

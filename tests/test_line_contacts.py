@@ -170,8 +170,8 @@ def test_cylinder_errors_are_located(old, new, field):
 
 
 def test_cylinder_outside_its_law_is_refused():
-    """An aluminium part under Palmgren's steel law, a cylinder clamp and a curved face
-    are refused."""
+    """An aluminium part under Palmgren's steel law, a cylinder clamp, a rest across a
+    cylindrical face (crossed axes) and a doubly curved face are refused."""
     from dataclasses import replace
 
     from fixstiff.geometry.shapes import Cylinder
@@ -185,13 +185,17 @@ def test_cylinder_outside_its_law_is_refused():
     with pytest.raises(FixstiffError) as err:
         build(fx.replace(fixels=(*fx.fixels[:2], clamp)))
     assert err.value.field == "fixels[2].role"
-    rest = Fixel("R", np.array([0.02, 0, 0]), Tip.cylinder(0.005, 0.03, [0, 0, 1]), plate.STEEL)
-    curved = fx.replace(
+    from fixstiff.geometry.shapes import Sphere
+
+    rest = Fixel("R", np.array([0.02, 0, 0]), Tip.cylinder(0.005, 0.03, [0, 1, 0]), plate.STEEL)
+    crossed = fx.replace(
         part=Part(material=plate.STEEL, shape=Cylinder(radius=0.02, height=0.2)), fixels=(rest,)
     )
-    with pytest.raises(FixstiffError) as err:
-        build(curved)
-    assert err.value.field == "fixels[0].tip.type"
+    ball = crossed.replace(part=Part(material=plate.STEEL, shape=Sphere(radius=0.02)))
+    for bad in (crossed, ball):
+        with pytest.raises(FixstiffError) as err:
+            build(bad)
+        assert err.value.field == "fixels[0].tip.type"
 
 
 def test_cylinder_tips_in_the_library():

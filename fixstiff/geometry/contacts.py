@@ -133,6 +133,13 @@ class ContactSet:
         return np.where(self.lines, np.nan_to_num(self.line_length) ** 2 / 12.0, 0.0)
 
     @property
+    def line_kappa_B(self) -> np.ndarray:
+        """(k,) float [1/m] -- the part's curvature across each line contact (signed: < 0
+        a hole; 0 a flat face and for other contacts)."""
+        across = np.cross(self.N, np.nan_to_num(self.line_axis))
+        return np.einsum("ki,kij,kj->k", across, self.L_B, across)
+
+    @property
     def k(self) -> int:
         return len(self.names)
 
@@ -419,22 +426,26 @@ def _check_steel(fixture: Fixture, i: int) -> None:
 def line_laws(
     fixture: Fixture, surfaces, tol: Tolerances
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cylindrical rests lying on flat faces (line contacts, docs/equations.md "Line
-    contacts"): per fixel the line length L [m] and unit axis (k, 3) in the face's tangent
-    plane (NaN for other tips), and Palmgren's coefficient c [N/m^p] (NaN for other tips
-    and for cylinders that the linear or power model gives their own stiffness).
+    """Cylindrical rests and pins lying on flat faces or in cylindrical faces with
+    parallel axes, and flat tips (radius inf: a V-block's faces) on cylindrical parts
+    (line contacts, docs/equations.md "Line contacts"): per fixel the line length L [m]
+    and unit axis (k, 3) in the face's tangent plane (NaN for other tips), and
+    Palmgren's coefficient c [N/m^p] (NaN for other tips and for cylinders that the
+    linear or power model gives their own stiffness).
 
     Raises
     ------
     GeometryError
-        An axis off the face's tangent plane (``|a . N| > tol.unit_normal``), a curved
-        face, a planar fixture.
+        An axis off the face's tangent plane (``|a . N| > tol.unit_normal``), a face not
+        straight along the axis (doubly curved, or a cylinder's with a crossed axis), a
+        planar fixture.
     ContactError
         A cylinder as a clamp, frictional without ``stiffness_t``, or not steel on steel
         under Palmgren's law.
     """
     k = len(fixture.fixels)
     L, axis, c = np.full(k, np.nan), np.full((k, 3), np.nan), np.full(k, np.nan)
+    R_B = np.full(k, np.inf)
     for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
         tip = fx.tip
         if tip.cylinder_radius is None:
@@ -447,12 +458,22 @@ def line_laws(
                 expected="a sphere tip in a planar fixture, or a 3-D fixture",
             )
         a = _in_tangent_plane(fx, sp, np.asarray(tip.cylinder_axis, float), field, tol)
-        if np.any(np.isfinite(sp.radii)):
-            raise GeometryError(
-                f"{fx.name}: a cylindrical rest needs a flat face; this one has radii "
-                f"{np.asarray(sp.radii).tolist()} m",
-                field=f"{field}.type",
-                expected="a cylinder on a flat face (curved faces are not modelled)",
+        R_B[i] = _straight_along(fx, sp, a, f"{field}.type", tol)
+        R_A = float(tip.cylinder_radius)
+        if not (np.isfinite(R_A) or np.isfinite(R_B[i])):
+            raise ContactError(
+                f"{fx.name}: a flat face on a flat face is an area contact, not a line",
+                field=f"{field}.radius",
+                value=R_A,
+                expected="a finite cylinder radius, or a flat pad (type: pad)",
+            )
+        if not 1.0 / R_A + 1.0 / R_B[i] > 0:
+            raise ContactError(
+                f"{fx.name}: the hole (radius {abs(R_B[i]) * 1e3:.4g} mm) is not larger than "
+                f"the pin (radius {R_A * 1e3:.4g} mm): they do not touch along one line",
+                field=f"{field}.radius",
+                value=R_A,
+                expected="a pin smaller than its hole (1/R_pin + 1/R_face > 0)",
             )
         if fx.is_clamp:
             raise ContactError(
@@ -473,6 +494,29 @@ def line_laws(
             _check_steel(fixture, i)
             c[i] = palmgren_coefficient(L[i])
     return L, axis, c
+
+
+def _straight_along(
+    fx: Fixel, sp: SurfacePoint, a: np.ndarray, field: str, tol: Tolerances
+) -> float:
+    """The face's signed radius across a line contact along ``a``: inf for a flat face, a
+    cylindrical face's radius when its straight direction is parallel to a (within
+    ``tol.unit_normal`` of 1 in ``|cos|``); any other face is refused."""
+    radii = np.asarray(sp.radii, float)
+    straight = ~np.isfinite(radii)
+    if np.all(straight):
+        return float(np.inf)
+    if np.sum(straight) == 1:
+        along = np.asarray(sp.directions, float)[int(np.flatnonzero(straight)[0])]
+        if abs(float(along @ a)) >= 1.0 - tol.unit_normal:
+            return float(radii[~straight][0])
+    raise GeometryError(
+        f"{fx.name}: a line contact needs a face straight along the cylinder's axis (flat, "
+        f"or cylindrical with parallel axes); this one has radii {radii.tolist()} m along "
+        f"{np.round(np.asarray(sp.directions, float), 4).tolist()}",
+        field=field,
+        expected="a cylinder on a flat face or on a cylindrical face with a parallel axis",
+    )
 
 
 def friction_laws(fixture: Fixture) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

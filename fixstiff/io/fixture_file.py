@@ -840,11 +840,16 @@ def _read_cylinder(r: _Reader, spec: dict, field: str) -> Tip:
             value=TipType.CYLINDER.value,
             expected="a sphere tip in a planar fixture",
         )
-    radius = r.positive(
-        r.require(spec, "radius", field, "radius: the cylinder's radius, e.g. 10 mm"),
-        "length",
-        f"{field}.radius",
-    )
+    raw = r.require(spec, "radius", field, "radius: the cylinder's radius, e.g. 10 mm")
+    # .inf: a flat face along a line on a cylindrical part (a V-block's face)
+    radius = parse_quantity(raw, "length", field=f"{field}.radius", allow_inf=True, size=True)
+    if not radius > 0:
+        raise FixtureFileError(
+            f"must be > 0, got {raw!r}",
+            field=f"{field}.radius",
+            value=raw,
+            expected="the cylinder's radius (.inf: a V-block's flat face)",
+        )
     length = r.positive(
         r.require(spec, "length", field, "length: the cylinder's length in contact"),
         "length",

@@ -189,20 +189,33 @@ def hess_delta_pad(p: np.ndarray, N: np.ndarray) -> np.ndarray:
     return H
 
 
-def hess_delta_line(p: np.ndarray, N: np.ndarray, axis: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Overlap Hessians of cylindrical rests on flat faces (docs/equations.md, "Line
-    contacts").
+def hess_delta_line(
+    p: np.ndarray,
+    N: np.ndarray,
+    axis: np.ndarray,
+    R: np.ndarray,
+    kappa_B: np.ndarray | None = None,
+    length: np.ndarray | None = None,
+) -> np.ndarray:
+    """Overlap Hessians of line contacts: a cylinder (radius R_A, curvature ``kA = 1/R_A``
+    across the line; inf for a flat tip such as a V-block's face) on a face straight along the
+    line (curvature ``kappa_B = 1/R_B`` across, signed: < 0 a hole; 0 or None a flat
+    face), both straight along the unit axis a (docs/equations.md "Line contacts").
 
-    The overlap is measured at the line's centre: the slice of the cylinder (axis a,
-    radius R, its axis fixed in space at c = p - R N) through p, against the face moving
-    with x -> R x + d: ``delta = (R n) . (R p + d - c) + R sqrt(1 - ((R n) . a)^2)``, i.e.
-    a pad's overlap at p plus ``R (sqrt(1 - ((R n) . a)^2) - (R n) . n)``; to second order
-    ``(R n) . n = 1 - |omega x n|^2 / 2``
-    and ``((R n) . a)^2 = (omega . (n x a))^2``, with ``a a^T + b b^T + n n^T = I``
-    (b = n x a) the rest adds ``R (omega . a)^2 / 2``: rolling about the axis is a sphere's
-    of radius R, tilting across it none (it is the line's distributed load, the tilt spring):
+    The overlap is measured in the slice through the line's centre p.  At p, with
+    ``b = N x a``, ``s = kappa_A + kappa_B > 0`` and the twist written about p, its
+    Hessian is the planar eq. (11) across the line and the face's turning along it:
 
-        D^2 delta = D^2 delta_pad + [[O, O], [O, R a a^T]]
+        H0 = [[-(kA kB / s) b b^T,            (kA / s) b a^T - a b^T],
+              [((kA / s) b a^T - a b^T)^T,    (1 / s) a a^T         ]]
+
+    and about the origin ``J^T H0 J`` plus ``(N . p) I - (N p^T)_s`` in the rotations
+    (J: the twist about p of one about the origin, the second-order term: the lever of
+    the pad's :func:`hess_delta_pad`).  For a flat face this is the pad's plus
+    ``R_A a a^T`` (rolling about the axis is a sphere's of R_A; tilting across it none:
+    the line's tilt spring).  A line of ``length`` L averaged as Winkler slices adds the
+    skew about N, ``-(L^2 / 12) (kA kB / s) N N^T``: slices at s along the line move
+    sideways by ``s omega . N`` and lose ``(s omega . N)^2 kA kB / (2 s)`` of overlap.
 
     Parameters
     ----------
@@ -213,15 +226,38 @@ def hess_delta_line(p: np.ndarray, N: np.ndarray, axis: np.ndarray, R: np.ndarra
     axis : (k, 3) float
         Unit axes, in the tangent planes.
     R : (k,) float [m]
-        Cylinder radii.
+        Tip radii R_A (inf: a flat tip, on a curved face only).
+    kappa_B : (k,) float [1/m] or None
+        Curvatures of the part across the line (signed, 0: flat; None: all flat).
+    length : (k,) float [m] or None
+        Line lengths (None: no skew term).
 
     Returns
     -------
     (k, 6, 6) float
     """
     H = hess_delta_pad(p, N)
-    H[:, 3:, 3:] += R[:, None, None] * axis[:, :, None] * axis[:, None, :]
-    return H
+    R = np.asarray(R, float)
+    aa = axis[:, :, None] * axis[:, None, :]
+    if kappa_B is None or not np.any(kappa_B):  # flat faces: the pad's plus R_A a a^T
+        H[:, 3:, 3:] += R[:, None, None] * aa
+        return H
+    kA, kB = 1.0 / R, np.asarray(kappa_B, float)
+    s = kA + kB
+    b = np.cross(N, axis)
+    Ttt = -(kA * kB / s)[:, None, None] * b[:, :, None] * b[:, None, :]
+    Ttr = -(kB / s)[:, None, None] * b[:, :, None] * axis[:, None, :]  # (kA/s - 1) b a^T
+    Trr = aa / s[:, None, None]
+    if length is not None:
+        NN = N[:, :, None] * N[:, None, :]
+        Trr = Trr - (np.asarray(length, float) ** 2 / 12.0 * kA * kB / s)[:, None, None] * NN
+    ph = hat(p)
+    mix = Ttr - Ttt @ ph  # J = [[I, -p_hat], [0, I]]
+    H[:, :3, :3] += Ttt
+    H[:, :3, 3:] += mix
+    H[:, 3:, :3] += np.swapaxes(mix, -1, -2)
+    H[:, 3:, 3:] += Trr + ph @ Ttr - np.swapaxes(Ttr, -1, -2) @ ph - ph @ Ttt @ ph
+    return sym(H)
 
 
 def tilt_rows(
