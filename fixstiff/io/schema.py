@@ -143,7 +143,8 @@ _TIP = {
     "{type: pad, size: [w, h], axis: [ax, ay, az]} for a flat rectangular pad (side w "
     "along axis), "
     "{type: cylinder, radius: R, length: L, axis: [ax, ay, az]} for a cylindrical rest "
-    "on a flat face (a line contact), or "
+    "or pin on a flat face or a parallel cylindrical face (a line contact; radius .inf: a "
+    "V-block's flank on a shaft), or "
     "{radii: [r1, r2], directions: [[...], [...]]}.",
     "type": "object",
     "additionalProperties": False,
