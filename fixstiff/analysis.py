@@ -409,8 +409,8 @@ def _conformal_lines(fixture: Fixture, cs: ContactSet, forces, tol: Tolerances) 
             out.append(
                 f"{cs.names[i]}: the line contact is too conformal for half-space theory: "
                 f"its half-width {b * 1e3:.3g} mm is {b / R:.2g} x the smaller radius "
-                f"{R * 1e3:.4g} mm (> {tol.line_size_ratio:g}); Palmgren's approach and the "
-                "Hertz pressure overestimate the compliance and the pressure"
+                f"{R * 1e3:.4g} mm (> {tol.line_size_ratio:g}): neither Palmgren's approach "
+                "nor the Hertz pressure holds (the real contact is wider, its pressure lower)"
             )
     return out
 
