@@ -109,3 +109,22 @@ SHAPE_ALIASES: dict[str, ShapeType] = {
     "disc": ShapeType.DISK,
     "cuboid": ShapeType.BOX,
 }
+
+
+class Objective(StrEnum):
+    """What ``fixstiff optimize`` improves, each named as the requirement that bounds the
+    same quantity: it raises the smallest scaled eigenvalue and lowers the worst
+    deflection or the worst-case locating error."""
+
+    MIN_SCALED_EIGENVALUE = "min_scaled_eigenvalue"
+    MAX_DEFLECTION = "max_deflection"
+    MAX_LOCATING_ERROR = "max_locating_error"
+
+
+class RegionType(StrEnum):
+    """Where ``fixstiff optimize`` may move a fixel: a list of candidate points, the part's
+    surface inside a box, or the face the fixel stands on."""
+
+    POINTS = "points"
+    BOX = "box"
+    FACE = "face"

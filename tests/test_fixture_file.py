@@ -952,7 +952,8 @@ def test_schema_keys_are_the_parser_keys():
     _validator().validate(data)
     parse(full)
     used = {
-        "fixture": set(data) | {"friction"},  # the friction keys: tests/test_friction.py
+        # friction: tests/test_friction.py; optimize: tests/test_optimize.py
+        "fixture": set(data) | {"friction", "optimize"},
         "part": set(data["part"]) | {"mesh", "scale", "gravity", "step"},  # test_step.py
         # the clamp keys are read in tests/test_clamps.py::test_clamp_file
         "fixel": set(data["fixels"][0])

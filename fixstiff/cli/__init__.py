@@ -11,7 +11,7 @@ import os
 import signal
 import sys
 
-from fixstiff.cli import analyze, check, info, locate, sweep  # noqa: F401  (register the commands)
+from fixstiff.cli import analyze, check, info, locate, optimize, sweep  # noqa: F401  (register)
 from fixstiff.cli.app import EXIT_BAD_INPUT, app, example_path
 
 __all__ = ["app", "example_path", "main"]

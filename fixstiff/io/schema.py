@@ -11,6 +11,8 @@ import copy
 from functools import cache
 from typing import Any
 
+from fixstiff.io.optimize_schema import OPTIMIZE
+from fixstiff.io.optimize_schema import SECTIONS as _OPTIMIZE_SECTIONS
 from fixstiff.vocabulary import (
     SHAPE_ALIASES,
     STABILITY_REQUIREMENTS,
@@ -496,6 +498,7 @@ _FIXTURE = {
         },
         "loads": {"type": "array", "items": _LOAD, "description": "Load cases."},
         "requirements": _REQUIREMENTS,
+        "optimize": OPTIMIZE,
     },
     "$defs": _DEFS,
 }
@@ -512,6 +515,7 @@ _SECTIONS = {
     "point_snap": _POINT_SNAP,
     "power_stiffness": _DEFS["stiffness"]["anyOf"][2],
     "min_contact_force": _FRACTION,
+    **_OPTIMIZE_SECTIONS,
 }
 
 
