@@ -17,7 +17,7 @@ fixels:
   - {name: L4, point: [-30 mm, -30 mm, 0], tip: {radius: 25 mm}, material: tool-steel-d2}
   - {name: L5, point: [30 mm, -30 mm, 0], tip: {radius: 25 mm}, material: tool-steel-d2}
   - {name: L6, point: [-50 mm, 0, 0], tip: {radius: 25 mm}, material: tool-steel-d2}
-  - {name: C1, role: clamp, force: 200 N, point: [5 mm, -5 mm, 20 mm], tip: {radius: 25 mm}, material: steel-4140}
+  - {name: C1, role: clamp, force: 150 N, point: [5 mm, -5 mm, 20 mm], tip: {radius: 25 mm}, material: steel-4140}
   - {name: C2, role: clamp, force: 150 N, point: [0, 30 mm, 0], tip: {radius: 25 mm}, material: steel-4140}
   - {name: C3, role: clamp, force: 100 N, point: [50 mm, 0, 0], tip: {radius: 25 mm}, material: steel-4140}
 requirements:

@@ -18,7 +18,7 @@ import yaml
 
 from fixstiff.errors import FixtureFileError, Location
 
-#: Significant digits of a written coordinate in millimetres: 0.1 nm up to 1 m.
+#: Significant digits of a written coordinate in millimetres: 1 nm or finer up to 1 m.
 DIGITS = 10
 
 
