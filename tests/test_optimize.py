@@ -353,3 +353,35 @@ def test_shipped_example_runs(tmp_path):
     assert [m["fixel"] for m in d["moves"]] == ["L3", "C1"]
     assert d["improvement"] >= 0
     assert d["passed"] == (r.exit_code == 0)
+
+
+def test_planar_regions_and_two_coordinate_write_back(tmp_path):
+    """Example 4's triangle: on its bottom edge finger A has an equilibrium only at the
+    midpoint (the three normals must meet), so of five candidates the optimiser keeps
+    the midpoint and writes it as a planar [x, y] point; A's face is the edge up to the
+    corner margin on either side."""
+    src = (ROOT / "fixtures" / "example4_triangle.yaml").read_text()
+    src = src.replace("point: [0, -20 mm]", "point: [10 mm, -20 mm]")
+    cands = "[[-20 mm, -20 mm], [-10 mm, -20 mm], [0, -20 mm], [10 mm, -20 mm], [20 mm, -20 mm]]"
+    path = tmp_path / "tri.yaml"
+    path.write_text(src + f"optimize:\n  fixels:\n    A: {{points: {cands}}}\n  maxiter: 5\n")
+    res, doc, _ = run(path)
+    assert not res.initial.feasible and res.best.feasible
+    assert res.moves[0].best == pytest.approx([0.0, -0.02, 0.0], abs=1e-15)
+    assert "{name: A, point: [0 mm, -20 mm]," in res.text
+    face = tmp_path / "face.yaml"
+    face.write_text(src + "optimize:\n  fixels:\n    A: {face: {}}\n")
+    (g,) = read_optimize(load_fixture(face), face.read_text(), tmp_path).regions
+    margin = DEFAULT.on_surface * 0.5 * math.hypot(2 * 0.034641016, 0.06)
+    assert g.tangents == pytest.approx(np.array([[-1.0, 0.0, 0.0]]), abs=1e-15)
+    # from x = 10 mm: 44.641016 mm to the corner at -x (t = -x), 24.641016 mm to +x
+    assert g.upper == pytest.approx([0.044641016 - margin], abs=1e-12)
+    assert g.lower == pytest.approx([-(0.024641016 - margin)], abs=1e-12)
+
+
+def test_output_that_is_the_input_is_refused(tmp_path):
+    path = write(tmp_path, "optimize:\n  fixels:\n    C1: {face: {}}\n")
+    before = path.read_text()
+    r = runner.invoke(app, ["optimize", str(path), "-o", str(path)])
+    assert r.exit_code == 2 and "is an input of this run" in r.stderr
+    assert path.read_text() == before
