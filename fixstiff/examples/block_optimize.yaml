@@ -1,9 +1,9 @@
 # Layout optimisation (`fixstiff optimize`): a steel block (100 x 60 x 40 mm, centred on
-# the origin) on 3-2-1 locators with three clamps. The top clamp C1 stands outside the
-# triangle of the bottom locators, where it tips the block about the L1-L3 line (stable
-# only to second order), and the third bottom locator L3 sits close to L1 and L2. The
-# optimize: section lets C1 move over the top face and L3 over a box on the bottom face,
-# to raise the smallest scaled eigenvalue while the locating error stays within 20 um.
+# the origin) on 3-2-1 locators with three clamps. The third bottom locator L3 sits close
+# to the line of L1 and L2, so the block rests on a narrow triangle: it tips easily about
+# an axis near that line (smallest scaled eigenvalue 0.062) and its worst-case locating
+# error, 28.9 um for 5 um locators, exceeds the 20 um required. The optimize: section lets
+# the top clamp C1 move over the top face and L3 over the back half of the bottom face.
 name: 3-2-1 block, clamp and locator to place
 model: hertz
 locating_tolerance: 5 um
