@@ -22,6 +22,7 @@ import numpy as np
 
 from fixstiff.analysis import analyze
 from fixstiff.check import evaluate, loads_held
+from fixstiff.errors import FixstiffError
 from fixstiff.io.fixture_file import load_fixture
 from fixstiff.io.optimize_spec import read_optimize
 from fixstiff.optimize import moved_fixture, optimize
@@ -61,7 +62,7 @@ def main() -> None:
                 an = analyze(fx)
                 evaluate(an, doc.requirements)
                 loads_held(an)
-            except Exception:  # noqa: BLE001 -- refused layouts cost their analysis too
+            except FixstiffError:  # refused layouts cost their analysis too
                 pass
         loops.append(time.perf_counter() - t)
     med, lo = float(np.median(runs)), float(np.median(loops))

@@ -23,6 +23,7 @@ from typer.testing import CliRunner
 from fixstiff.analysis import analyze
 from fixstiff.check import evaluate, loads_held
 from fixstiff.cli import app
+from fixstiff.errors import FixstiffError
 from fixstiff.io.fixture_file import load_fixture
 from fixstiff.io.optimize_spec import read_optimize
 from fixstiff.optimize import objective_value, optimize
@@ -84,7 +85,7 @@ def brute_force(doc, name, points, objective):
     for p in points:
         try:
             an = analyze(moved(doc.fixture, name, p))
-        except Exception:  # refused layouts are not candidates  # noqa: BLE001
+        except FixstiffError:  # a layout the analysis refuses is not a candidate
             continue
         rules = (*evaluate(an, doc.requirements), *loads_held(an))
         v = objective_value(an, objective)
@@ -204,7 +205,7 @@ def test_written_file_round_trips_and_keeps_the_rest(tmp_path):
     old, new = path.read_text().splitlines(), out.read_text().splitlines()
     changed = [i for i, (a, b) in enumerate(zip(old, new, strict=True)) if a != b]
     assert len(changed) == 1 and new[changed[0]].startswith("  - {name: C1, role: clamp")
-    assert "# a margin" in new[-6] or "# a margin" in out.read_text()
+    assert "  min_scaled_eigenvalue: 0.1   # a margin" in new
     assert (
         yaml.safe_load(out.read_text())["optimize"] == yaml.safe_load(path.read_text())["optimize"]
     )
@@ -385,3 +386,48 @@ def test_output_that_is_the_input_is_refused(tmp_path):
     r = runner.invoke(app, ["optimize", str(path), "-o", str(path)])
     assert r.exit_code == 2 and "is an input of this run" in r.stderr
     assert path.read_text() == before
+
+
+STEP_PLATE = """\
+name: plate (STEP), the clamp moves
+part:
+  material: aluminium-6061
+  step: {step}
+fixels:
+  - {{name: L1, point: [-35 mm, -20 mm, 0 mm], {tip}}}
+  - {{name: L2, point: [35 mm, -20 mm, 0 mm], {tip}}}
+  - {{name: L3, point: [0 mm, 22 mm, 0 mm], {tip}}}
+  - {{name: L4, point: [-25 mm, -30 mm, 6 mm], {tip}}}
+  - {{name: L5, point: [25 mm, -30 mm, 6 mm], {tip}}}
+  - {{name: L6, point: [-50 mm, -15 mm, 6 mm], {tip}}}
+  - {{name: C1, role: clamp, force: 150 N, point: [-5 mm, 0 mm, 12 mm], {tip}}}
+  - {{name: C2, role: clamp, force: 50 N, point: [0, 30 mm, 6 mm], {tip}}}
+  - {{name: C3, role: clamp, force: 50 N, point: [50 mm, 0, 6 mm], {tip}}}
+optimize:
+  fixels:
+    C1: {{face: {{}}}}
+  popsize: 3
+  maxiter: 2
+"""
+
+
+def test_step_face_stops_at_the_hole_and_the_edges(tmp_path):
+    """The top face of the shipped STEP plate (100 x 60 x 12 mm, a hole of r = 8 mm at
+    (20, 0) mm): from C1 at (-5, 0) mm the face reaches the plate's edges at y = +-30 and
+    x = -50 mm and the hole's rim at x = 12 mm, each less the edge margin; the written
+    best layout re-reads with C1 on the top face."""
+    pytest.importorskip("OCP", reason="OpenCASCADE is not installed: pip install 'fixstiff[cad]'")
+    step = (ROOT / "fixtures" / "cad" / "plate_hole.step").as_posix()
+    tip = "tip: {radius: 25 mm}, material: tool-steel-d2"
+    path = tmp_path / "plate.yaml"
+    path.write_text(STEP_PLATE.format(step=step, tip=tip))
+    doc = load_fixture(path)
+    (g,) = read_optimize(doc, path.read_text(), tmp_path).regions
+    m = DEFAULT.on_surface * doc.fixture.part.shape.characteristic_length
+    assert g.tangents == pytest.approx(np.array([[0, 1, 0], [1, 0, 0]]), abs=1e-12)
+    assert g.lower == pytest.approx([-(0.03 - m), -(0.045 - m)], abs=1e-9)
+    assert g.upper == pytest.approx([0.03 - m, 0.017 - m], abs=1e-9)
+    res, _, _ = run(path)
+    assert res.best.value >= res.initial.value
+    assert not (tmp_path / "out.yaml").exists()  # optimize() returns the text, writes nothing
+    assert res.document.fixture.fixels[6].point[2] == pytest.approx(0.012, abs=1e-12)

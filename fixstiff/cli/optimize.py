@@ -23,7 +23,6 @@ from fixstiff.cli.app import (
     fail,
     guarded,
     load_document,
-    plain_output,
     write_json,
 )
 
@@ -176,7 +175,6 @@ def _report(result: Any, path: str, out: Path, doc: Any, spec: Any, quiet: bool)
         con.print(line, markup=False)
         return
     unit = doc.length_unit
-    plain = plain_output()
     head = Table(title=f"{doc.fixture.name or path}: {result.objective}", box=None)
     for col in ("layout", "objective", "requirements"):
         head.add_column(col)
@@ -205,4 +203,3 @@ def _report(result: Any, path: str, out: Path, doc: Any, spec: Any, quiet: bool)
     con.print(f"best layout written to {out}", markup=False)
     for w in [*doc.warnings, *spec.warnings]:
         con.print(f"warning: {w}", markup=False)
-    del plain
