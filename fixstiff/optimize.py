@@ -316,7 +316,8 @@ def optimize(
     upper = np.concatenate([g.upper for g in spec.regions])
     integral = np.concatenate([g.integral for g in spec.regions])
     n = len(lower)
-    total = (spec.maxiter + 1) * spec.popsize * n
+    # scipy's population is popsize x variables, at least 5 members
+    total = (spec.maxiter + 1) * max(5, spec.popsize * n)
     search = _Search(doc, spec, tol, progress, total)
     initial_points = np.array([doc.fixture.fixels[g.index].point for g in spec.regions], float)
     x0 = np.concatenate([g.encode(p) for g, p in zip(spec.regions, initial_points, strict=True)])

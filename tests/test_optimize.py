@@ -431,3 +431,22 @@ def test_step_face_stops_at_the_hole_and_the_edges(tmp_path):
     assert res.best.value >= res.initial.value
     assert not (tmp_path / "out.yaml").exists()  # optimize() returns the text, writes nothing
     assert res.document.fixture.fixels[6].point[2] == pytest.approx(0.012, abs=1e-12)
+
+
+def test_progress_counts_every_new_layout(tmp_path):
+    """The progress callback gets (layouts so far, the most DE can ask for): one call per
+    distinct layout, the last equal to ``evaluations``, never beyond the bound."""
+    path = write(
+        tmp_path,
+        "optimize:\n  fixels:\n    C1: {points: [[0, 0, 20 mm], [10 mm, 0, 20 mm]]}\n"
+        "  popsize: 2\n  maxiter: 3\n",
+    )
+    doc, text = load_fixture(path), path.read_text()
+    spec = read_optimize(doc, text, tmp_path)
+    calls: list[tuple[int, int | None]] = []
+    res = optimize(
+        doc, text, spec, output=tmp_path / "o.yaml", progress=lambda d, t: calls.append((d, t))
+    )
+    assert [d for d, _ in calls] == list(range(1, res.evaluations + 1))
+    assert res.evaluations == 2  # two candidates: each analysed once, however often tried
+    assert {t for _, t in calls} == {(3 + 1) * 5}  # 5 members: scipy's least population
