@@ -176,7 +176,10 @@ def _report(result: Any, path: str, out: Path, doc: Any, spec: Any, quiet: bool)
         return
     unit = doc.length_unit
     head = Table(title=f"{doc.fixture.name or path}: {result.objective}", box=None)
-    for col in ("layout", "objective", "requirements"):
+    from fixstiff.optimize import UNITS
+
+    scale = "objective (dimensionless)" if not UNITS[result.objective] else "objective"
+    for col in ("layout", scale, "requirements"):
         head.add_column(col)
     for name, ev in (("initial", ini), ("best", best)):
         status = "pass" if ev.feasible else "fail: " + ", ".join(ev.failed)
