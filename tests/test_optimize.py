@@ -450,3 +450,55 @@ def test_progress_counts_every_new_layout(tmp_path):
     assert [d for d, _ in calls] == list(range(1, res.evaluations + 1))
     assert res.evaluations == 2  # two candidates: each analysed once, however often tried
     assert {t for _, t in calls} == {(3 + 1) * 5}  # 5 members: scipy's least population
+
+
+def test_rewrite_replaces_block_and_flow_points_and_refuses_shared_ones():
+    """Only the moved points' text changes, block style included; a point that comes
+    through an alias or a merge key is refused at its line (writing it would move the
+    other fixel too)."""
+    from fixstiff.errors import FixtureFileError
+    from fixstiff.io.layout import rewrite
+
+    text = textwrap.dedent(
+        """\
+        part: {mesh: parts/p.stl}   # kept
+        fixels:
+          - name: a
+            point:
+              - 1 mm   # x
+              - 2 mm
+              - 3 mm
+            tip: {radius: 5 mm}
+          - {name: b, point: [4 mm, 5 mm, 6 mm], tip: {radius: 5 mm}}
+        """
+    )
+    new = rewrite(
+        text,
+        "f.yaml",
+        {0: np.array([0.0101, 0.0, -0.003]), 1: np.array([1 / 3, 0.5, 0.25])},
+        planar=False,
+        source_dir="/x/a",
+        target_dir="/x/b",
+    )
+    assert new == textwrap.dedent(
+        """\
+        part: {mesh: "../a/parts/p.stl"}   # kept
+        fixels:
+          - name: a
+            point:
+              [10.1 mm, 0 mm, -3 mm]
+            tip: {radius: 5 mm}
+          - {name: b, point: [333.3333333 mm, 500 mm, 250 mm], tip: {radius: 5 mm}}
+        """
+    )
+    assert yaml.safe_load(new)["fixels"][0]["point"] == ["10.1 mm", "0 mm", "-3 mm"]
+    shared = "fixels:\n  - {name: a, point: &p [0, 0, 1]}\n  - {name: b, point: *p}\n"
+    for i in (0, 1):
+        with pytest.raises(FixtureFileError, match="anchor, alias or merge") as err:
+            rewrite(
+                shared, "f.yaml", {i: np.zeros(3)}, planar=False, source_dir=".", target_dir="."
+            )
+        assert err.value.location.line == 2 + i
+    merged = "fixels:\n  - &a {name: a, point: [0, 0, 1]}\n  - {<<: *a, name: b}\n"
+    with pytest.raises(FixtureFileError, match="anchor, alias or merge"):
+        rewrite(merged, "f.yaml", {1: np.zeros(3)}, planar=False, source_dir=".", target_dir=".")

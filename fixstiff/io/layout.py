@@ -28,12 +28,18 @@ def format_point(point: np.ndarray, planar: bool) -> str:
     return "[" + ", ".join(f"{v + 0.0:.{DIGITS}g} mm" for v in p) + "]"
 
 
-def _entry(node: yaml.Node, key: str) -> yaml.Node | None:
+def _item(node: yaml.Node, key: str) -> tuple[yaml.Node, yaml.Node] | None:
+    """(key node, value node) of ``key`` in a mapping node (not through merge keys)."""
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
             if isinstance(k, yaml.ScalarNode) and k.value == key:
-                return v
+                return k, v
     return None
+
+
+def _entry(node: yaml.Node, key: str) -> yaml.Node | None:
+    found = _item(node, key)
+    return None if found is None else found[1]
 
 
 def _count(node: yaml.Node, seen: dict[int, int]) -> None:
@@ -98,14 +104,16 @@ def rewrite(
     edits: list[tuple[int, int, str]] = []
     for i, p in points.items():
         item = fixels.value[i]
-        node = _entry(item, "point")
+        found = _item(item, "point")
+        node = None if found is None else found[1]
         if (
             node is None
             or seen[id(item)] > 1
             or seen[id(node)] > 1
             or text[_span(text, node)[0]] in "&*"
         ):
-            where = node if node is not None else item
+            # at the fixel's own "point:" key (an alias's target is elsewhere)
+            where = item if found is None else found[0]
             raise FixtureFileError(
                 "this fixel's point comes through a YAML anchor, alias or merge key; "
                 "the optimised point cannot be written without moving the others",
