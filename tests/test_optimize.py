@@ -107,6 +107,7 @@ L3_CANDIDATES = [(x, y) for x in (-20, 0, 20) for y in (0, 10, 20, 25)]
         ("max_locating_error", "", "L3", L3_CANDIDATES, -20),
         ("max_deflection", LOAD, "C1", CANDIDATES[3:9], 20),
     ],
+    ids=["eigenvalue", "locating", "deflection"],
 )
 def test_candidate_points_give_the_brute_force_best(tmp_path, objective, extra, name, pts, z):
     """Over a list of candidates the optimiser returns exactly the best feasible one."""
