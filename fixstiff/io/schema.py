@@ -11,6 +11,8 @@ import copy
 from functools import cache
 from typing import Any
 
+from fixstiff.io.optimize_schema import OPTIMIZE
+from fixstiff.io.optimize_schema import SECTIONS as _OPTIMIZE_SECTIONS
 from fixstiff.vocabulary import (
     SHAPE_ALIASES,
     STABILITY_REQUIREMENTS,
@@ -586,6 +588,7 @@ _FIXTURE = {
         "loads": {"type": "array", "items": _LOAD, "description": "Load cases."},
         "requirements": _REQUIREMENTS,
         "study": _STUDY,
+        "optimize": OPTIMIZE,
     },
     "$defs": _DEFS,
 }
@@ -605,6 +608,7 @@ _SECTIONS = {
     "study": _STUDY,
     "scatter": _SCATTER,
     "spread": _SPREAD_ONE,
+    **_OPTIMIZE_SECTIONS,
 }
 
 
