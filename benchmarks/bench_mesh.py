@@ -70,7 +70,7 @@ def fixel_points(n: int = 7, seed: int = 0) -> np.ndarray:
 
 def run(path: Path, points: np.ndarray) -> dict:
     t0 = time.perf_counter()
-    part = load_mesh(path, scale=0.001)
+    part = load_mesh(path, scale=0.001, cache=False)
     t1 = time.perf_counter()
     part.locate_many(points, fields=None)  # first calls also build the vertex tree
     t2 = time.perf_counter()
@@ -94,7 +94,7 @@ def run(path: Path, points: np.ndarray) -> dict:
 def peak_memory(path: Path, points: np.ndarray) -> float:
     gc.collect()
     tracemalloc.start()
-    part = load_mesh(path, scale=0.001)
+    part = load_mesh(path, scale=0.001, cache=False)
     part.locate_many(points)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
@@ -106,7 +106,7 @@ import sys
 import numpy as np, scipy.linalg, scipy.spatial
 from fixstiff.geometry.mesh import load_mesh
 if len(sys.argv) > 1:
-    part = load_mesh(sys.argv[1], scale=0.001)
+    part = load_mesh(sys.argv[1], scale=0.001, cache=False)
     part.locate_many(np.array(eval(sys.argv[2])))
     assert "trimesh" not in sys.modules
 # VmHWM, not ru_maxrss: that keeps the forked parent's size across exec

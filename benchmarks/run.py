@@ -16,6 +16,10 @@ One run measures, each comparison in the same process and run:
 6. clamped fixtures (issue 11): the clamped-state solve, one nonlinear load solve (alone
    and with the lift-off search) and a 1,000-level clamp-force sweep on a 13-contact plate
    and the shipped 10-contact plate on a mesh, against their targets.
+7. streamed sweep output (issue 18): 1M levels of ``sweep --json`` / ``--format ndjson|csv``
+   to a file against the API's time, and the former indented ``--json``; peak memory.
+8. mesh cache (issue 18): cold and warm ``load_mesh`` of a 1.3M-face icosphere STL against
+   ``numpy.fromfile`` of the same file, in-process and as whole ``locate`` processes.
 
 Section 1 also has issue 18's kernel ratio: one K of ``housing_7fixel`` against the FD
 Hessian (target >= 1000x) and the per-K time of a batch of 4096.
@@ -52,6 +56,7 @@ from _common import (  # noqa: E402
     interleaved,
     machine,
     measure,
+    run_process,
     table,
     time_processes,
 )
@@ -345,8 +350,13 @@ def bench_cli(cfg, tmp: Path) -> dict:
             0.5,
         ),
         (
-            f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels)",
+            f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels; mesh cache warm)",
             fx_cmd + ["analyze", str(mesh_yaml)],
+            None,
+        ),
+        (
+            "the same with `--no-cache` (the mesh read and cleaned)",
+            fx_cmd + ["analyze", str(mesh_yaml), "--no-cache"],
             None,
         ),
     ]
@@ -416,9 +426,12 @@ def bench_cli(cfg, tmp: Path) -> dict:
     )
     import trimesh  # noqa: F401 - imported before timing, as the process imports it
 
+    from fixstiff.geometry.mesh import cache as mesh_cache
+
     def mesh_parts():
         t0 = time.perf_counter()
-        fx = load_fixture(mesh_yaml).fixture
+        with mesh_cache.disabled():  # the pipeline itself (section 8 times the cache)
+            fx = load_fixture(mesh_yaml).fixture
         t1 = time.perf_counter()
         fx.part.mesh.sample_points()  # the deflection points (cached on the PartMesh)
         t2 = time.perf_counter()
@@ -953,6 +966,196 @@ def bench_clamped(cfg) -> dict:
 
 
 # ---------------------------------------------------------------------------------------
+# 7. streamed sweep output (issue 18, goal 4)
+# ---------------------------------------------------------------------------------------
+
+#: Issue 18's targets for 1M levels of output: time against the API's, peak memory.
+STREAM_TIME_RATIO, STREAM_MB = 2.0, 500.0
+STREAM_EXAMPLE = "example9_four_fingers"
+
+_API_SWEEP = """
+import sys, numpy as np
+from fixstiff.cli import example_path
+from fixstiff.io.fixture_file import load_fixture
+from fixstiff.sweep import sweep
+fx = load_fixture(example_path({name!r})).fixture
+res = sweep(fx, np.geomspace(100.0, 1e4, {n}))
+"""
+_OLD_JSON = (
+    _API_SWEEP
+    + """
+from fixstiff.io.serialize import dumps, sweep_to_dict
+with open({out!r}, "w") as fh:  # what `sweep --json` did: the whole object, indented
+    fh.write(dumps(sweep_to_dict(res, [], "f.yaml")))
+"""
+)
+
+
+def bench_stream(cfg, tmp: Path) -> dict:
+    say("## 7. Streamed sweep output (issue 18, goal 4)\n")
+    n, name = cfg.stream_levels, STREAM_EXAMPLE
+    out = tmp / "sweep.out"
+    fx_cmd = fixstiff_command()
+    cli = [*fx_cmd, "sweep", "-e", name, "-p", f"100 N:10 kN:{n}", "--log", "-o", str(out)]
+    py = sys.executable
+    cmds = {
+        "API `sweep()`": ([py, "-c", _API_SWEEP.format(name=name, n=n)], None),
+        "before: `sweep()` + indented `json.dumps`": (
+            [py, "-c", _OLD_JSON.format(name=name, n=n, out=str(out))],
+            None,
+        ),
+        "`sweep --json -o`": ([*cli, "--json"], None),
+        "`sweep --format ndjson -o`": ([*cli, "--format", "ndjson"], None),
+        "`sweep --format csv -o`": ([*cli, "--format", "csv"], None),
+    }
+    sizes = {}
+    for key, (cmd, env) in cmds.items():
+        if key.startswith("API"):
+            continue
+        run_process(cmd, env)
+        sizes[key] = out.stat().st_size / 2**20
+    t = time_processes(cmds, cfg.stream_repeat, warmup=0)
+    api = t["API `sweep()`"]
+    rows = []
+    for key, st in t.items():
+        r = st.wall.median / api.wall.median
+        streamed = key.startswith("`")
+        rows.append(
+            [
+                key,
+                st.wall.fmt(),
+                f"{st.max_rss_mb:.0f}",
+                "" if key.startswith("API") else f"{sizes[key]:.0f}",
+                f"{r:.2f}x",
+                met(r <= STREAM_TIME_RATIO and st.max_rss_mb <= STREAM_MB) if streamed else "",
+            ]
+        )
+    say(
+        f"`{name}` (4 Hertz fingers, planar, one load case) over {n:,} preload levels "
+        "100 N .. 10 kN (geometric), each a whole process (start-up, loading the example, "
+        "the sweep, critical preload refined; wall time median (min-max), peak RSS by "
+        "`/usr/bin/time`). The API row keeps the result in memory and writes nothing; "
+        "'before' is the former `sweep --json`: the whole result, `sweep_to_dict` and "
+        "`json.dumps(indent=2)`. The streamed rows evaluate the levels in chunks of "
+        "4096 and write each chunk as it is done (JSON: spooled and assembled at the end, "
+        f"the file renamed into place). Targets: <= {STREAM_TIME_RATIO:g}x the API time, "
+        f"<= {STREAM_MB:g} MB.\n"
+    )
+    say(table(["run", "wall time", "peak RSS MB", "output MB", "vs API", "target"], rows))
+    say()
+    return {"levels": n, "t": t, "sizes": sizes}
+
+
+# ---------------------------------------------------------------------------------------
+# 8. mesh cache (issue 18, goal 1)
+# ---------------------------------------------------------------------------------------
+
+
+def bench_mesh_cache(cfg, tmp: Path) -> dict:
+    import tracemalloc
+
+    import trimesh
+
+    from fixstiff.geometry.mesh import cache as mesh_cache
+    from fixstiff.geometry.mesh import load_mesh
+
+    say("## 8. Mesh cache: cold and warm loads against `numpy.fromfile` (issue 18, goal 1)\n")
+    ico = trimesh.creation.icosphere(subdivisions=cfg.cache_subdivisions, radius=50.0)
+    path = tmp / "icosphere.stl"
+    ico.export(path)  # binary STL, mm
+    store = mesh_cache.cache_dir()
+    mb = path.stat().st_size / 2**20
+
+    def cold():
+        shutil.rmtree(store, ignore_errors=True)
+        return load_mesh(path, 0.001)
+
+    def warm():
+        return load_mesh(path, 0.001)
+
+    cold()  # the entry exists for the warm runs (each cold run writes it again)
+    same = warm().cache_state()
+    ref = load_mesh(path, 0.001, cache=False).cache_state()
+    identical = all(np.array_equal(same[k], ref[k]) for k in ref)
+    t = interleaved(
+        {
+            "floor": lambda: np.fromfile(path, dtype=np.uint8),
+            "hash": lambda: mesh_cache.file_digest(path),
+            "none": lambda: load_mesh(path, 0.001, cache=False),
+            "cold": cold,
+            "warm": warm,
+        },
+        cfg.cache_repeat,
+        number={"floor": 5, "hash": 3},
+    )
+    peaks = {}
+    for name, fn in (("none", lambda: load_mesh(path, 0.001, cache=False)), ("warm", warm)):
+        tracemalloc.start()
+        mesh = fn()
+        peaks[name] = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
+    own = (mesh._vertices.nbytes + mesh._faces.nbytes) / 2**20
+    entry_mb = sum(p.stat().st_size for p in store.glob("*.npz")) / 2**20
+    floor = t["floor"].median
+    what = {
+        "floor": "`numpy.fromfile(stl, uint8)` (the I/O floor)",
+        "hash": "SHA-256 of the file (the cache key; part of every cached load)",
+        "none": "`load_mesh(stl, 0.001, cache=False)`: read, merge, topology, orient, "
+        "shells, face data, trees",
+        "cold": "`load_mesh` on an empty cache: the same + hash + entry written",
+        "warm": "`load_mesh` from the entry: hash + read (CRC-32) + validate + trees",
+    }
+    rows = [
+        [
+            desc,
+            t[k].fmt(),
+            f"{t[k].median / floor:.1f}x",
+            f"{peaks[k]:.0f}" if k in peaks else "",
+        ]
+        for k, desc in what.items()
+    ]
+    say(
+        f"Icosphere (subdivisions {cfg.cache_subdivisions}, {len(ico.faces):,} faces, "
+        f"{len(ico.vertices):,} vertices) as a {mb:.0f} MB binary STL in mm, page cache "
+        f"warm; cache entry {entry_mb:.0f} MB (uncompressed .npz); the mesh's own arrays "
+        f"{own:.0f} MB. Interleaved rounds, median (min-max); peak by tracemalloc "
+        f"(separate run). Warm load bit-identical to an uncached one: "
+        f"{'yes' if identical else '**NO**'}.\n"
+    )
+    say(table(["load", "time", "vs floor", "peak MB"], rows, "lrrr"))
+    say()
+
+    fx_cmd = fixstiff_command()
+    py = sys.executable
+    locate = [*fx_cmd, "locate", str(path), "--point", "50,0,0"]
+    procs = time_processes(
+        {
+            "`python -c 'import numpy; numpy.fromfile(stl)'`": (
+                [py, "-c", f"import numpy; numpy.fromfile({str(path)!r}, numpy.uint8)"],
+                None,
+            ),
+            "`fixstiff locate stl --point 50,0,0` (cache warm)": (locate, None),
+            "the same with `--no-cache`": ([*locate, "--no-cache"], None),
+        },
+        cfg.cache_repeat,
+    )
+    base = next(iter(procs.values())).wall.median
+    say("Whole processes (start-up included; `locate` loads the mesh and snaps one point):\n")
+    say(
+        table(
+            ["process", "wall time", "vs fromfile process", "peak RSS MB"],
+            [
+                [k, p.wall.fmt(), f"{p.wall.median / base:.1f}x", f"{p.max_rss_mb:.0f}"]
+                for k, p in procs.items()
+            ],
+            "lrrr",
+        )
+    )
+    say()
+    return {"faces": len(ico.faces), "t": t, "procs": procs, "identical": identical}
+
+
+# ---------------------------------------------------------------------------------------
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -964,8 +1167,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--only",
-        default="1,2,3,4,5,6",
-        help="comma-separated sections to run (default all: 1,2,3,4,5,6)",
+        default="1,2,3,4,5,6,7,8",
+        help="comma-separated sections to run (default all: 1,2,3,4,5,6,7,8)",
     )
     args = parser.parse_args(argv)
     only = {int(s) for s in args.only.split(",") if s.strip()}
@@ -979,6 +1182,10 @@ def main(argv: list[str] | None = None) -> None:
         batch_repeat=2 if args.quick else 3,
         sweep_levels=(10, 100) if args.quick else (10, 100, 1000, 10_000),
         process_repeat=3 if args.quick else 5,
+        stream_levels=200_000 if args.quick else 1_000_000,
+        stream_repeat=1 if args.quick else 3,
+        cache_subdivisions=7 if args.quick else 8,
+        cache_repeat=2 if args.quick else 3,
     )
     t0 = time.perf_counter()
     load0 = os.getloadavg()
@@ -987,6 +1194,8 @@ def main(argv: list[str] | None = None) -> None:
     results = {}
     with tempfile.TemporaryDirectory(prefix="fixstiff-bench-") as tmp:
         tmp = Path(tmp)
+        # the mesh cache of every run here (and of the processes it starts) stays in tmp
+        os.environ["FIXSTIFF_CACHE_DIR"] = str(tmp / "cache")
         if 1 in only:
             results[1] = bench_closed_form(cfg)
         if 2 in only:
@@ -999,6 +1208,10 @@ def main(argv: list[str] | None = None) -> None:
             results[5] = bench_batch(cfg, results.get(2))
         if 6 in only:
             results[6] = bench_clamped(cfg)
+        if 7 in only:
+            results[7] = bench_stream(cfg, tmp)
+        if 8 in only:
+            results[8] = bench_mesh_cache(cfg, tmp)
     summary(results)
     say(
         f"Benchmark wall time {time.perf_counter() - t0:.0f} s; load average at the start "
@@ -1064,6 +1277,26 @@ def summary(results: dict) -> None:
                 f"{key} {t[key].fmt()} ({met(t[key].median < target)})"
                 for key, target in CLAMP_TARGETS.items()
             )
+        )
+    if 7 in results:
+        r = results[7]
+        api = r["t"]["API `sweep()`"].wall.median
+        lines.append(
+            f"streamed sweep output, {r['levels']:,} levels: "
+            + ", ".join(
+                f"{k} {st.wall.median / api:.2f}x the API time, {st.max_rss_mb:.0f} MB"
+                for k, st in r["t"].items()
+                if not k.startswith("API")
+            )
+        )
+    if 8 in results:
+        r = results[8]
+        t, floor = r["t"], r["t"]["floor"].median
+        lines.append(
+            f"mesh cache, {r['faces']:,} faces: warm load {t['warm'].median / floor:.1f}x "
+            f"`numpy.fromfile`, cold {t['cold'].median / floor:.1f}x, uncached "
+            f"{t['none'].median / floor:.1f}x; warm {t['none'].median / t['warm'].median:.1f}x "
+            "faster than uncached"
         )
     if lines:
         say("## Summary\n")

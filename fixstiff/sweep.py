@@ -26,7 +26,7 @@ Nothing here prints; :mod:`fixstiff.cli_sweep` reports and :mod:`fixstiff.plotti
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from dataclasses import replace as dc_replace
 from itertools import combinations
@@ -374,6 +374,205 @@ class _Setup:
 
 
 # ------------------------------------------------------------------------ the sweep
+@dataclass(frozen=True)
+class LevelChunk:
+    """One model at a run of consecutive levels ``start .. start + len(preloads) - 1``.
+
+    Attributes are those of :class:`SweepResult` at these levels; ``cls`` holds class
+    indices into :data:`fixstiff.stability.CLASSES` (int8).
+    """
+
+    model: str
+    start: int
+    preloads: np.ndarray
+    eigenvalues: np.ndarray
+    eigenvalues_K1: np.ndarray
+    cls: np.ndarray
+    deflections: dict[str, np.ndarray]
+    held: dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class ModelSummary:
+    """What one model's sweep says once every level is done: the :class:`SweepResult`
+    attributes that are not one value per level (same names and meanings)."""
+
+    model: str
+    critical: tuple[CriticalPreload, ...]
+    linear_stiffness: np.ndarray | None
+    linear_from: str | None
+    nominal_preload: float | None
+    dof: tuple[str, ...]
+    lift_off_onset: dict[str, float | None]
+
+
+class LogLogSlope:
+    """Least-squares slope of log(y) over log(x), fed in chunks (constant memory).
+
+    The slope of the straight-line fit is ``S_xy / S_xx`` with the centred sums
+    ``S_xx = sum (x - mean x)^2`` and ``S_xy = sum (x - mean x)(y - mean y)``; chunks are
+    merged by the pairwise update of Chan, Golub & LeVeque (1979), eq. (2.1):
+    ``S_ab = S_a + S_b + d_x d_y n_a n_b / (n_a + n_b)`` with ``d`` the difference of
+    the chunk means (docs/equations.md, "Deflection exponent").  Centring keeps it as
+    accurate as a least-squares solve; a running sum of x^2 would cancel.
+    """
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.mx = self.my = self.sxx = self.sxy = 0.0
+        self.lo, self.hi = np.inf, -np.inf
+
+    def add(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Points with ``x > 0`` and finite ``y > 0``; other y (NaN: not stable) are skipped."""
+        ok = np.isfinite(y) & (y > 0)
+        if not np.any(ok):
+            return
+        lx, ly = np.log(x[ok]), np.log(y[ok])
+        nb = lx.size
+        mxb, myb = float(lx.mean()), float(ly.mean())
+        dx, dy = lx - mxb, ly - myb
+        sxx, sxy = float(dx @ dx), float(dx @ dy)
+        n = self.n + nb
+        ex, ey = mxb - self.mx, myb - self.my
+        w = self.n * nb / n
+        self.sxx += sxx + ex * ex * w
+        self.sxy += sxy + ex * ey * w
+        self.mx += ex * nb / n
+        self.my += ey * nb / n
+        self.n = n
+        self.lo, self.hi = min(self.lo, float(x[ok].min())), max(self.hi, float(x[ok].max()))
+
+    @property
+    def slope(self) -> float:
+        """NaN with fewer than two points or a single x."""
+        if self.n < 2 or self.hi == self.lo:
+            return float("nan")
+        return self.sxy / self.sxx
+
+
+class SweepRun:
+    """A sweep evaluated chunk by chunk: memory bounded by the chunk, not the levels.
+
+    Construction checks the preloads and models, locates the contacts and builds every
+    model's kernel (and evaluates the two ends of the range, where an overlap is
+    largest), so bad input fails before any level is produced.  :meth:`chunks` yields,
+    per chunk of levels, one :class:`LevelChunk` per model; after it is exhausted
+    :meth:`summaries` and :meth:`comparisons` give what needs every level (critical
+    preloads, lift-off onsets, model comparison).  Kept per level: one class index per
+    model (1 byte) besides the preloads themselves.  :func:`sweep` is this run collected
+    into arrays.
+    """
+
+    def __init__(
+        self,
+        fixture: Fixture,
+        preloads,
+        *,
+        models: str | Sequence[str] | None = None,
+        linear_from: str = "secant",
+        nominal_preload: float | None = None,
+        tol: Tolerances = DEFAULT,
+    ):
+        f = _check_preloads(preloads)
+        self.preloads = f
+        self.models = resolve_models(fixture, models)
+        setup = _Setup(fixture, f, tol)
+        nominal = nominal_preload or fixture.preload or float(np.sqrt(f[0] * f[-1]))
+        self._kern: dict[str, _Levels] = {}
+        self._spring: dict[str, tuple] = {}
+        for m in self.models:
+            kappa = src = None
+            if m == "linear":
+                kern, kappa, src = setup.linear(linear_from, nominal)
+            else:
+                kern = setup.kernel(setup.contacts(m), m)
+            kern.state(f[[0, -1]])  # an overlap past a tip radius fails here, before output
+            self._kern[m] = kern
+            self._spring[m] = (kappa, src, nominal if src in LINEAR_FROM else None)
+        first = self._kern[self.models[0]]
+        self.dof = DOF_NAMES_PLANAR if first.planar else DOF_NAMES_3D
+        self.loads = tuple(ld.name for ld in first.loads)
+        n = len(f)
+        self._cls = {m: np.zeros(n, np.int8) for m in self.models}
+        self._onset: dict[str, dict[str, int | None]] = {
+            m: dict.fromkeys(self.loads) for m in self.models
+        }
+        self._slopes = {m: {ld: LogLogSlope() for ld in self.loads} for m in self.models}
+        self._done = 0
+
+    def chunks(
+        self, size: int = CHUNK, progress: Callable[[int, int], None] | None = None
+    ) -> Iterator[dict[str, LevelChunk]]:
+        """Per chunk of ``size`` levels, ``{model: LevelChunk}``; ``progress(done,
+        total)`` after each model's chunk (total = levels x models)."""
+        f, total, done = self.preloads, len(self.preloads) * len(self.models), 0
+        for i in range(0, len(f), size):
+            out = {}
+            for m in self.models:
+                out[m] = c = self._evaluate(m, i, f[i : i + size])
+                done += len(c.preloads)
+                if progress is not None:
+                    progress(done, total)
+            yield out
+            self._done = i + len(out[self.models[0]].preloads)
+
+    def _evaluate(self, m: str, start: int, f: np.ndarray) -> LevelChunk:
+        p = self._kern[m].evaluate(f)
+        cls = np.asarray(p["cls"], np.int8)
+        self._cls[m][start : start + len(f)] = cls
+        held = p.get("held", {})
+        for ld in self.loads:
+            if self._onset[m][ld] is None and np.any(held[ld]):
+                self._onset[m][ld] = start + int(np.argmax(held[ld]))
+            self._slopes[m][ld].add(f, p["defl"][ld])
+        return LevelChunk(m, start, f, p["lam"], p["lam1"], cls, p["defl"], held)
+
+    def _check_done(self) -> None:
+        if self._done != len(self.preloads):
+            raise RuntimeError("the sweep's levels have not all been evaluated (run chunks())")
+
+    def classes(self, model: str) -> np.ndarray:
+        """(n,) int8 class indices of every level (after :meth:`chunks`)."""
+        self._check_done()
+        return self._cls[model]
+
+    def summaries(self) -> dict[str, ModelSummary]:
+        """Per model, the critical preloads (Brent on the crossing eigenvalue) and the
+        lift-off onsets (bisection), in the order of :attr:`models`."""
+        self._check_done()
+        f, out = self.preloads, {}
+        for m in self.models:
+            kern, (kappa, src, nominal) = self._kern[m], self._spring[m]
+            onset = {
+                ld: _lift_off_onset(kern, f, self._onset[m][ld], j)
+                for j, ld in enumerate(self.loads)
+            }
+            out[m] = ModelSummary(
+                m, critical_levels(kern, f, self._cls[m]), kappa, src, nominal, self.dof, onset
+            )
+        return out
+
+    def comparisons(self, summaries: dict[str, ModelSummary]) -> list[dict[str, Any]]:
+        """Per pair of models, the whole-range part of :func:`compare_models`: ``models``,
+        ``intervals`` and ``deflection_exponents`` (the per-level ``disagree`` and
+        ``deflection_ratio`` come from :func:`pair_levels` on each chunk)."""
+        self._check_done()
+        out = []
+        for na, nb in combinations(self.models, 2):
+            ca, cb = self._cls[na], self._cls[nb]
+            crit = summaries[na].critical + summaries[nb].critical
+            out.append(
+                {
+                    "models": (na, nb),
+                    "intervals": _intervals(self.preloads, na, nb, ca, cb, crit),
+                    "deflection_exponents": {
+                        m: {ld: s.slope for ld, s in self._slopes[m].items()} for m in (na, nb)
+                    },
+                }
+            )
+        return out
+
+
 def sweep(
     fixture: Fixture,
     preloads,
@@ -414,65 +613,64 @@ def sweep(
         Bad preloads, a model without the stiffness it needs, contact forces that are
         not positive somewhere in the range, an overlap exceeding a tip radius.
     """
-    f = _check_preloads(preloads)
-    names = resolve_models(fixture, models)
-    setup = _Setup(fixture, f, tol)
-    nominal = nominal_preload or fixture.preload or float(np.sqrt(f[0] * f[-1]))
-    total, done, out = len(f) * len(names), 0, {}
-
-    def tick(n):
-        nonlocal done
-        done += n
-        if progress is not None:
-            progress(done, total)
-
-    for m in names:
-        kappa = src = None
-        if m == "linear":
-            kern, kappa, src = setup.linear(linear_from, nominal)
-        else:
-            kern = setup.kernel(setup.contacts(m), m)
-        out[m] = _run(kern, f, m, tick, kappa, src, nominal if src in LINEAR_FROM else None)
-    return out
+    run = SweepRun(
+        fixture,
+        preloads,
+        models=models,
+        linear_from=linear_from,
+        nominal_preload=nominal_preload,
+        tol=tol,
+    )
+    collect = Collector(run)
+    for chunk in run.chunks(progress=progress):
+        collect.add(chunk)
+    return collect.results(run.summaries())
 
 
-def _run(kern: _Levels, f: np.ndarray, model: str, tick, kappa, src, nominal) -> SweepResult:
-    parts = []
-    for i in range(0, len(f), CHUNK):
-        parts.append(kern.evaluate(f[i : i + CHUNK]))
-        tick(len(parts[-1]["cls"]))
-    lam = np.concatenate([p["lam"] for p in parts])
-    lam1 = np.concatenate([p["lam1"] for p in parts])
-    cls = np.concatenate([p["cls"] for p in parts])
-    defl = {ld.name: np.concatenate([p["defl"][ld.name] for p in parts]) for ld in kern.loads}
-    held = {ld.name: np.concatenate([p["held"][ld.name] for p in parts]) for ld in kern.loads}
-    crit = critical_levels(kern, f, cls)
-    onset = {ld.name: _lift_off_onset(kern, f, held[ld.name], j) for j, ld in enumerate(kern.loads)}
-    dof = DOF_NAMES_PLANAR if kern.planar else DOF_NAMES_3D
+class Collector:
+    """Chunks of a :class:`SweepRun` gathered into :class:`SweepResult` arrays."""
+
+    def __init__(self, run: SweepRun):
+        self.run = run
+        self.parts: dict[str, list[LevelChunk]] = {m: [] for m in run.models}
+
+    def add(self, chunk: dict[str, LevelChunk]) -> None:
+        for m, c in chunk.items():
+            self.parts[m].append(c)
+
+    def results(self, summaries: dict[str, ModelSummary]) -> dict[str, SweepResult]:
+        return {m: _result(self.parts[m], summaries[m], self.run) for m in self.run.models}
+
+
+def _result(parts: list[LevelChunk], s: ModelSummary, run: SweepRun) -> SweepResult:
+    def cat(get):
+        return np.concatenate([get(p) for p in parts])
+
     return SweepResult(
-        model=model,
-        preloads=f,
-        eigenvalues=lam,
-        classes=tuple(CLASSES[int(c)] for c in cls),
-        deflections=defl,
-        critical=crit,
-        linear_stiffness=kappa,
-        linear_from=src,
-        nominal_preload=nominal,
-        dof=dof,
-        eigenvalues_K1=lam1,
-        held=held,
-        lift_off_onset=onset,
+        model=s.model,
+        preloads=run.preloads,
+        eigenvalues=cat(lambda p: p.eigenvalues),
+        classes=tuple(CLASSES[int(c)] for c in run.classes(s.model)),
+        deflections={ld: cat(lambda p, ld=ld: p.deflections[ld]) for ld in run.loads},
+        critical=s.critical,
+        linear_stiffness=s.linear_stiffness,
+        linear_from=s.linear_from,
+        nominal_preload=s.nominal_preload,
+        dof=s.dof,
+        eigenvalues_K1=cat(lambda p: p.eigenvalues_K1),
+        held={ld: cat(lambda p, ld=ld: p.held[ld]) for ld in run.loads},
+        lift_off_onset=s.lift_off_onset,
     )
 
 
-def _lift_off_onset(kern: _Levels, f: np.ndarray, held: np.ndarray, j: int) -> float | None:
+def _lift_off_onset(kern: _Levels, f: np.ndarray, first: int | None, j: int) -> float | None:
     """The smallest preload [N] in the range from which load j is held -- below it a
     contact's first-order force under the load reaches zero (it lifts off) -- refined by
-    bisection to :data:`CRITICAL_RTOL`; None when it is held nowhere in the range."""
-    if not np.any(held):
+    bisection to :data:`CRITICAL_RTOL`, from ``first``, the first level at which it is
+    held; None when it is held nowhere in the range."""
+    if first is None:
         return None
-    i = int(np.argmax(held))
+    i = first
     if i == 0:
         return float(f[0])
     lo, hi = float(f[i - 1]), float(f[i])
@@ -619,6 +817,26 @@ def critical_preloads(
 
 
 # ------------------------------------------------------------------ model comparison
+def _groups(cls: np.ndarray) -> np.ndarray:
+    """Verdict groups (:func:`verdict`) of class indices, vectorised :func:`_group`."""
+    c = np.asarray(cls)
+    return np.where(c <= 1, _STABLE, np.where(c == 2, _UNSTABLE, _NEUTRAL))
+
+
+def pair_levels(
+    cls_a: np.ndarray, cls_b: np.ndarray, defl_a: dict, defl_b: dict
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Per level, whether two models' verdicts differ, and per load common to both the
+    ratio of their deflections (a over b; NaN where either is not stable)."""
+    dis = _groups(cls_a) != _groups(cls_b)
+    ratio = {}
+    for load in defl_a:
+        if load in defl_b:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ratio[load] = defl_a[load] / defl_b[load]
+    return dis, ratio
+
+
 def compare_models(results: dict[str, SweepResult]) -> list[dict[str, Any]]:
     """Where different contact models disagree (Section VII), pair by pair.
 
@@ -642,23 +860,19 @@ def compare_models(results: dict[str, SweepResult]) -> list[dict[str, Any]]:
         log(deflection) against log(f_T) over the stable levels (Example 8: Hertz -1/3,
         linear about 0); NaN with fewer than two stable levels
     """
+    index = {c: i for i, c in enumerate(CLASSES)}
     out = []
     for (na, a), (nb, b) in combinations(results.items(), 2):
         if a.preloads.shape != b.preloads.shape or not np.allclose(a.preloads, b.preloads):
             raise ValueError(f"{na} and {nb} were swept over different preloads")
-        va = np.array([verdict(c) for c in a.classes])
-        vb = np.array([verdict(c) for c in b.classes])
-        dis = va != vb
-        ratio = {}
-        for load in a.deflections:
-            if load in b.deflections:
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    ratio[load] = a.deflections[load] / b.deflections[load]
+        ca = np.array([index[c] for c in a.classes], np.int8)
+        cb = np.array([index[c] for c in b.classes], np.int8)
+        dis, ratio = pair_levels(ca, cb, a.deflections, b.deflections)
         out.append(
             {
                 "models": (na, nb),
                 "disagree": dis,
-                "intervals": _intervals(a, b, dis),
+                "intervals": _intervals(a.preloads, na, nb, ca, cb, a.critical + b.critical),
                 "deflection_ratio": ratio,
                 "deflection_exponents": {na: deflection_exponents(a), nb: deflection_exponents(b)},
             }
@@ -666,28 +880,32 @@ def compare_models(results: dict[str, SweepResult]) -> list[dict[str, Any]]:
     return out
 
 
-def _intervals(a: SweepResult, b: SweepResult, dis: np.ndarray) -> list[dict[str, Any]]:
-    f = a.preloads
-    crit = sorted(a.critical_values + b.critical_values)
+def _intervals(
+    f: np.ndarray,
+    na: str,
+    nb: str,
+    ca: np.ndarray,
+    cb: np.ndarray,
+    critical: tuple[CriticalPreload, ...],
+) -> list[dict[str, Any]]:
+    """Maximal runs of levels where the verdicts of models ``na`` and ``nb`` (class
+    indices ``ca``, ``cb``) differ, with ends at a critical preload inside the gap."""
+    dis = _groups(ca) != _groups(cb)
+    crit = sorted(c.preload for c in critical)
     out = []
-    i, n = 0, len(f)
-    while i < n:
-        if not dis[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and dis[j + 1]:
-            j += 1
+    starts = np.flatnonzero(dis & ~np.r_[False, dis[:-1]])
+    stops = np.flatnonzero(dis & ~np.r_[dis[1:], False])
+    n = len(f)
+    for i, j in zip(starts.tolist(), stops.tolist()):
         start = f[0] if i == 0 else _edge(crit, f[i - 1], f[i])
         stop = f[-1] if j == n - 1 else _edge(crit, f[j], f[j + 1])
         out.append(
             {
                 "start": float(start),
                 "stop": float(stop),
-                "verdicts": {a.model: a.classes[i], b.model: b.classes[i]},
+                "verdicts": {na: CLASSES[int(ca[i])], nb: CLASSES[int(cb[i])]},
             }
         )
-        i = j + 1
     return out
 
 
@@ -697,23 +915,28 @@ def _edge(crit: list[float], lo: float, hi: float) -> float:
 
 
 def deflection_exponents(r: SweepResult) -> dict[str, float]:
-    """Per load, the least-squares slope of log(max deflection) over log(f_T) where stable."""
+    """Per load, the least-squares slope of log(max deflection) over log(f_T) where stable
+    (:class:`LogLogSlope`)."""
     out = {}
     for load, d in r.deflections.items():
-        ok = np.isfinite(d) & (d > 0)
-        if np.count_nonzero(ok) < 2 or np.ptp(r.preloads[ok]) == 0:
-            out[load] = float("nan")
-            continue
-        out[load] = float(np.polyfit(np.log(r.preloads[ok]), np.log(d[ok]), 1)[0])
+        fit = LogLogSlope()
+        fit.add(r.preloads, d)
+        out[load] = fit.slope
     return out
 
 
 __all__ = [
+    "Collector",
     "CriticalPreload",
+    "LevelChunk",
+    "LogLogSlope",
+    "ModelSummary",
     "SweepResult",
+    "SweepRun",
     "compare_models",
     "critical_preloads",
     "deflection_exponents",
+    "pair_levels",
     "resolve_models",
     "sweep",
     "verdict",

@@ -90,6 +90,15 @@ class LinearFrom(StrEnum):
     TANGENT = "tangent"
 
 
+class SweepFormat(StrEnum):
+    """Machine-readable outputs of ``fixstiff sweep`` (``--format``), written while the
+    levels are evaluated (:mod:`fixstiff.io.sweep_stream`)."""
+
+    JSON = "json"
+    NDJSON = "ndjson"
+    CSV = "csv"
+
+
 class ShapeType(StrEnum):
     """Analytic part shapes (3-D and planar)."""
 

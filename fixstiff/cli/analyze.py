@@ -8,6 +8,7 @@ from fixstiff.cli.app import (
     HtmlOpt,
     JsonOpt,
     ModelOpt,
+    NoCacheOpt,
     PlotOpt,
     PreloadOpt,
     QuietOpt,
@@ -35,6 +36,7 @@ def analyze(
     verbose: VerboseOpt = False,
     plot: PlotOpt = None,
     html: HtmlOpt = None,
+    no_cache: NoCacheOpt = False,
 ) -> None:
     """Analyse one fixture: contact forces, K = K1 + K2, stability and deflections."""
     if plot is not None and plot.suffix.lower() not in (".png", ".svg", ".pdf"):
@@ -50,7 +52,7 @@ def analyze(
 
     show = wanted(quiet or json_out)
     with Progress("reading and analysing the fixture", enabled=show):
-        doc, path = load_document(file, example, overrides_from(model, preload))
+        doc, path = load_document(file, example, overrides_from(model, preload), no_cache=no_cache)
         check_outputs([path, *doc.inputs], plot, html)
         an = guarded(lambda: run(doc.fixture), doc=doc)
     warnings = list(doc.warnings) + list(an.warnings)

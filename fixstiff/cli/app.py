@@ -7,10 +7,11 @@ closed early (a pipe into ``head``).  Every
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -143,6 +144,8 @@ def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
 
             err.location = doc.location(err.field) if doc is not None else Location(path)
         raise fail(err.format()) from None
+    except BrokenPipeError:  # stdout's reader left: the command wrapper ends quietly
+        raise
     except OSError as err:
         raise fail(f"{path or ''}: {err.strerror or err}") from None
 
@@ -179,8 +182,28 @@ def example_path(name: str) -> Path:
     return p
 
 
-def load_document(file: Path | None, example: str | None, overrides: dict | None = None):
-    """Read a fixture file (or a shipped example), exiting 2 with a located message."""
+@contextlib.contextmanager
+def mesh_cache(no_cache: bool) -> Iterator[None]:
+    """Within the block, mesh parts bypass the mesh cache when ``no_cache`` (the
+    ``--no-cache`` flag; :mod:`fixstiff.geometry.mesh.cache`)."""
+    if not no_cache:
+        yield
+        return
+    from fixstiff.geometry.mesh.cache import disabled
+
+    with disabled():
+        yield
+
+
+def load_document(
+    file: Path | None,
+    example: str | None,
+    overrides: dict | None = None,
+    *,
+    no_cache: bool = False,
+):
+    """Read a fixture file (or a shipped example), exiting 2 with a located message;
+    ``no_cache``: its mesh part bypasses the mesh cache."""
     from fixstiff.io.fixture_file import load_fixture
 
     if file is None and example is None:
@@ -193,7 +216,9 @@ def load_document(file: Path | None, example: str | None, overrides: dict | None
         raise fail(f"{path}: is a directory, not a fixture file")
     if not path.exists():
         raise fail(f"{path}: no such file")
-    return guarded(lambda: load_fixture(path, overrides=overrides), path=str(path)), str(path)
+    with mesh_cache(no_cache):
+        doc = guarded(lambda: load_fixture(path, overrides=overrides), path=str(path))
+    return doc, str(path)
 
 
 def overrides_from(model: str | None, preload: str | None) -> dict:
@@ -226,6 +251,14 @@ PreloadOpt = Annotated[
     str | None, typer.Option("--preload", "-p", help="Total preload f_T, e.g. 50 or '2 kN'.")
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (SI units).")]
+NoCacheOpt = Annotated[
+    bool,
+    typer.Option(
+        "--no-cache",
+        help="Read mesh parts from their files, neither using nor writing the mesh cache "
+        "($FIXSTIFF_CACHE_DIR, else the user cache directory).",
+    ),
+]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Only the verdict line.")]
 VerboseOpt = Annotated[
     bool, typer.Option("--verbose", "-v", help="Also K1, K2, scaled K and Section V margins.")

@@ -12,7 +12,15 @@ from typing import Annotated, Any
 
 import typer
 
-from fixstiff.cli.app import app, check_outputs, fail, guarded, plain_output
+from fixstiff.cli.app import (
+    NoCacheOpt,
+    app,
+    check_outputs,
+    fail,
+    guarded,
+    mesh_cache,
+    plain_output,
+)
 
 FilesArg = Annotated[
     list[str],
@@ -239,6 +247,7 @@ def check(
     min_slip_margin: SlipMarginOpt = None,
     no_slip: NoSlipOpt = None,
     strict: StrictOpt = False,
+    no_cache: NoCacheOpt = False,
 ) -> None:
     """Check fixture files against their requirements (and rule flags): a CI gate.
 
@@ -273,7 +282,7 @@ def check(
     paths = expand_paths(files)
     check_outputs(paths, output)  # `check f.yaml -o f.yaml` would destroy f
     # as check_paths, file by file, so that a long run shows its progress
-    with Progress("checking files", len(paths), enabled=wanted()) as bar:
+    with Progress("checking files", len(paths), enabled=wanted()) as bar, mesh_cache(no_cache):
         report = CheckReport(tuple(check_file(p, raw, strict=strict) for p in bar.track(paths)))
     # bad input is said once, on stderr; the text report on stdout only marks it ERROR
     if output is None:

@@ -15,6 +15,7 @@ def run_clamp_sweep(
     json_out: bool,
     csv: Path | None,
     quiet: bool,
+    no_cache: bool = False,
 ) -> None:
     """Sweep the clamp forces of a fixture file; report as text, JSON or CSV."""
     from fixstiff.clamp_sweep import clamp_sweep
@@ -22,7 +23,7 @@ def run_clamp_sweep(
 
     show = wanted(json_out or quiet)
     with Progress("reading the fixture", enabled=show):
-        doc, path = load_document(file, example)
+        doc, path = load_document(file, example, no_cache=no_cache)
     check_outputs([path, *doc.inputs], csv)
     with Progress("sweeping clamp forces", 1, enabled=show) as bar:
         result = guarded(lambda: clamp_sweep(doc.fixture, scales, progress=bar), doc=doc)

@@ -15,7 +15,16 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from fixstiff.cli.app import COMMAND_LINE, JsonOpt, app, fail, guarded, write_json
+from fixstiff.cli.app import (
+    COMMAND_LINE,
+    JsonOpt,
+    NoCacheOpt,
+    app,
+    fail,
+    guarded,
+    mesh_cache,
+    write_json,
+)
 
 if TYPE_CHECKING:  # numpy is imported where it is used: `--help` must not pay for it
     import numpy as np
@@ -70,6 +79,7 @@ def locate(
     units: UnitsOpt = None,
     face: FaceOpt = None,
     json_out: JsonOpt = False,
+    no_cache: NoCacheOpt = False,
 ) -> None:
     """Snap a point onto a part: surface point, face, normal, principal radii and directions."""
     from fixstiff.units import UNITS
@@ -80,7 +90,8 @@ def locate(
         raise fail(f"{target}: is a directory, not a fixture or part file")
     if units is not None and units not in UNITS["length"]:
         raise fail(f"--units {units}: not a length unit (one of {', '.join(UNITS['length'])})")
-    locator, kind, part_unit, warnings = guarded(lambda: _load(target, units), path=str(target))
+    with mesh_cache(no_cache):
+        locator, kind, part_unit, warnings = guarded(lambda: _load(target, units), path=str(target))
     unit = units or part_unit
     near = guarded(lambda: _parse_point(point, UNITS["length"][unit]), path=COMMAND_LINE)
     from fixstiff.geometry.snap import snap

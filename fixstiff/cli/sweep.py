@@ -17,6 +17,7 @@ from fixstiff.cli.app import (
     ExampleOpt,
     FileArg,
     JsonOpt,
+    NoCacheOpt,
     app,
     check_outputs,
     console,
@@ -24,7 +25,6 @@ from fixstiff.cli.app import (
     guarded,
     load_document,
     plain_output,
-    write_json,
 )
 from fixstiff.errors import FixstiffError
 
@@ -67,6 +67,28 @@ NominalOpt = Annotated[
 CsvOpt = Annotated[
     Path | None, typer.Option("--csv", help="Write every level to a CSV file.", dir_okay=False)
 ]
+FormatOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--format",
+        "-f",
+        help="Machine-readable output instead of the report, written while the levels are "
+        "evaluated: json (the --json object), ndjson (one JSON object per line) or csv. "
+        "Alone (no --plot/--html) up to 10,000,000 levels at constant memory.",
+        show_default=False,
+    ),
+]
+OutputOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--output",
+        "-o",
+        help="Write the --json / --format output to this file (whole or not at all) "
+        "instead of stdout.",
+        dir_okay=False,
+        show_default=False,
+    ),
+]
 PlotOpt = Annotated[
     Path | None,
     typer.Option(
@@ -102,18 +124,28 @@ STYLE = {
     "neutral": "yellow",
 }
 ROWS = 12  # sampled rows per model table
-#: Most preload levels one sweep may have.  Critical preloads are refined by root
-#: finding to 1e-10 whatever the number of levels, and neither a plot nor a table shows
-#: more than a few thousand; each level holds a few kB of batched matrices per model, so
-#: 10 000 levels stay near 100 MB where ``:1000000000`` asked for 15 GB.
+#: Most preload levels of a sweep that is reported, plotted or drawn.  Critical preloads
+#: are refined by root finding to 1e-10 whatever the number of levels, and neither a plot
+#: nor a table shows more than a few thousand; the report keeps every level's arrays.
 MAX_LEVELS = 10_000
+#: Most levels of a sweep whose only outputs are streamed (--json, --format, --csv):
+#: memory is the chunk's plus ~10 bytes per level (the preload and a class index per
+#: model), so 10 million levels stay near 100 MB -- while the output is ~2 GB of text.
+MAX_STREAM_LEVELS = 10_000_000
 PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
 # ------------------------------------------------------------------------ parsing
-def parse_range(spec: str, log: bool, *, flag: str = "--preload", dimension: str = "force"):
-    """``START:STOP:N`` -> (n,) levels (preloads [N], or clamp-force scales); exits 2 with
-    a message naming the flag."""
+def parse_range(
+    spec: str,
+    log: bool,
+    *,
+    flag: str = "--preload",
+    dimension: str = "force",
+    max_levels: int = MAX_LEVELS,
+):
+    """``START:STOP:N`` -> (n,) levels (preloads [N], or clamp-force scales), N at most
+    ``max_levels``; exits 2 with a message naming the flag."""
     import numpy as np
 
     from fixstiff.units import parse_quantity
@@ -141,10 +173,15 @@ def parse_range(spec: str, log: bool, *, flag: str = "--preload", dimension: str
         ) from None
     if n < 2:
         raise fail(f"{flag} {shown!r}: N must be at least 2 levels, got {n}")
-    if n > MAX_LEVELS:
+    if n > max_levels:
+        more = (
+            f"; up to {MAX_STREAM_LEVELS:,} with --json or --format and no --plot or --html"
+            if max_levels < MAX_STREAM_LEVELS and flag == "--preload"
+            else ""
+        )
         raise fail(
-            f"{flag} {shown!r}: at most {MAX_LEVELS} levels, got {n} (critical preloads "
-            "are refined to 1e-6 between levels anyway, and each level costs memory)"
+            f"{flag} {shown!r}: at most {max_levels} levels, got {n} (critical preloads "
+            f"are refined to 1e-10 between levels anyway, and each level costs memory{more})"
         )
     if not 0 < start < stop:
         raise fail(
@@ -168,35 +205,6 @@ def _default_range(fixture, log: bool):
 
 
 # ------------------------------------------------------------------------ output
-def write_csv(results: dict, path: Path) -> None:
-    """One row per model and preload level: model, preload_N, class, lambda_1..n,
-    deflection_<load>_m (empty where not stable)."""
-    import csv
-    import math
-
-    first = next(iter(results.values()))
-    n_eig = first.eigenvalues.shape[1]
-    loads = list(dict.fromkeys(k for r in results.values() for k in r.deflections))
-    head = (
-        ["model", "preload_N", "class"]
-        + [f"lambda_{i + 1}" for i in range(n_eig)]
-        + [f"deflection_{ld}_m" for ld in loads]
-    )
-    from fixstiff.io.atomic import atomic_write
-
-    with atomic_write(path, "w") as fh:  # whole or not at all: a killed sweep keeps the old
-        w = csv.writer(fh)
-        w.writerow(head)
-        for r in results.values():
-            for i, f in enumerate(r.preloads):
-                d = [r.deflections[ld][i] if ld in r.deflections else math.nan for ld in loads]
-                w.writerow(
-                    [r.model, repr(float(f)), r.classes[i]]
-                    + [repr(float(x)) for x in r.eigenvalues[i]]
-                    + ["" if not math.isfinite(x) else repr(float(x)) for x in d]
-                )
-
-
 def _spring_words(r) -> str:
     from fixstiff.units import format_quantity as q
 
@@ -360,6 +368,55 @@ def _quiet_lines(results: dict, source: str) -> list[str]:
 
 
 # ------------------------------------------------------------------------ the command
+def _output_format(json_out: bool, fmt: str | None) -> str | None:
+    """The streamed format asked for: ``--json`` is ``--format json``."""
+    from fixstiff.vocabulary import SweepFormat
+
+    if fmt is not None and fmt not in SweepFormat.values():
+        raise fail(f"--format {fmt!r}: expected {SweepFormat.choices()}")
+    if json_out and fmt not in (None, SweepFormat.JSON):
+        raise fail(f"--json and --format {fmt} ask for two outputs on stdout; give one")
+    return SweepFormat.JSON.value if json_out else fmt
+
+
+def _stream(run, doc, path: str, fmt, output, csv, *, keep: bool, bar):
+    """Every level of ``run`` through the streamed writers (``--csv``, and ``--json`` /
+    ``--format`` on stdout or ``--output``), files written atomically; with ``keep`` also
+    collected into SweepResults (for the report, plot or page), else None."""
+    import contextlib
+    import sys
+
+    from fixstiff.io import sweep_stream
+    from fixstiff.io.atomic import atomic_write
+    from fixstiff.sweep import Collector
+
+    collect = Collector(run) if keep else None
+
+    def work():
+        try:
+            with contextlib.ExitStack() as stack:
+                writers: list = []
+                if csv is not None:
+                    fh = stack.enter_context(atomic_write(csv))
+                    writers.append(sweep_stream.CsvWriter(run, fh))
+                if fmt is not None:
+                    out = (
+                        sys.stdout if output is None else stack.enter_context(atomic_write(output))
+                    )
+                    writers.append(sweep_stream.writer(fmt, run, out, path))
+                if collect is not None:
+                    writers.append(collect)
+                return sweep_stream.stream(run, writers, progress=bar)[0]
+        except BrokenPipeError:
+            raise
+        except OSError as err:  # a full disk names no file: name the outputs
+            where = err.filename or ", ".join(str(p) for p in (output, csv) if p) or "stdout"
+            raise fail(f"{where}: {err.strerror or err}") from None
+
+    summaries = guarded(work, doc=doc)
+    return None if collect is None else collect.results(summaries)
+
+
 @app.command()
 def sweep(
     file: FileArg = None,
@@ -370,11 +427,14 @@ def sweep(
     linear_from: LinearFromOpt = "secant",
     nominal: NominalOpt = None,
     json_out: JsonOpt = False,
+    fmt: FormatOpt = None,
+    output: OutputOpt = None,
     csv: CsvOpt = None,
     plot: PlotOpt = None,
     html: HtmlOpt = None,
     quiet: QuietOpt = False,
     clamp_scale: ClampScaleOpt = None,
+    no_cache: NoCacheOpt = False,
 ) -> None:
     """Sweep the total preload: stability class, scaled eigenvalues and deflections at
     each level, critical preloads (coin snapping, Section VI) and contact-model
@@ -388,6 +448,9 @@ def sweep(
             f"--plot {plot}: unsupported format {plot.suffix or '(none)'!r}; "
             "use a .png, .svg or .pdf file name"
         )
+    streamed = _output_format(json_out, fmt)
+    if output is not None and streamed is None:
+        raise fail("--output writes the --json or --format output: give one of them")
     if clamp_scale is not None:
         if preload is not None or model is not None:
             raise fail("--clamp-scale sweeps the clamps: give no --preload or --model with it")
@@ -396,12 +459,25 @@ def sweep(
                 "--plot and --html draw preload sweeps; a clamp-force sweep is reported as "
                 "text, --json or --csv"
             )
+        if fmt is not None or output is not None:
+            raise fail(
+                "--format and --output stream preload sweeps; with --clamp-scale use --json "
+                "or --csv"
+            )
         from fixstiff.cli.clamp_sweep import run_clamp_sweep
 
         scales = parse_range(clamp_scale, log, flag="--clamp-scale", dimension="dimensionless")
-        run_clamp_sweep(file, example, scales, json_out=json_out, csv=csv, quiet=quiet)
+        run_clamp_sweep(
+            file, example, scales, json_out=json_out, csv=csv, quiet=quiet, no_cache=no_cache
+        )
         return
-    preloads = None if preload is None else parse_range(preload, log)
+    # only streamed outputs: nothing keeps every level, so many more levels are fine
+    stream_only = streamed is not None and plot is None and html is None
+    preloads = (
+        None
+        if preload is None
+        else parse_range(preload, log, max_levels=MAX_STREAM_LEVELS if stream_only else MAX_LEVELS)
+    )
     nominal_n = None
     if nominal is not None:
         from fixstiff.units import parse_quantity
@@ -414,35 +490,35 @@ def sweep(
             raise fail(f"{COMMAND_LINE}: --nominal: must be > 0, got {nominal!r}")
     from fixstiff.cli.progress import Progress, wanted
 
-    with Progress("reading the fixture", enabled=wanted(json_out or quiet)):
-        doc, path = load_document(file, example)
-    check_outputs([path, *doc.inputs], csv, plot, html)
+    quiet_bar = streamed is not None or quiet
+    with Progress("reading the fixture", enabled=wanted(quiet_bar)):
+        doc, path = load_document(file, example, no_cache=no_cache)
+    check_outputs([path, *doc.inputs], csv, plot, html, output)
     if preloads is None:
         preloads = _default_range(doc.fixture, log=True)
         log = True
-    from fixstiff.sweep import compare_models, resolve_models
-    from fixstiff.sweep import sweep as run
+    from fixstiff.sweep import SweepRun, compare_models, resolve_models
 
     models = guarded(
         lambda: resolve_models(doc.fixture, model),
         doc=None if model is not None else doc,
         path=COMMAND_LINE,
     )
-    with Progress("sweeping preload levels", 1, enabled=wanted(json_out or quiet)) as bar:
-        results = guarded(
-            lambda: run(
-                doc.fixture,
-                preloads,
-                models=models,
-                linear_from=linear_from,
-                nominal_preload=nominal_n,
-                progress=bar,
-            ),
-            doc=doc,
-        )
+    run = guarded(
+        lambda: SweepRun(
+            doc.fixture,
+            preloads,
+            models=models,
+            linear_from=linear_from,
+            nominal_preload=nominal_n,
+        ),
+        doc=doc,
+    )
+    with Progress("sweeping preload levels", 1, enabled=wanted(quiet_bar)) as bar:
+        results = _stream(run, doc, path, streamed, output, csv, keep=not stream_only, bar=bar)
+    if results is None:
+        return
     comparison = compare_models(results) if len(results) > 1 else []
-    if csv is not None:
-        guarded(lambda: write_csv(results, csv), path=str(csv))
     if plot is not None or html is not None:
         from fixstiff.render.sweep_plot import level_physics
 
@@ -477,10 +553,7 @@ def sweep(
                 fh.write(page)
 
         guarded(_write, path=str(html))
-    if json_out:
-        from fixstiff.io.serialize import sweep_to_dict
-
-        write_json(sweep_to_dict(results, comparison, path))
+    if streamed is not None:
         return
     con = console()
     if quiet:

@@ -270,13 +270,32 @@ def analysis_to_dict(an) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- sweep
-def result_to_dict(r) -> dict[str, Any]:
-    """JSON of one SweepResult (SI: N, m; eigenvalues dimensionless; NaN -> null)."""
+#: ``units`` of the sweep's JSON (and of the NDJSON header).
+SWEEP_UNITS = {
+    "preloads": "N",
+    "deflections": "m",
+    "linear_stiffness": "N/m",
+    "eigenvalues": "dimensionless (S^T K S, Section V-A)",
+}
+
+
+def level_arrays_to_dict(r) -> dict[str, Any]:
+    """The per-level arrays of one SweepResult: preloads, eigenvalues, classes,
+    deflections and held (what :mod:`fixstiff.io.sweep_stream` writes chunk by chunk)."""
     return {
-        "model": r.model,
         "preloads": json_array(r.preloads),
         "eigenvalues": json_array(r.eigenvalues),
         "classes": list(r.classes),
+        "deflections": {k: json_array(v) for k, v in r.deflections.items()},
+        "held": {k: json_array(v) for k, v in r.held.items()},
+    }
+
+
+def summary_to_dict(r) -> dict[str, Any]:
+    """The keys of one model's sweep that are not one value per level (a SweepResult or
+    a :class:`fixstiff.sweep.ModelSummary`)."""
+    return {
+        "model": r.model,
         "critical_preloads": [float(c.preload) for c in r.critical],
         "critical": [
             {
@@ -288,22 +307,43 @@ def result_to_dict(r) -> dict[str, Any]:
             }
             for c in r.critical
         ],
-        "deflections": {k: json_array(v) for k, v in r.deflections.items()},
         "dof": list(r.dof),
         "linear_stiffness": None if r.linear_stiffness is None else json_array(r.linear_stiffness),
         "linear_from": r.linear_from,
         "nominal_preload": None if r.nominal_preload is None else json_number(r.nominal_preload),
-        "held": {k: json_array(v) for k, v in r.held.items()},
         "lift_off_onset": {k: json_number(v) for k, v in r.lift_off_onset.items()},
     }
 
 
-def comparison_to_dict(c: dict) -> dict[str, Any]:
+def result_to_dict(r, levels: dict[str, Any] | None = None) -> dict[str, Any]:
+    """JSON of one SweepResult (SI: N, m; eigenvalues dimensionless; NaN -> null).
+
+    ``levels`` replaces :func:`level_arrays_to_dict` (the streaming writer passes
+    placeholders for its spooled arrays, and ``r`` may then be a ModelSummary)."""
+    lv = level_arrays_to_dict(r) if levels is None else levels
+    s = summary_to_dict(r)
+    return {
+        "model": s["model"],
+        "preloads": lv["preloads"],
+        "eigenvalues": lv["eigenvalues"],
+        "classes": lv["classes"],
+        "critical_preloads": s["critical_preloads"],
+        "critical": s["critical"],
+        "deflections": lv["deflections"],
+        "dof": s["dof"],
+        "linear_stiffness": s["linear_stiffness"],
+        "linear_from": s["linear_from"],
+        "nominal_preload": s["nominal_preload"],
+        "held": lv["held"],
+        "lift_off_onset": s["lift_off_onset"],
+    }
+
+
+def comparison_summary_to_dict(c: dict) -> dict[str, Any]:
+    """The whole-range keys of one model pair: models, intervals, deflection exponents."""
     return {
         "models": list(c["models"]),
         "intervals": c["intervals"],
-        "disagree": json_array(c["disagree"]),
-        "deflection_ratio": {k: json_array(v) for k, v in c["deflection_ratio"].items()},
         "deflection_exponents": {
             m: {k: json_number(v) for k, v in d.items()}
             for m, d in c["deflection_exponents"].items()
@@ -311,23 +351,38 @@ def comparison_to_dict(c: dict) -> dict[str, Any]:
     }
 
 
-def sweep_to_dict(results: dict, comparison: list, path: str) -> dict[str, Any]:
-    """The ``--json`` object: the first model's keys at the top level (``model`` names
-    it), and with several models ``models: {name: {...}}`` and ``comparison``."""
-    first = next(iter(results.values()))
-    out = {
-        "file": path,
-        **result_to_dict(first),
-        "units": {
-            "preloads": "N",
-            "deflections": "m",
-            "linear_stiffness": "N/m",
-            "eigenvalues": "dimensionless (S^T K S, Section V-A)",
-        },
+def comparison_to_dict(c: dict, levels: dict[str, Any] | None = None) -> dict[str, Any]:
+    """One entry of ``comparison``; ``levels`` as in :func:`result_to_dict` (keys
+    ``disagree`` and ``deflection_ratio``)."""
+    lv = levels or {
+        "disagree": json_array(c["disagree"]),
+        "deflection_ratio": {k: json_array(v) for k, v in c["deflection_ratio"].items()},
     }
+    s = comparison_summary_to_dict(c)
+    return {
+        "models": s["models"],
+        "intervals": s["intervals"],
+        "disagree": lv["disagree"],
+        "deflection_ratio": lv["deflection_ratio"],
+        "deflection_exponents": s["deflection_exponents"],
+    }
+
+
+def sweep_to_dict(
+    results: dict, comparison: list, path: str, levels: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The ``--json`` object: the first model's keys at the top level (``model`` names
+    it), and with several models ``models: {name: {...}}`` and ``comparison``.
+
+    ``levels``: per-level arrays given apart, ``{"models": {name: {...}}, "comparison":
+    [{...}, ...]}`` (see :func:`result_to_dict`); default each result's own."""
+    lm = (levels or {}).get("models", {})
+    lc = (levels or {}).get("comparison", [None] * len(comparison))
+    name, first = next(iter(results.items()))
+    out = {"file": path, **result_to_dict(first, lm.get(name)), "units": dict(SWEEP_UNITS)}
     if len(results) > 1:
-        out["models"] = {name: result_to_dict(r) for name, r in results.items()}
-        out["comparison"] = [comparison_to_dict(c) for c in comparison]
+        out["models"] = {m: result_to_dict(r, lm.get(m)) for m, r in results.items()}
+        out["comparison"] = [comparison_to_dict(c, v) for c, v in zip(comparison, lc)]
     return out
 
 

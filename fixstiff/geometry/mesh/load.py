@@ -25,8 +25,10 @@ def load_mesh(
     *,
     field: str = "part.mesh",
     tol: _tolerances.Tolerances | None = None,
+    cache: bool = True,
 ) -> PartMesh:
-    """Read a part mesh, clean and orient it.
+    """Read a part mesh, clean and orient it -- or take what an earlier run built from
+    the same file content from the mesh cache (:mod:`.cache`).
 
     Vertices closer than ``tol.mesh_merge`` of the bounding-box diagonal are merged (STL
     stores three per triangle; CAD exports round shared corners differently), degenerate
@@ -46,6 +48,8 @@ def load_mesh(
         Fixture-file field named in errors.
     tol : Tolerances, optional
         ``mesh_merge`` and the :class:`PartMesh` thresholds; default ``DEFAULT``.
+    cache : bool
+        Use the mesh cache (unless :func:`.cache.disabled`); False: read the file.
 
     Returns
     -------
@@ -66,7 +70,19 @@ def load_mesh(
             expected="a positive factor to metres",
         )
     tol = tol or _tolerances.DEFAULT
-    vertices, faces = read_mesh_file(Path(path), field)
+    path = Path(path)
+    if not cache:
+        return _build(path, float(scale), field, tol)
+    from fixstiff.geometry.mesh import cache as mesh_cache
+
+    return mesh_cache.cached_load(
+        path, float(scale), tol, field, lambda: _build(path, float(scale), field, tol)
+    )
+
+
+def _build(path: Path, scale: float, field: str, tol: _tolerances.Tolerances) -> PartMesh:
+    """:func:`load_mesh` without the cache."""
+    vertices, faces = read_mesh_file(path, field)
     with np.errstate(over="ignore", invalid="ignore"):  # checked just below
         vertices = vertices * float(scale)
         ext = vertices.max(axis=0) - vertices.min(axis=0)

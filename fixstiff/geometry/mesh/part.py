@@ -155,8 +155,70 @@ class PartMesh:
         self._shells = shells
         self._build_edges(topo)
         del topo
-        self._face_tree = BoundedTree(lambda ids: centroids(vertices, faces, ids), self._circum)
+        self._index()
+
+    def _index(self, face_centres: np.ndarray | None = None) -> None:
+        """The search structures over the cleaned arrays: the feature-edge tree and the
+        face tree (``face_centres``: its centroids already in the tree's order, as
+        :meth:`cache_state` keeps them; default computed)."""
+        vertices, faces = self._vertices, self._faces
+        self._feat_ends = vertices[self._feat_vertices]  # (k, 2, 3)
+        mid = self._feat_ends.mean(axis=1)
+        half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
+        self._feat_tree = BoundedTree(mid, half)
+        self.n_sharp_edges = int((self._feat_kind == _KIND_SHARP).sum())
+        self.n_open_edges = int((self._feat_kind == _KIND_OPEN).sum())
+        self.n_nonmanifold_edges = int((self._feat_kind == _KIND_NONMANIFOLD).sum())
+        if face_centres is None:
+            centres = lambda ids: centroids(vertices, faces, ids)  # noqa: E731
+        else:
+            centres = lambda ids: face_centres  # noqa: E731
+        self._face_tree = BoundedTree(centres, self._circum)
         self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
+
+    #: What :meth:`cache_state` returns and :meth:`from_cache_state` takes: name -> the
+    #: attribute it is (``shell_*``: the fields of :class:`Shells`).
+    CACHED = {
+        "vertices": "_vertices",
+        "faces": "_faces",
+        "normals": "_normals",
+        "circum": "_circum",
+        "neighbour": "_neighbour",
+        "feat_vertices": "_feat_vertices",
+        "feat_kind": "_feat_kind",
+        "feat_angle": "_feat_angle",
+    }
+
+    def cache_state(self) -> dict[str, np.ndarray]:
+        """The cleaned mesh as plain arrays (:mod:`.cache`): what :func:`load_mesh` built
+        but the k-d trees, which :meth:`from_cache_state` rebuilds from them, plus the
+        face tree's centroids in its order."""
+        out = {name: getattr(self, attr) for name, attr in self.CACHED.items()}
+        out["face_centres"] = self._face_tree._centres
+        out.update(self._shells.arrays())
+        return out
+
+    @classmethod
+    def from_cache_state(
+        cls,
+        state: dict[str, np.ndarray],
+        shell_notes: tuple[str, ...],
+        *,
+        warnings: list[str],
+        tol: _tolerances.Tolerances,
+        field: str,
+    ) -> PartMesh:
+        """The PartMesh of :meth:`cache_state`'s arrays (already validated by the cache)."""
+        self = cls.__new__(cls)
+        self.warnings = list(warnings)
+        self.tol, self.field = tol, field
+        for name, attr in cls.CACHED.items():
+            setattr(self, attr, state[name])
+        lo, hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
+        self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
+        self._shells = Shells.from_arrays(state, shell_notes)
+        self._index(state["face_centres"])
+        return self
 
     @cached_property
     def mesh(self):
@@ -176,7 +238,8 @@ class PartMesh:
     # ---------------------------------------------------------------- topology
 
     def _build_edges(self, topo: Topology) -> None:
-        """Per face-edge neighbour across smooth edges, and the tree of feature edges."""
+        """Per face-edge neighbour across smooth edges, and the feature edges (their
+        tree is built by :meth:`_index`)."""
         nf = len(self._faces)
         cos_sharp = math.cos(math.radians(self.tol.mesh_sharp_angle))
         neighbour = np.full(3 * nf, -1, dtype=INDEX)
@@ -205,15 +268,8 @@ class PartMesh:
         angle = np.concatenate(sharp_angle + [np.full(n_other, np.nan)])
         order = np.argsort(ids, kind="stable")  # feature edges in edge order
         self._feat_vertices = edge_vertices(self._faces, rows[order])
-        self._feat_ends = self._vertices[self._feat_vertices]  # (k, 2, 3)
         self._feat_kind = kind[order]
         self._feat_angle = angle[order]
-        mid = self._feat_ends.mean(axis=1)
-        half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
-        self._feat_tree = BoundedTree(mid, half)
-        self.n_sharp_edges = int((self._feat_kind == _KIND_SHARP).sum())
-        self.n_open_edges = int((self._feat_kind == _KIND_OPEN).sum())
-        self.n_nonmanifold_edges = int((self._feat_kind == _KIND_NONMANIFOLD).sum())
 
     # ---------------------------------------------------------------- public API
 

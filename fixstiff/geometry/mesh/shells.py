@@ -128,6 +128,34 @@ class Shells:
             return replace(shells, notes=(note,))
         return shells._nest(vertices, faces) if closed.sum() > 1 else shells
 
+    #: The array fields, as :meth:`arrays` names them (``overlaps`` as a (j, 2) array).
+    ARRAYS = (
+        "label",
+        "closed",
+        "volume",
+        "n_faces",
+        "lo",
+        "hi",
+        "container",
+        "depth",
+        "overlaps",
+        "order",
+        "start",
+    )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The shells as ``shell_<field>`` arrays (``notes`` are text, kept apart)."""
+        out = {f"shell_{k}": np.asarray(getattr(self, k)) for k in self.ARRAYS}
+        out["shell_overlaps"] = np.array(self.overlaps, dtype=np.int64).reshape(-1, 2)
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], notes: tuple[str, ...]) -> Shells:
+        """Inverse of :meth:`arrays`."""
+        kw: dict = {k: arrays[f"shell_{k}"] for k in cls.ARRAYS}
+        kw["overlaps"] = tuple((int(a), int(b)) for a, b in kw["overlaps"])
+        return cls(**kw, notes=tuple(notes))
+
     def faces_of(self, s: int | np.integer) -> np.ndarray:
         return self.order[self.start[s] : self.start[s + 1]]
 
