@@ -172,6 +172,33 @@ def test_csv_parses_and_matches(name, models):
             assert np.array_equal(got, r.deflections[ld], equal_nan=True)
 
 
+@pytest.mark.parametrize("name, models", CASES[1:])
+def test_csv_text_is_what_sweep_csv_wrote_before(name, models):
+    """The former ``write_csv``: csv.writer rows of repr'd numbers, empty where not
+    stable, model by model -- the same bytes."""
+    fx = fixture(name)
+    f = levels(fx, 200)
+    res, _ = reference(fx, f, models)
+    first = next(iter(res.values()))
+    loads = list(first.deflections)
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(
+        ["model", "preload_N", "class"]
+        + [f"lambda_{i + 1}" for i in range(first.eigenvalues.shape[1])]
+        + [f"deflection_{ld}_m" for ld in loads]
+    )
+    for r in res.values():
+        for i, p in enumerate(r.preloads):
+            d = [r.deflections[ld][i] for ld in loads]
+            w.writerow(
+                [r.model, repr(float(p)), r.classes[i]]
+                + [repr(float(x)) for x in r.eigenvalues[i]]
+                + ["" if not math.isfinite(x) else repr(float(x)) for x in d]
+            )
+    assert streamed(fx, f, models, 64, "csv")["csv"] == buf.getvalue()
+
+
 def test_log_log_slope_closed_form_and_chunks():
     """y = 3 x^-1/3 exactly: slope -1/3; random data: np.polyfit's slope; any split of
     the points into chunks: the same slope; NaN / non-positive y skipped."""

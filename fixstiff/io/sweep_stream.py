@@ -63,8 +63,11 @@ def _split(a: np.ndarray) -> list[str]:
 
 
 def _rows(a: np.ndarray) -> list[str]:
-    """One JSON array text per row of a 2-D float array."""
-    return [_NON_FINITE.sub("null", json.dumps(r, separators=_COMPACT)) for r in a.tolist()]
+    """The comma-separated JSON numbers of each row of a 2-D float array, without
+    brackets (one encoding of the whole array, split: per-row encoding is ~3x slower)."""
+    if a.shape[0] == 0:
+        return []
+    return _items(a)[1:-1].split("],[")
 
 
 class Writer(Protocol):
@@ -218,10 +221,10 @@ class NdjsonWriter:
         """Per level, the JSON object {load: value} of one column per load."""
         if not self._loads:
             return ["{}"] * n
-        return [
-            "{" + ",".join(f"{k}:{v}" for k, v in zip(self._loads, vals)) + "}"
-            for vals in zip(*columns)
-        ]
+        keyed = [[f"{k}:{v}" for v in col] for k, col in zip(self._loads, columns)]
+        if len(keyed) == 1:
+            return ["{" + x + "}" for x in keyed[0]]
+        return ["{" + ",".join(vals) + "}" for vals in zip(*keyed)]
 
     def add(self, chunk: dict[str, LevelChunk]) -> None:
         for m, c in chunk.items():
@@ -231,7 +234,7 @@ class NdjsonWriter:
             head = f'{{"record":"level","model":{self._model[m]},"index":'
             lines = [
                 f'{head}{c.start + i},"preload":{f},"class":{_CLASS_JSON[k]},'
-                f'"eigenvalues":{e},"deflections":{d},"held":{h}}}\n'
+                f'"eigenvalues":[{e}],"deflections":{d},"held":{h}}}\n'
                 for i, (f, k, e, d, h) in enumerate(
                     zip(_split(c.preloads), c.cls.tolist(), _rows(c.eigenvalues), defl, held)
                 )
@@ -266,14 +269,16 @@ class CsvWriter:
         csv.writer(out).writerow(head)
 
     def add(self, chunk: dict[str, LevelChunk]) -> None:
+        # the text the csv module writes for these rows (str(float) is repr, "\r\n"),
+        # composed from one JSON encoding per column: a row of Python floats through
+        # csv.writer costs ~2x as much; model and class names need no quoting
         for m, c in chunk.items():
             target = self.out if m == self.run.models[0] else self.spools[m].fh
-            defl = [
-                ["" if not np.isfinite(x) else x for x in c.deflections[ld].tolist()]
-                for ld in self.run.loads
-            ]
-            rows = zip(c.preloads.tolist(), c.cls.tolist(), c.eigenvalues.tolist(), *defl)
-            csv.writer(target).writerows([m, f, CLASSES[k], *e, *d] for f, k, e, *d in rows)
+            cells = [_split(c.preloads), [CLASSES[k] for k in c.cls.tolist()]]
+            cells.append(_rows(c.eigenvalues))
+            for ld in self.run.loads:
+                cells.append(["" if x == "null" else x for x in _split(c.deflections[ld])])
+            target.write("".join(f"{m}," + ",".join(row) + "\r\n" for row in zip(*cells)))
 
     def finish(self, summaries: dict[str, ModelSummary], comparisons: list[dict]) -> None:
         for s in self.spools.values():
