@@ -128,9 +128,10 @@ ROWS = 12  # sampled rows per model table
 #: are refined by root finding to 1e-10 whatever the number of levels, and neither a plot
 #: nor a table shows more than a few thousand; the report keeps every level's arrays.
 MAX_LEVELS = 10_000
-#: Most levels of a sweep whose only outputs are streamed (--json, --format, --csv):
-#: memory is the chunk's plus ~10 bytes per level (the preload and a class index per
-#: model), so 10 million levels stay near 100 MB -- while the output is ~2 GB of text.
+#: Most levels of a sweep whose outputs are all streamed (--json or --format, with or
+#: without --csv; no report, plot or page): memory is the chunk's plus ~10 bytes per
+#: level (the preload and a class index per model), so 10 million levels stay near
+#: 200 MB -- while the output is ~1-2 GB of text.
 MAX_STREAM_LEVELS = 10_000_000
 PLOT_FORMATS = (".png", ".svg", ".pdf")
 
