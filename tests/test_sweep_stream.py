@@ -261,6 +261,17 @@ def test_cli_json_is_the_non_streaming_object():
     assert "\n  " not in r.stdout
 
 
+def test_cli_json_waits_for_the_plot(tmp_path):
+    # a plot that cannot be written fails the run (exit 2) before any JSON reaches stdout
+    bad = tmp_path / "missing-dir" / "s.png"
+    r = runner.invoke(app, [*EX9, "--json", "--plot", str(bad)])
+    assert r.exit_code == 2 and r.stdout == "", r.output
+    good = tmp_path / "s.png"
+    r = runner.invoke(app, [*EX9, "--json", "--plot", str(good)])
+    assert r.exit_code == 0, r.output
+    assert good.read_bytes()[:4] == b"\x89PNG" and len(json.loads(r.stdout)["preloads"]) == 200
+
+
 def test_cli_formats_to_files(tmp_path):
     out, table = tmp_path / "s.ndjson", tmp_path / "s.csv"
     r = runner.invoke(

@@ -380,10 +380,11 @@ def _output_format(json_out: bool, fmt: str | None) -> str | None:
     return SweepFormat.JSON.value if json_out else fmt
 
 
-def _stream(run, doc, path: str, fmt, output, csv, *, keep: bool, bar):
+def _stream(run, doc, path: str, fmt, output, csv, *, keep: bool, bar, stdout=None):
     """Every level of ``run`` through the streamed writers (``--csv``, and ``--json`` /
-    ``--format`` on stdout or ``--output``), files written atomically; with ``keep`` also
-    collected into SweepResults (for the report, plot or page), else None."""
+    ``--format`` on ``stdout`` (default ``sys.stdout``) or ``--output``), files written
+    atomically; with ``keep`` also collected into SweepResults (for the report, plot or
+    page), else None."""
     import contextlib
     import sys
 
@@ -402,7 +403,9 @@ def _stream(run, doc, path: str, fmt, output, csv, *, keep: bool, bar):
                     writers.append(sweep_stream.CsvWriter(run, fh))
                 if fmt is not None:
                     out = (
-                        sys.stdout if output is None else stack.enter_context(atomic_write(output))
+                        (stdout or sys.stdout)
+                        if output is None
+                        else stack.enter_context(atomic_write(output))
                     )
                     writers.append(sweep_stream.writer(fmt, run, out, path))
                 if collect is not None:
@@ -515,8 +518,16 @@ def sweep(
         ),
         doc=doc,
     )
+    # with a plot or page, stdout's JSON waits for them: a plot that fails (exit 2) must not
+    # follow a complete JSON document (at most 10,000 levels here: held in memory)
+    import io
+    import sys
+
+    held = io.StringIO() if streamed is not None and output is None and not stream_only else None
     with Progress("sweeping preload levels", 1, enabled=wanted(quiet_bar)) as bar:
-        results = _stream(run, doc, path, streamed, output, csv, keep=not stream_only, bar=bar)
+        results = _stream(
+            run, doc, path, streamed, output, csv, keep=not stream_only, bar=bar, stdout=held
+        )
     if results is None:
         return
     comparison = compare_models(results) if len(results) > 1 else []
@@ -554,6 +565,8 @@ def sweep(
                 fh.write(page)
 
         guarded(_write, path=str(html))
+    if held is not None:
+        sys.stdout.write(held.getvalue())
     if streamed is not None:
         return
     con = console()
