@@ -313,6 +313,9 @@ def test_cli_report_json_csv_and_plot(tmp_path):
     assert r.exit_code == 0, r.output
     assert "failure probability" in r.output and "P(fail)" in r.output
     assert "drivers" in r.output and "deflection.drilling" in r.output
+    # one row per quantity and spread, naming the fixels it applies to
+    assert "| point (tangent plane) | west, east, south, north | normal (sigma 200 µm)" in r.output
+    assert "| load                  | drilling                 | normal (sigma 20 %)" in r.output
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rows = list(csv.DictReader(out.open()))
     assert [int(r["sample"]) for r in rows] == list(range(12))

@@ -8,6 +8,7 @@ import math
 from typing import Any
 
 from fixstiff.study.run import StudyResult
+from fixstiff.study.spec import Spread, Variable
 from fixstiff.study.stats import QUANTILES, Summary
 from fixstiff.units import format_quantity as q
 
@@ -24,9 +25,28 @@ def _value(x: float, unit: str) -> str:
 
 
 def _spread_text(v) -> str:
-    width = q(v.spread.width, "m") if v.unit else f"{v.spread.width:.3g}"
+    width = q(v.spread.width, "m") if v.unit else f"{100 * v.spread.width:.3g} %"
     sym = "sigma" if v.spread.distribution == "normal" else "+-"
     return f"{v.spread.distribution} ({sym} {width})"
+
+
+def _scatter_groups(variables) -> list[tuple[str, list[str], Variable]]:
+    """Rows of the ``scattered`` table: one per quantity and spread, naming the fixels (or
+    loads) it applies to, in order (a point's u and v are one row)."""
+    rows: dict[tuple[str, Spread], list[str]] = {}
+    first: dict[tuple[str, Spread], Variable] = {}
+    for v in variables:
+        owner = v.name.split(".", 1)[1] if v.kind == "load" else v.name.split(".", 1)[0]
+        key = (str(v.kind), v.spread)
+        names = rows.setdefault(key, [])
+        if owner not in names:
+            names.append(owner)
+        first.setdefault(key, v)
+    what = {"point": "point (tangent plane)"}
+    return [
+        (what.get(kind, kind), [] if kind == "preload" else names, first[(kind, spread)])
+        for (kind, spread), names in rows.items()
+    ]
 
 
 def verdict(result: StudyResult, summary: Summary) -> tuple[bool | None, str]:
@@ -77,10 +97,10 @@ def render(result: StudyResult, summary: Summary, con, *, source: str) -> None:
         con.print(Text(line))
 
     t = Table(box=box.ASCII2, title="scattered", title_justify="left")
-    for col in ("variable", "spread", "unit"):
+    for col in ("quantity", "of", "spread", "unit"):
         t.add_column(col)
-    for v in result.spec.variables:
-        t.add_row(Text(v.name), _spread_text(v), v.unit or "factor")
+    for what, names, v in _scatter_groups(result.spec.variables):
+        t.add_row(what, Text(", ".join(names)), _spread_text(v), v.unit or "factor")
     con.print(t)
 
     con.print(
