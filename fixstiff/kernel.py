@@ -20,13 +20,16 @@ from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import statics
 from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
+    TangentHessian,
     finger_curvature_under_load,
     grad_delta,
     hess_delta,
     hess_delta_line,
     hess_delta_pad,
     hess_delta_planar,
+    hess_delta_tangent,
     max_tip_curvature,
+    tangent_hessian,
     tilt_rows,
 )
 from fixstiff.mechanics.stability import classify_batch
@@ -82,11 +85,84 @@ class Kernel:
     tol: Tolerances
     tilt_rows: np.ndarray
     tangent_rows: np.ndarray
+    plan: HessianPlan
+    length: np.ndarray
+    """diag(I, I/l_c) over the analysed DOF, (n,) float [1, 1/m]."""
 
-    @property
-    def length(self) -> np.ndarray:
-        """diag(I, I/l_c) over the analysed DOF, (n,) float [1, 1/m]."""
-        return length_scaling(self.planar, self.l_c)
+
+@dataclass(frozen=True)
+class HessianPlan:
+    """What the overlap Hessians (eqs. 9-11) and the contact stiffnesses need that does
+    not depend on the forces, so that :func:`evaluate` does only the force-dependent part.
+
+    Attributes
+    ----------
+    kappa_max : (k,) float [1/m]
+        :func:`fixstiff.mechanics.overlap.max_tip_curvature` of the fingertips.
+    point : (m,) int
+        The point contacts (neither pads nor lines) in 3-D; all contacts in the plane.
+    tangent : TangentHessian or None
+        Their eqs. (9)-(10) in a tangent basis; None: :func:`hess_delta` as written (a
+        curvature that is not a tangent-plane operator), or planar.
+    flat : (k, n, n) float or None
+        The pads' and lines' Hessians, which do not depend on the overlap (None: none).
+    kappa_A, kappa_B : (k,) float [1/m] or None
+        In-plane curvatures (planar fixtures).
+    springs, controlled, tilting : bool
+        Any contact with a series spring, any force-controlled clamp, any tilting spring
+        (a pad's or a line's): without them their terms are skipped (they would add 0).
+    """
+
+    kappa_max: np.ndarray
+    point: np.ndarray
+    tangent: TangentHessian | None
+    flat: np.ndarray | None
+    kappa_A: np.ndarray | None
+    kappa_B: np.ndarray | None
+    springs: bool
+    controlled: bool
+    tilting: bool
+
+
+def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
+    """The :class:`HessianPlan` of a contact set."""
+    kappa_max = max_tip_curvature(cs.L_A)
+    flags = dict(
+        springs=bool(np.any(cs.compliance > 0)),
+        controlled=bool(np.any(cs.controlled)),
+        tilting=bool(np.any(cs.tilt != 0) or np.any(cs.lines)),
+    )
+    if cs.planar:
+        return HessianPlan(
+            kappa_max,
+            np.arange(cs.k),
+            None,
+            None,
+            cs.kappa_A_inplane,
+            cs.kappa_B_inplane,
+            **flags,
+        )
+    pads, lines = cs.pads, cs.lines
+    point = np.flatnonzero(~(pads | lines))
+    flat = None
+    if np.any(pads | lines):
+        flat = np.zeros((cs.k, 6, 6))
+        if np.any(pads):
+            flat[pads] = hess_delta_pad(cs.p[pads], cs.N[pads])
+        if np.any(lines):
+            rows = np.flatnonzero(lines)
+            flat[rows] = hess_delta_line(
+                cs.p[rows],
+                cs.N[rows],
+                cs.line_axis[rows],
+                cs.tip_radii[rows, 0],
+                cs.line_kappa_B[rows],
+                cs.line_length[rows],
+            )
+    tangent = tangent_hessian(
+        cs.p[point], cs.N[point], cs.L_A[point], cs.L_B[point], tol.tangent_operator
+    )
+    return HessianPlan(kappa_max, point, tangent, flat, None, None, **flags)
 
 
 def build(
@@ -134,6 +210,8 @@ def build(
         if cs.planar
         else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, dof],
         tangent_rows=tangent_rows(cs)[:, :, dof],
+        plan=hessian_plan(cs, tol),
+        length=length_scaling(cs.planar, float(l_c)),
     )
 
 
@@ -141,12 +219,12 @@ def tangent_rows(cs: ContactSet) -> np.ndarray:
     """(k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
     displacement ``t_j . (d + theta x p)`` at each contact (docs/equations.md
     "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row."""
-    from fixstiff.geometry.surface import tangent_basis
+    from fixstiff.geometry.surface import tangent_bases
 
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
     else:
-        T = np.array([tangent_basis(n) for n in cs.N])
+        T = tangent_bases(cs.N)
     return np.concatenate([T, np.cross(cs.p[:, None, :], T)], axis=-1)
 
 
@@ -210,7 +288,9 @@ class State:
         return self.cls <= 1
 
 
-def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.ndarray:
+def hessians(
+    cs: ContactSet, delta: np.ndarray, *, exact: bool = True, plan: HessianPlan | None = None
+) -> np.ndarray:
     """Overlap Hessians over the analysed DOF, (..., k, n, n) float.
 
     eq. (11) for planar fixtures, eqs. (9)-(10) in 3-D, with the compressed finger's
@@ -219,6 +299,8 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
     Parameters
     ----------
     delta : (..., k) float [m]
+    plan : HessianPlan or None
+        The contact set's :func:`hessian_plan` (built here when None).
 
     Raises
     ------
@@ -226,9 +308,10 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
         An overlap reaches a fingertip's radius (no overlap contact is possible).
     """
     d = np.asarray(delta, dtype=float)
-    kappa_max = max_tip_curvature(cs.L_A)
+    plan = hessian_plan(cs) if plan is None else plan
+    kappa_max = plan.kappa_max
     reach = d * kappa_max
-    if np.any(reach >= 1.0):
+    if (reach >= 1.0).any():
         i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
         r = 1.0 / kappa_max[i]
         raise ContactError(
@@ -241,37 +324,36 @@ def hessians(cs: ContactSet, delta: np.ndarray, *, exact: bool = True) -> np.nda
             hint="lower the preload or use a larger, stiffer tip",
         )
     if cs.planar:
-        kA = cs.kappa_A_inplane
+        kA, kB = plan.kappa_A, plan.kappa_B
+        assert kA is not None and kB is not None  # a planar plan has them
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
-        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, cs.kappa_B_inplane)
-    pads, lines = cs.pads, cs.lines
-    flat = pads | lines
-    L_A = np.where(flat[:, None, None], np.eye(3), cs.L_A)  # eq. (9) is not a pad's or line's
-    L_Abar = finger_curvature_under_load(L_A, cs.N, np.where(flat, 0.0, d), exact=exact)
-    H = hess_delta(cs.p, cs.N, L_Abar, cs.L_B)
-    if np.any(pads):
-        H = np.where(pads[:, None, None], hess_delta_pad(cs.p, cs.N), H)
-    if np.any(lines):
-        rows = np.flatnonzero(lines)
-        H_line = hess_delta_line(
-            cs.p[rows],
-            cs.N[rows],
-            cs.line_axis[rows],
-            cs.tip_radii[rows, 0],
-            cs.line_kappa_B[rows],
-            cs.line_length[rows],
-        )
-        H = np.array(np.broadcast_to(H, d.shape + H.shape[-2:]))
-        H[..., rows, :, :] = H_line
+        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, kB)
+    pt = plan.point
+    d_pt = d if plan.flat is None else d[..., pt]
+    if plan.tangent is not None:
+        H_pt = hess_delta_tangent(plan.tangent, d_pt, exact=exact)
+    else:  # a curvature with a normal part: eq. (9) as written
+        N = cs.N[pt]
+        L_Abar = finger_curvature_under_load(cs.L_A[pt], N, d_pt, exact=exact)
+        H_pt = hess_delta(cs.p[pt], N, L_Abar, cs.L_B[pt])
+    if plan.flat is None:
+        return H_pt
+    H = np.array(np.broadcast_to(plan.flat, d.shape + plan.flat.shape[-2:]))
+    H[..., pt, :, :] = H_pt
     return H
 
 
-def contact_stiffness(cs: ContactSet, delta: np.ndarray) -> np.ndarray:
+def contact_stiffness(
+    cs: ContactSet, delta: np.ndarray, plan: HessianPlan | None = None
+) -> np.ndarray:
     """dF/d(approach) : (..., k) float [N/m] at contact overlaps ``delta`` [m]: the contact
     law's f'_i in series with the support and clamp springs (``1 / (1/f' + s)``); zero for
     force-controlled clamps, whose force does not change (docs/equations.md, "Clamped
-    state and loads")."""
+    state and loads").  ``plan`` (:func:`hessian_plan`) skips the terms the contact set
+    does not have."""
     df = cs.law.df(delta)
+    if plan is not None and not (plan.springs or plan.controlled):
+        return df
     with np.errstate(divide="ignore"):  # f' = 0 (a Hertz contact at zero force): 0
         series = np.where(cs.compliance > 0, 1.0 / (1.0 / df + cs.compliance), df)
     return np.where(cs.controlled, 0.0, series)
@@ -289,26 +371,31 @@ def evaluate(
     overlap gradients (a displaced part: the clamped state, a loaded state).
     """
     F = np.atleast_2d(np.asarray(forces, float))
-    cs = kern.cs
+    cs, plan = kern.cs, kern.plan
     delta = cs.law.finv(F)
-    df = contact_stiffness(cs, delta)
-    hess = hessians(cs, delta, exact=kern.exact)
+    df = contact_stiffness(cs, delta, plan)
+    hess = hessians(cs, delta, exact=kern.exact, plan=plan)
     G = kern.grad if grad is None else np.asarray(grad, float)
-    K1 = assemble_K1(df, G) + tilt_stiffness(kern, F)
+    K1 = assemble_K1(df, G)
+    if plan.tilting:
+        K1 = K1 + tilt_stiffness(kern, F, df)
     K2 = assemble_K2(F, hess)
     K = K1 + K2 + kern.K_g
-    if not np.all(np.isfinite(K)):
+    if not np.isfinite(K).all():
         raise ContactError(
             "the stiffness matrix is not finite: a mass, modulus, radius or "
             "preload is far out of range",
             field="",
             value=float(np.max(np.abs(np.nan_to_num(K, nan=np.inf)))),
         )
-    k_c = np.broadcast_to(kern.k_c or _mean_stiffness(cs, F, df), F.shape[:1]).astype(float)
+    if kern.k_c:
+        k_c = np.full(F.shape[:1], float(kern.k_c))
+    else:
+        k_c = _mean_stiffness(cs, F, df).astype(float)
     s = kern.length[None, :] / np.sqrt(k_c)[:, None]
     # k_c or l_c far out of range overflows here; classify_batch names it
     with np.errstate(over="ignore", invalid="ignore"):
-        Ks, K1s, K2s = (M * s[:, :, None] * s[:, None, :] for M in (K, K1, K2))
+        Ks, K1s, K2s = np.array([K, K1, K2]) * s[:, :, None] * s[:, None, :]
     lam, vec, lam1, vec1, zero, cls = classify_batch(K1s, Ks, kern.tol, vectors=vectors)
     return State(
         F, delta, df, hess, K1, K2, K, k_c, s, Ks, K1s, K2s, lam, lam1, vec, vec1, zero, cls, G
@@ -320,7 +407,7 @@ def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
     (delta_i = 0 in the curvature), (B, n, n) float -- the K~2^0 of Proposition 7.2."""
     if not kern.exact:
         return state.K2
-    return assemble_K2(state.forces, hessians(kern.cs, state.delta, exact=False))
+    return assemble_K2(state.forces, hessians(kern.cs, state.delta, exact=False, plan=kern.plan))
 
 
 def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -331,17 +418,19 @@ def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return max_displacement(full_twist(np.atleast_2d(twists), kern.planar), kern.features)
 
 
-def tilt_stiffness(kern: Kernel, forces: np.ndarray) -> np.ndarray:
+def tilt_stiffness(kern: Kernel, forces: np.ndarray, df: np.ndarray | None = None) -> np.ndarray:
     """(B, n, n) [N·m/rad] -- the tilting springs ``sum k_t t t^T`` of the pads (about
     their tangent axes, docs/equations.md "Flat pads", a rectangle's two different,
     "Rectangular pads") and line contacts (about the axis
     across the line, ``k_t = L^2 / 12 f'``, "Line contacts") that carry force; zero
-    without them."""
+    without them.  ``df`` (B, k): the contact stiffnesses at ``forces`` when known."""
     cs = kern.cs
     F = np.atleast_2d(forces)
     k_t = np.broadcast_to(cs.tilt, F.shape + (2,))
     if np.any(cs.lines):  # a line's spring follows its contact stiffness (its first row)
-        line = cs.tilt_lever * contact_stiffness(cs, cs.law.finv(F))
+        if df is None:
+            df = contact_stiffness(cs, cs.law.finv(F), kern.plan)
+        line = cs.tilt_lever * df
         k_t = k_t + np.stack([line, np.zeros_like(line)], axis=-1)
     active = np.where((F > 0)[..., None], k_t, 0.0)  # (B, k, 2)
     B, k = F.shape
@@ -618,7 +707,7 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
     delta = cs.law.finv(F0)
     return statics.ContactModel(
         g=kern.grad,
-        H=hessians(cs, delta, exact=kern.exact),
+        H=hessians(cs, delta, exact=kern.exact, plan=kern.plan),
         delta0=np.where(cs.controlled, delta, delta + cs.compliance * F0),
         c=cs.law.c,
         p=cs.law.p,
@@ -702,5 +791,7 @@ __all__ = [
     "build",
     "evaluate",
     "hessians",
+    "hessian_plan",
+    "HessianPlan",
     "respond",
 ]

@@ -68,6 +68,12 @@ class Tolerances:
         (``hertz_size_ratio``).  Beyond it a warning names the contact.
     eccentricity_xtol : float
         Relative tolerance of the root finder that solves eq. (3) for the eccentricity.
+    tangent_operator : float
+        A curvature matrix counts as acting on the tangent plane alone (``L N = 0``,
+        symmetric) within this fraction of its norm; the kernel then evaluates eqs.
+        (9)-(10) in a tangent basis (docs/equations.md "Overlap Hessians in a tangent
+        basis").  Round-off of a projected matrix is ~1e-16; a larger residual means a
+        curvature with a normal part, which eq. (9) as written handles.
     mesh_flat : float
         A principal curvature fitted on a mesh with ``|kappa| * l_c <= mesh_flat`` (a radius
         beyond 1000 part sizes) is reported as flat (radius ``inf``).
@@ -116,6 +122,7 @@ class Tolerances:
     hertz_size_ratio: float = 0.1
     line_size_ratio: float = 0.1
     eccentricity_xtol: float = 1e-14
+    tangent_operator: float = 1e-12
     mesh_flat: float = 1e-3
     mesh_sharp_angle: float = 30.0
     mesh_edge_clearance: float = 1e-2

@@ -82,3 +82,44 @@ def test_greenwood_approximation_at_moderate_ratios():
     for ratio in (2.0, 5.0, 10.0):
         m, m1 = eccentricity(ratio)
         assert np.sqrt(m1) == pytest.approx(ratio ** (-2 / 3), rel=0.05)
+
+
+def test_eccentricity_slope_against_differences():
+    """The analytic d(radius_ratio)/dm of the Newton solve against central differences
+    (step 1e-6 m: truncation ~1e-12, round-off ~1e-10 of the slope)."""
+    from fixstiff.mechanics.hertz import _ratio_and_slope
+
+    for m in (0.06, 0.2, 0.5, 0.9, 0.99):
+        r, slope = _ratio_and_slope(m)
+        assert r == radius_ratio(m, 1.0 - m)
+        h = 1e-6 * m
+        fd = (radius_ratio(m + h, 1.0 - m - h) - radius_ratio(m - h, 1.0 - m + h)) / (2 * h)
+        assert slope == pytest.approx(fd, rel=1e-6)
+
+
+@pytest.mark.parametrize("ratio", np.geomspace(1.0, 49.99, 60))
+def test_newton_eccentricity_is_the_bracketed_root(ratio):
+    """Newton's m agrees with Brent's on the whole bracket [0, 1) within xtol (1e-14)
+    plus the resolution of eq. (3) in double precision: |f| at either is a few ulps of the
+    ratio, which moves the root by up to 8 eps ratio / f' (and m has its own float
+    spacing; seen: 3.2e-14 of m at m = 0.07, below 1e-14 from m = 0.19 on); roots too near
+    0 are left to the bracket."""
+    from fixstiff.mechanics.hertz import _newton_eccentricity, _ratio_and_slope
+    from fixstiff.numerics import bracketed_root
+    from fixstiff.tolerances import DEFAULT
+
+    xtol = DEFAULT.eccentricity_xtol
+    m_brent = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9, rtol=xtol)
+    m = _newton_eccentricity(ratio, xtol)
+    if m_brent < 0.1:
+        assert m is None or m_brent >= 0.05
+    if m is None:
+        assert eccentricity(ratio)[0] == m_brent  # the bracket, as before
+        return
+    assert eccentricity(ratio) == (m, 1.0 - m)
+    eps, ulp = np.finfo(float).eps, np.spacing(m)
+    _, slope = _ratio_and_slope(m)
+    # each root is within the resolution 8 eps ratio / f' (and a float of m) of the true one
+    resolution = 8 * eps * ratio / slope + ulp
+    assert abs(m - m_brent) <= xtol * m_brent + 2 * resolution
+    assert abs(radius_ratio(m, 1.0 - m) - ratio) <= slope * resolution

@@ -472,3 +472,29 @@ def test_sample_points_lie_on_the_surface(shape):
         assert sp.distance <= 1e-12 + 1e-9 * margin
         checked += 1
     assert checked > 0
+
+
+def test_ellipsoid_newton_root_is_the_bisection_root():
+    """The locator's Newton root of Eberly's G(s) against the bisection to adjacent floats
+    (docs/equations.md "Closest point on an ellipsoid"): the closest points agree to 4 eps
+    of their size (seen 3.7e-16) outside, on and inside the surface, near-degenerate
+    interior points included (where the root is ill-conditioned and the polish to G's sign
+    change keeps them together)."""
+    from fixstiff.geometry.shapes import _bisect_root, _newton_root
+
+    rng = np.random.default_rng(5)
+    scales = [0.5, 1.0, 1.0001, 1 - 1e-9, 1 + 1e-7, 2.0, 100.0, 0.01]
+    n = 0
+    for _ in range(4000):
+        e = np.sort(rng.uniform(0.01, 1, 3) * rng.choice([1.0, 1e-3, 1e3]))[::-1]
+        y = np.abs(rng.normal(size=3)) * e * rng.choice(scales)
+        z = y / e
+        g = float(np.sum(z * z)) - 1.0
+        if g == 0.0 or y[-1] <= 0.0:
+            continue
+        r = (e / e[-1]) ** 2
+        x_newton = r * y / (_newton_root(r, z, g) + r)
+        x_bisect = r * y / (_bisect_root(r, z, g) + r)
+        assert np.max(np.abs(x_newton - x_bisect)) <= 4 * np.finfo(float).eps * np.max(x_bisect)
+        n += 1
+    assert n > 3000

@@ -36,6 +36,8 @@ _INF2 = np.array([math.inf, math.inf])
 _N_SAMPLES = 4096  # dense samples for smooth shapes: the max-deflection error is ~1e-6 l_c
 _N_ARC = 1025  # samples per polygon arc (odd: includes the midpoint); error ~1e-6 r
 _MAX_BISECT = 2200  # enough for bisection of doubles to reach adjacent floats
+_MAX_NEWTON = 200  # monotone Newton: ~log2 of the bracket's scale steps, then quadratic
+_MAX_POLISH = 16  # ulps from Newton's last iterate to the sign change of G
 
 
 def _mm(x: float) -> str:
@@ -699,7 +701,8 @@ def _robust_length(v: np.ndarray) -> float:
 
 def _bisect_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
     """Root s of ``sum (r_i z_i / (s + r_i))^2 = 1`` (Eberly 2013, GetRoot), by bisection
-    down to adjacent floats; ``r`` ends with 1 (the smallest axis)."""
+    down to adjacent floats; ``r`` ends with 1 (the smallest axis).  The reference for
+    :func:`_newton_root`, which the locator uses."""
     n = r * z
     s0 = float(z[-1]) - 1.0
     s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
@@ -718,6 +721,60 @@ def _bisect_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
             s1 = s
         else:
             break
+    return s
+
+
+def _newton_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
+    """The root of :func:`_bisect_root` by Newton's method from the left end of Eberly's
+    bracket (docs/equations.md "Closest point on an ellipsoid"): ``G(s) = sum (n_i / (s +
+    r_i))^2 - 1`` is convex and decreasing on ``s > -1``, so from a point where G >= 0 the
+    iterates rise monotonically to the root without passing it; they stop when a step no
+    longer moves s (a few ulps from the bisection's root).  Bisection takes over should
+    round-off ever push an iterate out of the bracket."""
+    n = r * z
+    s0 = float(z[-1]) - 1.0
+    s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
+    terms = tuple(zip(n.tolist(), r.tolist()))
+
+    def G(s: float) -> float:  # as _bisect_root sums it, so that the two agree in sign
+        return sum((ni / (s + ri)) ** 2 for ni, ri in terms) - 1.0
+
+    s = s0
+    for _ in range(_MAX_NEWTON):
+        Gs, dG = -1.0, 0.0
+        for ni, ri in terms:
+            u = ni / (s + ri)
+            Gs += u * u
+            dG -= 2.0 * u * u / (s + ri)
+        nxt = s - Gs / dG if Gs > 0.0 and dG < 0.0 else s
+        if nxt == s:
+            break
+        if not s < nxt <= s1:
+            return _bisect_root(r, z, g)
+        s = nxt
+    else:
+        return _bisect_root(r, z, g)
+    # polish: the adjacent floats where G changes sign, whose midpoint the bisection
+    # returns -- the same float wherever G is monotone over floats near the root and
+    # resolves them
+    Gs = G(s)
+    if Gs == 0.0:
+        return s
+    lo, hi = s, s
+    for _ in range(_MAX_POLISH):
+        if Gs > 0.0:
+            lo, hi = hi, math.nextafter(hi, math.inf)
+            Gs = G(hi)
+            if Gs <= 0.0:
+                return hi if Gs == 0.0 else 0.5 * (lo + hi)
+        else:
+            lo, hi = math.nextafter(lo, -math.inf), lo
+            Gs = G(lo)
+            if Gs >= 0.0:
+                return lo if Gs == 0.0 else 0.5 * (lo + hi)
+    # no sign change within a few ulps: G is flat to its round-off there (s near 0, whose
+    # ulps are far finer than G's resolution), and every such float is a root as good as
+    # the bisection's
     return s
 
 
@@ -740,7 +797,7 @@ def _closest_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:
         if g == 0.0:
             return y.copy()
         r = (e / e[-1]) ** 2
-        s = _bisect_root(r, z, g)
+        s = _newton_root(r, z, g)
         return r * y / (s + r)
     # y[-1] == 0: the closest point may leave the plane (interior points near the centre)
     denom = e[:-1] ** 2 - e[-1] ** 2

@@ -113,3 +113,31 @@ def tangent_basis(normal: np.ndarray) -> np.ndarray:
         [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]]
     )
     return np.vstack([t1, t2])
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Row norms of (k, 3) v, summed in the order ``np.linalg.norm`` of one row sums."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])
+
+
+def tangent_bases(normals: np.ndarray) -> np.ndarray:
+    """(k, 2, 3) -- :func:`tangent_basis` of each of k normals (k, 3) in one pass, to the
+    bit (the same operations on whole columns)."""
+    N = np.asarray(normals, dtype=float).reshape(-1, 3)
+    n = N / _norms(N)[:, None]
+    zero = np.zeros(len(n))
+    t1 = np.where(
+        (np.abs(n[:, 0]) < 0.9)[:, None],
+        np.stack([zero, -n[:, 2], n[:, 1]], axis=-1),
+        np.stack([n[:, 2], zero, -n[:, 0]], axis=-1),
+    )
+    t1 = t1 / _norms(t1)[:, None]
+    t2 = np.stack(
+        [
+            n[:, 1] * t1[:, 2] - n[:, 2] * t1[:, 1],
+            n[:, 2] * t1[:, 0] - n[:, 0] * t1[:, 2],
+            n[:, 0] * t1[:, 1] - n[:, 1] * t1[:, 0],
+        ],
+        axis=-1,
+    )
+    return np.stack([t1, t2], axis=1)

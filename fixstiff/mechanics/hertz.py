@@ -28,6 +28,8 @@ from fixstiff.tolerances import DEFAULT
 _SERIES_M = 0.05
 # Ratios r1/r2 above this are solved for log(m1) instead of m (e very near 1).
 _LARGE_RATIO = 50.0
+# Newton's iterations for eq. (3) (from Hamrock-Brewe's guess: 3-5 to 1e-14).
+_MAX_NEWTON = 30
 
 
 @lru_cache(maxsize=1)
@@ -64,6 +66,48 @@ def radius_ratio(m: float, m1: float) -> float:
     return d_minus_k / k_minus_e
 
 
+@lru_cache(maxsize=1)
+def _series_ratio() -> float:
+    """radius_ratio at ``m = _SERIES_M``: roots below it are left to the bracket."""
+    return radius_ratio(_SERIES_M, 1.0 - _SERIES_M)
+
+
+def _ratio_and_slope(m: float) -> tuple[float, float]:
+    """radius_ratio(m) = D / B and its derivative in m, for ``_SERIES_M <= m < 1``
+    (docs/equations.md "Eccentricity by Newton's method"): with ``B = (K - E)/m``,
+    ``D = (E/m1 - K)/m``, ``dK/dm = (E - m1 K)/(2 m m1)`` and ``dE/dm = (E - K)/(2 m)``
+    (Abramowitz & Stegun 17.3.10-11), ``B' = (E/(2 m1) - B)/m`` and
+    ``D' = ((E/m1 - K/2)/m1 - D)/m``."""
+    m1 = 1.0 - m
+    big_k, big_e = elliptic_ke(m, m1)
+    B = (big_k - big_e) / m
+    D = (big_e / m1 - big_k) / m
+    dB = (big_e / (2.0 * m1) - B) / m
+    dD = ((big_e / m1 - 0.5 * big_k) / m1 - D) / m
+    return D / B, (dD * B - D * dB) / (B * B)
+
+
+def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
+    """m = e^2 solving eq. (3) by Newton's method from Hamrock and Brewe's approximation
+    ``a/b ~ 1.0339 ratio^0.636`` (J. Lubr. Technol. 105, 1983), for roots at
+    ``m >= _SERIES_M``; None (the caller brackets instead) for smaller ones, where f is
+    too flat for m to be determined to xtol, or should an iterate leave ``[_SERIES_M, 1)``.
+    Stops when a step is below ``xtol m``: the step after it would be below
+    ``(xtol m)^2 f''/f'``, so m is the root to xtol."""
+    m = 1.0 - (1.0339 * ratio**0.636) ** -2.0
+    if m < 2.0 * _SERIES_M or _series_ratio() >= ratio:
+        return None
+    for _ in range(_MAX_NEWTON):
+        r, slope = _ratio_and_slope(m)
+        step = (r - ratio) / slope
+        m -= step
+        if not _SERIES_M <= m < 1.0:
+            return None
+        if abs(step) <= xtol * m:
+            return m
+    return None
+
+
 def eccentricity(
     ratio: float, *, field: str | None = None, xtol: float = DEFAULT.eccentricity_xtol
 ) -> tuple[float, float]:
@@ -91,6 +135,9 @@ def eccentricity(
     if ratio - 1.0 <= 4 * np.finfo(float).eps:
         return 0.0, 1.0
     if ratio < _LARGE_RATIO:
+        m_newton = _newton_eccentricity(ratio, xtol)
+        if m_newton is not None:
+            return m_newton, 1.0 - m_newton
         # bracket: radius_ratio is 1 at m = 0 and grows without bound as m -> 1
         m = bracketed_root(lambda m: radius_ratio(m, 1.0 - m) - ratio, 0.0, 1.0 - 1e-9, rtol=xtol)
         return m, 1.0 - m

@@ -6,6 +6,8 @@ All functions are vectorised over k contacts.  Twists are ordered (v, omega) =
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from fixstiff.errors import ContactError
@@ -107,6 +109,100 @@ def hess_delta(p: np.ndarray, N: np.ndarray, L_Abar: np.ndarray, L_B: np.ndarray
     Q = Mt @ inner @ M + extra
     H = np.swapaxes(P, -1, -2) @ Q @ P
     return sym(H)
+
+
+@dataclass(frozen=True)
+class TangentHessian:
+    """The preload-independent part of eqs. (9)-(10) at k point contacts, written in a
+    tangent basis (docs/equations.md, "Overlap Hessians in a tangent basis").
+
+    With T_i (2, 3) the fingertip's principal directions, ``L_A = T^T diag(alpha) T`` and
+    ``L_B = T^T b T`` (both vanish along N), ``D^2 delta = E + sum_j v_j(delta) G_j``: the
+    twelve entries v of the 2x2 blocks ``-y b``, ``y`` and ``z`` of eq. (9)'s inner matrix
+    carry all the dependence on the overlap.
+
+    Attributes
+    ----------
+    alpha : (k, 2) float [1/m]
+        Principal curvatures of the undeformed fingertips.
+    b : (k, 2, 2) float [1/m]
+        The part's curvature in the fingertip's principal basis.
+    G : (k, 12, 36) float
+        The symmetric 6x6 matrices ``(c_p c_q^T)_s`` (c_p the rows of
+        ``blockdiag(T, T) M P``) that each entry of v multiplies, flattened.
+    E : (k, 6, 6) float [m]
+        ``(P^T [[O, O], [O, (N_hat^T p_hat)_s]] P)_s``.
+    """
+
+    alpha: np.ndarray
+    b: np.ndarray
+    G: np.ndarray
+    E: np.ndarray
+
+
+def tangent_hessian(
+    p: np.ndarray, N: np.ndarray, L_A: np.ndarray, L_B: np.ndarray, rtol: float
+) -> TangentHessian | None:
+    """The :class:`TangentHessian` of k contacts, or None when a curvature matrix does not
+    act on the tangent plane alone (``L N != 0`` or not symmetric, to ``rtol`` of its
+    norm): :func:`hess_delta` then applies as written."""
+    from fixstiff.geometry.surface import tangent_bases
+
+    k = len(p)
+    T0 = tangent_bases(N)
+    T0t = np.swapaxes(T0, -1, -2)
+    alpha, R = np.linalg.eigh(T0 @ L_A @ T0t)  # principal frame of the fingertip
+    T = np.swapaxes(R, -1, -2) @ T0
+    Tt = np.swapaxes(T, -1, -2)
+    b = T @ L_B @ Tt
+    b = 0.5 * (b + np.swapaxes(b, -1, -2))
+    for L, m in ((L_A, alpha[:, :, None] * np.eye(2)), (L_B, b)):
+        scale = np.maximum(np.linalg.norm(L, axis=(-2, -1)), np.finfo(float).tiny)
+        if np.any(np.linalg.norm(L - Tt @ m @ T, axis=(-2, -1)) > rtol * scale):
+            return None
+    # C = blockdiag(T, T) M P of eqs. (9)-(10) = [[T, -T p_hat], [O, T N_hat]] (T N = 0):
+    # rows [t_j, p x t_j] and [0, t_j x N]
+    C = np.zeros((k, 4, 6))
+    C[:, :2, :3] = T
+    C[:, :2, 3:] = np.cross(p[:, None, :], T)
+    C[:, 2:, 3:] = np.cross(T, N[:, None, :])
+    cc = C[:, :, None, :, None] * C[:, None, :, None, :]  # (k, 4, 4, 6, 6): c_p c_q^T
+    G = np.empty((k, 2, 6, 6, 6))  # order of v: per row i, [-(y b)_i., y_i., z_i.]
+    G[:, :, 0:2] = cc[:, :2, :2]
+    G[:, :, 2:4] = cc[:, :2, 2:] + np.swapaxes(cc[:, 2:, :2], 1, 2)  # y and y^T
+    G[:, :, 4:6] = cc[:, 2:, 2:]
+    G = 0.5 * (G + np.swapaxes(G, -1, -2))
+    # P^T [[O, O], [O, X]] P = [[O, O], [O, X]]: P's second block row is [O, I]
+    E = np.zeros((k, 6, 6))
+    E[:, 3:, 3:] = sym(np.swapaxes(hat(N), -1, -2) @ hat(p))
+    return TangentHessian(alpha, b, G.reshape(k, 12, 36), E)
+
+
+_EYE2 = np.eye(2)
+#: Signs that turn a symmetric 2x2 matrix reversed along both axes into its adjugate.
+_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def hess_delta_tangent(
+    plan: TangentHessian, delta: np.ndarray, *, exact: bool = True
+) -> np.ndarray:
+    """Overlap Hessians (..., k, 6, 6) of eqs. (9)-(10) from a :class:`TangentHessian` at
+    overlaps ``delta`` (..., k) [m] -- :func:`hess_delta` with ``L_Abar`` of
+    :func:`finger_curvature_under_load`, its 3x3 products reduced to closed-form 2x2 ones.
+
+    In the fingertip's principal basis ``abar = alpha / (1 - delta alpha)`` (Sec. IV-C)
+    is diagonal; ``z = (abar + b)^-1`` (E4) is the 2x2 adjugate over the determinant and
+    ``y = abar z``, so eq. (9)'s inner matrix is ``[[-y b, y], [y^T, z]]``.
+    """
+    d = np.asarray(delta, dtype=float)
+    alpha, b = plan.alpha, plan.b
+    a = alpha / (1.0 - d[..., None] * alpha) if exact else np.broadcast_to(alpha, d.shape + (2,))
+    S = b + a[..., None] * _EYE2
+    det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
+    z = S[..., ::-1, ::-1] * _ADJUGATE_SIGNS / det[..., None, None]
+    y = a[..., :, None] * z
+    v = np.concatenate([-(y @ b), y, z], axis=-1).reshape(d.shape + (1, 12))
+    return (v @ plan.G).reshape(d.shape + (6, 6)) + plan.E
 
 
 def hess_delta_planar(
@@ -268,9 +364,9 @@ def tilt_rows(
     (k, 3) finite: about its side w's direction a and about ``N x a``); a line
     contact's (``line_axis`` (k, 3) finite) one rotation about ``N x a``, the in-plane
     axis across the line, and a zero row (the tilting springs act on them)."""
-    from fixstiff.geometry.surface import tangent_basis
+    from fixstiff.geometry.surface import tangent_bases
 
-    T = np.array([tangent_basis(n) for n in N])
+    T = tangent_bases(N)
     if pad_axis is not None:
         rect = np.all(np.isfinite(pad_axis), axis=1)
         a = np.nan_to_num(pad_axis)

@@ -133,12 +133,13 @@ def classify_batch(
         A scaled matrix is not finite (k_c or l_c far out of range).
     """
     vec = vec1 = None
+    both = np.array([K_scaled, K1_scaled])  # one LAPACK call, each matrix on its own
     if vectors:
-        lam, vec = np.linalg.eigh(K_scaled)
-        lam1, vec1 = np.linalg.eigh(K1_scaled)
+        lams, (vec, vec1) = np.linalg.eigh(both)
     else:
-        lam, lam1 = np.linalg.eigvalsh(K_scaled), np.linalg.eigvalsh(K1_scaled)
-    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(lam1))):
+        lams = np.linalg.eigvalsh(both)
+    lam, lam1 = lams
+    if not np.isfinite(lams).all():
         raise ContactError(
             "the scaled stiffness matrix is not finite: k_c or l_c is out of "
             "range for this fixture",
