@@ -735,7 +735,7 @@ def bench_batch(cfg, cli: dict | None = None) -> dict:
         modes["dask"] = lambda: study_run.execute(job, workers=2)
     t = interleaved(modes, cfg.batch_repeat, warmup=0)
     labels = {
-        "loop": "`analyze` of each variant in a loop (no requirements, no statistics)",
+        "loop": "`analyze` of each variant in a loop (with each load's lift-off search)",
         "serial": "`study`, this process (analyze + check rules per sample)",
         "dask": "`study --workers 2`, Dask LocalCluster (start-up included)",
     }
@@ -758,11 +758,13 @@ def bench_batch(cfg, cli: dict | None = None) -> dict:
     say(
         f"\nIssue 17's target, {STUDY_TARGET:,} variants/s on one core: "
         f"{met(rate >= STUDY_TARGET)} ({rate:,.0f}/s, {STUDY_TARGET / rate:,.0f}x short). "
-        "Each sample is a full `analyze` (the nonlinear lift-off search of each load case "
-        "takes most of it) -- the batched kernel is not yet fed variant geometry."
+        "Each sample is a whole `analyze` (without the lift-off search, which the study "
+        "skips unless asked) and its rules, one sample at a time: the batched kernel is "
+        "not yet fed variant geometry."
         + (
-            f" Dask speed-up {ratio(t['serial'].median, t['dask'].median)} on 2 workers "
-            f"(1-min load average {os.getloadavg()[0]:.2f})."
+            f" Dask speed-up {ratio(t['serial'].median, t['dask'].median)} on 2 workers, "
+            "the cluster's start-up (about 2 s) included: it pays from a few hundred "
+            f"samples on (1-min load average {os.getloadavg()[0]:.2f})."
             if dask
             else " (dask not installed: `pip install 'fixstiff[dask]'` for the 2-worker row.)"
         )

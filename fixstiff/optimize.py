@@ -74,16 +74,21 @@ def objective_value(analysis: Any, objective: str) -> float:
 
     * ``min_scaled_eigenvalue``: the smallest eigenvalue of the scaled K~ (Section V-A),
       as ``analyze`` reports it;
-    * ``max_deflection``: the largest point deflection ``K^-1 w`` over the load cases
-      [m] (Section VI; NaN when K is not positive definite);
+    * ``max_deflection``: the largest point deflection over the load cases [m], each as
+      the ``max_deflection`` requirement measures it (:func:`fixstiff.check.compared_deflection`:
+      ``K^-1 w``, or the nonlinear deflection where the load is not small; Section VI;
+      NaN when K is not positive definite or a load is not held);
     * ``max_locating_error``: the worst-case point error over the locators' tolerance box
       [m] (Asada and By; NaN when the location is not deterministic).
     """
     if objective == Objective.MIN_SCALED_EIGENVALUE:
         return float(analysis.stability.eigenvalues[0])
     if objective == Objective.MAX_DEFLECTION:
-        worst = analysis.worst_load
-        return math.nan if worst is None else float(worst.max_point_deflection)
+        from fixstiff.check import compared_deflection
+
+        if not analysis.loads or not all(d.holds for d in analysis.loads):
+            return math.nan
+        return max(compared_deflection(d) for d in analysis.loads)
     loc = analysis.locating
     if loc is None or loc.worst_point_error is None:
         return math.nan
@@ -150,9 +155,11 @@ def evaluate_fixture(
         return math.nan, UNANALYSABLE, (f"not analysable: {err.message}",), None
     value = objective_value(an, objective)
     failed = tuple(r.rule for r in results if not r.passed)
-    violation = sum(rule_violation(r) for r in results)
+    gaps = sum(rule_violation(r) for r in results) + (0.0 if math.isfinite(value) else NO_OBJECTIVE)
+    # squashed below UNANALYSABLE: many failed rules (one per load each) must not rank an
+    # analysed layout behind a refused one; 0 stays 0 and the order of gaps is kept
+    violation = UNANALYSABLE * gaps / (1.0 + gaps)
     if not math.isfinite(value):
-        violation += NO_OBJECTIVE
         failed += (f"no {objective}",)
     return value, violation, failed, an
 

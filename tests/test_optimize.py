@@ -503,3 +503,42 @@ def test_rewrite_replaces_block_and_flow_points_and_refuses_shared_ones():
     merged = "fixels:\n  - &a {name: a, point: [0, 0, 1]}\n  - {<<: *a, name: b}\n"
     with pytest.raises(FixtureFileError, match="anchor, alias or merge"):
         rewrite(merged, "f.yaml", {1: np.zeros(3)}, planar=False, source_dir=".", target_dir=".")
+
+
+def _heavy_block():
+    from fixstiff.io.fixture_file import parse_fixture
+
+    heavy = "loads:\n  - {name: cut, force: [150 N, 100 N, -400 N], at: [0, 0, 20 mm]}\n"
+    return parse_fixture(BLOCK + heavy).fixture
+
+
+def test_deflection_objective_is_what_the_requirement_measures():
+    # a load that is not small: the nonlinear deflection exceeds K^-1 w by > 10 %, and the
+    # objective, as the max_deflection rule, takes it (the review's case: load x5)
+    from fixstiff.check import compared_deflection, evaluate
+    from fixstiff.optimize import objective_value
+
+    an = analyze(_heavy_block())
+    assert an.loads and all(d.holds for d in an.loads)
+    d = max(an.loads, key=compared_deflection)
+    assert compared_deflection(d) > 1.05 * d.max_point_deflection  # the nonlinear one
+    value = objective_value(an, "max_deflection")
+    assert value == compared_deflection(d)
+    (rule,) = evaluate(an, {"max_deflection": 1e-9})
+    assert rule.measured == value
+
+
+def test_many_failed_rules_never_rank_behind_a_refused_layout():
+    # the violation of an analysed layout, squashed: 10 g / (1 + g) for a total gap g
+    from fixstiff import optimize as opt
+
+    fx = _heavy_block()
+    rules = {"max_deflection": 1e-12, "min_scaled_eigenvalue": 1e3, "max_locating_error": 1e-12}
+    value, violation, failed, an = opt.evaluate_fixture(fx, rules, "min_scaled_eigenvalue")
+    assert an is not None and len(failed) >= 3
+    assert 0 < violation < opt.UNANALYSABLE
+    previous = 0.0
+    for gaps in (1e-9, 0.5, 3.0, 14.0, 40.0, 1e6):
+        v = opt.UNANALYSABLE * gaps / (1.0 + gaps)
+        assert previous < v < opt.UNANALYSABLE
+        previous = v

@@ -285,3 +285,28 @@ def test_a_large_rectangle_on_a_curved_face_is_warned_about():
     assert cs.rectangles.tolist() == [True, False]
     an = analyze(fx)
     assert any("P: a flat pad of half-diagonal 11.2 mm" in x for x in an.warnings), an.warnings
+
+
+def test_punch_factors_against_independent_values():
+    """The shipped factors (10/20 cells per half-side, quarter symmetry, Richardson) against
+    values this code did not produce, to 1e-4:
+
+    * an independent collocation over the whole rectangle (no symmetry folding, two
+      different gradings, 12/24 cells extrapolated), written for the review of this
+      feature: square f_n 2.30458, f_t 2.08082 about either axis, largest edge lever
+      2.3638 (mid-edge); aspect 0.5: f_n 1.67106, f_t 0.45994 (about x, the short lever)
+      and 1.25730 (about y);
+    * the square's normal stiffness from the electrostatic analogy, k = pi E* C with C the
+      square plate's capacitance, 0.3667874 x its side (in units of 4 pi eps0; e.g.
+      Hwang and Mascagni 2004): f_n = 2 pi 0.3667874 = 2.30459.
+    These pin the tilts and levers, which the other tests take from ``punch`` itself."""
+    from fixstiff.mechanics.punch import rectangle_factors
+
+    sq = rectangle_factors(1.0)
+    assert sq.normal == pytest.approx(2.30458, rel=1e-4)
+    assert sq.normal == pytest.approx(2 * np.pi * 0.3667874, rel=1e-4)
+    assert sq.tilt == pytest.approx([2.08082, 2.08082], rel=1e-4)
+    assert np.max(sq.lever) == pytest.approx(2.3638, rel=1e-4)
+    half = rectangle_factors(0.5)
+    assert half.normal == pytest.approx(1.67106, rel=1e-4)
+    assert half.tilt == pytest.approx([0.45994, 1.25730], rel=1e-4)

@@ -452,3 +452,17 @@ def test_sigterm_ends_the_study_with_the_samples_done(tmp_path):
     rows = list(csv.DictReader(out.open()))
     assert [int(r["sample"]) for r in rows] == list(range(report["samples"]))
     assert sorted(x.name for x in tmp_path.iterdir()) == ["s.csv", "study.yaml"]
+
+
+def test_tip_size_scatter_scales_every_kind_of_tip():
+    from fixstiff.model import Tip
+    from fixstiff.study.sampling import _tip
+
+    assert _tip(Tip.sphere(0.01), 1.1).radii == pytest.approx((0.011, 0.011), rel=1e-15)
+    assert _tip(Tip.pad(0.008), 0.9).pad_radius == pytest.approx(0.0072, rel=1e-15)
+    rect = Tip(pad_size=(0.02, 0.012), pad_axis=np.array([1.0, 0, 0]))
+    assert _tip(rect, 1.1).pad_size == pytest.approx((0.022, 0.0132), rel=1e-15)
+    line = Tip.cylinder(0.004, 0.02, [1.0, 0, 0])
+    scaled = _tip(line, 1.1)
+    assert scaled.cylinder_radius == pytest.approx(0.0044, rel=1e-15)
+    assert scaled.cylinder_length == 0.02

@@ -67,8 +67,12 @@ def tangent_frames(fixture: Fixture) -> np.ndarray:
 
 
 def _tip(tip: Tip, f: float) -> Tip:
+    """The tip with its size scaled by ``f``: a sphere's (or general tip's) radii, a
+    circular pad's radius, a rectangular pad's two sides, a cylinder's radius."""
     if tip.pad_radius is not None:
         return replace(tip, pad_radius=tip.pad_radius * f)
+    if tip.pad_size is not None:
+        return replace(tip, pad_size=(tip.pad_size[0] * f, tip.pad_size[1] * f))
     if tip.cylinder_radius is not None:
         return replace(tip, cylinder_radius=tip.cylinder_radius * f)
     radius = None if tip.radius is None else tip.radius * f
