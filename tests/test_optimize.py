@@ -353,7 +353,11 @@ def test_shipped_example_runs(tmp_path):
     d = json.loads(r.stdout)
     assert d["objective"] == "min_scaled_eigenvalue" and d["seed"] == 1 and d["maxiter"] == 2
     assert [m["fixel"] for m in d["moves"]] == ["L3", "C1"]
-    assert d["improvement"] >= 0
+    # the values are those of the two files' analyses, and the search found a better one
+    before = analyze(load_fixture(src).fixture).stability.eigenvalues[0]
+    after = analyze(load_fixture(out).fixture).stability.eigenvalues[0]
+    assert d["initial"]["value"] == before and d["best"]["value"] == after
+    assert d["improvement"] == pytest.approx(after - before, rel=1e-12) and after > before
     assert d["passed"] == (r.exit_code == 0)
 
 
