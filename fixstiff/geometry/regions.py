@@ -28,6 +28,7 @@ Pure geometry over the part's locator; no I/O.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,8 +68,8 @@ class Placement:
 
 
 @dataclass(frozen=True)
-class Region:
-    """Where one fixel may move.
+class Region(ABC):
+    """Where one fixel may move (abstract: one subclass per :class:`RegionType`).
 
     Attributes
     ----------
@@ -93,13 +94,13 @@ class Region:
 
     kind = ""
 
+    @abstractmethod
     def place(self, x: np.ndarray) -> Placement:
         """The surface point of variables ``x`` (d,) and how far it is outside the region."""
-        raise NotImplementedError
 
+    @abstractmethod
     def encode(self, point: np.ndarray) -> np.ndarray:
         """Variables (d,) inside the bounds whose point is (or is nearest to) ``point``."""
-        raise NotImplementedError
 
 
 @dataclass(frozen=True)
