@@ -37,6 +37,7 @@ def test_distributed_study_equals_serial(cluster, tmp_path, monkeypatch):
     serial, serial_csv = run(job, tmp_path, "serial.csv")
     remote, remote_csv = run(job, tmp_path, "remote.csv", scheduler=cluster.scheduler_address)
     assert remote.n == serial.n == doc.study.samples
+    assert remote.scheduler == cluster.scheduler_address and serial.scheduler is None
     assert np.array_equal(remote.values, serial.values)
     for name, col in serial.columns.items():
         assert np.array_equal(remote.columns[name], col, equal_nan=col.dtype == float), name

@@ -74,7 +74,10 @@ def lines(result: StudyResult, summary: Summary, source: str) -> list[str]:
     if result.interrupted:
         out.append(f"interrupted: {done} were done (the sample file holds them)")
     rate = result.n / result.elapsed if result.elapsed > 0 else math.nan
-    where = f"{result.workers} worker process(es)" if result.workers > 1 else "this process"
+    if result.scheduler is not None:
+        where = f"the Dask cluster at {result.scheduler}"
+    else:
+        where = f"{result.workers} worker process(es)" if result.workers > 1 else "this process"
     out.append(
         f"{done}, seed {result.spec.seed}, in {result.elapsed:.3g} s ({rate:.3g} samples/s, "
         f"{where})"
@@ -191,6 +194,7 @@ def to_dict(result: StudyResult, summary: Summary, source: str, output: str | No
         "interrupted": result.interrupted,
         "elapsed_s": result.elapsed,
         "workers": result.workers,
+        "scheduler": result.scheduler,
         "output": output,
         "variables": [
             {

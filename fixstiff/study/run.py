@@ -196,7 +196,10 @@ class StudyResult:
         The run was stopped before ``spec.samples`` were done.
     elapsed : float [s]
     workers : int
-        Worker processes (1: this process).
+        Worker processes of the local cluster (1: this process); not used with
+        ``scheduler``.
+    scheduler : str or None
+        The address of the existing Dask cluster that ran the study.
     """
 
     spec: StudySpec
@@ -209,6 +212,7 @@ class StudyResult:
     workers: int = 1
     fixture_name: str = ""
     requirements: dict = field(default_factory=dict)
+    scheduler: str | None = None
 
     @property
     def n(self) -> int:
@@ -291,7 +295,8 @@ def _collect(
         errors,
         interrupted,
         elapsed,
-        workers if scheduler is None else 0,
+        workers,
         job.fixture.name,
         job.requirements,
+        scheduler,
     )
