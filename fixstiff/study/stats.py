@@ -28,7 +28,7 @@ QUANTILES = (0.01, 0.05, 0.5, 0.95, 0.99)
 
 
 @dataclass(frozen=True)
-class Distribution:
+class MeasureStats:
     """A measure's distribution over the valid samples where it is defined.
 
     Attributes
@@ -97,7 +97,7 @@ class Summary:
     n, n_invalid : int
     classes : dict
         Stability class (or ``invalid``) -> count.
-    distributions : tuple of Distribution
+    distributions : tuple of MeasureStats
     failures : tuple of Failure
         Per requirement, then ``passed``.
     drivers : dict
@@ -109,7 +109,7 @@ class Summary:
     n: int
     n_invalid: int
     classes: dict[str, int]
-    distributions: tuple[Distribution, ...]
+    distributions: tuple[MeasureStats, ...]
     failures: tuple[Failure, ...]
     drivers: dict[str, tuple[Driver, ...]]
     invalid_messages: tuple[tuple[str, int], ...]
@@ -148,15 +148,15 @@ def spearman(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.mean((rx - rx.mean()) * (ry - ry.mean())) / (sx * sy))
 
 
-def distribution(name: str, unit: str, values: np.ndarray) -> Distribution:
-    """The :class:`Distribution` of one float column."""
+def distribution(name: str, unit: str, values: np.ndarray) -> MeasureStats:
+    """The :class:`MeasureStats` of one float column."""
     x = values[~np.isnan(values)]
     finite = x[np.isfinite(x)]
     if len(x) == 0:
         nan = math.nan
-        return Distribution(name, unit, 0, 0, nan, nan, nan, nan, (nan,) * len(QUANTILES))
+        return MeasureStats(name, unit, 0, 0, nan, nan, nan, nan, (nan,) * len(QUANTILES))
     q = np.quantile(x, QUANTILES, method="inverted_cdf")
-    return Distribution(
+    return MeasureStats(
         name,
         unit,
         len(x),
