@@ -780,13 +780,7 @@ def _read_pad(r: _Reader, spec: dict, field: str) -> Tip:
             raise FixtureFileError(
                 f"a flat pad has no {key}", field=f"{field}.{key}", value=spec[key], expected=pad
             )
-    if r.planar:
-        raise FixtureFileError(
-            "flat pads are 3-D contacts (they carry tilting moments)",
-            field=f"{field}.type",
-            value=TipType.PAD.value,
-            expected="a sphere tip in a planar fixture",
-        )
+    _only_3d(r, field, TipType.PAD, "flat pads are 3-D contacts (they carry tilting moments)")
     if "size" not in spec:
         if "axis" in spec:
             raise FixtureFileError(
@@ -825,6 +819,17 @@ def _read_pad(r: _Reader, spec: dict, field: str) -> Tip:
     return Tip.rectangular_pad((w, h), axis)
 
 
+def _only_3d(r: _Reader, field: str, tip: TipType, message: str) -> None:
+    """Refuse a tip that carries moments in a planar fixture."""
+    if r.planar:
+        raise FixtureFileError(
+            message,
+            field=f"{field}.type",
+            value=tip.value,
+            expected="a sphere tip in a planar fixture",
+        )
+
+
 def _read_cylinder(r: _Reader, spec: dict, field: str) -> Tip:
     """``{type: cylinder, radius, length, axis}``: a cylindrical rest lying on the face (a
     line contact, docs/equations.md "Line contacts"); the axis is checked against the
@@ -837,13 +842,12 @@ def _read_cylinder(r: _Reader, spec: dict, field: str) -> Tip:
                 value=spec[key],
                 expected="{type: cylinder, radius: R, length: L, axis: [ax, ay, az]}",
             )
-    if r.planar:
-        raise FixtureFileError(
-            "cylindrical rests are 3-D contacts (they carry a tilting moment)",
-            field=f"{field}.type",
-            value=TipType.CYLINDER.value,
-            expected="a sphere tip in a planar fixture",
-        )
+    _only_3d(
+        r,
+        field,
+        TipType.CYLINDER,
+        "cylindrical rests are 3-D contacts (they carry a tilting moment)",
+    )
     raw = r.require(spec, "radius", field, "radius: the cylinder's radius, e.g. 10 mm")
     # .inf: a flat face along a line on a cylindrical part (a V-block's face)
     radius = parse_quantity(raw, "length", field=f"{field}.radius", allow_inf=True, size=True)
