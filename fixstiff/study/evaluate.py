@@ -21,8 +21,6 @@ from fixstiff.tolerances import DEFAULT, Tolerances
 
 #: The ``class`` of a sample that could not be analysed.
 INVALID = "invalid"
-#: Rule name of the requirement that every load case is held (:data:`fixstiff.check.LOADS_HELD`).
-_LOADS_HELD = "loads_held"
 
 
 @dataclass(frozen=True)
@@ -96,10 +94,10 @@ def measures(
 def rule_keys(requirements: dict, fixture: Fixture) -> tuple[str, ...]:
     """The requirement keys a study reports, in :data:`fixstiff.check.RULES` order, plus
     ``loads_held`` when the fixture has loads (the implicit rule of ``check``)."""
-    from fixstiff.check import RULES
+    from fixstiff.check import LOADS_HELD, RULES
 
     keys = tuple(k for k in RULES if k in requirements)
-    return keys + ((_LOADS_HELD,) if fixture.loads else ())
+    return keys + ((LOADS_HELD,) if fixture.loads else ())
 
 
 def _factor(x: float | None) -> float:

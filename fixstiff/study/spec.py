@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fixstiff.vocabulary import Distribution, Scatter
+from fixstiff.vocabulary import Scatter
 
 
 @dataclass(frozen=True)
@@ -101,4 +101,4 @@ class StudySpec:
         return replace(self, **changes)
 
 
-__all__ = ["Distribution", "Scatter", "Spread", "StudySpec", "Variable"]
+__all__ = ["Spread", "StudySpec", "Variable"]
