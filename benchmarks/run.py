@@ -710,67 +710,76 @@ STUDY_TARGET = 20_000
 
 
 def bench_batch(cfg, cli: dict | None = None) -> dict:
-    """``fixstiff study`` of the shipped housing example: the bare ``analyze`` loop over the
-    same variants (the floor of the study's pipeline), the study serially, and on a local
-    Dask cluster of 2 workers (start-up included) when the dask extra is installed."""
+    """``fixstiff study`` of the shipped housing example: a loop of ``analyze`` over
+    variants (what a user writes by hand), the study sample by sample (the path of studies
+    the batch does not cover), the batched study serially on one core, and on a local Dask
+    cluster of 2 workers (start-up included) when the dask extra is installed."""
+    from dataclasses import replace
+
     from fixstiff import load_fixture
     from fixstiff.analysis import analyze
     from fixstiff.cli import example_path
     from fixstiff.study import run as study_run
     from fixstiff.study.sampling import sample_values, variant
 
-    n = cfg.variants
+    n, n_slow = cfg.study_variants, cfg.variants
     say(f"## 5. Tolerance study: {n:,} variants (`fixstiff study`)\n")
     doc = load_fixture(example_path("housing_7fixel"))
-    spec = doc.study.replace(samples=n)
-    job = study_run.make_job(doc.fixture, spec, doc.requirements)
+    job = study_run.make_job(doc.fixture, doc.study.replace(samples=n), doc.requirements)
+    slow = replace(job, spec=job.spec.replace(samples=n_slow), batch=None)
+    spec = slow.spec
 
     def loop():
-        for i in range(n):
+        for i in range(n_slow):
             analyze(variant(job.fixture, job.frames, spec.variables, sample_values(spec, i)))
 
-    modes = {"loop": loop, "serial": lambda: study_run.execute(job)}
+    modes = {
+        "loop": (loop, n_slow),
+        "alone": (lambda: study_run.execute(slow), n_slow),
+        "batch": (lambda: study_run.execute(job), n),
+    }
     dask = _importable("dask.distributed")
     if dask:
-        modes["dask"] = lambda: study_run.execute(job, workers=2)
-    t = interleaved(modes, cfg.batch_repeat, warmup=0)
+        modes["dask"] = (lambda: study_run.execute(job, workers=2), n)
+    t = interleaved({k: f for k, (f, _) in modes.items()}, cfg.batch_repeat, warmup=0)
     labels = {
         "loop": "`analyze` of each variant in a loop (with each load's lift-off search)",
-        "serial": "`study`, this process (analyze + check rules per sample)",
-        "dask": "`study --workers 2`, Dask LocalCluster (start-up included)",
+        "alone": "`study`, sample by sample (analyze + check rules per sample)",
+        "batch": "`study`, batched (this process, one core)",
+        "dask": "`study --workers 2`, batched, Dask LocalCluster (start-up included)",
     }
-    rows = [
-        [
-            labels[k],
-            st.fmt(),
-            f"{n / st.median:,.0f} ({n / st.max:,.0f}-{n / st.min:,.0f})",
-            f"{1e3 * st.median / n:.2f}",
-        ]
-        for k, st in t.items()
-    ]
+    rows = []
+    for k, st in t.items():
+        m = modes[k][1]
+        rate = f"{m / st.median:,.0f} ({m / st.max:,.0f}-{m / st.min:,.0f})"
+        rows.append([labels[k], f"{m:,}", st.fmt(), rate, f"{1e6 * st.median / m:,.1f}"])
+    res = study_run.execute(job)
+    alone = len(res.errors)
     say(
-        f"`housing_7fixel` and its `study:` section ({len(spec.variables)} variables: points "
-        "in the tangent plane re-located on the ellipsoid, tip radii, moduli, preload, "
-        f"loads; 2 load cases, 4 requirements). {cfg.batch_repeat} runs of all {n:,}.\n"
+        f"`housing_7fixel` and its `study:` section ({len(job.spec.variables)} variables: "
+        "points in the tangent plane re-located on the ellipsoid, tip radii, moduli, "
+        f"preload, loads; 2 load cases, 4 requirements and loads_held). "
+        f"{cfg.batch_repeat} runs each, interleaved; blocks of {study_run.BATCH_CHUNK} "
+        f"samples. Samples the batch handed to the one-by-one path: {alone} of {n:,}.\n"
     )
-    say(table(["mode", "time for all", "variants/s", "ms/variant"], rows))
-    rate = n / t["serial"].median
+    say(table(["mode", "samples", "time for all", "variants/s", "us/variant"], rows))
+    rate = n / t["batch"].median
+    per = n_slow / t["alone"].median
     say(
         f"\nIssue 17's target, {STUDY_TARGET:,} variants/s on one core: "
-        f"{met(rate >= STUDY_TARGET)} ({rate:,.0f}/s, {STUDY_TARGET / rate:,.0f}x short). "
-        "Each sample is a whole `analyze` (without the lift-off search, which the study "
-        "skips unless asked) and its rules, one sample at a time: the batched kernel is "
-        "not yet fed variant geometry."
+        f"{met(rate >= STUDY_TARGET)} ({rate:,.0f}/s"
+        + ("" if rate >= STUDY_TARGET else f", {STUDY_TARGET / rate:.1f}x short")
+        + f"); the batch is {ratio(rate, per)} the sample-by-sample study."
         + (
-            f" Dask speed-up {ratio(t['serial'].median, t['dask'].median)} on 2 workers, "
-            "the cluster's start-up (about 2 s) included: it pays from a few hundred "
-            f"samples on (1-min load average {os.getloadavg()[0]:.2f})."
+            f" Dask speed-up {ratio(t['batch'].median, t['dask'].median)} on 2 workers, "
+            "the cluster's start-up (about 2 s) included "
+            f"(1-min load average {os.getloadavg()[0]:.2f})."
             if dask
             else " (dask not installed: `pip install 'fixstiff[dask]'` for the 2-worker row.)"
         )
         + "\n"
     )
-    return {"single": t["serial"], "pool": t.get("dask"), "n": n}
+    return {"single": t["batch"], "pool": t.get("dask"), "n": n, "rate": rate}
 
 
 # ---------------------------------------------------------------------------------------
@@ -1142,6 +1151,7 @@ def main(argv: list[str] | None = None) -> None:
         else (10_000, 30_000, 100_000, 300_000, 1_000_000),
         mesh_repeat=2 if args.quick else 3,
         variants=int(os.environ.get("FIXSTIFF_BENCH_VARIANTS", 200 if args.quick else 1000)),
+        study_variants=20_000 if args.quick else 100_000,
         batch_repeat=2 if args.quick else 3,
         sweep_levels=(10, 100) if args.quick else (10, 100, 1000, 10_000),
         process_repeat=3 if args.quick else 5,

@@ -292,11 +292,17 @@ def compared_deflection(d) -> float:
     """The deflection [m] a limit is compared with: the largest point deflection
     ``K^-1 w``, or the nonlinear one where the load is not small (it exceeds ``K^-1 w`` by
     more than ``LINEAR_AGREEMENT``: K^-1 w is no valid answer there)."""
-    x = float(d.max_point_deflection)
     nl = d.nonlinear_max_point_deflection
-    if nl is not None and np.isfinite(nl) and nl > x * (1 + LINEAR_AGREEMENT):
-        return float(nl)
-    return x
+    return float(compared(d.max_point_deflection, np.nan if nl is None else nl))
+
+
+def compared(linear, nonlinear):
+    """:func:`compared_deflection` of arrays: the nonlinear deflection [m] where it is
+    finite and exceeds the linear one by more than ``LINEAR_AGREEMENT``, else the linear."""
+    lin = np.asarray(linear, float)
+    nl = np.asarray(nonlinear, float)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(nl) & (nl > lin * (1 + LINEAR_AGREEMENT)), nl, lin)
 
 
 def _pressure(an, limit: float, **_: Any) -> list[RuleResult]:

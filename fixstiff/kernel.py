@@ -160,7 +160,11 @@ def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
                 cs.line_length[rows],
             )
     tangent = tangent_hessian(
-        cs.p[point], cs.N[point], cs.L_A[point], cs.L_B[point], tol.tangent_operator
+        cs.p[..., point, :],
+        cs.N[..., point, :],
+        cs.L_A[..., point, :, :],
+        cs.L_B[..., point, :, :],
+        tol.tangent_operator,
     )
     return HessianPlan(kappa_max, point, tangent, flat, None, None, **flags)
 
@@ -197,7 +201,7 @@ def build(
     return Kernel(
         cs=cs,
         planar=cs.planar,
-        grad=grad_delta(cs.p, cs.N)[:, dof],
+        grad=grad_delta(cs.p, cs.N)[..., dof],
         K_g=np.zeros((n, n)) if K_g is None else np.asarray(K_g, float),
         l_c=float(l_c),
         k_c=k_c,
@@ -208,15 +212,15 @@ def build(
         tol=tol,
         tilt_rows=np.zeros((cs.k, 2, n))
         if cs.planar
-        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, dof],
-        tangent_rows=tangent_rows(cs)[:, :, dof],
+        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[..., dof],
+        tangent_rows=tangent_rows(cs)[..., dof],
         plan=hessian_plan(cs, tol),
         length=length_scaling(cs.planar, float(l_c)),
     )
 
 
 def tangent_rows(cs: ContactSet) -> np.ndarray:
-    """(k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
+    """(..., k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
     displacement ``t_j . (d + theta x p)`` at each contact (docs/equations.md
     "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row."""
     from fixstiff.geometry.surface import tangent_bases
@@ -224,8 +228,8 @@ def tangent_rows(cs: ContactSet) -> np.ndarray:
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
     else:
-        T = tangent_bases(cs.N)
-    return np.concatenate([T, np.cross(cs.p[:, None, :], T)], axis=-1)
+        T = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
+    return np.concatenate([T, np.cross(cs.p[..., None, :], T)], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -748,7 +752,7 @@ def respond(
     kern: Kernel, state: State, wrenches: np.ndarray, select: np.ndarray | None = None
 ) -> Response:
     """Twists, maximal point deflections and contact forces of ``state`` under
-    ``wrenches`` (L, n) [N, N·m].
+    ``wrenches`` (L, n) [N, N·m], or (B, L, n): each selected entry's own.
 
     ``select`` : (B,) bool picks the batch entries to solve (default: all); each must be
     stable (K positive definite).  The result has one row per selected entry.
@@ -760,8 +764,8 @@ def respond(
         K, F, df = K[select], F[select], df[select]
         G = G[select] if G.ndim == 3 else G
     W = np.atleast_2d(np.asarray(wrenches, float))
-    B, L = K.shape[0], W.shape[0]
-    rhs = np.broadcast_to(W.T, (B,) + W.T.shape)
+    B, L = K.shape[0], W.shape[-2]
+    rhs = np.swapaxes(W, -1, -2) if W.ndim == 3 else np.broadcast_to(W.T, (B,) + W.T.shape)
     twist = np.swapaxes(np.linalg.solve(K, rhs), -1, -2)  # (B, L, n)
     # load-major order: neighbouring twists are then close, which the pruned maximum needs
     flat = full_twist(np.swapaxes(twist, 0, 1).reshape(L * B, -1), kern.planar)

@@ -143,11 +143,33 @@ def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
 
 def preloaded_state(kern: kernel.Kernel, forces: np.ndarray) -> BaseState:
     """A paper grasp at its nominal pose with contact forces ``forces`` (k,) [N]; its
-    balance wrench is taken as the external one, so that q = 0 is the equilibrium."""
+    balance wrench is taken as the external one, so that q = 0 is the equilibrium.
+
+    A kernel of B variants (its contact set with a leading batch axis) takes ``forces``
+    (B, k); the state's ``q``, ``wrench`` and ``in_contact`` then have that axis too."""
     model = kernel.static_model(kern, forces)
-    st = statics.state(model, np.zeros((1, model.n)))
+    F = np.asarray(forces, float)
+    B = len(F) if F.ndim == 2 else 1
+    st = statics.state(model, np.zeros((B, model.n)))
+    if F.ndim == 2:
+        w = np.einsum("bk,bki->bi", st.forces, st.grad)
+        return BaseState(model, st.q, st, w, st.forces > 0, 0, 0.0)
     w = np.einsum("k,ki->i", st.forces[0], model.g)
     return BaseState(model, st.q[0], st, w, st.forces[0] > 0, 0, 0.0)
+
+
+def full_load(
+    base: BaseState, wrenches: np.ndarray, linear: np.ndarray, select: np.ndarray | None = None
+) -> statics.Equilibrium:
+    """The states under whole loads: ``wrenches`` (B, n) [N, N·m] on top of the base,
+    each solved from its linear twist ``linear`` (B, n) [m, rad]; ``ok`` False where there
+    is no equilibrium.  ``select`` (B,) int: the base's batch entries the loads act on
+    (a base of one: every load on it)."""
+    q, w, model = np.atleast_2d(base.q), np.atleast_2d(base.wrench), base.model
+    if select is not None:
+        q, w, model = q[select], w[select], model.rows(select)
+    W = np.atleast_2d(np.asarray(wrenches, float))
+    return statics.solve(model, w + W, q + np.atleast_2d(linear), strict=False)
 
 
 @dataclass(frozen=True)
@@ -216,7 +238,8 @@ def respond(
     """Nonlinear response to ``wrench`` (n,) [N, N·m], started from the linear twist
     ``linear`` (n,) [m, rad] (K^-1 w at the base state).  ``search=False`` skips the
     lift-off factor (most of the cost: a root search of nonlinear solves); it is then NaN."""
-    st = _solve_at(base, wrench, 1.0, base.q + linear)
+    eq = full_load(base, wrench, linear)
+    st = eq.state if eq.ok[0] else None
     factor = lift_off_factor(base, wrench, linear, st) if search else np.nan
     first = None
     if factor is not None and not np.isnan(factor):

@@ -22,7 +22,14 @@ from fixstiff.io.fixture_file import load_fixture, parse_fixture
 from fixstiff.io.sample_file import sample_writer
 from fixstiff.study import run as study_run
 from fixstiff.study import study, summarize
-from fixstiff.study.sampling import TRUNCATION, draw, sample_values, variant
+from fixstiff.study.sampling import (
+    TRUNCATION,
+    sample_block,
+    sample_values,
+    transform,
+    uniforms,
+    variant,
+)
 from fixstiff.study.spec import Spread, StudySpec, Variable
 from fixstiff.study.stats import spearman, wilson
 from helpers.study import PLATE, plate_study
@@ -70,10 +77,33 @@ def test_a_sample_depends_only_on_seed_and_index():
     assert not np.array_equal(sample_values(a, 7), sample_values(a.replace(seed=12), 7))
 
 
+def test_a_block_of_samples_is_the_samples_one_by_one():
+    v = Variable("x", "tip_radius", Spread("normal", 0.05), 0)
+    a = spec_of(v, Variable("y", "point", Spread("uniform", 1e-3), 0), seed=11)
+    block = sample_block(a, 5, 45)
+    assert np.array_equal(block, np.array([sample_values(a, i) for i in range(5, 45)]))
+    assert np.array_equal(block[10:20], sample_block(a, 15, 25))  # any split of the run
+
+
+def test_uniforms_are_uniform_and_uncorrelated():
+    from scipy import stats
+
+    u = uniforms(3, 0, 20_000, 4)
+    assert 0.0 <= u.min() and u.max() < 1.0
+    for j in range(4):  # Kolmogorov-Smirnov against U(0, 1); p < 1e-4 would be a defect
+        assert stats.kstest(u[:, j], "uniform").pvalue > 1e-4
+    # neighbouring samples and variables: |r| of independent columns ~ N(0, 1/sqrt(n))
+    c = np.corrcoef(np.hstack([u[:-1], u[1:]]).T)
+    off = c[~np.eye(8, dtype=bool)]
+    assert np.abs(off).max() < 5 / math.sqrt(len(u))
+
+
 def test_normal_draws_are_truncated_and_uniform_draws_bounded():
-    rng = np.random.default_rng(0)
+    from scipy import stats
+
     n = 40_000
-    x = np.array([draw(Spread("normal", 2.0), rng) for _ in range(n)])
+    u = uniforms(0, 0, n, 2)
+    x = transform(Spread("normal", 2.0), u[:, 0])
     assert np.abs(x).max() <= TRUNCATION * 2.0
     # the truncated normal's standard deviation: sigma sqrt(1 - 2 c phi(c) / (2 Phi(c) - 1))
     c = TRUNCATION
@@ -83,9 +113,14 @@ def test_normal_draws_are_truncated_and_uniform_draws_bounded():
     # 40k draws: relative standard error of the std ~ 1/sqrt(2n) = 0.35 %; 4 of them
     assert x.std() == pytest.approx(expected, rel=0.014)
     assert abs(x.mean()) < 4 * 2.0 / math.sqrt(n)
-    u = np.array([draw(Spread("uniform", 0.3), rng) for _ in range(n)])
-    assert -0.3 <= u.min() and u.max() <= 0.3
-    assert u.std() == pytest.approx(0.3 / math.sqrt(3), rel=0.014)
+    # the whole distribution: KS against the exact truncated normal's CDF
+    assert stats.kstest(x / 2.0, stats.truncnorm(-c, c).cdf).pvalue > 1e-4
+    # the inverse CDF maps the extreme uniforms to the truncation points
+    ends = transform(Spread("normal", 2.0), np.array([0.0, 1.0]))
+    assert ends == pytest.approx([-2.0 * c, 2.0 * c], rel=1e-12)
+    w = transform(Spread("uniform", 0.3), u[:, 1])
+    assert -0.3 <= w.min() and w.max() <= 0.3
+    assert w.std() == pytest.approx(0.3 / math.sqrt(3), rel=0.014)
 
 
 def test_point_scatter_moves_the_contact_on_the_sphere():

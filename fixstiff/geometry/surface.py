@@ -86,19 +86,19 @@ def curvature_matrix(radii: np.ndarray, directions: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    radii : (2,) float [m]
+    radii : (..., 2) float [m]
         Signed principal radii (``inf`` for flat).
-    directions : (2, 3) float
+    directions : (..., 2, 3) float
         Orthonormal principal directions on the tangent plane.
 
     Returns
     -------
-    L : (3, 3) float [1/m]
+    L : (..., 3, 3) float [1/m]
         ``sum_k d_k d_k^T / r_k`` (Section III-B).
     """
     kappa = 1.0 / np.asarray(radii, dtype=float)
     d = np.asarray(directions, dtype=float)
-    return (d.T * kappa) @ d
+    return (np.swapaxes(d, -1, -2) * kappa[..., None, :]) @ d
 
 
 def tangent_basis(normal: np.ndarray) -> np.ndarray:

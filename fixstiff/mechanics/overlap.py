@@ -19,17 +19,18 @@ def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    p : (k, 3) float [m]
-        Contact points relative to the body origin (``p_i = R z_i``).
-    N : (k, 3) float
+    p : (..., k, 3) float [m]
+        Contact points relative to the body origin (``p_i = R z_i``); leading axes:
+        variants of a fixture.
+    N : (..., k, 3) float
         Inward unit normals of the part.
 
     Returns
     -------
-    (k, 6) float [1, m]
+    (..., k, 6) float [1, m]
         One gradient per row; ``-grad delta_i`` is the unit contact wrench.
     """
-    return -np.hstack([N, np.cross(p, N)])
+    return -np.concatenate([N, np.cross(p, N)], axis=-1)
 
 
 def finger_curvature_under_load(
@@ -143,39 +144,40 @@ class TangentHessian:
 def tangent_hessian(
     p: np.ndarray, N: np.ndarray, L_A: np.ndarray, L_B: np.ndarray, rtol: float
 ) -> TangentHessian | None:
-    """The :class:`TangentHessian` of k contacts, or None when a curvature matrix does not
-    act on the tangent plane alone (``L N != 0`` or not symmetric, to ``rtol`` of its
-    norm): :func:`hess_delta` then applies as written."""
+    """The :class:`TangentHessian` of k contacts (``p, N`` (..., k, 3), ``L_A, L_B``
+    (..., k, 3, 3); leading axes: variants of a fixture), or None when a curvature matrix
+    does not act on the tangent plane alone (``L N != 0`` or not symmetric, to ``rtol`` of
+    its norm): :func:`hess_delta` then applies as written."""
     from fixstiff.geometry.surface import tangent_bases
 
-    k = len(p)
-    T0 = tangent_bases(N)
+    lead = p.shape[:-1]
+    T0 = tangent_bases(N).reshape(lead + (2, 3))
     T0t = np.swapaxes(T0, -1, -2)
     alpha, R = np.linalg.eigh(T0 @ L_A @ T0t)  # principal frame of the fingertip
     T = np.swapaxes(R, -1, -2) @ T0
     Tt = np.swapaxes(T, -1, -2)
     b = T @ L_B @ Tt
     b = 0.5 * (b + np.swapaxes(b, -1, -2))
-    for L, m in ((L_A, alpha[:, :, None] * np.eye(2)), (L_B, b)):
+    for L, m in ((L_A, alpha[..., :, None] * np.eye(2)), (L_B, b)):
         scale = np.maximum(np.linalg.norm(L, axis=(-2, -1)), np.finfo(float).tiny)
         if np.any(np.linalg.norm(L - Tt @ m @ T, axis=(-2, -1)) > rtol * scale):
             return None
     # C = blockdiag(T, T) M P of eqs. (9)-(10) = [[T, -T p_hat], [O, T N_hat]] (T N = 0):
     # rows [t_j, p x t_j] and [0, t_j x N]
-    C = np.zeros((k, 4, 6))
-    C[:, :2, :3] = T
-    C[:, :2, 3:] = np.cross(p[:, None, :], T)
-    C[:, 2:, 3:] = np.cross(T, N[:, None, :])
-    cc = C[:, :, None, :, None] * C[:, None, :, None, :]  # (k, 4, 4, 6, 6): c_p c_q^T
-    G = np.empty((k, 2, 6, 6, 6))  # order of v: per row i, [-(y b)_i., y_i., z_i.]
-    G[:, :, 0:2] = cc[:, :2, :2]
-    G[:, :, 2:4] = cc[:, :2, 2:] + np.swapaxes(cc[:, 2:, :2], 1, 2)  # y and y^T
-    G[:, :, 4:6] = cc[:, 2:, 2:]
+    C = np.zeros(lead + (4, 6))
+    C[..., :2, :3] = T
+    C[..., :2, 3:] = np.cross(p[..., None, :], T)
+    C[..., 2:, 3:] = np.cross(T, N[..., None, :])
+    cc = C[..., :, None, :, None] * C[..., None, :, None, :]  # (..., 4, 4, 6, 6): c_p c_q^T
+    G = np.empty(lead + (2, 6, 6, 6))  # order of v: per row i, [-(y b)_i., y_i., z_i.]
+    G[..., 0:2, :, :] = cc[..., :2, :2, :, :]
+    G[..., 2:4, :, :] = cc[..., :2, 2:, :, :] + np.swapaxes(cc[..., 2:, :2, :, :], -4, -3)
+    G[..., 4:6, :, :] = cc[..., 2:, 2:, :, :]
     G = 0.5 * (G + np.swapaxes(G, -1, -2))
     # P^T [[O, O], [O, X]] P = [[O, O], [O, X]]: P's second block row is [O, I]
-    E = np.zeros((k, 6, 6))
-    E[:, 3:, 3:] = sym(np.swapaxes(hat(N), -1, -2) @ hat(p))
-    return TangentHessian(alpha, b, G.reshape(k, 12, 36), E)
+    E = np.zeros(lead + (6, 6))
+    E[..., 3:, 3:] = sym(np.swapaxes(hat(N), -1, -2) @ hat(p))
+    return TangentHessian(alpha, b, G.reshape(lead + (12, 36)), E)
 
 
 _EYE2 = np.eye(2)
@@ -359,24 +361,25 @@ def hess_delta_line(
 def tilt_rows(
     N: np.ndarray, line_axis: np.ndarray | None = None, pad_axis: np.ndarray | None = None
 ) -> np.ndarray:
-    """(k, 2, 6) float -- a contact's tilts as rows over the DOF: a pad's rotations about
-    the two tangent axes of its face, ``[0, t_j]`` (a rectangular pad's, ``pad_axis``
+    """(..., k, 2, 6) float -- a contact's tilts as rows over the DOF: a pad's rotations
+    about the two tangent axes of its face, ``[0, t_j]`` (a rectangular pad's, ``pad_axis``
     (k, 3) finite: about its side w's direction a and about ``N x a``); a line
     contact's (``line_axis`` (k, 3) finite) one rotation about ``N x a``, the in-plane
-    axis across the line, and a zero row (the tilting springs act on them)."""
+    axis across the line, and a zero row (the tilting springs act on them).  ``N`` (...,
+    k, 3): leading axes are variants of a fixture."""
     from fixstiff.geometry.surface import tangent_bases
 
-    T = tangent_bases(N)
+    T = tangent_bases(N).reshape(N.shape[:-1] + (2, 3))
     if pad_axis is not None:
-        rect = np.all(np.isfinite(pad_axis), axis=1)
+        rect = np.all(np.isfinite(pad_axis), axis=-1)
         a = np.nan_to_num(pad_axis)
-        T[rect, 0] = a[rect]
-        T[rect, 1] = np.cross(N, a)[rect]
+        T[..., rect, 0, :] = a[rect]
+        T[..., rect, 1, :] = np.cross(N, a)[..., rect, :]
     if line_axis is not None:
-        line = np.all(np.isfinite(line_axis), axis=1)
+        line = np.all(np.isfinite(line_axis), axis=-1)
         across = np.cross(N, np.nan_to_num(line_axis))
-        T[line, 0] = across[line]
-        T[line, 1] = 0.0
-    rows = np.zeros((len(N), 2, 6))
-    rows[:, :, 3:] = T
+        T[..., line, 0, :] = across[..., line, :]
+        T[..., line, 1, :] = 0.0
+    rows = np.zeros(N.shape[:-1] + (2, 6))
+    rows[..., 3:] = T
     return rows

@@ -310,6 +310,51 @@ def distribute(
     return Preload(forces, forces / f_T, f_T, source, 0.0, nullity)
 
 
+def distribute_many(
+    W: np.ndarray, l_c: float, total: np.ndarray, pivot: int, tol: Tolerances = DEFAULT
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lemma 4.2 for B variants of an essential grasp of k = n + 1 contacts without
+    gravity: the positive null vector of each unit-wrench matrix, scaled to ``total``.
+
+    The null vector is ``v = (x, 1)`` with ``x`` solving ``A x = -W[:, pivot]`` over the
+    other n columns A (``pivot``: a contact with a large force in the nominal grasp, so
+    that A is well conditioned near it), normalised as :func:`distribute` does (largest
+    component +1, then ``gamma = v / sum v``).  A variant is refused (``ok`` False, to be
+    taken through :func:`distribute` and its named errors) unless its scaled wrench matrix
+    is comfortably of full rank (smallest singular value above ``sqrt(tol.rank)`` of the
+    largest) and every normalised component is above ``tol.force_positive``.
+
+    Parameters
+    ----------
+    W : (B, n, k) float [1, m]
+        :func:`unit_wrenches` of each variant.
+    l_c : float [m]
+    total : (B,) float [N]
+        f_T of each variant.
+    pivot : int
+
+    Returns
+    -------
+    forces : (B, k) float [N]
+    ok : (B,) bool
+    """
+    B, n, k = W.shape
+    Ws = W * length_scaling(n == 3, l_c)[:, None]
+    others = np.delete(np.arange(k), pivot)
+    s2 = np.linalg.eigvalsh(Ws @ np.swapaxes(Ws, -1, -2))  # squared singular values
+    full = (k == n + 1) & (s2[:, 0] > tol.rank * s2[:, -1])
+    A = Ws[:, :, others]
+    A[~full] = np.eye(n)  # refused anyway; keeps the batched solve regular
+    x = np.linalg.solve(A, -Ws[:, :, pivot][..., None])[..., 0]
+    v = np.empty((B, k))
+    v[:, others] = x
+    v[:, pivot] = 1.0
+    v = v / np.take_along_axis(v, np.argmax(np.abs(v), axis=1)[:, None], axis=1)
+    ok = full & (v.min(axis=1) > tol.force_positive)
+    gamma = v / v.sum(axis=1, keepdims=True)
+    return np.asarray(total, float)[:, None] * gamma, ok
+
+
 def _non_essential(
     Ws: np.ndarray, rhs: np.ndarray, nullity: int, scale: np.ndarray, names: list[str]
 ) -> EquilibriumError:

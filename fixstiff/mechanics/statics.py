@@ -45,15 +45,16 @@ class ContactModel:
 
     Attributes
     ----------
-    g : (k, n) float [1, m]
-        Overlap gradients at the reference pose (eq. 8).
-    H : (k, n, n) float [1/m, 1, m]
-        Overlap Hessians at the reference pose (eqs. 9-11).
+    g : (k, n) or (B, k, n) float [1, m]
+        Overlap gradients at the reference pose (eq. 8): one set, or one per batch entry
+        (variants of a fixture).
+    H : (k, n, n) or (B, k, n, n) float [1/m, 1, m]
+        Overlap Hessians at the reference pose (eqs. 9-11), shared or per entry as ``g``.
     delta0 : (k,) or (B, k) float [m]
         Approach at the reference pose (contact overlap plus series deflection): 0 for a
         locator touching at zero force, the preset of a spring clamp, the preload overlap
         of a paper grasp.
-    c, p : (k,) float [N/m^p], [1]
+    c, p : (k,) or (B, k) float [N/m^p], [1]
         Contact laws ``F = c delta^p`` (eq. 2).
     compliance : (k,) float [m/N]
         Series compliance (locator support, clamp spring); 0 for none.
@@ -96,18 +97,26 @@ class ContactModel:
 
     @property
     def n(self) -> int:
-        return self.g.shape[1]
+        return self.g.shape[-1]
+
+    @property
+    def per_entry(self) -> bool:
+        """The geometry (``g``, ``H``, the laws) is given per batch entry."""
+        return self.g.ndim == 3
 
     def rows(self, index: np.ndarray) -> ContactModel:
         """The model of some batch entries (``delta0`` and ``clamp_force`` may be given per
-        entry, (B, k), in a sweep over clamp forces)."""
+        entry, (B, k), in a sweep over clamp forces; the geometry in a study of variants)."""
         from dataclasses import replace
 
         def take(a: np.ndarray) -> np.ndarray:
             # one row per entry; a single row is shared by every entry (broadcast)
             return a[index] if np.ndim(a) == 2 and len(a) > 1 else a
 
-        return replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
+        out = replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
+        if not self.per_entry:
+            return out
+        return replace(out, g=self.g[index], H=self.H[index], c=take(self.c), p=take(self.p))
 
     @property
     def displacement_scale(self) -> np.ndarray:
@@ -196,6 +205,12 @@ def series_energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndar
 def approach(m: ContactModel, q: np.ndarray) -> np.ndarray:
     """``delta_i(q)`` : (B, k) float [m] for displacements q (B, n)."""
     q = np.atleast_2d(q)
+    if m.per_entry:
+        return (
+            m.delta0
+            + np.einsum("bi,bki->bk", q, m.g)
+            + 0.5 * np.einsum("bi,bkij,bj->bk", q, m.H, q)
+        )
     return m.delta0 + q @ m.g.T + 0.5 * np.einsum("bi,kij,bj->bk", q, m.H, q)
 
 
@@ -206,7 +221,7 @@ def state(m: ContactModel, q: np.ndarray) -> ContactState:
     u, F, dF = series_law(m.c, m.p, m.compliance, a)
     F = np.where(m.controlled, m.clamp_force, F)
     dF = np.where(m.controlled, 0.0, dF)
-    grad = m.g + np.einsum("kij,bj->bki", m.H, q)
+    grad = m.g + np.einsum("bkij,bj->bki" if m.per_entry else "kij,bj->bki", m.H, q)
     return ContactState(q, a, u, F, dF, grad)
 
 
@@ -217,11 +232,18 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    stiffness = np.zeros_like(a)
-    if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
-        stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
-    tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
-    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
+    V = elastic.sum(axis=1) + clamps.sum(axis=1) + gravity
+    if _tilting(m):
+        stiffness = np.zeros_like(a)
+        if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
+            stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
+        V = V + 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
+    return V - np.sum(w * q, axis=1)
+
+
+def _tilting(m: ContactModel) -> bool:
+    """Any pad or line with a tilting spring (without one its terms are zero and skipped)."""
+    return bool(np.any(m.tilt != 0) or np.any(m.tilt_lever > 0))
 
 
 def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
@@ -236,16 +258,21 @@ def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
     """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
-    tilts = np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
-    return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T + tilts - w
+    r = np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T
+    if _tilting(m):
+        r = r + np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
+    return r - w
 
 
 def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = None) -> np.ndarray:
     """D^2 V : (B, n, n) float [N/m, N, N·m/rad] -- eq. (7) at the state with the overlap
     Hessians of the reference pose; ``stiffness`` (B, k) replaces the contacts' own."""
     dF = st.stiffness if stiffness is None else stiffness
-    H = np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
-    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U + _tilt_matrix(m, st.approach, st.stiffness)
+    H = m.H if m.per_entry else np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
+    J = K1(dF, st.grad) + K2(st.forces, H) + m.D2U
+    if _tilting(m):
+        J = J + _tilt_matrix(m, st.approach, st.stiffness)
+    return J
 
 
 @dataclass(frozen=True)

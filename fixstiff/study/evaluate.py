@@ -177,16 +177,23 @@ def evaluate_sample(
         elif m.name == "passed":
             row[m.name] = all(passed.values())
         else:
-            row[m.name] = values.get(m.name, _blank(m))
+            row[m.name] = values.get(m.name, blank(m))
     return row, ""
 
 
 def invalid(ms: tuple[Measure, ...], err: FixstiffError) -> tuple[dict[str, Any], str]:
     """The row of a sample that cannot be analysed, and its message."""
-    row = {m.name: _blank(m) for m in ms}
+    row = {m.name: blank(m) for m in ms}
     row["class"] = INVALID
     return row, err.format()
 
 
-def _blank(m: Measure) -> Any:
+def blank(m: Measure) -> Any:
+    """The value of measure ``m`` where it does not apply: NaN, False or ``""``."""
     return {"float": np.nan, "bool": False, "str": ""}[m.kind]
+
+
+def column(m: Measure, items: list) -> np.ndarray:
+    """The values ``items`` of measure ``m`` as an array of its kind."""
+    dtype = {"float": float, "bool": bool, "str": object}[m.kind]
+    return np.array(items, dtype=dtype)

@@ -24,8 +24,17 @@ import numpy as np
 
 from fixstiff.errors import FixstiffError, MissingDependencyError
 from fixstiff.model import Fixture
-from fixstiff.study.evaluate import Measure, evaluate_sample, invalid, measures, rule_keys
-from fixstiff.study.sampling import sample_values, tangent_frames, variant
+from fixstiff.study.batch import BatchPlan
+from fixstiff.study.evaluate import (
+    Measure,
+    blank,
+    column,
+    evaluate_sample,
+    invalid,
+    measures,
+    rule_keys,
+)
+from fixstiff.study.sampling import sample_block, tangent_frames, variant
 from fixstiff.study.spec import StudySpec
 from fixstiff.tolerances import DEFAULT, Tolerances
 
@@ -35,6 +44,10 @@ log = logging.getLogger(__name__)
 #: results) is small against its ~6 ms per sample, small enough to keep two workers
 #: busy and the progress bar moving on a few hundred samples.
 CHUNK = 32
+#: Samples per task of a batched study: large enough that numpy's per-call overhead is
+#: spread over many samples, small enough for the memory of the batched overlap
+#: Hessians (~ 40 kB per sample) and a moving progress bar.
+BATCH_CHUNK = 1024
 #: Chunks in flight per worker on a cluster: enough to hide the scheduler's latency,
 #: few enough that the reorder buffer (and memory) stays small.
 IN_FLIGHT = 4
@@ -53,6 +66,15 @@ class Job:
     measures: tuple[Measure, ...]
     tol: Tolerances = DEFAULT
     lift_off: bool = True
+    batch: BatchPlan | None = None
+    """Set when the samples are evaluated as a batch (:mod:`fixstiff.study.batch`)."""
+    unbatched: str = ""
+    """Why they are not ("" when they are)."""
+
+    @property
+    def chunk(self) -> int:
+        """Samples per task."""
+        return BATCH_CHUNK if self.batch is not None else CHUNK
 
 
 @dataclass(frozen=True)
@@ -83,37 +105,62 @@ def make_job(
     fixture: Fixture, spec: StudySpec, requirements: dict, tol: Tolerances = DEFAULT
 ) -> Job:
     """The study's job: the nominal tangent frames and the measures of the fixture; the
-    lift-off factors are searched when the spec asks or the rules need them."""
+    lift-off factors are searched when the spec asks or the rules need them.  A study the
+    batch can evaluate (:func:`fixstiff.study.batch.why_not`) gets its plan."""
+    from fixstiff.study import batch
+
     lift_off = spec.lift_off_factors or "no_lift_off" in requirements
     ms = measures(fixture, rule_keys(requirements, fixture), lift_off)
-    return Job(fixture, tangent_frames(fixture), spec, dict(requirements), ms, tol, lift_off)
+    frames = tangent_frames(fixture)
+    why = batch.why_not(fixture, requirements, lift_off, spec.variables)
+    bp = None
+    if not why:
+        try:
+            bp = batch.plan(fixture, frames, spec.variables, tol)
+        except FixstiffError as err:  # the nominal fixture itself fails: every sample alone
+            why = err.format()
+    if why:
+        log.info("study evaluated sample by sample: %s", why)
+    return Job(fixture, frames, spec, dict(requirements), ms, tol, lift_off, bp, why)
 
 
 def run_chunk(job: Job, start: int, stop: int) -> Chunk:
-    """Draw and evaluate samples ``start .. stop - 1`` (a Dask task)."""
-    values = np.array([sample_values(job.spec, i) for i in range(start, stop)], float)
-    values = values.reshape(stop - start, len(job.spec.variables))
-    rows, errors = [], []
-    for x in values:
+    """Draw and evaluate samples ``start .. stop - 1`` (a Dask task): as a batch where the
+    job has a plan (the samples it cannot decide alone), else one by one."""
+    values = sample_block(job.spec, start, stop)
+    n = stop - start
+    alone = np.ones(n, bool)
+    columns = {m.name: column(m, [blank(m)] * n) for m in job.measures}
+    errors = [""] * n
+    if job.batch is not None:
+        from fixstiff.study.batch import evaluate_block
+
         try:
-            fx = variant(job.fixture, job.frames, job.spec.variables, x)
-        except FixstiffError as error:  # a moved point off the part, at an edge
-            row, err = invalid(job.measures, error)
+            block = evaluate_block(
+                job.batch, job.spec.variables, job.requirements, job.measures, values
+            )
+        except FixstiffError as err:  # a block the batch cannot evaluate: one by one
+            log.info("samples %d-%d evaluated one by one: %s", start, stop - 1, err.format())
         else:
-            row, err = evaluate_sample(fx, job.requirements, job.measures, job.tol, job.lift_off)
-        rows.append(row)
-        errors.append(err)
-    columns = {m.name: _column(m, [r[m.name] for r in rows]) for m in job.measures}
+            columns, alone = block.columns, block.alone
+    for i in np.flatnonzero(alone):
+        row, errors[i] = _alone(job, values[i])
+        for m in job.measures:
+            columns[m.name][i] = row[m.name]
     return Chunk(start, values, columns, tuple(errors))
 
 
-def _column(m: Measure, items: list) -> np.ndarray:
-    dtype = {"float": float, "bool": bool, "str": object}[m.kind]
-    return np.array(items, dtype=dtype)
+def _alone(job: Job, x: np.ndarray) -> tuple[dict, str]:
+    """One sample through ``analyze`` and ``check`` (:func:`evaluate_sample`)."""
+    try:
+        fx = variant(job.fixture, job.frames, job.spec.variables, x)
+    except FixstiffError as error:  # a moved point off the part, at an edge
+        return invalid(job.measures, error)
+    return evaluate_sample(fx, job.requirements, job.measures, job.tol, job.lift_off)
 
 
-def _ranges(n: int) -> list[tuple[int, int]]:
-    return [(a, min(a + CHUNK, n)) for a in range(0, n, CHUNK)]
+def _ranges(n: int, size: int) -> list[tuple[int, int]]:
+    return [(a, min(a + size, n)) for a in range(0, n, size)]
 
 
 def _serial(job: Job, ranges: list[tuple[int, int]]) -> Iterator[Chunk]:
@@ -250,7 +297,7 @@ def execute(
     if scheduler is None and workers <= 1:
         scheduler = os.environ.get(SCHEDULER_ENV) or None
     n = job.spec.samples
-    ranges = _ranges(n)
+    ranges = _ranges(n, job.chunk)
     chunks = (
         _serial(job, ranges)
         if scheduler is None and workers <= 1
@@ -283,7 +330,7 @@ def _collect(
     nv = len(job.spec.variables)
     values = np.concatenate([c.values for c in got]) if got else np.zeros((0, nv))
     columns = {
-        m.name: (np.concatenate([c.columns[m.name] for c in got]) if got else _column(m, []))
+        m.name: (np.concatenate([c.columns[m.name] for c in got]) if got else column(m, []))
         for m in job.measures
     }
     errors = tuple((c.start + j, e) for c in got for j, e in enumerate(c.errors) if e)

@@ -1,10 +1,11 @@
 """Samples of a tolerance study and the fixture variants they describe.
 
-Sample ``i`` of a study draws its values from its own generator,
-``numpy.random.default_rng([seed, i])``, variable by variable in
-:attr:`StudySpec.variables` order.  A sample is therefore the same whichever worker runs
-it and however the run is split into chunks: a distributed study equals the serial one
-sample for sample.
+Sample ``i`` of a study takes its values from a counter-based generator: the ``j``-th
+variable's uniform number is a hash of ``(seed, i, j)`` (:func:`uniforms`), turned into
+the variable's distribution by its inverse CDF.  A sample is therefore the same whichever
+worker runs it and however the run is split into chunks -- a distributed study equals the
+serial one sample for sample -- and a block of samples is drawn in a few array
+operations.
 
 A point is scattered in the tangent plane of the part at the nominal contact, along the
 principal directions there (``u`` along the first, ``v`` along the second; planar: ``u``
@@ -23,34 +24,69 @@ from fixstiff.model import Fixel, Fixture, Tip
 from fixstiff.study.spec import Spread, StudySpec, Variable
 from fixstiff.vocabulary import Distribution, Scatter
 
-#: A normal scatter is truncated at this many standard deviations (a rejected draw is
-#: drawn again, probability 6.3e-5): a part measured in tolerance has no unbounded
-#: errors, and a relative scatter below 1/TRUNCATION keeps every factor positive.
+#: A normal scatter is truncated at this many standard deviations: a part measured in
+#: tolerance has no unbounded errors, and a relative scatter below 1/TRUNCATION keeps
+#: every factor positive.
 TRUNCATION = 4.0
 
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
 
-def draw(spread: Spread, rng: np.random.Generator) -> float:
-    """One draw of ``spread``: [m] for a point, the relative deviation ``x`` otherwise."""
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    """SplitMix64's output function (Steele, Lea and Flood, OOPSLA 2014): a bijection of
+    uint64 whose outputs over a counter pass BigCrush."""
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    return z ^ (z >> np.uint64(31))
+
+
+def uniforms(seed: int, start: int, stop: int, n: int) -> np.ndarray:
+    """(stop - start, n) float in [0, 1) -- the uniform numbers of samples ``start ..
+    stop - 1``, ``n`` per sample: number j of sample i is the top 53 bits of SplitMix64
+    at counter ``j + 1`` of the stream seeded with ``mix(mix(seed) + (i + 1) golden)``
+    (a stream per sample; numbers of one sample are successive outputs of its stream)."""
+    with np.errstate(over="ignore"):  # uint64 arithmetic is modulo 2^64 by design
+        key = _mix(np.array([seed % 2**64], np.uint64))
+        i = np.arange(start, stop, dtype=np.uint64)
+        stream = _mix(key + (i + np.uint64(1)) * _GOLDEN)
+        j = np.arange(1, n + 1, dtype=np.uint64)
+        bits = _mix(stream[:, None] + j[None, :] * _GOLDEN)
+    return (bits >> np.uint64(11)).astype(float) * 2.0**-53
+
+
+def transform(spread: Spread, u: np.ndarray) -> np.ndarray:
+    """Draws of ``spread`` from uniforms ``u`` [0, 1): [m] for a point, the relative
+    deviation ``x`` otherwise.  A normal's draw is its inverse CDF over the probabilities
+    inside +-TRUNCATION standard deviations (an exact truncated normal)."""
+    w = spread.width
     if spread.distribution == Distribution.UNIFORM:
-        return float(rng.uniform(-spread.width, spread.width))
-    while True:
-        z = float(rng.standard_normal())
-        if abs(z) <= TRUNCATION:
-            return spread.width * z
+        return -w + 2.0 * w * u
+    from scipy.special import ndtr, ndtri
+
+    lo = float(ndtr(-TRUNCATION))
+    return w * ndtri(lo + u * (1.0 - 2.0 * lo))
 
 
-def sample_values(spec: StudySpec, i: int) -> np.ndarray:
-    """The values of sample ``i``.
+def sample_block(spec: StudySpec, start: int, stop: int) -> np.ndarray:
+    """The values of samples ``start .. stop - 1``.
 
     Returns
     -------
-    (n_variables,) float
+    (stop - start, n_variables) float
         Point offsets [m]; factors ``1 + x`` for the relative variables.
     """
-    rng = np.random.default_rng([spec.seed, i])
-    return np.array(
-        [(1.0 if v.relative else 0.0) + draw(v.spread, rng) for v in spec.variables], float
-    )
+    u = uniforms(spec.seed, start, stop, len(spec.variables))
+    out = np.empty_like(u)
+    for j, v in enumerate(spec.variables):
+        out[:, j] = (1.0 if v.relative else 0.0) + transform(v.spread, u[:, j])
+    return out
+
+
+def sample_values(spec: StudySpec, i: int) -> np.ndarray:
+    """The values of sample ``i`` (row 0 of :func:`sample_block` from ``i``)."""
+    return sample_block(spec, i, i + 1)[0]
 
 
 def tangent_frames(fixture: Fixture) -> np.ndarray:

@@ -78,8 +78,9 @@ class StudySpec:
     samples : int
         Number of samples.
     seed : int
-        Seed of the generator; sample ``i`` draws from ``default_rng([seed, i])``, so a
-        sample's values do not depend on how the run is split over workers.
+        Seed of the generator; sample ``i`` draws from a counter-based stream of
+        ``(seed, i)`` (:func:`fixstiff.study.sampling.uniforms`), so a sample's values do
+        not depend on how the run is split over workers.
     max_failure_probability : float or None
         The study fails (exit 1) when the upper end of the confidence interval of the
         probability of failing the requirements exceeds this.

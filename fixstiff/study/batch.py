@@ -1,0 +1,454 @@
+"""Study samples evaluated as a batch: B variants of one fixture through the one kernel.
+
+The variants of a study differ in their geometry (points moved on the part), tip radii,
+moduli, preload and loads.  Where all of these can be written as arrays over the batch --
+a paper grasp of k = n + 1 Hertz point contacts on a part surface that locates points in
+bulk (:meth:`fixstiff.geometry.shapes.Shape.locate_many`), without clamps, gravity,
+friction or a per-fixel geometry override -- a block of samples is evaluated at once:
+
+- the moved points are located on the part in one call, the curvature matrices and the
+  Hertz laws follow as arrays (:func:`fixstiff.mechanics.hertz.hertz_many`);
+- the preload is Lemma 4.2 for every variant (:func:`fixstiff.mechanics.preload.distribute_many`);
+- the kernel (:func:`fixstiff.kernel.build`, :func:`fixstiff.kernel.evaluate`,
+  :func:`fixstiff.kernel.respond`) takes the variants as its batch axis, and the loads go
+  through the same nonlinear solve as ``analyze`` (:func:`fixstiff.response.full_load`);
+- the requirements are judged by the vectorised forms of :mod:`fixstiff.check`'s rules.
+
+A sample the batch cannot decide the way ``analyze`` would (a point at a degenerate place
+of the surface, an eccentricity off the vectorised branch, a preload that is not an
+essential grasp with positive forces, an overlap reaching a tip's radius) is evaluated
+alone by :func:`fixstiff.study.evaluate.evaluate_sample`, which names what is wrong.
+Every other sample equals that evaluation to round-off (tests/test_study_batch.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from fixstiff import kernel
+from fixstiff.geometry.contacts import ContactSet
+from fixstiff.geometry.surface import curvature_matrix
+from fixstiff.mechanics.contact_models import StiffnessLaw
+from fixstiff.mechanics.deflection import full_twist, point_displacements
+from fixstiff.mechanics.overlap import grad_delta, max_tip_curvature
+from fixstiff.mechanics.stability import CLASSES
+from fixstiff.model import Fixture
+from fixstiff.study.evaluate import Measure, blank, column
+from fixstiff.tolerances import DEFAULT, Tolerances
+from fixstiff.vocabulary import Scatter, TipType
+
+#: The requirement keys the batch judges (the others need a whole analysis per sample).
+RULES = (
+    "stability",
+    "min_scaled_eigenvalue",
+    "max_deflection",
+    "max_pressure_ratio",
+    "hertz_valid",
+    "loads_held",
+)
+
+
+@dataclass(frozen=True)
+class BatchPlan:
+    """What a block of samples of one study shares: the nominal contacts and where each
+    variable acts.
+
+    Attributes
+    ----------
+    fixture : Fixture
+    cs : ContactSet
+        The nominal contacts (k of them).
+    l_c : float [m]
+    points : (k, 3) float [m]
+        The fixels' given points (body frame): a moved point starts from it.
+    frames : (k, 2, 3) float
+        Tangent directions the point offsets run along.
+    moved : (k,) bool
+        Fixels whose point is scattered (located again per sample).
+    samples : (M, 3) float [m]
+        The part's surface sample points (the deflection points besides the contacts).
+    yield_pressure : (k,) float [Pa]
+        First-yield peak pressure of each contact (NaN: unknown).
+    pivot : int
+        The contact with the largest force in the nominal grasp
+        (:func:`fixstiff.mechanics.preload.distribute_many`).
+    tol : Tolerances
+    """
+
+    fixture: Fixture
+    cs: ContactSet
+    l_c: float
+    points: np.ndarray
+    frames: np.ndarray
+    moved: np.ndarray
+    samples: np.ndarray
+    yield_pressure: np.ndarray
+    pivot: int
+    tol: Tolerances
+
+
+def why_not(fixture: Fixture, requirements: dict, lift_off: bool, variables) -> str:
+    """Why a study of ``fixture`` cannot be batched ("" when it can)."""
+    fx = fixture.fixels
+    reasons = [
+        (fixture.planar, "a planar fixture"),
+        (fixture.model != "hertz", f"model {fixture.model}"),
+        (fixture.part.surface is None, "no part surface"),
+        (fixture.clamps, "clamps"),
+        (fixture.forces is not None, "measured forces"),
+        (fixture.preload is None, "no total preload"),
+        (fixture.gravity is not None and bool(fixture.part.mass), "gravity"),
+        (len(fx) != 7, f"{len(fx)} contacts (an essential 3-D grasp has 7)"),
+        (any(f.tip.kind != TipType.SPHERE for f in fx), "a pad or line contact"),
+        (any(f.tip.directions is not None for f in fx), "a tip with its own directions"),
+        (any(f.friction is not None for f in fx), "friction"),
+        (any(f.tolerance is not None for f in fx), "locating tolerances"),
+        (any(f.compliance for f in fx), "a support spring"),
+        (
+            any(f.normal is not None or f.part_radii is not None for f in fx),
+            "a fixel's own normal or radii",
+        ),
+        (lift_off, "lift-off factors (a root search per sample)"),
+        (bool(set(requirements) - set(RULES)), "a requirement judged per analysis"),
+        (any(v.kind == Scatter.FORCE for v in variables), "clamp-force scatter"),
+    ]
+    return next((why for bad, why in reasons if bad), "")
+
+
+def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFAULT) -> BatchPlan:
+    """The :class:`BatchPlan` of a study (its fixture passed :func:`why_not`)."""
+    from fixstiff.analysis import default_length, first_yield_pressure, solve_preload
+    from fixstiff.geometry import contacts
+
+    cs = contacts.build(fixture, tol=tol)
+    l_c = fixture.l_c or default_length(fixture, cs)
+    pre, _ = solve_preload(fixture, cs, l_c, tol)
+    surface = fixture.part.surface
+    assert surface is not None  # why_not refuses a part without one
+    moved = np.zeros(len(fixture.fixels), bool)
+    for v in variables:
+        if v.kind == Scatter.POINT:
+            moved[v.index] = True
+    py = [first_yield_pressure(f.material, fixture.part.material) for f in fixture.fixels]
+    return BatchPlan(
+        fixture,
+        cs,
+        float(l_c),
+        np.array([np.asarray(f.point, float) for f in fixture.fixels]),
+        np.asarray(frames, float),
+        moved,
+        np.asarray(surface.sample_points(), float),
+        np.array([np.nan if y is None else y for y in py], float),
+        int(np.argmax(pre.forces)),
+        tol,
+    )
+
+
+@dataclass(frozen=True)
+class Block:
+    """A block of evaluated samples.
+
+    Attributes
+    ----------
+    columns : dict
+        Measure name -> (B,) array; rows of ``alone`` are blank.
+    alone : (B,) bool
+        Samples to be evaluated alone (:func:`fixstiff.study.evaluate.evaluate_sample`).
+    """
+
+    columns: dict[str, np.ndarray]
+    alone: np.ndarray
+
+
+def _factors(bp: BatchPlan, variables, values: np.ndarray) -> dict[str, Any]:
+    """Per-variant inputs from the sampled values (B, n_variables)."""
+    B, k = len(values), len(bp.points)
+    fixture = bp.fixture
+    points = np.broadcast_to(bp.points, (B, k, 3)).copy()
+    tip = np.ones((B, k))
+    modulus = np.ones((B, k))
+    preload = np.ones(B)
+    loads = np.ones((B, len(fixture.loads)))
+    for j, v in enumerate(variables):
+        x = values[:, j]
+        if v.kind == Scatter.POINT:
+            points[:, v.index] += x[:, None] * bp.frames[v.index, v.axis]
+        elif v.kind == Scatter.TIP_RADIUS:
+            tip[:, v.index] *= x
+        elif v.kind == Scatter.MODULUS:
+            modulus[:, v.index] *= x
+        elif v.kind == Scatter.PRELOAD:
+            preload *= x
+        elif v.kind == Scatter.LOAD:
+            loads[:, v.index] *= x
+    return dict(points=points, tip=tip, modulus=modulus, preload=preload, loads=loads)
+
+
+def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Located points, normals, part radii and directions of every variant (B, k, ...),
+    and which variants the bulk locator handled (B,)."""
+    cs, B = bp.cs, len(points)
+    surface = bp.fixture.part.surface
+    assert surface is not None
+    origin = np.asarray(bp.fixture.part.origin, float)
+    k = cs.k
+    nominal = [cs.surface[i] for i in range(k)]
+    geo = {
+        "point": np.broadcast_to(np.array([s.point for s in nominal]), (B, k, 3)).copy(),
+        "normal": np.broadcast_to(cs.N, (B, k, 3)).copy(),
+        "radii": np.broadcast_to(np.array([s.radii for s in nominal]), (B, k, 2)).copy(),
+        "directions": np.broadcast_to(
+            np.array([s.directions for s in nominal]), (B, k, 2, 3)
+        ).copy(),
+    }
+    ok = np.ones(B, bool)
+    if np.any(bp.moved):
+        got = surface.locate_many(points[:, bp.moved])
+        geo["point"][:, bp.moved] = got.point
+        geo["normal"][:, bp.moved] = got.normal
+        geo["radii"][:, bp.moved] = got.radii
+        geo["directions"][:, bp.moved] = got.directions
+        ok &= np.all(got.ok, axis=1)
+    geo["p"] = geo["point"] - origin
+    return geo, ok
+
+
+def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray, Any]:
+    """The variants' contact set (leading batch axis), which variants the vectorised Hertz
+    solve handled, and its result."""
+    from fixstiff.mechanics.hertz import hertz_many
+
+    fixture, cs = bp.fixture, bp.cs
+    dirs = geo["directions"]
+    tip_radii = cs.tip_radii[None] * f["tip"][..., None]
+    L_B = curvature_matrix(geo["radii"], dirs)
+    L_A = curvature_matrix(tip_radii, dirs)
+    part = fixture.part.material.compliance
+    fixel = np.array([fx.material.compliance for fx in fixture.fixels])
+    E_star = 1.0 / (part + fixel[None] / f["modulus"])  # (1 - nu^2) / (x E) per fixel
+    hz = hertz_many(L_A, L_B, geo["normal"], E_star)
+    ok = np.all(hz.ok & np.isfinite(hz.c) & (hz.c > 0), axis=1)
+    c = np.where(hz.ok, hz.c, 1.0)  # refused rows are evaluated alone
+    law = StiffnessLaw(c, np.full(c.shape, 1.5))
+    variants = replace(
+        cs, p=geo["p"], N=geo["normal"], L_A=L_A, L_B=L_B, tip_radii=tip_radii, law=law, hertz=None
+    )
+    return variants, ok, hz
+
+
+def _rows(cs: ContactSet, index: np.ndarray) -> ContactSet:
+    """The contact set of some variants."""
+    law = StiffnessLaw(cs.law.c[index], cs.law.p[index])
+    return replace(
+        cs,
+        p=cs.p[index],
+        N=cs.N[index],
+        L_A=cs.L_A[index],
+        L_B=cs.L_B[index],
+        tip_radii=cs.tip_radii[index],
+        law=law,
+    )
+
+
+def evaluate_block(
+    bp: BatchPlan, variables, requirements: dict, ms: tuple[Measure, ...], values: np.ndarray
+) -> Block:
+    """Evaluate the samples with ``values`` (B, n_variables) as a batch.
+
+    Returns
+    -------
+    Block
+        The measures of every sample the batch decided; ``alone`` marks the others.
+    """
+    from fixstiff.mechanics.preload import distribute_many
+
+    fixture, tol = bp.fixture, bp.tol
+    B = len(values)
+    f = _factors(bp, variables, values)
+    geo, ok = _geometry(bp, f["points"])
+    cs_all, ok_hz, hz = _contacts(bp, geo, f)
+    ok &= ok_hz
+    # unit wrenches (N, p x N) = -grad delta (eq. 8, Lemma 4.2)
+    W = -np.swapaxes(grad_delta(cs_all.p, cs_all.N), -1, -2)
+    assert fixture.preload is not None  # why_not refuses a fixture without one
+    forces, ok_pre = distribute_many(W, bp.l_c, fixture.preload * f["preload"], bp.pivot, tol)
+    ok &= ok_pre
+    # an overlap at a tip's radius has no Hertz contact: analyze names it
+    reach = cs_all.law.finv(np.where(ok[:, None], forces, 0.0)) * max_tip_curvature(cs_all.L_A)
+    ok &= np.all(reach < 1.0, axis=1)
+    good = np.flatnonzero(ok)
+    columns = {m.name: column(m, [blank(m)] * B) for m in ms}
+    if len(good):
+        hz_good = {name: getattr(hz, name)[good] for name in ("r_e", "axes_factor", "m1")}
+        out = _judge(
+            bp,
+            requirements,
+            _rows(cs_all, good),
+            forces[good],
+            f["loads"][good],
+            geo["radii"][good],
+            hz_good,
+        )
+        for name, col in out.items():
+            columns[name][good] = col
+    return Block(columns, ~ok)
+
+
+def _judge(
+    bp: BatchPlan,
+    requirements: dict,
+    cs: ContactSet,
+    forces: np.ndarray,
+    load_factors: np.ndarray,
+    part_radii: np.ndarray,
+    hz: dict[str, np.ndarray],
+) -> dict[str, np.ndarray]:
+    """The measures and verdicts of G variants with contacts ``cs`` and forces (G, k)."""
+    fixture, tol, req = bp.fixture, bp.tol, requirements
+    kern = kernel.build(
+        cs,
+        l_c=bp.l_c,
+        k_c=fixture.k_c,
+        exact=fixture.curvature == "exact",
+        origin=np.asarray(fixture.part.origin, float),
+        points=bp.samples,
+        tol=tol,
+    )
+    st = kernel.evaluate(kern, forces)
+    lam, stable = st.eigenvalues[:, 0], st.stable
+    out: dict[str, np.ndarray] = {
+        "class": np.array(CLASSES, object)[st.cls],
+        "min_scaled_eigenvalue": lam,
+    }
+    verdicts: dict[str, np.ndarray] = {}
+    if "stability" in req:
+        want = req["stability"]
+        verdicts["stability"] = stable if want == "stable" else st.cls == CLASSES.index(want)
+    if "min_scaled_eigenvalue" in req:
+        verdicts["min_scaled_eigenvalue"] = np.isfinite(lam) & (lam >= req["min_scaled_eigenvalue"])
+    wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads]).reshape(-1, 6)
+    held, linear, compared = _loads(kern, st, wrenches, load_factors)
+    for j, ld in enumerate(fixture.loads):
+        out[f"deflection.{ld.name}"] = np.where(held[:, j], compared[:, j], np.nan)
+    if fixture.loads:  # check.loads_held: an unstable grasp has no load cases to fail
+        verdicts["loads_held"] = ~stable | np.all(held, axis=1)
+    if "max_deflection" in req:
+        verdicts["max_deflection"] = _deflection_rule(
+            fixture, req["max_deflection"], stable, held, linear, compared
+        )
+    delta = cs.law.finv(forces)
+    a = np.sqrt(2.0 * hz["r_e"] * delta) * hz["axes_factor"]  # HertzGeometry.semi_axes
+    b = a * np.sqrt(hz["m1"])
+    p0 = 3.0 * cs.law.c * delta**1.5 / (2.0 * np.pi * a * b)  # HertzGeometry.max_pressure
+    known = bool(np.all(np.isfinite(bp.yield_pressure)))
+    worst = np.max(p0 / bp.yield_pressure, axis=1) if known else np.full(len(lam), np.nan)
+    out["max_pressure_ratio"] = worst
+    if "max_pressure_ratio" in req:  # check._pressure
+        verdicts["max_pressure_ratio"] = np.isfinite(worst) & (worst <= req["max_pressure_ratio"])
+    if "hertz_valid" in req:  # check._hertz with analysis.hertz_size_ratio
+        smallest = np.min(np.abs(np.concatenate([part_radii, cs.tip_radii], axis=-1)), axis=-1)
+        size = np.max(a / np.minimum(smallest, bp.l_c), axis=1)
+        valid = np.isfinite(size) & (size <= tol.hertz_size_ratio)
+        verdicts["hertz_valid"] = valid | (not req["hertz_valid"])
+    passed = np.ones(len(lam), bool)
+    for rule, ok in verdicts.items():
+        out[f"pass.{rule}"] = ok
+        passed &= ok
+    out["passed"] = passed
+    return out
+
+
+def _max_deflection(kern: kernel.Kernel, p: np.ndarray, twist: np.ndarray) -> np.ndarray:
+    """(G, L) [m] -- the largest point displacement of twists (G, L, n) over the kernel's
+    shared points and each variant's contact points ``p`` (G, k, 3) (relative to the
+    origin): the deflection points of :func:`fixstiff.analysis.deflection_points`."""
+    G, L, n = twist.shape
+    shared, _ = kernel.displacement(kern, np.swapaxes(twist, 0, 1).reshape(L * G, n))
+    t6 = full_twist(twist, kern.planar)
+    u = point_displacements(t6, p[:, None], np.zeros(3))  # (G, L, k, 3)
+    at_contacts = np.linalg.norm(u, axis=-1).max(axis=-1)
+    return np.maximum(shared.reshape(L, G).T, at_contacts)
+
+
+def _loads(
+    kern: kernel.Kernel, st: kernel.State, wrenches: np.ndarray, factors: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per variant and load case: held (G, L) bool, the linear and the compared deflection
+    (G, L) [m] (:func:`fixstiff.check.compared`) under ``factors`` (G, L) times the load
+    ``wrenches`` (L, n), from the linear response and the nonlinear solve of ``analyze``
+    (stable variants only; the others are not held and have NaN)."""
+    from fixstiff import response
+    from fixstiff.check import compared
+    from fixstiff.response import LINEAR_AGREEMENT
+
+    G, L = factors.shape
+    held = np.zeros((G, L), bool)
+    linear = np.full((G, L), np.nan)
+    both = np.full((G, L), np.nan)
+    sel = np.flatnonzero(st.stable)
+    if L == 0 or not len(sel):
+        return held, linear, both
+    W = factors[sel][:, :, None] * wrenches[None]  # (S, L, n)
+    resp = kernel.respond(kern, st, W, select=st.stable)
+    p = kern.cs.p[sel]
+    lin = _max_deflection(kern, p, resp.twist)
+    base = response.preloaded_state(kern, st.forces)
+    nl = np.full((len(sel), L), np.nan)
+    reach = _reach(kern, p)
+    for j in range(L):
+        eq = response.full_load(base, W[:, j], resp.twist[:, j], select=sel)
+        lifted = np.any(base.in_contact[sel] & (eq.state.forces <= 0), axis=1)
+        held[sel, j] = eq.ok & ~lifted
+        twist = np.where(eq.ok[:, None], eq.state.q - base.q[sel], 0.0)
+        # |v + w x r| moves by at most |dv| + |dw| max|r| from the linear twist: where that
+        # keeps the nonlinear maximum within LINEAR_AGREEMENT of the linear one, the
+        # compared deflection is the linear one and the maximum is not needed
+        dt = twist - resp.twist[:, j]
+        bound = (
+            lin[:, j]
+            + np.linalg.norm(dt[:, :3], axis=1)
+            + reach * np.linalg.norm(dt[:, 3:], axis=1)
+        )
+        need = np.flatnonzero(eq.ok & (bound * (1 + 1e-9) >= lin[:, j] * (1 + LINEAR_AGREEMENT)))
+        if len(need):
+            nl[need, j] = _max_deflection(kern, p[need], twist[need, None])[:, 0]
+    linear[sel] = lin
+    both[sel] = compared(lin, nl)
+    return held, linear, both
+
+
+def _reach(kern: kernel.Kernel, p: np.ndarray) -> np.ndarray:
+    """(G,) [m] -- the largest distance from the origin of any deflection point: the
+    kernel's shared points and each variant's contacts ``p`` (G, k, 3)."""
+    assert kern.features is not None  # built with points
+    shared = float(np.sqrt(np.max(kern.features[4] + kern.features[5] + kern.features[6])))
+    return np.maximum(shared, np.linalg.norm(p, axis=-1).max(axis=-1))
+
+
+def _deflection_rule(
+    fixture: Fixture,
+    limit: float | dict,
+    stable: np.ndarray,
+    held: np.ndarray,
+    linear: np.ndarray,
+    compared: np.ndarray,
+) -> np.ndarray:
+    """check._deflection over the variants: a named limit fails where its load has no
+    valid deflection (an unstable grasp, a load not held, a non-finite one) or exceeds it;
+    one limit applies to every load, and fails without loads."""
+    names = [ld.name for ld in fixture.loads]
+    each = stable[:, None] & held & np.isfinite(linear)
+    if isinstance(limit, dict):
+        out = np.ones(len(stable), bool)
+        for name, lim in limit.items():
+            if name not in names:
+                return np.zeros(len(stable), bool)
+            j = names.index(name)
+            out &= each[:, j] & (compared[:, j] <= lim)
+        return out
+    if not names:
+        return np.zeros(len(stable), bool)
+    return np.all(each & (compared <= float(limit)), axis=1)
