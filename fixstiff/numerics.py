@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 
 def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
     """Complete elliptic integrals K(m) and E(m) by the arithmetic-geometric mean.
@@ -42,6 +44,55 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
             break
     K = math.pi / (2.0 * a)
     return K, K * (1.0 - s)
+
+
+def elliptic_ke_many(m: np.ndarray, m1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`elliptic_ke` of arrays ``m``, ``m1`` (broadcast together), entry by entry the
+    same operations and the same stopping rule: each entry stops updating once
+    ``|a - b| <= 1e-16 a`` and ``2^(n-1) c_n^2 <= 1e-17``, or once the step leaves it
+    unchanged (so the values are the scalar function's to the bit); the iteration ends
+    when every entry has stopped."""
+    m, m1 = np.broadcast_arrays(np.asarray(m, dtype=float), np.asarray(m1, dtype=float))
+    shape = m.shape
+    a_out = np.ones(m.size)
+    s_out = 0.5 * m.reshape(-1)
+    # the entries still iterating, compacted (idx: where they go in the output)
+    idx = np.arange(m.size)
+    a, b, c2, s = a_out.copy(), np.sqrt(m1.reshape(-1)), m.reshape(-1).copy(), s_out.copy()
+    weight = 0.5
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(64):
+            if idx.size == 0:
+                break
+            a0, b0 = a, b
+            a, b = 0.5 * (a0 + b0), np.sqrt(a0 * b0)
+            c2 = c2 * c2 / (16.0 * a * a)  # 0 stays 0, as the scalar's "if c2 else 0"
+            weight *= 2.0
+            # a term below 1e-30 s rounds away in s + term, and so do the ever smaller
+            # ones after it: c^2 = 0 from here gives the same s and the same stopping
+            # test, without the subnormal c^4 that costs ~100x a normal multiply
+            c2 = np.where(weight * c2 < 1e-30 * s, 0.0, c2)
+            s = s + weight * c2
+            stop = (np.abs(a - b) <= 1e-16 * a) & (weight * c2 <= 1e-17)
+            # |a - b| <= 1e-16 a asks for a == b at most magnitudes, so the scalar may run
+            # on; an entry whose a and b no longer move and whose c^2 is 0 is at a fixed
+            # point of the step, and dropping it changes none of its values
+            stop |= (a == a0) & (b == b0) & (c2 == 0.0)
+            a_out[idx], s_out[idx] = a, s
+            if stop.any():
+                keep = ~stop
+                idx, a, b, c2, s = idx[keep], a[keep], b[keep], c2[keep], s[keep]
+    K = math.pi / (2.0 * a_out)
+    return K.reshape(shape), (K * (1.0 - s_out)).reshape(shape)
+
+
+def pow_many(x: np.ndarray, y: float) -> np.ndarray:
+    """``x ** y`` elementwise by libm's ``pow``, bit for bit as Python's ``float ** float``
+    (the vectorised paths reproduce scalar code that way).  numpy's power with a scalar
+    exponent takes shortcuts (``x ** 2`` is ``x * x``, an ulp off pow on ~0.1% of inputs);
+    with an array of exponents it calls pow."""
+    x = np.asarray(x, dtype=float)
+    return np.power(x, np.full_like(x, y))
 
 
 def bracketed_root(

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import ellipe, ellipk, ellipkm1
 
-from fixstiff.numerics import bracketed_root, elliptic_ke
+from fixstiff.numerics import bracketed_root, elliptic_ke, elliptic_ke_many, pow_many
 
 
 @pytest.mark.parametrize("m", [0.0, 1e-12, 1e-6, 0.01, 0.3, 0.5, 0.9, 0.999])
@@ -24,6 +24,38 @@ def test_elliptic_near_one_keeps_precision(m1):
         assert E == pytest.approx(ellipe(1.0 - m1), rel=1e-13)
     else:  # E(m) -> 1 + m1/2 (ln(4/sqrt(m1)) - 1/2) as m1 -> 0 (A&S 17.3.36)
         assert E == pytest.approx(1 + m1 / 2 * (math.log(4 / math.sqrt(m1)) - 0.5), rel=1e-13)
+
+
+def test_elliptic_many_is_the_scalar_to_the_bit():
+    """elliptic_ke_many takes elliptic_ke's operations and stopping rule per entry (its
+    shortcuts -- dropping a c^2 term below 1e-30 s, leaving a fixed point early -- change
+    no value), so K and E are the scalar's exactly: m over [0, 1), m1 down to 1e-300, m
+    down to the smallest subnormal; and against scipy as the scalar is."""
+    rng = np.random.default_rng(31)
+    m1_small = np.geomspace(1e-300, 0.5, 500)
+    m = np.concatenate(
+        [rng.uniform(0, 1, 3000), 1.0 - m1_small, np.geomspace(5e-324, 1e-3, 500), [0.0]]
+    )
+    m1 = 1.0 - m
+    m1[3000:3500] = m1_small
+    K, E = elliptic_ke_many(m, m1)
+    ref = np.array([elliptic_ke(a, b) for a, b in zip(m, m1)])
+    np.testing.assert_array_equal(K, ref[:, 0])
+    np.testing.assert_array_equal(E, ref[:, 1])
+    generic = slice(0, 3000)
+    np.testing.assert_allclose(K[generic], ellipk(m[generic]), rtol=2e-15)
+    np.testing.assert_allclose(E[generic], ellipe(m[generic]), rtol=2e-15)
+    K2, E2 = elliptic_ke_many(m[:4000].reshape(-1, 4, 1), m1[:4000].reshape(-1, 4, 1))
+    assert K2.shape == (1000, 4, 1)
+    np.testing.assert_array_equal(E2.reshape(-1), E[:4000])
+
+
+def test_pow_many_is_pythons_pow():
+    """libm's pow, as Python's float ** float (numpy's x ** 2 is x * x, which is not)."""
+    x = np.random.default_rng(32).uniform(0.0, 3.0, 20000)
+    for y in (2.0, 0.25, 1.5, 0.636, -2.0):
+        np.testing.assert_array_equal(pow_many(x, y), [float(v) ** y for v in x])
+    assert np.any(x * x != np.array([float(v) ** 2.0 for v in x]))  # why it exists
 
 
 def test_brent_finds_roots_to_tolerance():

@@ -27,7 +27,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from fixstiff.errors import GeometryError
-from fixstiff.geometry.surface import SurfacePoint, tangent_basis
+from fixstiff.geometry.surface import (
+    ManyPoints,
+    SurfacePoint,
+    _norms,
+    tangent_bases,
+    tangent_basis,
+)
+from fixstiff.numerics import pow_many
 from fixstiff.tolerances import DEFAULT
 from fixstiff.vocabulary import ShapeType
 
@@ -227,12 +234,84 @@ class Shape(ABC):
             source=f"shape:{self.type_name}",
         )
 
+    def locate_many(self, points: Any) -> ManyPoints:
+        """:meth:`locate` of many points at once, without the distance limit and the edge
+        check.
+
+        Parameters
+        ----------
+        points : (..., 3) float [m]
+            Points in the body frame (planar shapes ignore z, as ``locate`` does).
+
+        Returns
+        -------
+        ManyPoints
+            Arrays with the leading dimensions of ``points``; entry by entry what
+            ``locate(p, max_distance=inf)`` returns, to round-off.  ``ok`` is False where
+            the point has no unique closest surface point or is not finite (numbers NaN):
+            the scalar ``locate`` raises the GeometryError there.  Sphere and ellipsoid
+            compute all entries as arrays; other shapes loop over the scalar projection.
+        """
+        P, lead = _points_array(points)
+        out = _empty_many(len(P))
+        for i, p in enumerate(P):
+            if not np.all(np.isfinite(p)):
+                continue
+            local = self._local(p, "point")
+            try:
+                q, normal, radii, dirs = self._closest(local, "point")
+            except GeometryError:  # no unique closest point (a disk's centre, an axis)
+                continue
+            out["point"][i] = q + self.center
+            out["normal"][i], out["radii"][i], out["directions"][i] = normal, radii, dirs
+            out["distance"][i] = float(np.linalg.norm(local - q))
+            out["ok"][i] = True
+        return _many(out, lead)
+
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self._params().items())
         return f"{type(self).__name__}({args})"
 
     def _params(self) -> dict[str, Any]:
         return {"center": self.center.tolist()}
+
+
+def _points_array(points: Any) -> tuple[np.ndarray, tuple[int, ...]]:
+    """(k, 3) float points and the leading dimensions of ``points`` (..., 3)."""
+    try:
+        P = None if isinstance(points, (str, bytes)) else np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        P = None
+    if P is None or P.ndim < 1 or P.shape[-1] != 3:
+        raise GeometryError(
+            "not an array of points",
+            field="points",
+            value=points,
+            expected="an array (..., 3) of coordinates [m]",
+        )
+    return P.reshape(-1, 3), P.shape[:-1]
+
+
+def _empty_many(k: int) -> dict[str, np.ndarray]:
+    return {
+        "point": np.full((k, 3), np.nan),
+        "normal": np.full((k, 3), np.nan),
+        "radii": np.full((k, 2), np.nan),
+        "directions": np.full((k, 2, 3), np.nan),
+        "distance": np.full(k, np.nan),
+        "ok": np.zeros(k, dtype=bool),
+    }
+
+
+def _many(out: dict[str, np.ndarray], lead: tuple[int, ...]) -> ManyPoints:
+    """ManyPoints with leading dimensions ``lead``; entries not ok set to NaN."""
+    ok = out["ok"]
+    fields = {}
+    for name, v in out.items():
+        if name != "ok":
+            v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+        fields[name] = v.reshape(lead + v.shape[1:])
+    return ManyPoints(**fields)
 
 
 def _center(center: Any, planar: bool) -> np.ndarray:
@@ -283,6 +362,27 @@ class Sphere(Shape):
         normal = -u
         return self.radius * u, normal, np.full(2, self.radius), tangent_basis(normal)
 
+    def locate_many(self, points: Any) -> ManyPoints:
+        """:meth:`Shape.locate_many` as arrays; ``ok`` is False at the centre (no unique
+        closest point) and for points that are not finite."""
+        P, lead = _points_array(points)
+        p = P - self.center
+        d = _norms(p)
+        ok = np.isfinite(d) & (d > 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u = p / d[:, None]
+        normal = -u
+        q = self.radius * u
+        out = {
+            "point": q + self.center,
+            "normal": normal,
+            "radii": np.full((len(p), 2), self.radius),
+            "directions": tangent_bases(np.where(ok[:, None], normal, _EZ)),
+            "distance": _norms(p - q),
+            "ok": ok,
+        }
+        return _many(out, lead)
+
     def _feature(self, q, margin):
         return None
 
@@ -316,6 +416,48 @@ class Ellipsoid(Shape):
         radii, dirs = _principal(np.diag(1.0 / a**2) / g, normal)
         return q, normal, radii, dirs
 
+    def locate_many(self, points: Any) -> ManyPoints:
+        """:meth:`Shape.locate_many` as arrays (Eberly's root by a vectorised monotone
+        Newton, docs/equations.md "Closest point on an ellipsoid"; the curvatures as
+        ``_principal``'s, batched).  ``ok`` is False for points with a zero coordinate
+        (where Eberly's method reduces the dimension: the axis planes, the centre, the
+        interior points near it whose closest point leaves the plane), should the Newton
+        iterate leave the bracket or not settle (``locate`` then bisects), and for points
+        that are not finite."""
+        P, lead = _points_array(points)
+        a = self.semi_axes
+        p = P - self.center
+        order = np.argsort(-a, kind="stable")
+        e = a[order]
+        y = np.abs(p[:, order])
+        ok = np.all(np.isfinite(p) & (p != 0.0), axis=1)
+        y = np.where(ok[:, None], y, e)  # harmless stand-ins, reset to NaN at the end
+        z = y / e
+        g = (z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1] + z[:, 2] * z[:, 2]) - 1.0
+        r = (e / e[-1]) ** 2
+        s, converged = _newton_roots(r, z, g)
+        ok &= converged | (g == 0.0)
+        on = (g == 0.0)[:, None]  # on the surface already
+        x_sorted = np.where(on, y, r * y / (s[:, None] + r))
+        x = np.empty_like(x_sorted)
+        x[:, order] = x_sorted
+        q = np.where(p < 0.0, -x, x)
+        grad = q / a**2  # half the gradient of sum x^2/a^2 - 1: outward
+        gn = _norms(grad)
+        normal = -grad / gn[:, None]
+        shape_op = np.zeros((len(p), 3, 3))
+        shape_op[:, [0, 1, 2], [0, 1, 2]] = (1.0 / a**2) / gn[:, None]
+        radii, dirs = _principal_many(shape_op, normal)
+        out = {
+            "point": q + self.center,
+            "normal": normal,
+            "radii": radii,
+            "directions": dirs,
+            "distance": _norms(p - q),
+            "ok": ok,
+        }
+        return _many(out, lead)
+
     def _feature(self, q, margin):
         return None
 
@@ -336,6 +478,29 @@ def _principal(shape_op: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np
     dirs = vecs.T @ t
     if np.dot(np.cross(dirs[0], dirs[1]), normal) < 0.0:  # right-handed with the normal
         dirs[1] = -dirs[1]
+    return radii, dirs
+
+
+def _principal_many(shape_op: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_principal` of k shape operators (k, 3, 3) at normals (k, 3): radii (k, 2)
+    and directions (k, 2, 3), by the same operations batched (stacked matmul, eigh)."""
+    t = tangent_bases(normal)
+    m = t @ shape_op @ np.swapaxes(t, -1, -2)
+    kappa, vecs = np.linalg.eigh(0.5 * (m + np.swapaxes(m, -1, -2)))
+    # argsort(-|kappa|) of two: swap only when the second is strictly larger (it is stable)
+    swap = np.abs(kappa[:, 1]) > np.abs(kappa[:, 0])
+    kappa = np.where(swap[:, None], kappa[:, ::-1], kappa)
+    vecs = np.where(swap[:, None, None], vecs[:, :, ::-1], vecs)
+    with np.errstate(divide="ignore"):
+        radii = np.where(kappa == 0.0, math.inf, 1.0 / kappa)
+    dirs = np.swapaxes(vecs, -1, -2) @ t
+    d0, d1 = dirs[:, 0], dirs[:, 1]
+    handed = (
+        (d0[:, 1] * d1[:, 2] - d0[:, 2] * d1[:, 1]) * normal[:, 0]
+        + (d0[:, 2] * d1[:, 0] - d0[:, 0] * d1[:, 2]) * normal[:, 1]
+        + (d0[:, 0] * d1[:, 1] - d0[:, 1] * d1[:, 0]) * normal[:, 2]
+    )
+    dirs[:, 1] = np.where((handed < 0.0)[:, None], -d1, d1)  # right-handed with the normal
     return radii, dirs
 
 
@@ -776,6 +941,68 @@ def _newton_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
     # ulps are far finer than G's resolution), and every such float is a root as good as
     # the bisection's
     return s
+
+
+def _G_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """G(s) of k entries as :func:`_newton_root`'s ``G`` sums it (left to right, each
+    term by libm's pow as Python's ``** 2``: x * x differs from it by an ulp at times)."""
+    t = pow_many(n / (s[:, None] + r), 2.0)
+    return ((t[:, 0] + t[:, 1]) + t[:, 2]) - 1.0
+
+
+def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_newton_root` of k entries at once: ``r`` (3,) the shape's, ``z`` (k, 3) and
+    ``g`` (k,) the points'.  Every entry takes the same operations as the scalar
+    iteration (each stops updating once its step no longer moves it), so the roots are
+    the scalar's.  Returns the roots (k,) and whether each converged inside the bracket
+    (False: the scalar falls back to bisection there)."""
+    n = r * z
+    k = len(g)
+    s = z[:, -1] - 1.0
+    mx = np.max(np.abs(n), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s1 = np.where(g < 0.0, 0.0, np.where(mx == 0.0, 0.0, mx * _norms(n / mx[:, None])) - 1.0)
+    ok = np.ones(k, dtype=bool)
+    idx = np.arange(k)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(_MAX_NEWTON):
+            if idx.size == 0:
+                break
+            sa = s[idx]
+            Gs = np.full(idx.size, -1.0)
+            dG = np.zeros(idx.size)
+            for i in range(3):
+                d = sa + r[i]
+                u = n[idx, i] / d
+                Gs = Gs + u * u
+                dG = dG - 2.0 * u * u / d
+            nxt = np.where((Gs > 0.0) & (dG < 0.0), sa - Gs / dG, sa)
+            done = nxt == sa
+            bad = ~done & ~((sa < nxt) & (nxt <= s1[idx]))
+            ok[idx[bad]] = False
+            move = ~(done | bad)
+            s[idx[move]] = nxt[move]
+            idx = idx[move]
+        ok[idx] = False  # not settled in _MAX_NEWTON steps
+        # polish to where G changes sign, as _newton_root (the direction is G's sign at s)
+        Gs = _G_many(n, r, s)
+        root = s.copy()
+        up = Gs > 0.0
+        lo, hi = s.copy(), s.copy()
+        idx = np.flatnonzero(ok & (Gs != 0.0))
+        for _ in range(_MAX_POLISH):
+            if idx.size == 0:
+                break
+            u_ = up[idx]
+            lo_i = np.where(u_, hi[idx], np.nextafter(lo[idx], -math.inf))
+            hi_i = np.where(u_, np.nextafter(hi[idx], math.inf), lo[idx])
+            lo[idx], hi[idx] = lo_i, hi_i
+            G_new = _G_many(n[idx], r, np.where(u_, hi_i, lo_i))
+            stop = np.where(u_, G_new <= 0.0, G_new >= 0.0)
+            at = np.where(u_, hi_i, lo_i)
+            root[idx[stop]] = np.where(G_new == 0.0, at, 0.5 * (lo_i + hi_i))[stop]
+            idx = idx[~stop]
+    return root, ok
 
 
 def _closest_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:

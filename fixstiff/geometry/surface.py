@@ -81,6 +81,40 @@ class SurfacePoint:
         return curvature_matrix(self.radii, self.directions)
 
 
+@dataclass(frozen=True)
+class ManyPoints:
+    """Contact geometry of a part at many points at once (``Shape.locate_many``).
+
+    Each entry is what :meth:`Shape.locate` returns for that point in its
+    :class:`SurfacePoint`, without the distance limit and the edge check; where ``ok`` is
+    False the vectorised method does not apply (a degenerate point, see the shape's
+    ``locate_many``), the entry's numbers are NaN and the caller asks the scalar
+    ``locate`` instead (which answers or raises the proper GeometryError).
+
+    Attributes
+    ----------
+    point : (..., 3) float [m]
+        Closest surface point, body frame.
+    normal : (..., 3) float
+        Inward unit normal.
+    radii : (..., 2) float [m]
+        Signed principal radii, in ``locate``'s order (largest curvature first).
+    directions : (..., 2, 3) float
+        Unit principal directions belonging to ``radii``, right-handed with the normal.
+    distance : (...) float [m]
+        Distance from the requested point to the surface.
+    ok : (...) bool
+        True where the entry was computed here; False: use the scalar ``locate``.
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    radii: np.ndarray
+    directions: np.ndarray
+    distance: np.ndarray
+    ok: np.ndarray
+
+
 def curvature_matrix(radii: np.ndarray, directions: np.ndarray) -> np.ndarray:
     """Curvature matrix from signed principal radii and directions.
 

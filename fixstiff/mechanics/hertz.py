@@ -16,12 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
 from fixstiff.errors import ContactError
-from fixstiff.geometry.surface import tangent_basis
-from fixstiff.numerics import bracketed_root, elliptic_ke
+from fixstiff.geometry.surface import tangent_bases, tangent_basis
+from fixstiff.numerics import bracketed_root, elliptic_ke, elliptic_ke_many, pow_many
 from fixstiff.tolerances import DEFAULT
 
 # Below this parameter the 0/0 forms (K - E)/m and (E/(1-m) - K)/m use their series.
@@ -79,7 +80,11 @@ def _ratio_and_slope(m: float) -> tuple[float, float]:
     (Abramowitz & Stegun 17.3.10-11), ``B' = (E/(2 m1) - B)/m`` and
     ``D' = ((E/m1 - K/2)/m1 - D)/m``."""
     m1 = 1.0 - m
-    big_k, big_e = elliptic_ke(m, m1)
+    return _ratio_and_slope_of(m, m1, *elliptic_ke(m, m1))
+
+
+def _ratio_and_slope_of(m: Any, m1: Any, big_k: Any, big_e: Any) -> tuple[Any, Any]:
+    """The arithmetic of :func:`_ratio_and_slope` from K and E, for floats or arrays."""
     B = (big_k - big_e) / m
     D = (big_e / m1 - big_k) / m
     dB = (big_e / (2.0 * m1) - B) / m
@@ -155,15 +160,43 @@ def beta(m: float, m1: float) -> float:
     """beta(e) of eq. (4), corrected (docs/equations.md, E1):
     ``pi Phi^(1/4) / (sqrt(2) e K^(3/2))``, ``Phi = (K - E)(E/(1 - e^2) - K)``; beta(0) = 1
     (circular contact)."""
-    big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
-    phi4_over_e = (k_minus_e * d_minus_k) ** 0.25  # Phi^(1/4) / e, finite at e = 0
-    return float(np.pi * phi4_over_e / (np.sqrt(2.0) * big_k**1.5))
+    return float(_beta_of(*_elliptic_parts(m, m1), pow))
+
+
+def _beta_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+    """The arithmetic of :func:`beta` from K, (K - E)/m, (E/m1 - K)/m; ``power`` is
+    Python's ``pow`` for floats, :func:`fixstiff.numerics.pow_many` for arrays (libm's
+    pow either way, so the two agree to the bit)."""
+    phi4_over_e = power(k_minus_e * d_minus_k, 0.25)  # Phi^(1/4) / e, finite at e = 0
+    return np.pi * phi4_over_e / (np.sqrt(2.0) * power(big_k, 1.5))
 
 
 def _axes_factor(m: float, m1: float) -> float:
     """``Phi^(1/4) / (sqrt(K) e)`` of Johnson's semi-axis formula (docs/equations.md, E3)."""
-    big_k, k_minus_e, d_minus_k = _elliptic_parts(m, m1)
-    return float((k_minus_e * d_minus_k) ** 0.25 / np.sqrt(big_k))
+    return float(_axes_factor_of(*_elliptic_parts(m, m1), pow))
+
+
+def _axes_factor_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+    """The arithmetic of :func:`_axes_factor`, for floats or arrays (as :func:`_beta_of`)."""
+    return power(k_minus_e * d_minus_k, 0.25) / np.sqrt(big_k)
+
+
+def _force_coefficient(beta: Any, E_star: Any, r_e: Any) -> Any:
+    """c [N/m^1.5] of ``F = c delta^(3/2)``: ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
+    return 4.0 / 3.0 * beta * E_star * np.sqrt(r_e)
+
+
+def _semi_axes_of(r_e: Any, axes_factor: Any, m1: Any, delta: Any) -> np.ndarray:
+    """(a, b) (..., 2) [m] at overlap delta (Johnson ch. 4, docs/equations.md E3):
+    ``a = sqrt(2 r_e delta) Phi^(1/4) / (sqrt(K) e)``, ``b = a sqrt(1 - e^2)``."""
+    a = np.sqrt(2.0 * r_e * np.asarray(delta, dtype=float)) * axes_factor
+    return np.stack([a, a * np.sqrt(m1)], axis=-1)
+
+
+def _max_pressure_of(c: Any, ab: np.ndarray, delta: Any) -> np.ndarray:
+    """p0 [Pa], the peak pressure ``3 F / (2 pi a b)`` with ``F = c delta^1.5``."""
+    d = np.asarray(delta, dtype=float)
+    return 3.0 * c * d**1.5 / (2.0 * np.pi * ab[..., 0] * ab[..., 1])
 
 
 @dataclass(frozen=True)
@@ -205,19 +238,16 @@ class HertzGeometry:
     @property
     def c(self) -> float:
         """c : float [N/m^1.5] -- ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
-        return 4.0 / 3.0 * self.beta * self.E_star * np.sqrt(self.r_e)
+        return _force_coefficient(self.beta, self.E_star, self.r_e)
 
     def semi_axes(self, delta: np.ndarray) -> np.ndarray:
         """(a, b) : (..., 2) float [m] -- contact semi-axes at overlap delta (Johnson ch. 4):
         ``a = sqrt(2 r_e delta) Phi^(1/4) / (sqrt(K) e)``, ``b = a sqrt(1 - e^2)``."""
-        a = np.sqrt(2.0 * self.r_e * np.asarray(delta, dtype=float)) * _axes_factor(self.m, self.m1)
-        return np.stack([a, a * np.sqrt(self.m1)], axis=-1)
+        return _semi_axes_of(self.r_e, _axes_factor(self.m, self.m1), self.m1, delta)
 
     def max_pressure(self, delta: np.ndarray) -> np.ndarray:
         """p0 : float [Pa] -- peak pressure ``3F / (2 pi a b)`` at overlap delta."""
-        d = np.asarray(delta, dtype=float)
-        ab = self.semi_axes(d)
-        return 3.0 * self.c * d**1.5 / (2.0 * np.pi * ab[..., 0] * ab[..., 1])
+        return _max_pressure_of(self.c, self.semi_axes(delta), delta)
 
 
 def relative_curvature(
@@ -291,4 +321,201 @@ def hertz_geometry(
     m, m1 = eccentricity(radii[0] / radii[1], field=field, xtol=xtol)
     return HertzGeometry(
         radii=radii, directions=directions, m=m, m1=m1, beta=beta(m, m1), E_star=float(E_star)
+    )
+
+
+# ----------------------------------------------------------------- many contacts at once
+
+
+@dataclass(frozen=True)
+class HertzMany:
+    """Hertz geometry of many contacts at once (:func:`hertz_many`): entry by entry what
+    :func:`hertz_geometry` gives, to the bit; where ``ok`` is False the numbers are NaN and
+    the caller uses :func:`hertz_geometry` (which answers or raises the ContactError).
+
+    Attributes
+    ----------
+    radii : (..., 2) float [m]
+        Principal radii of relative curvature ``r_rel^1 >= r_rel^2``.
+    directions : (..., 2, 3) float
+        Their directions (``HertzGeometry.directions``).
+    m, m1 : (...) float
+        ``e^2`` and ``1 - e^2`` from eq. (3).
+    beta : (...) float
+        beta(e) of eq. (4).
+    axes_factor : (...) float
+        ``Phi^(1/4) / (sqrt(K) e)`` of the semi-axes (docs/equations.md, E3).
+    r_e : (...) float [m]
+        ``sqrt(r_rel^1 r_rel^2)``.
+    c : (...) float [N/m^1.5]
+        ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4).
+    E_star : (...) float [Pa]
+        The effective moduli given.
+    ok : (...) bool
+        True where computed here; False: use :func:`hertz_geometry` for that entry.
+    """
+
+    radii: np.ndarray
+    directions: np.ndarray
+    m: np.ndarray
+    m1: np.ndarray
+    beta: np.ndarray
+    axes_factor: np.ndarray
+    r_e: np.ndarray
+    c: np.ndarray
+    E_star: np.ndarray
+    ok: np.ndarray
+
+    def semi_axes(self, delta: np.ndarray) -> np.ndarray:
+        """(a, b) : (..., 2) float [m] at overlaps delta (...) [m]: the formula of
+        :meth:`HertzGeometry.semi_axes`, entry by entry."""
+        return _semi_axes_of(self.r_e, self.axes_factor, self.m1, delta)
+
+    def max_pressure(self, delta: np.ndarray) -> np.ndarray:
+        """p0 : (...) float [Pa] at overlaps delta (...) [m], as
+        :meth:`HertzGeometry.max_pressure`."""
+        return _max_pressure_of(self.c, self.semi_axes(delta), delta)
+
+
+def _as_batch(value: Any, tail: tuple[int, ...], field: str) -> np.ndarray:
+    try:
+        v = None if isinstance(value, (str, bytes)) else np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        v = None
+    if v is None or v.ndim < len(tail) or v.shape[v.ndim - len(tail) :] != tail:
+        raise ContactError(
+            "not an array of the expected shape",
+            field=field,
+            value=value,
+            expected=f"an array (..., {', '.join(map(str, tail))}) of floats",
+        )
+    return v
+
+
+def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_newton_eccentricity` of k ratios at once, the same operations per entry
+    (each stops updating once its step is below ``xtol m``).  Returns m (k,) and whether
+    the Newton branch applies and converged there (False where the scalar returns None)."""
+    m = 1.0 - pow_many(1.0339 * pow_many(ratio, 0.636), -2.0)
+    ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
+    m = np.where(ok, m, 0.5)  # stand-ins, never used
+    idx = np.flatnonzero(ok)
+    for _ in range(_MAX_NEWTON):
+        if idx.size == 0:
+            break
+        mi = m[idx]
+        r, slope = _ratio_and_slope_of(mi, 1.0 - mi, *elliptic_ke_many(mi, 1.0 - mi))
+        step = (r - ratio[idx]) / slope
+        mi = mi - step
+        m[idx] = mi
+        left = ~((_SERIES_M <= mi) & (mi < 1.0))
+        ok[idx[left]] = False
+        idx = idx[~left & ~(np.abs(step) <= xtol * mi)]
+    ok[idx] = False  # no convergence in _MAX_NEWTON steps
+    return m, ok
+
+
+def hertz_many(
+    L_A: np.ndarray,
+    L_B: np.ndarray,
+    N: np.ndarray,
+    E_star: np.ndarray,
+    *,
+    xtol: float = DEFAULT.eccentricity_xtol,
+) -> HertzMany:
+    """:func:`hertz_geometry` of many contacts as arrays (eqs. 3-4): the batched relative
+    curvature, Newton's method for eq. (3) from Hamrock and Brewe's guess on all entries
+    at once (docs/equations.md "Eccentricity by Newton's method"), the AGM for K and E
+    (:func:`fixstiff.numerics.elliptic_ke_many`), beta and the axes factor.
+
+    Parameters
+    ----------
+    L_A, L_B : (..., 3, 3) float [1/m]
+        Curvature matrices of finger and part.
+    N : (..., 3) float
+        Contact normals.
+    E_star : (...) float [Pa]
+        Effective moduli.  The leading dimensions broadcast together.
+
+    Returns
+    -------
+    HertzMany
+        ``ok`` is False (numbers NaN) where the relative curvature is not positive
+        definite (``relative_curvature`` raises), where eq. (3) is not solved by Newton's
+        method in the scalar code (roots below ``m = 2 * 0.05`` or ratios at most
+        ``radius_ratio(0.05)``, ratios of 50 and more, an iterate leaving ``[0.05, 1)``,
+        no convergence: the scalar brackets there), and for inputs that are not finite.
+        A circular contact (ratio within 4 eps of 1) is ok: m = 0, as the scalar.
+    """
+    LA = _as_batch(L_A, (3, 3), "L_A")
+    LB = _as_batch(L_B, (3, 3), "L_B")
+    Nv = _as_batch(N, (3,), "N")
+    E = np.asarray(E_star, dtype=float)
+    lead = np.broadcast_shapes(LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape)
+    LA = np.broadcast_to(LA, lead + (3, 3)).reshape(-1, 3, 3)
+    LB = np.broadcast_to(LB, lead + (3, 3)).reshape(-1, 3, 3)
+    Nv = np.broadcast_to(Nv, lead + (3,)).reshape(-1, 3)
+    E = np.broadcast_to(E, lead).reshape(-1)
+    finite = (
+        np.all(np.isfinite(LA), axis=(1, 2))
+        & np.all(np.isfinite(LB), axis=(1, 2))
+        & np.all(np.isfinite(Nv), axis=1)
+        & np.isfinite(E)
+        & np.any(Nv != 0.0, axis=1)
+    )
+    Nv = np.where(finite[:, None], Nv, [0.0, 0.0, 1.0])
+    LA = np.where(finite[:, None, None], LA, 0.0)
+    LB = np.where(finite[:, None, None], LB, 0.0)
+    # relative_curvature, batched
+    T = tangent_bases(Nv)
+    Tt = np.swapaxes(T, -1, -2)
+    L2 = T @ (LA + LB) @ Tt
+    kappa, vec = np.linalg.eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
+    scale = np.maximum(
+        np.maximum(np.abs(T @ LA @ Tt).max(axis=(1, 2)), np.abs(T @ LB @ Tt).max(axis=(1, 2))),
+        1e-300,
+    )
+    ok = finite & ~(kappa[:, 0] <= 1e-12 * scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radii = 1.0 / kappa
+        ratio = np.where(ok, radii[:, 0] / radii[:, 1], 2.0)
+    directions = np.swapaxes(Tt @ vec, -1, -2)
+    ok &= np.isfinite(ratio) & (ratio >= 1.0)
+    # eccentricity: circular, Newton's branch, or left to the scalar
+    circular = ok & (ratio - 1.0 <= 4 * np.finfo(float).eps)
+    newton = ok & ~circular & (ratio < _LARGE_RATIO)
+    m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
+    ok &= circular | (newton & conv)
+    m = np.where(circular, 0.0, m_n)
+    m = np.where(ok, m, 0.5)  # stand-ins, reset to NaN at the end
+    m1 = 1.0 - m
+    big_k, big_e = elliptic_ke_many(m, m1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # m = 0: the circular constants
+        k_minus_e = (big_k - big_e) / m
+        d_minus_k = (big_e / m1 - big_k) / m
+    beta_ = np.where(circular, beta(0.0, 1.0), _beta_of(big_k, k_minus_e, d_minus_k, pow_many))
+    axes = np.where(
+        circular,
+        _axes_factor(0.0, 1.0),
+        _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many),
+    )
+    radii = np.where(ok[:, None], radii, 1.0)  # stand-ins, reset to NaN at the end
+    r_e = np.sqrt(radii[:, 0] * radii[:, 1])
+    c = _force_coefficient(beta_, E, r_e)
+
+    def out(v: np.ndarray) -> np.ndarray:
+        v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+        return v.reshape(lead + v.shape[1:])
+
+    return HertzMany(
+        radii=out(radii),
+        directions=out(directions),
+        m=out(m),
+        m1=out(m1),
+        beta=out(beta_),
+        axes_factor=out(axes),
+        r_e=out(r_e),
+        c=out(c),
+        E_star=E.reshape(lead).copy(),
+        ok=ok.reshape(lead),
     )
