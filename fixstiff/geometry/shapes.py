@@ -963,45 +963,51 @@ def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarr
     with np.errstate(invalid="ignore", divide="ignore"):
         s1 = np.where(g < 0.0, 0.0, np.where(mx == 0.0, 0.0, mx * _norms(n / mx[:, None])) - 1.0)
     ok = np.ones(k, dtype=bool)
+    # the entries still iterating, compacted (idx: where they are in the output)
     idx = np.arange(k)
+    cols = [n[:, i].copy() for i in range(3)]
+    sa, s1a = s.copy(), s1
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for _ in range(_MAX_NEWTON):
             if idx.size == 0:
                 break
-            sa = s[idx]
             Gs = np.full(idx.size, -1.0)
             dG = np.zeros(idx.size)
             for i in range(3):
                 d = sa + r[i]
-                u = n[idx, i] / d
+                u = cols[i] / d
                 Gs = Gs + u * u
                 dG = dG - 2.0 * u * u / d
             nxt = np.where((Gs > 0.0) & (dG < 0.0), sa - Gs / dG, sa)
             done = nxt == sa
-            bad = ~done & ~((sa < nxt) & (nxt <= s1[idx]))
+            bad = ~done & ~((sa < nxt) & (nxt <= s1a))
             ok[idx[bad]] = False
+            s[idx] = nxt
             move = ~(done | bad)
-            s[idx[move]] = nxt[move]
-            idx = idx[move]
+            if not move.all():
+                idx, sa, s1a = idx[move], nxt[move], s1a[move]
+                cols = [c[move] for c in cols]
+            else:
+                sa = nxt
         ok[idx] = False  # not settled in _MAX_NEWTON steps
         # polish to where G changes sign, as _newton_root (the direction is G's sign at s)
         Gs = _G_many(n, r, s)
         root = s.copy()
-        up = Gs > 0.0
-        lo, hi = s.copy(), s.copy()
         idx = np.flatnonzero(ok & (Gs != 0.0))
+        up, lo, hi, na = Gs[idx] > 0.0, s[idx], s[idx], n[idx]
         for _ in range(_MAX_POLISH):
             if idx.size == 0:
                 break
-            u_ = up[idx]
-            lo_i = np.where(u_, hi[idx], np.nextafter(lo[idx], -math.inf))
-            hi_i = np.where(u_, np.nextafter(hi[idx], math.inf), lo[idx])
-            lo[idx], hi[idx] = lo_i, hi_i
-            G_new = _G_many(n[idx], r, np.where(u_, hi_i, lo_i))
-            stop = np.where(u_, G_new <= 0.0, G_new >= 0.0)
-            at = np.where(u_, hi_i, lo_i)
-            root[idx[stop]] = np.where(G_new == 0.0, at, 0.5 * (lo_i + hi_i))[stop]
-            idx = idx[~stop]
+            lo, hi = (
+                np.where(up, hi, np.nextafter(lo, -math.inf)),
+                np.where(up, np.nextafter(hi, math.inf), lo),
+            )
+            at = np.where(up, hi, lo)
+            G_new = _G_many(na, r, at)
+            stop = np.where(up, G_new <= 0.0, G_new >= 0.0)
+            root[idx[stop]] = np.where(G_new == 0.0, at, 0.5 * (lo + hi))[stop]
+            keep = ~stop
+            idx, up, lo, hi, na = idx[keep], up[keep], lo[keep], hi[keep], na[keep]
     return root, ok
 
 
