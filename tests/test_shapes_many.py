@@ -69,7 +69,7 @@ SEMI_AXES = [
 def test_ellipsoid_many_is_the_scalar_locate(semi_axes):
     rng = np.random.default_rng(11)
     shape = Ellipsoid(semi_axes, center=[0.004, -0.01, 0.02])
-    band = 0.2 * min(semi_axes)  # up to a fifth of the smallest axis, inside and outside
+    band = min(3e-3, 0.5 * min(semi_axes))  # 3 mm or half the smallest axis, in and out
     P = near_surface(shape, 3000, rng, band)
     many = shape.locate_many(P)
     assert many.ok.all()  # generic points: no zero coordinate

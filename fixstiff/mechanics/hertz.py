@@ -442,9 +442,10 @@ def hertz_many(
     HertzMany
         ``ok`` is False (numbers NaN) where the relative curvature is not positive
         definite (``relative_curvature`` raises), where eq. (3) is not solved by Newton's
-        method in the scalar code (roots below ``m = 2 * 0.05`` or ratios at most
-        ``radius_ratio(0.05)``, ratios of 50 and more, an iterate leaving ``[0.05, 1)``,
-        no convergence: the scalar brackets there), and for inputs that are not finite.
+        method in the scalar code (Hamrock and Brewe's first guess below
+        ``m = 2 * 0.05`` or a ratio at most ``radius_ratio(0.05)``, ratios of 50 and
+        more, an iterate leaving ``[0.05, 1)``, no convergence: the scalar brackets
+        there), and for inputs that are not finite.
         A circular contact (ratio within 4 eps of 1) is ok: m = 0, as the scalar.
     """
     LA = _as_batch(L_A, (3, 3), "L_A")
