@@ -203,3 +203,21 @@ def _cs(doc):
     from fixstiff.geometry import contacts
 
     return contacts.build(doc.fixture)
+
+
+def test_the_report_says_how_the_samples_were_evaluated():
+    import json
+
+    from typer.testing import CliRunner
+
+    from fixstiff.cli import app
+
+    path = str(ROOT / "fixtures" / "housing_7fixel.yaml")
+    r = CliRunner().invoke(app, ["study", path, "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert out["batched"] is True and out["unbatched_reason"] is None
+    assert out["evaluated_alone"] == 0
+    r = CliRunner().invoke(app, ["study", path, "-n", "3", "--lift-off-factors"])
+    assert r.exit_code == 1, r.output  # 3 samples cannot bound P(fail) below 5 %
+    assert "evaluated sample by sample: lift-off factors" in r.stdout

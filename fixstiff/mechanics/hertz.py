@@ -14,6 +14,7 @@ scipy, to keep start-up fast.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -98,18 +99,23 @@ def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     ``m >= _SERIES_M``; None (the caller brackets instead) for smaller ones, where f is
     too flat for m to be determined to xtol, or should an iterate leave ``[_SERIES_M, 1)``.
     Stops when a step is below ``xtol m``: the step after it would be below
-    ``(xtol m)^2 f''/f'``, so m is the root to xtol."""
+    ``(xtol m)^2 f''/f'``, so m is the root to xtol -- or when a step no longer shrinks:
+    the iterates then circle between floats a few 1e-15 apart, the round-off floor of
+    eq. (3)'s ratio (near m = 0.15, with ``(K - E)/m`` cancelling), where no method
+    resolves the root further (docs/equations.md "Eccentricity by Newton's method")."""
     m = 1.0 - (1.0339 * ratio**0.636) ** -2.0
     if m < 2.0 * _SERIES_M or _series_ratio() >= ratio:
         return None
+    last = math.inf
     for _ in range(_MAX_NEWTON):
         r, slope = _ratio_and_slope(m)
         step = (r - ratio) / slope
         m -= step
         if not _SERIES_M <= m < 1.0:
             return None
-        if abs(step) <= xtol * m:
+        if abs(step) <= xtol * m or abs(step) >= last:
             return m
+        last = abs(step)
     return None
 
 
@@ -240,10 +246,15 @@ class HertzGeometry:
         """c : float [N/m^1.5] -- ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
         return _force_coefficient(self.beta, self.E_star, self.r_e)
 
+    @property
+    def axes_factor(self) -> float:
+        """``Phi^(1/4) / (sqrt(K) e)`` of the semi-axes (docs/equations.md, E3)."""
+        return _axes_factor(self.m, self.m1)
+
     def semi_axes(self, delta: np.ndarray) -> np.ndarray:
         """(a, b) : (..., 2) float [m] -- contact semi-axes at overlap delta (Johnson ch. 4):
         ``a = sqrt(2 r_e delta) Phi^(1/4) / (sqrt(K) e)``, ``b = a sqrt(1 - e^2)``."""
-        return _semi_axes_of(self.r_e, _axes_factor(self.m, self.m1), self.m1, delta)
+        return _semi_axes_of(self.r_e, self.axes_factor, self.m1, delta)
 
     def max_pressure(self, delta: np.ndarray) -> np.ndarray:
         """p0 : float [Pa] -- peak pressure ``3F / (2 pi a b)`` at overlap delta."""
@@ -400,6 +411,7 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
     m = np.where(ok, m, 0.5)  # stand-ins, never used
     idx = np.flatnonzero(ok)
+    last = np.full(len(m), np.inf)
     for _ in range(_MAX_NEWTON):
         if idx.size == 0:
             break
@@ -410,7 +422,10 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
         m[idx] = mi
         left = ~((_SERIES_M <= mi) & (mi < 1.0))
         ok[idx[left]] = False
-        idx = idx[~left & ~(np.abs(step) <= xtol * mi)]
+        size = np.abs(step)
+        done = (size <= xtol * mi) | (size >= last[idx])  # converged, or at round-off
+        last[idx] = size
+        idx = idx[~left & ~done]
     ok[idx] = False  # no convergence in _MAX_NEWTON steps
     return m, ok
 

@@ -118,26 +118,26 @@ class TangentHessian:
     tangent basis (docs/equations.md, "Overlap Hessians in a tangent basis").
 
     With T_i (2, 3) the fingertip's principal directions, ``L_A = T^T diag(alpha) T`` and
-    ``L_B = T^T b T`` (both vanish along N), ``D^2 delta = E + sum_j v_j(delta) G_j``: the
-    twelve entries v of the 2x2 blocks ``-y b``, ``y`` and ``z`` of eq. (9)'s inner matrix
-    carry all the dependence on the overlap.
+    ``L_B = T^T b T`` (both vanish along N), ``D^2 delta = E + C^T inner(delta) C``: the
+    2x2 blocks ``-y b``, ``y`` and ``z`` of eq. (9)'s 4x4 inner matrix carry all the
+    dependence on the overlap.  Leading axes (before k) are variants of a fixture.
 
     Attributes
     ----------
-    alpha : (k, 2) float [1/m]
+    alpha : (..., k, 2) float [1/m]
         Principal curvatures of the undeformed fingertips.
-    b : (k, 2, 2) float [1/m]
+    b : (..., k, 2, 2) float [1/m]
         The part's curvature in the fingertip's principal basis.
-    G : (k, 12, 36) float
-        The symmetric 6x6 matrices ``(c_p c_q^T)_s`` (c_p the rows of
-        ``blockdiag(T, T) M P``) that each entry of v multiplies, flattened.
-    E : (k, 6, 6) float [m]
+    C : (..., k, 4, 6) float [1, m]
+        ``blockdiag(T, T) M P`` of eqs. (9)-(10): rows ``[t_j, p x t_j]`` and
+        ``[0, t_j x N]``.
+    E : (..., k, 6, 6) float [m]
         ``(P^T [[O, O], [O, (N_hat^T p_hat)_s]] P)_s``.
     """
 
     alpha: np.ndarray
     b: np.ndarray
-    G: np.ndarray
+    C: np.ndarray
     E: np.ndarray
 
 
@@ -168,16 +168,10 @@ def tangent_hessian(
     C[..., :2, :3] = T
     C[..., :2, 3:] = np.cross(p[..., None, :], T)
     C[..., 2:, 3:] = np.cross(T, N[..., None, :])
-    cc = C[..., :, None, :, None] * C[..., None, :, None, :]  # (..., 4, 4, 6, 6): c_p c_q^T
-    G = np.empty(lead + (2, 6, 6, 6))  # order of v: per row i, [-(y b)_i., y_i., z_i.]
-    G[..., 0:2, :, :] = cc[..., :2, :2, :, :]
-    G[..., 2:4, :, :] = cc[..., :2, 2:, :, :] + np.swapaxes(cc[..., 2:, :2, :, :], -4, -3)
-    G[..., 4:6, :, :] = cc[..., 2:, 2:, :, :]
-    G = 0.5 * (G + np.swapaxes(G, -1, -2))
     # P^T [[O, O], [O, X]] P = [[O, O], [O, X]]: P's second block row is [O, I]
     E = np.zeros(lead + (6, 6))
     E[..., 3:, 3:] = sym(np.swapaxes(hat(N), -1, -2) @ hat(p))
-    return TangentHessian(alpha, b, G.reshape(lead + (12, 36)), E)
+    return TangentHessian(alpha, b, C, E)
 
 
 _EYE2 = np.eye(2)
@@ -194,7 +188,8 @@ def hess_delta_tangent(
 
     In the fingertip's principal basis ``abar = alpha / (1 - delta alpha)`` (Sec. IV-C)
     is diagonal; ``z = (abar + b)^-1`` (E4) is the 2x2 adjugate over the determinant and
-    ``y = abar z``, so eq. (9)'s inner matrix is ``[[-y b, y], [y^T, z]]``.
+    ``y = abar z``, so eq. (9)'s inner matrix is ``[[-y b, y], [y^T, z]]`` and the
+    Hessian ``E + C^T inner C``, symmetrised against round-off.
     """
     d = np.asarray(delta, dtype=float)
     alpha, b = plan.alpha, plan.b
@@ -203,8 +198,14 @@ def hess_delta_tangent(
     det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
     z = S[..., ::-1, ::-1] * _ADJUGATE_SIGNS / det[..., None, None]
     y = a[..., :, None] * z
-    v = np.concatenate([-(y @ b), y, z], axis=-1).reshape(d.shape + (1, 12))
-    return (v @ plan.G).reshape(d.shape + (6, 6)) + plan.E
+    inner = np.empty(d.shape + (4, 4))
+    inner[..., :2, :2] = -(y @ b)
+    inner[..., :2, 2:] = y
+    inner[..., 2:, :2] = np.swapaxes(y, -1, -2)
+    inner[..., 2:, 2:] = z
+    C = np.broadcast_to(plan.C, d.shape + (4, 6))
+    H = (np.swapaxes(C, -1, -2) @ inner) @ C
+    return sym(H) + plan.E
 
 
 def hess_delta_planar(

@@ -82,6 +82,11 @@ def lines(result: StudyResult, summary: Summary, source: str) -> list[str]:
         f"{done}, seed {result.spec.seed}, in {result.elapsed:.3g} s ({rate:.3g} samples/s, "
         f"{where})"
     )
+    if result.batched:
+        alone = f"; {result.alone} evaluated one by one" if result.alone else ""
+        out.append(f"evaluated as a batch{alone}")
+    else:
+        out.append(f"evaluated sample by sample: {result.unbatched}")
     if summary.n_invalid:
         out.append(f"{summary.n_invalid} invalid sample(s), counted as failing:")
         out += [f"  {count} x {msg}" for msg, count in summary.invalid_messages]
@@ -195,6 +200,9 @@ def to_dict(result: StudyResult, summary: Summary, source: str, output: str | No
         "elapsed_s": result.elapsed,
         "workers": result.workers,
         "scheduler": result.scheduler,
+        "batched": result.batched,
+        "unbatched_reason": result.unbatched or None,
+        "evaluated_alone": result.alone,
         "output": output,
         "variables": [
             {

@@ -23,16 +23,19 @@ Every other sample equals that evaluation to round-off (tests/test_study_batch.p
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
 from fixstiff import kernel
+from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
+from fixstiff.geometry.shapes import Shape
 from fixstiff.geometry.surface import curvature_matrix
 from fixstiff.mechanics.contact_models import StiffnessLaw
 from fixstiff.mechanics.deflection import full_twist, point_displacements
+from fixstiff.mechanics.hertz import HertzMany, hertz_geometry, hertz_many
 from fixstiff.mechanics.overlap import grad_delta, max_tip_curvature
 from fixstiff.mechanics.stability import CLASSES
 from fixstiff.model import Fixture
@@ -96,7 +99,10 @@ def why_not(fixture: Fixture, requirements: dict, lift_off: bool, variables) -> 
     reasons = [
         (fixture.planar, "a planar fixture"),
         (fixture.model != "hertz", f"model {fixture.model}"),
-        (fixture.part.surface is None, "no part surface"),
+        (
+            not isinstance(fixture.part.surface, Shape),
+            "a part without an analytic shape (points are located one at a time)",
+        ),
         (fixture.clamps, "clamps"),
         (fixture.forces is not None, "measured forces"),
         (fixture.preload is None, "no total preload"),
@@ -192,7 +198,7 @@ def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray],
     and which variants the bulk locator handled (B,)."""
     cs, B = bp.cs, len(points)
     surface = bp.fixture.part.surface
-    assert surface is not None
+    assert isinstance(surface, Shape)  # why_not refuses other parts
     origin = np.asarray(bp.fixture.part.origin, float)
     k = cs.k
     nominal = [cs.surface[i] for i in range(k)]
@@ -216,11 +222,11 @@ def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray],
     return geo, ok
 
 
-def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray, Any]:
-    """The variants' contact set (leading batch axis), which variants the vectorised Hertz
-    solve handled, and its result."""
-    from fixstiff.mechanics.hertz import hertz_many
-
+def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray, HertzMany]:
+    """The variants' contact set (leading batch axis), which variants have a Hertz contact
+    at every fixel, and their Hertz geometry.  Contacts off the vectorised solve's branch
+    (an eccentricity the scalar solve brackets) are solved by :func:`hertz_geometry`, as
+    ``analyze`` solves them; a variant where that raises is evaluated alone."""
     fixture, cs = bp.fixture, bp.cs
     dirs = geo["directions"]
     tip_radii = cs.tip_radii[None] * f["tip"][..., None]
@@ -229,14 +235,39 @@ def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray
     part = fixture.part.material.compliance
     fixel = np.array([fx.material.compliance for fx in fixture.fixels])
     E_star = 1.0 / (part + fixel[None] / f["modulus"])  # (1 - nu^2) / (x E) per fixel
-    hz = hertz_many(L_A, L_B, geo["normal"], E_star)
-    ok = np.all(hz.ok & np.isfinite(hz.c) & (hz.c > 0), axis=1)
-    c = np.where(hz.ok, hz.c, 1.0)  # refused rows are evaluated alone
+    hz = hertz_many(L_A, L_B, geo["normal"], E_star, xtol=bp.tol.eccentricity_xtol)
+    ok = np.ones(len(E_star), bool)
+    if not hz.ok.all():
+        ok = _scalar_hertz(hz, L_A, L_B, geo["normal"], E_star, bp.tol)
+    ok &= np.all(np.isfinite(hz.c) & (hz.c > 0), axis=1)
+    c = np.where(ok[:, None], hz.c, 1.0)  # refused rows are evaluated alone
     law = StiffnessLaw(c, np.full(c.shape, 1.5))
     variants = replace(
         cs, p=geo["p"], N=geo["normal"], L_A=L_A, L_B=L_B, tip_radii=tip_radii, law=law, hertz=None
     )
     return variants, ok, hz
+
+
+def _scalar_hertz(hz: HertzMany, L_A, L_B, N, E_star, tol: Tolerances) -> np.ndarray:
+    """Fill the entries of ``hz`` that are not ``ok`` with :func:`hertz_geometry` (in
+    place); returns the variants (B,) where it found a Hertz contact at every fixel."""
+    ok = np.ones(len(E_star), bool)
+    for b, i in np.argwhere(~hz.ok):
+        try:
+            g = hertz_geometry(
+                L_A[b, i], L_B[b, i], N[b, i], E_star[b, i], xtol=tol.eccentricity_xtol
+            )
+        except ContactError:  # analyze names it
+            ok[b] = False
+            continue
+        for name, value in (
+            ("m1", g.m1),
+            ("r_e", g.r_e),
+            ("axes_factor", g.axes_factor),
+            ("c", g.c),
+        ):
+            getattr(hz, name)[b, i] = value
+    return ok
 
 
 def _rows(cs: ContactSet, index: np.ndarray) -> ContactSet:
@@ -282,7 +313,7 @@ def evaluate_block(
     good = np.flatnonzero(ok)
     columns = {m.name: column(m, [blank(m)] * B) for m in ms}
     if len(good):
-        hz_good = {name: getattr(hz, name)[good] for name in ("r_e", "axes_factor", "m1")}
+        hz_good = replace(hz, **{f.name: getattr(hz, f.name)[good] for f in fields(hz)})
         out = _judge(
             bp,
             requirements,
@@ -304,7 +335,7 @@ def _judge(
     forces: np.ndarray,
     load_factors: np.ndarray,
     part_radii: np.ndarray,
-    hz: dict[str, np.ndarray],
+    hz: HertzMany,
 ) -> dict[str, np.ndarray]:
     """The measures and verdicts of G variants with contacts ``cs`` and forces (G, k)."""
     fixture, tol, req = bp.fixture, bp.tol, requirements
@@ -340,9 +371,8 @@ def _judge(
             fixture, req["max_deflection"], stable, held, linear, compared
         )
     delta = cs.law.finv(forces)
-    a = np.sqrt(2.0 * hz["r_e"] * delta) * hz["axes_factor"]  # HertzGeometry.semi_axes
-    b = a * np.sqrt(hz["m1"])
-    p0 = 3.0 * cs.law.c * delta**1.5 / (2.0 * np.pi * a * b)  # HertzGeometry.max_pressure
+    ab = hz.semi_axes(delta)  # HertzGeometry.semi_axes and max_pressure, per variant
+    p0 = hz.max_pressure(delta)
     known = bool(np.all(np.isfinite(bp.yield_pressure)))
     worst = np.max(p0 / bp.yield_pressure, axis=1) if known else np.full(len(lam), np.nan)
     out["max_pressure_ratio"] = worst
@@ -350,7 +380,7 @@ def _judge(
         verdicts["max_pressure_ratio"] = np.isfinite(worst) & (worst <= req["max_pressure_ratio"])
     if "hertz_valid" in req:  # check._hertz with analysis.hertz_size_ratio
         smallest = np.min(np.abs(np.concatenate([part_radii, cs.tip_radii], axis=-1)), axis=-1)
-        size = np.max(a / np.minimum(smallest, bp.l_c), axis=1)
+        size = np.max(ab[..., 0] / np.minimum(smallest, bp.l_c), axis=1)
         valid = np.isfinite(size) & (size <= tol.hertz_size_ratio)
         verdicts["hertz_valid"] = valid | (not req["hertz_valid"])
     passed = np.ones(len(lam), bool)
@@ -361,16 +391,20 @@ def _judge(
     return out
 
 
-def _max_deflection(kern: kernel.Kernel, p: np.ndarray, twist: np.ndarray) -> np.ndarray:
+def _max_deflection(
+    kern: kernel.Kernel, p: np.ndarray, twist: np.ndarray, shared: np.ndarray | None = None
+) -> np.ndarray:
     """(G, L) [m] -- the largest point displacement of twists (G, L, n) over the kernel's
     shared points and each variant's contact points ``p`` (G, k, 3) (relative to the
-    origin): the deflection points of :func:`fixstiff.analysis.deflection_points`."""
+    origin): the deflection points of :func:`fixstiff.analysis.deflection_points`.
+    ``shared`` (G, L): the maximum over the shared points when known (``kernel.respond``)."""
     G, L, n = twist.shape
-    shared, _ = kernel.displacement(kern, np.swapaxes(twist, 0, 1).reshape(L * G, n))
+    if shared is None:
+        flat, _ = kernel.displacement(kern, np.swapaxes(twist, 0, 1).reshape(L * G, n))
+        shared = flat.reshape(L, G).T
     t6 = full_twist(twist, kern.planar)
     u = point_displacements(t6, p[:, None], np.zeros(3))  # (G, L, k, 3)
-    at_contacts = np.linalg.norm(u, axis=-1).max(axis=-1)
-    return np.maximum(shared.reshape(L, G).T, at_contacts)
+    return np.maximum(shared, np.linalg.norm(u, axis=-1).max(axis=-1))
 
 
 def _loads(
@@ -394,7 +428,7 @@ def _loads(
     W = factors[sel][:, :, None] * wrenches[None]  # (S, L, n)
     resp = kernel.respond(kern, st, W, select=st.stable)
     p = kern.cs.p[sel]
-    lin = _max_deflection(kern, p, resp.twist)
+    lin = _max_deflection(kern, p, resp.twist, resp.max_point_deflection)
     base = response.preloaded_state(kern, st.forces)
     nl = np.full((len(sel), L), np.nan)
     reach = _reach(kern, p)

@@ -90,12 +90,15 @@ class Chunk:
         Measure name -> (n,) array (float, bool or str).
     errors : tuple of str
         Per sample: ``""`` or why it is invalid.
+    alone : int
+        Samples of a batched chunk that were evaluated one by one.
     """
 
     start: int
     values: np.ndarray
     columns: dict[str, np.ndarray]
     errors: tuple[str, ...]
+    alone: int = 0
 
     def __len__(self) -> int:
         return len(self.values)
@@ -133,12 +136,17 @@ def run_chunk(job: Job, start: int, stop: int) -> Chunk:
     columns = {m.name: column(m, [blank(m)] * n) for m in job.measures}
     errors = [""] * n
     if job.batch is not None:
+        from threadpoolctl import threadpool_limits
+
         from fixstiff.study.batch import evaluate_block
 
         try:
-            block = evaluate_block(
-                job.batch, job.spec.variables, job.requirements, job.measures, values
-            )
+            # thousands of 6x6 products: BLAS threads only add their wake-up latency
+            # (2-3x slower on a busy machine), and Dask runs one task per core anyway
+            with threadpool_limits(limits=1, user_api="blas"):
+                block = evaluate_block(
+                    job.batch, job.spec.variables, job.requirements, job.measures, values
+                )
         except FixstiffError as err:  # a block the batch cannot evaluate: one by one
             log.info("samples %d-%d evaluated one by one: %s", start, stop - 1, err.format())
         else:
@@ -147,7 +155,7 @@ def run_chunk(job: Job, start: int, stop: int) -> Chunk:
         row, errors[i] = _alone(job, values[i])
         for m in job.measures:
             columns[m.name][i] = row[m.name]
-    return Chunk(start, values, columns, tuple(errors))
+    return Chunk(start, values, columns, tuple(errors), int(alone.sum()) if job.batch else 0)
 
 
 def _alone(job: Job, x: np.ndarray) -> tuple[dict, str]:
@@ -247,6 +255,12 @@ class StudyResult:
         ``scheduler``.
     scheduler : str or None
         The address of the existing Dask cluster that ran the study.
+    batched : bool
+        The samples were evaluated as a batch (:mod:`fixstiff.study.batch`).
+    unbatched : str
+        Why not ("" when they were).
+    alone : int
+        Samples of a batched study evaluated one by one (the batch could not decide them).
     """
 
     spec: StudySpec
@@ -260,6 +274,9 @@ class StudyResult:
     fixture_name: str = ""
     requirements: dict = field(default_factory=dict)
     scheduler: str | None = None
+    batched: bool = False
+    unbatched: str = ""
+    alone: int = 0
 
     @property
     def n(self) -> int:
@@ -346,4 +363,7 @@ def _collect(
         job.fixture.name,
         job.requirements,
         scheduler,
+        job.batch is not None,
+        job.unbatched,
+        sum(c.alone for c in got),
     )
