@@ -18,8 +18,9 @@ One run measures, each comparison in the same process and run:
    and the shipped 10-contact plate on a mesh, against their targets.
 7. streamed sweep output (issue 18): 1M levels of ``sweep --json`` / ``--format ndjson|csv``
    to a file against the API's time, and the former indented ``--json``; peak memory.
-8. mesh cache (issue 18): cold and warm ``load_mesh`` of a 1.3M-face icosphere STL against
-   ``numpy.fromfile`` of the same file, in-process and as whole ``locate`` processes.
+8. mesh cache (issue 18): cold and warm ``load_mesh`` of the housing fixture's mesh at 1M
+   and 5M faces against ``numpy.fromfile`` of the same STL, in-process (with the warm
+   load's parts) and as whole ``analyze`` processes, against issue 18's targets.
 
 Section 1 also has issue 18's kernel ratio: one K of ``housing_7fixel`` against the FD
 Hessian (target >= 1000x) and the per-K time of a batch of 4096.
@@ -1014,108 +1015,185 @@ def bench_stream(cfg, tmp: Path) -> dict:
 # ---------------------------------------------------------------------------------------
 
 
-def bench_mesh_cache(cfg, tmp: Path) -> dict:
-    import tracemalloc
+#: Issue 18's targets for the mesh cache: a repeat ``analyze`` within this many I/O floors
+#: (``numpy.fromfile`` of the STL) plus start-up; a cold load within this many seconds
+#: with a peak of at most this many times the mesh's own arrays.
+CACHE_WARM_FLOORS, CACHE_COLD_S, CACHE_COLD_PEAK = 3.0, 5.0, 3.0
 
-    import trimesh
+
+def bench_mesh_cache(cfg, tmp: Path) -> dict:
+    say("## 8. Mesh cache: cold and warm loads against `numpy.fromfile` (issue 18, goal 1)\n")
+    say(
+        "The housing example with its ellipsoid as a UV-sphere STL in mm (as in section 2), "
+        "page cache warm. In-process: interleaved rounds, median (min-max); peak by "
+        'tracemalloc (separate runs). "mesh arrays": vertices + faces. Whole processes: '
+        "peak RSS by `/usr/bin/time`. Start-up is `fixstiff analyze --example housing_mesh` "
+        "(the shipped 5,120-face mesh, cache warm: start-up, imports and the analysis, "
+        "everything but the mesh's size). Targets (issue 18): a repeat `analyze` within "
+        f"{CACHE_WARM_FLOORS:g}x the I/O floor plus start-up; the first load within "
+        f"{CACHE_COLD_S:g} s with a peak <= {CACHE_COLD_PEAK:g}x the mesh arrays.\n"
+    )
+    out = {}
+    for n_faces in cfg.cache_faces:
+        out[n_faces] = _mesh_cache_case(cfg, tmp / f"cache-case-{n_faces}", n_faces)
+    return out
+
+
+def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
+    import tracemalloc
 
     from fixstiff.geometry.mesh import cache as mesh_cache
     from fixstiff.geometry.mesh import load_mesh
+    from fixstiff.geometry.mesh.part import PartMesh
+    from fixstiff.tolerances import DEFAULT
 
-    say("## 8. Mesh cache: cold and warm loads against `numpy.fromfile` (issue 18, goal 1)\n")
-    ico = trimesh.creation.icosphere(subdivisions=cfg.cache_subdivisions, radius=50.0)
-    path = tmp / "icosphere.stl"
-    ico.export(path)  # binary STL, mm
-    store = mesh_cache.cache_dir()
-    mb = path.stat().st_size / 2**20
+    tmp.mkdir(parents=True)
+    yaml_path, faces = housing_mesh_fixture(tmp, n_faces)
+    stl = yaml_path.parent / "housing.stl"
+    key = mesh_cache.entry_key(mesh_cache.file_digest(stl), 0.001, DEFAULT)
+    entry = mesh_cache.entry_path(key)
 
     def cold():
-        shutil.rmtree(store, ignore_errors=True)
-        return load_mesh(path, 0.001)
+        entry.unlink(missing_ok=True)
+        return load_mesh(stl, 0.001)
 
     def warm():
-        return load_mesh(path, 0.001)
+        return load_mesh(stl, 0.001)
 
-    cold()  # the entry exists for the warm runs (each cold run writes it again)
-    same = warm().cache_state()
-    ref = load_mesh(path, 0.001, cache=False).cache_state()
-    identical = all(np.array_equal(same[k], ref[k]) for k in ref)
+    def restore():
+        arrays, meta = mesh_cache.read(entry, key)
+        return PartMesh.from_cache_state(
+            arrays, tuple(meta["shell_notes"]), warnings=meta["warnings"], tol=DEFAULT, field="x"
+        )
+
+    cold()
+    ref = load_mesh(stl, 0.001, cache=False)
+    same, ref_state = warm().cache_state(), ref.cache_state()
+    identical = sorted(same) == sorted(ref_state) and all(
+        same[k].dtype == ref_state[k].dtype and np.array_equal(same[k], ref_state[k])
+        for k in ref_state
+    )
+    del same, ref_state
     t = interleaved(
         {
-            "floor": lambda: np.fromfile(path, dtype=np.uint8),
-            "hash": lambda: mesh_cache.file_digest(path),
-            "none": lambda: load_mesh(path, 0.001, cache=False),
-            "cold": cold,
+            "floor": lambda: np.fromfile(stl, dtype=np.uint8),
+            "hash": lambda: mesh_cache.file_digest(stl),
+            "read": lambda: mesh_cache.read(entry, key),
+            "restore": restore,
             "warm": warm,
+            "none": lambda: load_mesh(stl, 0.001, cache=False),
+            "cold": cold,
         },
         cfg.cache_repeat,
-        number={"floor": 5, "hash": 3},
+        number={"floor": 3, "hash": 3, "read": 2, "restore": 2, "warm": 2},
+        warmup=0,
     )
     peaks = {}
-    for name, fn in (("none", lambda: load_mesh(path, 0.001, cache=False)), ("warm", warm)):
+    for name, fn in (("none", lambda: load_mesh(stl, 0.001, cache=False)), ("cold", cold)):
         tracemalloc.start()
         mesh = fn()
         peaks[name] = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
-    own = (mesh._vertices.nbytes + mesh._faces.nbytes) / 2**20
-    entry_mb = sum(p.stat().st_size for p in store.glob("*.npz")) / 2**20
+        del mesh
+    own = (ref._vertices.nbytes + ref._faces.nbytes) / 2**20
+    entry_mb = entry.stat().st_size / 2**20
+    stl_mb = stl.stat().st_size / 2**20
     floor = t["floor"].median
     what = {
         "floor": "`numpy.fromfile(stl, uint8)` (the I/O floor)",
-        "hash": "SHA-256 of the file (the cache key; part of every cached load)",
+        "hash": "SHA-256 of the STL (the key; part of every cached load)",
+        "read": "entry mapped, CRC-32 of every array, validated",
+        "restore": "the same + PartMesh with its 3 k-d trees restored",
+        "warm": "`load_mesh` from the entry: hash + read + restore",
         "none": "`load_mesh(stl, 0.001, cache=False)`: read, merge, topology, orient, "
         "shells, face data, trees",
-        "cold": "`load_mesh` on an empty cache: the same + hash + entry written",
-        "warm": "`load_mesh` from the entry: hash + read (CRC-32) + validate + trees",
+        "cold": "`load_mesh` on an empty cache: the same + vertex tree + hash + entry written",
     }
     rows = [
         [
             desc,
             t[k].fmt(),
-            f"{t[k].median / floor:.1f}x",
-            f"{peaks[k]:.0f}" if k in peaks else "",
+            f"{t[k].median / floor:.2f}x",
+            f"{peaks[k]:.0f} ({peaks[k] / own:.1f}x)" if k in peaks else "",
         ]
         for k, desc in what.items()
     ]
     say(
-        f"Icosphere (subdivisions {cfg.cache_subdivisions}, {len(ico.faces):,} faces, "
-        f"{len(ico.vertices):,} vertices) as a {mb:.0f} MB binary STL in mm, page cache "
-        f"warm; cache entry {entry_mb:.0f} MB (uncompressed .npz); the mesh's own arrays "
-        f"{own:.0f} MB. Interleaved rounds, median (min-max); peak by tracemalloc "
-        f"(separate run). Warm load bit-identical to an uncached one: "
+        f"### {faces:,} faces\n\n{ref.n_vertices:,} vertices; STL {stl_mb:.0f} MB, cache "
+        f"entry {entry_mb:.0f} MB, mesh arrays {own:.0f} MB. Warm load bit-identical to an "
+        f"uncached one (every cached array, trees included): "
         f"{'yes' if identical else '**NO**'}.\n"
     )
-    say(table(["load", "time", "vs floor", "peak MB"], rows, "lrrr"))
+    say(table(["load", "time", "vs floor", "peak MB (x mesh arrays)"], rows, "lrrr"))
     say()
+    del ref
 
     fx_cmd = fixstiff_command()
     py = sys.executable
-    locate = [*fx_cmd, "locate", str(path), "--point", "50,0,0"]
+    analyze = [*fx_cmd, "analyze", str(yaml_path)]
+    names = {
+        "floor": "`python -c 'import numpy; numpy.fromfile(stl)'`",
+        "startup": "`fixstiff analyze --example housing_mesh` (start-up)",
+        "warm": f"`fixstiff analyze` of the {faces:,}-face fixture, cache warm",
+        "none": "the same with `--no-cache`",
+    }
     procs = time_processes(
         {
-            "`python -c 'import numpy; numpy.fromfile(stl)'`": (
-                [py, "-c", f"import numpy; numpy.fromfile({str(path)!r}, numpy.uint8)"],
+            names["floor"]: (
+                [py, "-c", f"import numpy; numpy.fromfile({str(stl)!r}, numpy.uint8)"],
                 None,
             ),
-            "`fixstiff locate stl --point 50,0,0` (cache warm)": (locate, None),
-            "the same with `--no-cache`": ([*locate, "--no-cache"], None),
+            names["startup"]: ([*fx_cmd, "analyze", "--example", "housing_mesh"], None),
+            names["warm"]: (analyze, None),
+            names["none"]: ([*analyze, "--no-cache"], None),
         },
         cfg.cache_repeat,
     )
-    base = next(iter(procs.values())).wall.median
-    say("Whole processes (start-up included; `locate` loads the mesh and snaps one point):\n")
+    startup = procs[names["startup"]].wall.median
+    budget = startup + CACHE_WARM_FLOORS * floor
+    say(
+        "Whole processes (`analyze` loads the fixture and its mesh, locates 7 fixels, "
+        "analyses; a warm process's RSS counts the mapped entry's pages it touched):\n"
+    )
     say(
         table(
-            ["process", "wall time", "vs fromfile process", "peak RSS MB"],
+            ["process", "wall time", "minus start-up", "vs floor", "peak RSS MB"],
             [
-                [k, p.wall.fmt(), f"{p.wall.median / base:.1f}x", f"{p.max_rss_mb:.0f}"]
+                [
+                    k,
+                    p.wall.fmt(),
+                    f"{p.wall.median - startup:.2f} s"
+                    if k in (names["warm"], names["none"])
+                    else "",
+                    f"{(p.wall.median - startup) / floor:.2f}x"
+                    if k in (names["warm"], names["none"])
+                    else "",
+                    f"{p.max_rss_mb:.0f}",
+                ]
                 for k, p in procs.items()
             ],
-            "lrrr",
+            "lrrrr",
         )
     )
-    say()
-    return {"faces": len(ico.faces), "t": t, "procs": procs, "identical": identical}
+    warm_wall = procs[names["warm"]].wall.median
+    cold_t, cold_peak = t["cold"].median, peaks["cold"] / own
+    say(
+        f"\nTargets: repeat `analyze` {warm_wall:.2f} s against start-up + "
+        f"{CACHE_WARM_FLOORS:g} x floor = {startup:.2f} + {CACHE_WARM_FLOORS:g} x {floor:.3f} = "
+        f"{budget:.2f} s: {met(warm_wall <= budget)}; first load {cold_t:.1f} s "
+        f"(target {CACHE_COLD_S:g} s: {met(cold_t <= CACHE_COLD_S)}), peak "
+        f"{cold_peak:.1f}x the mesh arrays (target {CACHE_COLD_PEAK:g}x: "
+        f"{met(cold_peak <= CACHE_COLD_PEAK)}).\n"
+    )
+    return {
+        "faces": faces,
+        "t": t,
+        "procs": procs,
+        "identical": identical,
+        "warm_wall": warm_wall,
+        "budget": budget,
+        "cold_peak": cold_peak,
+    }
 
 
 # ---------------------------------------------------------------------------------------
@@ -1147,7 +1225,7 @@ def main(argv: list[str] | None = None) -> None:
         process_repeat=3 if args.quick else 5,
         stream_levels=200_000 if args.quick else 1_000_000,
         stream_repeat=1 if args.quick else 3,
-        cache_subdivisions=7 if args.quick else 8,
+        cache_faces=(300_000,) if args.quick else (1_000_000, 5_000_000),
         cache_repeat=2 if args.quick else 3,
     )
     t0 = time.perf_counter()
@@ -1258,14 +1336,16 @@ def summary(results: dict) -> None:
                 if not k.startswith("API")
             )
         )
-    if 8 in results:
-        r = results[8]
+    for r in results.get(8, {}).values():
         t, floor = r["t"], r["t"]["floor"].median
         lines.append(
-            f"mesh cache, {r['faces']:,} faces: warm load {t['warm'].median / floor:.1f}x "
+            f"mesh cache, {r['faces']:,} faces: warm load {t['warm'].median / floor:.2f}x "
             f"`numpy.fromfile`, cold {t['cold'].median / floor:.1f}x, uncached "
-            f"{t['none'].median / floor:.1f}x; warm {t['none'].median / t['warm'].median:.1f}x "
-            "faster than uncached"
+            f"{t['none'].median / floor:.1f}x; repeat `analyze` {r['warm_wall']:.2f} s "
+            f"against start-up + {CACHE_WARM_FLOORS:g}x floor = {r['budget']:.2f} s "
+            f"({met(r['warm_wall'] <= r['budget'])}); first load {t['cold'].median:.1f} s "
+            f"({met(t['cold'].median <= CACHE_COLD_S)}), peak {r['cold_peak']:.1f}x the "
+            f"mesh arrays ({met(r['cold_peak'] <= CACHE_COLD_PEAK)})"
         )
     if lines:
         say("## Summary\n")

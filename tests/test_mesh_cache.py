@@ -7,7 +7,6 @@ keeps the whole suite out of the user's cache).
 
 import json
 import shutil
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +52,7 @@ def no_rebuild(monkeypatch):
 
 
 def entries(d: Path) -> list[Path]:
-    return sorted(d.glob("*.npz")) if d.exists() else []
+    return sorted(d.glob("*.fxmesh")) if d.exists() else []
 
 
 def assert_identical(a, b):
@@ -120,35 +119,82 @@ def test_changed_file_is_never_served_from_the_old_entry(cache_dir, tmp_path):
     assert_identical(big, load_mesh(stl, 0.001, cache=False))
 
 
+def _layout(entry: Path) -> tuple[int, dict, int]:
+    """(header length, header, where the data starts) of an entry."""
+    data = entry.read_bytes()
+    _, length, _ = cache._PREFIX.unpack(data[: cache._PREFIX.size])
+    header = json.loads(data[cache._PREFIX.size : cache._PREFIX.size + length])
+    return length, header, cache._aligned(cache._PREFIX.size + length)
+
+
+def _flip(entry: Path, at: int, bit: int = 0x10) -> None:
+    data = bytearray(entry.read_bytes())
+    data[at] ^= bit
+    entry.write_bytes(bytes(data))
+
+
 def _corrupt_truncate(entry: Path) -> None:
     data = entry.read_bytes()
     entry.write_bytes(data[: len(data) // 2])
 
 
-def _corrupt_flip_bit(entry: Path) -> None:
-    """One bit inside the vertex array (the zip's CRC-32 no longer matches)."""
-    with zipfile.ZipFile(entry) as z:
-        info = z.getinfo("vertices.npy")
+def _truncate_one_byte(entry: Path) -> None:
+    entry.write_bytes(entry.read_bytes()[:-1])
+
+
+def _trailing_bytes(entry: Path) -> None:
+    entry.write_bytes(entry.read_bytes() + b"\0" * 64)
+
+
+def _flip_bit_in(name: str, where: float = 0.5):
+    """One bit inside array ``name`` (its CRC-32 no longer matches)."""
+
+    def corrupt(entry: Path) -> None:
+        _, header, base = _layout(entry)
+        dtype, shape, offset, _ = header["arrays"][name]
+        nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+        _flip(entry, base + offset + int(where * (nbytes - 1)))
+
+    corrupt.__name__ = f"_flip_bit_in_{name}"
+    return corrupt
+
+
+def _flip_bit_in_header(entry: Path) -> None:
+    length, _, _ = _layout(entry)
+    _flip(entry, cache._PREFIX.size + length // 2, 0x01)
+
+
+def _wrong_magic(entry: Path) -> None:
+    _flip(entry, 3, 0x20)
+
+
+def _huge_header_length(entry: Path) -> None:
     data = bytearray(entry.read_bytes())
-    at = info.header_offset + 30 + len(info.filename) + len(info.extra) + 200
-    data[at] ^= 0x10
+    data[16:24] = (1 << 40).to_bytes(8, "little")
     entry.write_bytes(bytes(data))
 
 
-def _rewrite(entry: Path, change) -> None:
-    with np.load(entry) as npz:
-        arrays = {k: npz[k] for k in npz.files}
+def _rewrite(entry: Path, change, change_meta=None) -> None:
+    """A consistent entry (valid CRCs) of changed arrays: only validation can refuse it."""
+    arrays, meta = cache.read(entry, entry.stem)
+    arrays = {k: np.array(v) for k, v in arrays.items()}  # writable copies of the map
+    meta = {k: v for k, v in meta.items() if k not in ("arrays", "data")}
     change(arrays)
-    np.savez(entry, **arrays)
+    if change_meta:
+        change_meta(meta)
+    cache.write_arrays(entry, meta, arrays)
 
 
 def _wrong_version(entry: Path) -> None:
-    def change(a):
-        meta = json.loads(str(a["meta"]))
-        meta["version"] = cache.LOADER_VERSION - 1
-        a["meta"] = np.array(json.dumps(meta))
+    _rewrite(entry, lambda a: None, lambda m: m.update(version=cache.LOADER_VERSION - 1))
 
-    _rewrite(entry, change)
+
+def _another_scipy(entry: Path) -> None:
+    _rewrite(entry, lambda a: None, lambda m: m.update(scipy="0.1"))
+
+
+def _another_key(entry: Path) -> None:
+    _rewrite(entry, lambda a: None, lambda m: m.update(key="0" * 64))
 
 
 def _wrong_dtype(entry: Path) -> None:
@@ -162,25 +208,75 @@ def _index_out_of_range(entry: Path) -> None:
     _rewrite(entry, change)
 
 
+def _not_finite(entry: Path) -> None:
+    def change(a):
+        a["normals"][11, 2] = np.nan
+
+    _rewrite(entry, change)
+
+
+def _tree_child_out_of_range(entry: Path) -> None:
+    def change(a):
+        a["face_tree_nodes"][0, 7] = len(a["face_tree_nodes"])  # the root's _less
+
+    _rewrite(entry, change)
+
+
+def _tree_cycle(entry: Path) -> None:
+    def change(a):
+        a["vertex_tree_nodes"][0, 8] = 0  # the root's _greater: itself
+
+    _rewrite(entry, change)
+
+
+def _tree_point_out_of_range(entry: Path) -> None:
+    def change(a):
+        a["vertex_tree_indices"][3] = len(a["vertices"])
+
+    _rewrite(entry, change)
+
+
 def _missing_array(entry: Path) -> None:
     _rewrite(entry, lambda a: a.pop("neighbour"))
 
 
-def _not_a_zip(entry: Path) -> None:
+def _not_an_entry(entry: Path) -> None:
     entry.write_bytes(b"not a cache entry")
+
+
+def _empty_file(entry: Path) -> None:
+    entry.write_bytes(b"")
 
 
 @pytest.mark.parametrize(
     "corrupt",
     [
         _corrupt_truncate,
-        _corrupt_flip_bit,
+        _truncate_one_byte,
+        _trailing_bytes,
+        _flip_bit_in("vertices"),
+        _flip_bit_in("faces", 0.99),
+        _flip_bit_in("normals", 0.0),
+        _flip_bit_in("face_tree_nodes"),
+        _flip_bit_in("vertex_tree_indices"),
+        _flip_bit_in("shell_label"),
+        _flip_bit_in_header,
+        _wrong_magic,
+        _huge_header_length,
         _wrong_version,
+        _another_scipy,
+        _another_key,
         _wrong_dtype,
         _index_out_of_range,
+        _not_finite,
+        _tree_child_out_of_range,
+        _tree_cycle,
+        _tree_point_out_of_range,
         _missing_array,
-        _not_a_zip,
+        _not_an_entry,
+        _empty_file,
     ],
+    ids=lambda f: f.__name__.strip("_"),
 )
 def test_corrupt_or_stale_entry_is_rebuilt(cache_dir, housing, corrupt, caplog):
     _, stl = housing
@@ -188,6 +284,8 @@ def test_corrupt_or_stale_entry_is_rebuilt(cache_dir, housing, corrupt, caplog):
     load_mesh(stl, 0.001)
     (entry,) = entries(cache_dir)
     corrupt(entry)
+    with pytest.raises(cache.StaleEntry):
+        cache.read(entry, entry.stem)
     with caplog.at_level("INFO", logger="fixstiff.geometry.mesh.cache"):
         again = load_mesh(stl, 0.001)
     assert "rebuilt" in caplog.text
@@ -195,6 +293,69 @@ def test_corrupt_or_stale_entry_is_rebuilt(cache_dir, housing, corrupt, caplog):
     # the rebuilt entry replaced the bad one and is served from now on
     arrays, meta = cache.read(entry, entry.stem)
     assert meta["version"] == cache.LOADER_VERSION and np.array_equal(arrays["faces"], cold._faces)
+
+
+def test_every_array_is_checked(cache_dir, housing):
+    """A flipped bit anywhere in any array's bytes is refused (CRC-32 of each array)."""
+    _, stl = housing
+    load_mesh(stl, 0.001)
+    (entry,) = entries(cache_dir)
+    good = entry.read_bytes()
+    _, header, _ = _layout(entry)
+    assert set(header["arrays"]) == set(cache._LAYOUT)
+    for name, (_, shape, _, _) in header["arrays"].items():
+        if int(np.prod(shape)) == 0:
+            continue
+        _flip_bit_in(name, 0.37)(entry)
+        with pytest.raises(cache.StaleEntry, match=name):
+            cache.read(entry, entry.stem)
+        entry.write_bytes(good)
+    cache.read(entry, entry.stem)  # the undamaged entry reads
+
+
+def test_hit_maps_the_entry_and_restores_the_trees(cache_dir, housing, monkeypatch):
+    """A hit copies no array (read-only views of the mapped file) and builds no k-d tree:
+    the face, feature and vertex trees are restored and answer exactly as built ones."""
+    from fixstiff.geometry.mesh import part, proximity
+
+    _, stl = housing
+    cold = load_mesh(stl, 0.001, cache=False)
+    assert cold._vertex_tree is not None  # built now, before building is refused
+    load_mesh(stl, 0.001)
+
+    def refuse(*a, **k):
+        raise AssertionError("a k-d tree was built, not restored")
+
+    monkeypatch.setattr(proximity, "build_tree", refuse)
+    monkeypatch.setattr(part, "build_tree", refuse)
+    warm = load_mesh(stl, 0.001)
+    for a in (warm._vertices, warm._faces, warm._normals, warm._face_tree._centres):
+        assert not a.flags.writeable and not a.flags.owndata
+    rng = np.random.default_rng(5)
+    for p in rng.normal(size=(20, 3)) * 0.05:
+        for tc, tw in ((cold._face_tree, warm._face_tree), (cold._feat_tree, warm._feat_tree)):
+            assert np.array_equal(np.sort(tc.within(p, 0.01)), np.sort(tw.within(p, 0.01)))
+            assert np.array_equal(tc.nearest_centres(p), tw.nearest_centres(p))
+        dc, ic = cold._vertex_tree.query(p, k=12)
+        dw, iw = warm._vertex_tree.query(p, k=12)
+        assert np.array_equal(dc, dw) and np.array_equal(ic, iw)
+
+
+def test_unstorable_trees_only_warn(cache_dir, housing, monkeypatch, caplog):
+    """A scipy whose k-d tree state this code does not know: no entry, a warning."""
+    from fixstiff.geometry.mesh import part, proximity
+
+    def unknown(tree):
+        raise proximity.TreeStateError("cKDTree.__getstate__ of an unknown layout")
+
+    monkeypatch.setattr(part, "tree_state", unknown)
+    _, stl = housing
+    with caplog.at_level("WARNING", logger="fixstiff.geometry.mesh.cache"):
+        mesh = load_mesh(stl, 0.001)
+    assert "not written" in caplog.text and "unknown layout" in caplog.text
+    assert entries(cache_dir) == []
+    monkeypatch.undo()
+    assert_identical(mesh, load_mesh(stl, 0.001, cache=False))
 
 
 def test_cache_dir_env_and_user_default(tmp_path, monkeypatch, housing):
@@ -243,3 +404,100 @@ def test_no_cache_writes_nothing(cache_dir, housing, argv):
     assert with_cache.exit_code == r.exit_code
     assert len(entries(cache_dir)) == 1
     assert with_cache.stdout == r.stdout  # the same report from the cache
+
+
+# ------------------------------------------------------------------ the pieces
+
+
+@pytest.mark.parametrize(
+    ("values", "lo", "hi", "inside"),
+    [
+        ([0, 3, 4], 0, 5, True),
+        ([0, 3, 5], 0, 5, False),  # hi is excluded
+        ([-1, 3], 0, 5, False),  # below lo: wraps to a huge unsigned value
+        ([-(2**31), 0], 0, 5, False),
+        ([-1, 4], -1, 5, True),
+        ([-2, 4], -1, 5, False),
+        ([], 0, 0, True),  # vacuous
+        ([0], 0, 0, False),
+    ],
+)
+def test_in_range(values, lo, hi, inside):
+    from fixstiff.geometry.mesh.arrays import in_range
+
+    for dtype in (np.int32, np.int64):
+        assert in_range(np.array(values, dtype=dtype), lo, hi) is inside
+
+
+def _small_tree_state():
+    from fixstiff.geometry.mesh.proximity import build_tree, tree_state
+
+    pts = np.random.default_rng(2).random((500, 3))
+    return pts, tree_state(build_tree(pts))
+
+
+def _set(column, value, row=0):
+    def change(s):
+        s["nodes"][row, column] = value
+
+    return change
+
+
+def _leaf_row(s):
+    return int(np.flatnonzero(s["nodes"][:, 0] == -1)[0])
+
+
+@pytest.mark.parametrize(
+    ("change", "why"),
+    [
+        (lambda s: None, ""),
+        (lambda s: s["indices"].__setitem__(9, 500), "point index out of range"),
+        (lambda s: s["indices"].__setitem__(9, -1), "point index out of range"),
+        (_set(1, 499), "root does not hold every point"),
+        (_set(0, 3), "split dimension"),
+        (_set(0, -2), "split dimension"),
+        (lambda s: _set(4, 501, _leaf_row(s))(s), "node range"),
+        (lambda s: _set(3, -1, _leaf_row(s))(s), "node range"),
+        (lambda s: _set(1, 7, _leaf_row(s))(s), "node counts"),
+        (_set(7, 0), "child offset"),  # the root's less child: itself (a cycle)
+        (_set(8, 10**6), "child offset"),
+        (lambda s: s.__setitem__("nodes", s["nodes"][:, :8].copy()), "node layout"),
+        (lambda s: s.__setitem__("bounds", s["bounds"] * np.nan), "indices or bounds"),
+    ],
+)
+def test_check_tree_state(change, why):
+    """Every index scipy's C++ follows is checked before a tree is restored."""
+    from fixstiff.geometry.mesh.proximity import check_tree_state
+
+    pts, state = _small_tree_state()
+    state = {k: v.copy() for k, v in state.items()}
+    change(state)
+    assert check_tree_state(state["nodes"], state["indices"], state["bounds"], 500) == why
+
+
+def test_bounded_tree_round_trip_with_many_bins():
+    """A tree of primitives of very different sizes (one bin per power of two) restored
+    from its state answers every query as the built one, and its state is the same."""
+    from fixstiff.geometry.mesh.proximity import BoundedTree
+
+    rng = np.random.default_rng(4)
+    centres, radii = rng.random((3000, 3)), rng.random(3000) ** 6
+    built = BoundedTree(centres, radii)
+    state = built.state()
+    assert len(state["rmax"]) > 5
+    assert BoundedTree.check_state(state, 3000) == ""
+    copies = {k: v.copy() for k, v in state.items()}
+    restored = BoundedTree.from_state(built._centres.copy(), copies)
+    again = restored.state()
+    assert all(np.array_equal(state[k], again[k]) for k in state)
+    for p in rng.random((30, 3)):
+        assert np.array_equal(built.nearest_centres(p), restored.nearest_centres(p))
+        assert np.array_equal(np.sort(built.within(p, 0.05)), np.sort(restored.within(p, 0.05)))
+    ids = rng.integers(0, 3000, 50)
+    assert np.array_equal(restored.centres_of(ids), centres[ids])
+    bad = {k: v.copy() for k, v in state.items()}
+    bad["splits"][2] = bad["splits"][1]  # an empty bin
+    assert BoundedTree.check_state(bad, 3000) == "tree bin starts"
+    bad = {k: v.copy() for k, v in state.items()}
+    bad["order"][0] = 3000
+    assert BoundedTree.check_state(bad, 3000) == "primitive id out of range"

@@ -25,6 +25,18 @@ def blocks(n: int, factor: int = 1) -> Iterator[slice]:
         yield slice(start, min(start + size, n))
 
 
+def in_range(a: np.ndarray, lo: int, hi: int) -> bool:
+    """Every value of the integer array ``a`` in [lo, hi) (vacuous when empty).  One pass:
+    ``a - lo`` seen as unsigned is below ``hi - lo`` exactly when ``lo <= a < hi`` (values
+    below ``lo`` wrap to huge ones); for ``lo == 0`` without a temporary."""
+    if a.size == 0:
+        return True
+    if lo != 0:
+        return int(a.min()) >= lo and int(a.max()) < hi
+    unsigned = a.view(np.dtype(f"u{a.dtype.itemsize}"))
+    return hi > 0 and int(unsigned.max()) < hi
+
+
 def mix(x: np.ndarray) -> np.ndarray:
     """splitmix64 finaliser: a well-spread 64-bit hash of uint64 keys."""
     x = x ^ (x >> np.uint64(30))

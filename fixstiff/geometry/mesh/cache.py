@@ -1,16 +1,30 @@
 """The cleaned-mesh cache: what :func:`~fixstiff.geometry.mesh.load_mesh` builds from a
-mesh file, kept in an ``.npz`` so that the next run of the same file skips the reading,
-merging, topology, orientation, shells and face data (the k-d trees are rebuilt from
-the cached arrays: no pickled object is ever loaded).
+mesh file, kept in one raw file so that the next run of the same file skips the reading,
+merging, topology, orientation, shells, face data and k-d trees.
 
-An entry is named by a SHA-256 over the file's content (read in blocks), the scale, the
-tolerances and :data:`LOADER_VERSION` (bump it whenever what :func:`load_mesh` builds
-changes).  An entry is used only when it is whole and consistent: zip CRC-32 of every
-array (``numpy.load`` checks it on reading), the key and version stored inside, every
-array's dtype and shape, index ranges and finite coordinates.  Anything else -- a
-truncated file, a flipped bit, another version -- is rebuilt and rewritten, never
-trusted.  Entries are written atomically (:func:`fixstiff.io.atomic.atomic_write`); a
-cache directory that cannot be written only logs a warning.
+An entry is named by a SHA-256 over the file's content (read in blocks; SHA-256 is
+hardware-accelerated on current x86 and ARM CPUs, where it hashes faster than BLAKE2b),
+the scale, the tolerances and :data:`LOADER_VERSION` (bump it whenever what
+:func:`load_mesh` builds changes).
+
+Layout (:func:`write_arrays`): a 32-byte prefix (:data:`MAGIC`, the header's length and
+its CRC-32), a JSON header (version, key, scipy's version, warnings, shell notes and, per
+array, dtype, shape, offset and CRC-32) and the arrays' raw bytes, each at a 64-byte
+aligned offset.  :func:`read` memory-maps the file and makes every array a read-only view
+of it: nothing is copied or unpickled.
+
+"Never trusted": an entry is used only when it is whole and consistent -- the magic, the
+header's CRC-32, the key, versions and the file's exact size; the CRC-32 of every array
+(every byte a load uses is checked: a flipped bit, a truncated or overwritten file is
+detected); and vectorised sanity checks of what the code indexes with (dtypes, shapes,
+index ranges, finite coordinates, and the k-d trees' node offsets and point indices, so
+that even an entry that passes the CRCs by chance cannot make scipy's C++ read outside
+its arrays).  Anything else -- another version, another scipy (whose node layout the
+trees are in) -- is rebuilt and rewritten.  CRC-32 guards against damage, not against an
+attacker: whoever can write the cache directory can also write a consistent entry of
+another mesh (as with Python's own ``__pycache__``).  Entries are written atomically
+(:func:`fixstiff.io.atomic.atomic_write`); a cache directory that cannot be written only
+logs a warning.
 
 Directory: ``$FIXSTIFF_CACHE_DIR`` if set, else the user cache directory
 (``$XDG_CACHE_HOME/fixstiff``, default ``~/.cache/fixstiff``; ``~/Library/Caches/fixstiff``
@@ -26,9 +40,11 @@ import dataclasses
 import hashlib
 import json
 import logging
+import mmap
 import os
+import struct
 import sys
-import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -36,15 +52,27 @@ from typing import Any
 import numpy as np
 
 from fixstiff import tolerances as _tolerances
+from fixstiff.geometry.mesh.arrays import in_range
 
 log = logging.getLogger(__name__)
 
-#: Version of what load_mesh builds; part of every key and stored in every entry.
-LOADER_VERSION = 1
+#: Version of what load_mesh builds and of the entry layout; part of every key and
+#: stored in every entry (1: the ``.npz`` entries, without the trees).
+LOADER_VERSION = 2
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
 HASH_BLOCK = 1 << 20
+#: Suffix of an entry's file name (after the key).
+SUFFIX = ".fxmesh"
+#: First bytes of every entry.
+MAGIC = b"fixstiff-mesh\x00\x00\x00"
+#: The prefix: magic, header length (uint64), header CRC-32 (uint32), 4 bytes padding.
+_PREFIX = struct.Struct("<16sQI4x")
+#: Offsets of the arrays (and of the data after the header) are multiples of this.
+ALIGN = 64
+#: Largest header accepted (a damaged length must not allocate gigabytes).
+MAX_HEADER = 1 << 24
 
 _ENABLED: contextvars.ContextVar[bool] = contextvars.ContextVar("fixstiff_mesh_cache", default=True)
 
@@ -100,12 +128,28 @@ def entry_key(digest: str, scale: float, tol: _tolerances.Tolerances) -> str:
         "file": digest,
         "scale": float(scale).hex(),
         "tol": [repr(v) for v in dataclasses.astuple(tol)],
-        "numpy": np.__version__.split(".")[0],  # the .npz format's writer
     }
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
 
 
+def _scipy_version() -> str:
+    """The k-d trees' node buffers are in the layout of this scipy."""
+    import scipy
+
+    return str(scipy.__version__)
+
+
 # ------------------------------------------------------------------ validation
+_TREE = {"nodes": ("i8", 2), "indices": ("i8", 1), "bounds": ("f8", 2)}
+_BOUNDED = {
+    "order": ("i4", 1),
+    "splits": ("i8", 1),
+    "rmax": ("f8", 1),
+    "node_splits": ("i8", 1),
+    "indices": ("i8", 1),
+    "bounds": ("f8", 3),
+    "nodes": ("i8", 2),
+}
 #: dtype kind and number of dimensions of each cached array.
 _LAYOUT = {
     "vertices": ("f8", 2),
@@ -128,7 +172,12 @@ _LAYOUT = {
     "shell_overlaps": ("i8", 2),
     "shell_order": ("i4", 1),
     "shell_start": ("i8", 1),
+    **{f"face_tree_{k}": v for k, v in _BOUNDED.items()},
+    **{f"feat_tree_{k}": v for k, v in _BOUNDED.items()},
+    **{f"vertex_tree_{k}": v for k, v in _TREE.items()},
 }
+#: The dtypes an entry may declare (any other is refused before a byte is viewed).
+_DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
 
 
 class StaleEntry(Exception):
@@ -140,15 +189,18 @@ def _check(cond: bool, what: str) -> None:
         raise StaleEntry(what)
 
 
-def _in(a: np.ndarray, lo: int, hi: int) -> bool:
-    """Every value in [lo, hi) (vacuous for an empty array)."""
-    return a.size == 0 or (int(a.min()) >= lo and int(a.max()) < hi)
+def _finite(a: np.ndarray) -> bool:
+    """No NaN or infinity in ``a``: its sum is then finite, unless it overflows (an entry
+    of such coordinates would be rebuilt, never wrongly used).  One pass, no temporary."""
+    return bool(np.isfinite(np.add.reduce(a, axis=None)))
 
 
 def validate(arrays: dict[str, np.ndarray]) -> None:
     """Raise :class:`StaleEntry` unless the arrays have the layout of
     :meth:`PartMesh.cache_state`: dtypes, consistent shapes, indices in range, finite
-    coordinates."""
+    coordinates, k-d trees that scipy can walk safely."""
+    from fixstiff.geometry.mesh.proximity import BoundedTree, check_tree_state
+
     for name, (dtype, ndim) in _LAYOUT.items():
         _check(name in arrays, f"no {name}")
         a = arrays[name]
@@ -181,57 +233,152 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
         _check(arrays[name].shape == shape, f"{name}: shape {arrays[name].shape}, not {shape}")
     _check(n >= 3 and m >= 1 and s >= 1, "empty mesh")
     _check(arrays["shell_overlaps"].shape[1:] == (2,), "shell_overlaps: shape")
-    _check(_in(f, 0, n) and _in(arrays["feat_vertices"], 0, n), "vertex index out of range")
-    _check(_in(arrays["neighbour"], -1, m) and _in(arrays["shell_order"], 0, m), "face index")
-    _check(_in(arrays["feat_kind"], 1, 4), "feature kind")
-    _check(_in(arrays["shell_label"], 0, s) and _in(arrays["shell_overlaps"], 0, s), "shell")
-    _check(_in(arrays["shell_container"], -1, s) and _in(arrays["shell_depth"], 0, s), "nest")
+    ranges = {  # what indexes what: [lo, hi)
+        "faces": (0, n),
+        "feat_vertices": (0, n),
+        "neighbour": (-1, m),
+        "shell_order": (0, m),
+        "feat_kind": (1, 4),
+        "shell_label": (0, s),
+        "shell_overlaps": (0, s),
+        "shell_container": (-1, s),
+        "shell_depth": (0, s),
+    }
+    for name, (lo, hi) in ranges.items():
+        _check(in_range(arrays[name], lo, hi), f"{name}: index out of range")
     start = arrays["shell_start"]
     _check(start[0] == 0 and start[-1] == m and bool(np.all(np.diff(start) >= 0)), "starts")
     for name in ("vertices", "normals", "circum", "face_centres", "shell_lo", "shell_hi"):
-        _check(bool(np.all(np.isfinite(arrays[name]))), f"{name}: not finite")
+        _check(_finite(arrays[name]), f"{name}: not finite")
+    for prefix, count in (("face_tree_", m), ("feat_tree_", k)):
+        tree = {name[len(prefix) :]: a for name, a in arrays.items() if name.startswith(prefix)}
+        why = BoundedTree.check_state(tree, count)
+        _check(not why, f"{prefix[:-1]}: {why}")
+    why = check_tree_state(
+        arrays["vertex_tree_nodes"], arrays["vertex_tree_indices"], arrays["vertex_tree_bounds"], n
+    )
+    _check(not why, f"vertex_tree: {why}")
 
 
 # ------------------------------------------------------------------ read and write
-def read(path: Path, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """The arrays and metadata of entry ``path``; :class:`StaleEntry` unless whole and
-    valid for ``key``."""
+def _aligned(n: int) -> int:
+    return -(-n // ALIGN) * ALIGN
+
+
+def _header_of(raw: bytes) -> dict[str, Any]:
     try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {name: npz[name] for name in npz.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        raise StaleEntry(f"unreadable: {exc}") from None
-    meta_raw = arrays.pop("meta", None)
-    _check(meta_raw is not None and meta_raw.dtype.kind == "U" and meta_raw.ndim == 0, "no meta")
-    try:
-        meta = json.loads(str(meta_raw))
+        meta = json.loads(raw.decode("utf-8"))
     except ValueError:
-        raise StaleEntry("meta is not JSON") from None
-    _check(isinstance(meta, dict), "meta is not an object")
-    _check(meta.get("version") == LOADER_VERSION, f"version {meta.get('version')!r}")
-    _check(meta.get("key") == key, "another key")
-    for name in ("warnings", "shell_notes"):
-        value = meta.get(name)
-        _check(isinstance(value, list) and all(isinstance(x, str) for x in value), name)
+        raise StaleEntry("header is not JSON") from None
+    _check(isinstance(meta, dict), "header is not an object")
+    return meta
+
+
+def read(path: Path, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays (read-only views of the memory-mapped file) and metadata of entry
+    ``path``; :class:`StaleEntry` unless whole and valid for ``key``."""
+    try:
+        with open(path, "rb") as fh:
+            prefix = fh.read(_PREFIX.size)
+            _check(len(prefix) == _PREFIX.size, "shorter than its prefix")
+            magic, length, crc = _PREFIX.unpack(prefix)
+            _check(magic == MAGIC, "not a mesh cache entry")
+            _check(length <= MAX_HEADER, "header length")
+            raw = fh.read(length)
+            _check(len(raw) == length and zlib.crc32(raw) == crc, "header damaged")
+            meta = _header_of(raw)
+            size = os.fstat(fh.fileno()).st_size
+            _check(meta.get("version") == LOADER_VERSION, f"version {meta.get('version')!r}")
+            _check(meta.get("key") == key, "another key")
+            _check(meta.get("scipy") == _scipy_version(), f"scipy {meta.get('scipy')!r}")
+            for name in ("warnings", "shell_notes"):
+                value = meta.get(name)
+                _check(isinstance(value, list) and all(isinstance(x, str) for x in value), name)
+            table, data_len = meta.get("arrays"), meta.get("data")
+            if not (isinstance(table, dict) and isinstance(data_len, int)):
+                raise StaleEntry("array table")
+            base = _aligned(_PREFIX.size + length)
+            _check(size == base + data_len, f"{size} bytes, not {base + data_len}")
+            view = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+    except OSError as exc:
+        raise StaleEntry(f"unreadable: {exc}") from None
+    arrays = {}
+    for name, spec in table.items():
+        arrays[name] = _array(view, base, data_len, name, spec)
     validate(arrays)
     return arrays, meta
 
 
+def _array(view: mmap.mmap, base: int, data_len: int, name: str, spec: Any) -> np.ndarray:
+    """Array ``name`` of the table: a read-only view of the mapped file, once its place
+    is inside the data and its CRC-32 matches."""
+    _check(isinstance(spec, list) and len(spec) == 4, f"{name}: table entry")
+    dtype, shape, offset, crc = spec
+    _check(dtype in _DTYPES, f"{name}: dtype {dtype!r}")
+    _check(
+        isinstance(shape, list) and all(isinstance(x, int) and x >= 0 for x in shape),
+        f"{name}: shape",
+    )
+    _check(isinstance(offset, int) and offset >= 0 and offset % ALIGN == 0, f"{name}: offset")
+    dt = np.dtype(dtype)
+    count = int(np.prod(shape, dtype=np.int64))
+    nbytes = count * dt.itemsize
+    _check(offset + nbytes <= data_len, f"{name}: beyond the end")
+    with memoryview(view) as whole, whole[base + offset : base + offset + nbytes] as part:
+        _check(zlib.crc32(part) == crc, f"{name}: CRC-32 does not match (damaged)")
+    if count == 0:
+        a = np.empty(shape, dtype=dt)
+        a.flags.writeable = False
+        return a
+    return np.frombuffer(view, dtype=dt, count=count, offset=base + offset).reshape(shape)
+
+
+def write_arrays(path: Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Write an entry of ``meta`` (without the array table, added here) and ``arrays``
+    atomically, in the layout :func:`read` takes."""
+    from fixstiff.io.atomic import atomic_write
+
+    table, parts, offset = {}, [], 0
+    for name, a in arrays.items():
+        a = np.ascontiguousarray(a)
+        raw_bytes = a.reshape(-1).view(np.uint8)
+        table[name] = [a.dtype.str, list(a.shape), offset, zlib.crc32(raw_bytes.data)]
+        parts.append((offset, raw_bytes))
+        offset = _aligned(offset + a.nbytes)
+    raw = json.dumps({**meta, "arrays": table, "data": offset}).encode("utf-8")
+    base = _aligned(_PREFIX.size + len(raw))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path, "wb") as fh:
+        fh.write(_PREFIX.pack(MAGIC, len(raw), zlib.crc32(raw)))
+        fh.write(raw)
+        for at, a in parts:
+            fh.write(b"\0" * (base + at - fh.tell()))
+            fh.write(a.data)
+        fh.write(b"\0" * (base + offset - fh.tell()))
+
+
 def write(path: Path, key: str, mesh) -> None:
     """Store ``mesh`` (a PartMesh) as entry ``path`` for ``key``, atomically."""
-    from fixstiff.io.atomic import atomic_write
+    from fixstiff.geometry.mesh.proximity import TreeStateError
 
     meta = {
         "version": LOADER_VERSION,
         "key": key,
+        "scipy": _scipy_version(),
         "warnings": list(mesh.warnings),
         "shell_notes": list(mesh._shells.notes),
     }
-    arrays = mesh.cache_state()
+    try:
+        arrays = mesh.cache_state()
+    except TreeStateError as exc:  # a scipy whose trees this code cannot store
+        raise StaleEntry(str(exc)) from None
     validate(arrays)  # what is written must read back
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_write(path, "wb") as fh:
-        np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+    write_arrays(path, meta, arrays)
+
+
+def entry_path(key: str) -> Path:
+    """The file of entry ``key`` in :func:`cache_dir`."""
+    return cache_dir() / f"{key}{SUFFIX}"
 
 
 def cached_load(path: Path, scale: float, tol: _tolerances.Tolerances, field: str, build):
@@ -242,7 +389,7 @@ def cached_load(path: Path, scale: float, tol: _tolerances.Tolerances, field: st
     from fixstiff.geometry.mesh.part import PartMesh
 
     key = entry_key(file_digest(path), scale, tol)
-    entry = cache_dir() / f"{key}.npz"
+    entry = entry_path(key)
     if entry.exists():
         try:
             arrays, meta = read(entry, key)
@@ -264,12 +411,17 @@ def cached_load(path: Path, scale: float, tol: _tolerances.Tolerances, field: st
 __all__ = [
     "ENV",
     "LOADER_VERSION",
+    "MAGIC",
+    "SUFFIX",
     "StaleEntry",
     "cache_dir",
     "cached_load",
     "disabled",
     "enabled",
     "entry_key",
+    "entry_path",
     "file_digest",
+    "read",
     "user_cache_dir",
+    "write_arrays",
 ]

@@ -46,7 +46,14 @@ from fixstiff.geometry.mesh.fit import (
     noise_level,
 )
 from fixstiff.geometry.mesh.fit import frame as fit_frame
-from fixstiff.geometry.mesh.proximity import BoundedTree, closest_points, segment_distances
+from fixstiff.geometry.mesh.proximity import (
+    BoundedTree,
+    build_tree,
+    closest_points,
+    restore_tree,
+    segment_distances,
+    tree_state,
+)
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology, edge_vertices
 from fixstiff.geometry.surface import SurfacePoint
@@ -54,6 +61,11 @@ from fixstiff.geometry.surface import SurfacePoint
 log = logging.getLogger(__name__)
 
 _KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
+
+
+def _tree_arrays(state: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    """The arrays of one tree in :meth:`PartMesh.cache_state`, without their prefix."""
+    return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
 
 
 class PartMesh:
@@ -157,23 +169,29 @@ class PartMesh:
         del topo
         self._index()
 
-    def _index(self, face_centres: np.ndarray | None = None) -> None:
+    def _index(self, state: dict[str, np.ndarray] | None = None) -> None:
         """The search structures over the cleaned arrays: the feature-edge tree and the
-        face tree (``face_centres``: its centroids already in the tree's order, as
-        :meth:`cache_state` keeps them; default computed)."""
+        face tree, built -- or restored from :meth:`cache_state`'s ``state`` (the face
+        tree's centroids in its order and both trees' ``*_tree_*`` arrays)."""
         vertices, faces = self._vertices, self._faces
         self._feat_ends = vertices[self._feat_vertices]  # (k, 2, 3)
         mid = self._feat_ends.mean(axis=1)
-        half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
-        self._feat_tree = BoundedTree(mid, half)
+        if state is None:
+            half = 0.5 * np.linalg.norm(self._feat_ends[:, 1] - self._feat_ends[:, 0], axis=1)
+            self._feat_tree = BoundedTree(mid, half)
+        else:
+            feat = _tree_arrays(state, "feat_tree_")
+            centres = mid[feat["order"]] if len(feat["splits"]) > 2 else mid  # bin order
+            self._feat_tree = BoundedTree.from_state(centres, feat)
         self.n_sharp_edges = int((self._feat_kind == _KIND_SHARP).sum())
         self.n_open_edges = int((self._feat_kind == _KIND_OPEN).sum())
         self.n_nonmanifold_edges = int((self._feat_kind == _KIND_NONMANIFOLD).sum())
-        if face_centres is None:
+        if state is None:
             centres = lambda ids: centroids(vertices, faces, ids)  # noqa: E731
+            self._face_tree = BoundedTree(centres, self._circum)
         else:
-            centres = lambda ids: face_centres  # noqa: E731
-        self._face_tree = BoundedTree(centres, self._circum)
+            face = _tree_arrays(state, "face_tree_")
+            self._face_tree = BoundedTree.from_state(state["face_centres"], face)
         self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
 
     #: What :meth:`cache_state` returns and :meth:`from_cache_state` takes: name -> the
@@ -190,12 +208,16 @@ class PartMesh:
     }
 
     def cache_state(self) -> dict[str, np.ndarray]:
-        """The cleaned mesh as plain arrays (:mod:`.cache`): what :func:`load_mesh` built
-        but the k-d trees, which :meth:`from_cache_state` rebuilds from them, plus the
-        face tree's centroids in its order."""
+        """The cleaned mesh as plain arrays (:mod:`.cache`): what :func:`load_mesh` built,
+        the face tree's centroids in its order, and the face, feature-edge and vertex
+        trees (:meth:`BoundedTree.state`, :func:`tree_state`; the vertex tree is built
+        here if no locate has built it yet)."""
         out = {name: getattr(self, attr) for name, attr in self.CACHED.items()}
         out["face_centres"] = self._face_tree._centres
         out.update(self._shells.arrays())
+        for prefix, tree in (("face_tree_", self._face_tree), ("feat_tree_", self._feat_tree)):
+            out.update({prefix + k: v for k, v in tree.state().items()})
+        out.update({"vertex_tree_" + k: v for k, v in tree_state(self._vertex_tree).items()})
         return out
 
     @classmethod
@@ -217,7 +239,8 @@ class PartMesh:
         lo, hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
         self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
         self._shells = Shells.from_arrays(state, shell_notes)
-        self._index(state["face_centres"])
+        self._index(state)
+        self._vertex_tree_state = _tree_arrays(state, "vertex_tree_")
         return self
 
     @cached_property
@@ -624,11 +647,18 @@ class PartMesh:
             fit=info,
         )
 
+    #: The vertex tree's arrays from the mesh cache (:meth:`from_cache_state`), if any.
+    _vertex_tree_state: dict[str, np.ndarray] | None = None
+
     @cached_property
     def _vertex_tree(self):
-        from scipy.spatial import cKDTree
-
-        return cKDTree(self._vertices, balanced_tree=False, compact_nodes=False)
+        """k-d tree of the vertices, made on first use: restored from the cache entry's
+        arrays, else built."""
+        state = self._vertex_tree_state
+        if state is None:
+            return build_tree(self._vertices)
+        self._vertex_tree_state = None
+        return restore_tree(self._vertices, state["nodes"], state["indices"], state["bounds"])
 
     def _surface_point(
         self,

@@ -6,7 +6,101 @@ from typing import Any
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, in_range
+
+#: scipy's ``ckdtreenode`` (scipy/spatial/ckdtree/src/ckdtree_decl.h, unchanged since
+#: scipy 1.0): the node buffer of :meth:`cKDTree.__getstate__` is an array of these.
+#: ``less``/``greater`` are raw pointers, which ``__setstate__`` recomputes from the
+#: ``_less``/``_greater`` offsets; a stored buffer has them zeroed (so that it is the same
+#: bytes from every build).
+TREE_NODE = np.dtype(
+    [
+        ("split_dim", "<i8"),
+        ("children", "<i8"),
+        ("split", "<f8"),
+        ("start_idx", "<i8"),
+        ("end_idx", "<i8"),
+        ("less", "<u8"),
+        ("greater", "<u8"),
+        ("_less", "<i8"),
+        ("_greater", "<i8"),
+    ]
+)
+#: ``leafsize`` of every tree built here (scipy's default).
+LEAFSIZE = 16
+
+
+class TreeStateError(ValueError):
+    """A k-d tree state that is not what :func:`tree_state` writes (never restored)."""
+
+
+def tree_state(tree) -> dict[str, np.ndarray]:
+    """The arrays that rebuild ``tree`` (a ``cKDTree``) without its data: ``nodes``
+    (k, 9) int64 (the :data:`TREE_NODE` fields in order, ``split`` as its bits; pointers
+    zeroed), ``indices`` (n,) int64 and ``bounds`` (2, m): mins and maxes.
+    :class:`TreeStateError` for a state of another layout."""
+    state = tree.__getstate__()
+    if len(state) != 10 or state[4] != LEAFSIZE or state[8] is not None:
+        raise TreeStateError("cKDTree.__getstate__ of an unknown layout")
+    buffer, _, n, m, _, maxes, mins, indices = state[:8]
+    raw = np.frombuffer(buffer, dtype=np.uint8)
+    if raw.nbytes % TREE_NODE.itemsize or indices.shape != (n,) or indices.dtype != np.int64:
+        raise TreeStateError("cKDTree node buffer of an unknown layout")
+    # the state's buffer is a fresh copy of the tree's: zeroed in place when writable
+    nodes = raw.view(TREE_NODE) if raw.flags.writeable else raw.view(TREE_NODE).copy()
+    nodes["less"] = nodes["greater"] = 0
+    flat = nodes.view(np.int64).reshape(len(nodes), TREE_NODE.itemsize // 8)
+    return {"nodes": flat, "indices": indices, "bounds": np.stack([mins, maxes])}
+
+
+def check_tree_state(nodes: np.ndarray, indices: np.ndarray, bounds: np.ndarray, n: int) -> str:
+    """Why the state cannot be the tree of ``n`` points ("" if it can): every index and
+    offset that scipy's C++ follows is in range, and every child comes after its parent
+    (so that a query walks a finite tree).  Vectorised, block by block (the node rows
+    are read once, while in cache): O(nodes + n)."""
+    if nodes.dtype != np.int64 or nodes.ndim != 2 or nodes.shape[1:] != (9,) or not len(nodes):
+        return "node layout"
+    if indices.shape != (n,) or bounds.shape[0] != 2 or not np.all(np.isfinite(bounds)):
+        return "indices or bounds"
+    if not in_range(indices, 0, n):
+        return "point index out of range"
+    if nodes[0, 1] != n:
+        return "root does not hold every point"
+    k, m = len(nodes), bounds.shape[1]
+    for b in blocks(k, 2):
+        rows = nodes[b]
+        dim, start, end = rows[:, 0], rows[:, 3], rows[:, 4]
+        if not in_range(dim, -1, m):
+            return "split dimension"
+        if not (in_range(start, 0, n + 1) and in_range(end, 0, n + 1)):
+            return "node range"
+        if not np.array_equal(rows[:, 1], end - start) or np.any(start > end):
+            return "node counts"
+        own = np.arange(b.start, b.stop)[dim >= 0]
+        for child in (rows[dim >= 0, 7], rows[dim >= 0, 8]):
+            if np.any(child <= own) or not in_range(child, 0, k):
+                return "child offset"
+    return ""
+
+
+def restore_tree(data: np.ndarray, nodes: np.ndarray, indices: np.ndarray, bounds: np.ndarray):
+    """The ``cKDTree`` of :func:`tree_state` over ``data`` (the points it was built on;
+    shared, not copied).  The state must have passed :func:`check_tree_state`."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree.__new__(cKDTree)
+    buffer = np.ascontiguousarray(nodes).view("S1").reshape(-1)  # scipy copies it
+    n, m = data.shape
+    mins, maxes = bounds
+    tree.__setstate__((buffer, data, n, m, LEAFSIZE, maxes, mins, indices, None, None))
+    return tree
+
+
+def build_tree(points: np.ndarray):
+    """A ``cKDTree`` over ``points``: unbalanced (builds ~2x faster; queries are few)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points, leafsize=LEAFSIZE, balanced_tree=False, compact_nodes=False)
 
 
 class BoundedTree:
@@ -26,8 +120,6 @@ class BoundedTree:
     """
 
     def __init__(self, centres, radii: np.ndarray) -> None:
-        from scipy.spatial import cKDTree
-
         self.bins: list[tuple[Any, np.ndarray, float]] = []
         self._pos = None
         if len(radii) == 0:
@@ -51,9 +143,85 @@ class BoundedTree:
             self._pos[order] = np.arange(len(order), dtype=INDEX)
         for lo, hi in zip(np.r_[0, splits], np.r_[splits, len(order)], strict=True):
             ids = order[lo:hi]
-            # unbalanced trees build ~2x faster; queries are few
-            tree = cKDTree(self._centres[lo:hi], balanced_tree=False, compact_nodes=False)
-            self.bins.append((tree, ids, float(radii[ids].max())))
+            self.bins.append((build_tree(self._centres[lo:hi]), ids, float(radii[ids].max())))
+        self._order, self._splits = order, np.r_[0, splits, len(order)].astype(np.int64)
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The tree as plain arrays (the mesh cache): ``order`` (n,) primitive ids in bin
+        order, ``splits`` (bins + 1,) where each bin starts in it, ``rmax`` (bins,), and
+        the bins' k-d trees (:func:`tree_state`) concatenated: ``nodes``, ``node_splits``
+        (bins + 1,), ``indices`` (n,, each bin's into its slice), ``bounds`` (bins, 2, 3).
+        The centres are not included (:meth:`from_state` takes them)."""
+        if not self.bins:
+            order = np.empty(0, dtype=INDEX)
+            empty = np.zeros(1, dtype=np.int64)
+            nodes = np.empty((0, TREE_NODE.itemsize // 8), dtype=np.int64)
+            return {"order": order, "splits": empty, "rmax": np.empty(0), "nodes": nodes,
+                    "node_splits": empty, "indices": np.empty(0, dtype=np.int64),
+                    "bounds": np.empty((0, 2, 3))}  # fmt: skip
+        states = [tree_state(tree) for tree, _, _ in self.bins]
+        return {
+            "order": self._order,
+            "splits": self._splits,
+            "rmax": np.array([rmax for _, _, rmax in self.bins]),
+            "nodes": np.concatenate([s["nodes"] for s in states]),
+            "node_splits": np.cumsum([0] + [len(s["nodes"]) for s in states], dtype=np.int64),
+            "indices": np.concatenate([s["indices"] for s in states]),
+            "bounds": np.stack([s["bounds"] for s in states]),
+        }
+
+    @staticmethod
+    def check_state(state: dict[str, np.ndarray], n: int) -> str:
+        """Why ``state`` cannot be :meth:`state` of a tree over ``n`` primitives ("" if it
+        can): shapes, bins that partition the ids, and each bin's :func:`check_tree_state`."""
+        order, splits, nsplits = state["order"], state["splits"], state["node_splits"]
+        bins = len(state["rmax"])
+        if n == 0:
+            return "" if bins == 0 and len(order) == 0 else "an empty tree with bins"
+        if order.shape != (n,) or state["indices"].shape != (n,) or bins == 0:
+            return "tree size"
+        if splits.shape != (bins + 1,) or nsplits.shape != (bins + 1,):
+            return "tree bins"
+        if state["bounds"].shape != (bins, 2, 3) or not np.all(np.isfinite(state["rmax"])):
+            return "tree bounds"
+        for cuts, total in ((splits, n), (nsplits, len(state["nodes"]))):
+            if cuts[0] != 0 or cuts[-1] != total or np.any(np.diff(cuts) <= 0):
+                return "tree bin starts"
+        if not in_range(order, 0, n):
+            return "primitive id out of range"
+        for b in range(bins):
+            lo, hi = int(splits[b]), int(splits[b + 1])
+            why = check_tree_state(
+                state["nodes"][nsplits[b] : nsplits[b + 1]],
+                state["indices"][lo:hi],
+                state["bounds"][b],
+                hi - lo,
+            )
+            if why:
+                return f"bin {b}: {why}"
+        return ""
+
+    @classmethod
+    def from_state(cls, centres: np.ndarray, state: dict[str, np.ndarray]) -> BoundedTree:
+        """The tree of :meth:`state` over ``centres`` (in bin order, as the tree held
+        them), which must have passed :meth:`check_state`."""
+        self = cls.__new__(cls)
+        self._centres, self._order, self._splits = centres, state["order"], state["splits"]
+        self.bins, self._pos = [], None
+        order, splits, nsplits = self._order, self._splits, state["node_splits"]
+        if len(splits) > 2:
+            self._pos = np.empty(len(order), dtype=INDEX)
+            self._pos[order] = np.arange(len(order), dtype=INDEX)
+        for b, rmax in enumerate(state["rmax"]):
+            lo, hi = int(splits[b]), int(splits[b + 1])
+            tree = restore_tree(
+                centres[lo:hi],
+                state["nodes"][nsplits[b] : nsplits[b + 1]],
+                state["indices"][lo:hi],
+                state["bounds"][b],
+            )
+            self.bins.append((tree, order[lo:hi], float(rmax)))
+        return self
 
     def centres_of(self, ids: np.ndarray) -> np.ndarray:
         """Centres (k, 3) of primitives ``ids``."""
