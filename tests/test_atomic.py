@@ -34,6 +34,22 @@ def test_binary_mode(tmp_path):
     assert target.read_bytes() == b"\x00\x01"
 
 
+@pytest.mark.parametrize("sync", [True, False])
+def test_sync_flag_decides_the_fsync(tmp_path, monkeypatch, sync):
+    """``sync=False`` (the mesh cache, which detects damage itself) skips the fsync; the
+    file is renamed into place either way."""
+    import os
+
+    synced = []
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real(fd)))
+    target = tmp_path / "a.bin"
+    with atomic_write(target, "wb", sync=sync) as fh:
+        fh.write(b"\x02")
+    assert target.read_bytes() == b"\x02" and len(synced) == (1 if sync else 0)
+    assert [p.name for p in tmp_path.iterdir()] == ["a.bin"]
+
+
 def test_output_that_is_an_input_is_refused(tmp_path):
     src = tmp_path / "f.yaml"
     src.write_text("x: 1\n")

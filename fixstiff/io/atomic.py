@@ -45,7 +45,7 @@ def check_output_path(path: Path, inputs: Iterable[str | os.PathLike[str]] = ())
 
 @contextlib.contextmanager
 def atomic_write(
-    path: str | os.PathLike[str], mode: str = "w", **open_kw: Any
+    path: str | os.PathLike[str], mode: str = "w", *, sync: bool = True, **open_kw: Any
 ) -> Iterator[IO[Any]]:
     """Open a temporary sibling of ``path`` for writing; rename it over ``path`` on success.
 
@@ -55,6 +55,10 @@ def atomic_write(
         Target file.
     mode : str
         ``"w"`` (text, UTF-8 unless ``encoding`` is given) or ``"wb"``.
+    sync : bool
+        ``fsync`` the data before the rename, so that after a crash the target is the old
+        file or the whole new one.  False for files whose damage is detected on reading
+        (the mesh cache's CRC-32s): the rename is still atomic for other processes.
 
     On any exception (KeyboardInterrupt and SystemExit included) the temporary file is
     removed and the target is left as it was.  A symbolic link is written through (the
@@ -79,7 +83,8 @@ def atomic_write(
         with os.fdopen(fd, mode, **open_kw) as fh:
             yield fh
             fh.flush()
-            os.fsync(fh.fileno())
+            if sync:
+                os.fsync(fh.fileno())
         with contextlib.suppress(OSError):
             os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)

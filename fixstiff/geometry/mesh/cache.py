@@ -348,7 +348,9 @@ def write_arrays(path: Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]
     raw = json.dumps({**meta, "arrays": table, "data": offset}).encode("utf-8")
     base = _aligned(_PREFIX.size + len(raw))
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_write(path, "wb") as fh:
+    # no fsync (~1 s per GB): after a crash, a renamed entry with lost pages fails its
+    # CRC-32s or its size and is rebuilt
+    with atomic_write(path, "wb", sync=False) as fh:
         fh.write(_PREFIX.pack(MAGIC, len(raw), zlib.crc32(raw)))
         fh.write(raw)
         for at, a in parts:
