@@ -7,6 +7,7 @@ keeps the whole suite out of the user's cache).
 
 import json
 import shutil
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -174,6 +175,40 @@ def _huge_header_length(entry: Path) -> None:
     entry.write_bytes(bytes(data))
 
 
+def _edit_header(change):
+    """A header changed (its CRC-32 recomputed): only the table's checks can refuse it."""
+
+    def corrupt(entry: Path) -> None:
+        data = entry.read_bytes()
+        length, header, base = _layout(entry)
+        change(header)
+        raw = json.dumps(header, separators=(",", ":")).encode()  # shorter than written
+        assert cache._aligned(cache._PREFIX.size + len(raw)) <= base  # the data stays put
+        raw = raw.ljust(base - cache._PREFIX.size, b" ")  # JSON ignores the padding
+        prefix = cache._PREFIX.pack(cache.MAGIC, len(raw), zlib.crc32(raw))
+        entry.write_bytes(prefix + raw + data[base:])
+
+    corrupt.__name__ = change.__name__
+    return corrupt
+
+
+def _huge_shape(header):
+    # 0 elements in int64 arithmetic, whose CRC-32 is 0
+    header["arrays"]["vertices"][1:4:2] = [[2**62, 2**62, 3], 0]
+
+
+def _offset_beyond_the_end(header):
+    header["arrays"]["faces"][2] = header["data"]
+
+
+def _misaligned_offset(header):
+    header["arrays"]["faces"][2] += 8
+
+
+def _unknown_dtype(header):
+    header["arrays"]["faces"][0] = "<c16"
+
+
 def _rewrite(entry: Path, change, change_meta=None) -> None:
     """A consistent entry (valid CRCs) of changed arrays: only validation can refuse it."""
     arrays, meta = cache.read(entry, entry.stem)
@@ -263,6 +298,10 @@ def _empty_file(entry: Path) -> None:
         _flip_bit_in_header,
         _wrong_magic,
         _huge_header_length,
+        _edit_header(_huge_shape),
+        _edit_header(_offset_beyond_the_end),
+        _edit_header(_misaligned_offset),
+        _edit_header(_unknown_dtype),
         _wrong_version,
         _another_scipy,
         _another_key,
@@ -463,6 +502,8 @@ def _leaf_row(s):
         (_set(8, 10**6), "child offset"),
         (lambda s: s.__setitem__("nodes", s["nodes"][:, :8].copy()), "node layout"),
         (lambda s: s.__setitem__("bounds", s["bounds"] * np.nan), "indices or bounds"),
+        # bounds of 5-D points would let split dimension 4 read past a 3-D point
+        (lambda s: (s.__setitem__("bounds", np.zeros((2, 5))), _set(0, 4)(s)), "indices or bounds"),
     ],
 )
 def test_check_tree_state(change, why):

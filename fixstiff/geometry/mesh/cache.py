@@ -40,6 +40,7 @@ import dataclasses
 import hashlib
 import json
 import logging
+import math
 import mmap
 import os
 import struct
@@ -321,7 +322,7 @@ def _array(view: mmap.mmap, base: int, data_len: int, name: str, spec: Any) -> n
     )
     _check(isinstance(offset, int) and offset >= 0 and offset % ALIGN == 0, f"{name}: offset")
     dt = np.dtype(dtype)
-    count = int(np.prod(shape, dtype=np.int64))
+    count = math.prod(shape)  # Python ints: a damaged shape cannot wrap around
     nbytes = count * dt.itemsize
     _check(offset + nbytes <= data_len, f"{name}: beyond the end")
     with memoryview(view) as whole, whole[base + offset : base + offset + nbytes] as part:

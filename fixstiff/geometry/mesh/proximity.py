@@ -60,7 +60,8 @@ def check_tree_state(nodes: np.ndarray, indices: np.ndarray, bounds: np.ndarray,
     are read once, while in cache): O(nodes + n)."""
     if nodes.dtype != np.int64 or nodes.ndim != 2 or nodes.shape[1:] != (9,) or not len(nodes):
         return "node layout"
-    if indices.shape != (n,) or bounds.shape[0] != 2 or not np.all(np.isfinite(bounds)):
+    # every tree here is over 3-D points: the split dimensions index their 3 columns
+    if indices.shape != (n,) or bounds.shape != (2, 3) or not np.all(np.isfinite(bounds)):
         return "indices or bounds"
     if not in_range(indices, 0, n):
         return "point index out of range"
