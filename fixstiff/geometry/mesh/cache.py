@@ -2,10 +2,10 @@
 mesh file, kept in one raw file so that the next run of the same file skips the reading,
 merging, topology, orientation, shells, face data and k-d trees.
 
-An entry is named by a SHA-256 over the file's content (read in blocks; SHA-256 is
-hardware-accelerated on current x86 and ARM CPUs, where it hashes faster than BLAKE2b),
-the scale, the tolerances and :data:`LOADER_VERSION` (bump it whenever what
-:func:`load_mesh` builds changes).
+An entry is named by a SHA-256 over the file's content (read in blocks; on CPUs with SHA
+instructions it is the faster hash: 1.36 GB/s against BLAKE2b's 0.45 on the benchmark
+machine, BENCHMARKS.md section 8), the scale, the tolerances and :data:`LOADER_VERSION`
+(bump it whenever what :func:`load_mesh` builds changes).
 
 Layout (:func:`write_arrays`): a 32-byte prefix (:data:`MAGIC`, the header's length and
 its CRC-32), a JSON header (version, key, scipy's version, warnings, shell notes and, per
@@ -23,8 +23,8 @@ its arrays).  Anything else -- another version, another scipy (whose node layout
 trees are in) -- is rebuilt and rewritten.  CRC-32 guards against damage, not against an
 attacker: whoever can write the cache directory can also write a consistent entry of
 another mesh (as with Python's own ``__pycache__``).  Entries are written atomically
-(:func:`fixstiff.io.atomic.atomic_write`); a cache directory that cannot be written only
-logs a warning.
+(:func:`fixstiff.io.atomic.atomic_write`, without ``fsync``: pages lost in a crash fail
+the CRCs); a cache directory that cannot be written only logs a warning.
 
 Directory: ``$FIXSTIFF_CACHE_DIR`` if set, else the user cache directory
 (``$XDG_CACHE_HOME/fixstiff``, default ``~/.cache/fixstiff``; ``~/Library/Caches/fixstiff``

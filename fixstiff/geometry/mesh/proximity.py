@@ -8,8 +8,9 @@ import numpy as np
 
 from fixstiff.geometry.mesh.arrays import INDEX, blocks, in_range
 
-#: scipy's ``ckdtreenode`` (scipy/spatial/ckdtree/src/ckdtree_decl.h, unchanged since
-#: scipy 1.0): the node buffer of :meth:`cKDTree.__getstate__` is an array of these.
+#: scipy's ``ckdtreenode`` (``ckdtree_decl.h`` in scipy's sources): the node buffer of
+#: ``cKDTree.__getstate__`` is an array of these.  A cache entry records the scipy version
+#: that wrote it and is only restored by the same one.
 #: ``less``/``greater`` are raw pointers, which ``__setstate__`` recomputes from the
 #: ``_less``/``_greater`` offsets; a stored buffer has them zeroed (so that it is the same
 #: bytes from every build).
@@ -154,12 +155,15 @@ class BoundedTree:
         (bins + 1,), ``indices`` (n,, each bin's into its slice), ``bounds`` (bins, 2, 3).
         The centres are not included (:meth:`from_state` takes them)."""
         if not self.bins:
-            order = np.empty(0, dtype=INDEX)
-            empty = np.zeros(1, dtype=np.int64)
-            nodes = np.empty((0, TREE_NODE.itemsize // 8), dtype=np.int64)
-            return {"order": order, "splits": empty, "rmax": np.empty(0), "nodes": nodes,
-                    "node_splits": empty, "indices": np.empty(0, dtype=np.int64),
-                    "bounds": np.empty((0, 2, 3))}  # fmt: skip
+            return {
+                "order": np.empty(0, dtype=INDEX),
+                "splits": np.zeros(1, dtype=np.int64),
+                "rmax": np.empty(0),
+                "nodes": np.empty((0, TREE_NODE.itemsize // 8), dtype=np.int64),
+                "node_splits": np.zeros(1, dtype=np.int64),
+                "indices": np.empty(0, dtype=np.int64),
+                "bounds": np.empty((0, 2, 3)),
+            }
         states = [tree_state(tree) for tree, _, _ in self.bins]
         return {
             "order": self._order,
