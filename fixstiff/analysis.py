@@ -227,10 +227,16 @@ class Analysis:
 
 
 def fixture_kernel(
-    fixture: Fixture, cs: ContactSet, l_c: float, tol: Tolerances = DEFAULT
+    fixture: Fixture,
+    cs: ContactSet,
+    l_c: float | np.ndarray,
+    tol: Tolerances = DEFAULT,
+    points: np.ndarray | None = None,
 ) -> kernel.Kernel:
     """The batched :class:`fixstiff.kernel.Kernel` of ``fixture`` with contacts ``cs``:
-    gravity Hessian (Lemma 4.6), ``k_c``, curvature option and deflection points."""
+    gravity Hessian (Lemma 4.6), ``k_c``, curvature option and deflection points
+    (:func:`deflection_points`, or ``points`` (M, 3) [m] when given: a study's variants
+    add their own contacts)."""
     dof = dof_indices(fixture.planar)
     K_g = None
     mass, g = fixture.part.mass, fixture.gravity
@@ -243,7 +249,9 @@ def fixture_kernel(
         k_c=fixture.k_c,
         exact=fixture.curvature == "exact",
         origin=np.asarray(fixture.part.origin, float),
-        points=deflection_points(fixture, cs) if fixture.loads or fixture.clamps else None,
+        points=points
+        if points is not None
+        else (deflection_points(fixture, cs) if fixture.loads or fixture.clamps else None),
         tol=tol,
     )
 
@@ -741,7 +749,7 @@ def locating_accuracy(fixture: Fixture, kern: kernel.Kernel, tol: Tolerances = D
         points,
         kern.origin,
         planar=kern.planar,
-        l_c=kern.l_c,
+        l_c=float(kern.l_c),
         tol=tol,
     )
 

@@ -136,7 +136,7 @@ class _Scaled:
 
     def words(self, vec: np.ndarray) -> str:
         k = self.kern
-        return describe_motion(vec * k.length, k.planar, k.origin, k.l_c)
+        return describe_motion(vec * k.length, k.planar, k.origin, float(k.l_c))
 
     def held(self, m: statics.ContactModel, eq: statics.Equilibrium, j: int) -> np.ndarray:
         """(B,) bool: load j held from the seated states ``eq`` of model ``m``."""

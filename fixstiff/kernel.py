@@ -51,8 +51,9 @@ class Kernel:
         Overlap gradients (eq. 8) over the analysed DOF.
     K_g : (n, n) float [N·m/rad]
         Gravity Hessian D^2 U (Lemma 4.6) over the analysed DOF (zeros without gravity).
-    l_c : float [m]
-        Characteristic length (Section V-A).
+    l_c : float [m] or (B,) float
+        Characteristic length (Section V-A); one per variant of a fixture whose l_c
+        follows its contacts.
     k_c : float [N/m] or None
         Fixed characteristic stiffness; None: the mean f'_i of each batch entry.
     exact : bool
@@ -76,7 +77,7 @@ class Kernel:
     planar: bool
     grad: np.ndarray
     K_g: np.ndarray
-    l_c: float
+    l_c: float | np.ndarray
     k_c: float | None
     exact: bool
     origin: np.ndarray
@@ -87,7 +88,7 @@ class Kernel:
     tangent_rows: np.ndarray
     plan: HessianPlan
     length: np.ndarray
-    """diag(I, I/l_c) over the analysed DOF, (n,) float [1, 1/m]."""
+    """diag(I, I/l_c) over the analysed DOF, (n,) or (B, n) float [1, 1/m]."""
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,7 @@ def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
 def build(
     cs: ContactSet,
     *,
-    l_c: float,
+    l_c: float | np.ndarray,
     K_g: np.ndarray | None = None,
     k_c: float | None = None,
     exact: bool = True,
@@ -203,7 +204,7 @@ def build(
         planar=cs.planar,
         grad=grad_delta(cs.p, cs.N)[..., dof],
         K_g=np.zeros((n, n)) if K_g is None else np.asarray(K_g, float),
-        l_c=float(l_c),
+        l_c=np.asarray(l_c, float) if np.ndim(l_c) else float(l_c),
         k_c=k_c,
         exact=exact,
         origin=origin,
@@ -215,7 +216,7 @@ def build(
         else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[..., dof],
         tangent_rows=tangent_rows(cs)[..., dof],
         plan=hessian_plan(cs, tol),
-        length=length_scaling(cs.planar, float(l_c)),
+        length=length_scaling(cs.planar, l_c if np.ndim(l_c) else float(l_c)),
     )
 
 
@@ -396,7 +397,7 @@ def evaluate(
         k_c = np.full(F.shape[:1], float(kern.k_c))
     else:
         k_c = _mean_stiffness(cs, F, df).astype(float)
-    s = kern.length[None, :] / np.sqrt(k_c)[:, None]
+    s = np.atleast_2d(kern.length) / np.sqrt(k_c)[:, None]
     # k_c or l_c far out of range overflows here; classify_batch names it
     with np.errstate(over="ignore", invalid="ignore"):
         Ks, K1s, K2s = np.array([K, K1, K2]) * s[:, :, None] * s[:, None, :]

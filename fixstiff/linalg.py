@@ -58,8 +58,14 @@ def dof_indices(planar: bool) -> np.ndarray:
     return np.array([0, 1, 5]) if planar else np.arange(6)
 
 
-def length_scaling(planar: bool, l_c: float) -> np.ndarray:
-    """diag(I, I/l_c) of Section V-A as a vector over the analysed DOF."""
+def length_scaling(planar: bool, l_c: float | np.ndarray) -> np.ndarray:
+    """diag(I, I/l_c) of Section V-A as a vector over the analysed DOF, (n,); (B, n) for
+    one l_c per variant of a fixture, ``l_c`` (B,)."""
+    if np.ndim(l_c):
+        lc = np.asarray(l_c, float)[:, None]
+        return np.concatenate([np.ones_like(lc), 1.0 / lc], axis=1)[
+            :, (0, 0, 1) if planar else (0, 0, 0, 1, 1, 1)
+        ]
     if planar:
         return np.array([1.0, 1.0, 1.0 / l_c])
     return np.r_[np.ones(3), np.full(3, 1.0 / l_c)]

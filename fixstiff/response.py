@@ -103,7 +103,10 @@ def seat(
     # uses their secant stiffness at the mean force the clamps and the weight ask for
     n_force = 2 if kern.planar else 3
     elastic = ~clamp
-    demand = (F.sum(axis=1).max() + np.linalg.norm(w[0, :n_force])) / max(int(elastic.sum()), 1)
+    # (each entry its own: a batch entry's solve must not depend on the others in it)
+    demand = (F.sum(axis=1) + np.linalg.norm(w[:, :n_force], axis=1))[:, None] / max(
+        int(elastic.sum()), 1
+    )
     surrogate = np.where(elastic, demand / np.maximum(cs.law.finv(demand), 1e-300), 0.0)
     eq = statics.solve(seating, w, surrogate=surrogate, strict=strict)
     q = np.nan_to_num(eq.state.q)
@@ -127,7 +130,7 @@ def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
         The locators cannot hold the clamps and the weight.
     """
     cs = kern.cs
-    w = np.zeros(len(kern.grad[0])) if gravity is None else np.asarray(gravity, float)
+    w = np.zeros(kern.grad.shape[-1]) if gravity is None else np.asarray(gravity, float)
     model, eq = seat(kern, cs.clamp_force[None], w)
     st = eq.state
     return BaseState(
@@ -139,6 +142,21 @@ def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
         eq.iterations,
         float(eq.residual[0]),
     )
+
+
+def clamped_states(kern: kernel.Kernel, gravity: np.ndarray | None) -> tuple[BaseState, np.ndarray]:
+    """:func:`clamped_state` of a kernel of B variants (its contact set with a leading
+    batch axis and clamp forces ``cs.clamp_force`` (B, k)), each seated on its own; the
+    state's ``q``, ``wrench`` and ``in_contact`` have the batch axis.  Also returns which
+    variants have an equilibrium (B,) (the others' states are NaN)."""
+    cs = kern.cs
+    w = np.zeros(kern.grad.shape[-1]) if gravity is None else np.asarray(gravity, float)
+    F = np.broadcast_to(cs.clamp_force, cs.p.shape[:-1])
+    model, eq = seat(kern, F, w, strict=False)
+    st = eq.state
+    W = np.broadcast_to(w, st.q.shape).copy()
+    in_contact = (st.forces > 0) & ~cs.controlled
+    return BaseState(model, st.q, st, W, in_contact, eq.iterations, 0.0), eq.ok
 
 
 def preloaded_state(kern: kernel.Kernel, forces: np.ndarray) -> BaseState:

@@ -215,7 +215,7 @@ class _Levels:
     def words(self, vec: np.ndarray) -> str:
         """A scaled eigenvector in words (as :func:`analyze` describes it)."""
         k = self.kern
-        return describe_motion(vec * k.length, k.planar, k.origin, k.l_c)
+        return describe_motion(vec * k.length, k.planar, k.origin, float(k.l_c))
 
 
 # ------------------------------------------------------------------ forces and contacts

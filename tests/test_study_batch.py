@@ -150,15 +150,44 @@ def test_batched_study_does_not_depend_on_the_split(monkeypatch):
             "friction",
         ),
         (
-            ("material: steel-4140}", "material: steel-4140, support_stiffness: 5 N/um}"),
-            "a support spring",
+            ("shape: {type: ellipsoid, semi_axes: [60 mm, 40 mm, 30 mm]}", "mesh: housing.stl"),
+            "a mesh or STEP part",
         ),
         (("name: P1, point:", "name: P1, tolerance: 10 um, point:"), "locating tolerances"),
     ],
 )
 def test_what_the_batch_does_not_cover_goes_sample_by_sample(change, reason):
-    doc = parse_fixture(HOUSING.replace(*change, 1))
+    doc = parse_fixture(HOUSING.replace(*change, 1), base_dir=ROOT / "fixtures")
     assert reason in why_not(doc.fixture, doc.requirements, False, doc.study.variables)
+
+
+# The 3-2-1 block of fixtures/block_321_clamp.yaml with its chamfer finger made a clamp of
+# 500 N: locators on flat faces given by their normals (no part surface), the block's
+# weight, two loads.  A point moves in its face's plane; l_c follows the contacts.
+BLOCK = (ROOT / "fixtures" / "block_321_clamp.yaml").read_text(encoding="utf-8")
+CLAMPED = (
+    BLOCK.replace("preload: 500 N\n", "")
+    .replace("{name: clamp, point:", "{name: clamp, role: clamp, force: 500 N, point:")
+    .split("requirements:")[0]
+)
+
+
+def test_a_clamped_block_with_its_own_geometry_is_batched():
+    doc = parse_fixture(
+        CLAMPED + "requirements:\n  stability: stable\n  max_deflection: 1.3 um\n"
+        "  max_pressure_ratio: 1.0\n  hertz_valid: true\n  max_clamping_displacement: 7.8 um\n"
+        "study:\n  samples: 80\n  seed: 3\n"
+        "  scatter: {point: 1 mm, tip_radius: 5 %, modulus: 5 %, force: 15 %}\n  loads: 20 %\n"
+    )
+    job = study_run.make_job(doc.fixture, doc.study, doc.requirements)
+    assert job.batch is not None and job.batch.l_c_follows
+    a = study_run.run_chunk(job, 0, 80)
+    b = one_by_one(job, 0, 80)
+    assert a.alone == 0
+    assert_same(a, b, job.measures)
+    for rule in ("max_deflection", "max_clamping_displacement"):
+        got = a.columns[f"pass.{rule}"]
+        assert got.any() and not got.all(), rule
 
 
 def test_lift_off_factors_go_sample_by_sample():

@@ -311,7 +311,11 @@ def distribute(
 
 
 def distribute_many(
-    W: np.ndarray, l_c: float, total: np.ndarray, pivot: int, tol: Tolerances = DEFAULT
+    W: np.ndarray,
+    l_c: float | np.ndarray,
+    total: np.ndarray,
+    pivot: int,
+    tol: Tolerances = DEFAULT,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Lemma 4.2 for B variants of an essential grasp of k = n + 1 contacts without
     gravity: the positive null vector of each unit-wrench matrix, scaled to ``total``.
@@ -328,7 +332,7 @@ def distribute_many(
     ----------
     W : (B, n, k) float [1, m]
         :func:`unit_wrenches` of each variant.
-    l_c : float [m]
+    l_c : float [m] or (B,) float
     total : (B,) float [N]
         f_T of each variant.
     pivot : int
@@ -339,7 +343,7 @@ def distribute_many(
     ok : (B,) bool
     """
     B, n, k = W.shape
-    Ws = W * length_scaling(n == 3, l_c)[:, None]
+    Ws = W * length_scaling(n == 3, l_c)[..., :, None]
     others = np.delete(np.arange(k), pivot)
     s2 = np.linalg.eigvalsh(Ws @ np.swapaxes(Ws, -1, -2))  # squared singular values
     full = (k == n + 1) & (s2[:, 0] > tol.rank * s2[:, -1])

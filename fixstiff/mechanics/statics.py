@@ -64,8 +64,9 @@ class ContactModel:
         Force of each controlled clamp (ignored elsewhere).
     D2U : (n, n) float [N·m/rad]
         Gravity Hessian (Lemma 4.6).
-    scale : (n,) float [1, 1/m]
-        diag(I, I/l_c) (Section V-A): torques over l_c in residual norms.
+    scale : (n,) or (B, n) float [1, 1/m]
+        diag(I, I/l_c) (Section V-A): torques over l_c in residual norms (per entry for
+        variants whose l_c follows their contacts).
     tilt : (k, 2) float [N·m/rad]
         Tilting stiffness of a flat pad about its two tangent axes (the rows of
         ``tilt_rows``; 0 for other contacts); it acts while the pad carries force.
@@ -116,12 +117,15 @@ class ContactModel:
         out = replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
         if not self.per_entry:
             return out
-        return replace(out, g=self.g[index], H=self.H[index], c=take(self.c), p=take(self.p))
+        scale = self.scale[index] if self.scale.ndim == 2 else self.scale
+        return replace(
+            out, g=self.g[index], H=self.H[index], c=take(self.c), p=take(self.p), scale=scale
+        )
 
     @property
     def displacement_scale(self) -> np.ndarray:
         """(n,) [1/m, 1/rad] -- translations over l_c, rotations as they are."""
-        return self.scale[-1] / self.scale
+        return self.scale[..., -1:] / self.scale
 
 
 @dataclass(frozen=True)
@@ -304,7 +308,7 @@ def _newton_step(m: ContactModel, J: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Newton direction with the Hessian's eigenvalues made positive (|lambda|, floored):
     a descent direction of V even where the Hessian is singular or indefinite."""
     S = m.scale
-    Js = J * S[:, None] * S[None, :]
+    Js = J * S[..., :, None] * S[..., None, :]
     lam, V = np.linalg.eigh(Js)
     top = np.max(np.abs(lam), axis=1, keepdims=True)
     free = np.abs(lam) <= 1e-12 * np.where(top > 0, top, 1.0)
@@ -345,7 +349,7 @@ def solve(
     max_displacement : float
         Largest admissible displacement, translations over l_c and rotations [rad]: a
         part moving farther has no equilibrium (the contacts cannot hold it).
-    surrogate : (k,) float [N/m], optional
+    surrogate : (k,) or (B, k) float [N/m], optional
         Contact stiffnesses for the first step where the true ones vanish (Hertz
         contacts at zero force, the clamped state's start).
     strict : bool

@@ -33,6 +33,7 @@ from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.geometry.shapes import Shape
 from fixstiff.geometry.surface import curvature_matrix
+from fixstiff.linalg import dof_indices
 from fixstiff.mechanics.contact_models import StiffnessLaw
 from fixstiff.mechanics.deflection import full_twist, point_displacements
 from fixstiff.mechanics.hertz import HertzMany, hertz_geometry, hertz_many
@@ -50,6 +51,7 @@ RULES = (
     "max_deflection",
     "max_pressure_ratio",
     "hertz_valid",
+    "max_clamping_displacement",
     "loads_held",
 )
 
@@ -65,6 +67,10 @@ class BatchPlan:
     cs : ContactSet
         The nominal contacts (k of them).
     l_c : float [m]
+        The nominal fixture's (a variant's follows its contacts when ``l_c_follows``).
+    l_c_follows : bool
+        No ``l_c`` and no part surface: l_c is the farthest contact from the origin
+        (:func:`fixstiff.analysis.default_length`), which moves with the points.
     points : (k, 3) float [m]
         The fixels' given points (body frame): a moved point starts from it.
     frames : (k, 2, 3) float
@@ -72,68 +78,87 @@ class BatchPlan:
     moved : (k,) bool
         Fixels whose point is scattered (located again per sample).
     samples : (M, 3) float [m]
-        The part's surface sample points (the deflection points besides the contacts).
+        The deflection points all variants share: the part's ``points``, or its surface
+        sample points (:func:`fixstiff.analysis.deflection_points`).
+    contacts_deflect : bool
+        The contact points are deflection points too (the part gives no ``points``).
     yield_pressure : (k,) float [Pa]
         First-yield peak pressure of each contact (NaN: unknown).
     pivot : int
-        The contact with the largest force in the nominal grasp
-        (:func:`fixstiff.mechanics.preload.distribute_many`).
+        A paper grasp's contact with the largest nominal force
+        (:func:`fixstiff.mechanics.preload.distribute_many`); -1 with clamps.
+    gravity : (6,) float [N, N·m] or None
+        The part's weight (clamped fixtures).
     tol : Tolerances
     """
 
     fixture: Fixture
     cs: ContactSet
     l_c: float
+    l_c_follows: bool
     points: np.ndarray
     frames: np.ndarray
     moved: np.ndarray
     samples: np.ndarray
+    contacts_deflect: bool
     yield_pressure: np.ndarray
     pivot: int
+    gravity: np.ndarray | None
     tol: Tolerances
 
 
 def why_not(fixture: Fixture, requirements: dict, lift_off: bool, variables) -> str:
     """Why a study of ``fixture`` cannot be batched ("" when it can)."""
     fx = fixture.fixels
+    surface = fixture.part.surface
+    paper = not fixture.clamps
+    own = any(f.normal is not None or f.part_radii is not None for f in fx)
     reasons = [
         (fixture.planar, "a planar fixture"),
         (fixture.model != "hertz", f"model {fixture.model}"),
         (
-            not isinstance(fixture.part.surface, Shape),
-            "a part without an analytic shape (points are located one at a time)",
+            surface is not None and not isinstance(surface, Shape),
+            "a mesh or STEP part (points are located one at a time)",
         ),
-        (fixture.clamps, "clamps"),
+        (surface is not None and own, "a fixel's own normal or radii on a located part"),
+        (
+            surface is None and fixture.part.points is None and bool(fixture.loads),
+            "no deflection points but the contacts",
+        ),
         (fixture.forces is not None, "measured forces"),
-        (fixture.preload is None, "no total preload"),
-        (fixture.gravity is not None and bool(fixture.part.mass), "gravity"),
-        (len(fx) != 7, f"{len(fx)} contacts (an essential 3-D grasp has 7)"),
+        (paper and fixture.preload is None, "no total preload"),
+        (
+            paper and fixture.gravity is not None and bool(fixture.part.mass),
+            "gravity on a grasp without clamps",
+        ),
+        (paper and len(fx) != 7, f"{len(fx)} contacts without clamps (Lemma 4.2 needs 7)"),
         (any(f.tip.kind != TipType.SPHERE for f in fx), "a pad or line contact"),
         (any(f.tip.directions is not None for f in fx), "a tip with its own directions"),
         (any(f.friction is not None for f in fx), "friction"),
         (any(f.tolerance is not None for f in fx), "locating tolerances"),
-        (any(f.compliance for f in fx), "a support spring"),
-        (
-            any(f.normal is not None or f.part_radii is not None for f in fx),
-            "a fixel's own normal or radii",
-        ),
         (lift_off, "lift-off factors (a root search per sample)"),
         (bool(set(requirements) - set(RULES)), "a requirement judged per analysis"),
-        (any(v.kind == Scatter.FORCE for v in variables), "clamp-force scatter"),
     ]
     return next((why for bad, why in reasons if bad), "")
 
 
 def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFAULT) -> BatchPlan:
     """The :class:`BatchPlan` of a study (its fixture passed :func:`why_not`)."""
-    from fixstiff.analysis import default_length, first_yield_pressure, solve_preload
+    from fixstiff.analysis import default_length, first_yield_pressure, gravity_load, solve_preload
     from fixstiff.geometry import contacts
 
     cs = contacts.build(fixture, tol=tol)
     l_c = fixture.l_c or default_length(fixture, cs)
-    pre, _ = solve_preload(fixture, cs, l_c, tol)
-    surface = fixture.part.surface
-    assert surface is not None  # why_not refuses a part without one
+    pivot = -1
+    if not fixture.clamps:
+        pivot = int(np.argmax(solve_preload(fixture, cs, l_c, tol)[0].forces))
+    part = fixture.part
+    if part.points is not None:
+        shared = np.asarray(part.points, float)
+    elif part.surface is not None:
+        shared = np.asarray(part.surface.sample_points(), float)
+    else:
+        shared = np.zeros((0, 3))
     moved = np.zeros(len(fixture.fixels), bool)
     for v in variables:
         if v.kind == Scatter.POINT:
@@ -143,12 +168,15 @@ def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFA
         fixture,
         cs,
         float(l_c),
+        fixture.l_c is None and part.surface is None,
         np.array([np.asarray(f.point, float) for f in fixture.fixels]),
         np.asarray(frames, float),
         moved,
-        np.asarray(surface.sample_points(), float),
+        shared,
+        part.points is None,
         np.array([np.nan if y is None else y for y in py], float),
-        int(np.argmax(pre.forces)),
+        pivot,
+        gravity_load(fixture),
         tol,
     )
 
@@ -177,6 +205,7 @@ def _factors(bp: BatchPlan, variables, values: np.ndarray) -> dict[str, Any]:
     tip = np.ones((B, k))
     modulus = np.ones((B, k))
     preload = np.ones(B)
+    force = np.ones((B, k))
     loads = np.ones((B, len(fixture.loads)))
     for j, v in enumerate(variables):
         x = values[:, j]
@@ -190,35 +219,34 @@ def _factors(bp: BatchPlan, variables, values: np.ndarray) -> dict[str, Any]:
             preload *= x
         elif v.kind == Scatter.LOAD:
             loads[:, v.index] *= x
-    return dict(points=points, tip=tip, modulus=modulus, preload=preload, loads=loads)
+        elif v.kind == Scatter.FORCE:
+            force[:, v.index] *= x
+    return dict(points=points, tip=tip, modulus=modulus, preload=preload, force=force, loads=loads)
 
 
 def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Located points, normals, part radii and directions of every variant (B, k, ...),
-    and which variants the bulk locator handled (B,)."""
+    """Points, normals, part radii and directions of every variant (B, k, ...) -- moved
+    points located on an analytic part, or kept in their tangent plane where the fixels
+    give their own geometry -- and which variants the bulk locator handled (B,)."""
     cs, B = bp.cs, len(points)
     surface = bp.fixture.part.surface
-    assert isinstance(surface, Shape)  # why_not refuses other parts
-    origin = np.asarray(bp.fixture.part.origin, float)
-    k = cs.k
-    nominal = [cs.surface[i] for i in range(k)]
-    geo = {
-        "point": np.broadcast_to(np.array([s.point for s in nominal]), (B, k, 3)).copy(),
-        "normal": np.broadcast_to(cs.N, (B, k, 3)).copy(),
-        "radii": np.broadcast_to(np.array([s.radii for s in nominal]), (B, k, 2)).copy(),
-        "directions": np.broadcast_to(
-            np.array([s.directions for s in nominal]), (B, k, 2, 3)
-        ).copy(),
+    nominal = {
+        "point": np.array([sp.point for sp in cs.surface]),
+        "normal": cs.N,
+        "radii": np.array([sp.radii for sp in cs.surface]),
+        "directions": np.array([sp.directions for sp in cs.surface]),
     }
+    geo = {key: np.broadcast_to(a, (B,) + a.shape).copy() for key, a in nominal.items()}
     ok = np.ones(B, bool)
-    if np.any(bp.moved):
+    if np.any(bp.moved) and surface is None:  # contacts.explicit_surface: the given point
+        geo["point"][:, bp.moved] = points[:, bp.moved]
+    elif np.any(bp.moved):
+        assert isinstance(surface, Shape)  # why_not refuses other parts
         got = surface.locate_many(points[:, bp.moved])
-        geo["point"][:, bp.moved] = got.point
-        geo["normal"][:, bp.moved] = got.normal
-        geo["radii"][:, bp.moved] = got.radii
-        geo["directions"][:, bp.moved] = got.directions
+        for key in nominal:
+            geo[key][:, bp.moved] = getattr(got, key)
         ok &= np.all(got.ok, axis=1)
-    geo["p"] = geo["point"] - origin
+    geo["p"] = geo["point"] - np.asarray(bp.fixture.part.origin, float)
     return geo, ok
 
 
@@ -243,7 +271,15 @@ def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray
     c = np.where(ok[:, None], hz.c, 1.0)  # refused rows are evaluated alone
     law = StiffnessLaw(c, np.full(c.shape, 1.5))
     variants = replace(
-        cs, p=geo["p"], N=geo["normal"], L_A=L_A, L_B=L_B, tip_radii=tip_radii, law=law, hertz=None
+        cs,
+        p=geo["p"],
+        N=geo["normal"],
+        L_A=L_A,
+        L_B=L_B,
+        tip_radii=tip_radii,
+        law=law,
+        hertz=None,
+        clamp_force=cs.clamp_force * f["force"],
     )
     return variants, ok, hz
 
@@ -281,6 +317,7 @@ def _rows(cs: ContactSet, index: np.ndarray) -> ContactSet:
         L_B=cs.L_B[index],
         tip_radii=cs.tip_radii[index],
         law=law,
+        clamp_force=cs.clamp_force[index],
     )
 
 
@@ -302,29 +339,36 @@ def evaluate_block(
     geo, ok = _geometry(bp, f["points"])
     cs_all, ok_hz, hz = _contacts(bp, geo, f)
     ok &= ok_hz
-    # unit wrenches (N, p x N) = -grad delta (eq. 8, Lemma 4.2)
-    W = -np.swapaxes(grad_delta(cs_all.p, cs_all.N), -1, -2)
-    assert fixture.preload is not None  # why_not refuses a fixture without one
-    forces, ok_pre = distribute_many(W, bp.l_c, fixture.preload * f["preload"], bp.pivot, tol)
-    ok &= ok_pre
-    # an overlap at a tip's radius has no Hertz contact: analyze names it
-    reach = cs_all.law.finv(np.where(ok[:, None], forces, 0.0)) * max_tip_curvature(cs_all.L_A)
-    ok &= np.all(reach < 1.0, axis=1)
-    good = np.flatnonzero(ok)
+    l_c = np.full(B, bp.l_c)
+    if bp.l_c_follows:  # analysis.default_length of each variant
+        l_c = np.max(np.linalg.norm(cs_all.p, axis=-1), axis=-1)
+    forces = None
+    if bp.pivot >= 0:  # a paper grasp: Lemma 4.2 with unit wrenches (N, p x N) = -grad delta
+        W = -np.swapaxes(grad_delta(cs_all.p, cs_all.N), -1, -2)
+        assert fixture.preload is not None  # why_not refuses a grasp without one
+        total = fixture.preload * f["preload"]
+        forces, ok_pre = distribute_many(W, l_c, total, bp.pivot, tol)
+        ok &= ok_pre
     columns = {m.name: column(m, [blank(m)] * B) for m in ms}
-    if len(good):
+    good = np.flatnonzero(ok)
+    while len(good):
         hz_good = replace(hz, **{f.name: getattr(hz, f.name)[good] for f in fields(hz)})
-        out = _judge(
+        out, decided = _judge(
             bp,
             requirements,
             _rows(cs_all, good),
-            forces[good],
+            l_c[good] if bp.l_c_follows else bp.l_c,
+            None if forces is None else forces[good],
             f["loads"][good],
             geo["radii"][good],
             hz_good,
         )
-        for name, col in out.items():
-            columns[name][good] = col
+        if decided.all():  # else again without the undecided (each variant is its own)
+            for name, col in out.items():
+                columns[name][good] = col
+            break
+        ok[good[~decided]] = False
+        good = good[decided]
     return Block(columns, ~ok)
 
 
@@ -332,23 +376,38 @@ def _judge(
     bp: BatchPlan,
     requirements: dict,
     cs: ContactSet,
-    forces: np.ndarray,
+    l_c: float | np.ndarray,
+    forces: np.ndarray | None,
     load_factors: np.ndarray,
     part_radii: np.ndarray,
     hz: HertzMany,
-) -> dict[str, np.ndarray]:
-    """The measures and verdicts of G variants with contacts ``cs`` and forces (G, k)."""
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The measures and verdicts of G variants with contacts ``cs`` and l_c (float, or
+    (G,) [m]): a paper grasp with
+    contact ``forces`` (G, k), or (None) a fixture whose clamps seat the part first.  Also
+    returns which variants it decided (G,): all, unless a clamped state has no
+    equilibrium or an overlap reaches a tip's radius (``analyze`` names either)."""
+    from fixstiff import response
+    from fixstiff.analysis import fixture_kernel
+
     fixture, tol, req = bp.fixture, bp.tol, requirements
-    kern = kernel.build(
-        cs,
-        l_c=bp.l_c,
-        k_c=fixture.k_c,
-        exact=fixture.curvature == "exact",
-        origin=np.asarray(fixture.part.origin, float),
-        points=bp.samples,
-        tol=tol,
-    )
-    st = kernel.evaluate(kern, forces)
+    kern = fixture_kernel(fixture, cs, l_c, tol, points=bp.samples)
+    G = len(cs.p)
+    clamping = None
+    if forces is None:
+        w = None if bp.gravity is None else bp.gravity[dof_indices(False)]
+        base, decided = response.clamped_states(kern, w)
+        forces = np.where(decided[:, None], base.state.forces, 0.0)
+        grad = base.state.grad
+        clamping = _max_deflection(bp, kern, cs.p, np.nan_to_num(base.q)[:, None])[:, 0]
+    else:
+        base, decided, grad = None, np.ones(G, bool), None
+    decided &= np.all(cs.law.finv(forces) * max_tip_curvature(cs.L_A) < 1.0, axis=1)
+    if not decided.all():
+        return {}, decided
+    if base is None:
+        base = response.preloaded_state(kern, forces)
+    st = kernel.evaluate(kern, forces, grad=grad)
     lam, stable = st.eigenvalues[:, 0], st.stable
     out: dict[str, np.ndarray] = {
         "class": np.array(CLASSES, object)[st.cls],
@@ -360,8 +419,11 @@ def _judge(
         verdicts["stability"] = stable if want == "stable" else st.cls == CLASSES.index(want)
     if "min_scaled_eigenvalue" in req:
         verdicts["min_scaled_eigenvalue"] = np.isfinite(lam) & (lam >= req["min_scaled_eigenvalue"])
+    if "max_clamping_displacement" in req:  # check._clamping: 0 without clamps
+        moved = np.zeros(G) if clamping is None else clamping
+        verdicts["max_clamping_displacement"] = moved <= req["max_clamping_displacement"]
     wrenches = np.array([np.asarray(ld.wrench, float) for ld in fixture.loads]).reshape(-1, 6)
-    held, linear, compared = _loads(kern, st, wrenches, load_factors)
+    held, linear, compared = _loads(bp, kern, st, base, wrenches, load_factors)
     for j, ld in enumerate(fixture.loads):
         out[f"deflection.{ld.name}"] = np.where(held[:, j], compared[:, j], np.nan)
     if fixture.loads:  # check.loads_held: an unstable grasp has no load cases to fail
@@ -372,48 +434,64 @@ def _judge(
         )
     delta = cs.law.finv(forces)
     ab = hz.semi_axes(delta)  # HertzGeometry.semi_axes and max_pressure, per variant
-    p0 = hz.max_pressure(delta)
+    with np.errstate(invalid="ignore", divide="ignore"):  # no force: p0 = 0, as analyze
+        p0 = np.where(delta > 0, hz.max_pressure(delta), 0.0)
     known = bool(np.all(np.isfinite(bp.yield_pressure)))
-    worst = np.max(p0 / bp.yield_pressure, axis=1) if known else np.full(len(lam), np.nan)
+    worst = np.max(p0 / bp.yield_pressure, axis=1) if known else np.full(G, np.nan)
     out["max_pressure_ratio"] = worst
     if "max_pressure_ratio" in req:  # check._pressure
         verdicts["max_pressure_ratio"] = np.isfinite(worst) & (worst <= req["max_pressure_ratio"])
     if "hertz_valid" in req:  # check._hertz with analysis.hertz_size_ratio
         smallest = np.min(np.abs(np.concatenate([part_radii, cs.tip_radii], axis=-1)), axis=-1)
-        size = np.max(ab[..., 0] / np.minimum(smallest, bp.l_c), axis=1)
+        size = np.max(ab[..., 0] / np.minimum(smallest, np.reshape(l_c, (-1, 1))), axis=1)
         valid = np.isfinite(size) & (size <= tol.hertz_size_ratio)
         verdicts["hertz_valid"] = valid | (not req["hertz_valid"])
-    passed = np.ones(len(lam), bool)
+    passed = np.ones(G, bool)
     for rule, ok in verdicts.items():
         out[f"pass.{rule}"] = ok
         passed &= ok
     out["passed"] = passed
-    return out
+    return out, decided
 
 
 def _max_deflection(
-    kern: kernel.Kernel, p: np.ndarray, twist: np.ndarray, shared: np.ndarray | None = None
+    bp: BatchPlan,
+    kern: kernel.Kernel,
+    p: np.ndarray,
+    twist: np.ndarray,
+    shared: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(G, L) [m] -- the largest point displacement of twists (G, L, n) over the kernel's
-    shared points and each variant's contact points ``p`` (G, k, 3) (relative to the
-    origin): the deflection points of :func:`fixstiff.analysis.deflection_points`.
-    ``shared`` (G, L): the maximum over the shared points when known (``kernel.respond``)."""
+    """(G, L) [m] -- the largest point displacement of twists (G, L, n) over the
+    deflection points of :func:`fixstiff.analysis.deflection_points`: the shared ones and
+    (when the part gives no points) each variant's contacts ``p`` (G, k, 3), relative to
+    the origin.  ``shared`` (G, L): the maximum over the shared points when known
+    (``kernel.respond``)."""
     G, L, n = twist.shape
     if shared is None:
-        flat, _ = kernel.displacement(kern, np.swapaxes(twist, 0, 1).reshape(L * G, n))
-        shared = flat.reshape(L, G).T
+        shared = np.zeros((G, L))
+        if len(bp.samples):
+            flat, _ = kernel.displacement(kern, np.swapaxes(twist, 0, 1).reshape(L * G, n))
+            shared = flat.reshape(L, G).T
+    if not bp.contacts_deflect:
+        return shared
     t6 = full_twist(twist, kern.planar)
     u = point_displacements(t6, p[:, None], np.zeros(3))  # (G, L, k, 3)
     return np.maximum(shared, np.linalg.norm(u, axis=-1).max(axis=-1))
 
 
 def _loads(
-    kern: kernel.Kernel, st: kernel.State, wrenches: np.ndarray, factors: np.ndarray
+    bp: BatchPlan,
+    kern: kernel.Kernel,
+    st: kernel.State,
+    base: Any,
+    wrenches: np.ndarray,
+    factors: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per variant and load case: held (G, L) bool, the linear and the compared deflection
     (G, L) [m] (:func:`fixstiff.check.compared`) under ``factors`` (G, L) times the load
     ``wrenches`` (L, n), from the linear response and the nonlinear solve of ``analyze``
-    (stable variants only; the others are not held and have NaN)."""
+    (stable variants only; the others are not held and have NaN), from the ``base``
+    state (:class:`fixstiff.response.BaseState` of the variants)."""
     from fixstiff import response
     from fixstiff.check import compared
     from fixstiff.response import LINEAR_AGREEMENT
@@ -428,8 +506,7 @@ def _loads(
     W = factors[sel][:, :, None] * wrenches[None]  # (S, L, n)
     resp = kernel.respond(kern, st, W, select=st.stable)
     p = kern.cs.p[sel]
-    lin = _max_deflection(kern, p, resp.twist, resp.max_point_deflection)
-    base = response.preloaded_state(kern, st.forces)
+    lin = _max_deflection(bp, kern, p, resp.twist, resp.max_point_deflection)
     nl = np.full((len(sel), L), np.nan)
     reach = _reach(kern, p)
     for j in range(L):
@@ -448,7 +525,7 @@ def _loads(
         )
         need = np.flatnonzero(eq.ok & (bound * (1 + 1e-9) >= lin[:, j] * (1 + LINEAR_AGREEMENT)))
         if len(need):
-            nl[need, j] = _max_deflection(kern, p[need], twist[need, None])[:, 0]
+            nl[need, j] = _max_deflection(bp, kern, p[need], twist[need, None])[:, 0]
     linear[sel] = lin
     both[sel] = compared(lin, nl)
     return held, linear, both
