@@ -149,10 +149,7 @@ def test_batched_study_does_not_depend_on_the_split(monkeypatch):
             ),
             "friction",
         ),
-        (
-            ("shape: {type: ellipsoid, semi_axes: [60 mm, 40 mm, 30 mm]}", "mesh: housing.stl"),
-            "a mesh or STEP part",
-        ),
+        (("hertz_valid: true", "hertz_valid: true\n  no_lift_off: 1.5"), "judged per analysis"),
         (("name: P1, point:", "name: P1, tolerance: 10 um, point:"), "locating tolerances"),
     ],
 )
@@ -250,3 +247,18 @@ def test_the_report_says_how_the_samples_were_evaluated():
     r = CliRunner().invoke(app, ["study", path, "-n", "3", "--lift-off-factors"])
     assert r.exit_code == 1, r.output  # 3 samples cannot bound P(fail) below 5 %
     assert "evaluated sample by sample: lift-off factors" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("scatter", "n"),
+    [("{point: 0.3 mm, tip_radius: 3 %}", 8), ("{tip_radius: 5 %, modulus: 5 %}", 64)],
+)
+def test_a_mesh_part_is_batched_its_moved_points_located_one_by_one(scatter, n):
+    mesh = (ROOT / "fixtures" / "housing_mesh.yaml").read_text(encoding="utf-8")
+    text = mesh + f"study:\n  samples: {n}\n  scatter: {scatter}\n  preload: 10 %\n  loads: 15 %\n"
+    doc = parse_fixture(text, base_dir=ROOT / "fixtures")
+    job = study_run.make_job(doc.fixture, doc.study, doc.requirements)
+    assert job.batch is not None
+    a = study_run.run_chunk(job, 0, n)
+    assert a.alone == 0
+    assert_same(a, one_by_one(job, 0, n), job.measures)

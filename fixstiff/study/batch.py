@@ -116,10 +116,6 @@ def why_not(fixture: Fixture, requirements: dict, lift_off: bool, variables) -> 
     reasons = [
         (fixture.planar, "a planar fixture"),
         (fixture.model != "hertz", f"model {fixture.model}"),
-        (
-            surface is not None and not isinstance(surface, Shape),
-            "a mesh or STEP part (points are located one at a time)",
-        ),
         (surface is not None and own, "a fixel's own normal or radii on a located part"),
         (
             surface is None and fixture.part.points is None and bool(fixture.loads),
@@ -240,14 +236,41 @@ def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray],
     ok = np.ones(B, bool)
     if np.any(bp.moved) and surface is None:  # contacts.explicit_surface: the given point
         geo["point"][:, bp.moved] = points[:, bp.moved]
-    elif np.any(bp.moved):
-        assert isinstance(surface, Shape)  # why_not refuses other parts
+    elif np.any(bp.moved) and isinstance(surface, Shape):
         got = surface.locate_many(points[:, bp.moved])
         for key in nominal:
             geo[key][:, bp.moved] = getattr(got, key)
         ok &= np.all(got.ok, axis=1)
+    elif np.any(bp.moved):  # a mesh or STEP part: each point as a variant locates it
+        ok &= _locate_each(bp, points, geo)
     geo["p"] = geo["point"] - np.asarray(bp.fixture.part.origin, float)
     return geo, ok
+
+
+def _locate_each(bp: BatchPlan, points: np.ndarray, geo: dict[str, np.ndarray]) -> np.ndarray:
+    """The moved points of every variant located one by one on a part without a bulk
+    locator, as :func:`fixstiff.study.sampling.variant` and then
+    :func:`fixstiff.geometry.contacts.locate` locate them (onto the part, then within
+    ``on_surface`` and away from edges); fills ``geo`` in place and returns the variants
+    (B,) where every point was located (the others are evaluated alone and named)."""
+    from fixstiff.errors import FixstiffError
+
+    surface = bp.fixture.part.surface
+    assert surface is not None
+    limit = bp.tol.on_surface * surface.characteristic_length
+    ok = np.ones(len(points), bool)
+    for b in range(len(points)):
+        for i in np.flatnonzero(bp.moved):
+            field = f"fixels[{i}].point"
+            try:
+                on = surface.locate(points[b, i], field=field, max_distance=np.inf).point
+                sp = surface.locate(on, field=field, max_distance=limit)
+            except FixstiffError:
+                ok[b] = False
+                break
+            geo["point"][b, i], geo["normal"][b, i] = sp.point, sp.normal
+            geo["radii"][b, i], geo["directions"][b, i] = sp.radii, sp.directions
+    return ok
 
 
 def _contacts(bp: BatchPlan, geo: dict, f: dict) -> tuple[ContactSet, np.ndarray, HertzMany]:
