@@ -262,3 +262,26 @@ def test_a_mesh_part_is_batched_its_moved_points_located_one_by_one(scatter, n):
     a = study_run.run_chunk(job, 0, n)
     assert a.alone == 0
     assert_same(a, one_by_one(job, 0, n), job.measures)
+
+
+def test_the_shipped_clamped_study_finds_the_builds_that_yield():
+    import json
+
+    from typer.testing import CliRunner
+
+    from fixstiff.cli import app
+
+    path = ROOT / "fixtures" / "block_clamped_study.yaml"
+    r = CliRunner().invoke(app, ["study", str(path), "-n", "2048", "--json"])
+    assert r.exit_code == 1, r.output  # over its max_failure_probability of 1 %
+    out = json.loads(r.stdout)
+    assert out["batched"] and out["evaluated_alone"] == 0
+    fail = {f["rule"]: f for f in out["failures"]}
+    # the nominal layout passes; ~9 % of the builds yield at the clamp (5,000 samples:
+    # 8.6 %, Wilson 7.9-9.4 %)
+    assert 0.06 < fail["max_pressure_ratio"]["probability"] < 0.12
+    assert fail["max_deflection"]["failures"] == 0
+    assert out["drivers"]["failure"][0]["variable"] == "clamp.force"
+    doc = parse_fixture(path.read_text(encoding="utf-8"))
+    job = study_run.make_job(doc.fixture, doc.study, doc.requirements)
+    assert_same(study_run.run_chunk(job, 0, 32), one_by_one(job, 0, 32), job.measures)
