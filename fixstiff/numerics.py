@@ -13,6 +13,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+#: Below this many entries the vectorised iterations (:func:`elliptic_ke_many`,
+#: :func:`fixstiff.mechanics.hertz.hertz_many`'s Newton for eq. (3),
+#: ``Ellipsoid.locate_many``'s root) run the scalar iteration per entry in Python floats:
+#: a numpy call costs microseconds whatever its size, so for a fixture's handful of
+#: contacts the ~20 array operations per step cost more than the scalar loop's few float
+#: operations per entry (the same operations either way, so the same bits).
+SMALL_BATCH = 32
+
 
 def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
     """Complete elliptic integrals K(m) and E(m) by the arithmetic-geometric mean.
@@ -54,6 +62,10 @@ def elliptic_ke_many(m: np.ndarray, m1: np.ndarray) -> tuple[np.ndarray, np.ndar
     when every entry has stopped."""
     m, m1 = np.broadcast_arrays(np.asarray(m, dtype=float), np.asarray(m1, dtype=float))
     shape = m.shape
+    if m.size < SMALL_BATCH and np.all((m >= 0.0) & (m1 >= 0.0) & np.isfinite(m + m1)):
+        ke = [elliptic_ke(x, x1) for x, x1 in zip(m.ravel().tolist(), m1.ravel().tolist())]
+        out = np.array(ke).reshape(shape + (2,))
+        return out[..., 0], out[..., 1]
     a_out = np.ones(m.size)
     s_out = 0.5 * m.reshape(-1)
     # the entries still iterating, compacted (idx: where they go in the output)

@@ -12,9 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import ContactError, GeometryError, MaterialError
-from fixstiff.geometry.surface import SurfacePoint, curvature_matrix, tangent_basis
+from fixstiff.geometry.shapes import Shape
+from fixstiff.geometry.surface import ManyPoints, SurfacePoint, curvature_matrix, tangent_basis
 from fixstiff.mechanics import contact_models
-from fixstiff.mechanics.hertz import HertzGeometry, hertz_geometry, relative_curvature
+from fixstiff.mechanics.hertz import (
+    HertzGeometry,
+    hertz_geometry,
+    hertz_many,
+    relative_curvature,
+)
 from fixstiff.mechanics.materials import effective_modulus, effective_shear_modulus
 from fixstiff.model import Fixel, Fixture
 from fixstiff.tolerances import DEFAULT, Tolerances
@@ -259,19 +265,41 @@ def locate(fixture: Fixture, tol: Tolerances = DEFAULT) -> list[SurfacePoint]:
     """The part's geometry at every fixel: located on the part's surface (points farther
     than ``tol.on_surface`` part sizes are refused), or explicit."""
     locator = fixture.part.surface
+    many = _locate_many(fixture)
     out = []
     for i, fixel in enumerate(fixture.fixels):
         field = f"fixels[{i}]"
         if locator is None:
             out.append(explicit_surface(fixel, fixture.planar, field))
             continue
-        sp = locator.locate(
-            np.asarray(fixel.point, float),
-            field=f"{field}.point",
-            max_distance=tol.on_surface * locator.characteristic_length,
-        )
+        point = np.asarray(fixel.point, float)
+        limit = tol.on_surface * locator.characteristic_length
+        if many is not None:
+            assert isinstance(locator, Shape)
+            sp = locator.locate_entry(many, i, point, field=f"{field}.point", max_distance=limit)
+        else:
+            sp = locator.locate(point, field=f"{field}.point", max_distance=limit)
         out.append(_with_overrides(sp, fixel, fixture.planar, field))
     return out
+
+
+def _locate_many(fixture: Fixture) -> ManyPoints | None:
+    """Every fixel's point located at once on an analytic part that does it with arrays
+    (:meth:`Shape.locate_many`: the scalar ``locate`` to the bit); None for other parts.
+    A point that is not three numbers gets a NaN row: its entry is not ``ok`` and the
+    scalar ``locate`` names what is wrong with it."""
+    locator = fixture.part.surface
+    if not (isinstance(locator, Shape) and locator.bulk):
+        return None
+    P = np.full((len(fixture.fixels), 3), np.nan)
+    for i, fixel in enumerate(fixture.fixels):
+        try:
+            point = np.asarray(fixel.point, float)
+        except (TypeError, ValueError):
+            continue
+        if point.shape == (3,):
+            P[i] = point
+    return locator.locate_many(P)
 
 
 def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
@@ -583,9 +611,16 @@ def _law(
     k = len(fixture.fixels)
     c, p = np.empty(k), np.empty(k)
     geoms: list[HertzGeometry | None] = []
+    pads = [fx.tip.kind == TipType.PAD for fx in fixture.fixels]
+    point = [
+        fixture.model == "hertz"
+        and not (pad and (fixture.model == "hertz" or fx.stiffness is None))
+        and not np.isfinite(line_c[i])
+        for i, (fx, pad) in enumerate(zip(fixture.fixels, pads))
+    ]
+    many = _hertz_many(fixture, surfaces, L_A, L_B, tol, np.flatnonzero(point))
     for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
-        pad = fx.tip.kind == TipType.PAD
-        if pad and (fixture.model == "hertz" or fx.stiffness is None):
+        if pads[i] and (fixture.model == "hertz" or fx.stiffness is None):
             c[i], p[i] = pad_k[i], 1.0
             geoms.append(None)
             continue
@@ -594,14 +629,16 @@ def _law(
             geoms.append(None)
             continue
         if fixture.model == "hertz":
-            g = hertz_geometry(
-                L_A[i],
-                L_B[i],
-                sp.normal,
-                _E_star(fixture, i),
-                field=f"fixels[{i}]",
-                xtol=tol.eccentricity_xtol,
-            )
+            g = many.get(i)
+            if g is None:
+                g = hertz_geometry(
+                    L_A[i],
+                    L_B[i],
+                    sp.normal,
+                    _E_star(fixture, i),
+                    field=f"fixels[{i}]",
+                    xtol=tol.eccentricity_xtol,
+                )
             if not (np.isfinite(g.c) and g.c > 0):
                 raise ContactError(
                     f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
@@ -617,6 +654,36 @@ def _law(
         c[i], p[i] = _own_law(fixture, fx.stiffness, f"fixels[{i}].stiffness")
     hertz = tuple(geoms) if fixture.model == "hertz" else None
     return contact_models.StiffnessLaw(c, p), hertz
+
+
+def _hertz_many(
+    fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, index: np.ndarray
+) -> dict[int, HertzGeometry]:
+    """The Hertz geometry of the point contacts ``index`` at once (:func:`hertz_many`, the
+    scalar :func:`hertz_geometry` to the bit), by fixel; the contacts off its branch are
+    left out (the caller's scalar solve answers or names what is wrong), and so are all of
+    them when a fixel's material has no effective modulus (the caller raises that
+    fixel's MaterialError in fixel order)."""
+    if len(index) < 2:  # one contact: the scalar solve is as fast
+        return {}
+    try:
+        E = np.array([_E_star(fixture, int(i)) for i in index])
+    except MaterialError:
+        return {}
+    N = np.array([surfaces[i].normal for i in index])
+    hz = hertz_many(L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol)
+    return {
+        int(i): HertzGeometry(
+            radii=hz.radii[j].copy(),
+            directions=hz.directions[j].copy(),
+            m=float(hz.m[j]),
+            m1=float(hz.m1[j]),
+            beta=float(hz.beta[j]),
+            E_star=float(E[j]),
+        )
+        for j, i in enumerate(index)
+        if hz.ok[j]
+    }
 
 
 def _own_law(fixture: Fixture, s, field: str) -> tuple[float, float]:

@@ -34,7 +34,7 @@ from fixstiff.geometry.surface import (
     tangent_bases,
     tangent_basis,
 )
-from fixstiff.numerics import pow_many
+from fixstiff.numerics import SMALL_BATCH, pow_many
 from fixstiff.tolerances import DEFAULT
 from fixstiff.vocabulary import ShapeType
 
@@ -124,6 +124,9 @@ class Shape(ABC):
 
     type_name: ClassVar[str]
     planar: ClassVar[bool]
+    #: True where :meth:`locate_many` computes with arrays (not a loop over ``locate``):
+    #: worth calling for a handful of points.
+    bulk: ClassVar[bool] = False
     center: np.ndarray
 
     @property
@@ -207,13 +210,33 @@ class Shape(ABC):
         p = self._local(point, field)
         q, normal, radii, dirs = self._closest(p, field)
         dist = float(np.linalg.norm(p - q))
+        return self._accepted(
+            point, q, q + self.center, normal, radii, dirs, dist, field, max_distance, edge_margin
+        )
+
+    def _accepted(
+        self,
+        point: Any,
+        q: np.ndarray,
+        on_surface: np.ndarray,
+        normal: np.ndarray,
+        radii: np.ndarray,
+        dirs: np.ndarray,
+        dist: float,
+        field: str,
+        max_distance: float,
+        edge_margin: float,
+    ) -> SurfacePoint:
+        """:meth:`locate`'s checks of a projection (closest point ``q`` local,
+        ``on_surface`` in the body frame, distance ``dist``): too far from the surface, or
+        at an edge, corner or vertex."""
         if dist > max_distance:
             raise GeometryError(
                 f"point is {_mm(dist)} from the surface of the {self.type_name}",
                 field=field,
                 value=point,
                 expected=f"a point on the surface (within {_mm(max_distance)})",
-                hint=f"the nearest surface point is {_mm_point(q + self.center)}",
+                hint=f"the nearest surface point is {_mm_point(on_surface)}",
             )
         feature = self._feature(q, edge_margin)
         if feature is not None:
@@ -226,12 +249,46 @@ class Shape(ABC):
                 "contact onto a smooth part of the surface",
             )
         return SurfacePoint(
-            point=q + self.center,
+            point=on_surface,
             normal=normal,
             radii=radii,
             directions=dirs,
             distance=dist,
             source=f"shape:{self.type_name}",
+        )
+
+    def locate_entry(
+        self,
+        many: ManyPoints,
+        i: int,
+        point: Any,
+        *,
+        field: str = "point",
+        max_distance: float | None = None,
+        edge_margin: float | None = None,
+    ) -> SurfacePoint:
+        """:meth:`locate` of ``point`` from entry ``i`` of :meth:`locate_many`'s answer for
+        it: the same SurfacePoint and the same checks (distance, edges) with the same
+        errors; where the entry is not ``ok`` the scalar :meth:`locate` answers (or
+        raises)."""
+        if not many.ok[i]:
+            return self.locate(
+                point, field=field, max_distance=max_distance, edge_margin=edge_margin
+            )
+        tol = DEFAULT.on_surface * self.characteristic_length
+        max_distance = tol if max_distance is None else max_distance
+        edge_margin = tol if edge_margin is None else edge_margin
+        return self._accepted(
+            point,
+            many.point[i] - self.center,
+            many.point[i].copy(),
+            many.normal[i].copy(),
+            many.radii[i].copy(),
+            many.directions[i].copy(),
+            float(many.distance[i]),
+            field,
+            max_distance,
+            edge_margin,
         )
 
     def locate_many(self, points: Any) -> ManyPoints:
@@ -338,6 +395,7 @@ class Sphere(Shape):
 
     type_name = ShapeType.SPHERE
     planar = False
+    bulk = True
 
     def __init__(self, radius: Any, center: Any = None) -> None:
         self.radius = _positive_length(radius, "radius")
@@ -395,6 +453,7 @@ class Ellipsoid(Shape):
 
     type_name = ShapeType.ELLIPSOID
     planar = False
+    bulk = True
 
     def __init__(self, semi_axes: Any, center: Any = None) -> None:
         self.semi_axes = _positive_lengths(semi_axes, 3, "semi_axes")
@@ -435,8 +494,11 @@ class Ellipsoid(Shape):
         z = y / e
         g = (z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1] + z[:, 2] * z[:, 2]) - 1.0
         r = (e / e[-1]) ** 2
-        s, converged = _newton_roots(r, z, g)
-        ok &= converged | (g == 0.0)
+        if len(p) < SMALL_BATCH:  # the scalar iteration per point: the same root, faster
+            s = np.array([_newton_root(r, zi, gi) for zi, gi in zip(z, g.tolist())])
+        else:
+            s, converged = _newton_roots(r, z, g)
+            ok &= converged | (g == 0.0)
         on = (g == 0.0)[:, None]  # on the surface already
         x_sorted = np.where(on, y, r * y / (s[:, None] + r))
         x = np.empty_like(x_sorted)

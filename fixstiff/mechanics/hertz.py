@@ -23,7 +23,13 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.surface import tangent_bases, tangent_basis
-from fixstiff.numerics import bracketed_root, elliptic_ke, elliptic_ke_many, pow_many
+from fixstiff.numerics import (
+    SMALL_BATCH,
+    bracketed_root,
+    elliptic_ke,
+    elliptic_ke_many,
+    pow_many,
+)
 from fixstiff.tolerances import DEFAULT
 
 # Below this parameter the 0/0 forms (K - E)/m and (E/(1-m) - K)/m use their series.
@@ -406,7 +412,12 @@ def _as_batch(value: Any, tail: tuple[int, ...], field: str) -> np.ndarray:
 def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_newton_eccentricity` of k ratios at once, the same operations per entry
     (each stops updating once its step is below ``xtol m``).  Returns m (k,) and whether
-    the Newton branch applies and converged there (False where the scalar returns None)."""
+    the Newton branch applies and converged there (False where the scalar returns None).
+    Fewer than ``SMALL_BATCH`` ratios are solved by the scalar iteration itself."""
+    if ratio.size < SMALL_BATCH:
+        roots = [_newton_eccentricity(x, xtol) for x in ratio.tolist()]
+        ok = np.array([r is not None for r in roots], bool)
+        return np.array([0.5 if r is None else r for r in roots]), ok
     m = 1.0 - pow_many(1.0339 * pow_many(ratio, 0.636), -2.0)
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
     m = np.where(ok, m, 0.5)  # stand-ins, never used
