@@ -320,7 +320,8 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
         chi = curvature_indicator(r_A, r_B, scaling)
     out = []
     k_tilt = _tilt_springs(cs, df)
-    rows = tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, 3:] if not cs.planar else None
+    tilts = not cs.planar and bool(np.any(cs.pads | cs.lines))
+    rows = tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, 3:] if tilts else None
     for i, sp in enumerate(cs.surface):
         axes = dirs = p0 = py = None
         tilting = not cs.planar and bool(cs.pads[i] or cs.lines[i])
@@ -778,6 +779,8 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
         return describe_motion(vec * kern.length, planar, origin, l_c)
 
     assert st.eigenvectors is not None
+    # the softest mode in words, once: stability's reason names the same mode
+    softest = words(softest_vector(st.eigenvalues[0], st.eigenvectors[0], tol))
     stab = stability(
         st.eigenvalues[0],
         st.eigenvectors[0],
@@ -785,9 +788,8 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
         float(st.zero[0]),
         int(st.cls[0]),
         tol,
-        describe=words,
+        describe=lambda _vec: softest,
     )
-    softest = words(softest_vector(stab.eigenvalues, stab.eigenvectors, tol))
 
     # Proposition 7.2 uses K~2 with delta_i = 0 (L_A for L_Abar)
     K2_0 = kernel.K2_undeformed(kern, st)[0]

@@ -44,11 +44,22 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
     s = 0.5 * c2
     weight = 0.5
     for _ in range(64):
+        a0, b0 = a, b
         a, b = 0.5 * (a + b), math.sqrt(a * b)
         c2 = c2 * c2 / (16.0 * a * a) if c2 else 0.0
         weight *= 2.0
+        # a term below 1e-30 s rounds away in s + term, and so do the ever smaller ones
+        # after it: c^2 = 0 gives the same s and the same stopping test, without
+        # subnormal arithmetic (elliptic_ke_many does the same)
+        if weight * c2 < 1e-30 * s:
+            c2 = 0.0
         s += weight * c2
         if abs(a - b) <= 1e-16 * a and weight * c2 <= 1e-17:
+            break
+        # |a - b| <= 1e-16 a asks for a == b at most magnitudes and may never hold; at a
+        # fixed point of the step (a, b unmoved, c^2 = 0) the remaining iterations change
+        # nothing, so stopping gives the same K and E
+        if a == a0 and b == b0 and c2 == 0.0:
             break
     K = math.pi / (2.0 * a)
     return K, K * (1.0 - s)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from functools import lru_cache
 from typing import Any, ClassVar
 
 import numpy as np
@@ -1115,12 +1116,16 @@ def _closest_on_ellipsoid(a: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.where(p < 0.0, -x, x)
 
 
+@lru_cache(maxsize=4)
 def _fibonacci_sphere(n: int) -> np.ndarray:
     """``n`` nearly uniform unit vectors (n, 3) (Fibonacci lattice), including the poles'
-    neighbourhoods and, by construction, dense enough for max-deflection bounds."""
+    neighbourhoods and, by construction, dense enough for max-deflection bounds.  Cached
+    (every analysis of a sphere or ellipsoid asks for the same lattice) and read-only."""
     i = np.arange(n) + 0.5
     z = 1.0 - 2.0 * i / n
     phi = math.pi * (3.0 - math.sqrt(5.0)) * i
     s = np.sqrt(1.0 - z * z)
     pts = np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
-    return np.vstack([pts, np.eye(3), -np.eye(3)])  # the axis points are extreme points
+    out = np.vstack([pts, np.eye(3), -np.eye(3)])  # the axis points are extreme points
+    out.flags.writeable = False
+    return out

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -237,7 +237,7 @@ class HertzGeometry:
     beta: float
     E_star: float
 
-    @property
+    @cached_property
     def r_e(self) -> float:
         """r_e : float [m] -- equivalent radius ``sqrt(r_rel^1 r_rel^2)`` (eq. 4)."""
         return float(np.sqrt(self.radii[0] * self.radii[1]))
@@ -247,12 +247,12 @@ class HertzGeometry:
         """e = sqrt(1 - b^2/a^2) of the contact ellipse."""
         return float(np.sqrt(self.m))
 
-    @property
+    @cached_property
     def c(self) -> float:
         """c : float [N/m^1.5] -- ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
         return _force_coefficient(self.beta, self.E_star, self.r_e)
 
-    @property
+    @cached_property
     def axes_factor(self) -> float:
         """``Phi^(1/4) / (sqrt(K) e)`` of the semi-axes (docs/equations.md, E3)."""
         return _axes_factor(self.m, self.m1)

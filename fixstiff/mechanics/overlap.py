@@ -373,14 +373,16 @@ def tilt_rows(
     T = tangent_bases(N).reshape(N.shape[:-1] + (2, 3))
     if pad_axis is not None:
         rect = np.all(np.isfinite(pad_axis), axis=-1)
-        a = np.nan_to_num(pad_axis)
-        T[..., rect, 0, :] = a[rect]
-        T[..., rect, 1, :] = np.cross(N, a)[..., rect, :]
+        if np.any(rect):  # np.cross costs more than the rest: only where there is one
+            a = np.nan_to_num(pad_axis)
+            T[..., rect, 0, :] = a[rect]
+            T[..., rect, 1, :] = np.cross(N, a)[..., rect, :]
     if line_axis is not None:
         line = np.all(np.isfinite(line_axis), axis=-1)
-        across = np.cross(N, np.nan_to_num(line_axis))
-        T[..., line, 0, :] = across[..., line, :]
-        T[..., line, 1, :] = 0.0
+        if np.any(line):
+            across = np.cross(N, np.nan_to_num(line_axis))
+            T[..., line, 0, :] = across[..., line, :]
+            T[..., line, 1, :] = 0.0
     rows = np.zeros(N.shape[:-1] + (2, 6))
     rows[..., 3:] = T
     return rows

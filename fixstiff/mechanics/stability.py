@@ -192,7 +192,10 @@ def stability(
     words (for the reason line).
     """
     cls = CLASSES[int(cls_index)]
-    words = describe(softest_vector(lam, vec, tol)) if describe else "the softest mode"
+
+    def words() -> str:  # only the reasons of a soft or unstable grasp name the mode
+        return describe(softest_vector(lam, vec, tol)) if describe else "the softest mode"
+
     n_null = int(np.sum(np.abs(lam1) <= zero))
     destabilised = bool(cls == "unstable" and lam1[0] > zero)
     if cls == "first-order-stable":
@@ -203,14 +206,14 @@ def stability(
             f"curvature effects (K2) make K positive definite"
         )
     elif cls == "neutral":
-        reason = f"K is singular: {words} is free (zero stiffness)"
+        reason = f"K is singular: {words()} is free (zero stiffness)"
     elif destabilised:
         reason = (
             f"stable to first order, but curvature destabilises it: K has a negative "
-            f"eigenvalue along {words}"
+            f"eigenvalue along {words()}"
         )
     else:
-        reason = f"K has a negative eigenvalue: the part escapes by {words}"
+        reason = f"K has a negative eigenvalue: the part escapes by {words()}"
     # Section VI: a first-order stable grasp is close to marginal when its smallest
     # eigenvalue is small; second-order stable grasps are soft by nature (curvature only).
     near = cls == "first-order-stable" and lam[0] < tol.marginal
