@@ -525,9 +525,9 @@ def _friction(
     """``K + K_t``, the k_t per contact and the frictional response to every load when
     ``K + K_t`` is positive definite (docs/equations.md "Friction")."""
     cs = kern.cs
+    if not np.any(cs.frictional):  # k_t is 0 without friction (kernel.tangential_stiffness)
+        return None, np.zeros(cs.k), ()
     K_t, k_t = kernel.friction_stiffness(kern, forces[None])
-    if not np.any(cs.frictional):
-        return None, k_t[0], ()
     K_f = st.K[0] + K_t[0]
     if not fixture.loads or not kernel.friction_holds(st, K_t)[0]:
         return K_f, k_t[0], ()
