@@ -16,14 +16,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.surface import tangent_bases, tangent_basis
-from fixstiff.numerics import bracketed_root, elliptic_ke, elliptic_ke_many, pow_many
+from fixstiff.numerics import (
+    SMALL_BATCH,
+    bracketed_root,
+    elliptic_ke,
+    elliptic_ke_many,
+    pow_many,
+)
 from fixstiff.tolerances import DEFAULT
 
 # Below this parameter the 0/0 forms (K - E)/m and (E/(1-m) - K)/m use their series.
@@ -231,7 +237,7 @@ class HertzGeometry:
     beta: float
     E_star: float
 
-    @property
+    @cached_property
     def r_e(self) -> float:
         """r_e : float [m] -- equivalent radius ``sqrt(r_rel^1 r_rel^2)`` (eq. 4)."""
         return float(np.sqrt(self.radii[0] * self.radii[1]))
@@ -241,12 +247,12 @@ class HertzGeometry:
         """e = sqrt(1 - b^2/a^2) of the contact ellipse."""
         return float(np.sqrt(self.m))
 
-    @property
+    @cached_property
     def c(self) -> float:
         """c : float [N/m^1.5] -- ``F = c delta^(3/2)``, ``c = 4/3 beta E* sqrt(r_e)`` (eq. 4)."""
         return _force_coefficient(self.beta, self.E_star, self.r_e)
 
-    @property
+    @cached_property
     def axes_factor(self) -> float:
         """``Phi^(1/4) / (sqrt(K) e)`` of the semi-axes (docs/equations.md, E3)."""
         return _axes_factor(self.m, self.m1)
@@ -406,7 +412,12 @@ def _as_batch(value: Any, tail: tuple[int, ...], field: str) -> np.ndarray:
 def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_newton_eccentricity` of k ratios at once, the same operations per entry
     (each stops updating once its step is below ``xtol m``).  Returns m (k,) and whether
-    the Newton branch applies and converged there (False where the scalar returns None)."""
+    the Newton branch applies and converged there (False where the scalar returns None).
+    Fewer than ``SMALL_BATCH`` ratios are solved by the scalar iteration itself."""
+    if ratio.size < SMALL_BATCH:
+        roots = [_newton_eccentricity(x, xtol) for x in ratio.tolist()]
+        ok = np.array([r is not None for r in roots], bool)
+        return np.array([0.5 if r is None else r for r in roots]), ok
     m = 1.0 - pow_many(1.0339 * pow_many(ratio, 0.636), -2.0)
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
     m = np.where(ok, m, 0.5)  # stand-ins, never used
