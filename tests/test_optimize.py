@@ -352,6 +352,8 @@ def test_shipped_example_runs(tmp_path):
     assert r.exit_code in (0, 1), r.output
     d = json.loads(r.stdout)
     assert d["objective"] == "min_scaled_eigenvalue" and d["seed"] == 1 and d["maxiter"] == 2
+    # counts are JSON integers (1, not 1.0)
+    assert all(type(d[k]) is int for k in ("seed", "maxiter", "evaluations", "generations"))
     assert [m["fixel"] for m in d["moves"]] == ["L3", "C1"]
     # the values are those of the two files' analyses, and the search found a better one
     before = analyze(load_fixture(src).fixture).stability.eigenvalues[0]

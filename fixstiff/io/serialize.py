@@ -31,7 +31,9 @@ def jsonable(value: Any) -> Any:
         return [jsonable(v) for v in value]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
-    if isinstance(value, (float, np.floating, int, np.integer)):
+    if isinstance(value, (int, np.integer)):  # counts, seeds, indices stay integers
+        return int(value)
+    if isinstance(value, (float, np.floating)):
         return json_number(value)
     return value
 
