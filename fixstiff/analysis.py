@@ -15,7 +15,7 @@ import numpy as np
 
 from fixstiff import kernel
 from fixstiff import response as response_mod
-from fixstiff.errors import ContactError, GeometryError
+from fixstiff.errors import ContactError, FixstiffError, GeometryError
 from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
@@ -527,6 +527,75 @@ def _curved_pads(cs: ContactSet) -> list[str]:
     return out
 
 
+#: A pad's or line's footprint is on its face while the face's normal at every footprint
+#: point is within this angle of the contact's, and the point lies within
+#: ``FOOTPRINT_GAP`` of the pad's size off the tangent plane (a flat face).
+FOOTPRINT_ANGLE_DEG = 5.0
+FOOTPRINT_GAP = 0.05
+
+
+def footprint_points(cs: ContactSet, i: int) -> np.ndarray:
+    """(m, 3) [m] -- points of contact ``i``'s footprint edge in its tangent plane (body
+    frame, relative to the origin): a circular pad's rim (8 points), a rectangular pad's
+    corners and side midpoints, a line's two ends; empty for point contacts."""
+    N = cs.N[i]
+    if cs.lines[i]:
+        a = cs.line_axis[i]
+        return cs.p[i] + 0.5 * cs.line_length[i] * np.array([a, -a])
+    if cs.rectangles[i]:
+        u = cs.pad_axis[i]
+        v = np.cross(N, u)
+        w, h = 0.5 * cs.pad_size[i]
+        grid = [(x, y) for x in (-1, 0, 1) for y in (-1, 0, 1) if (x, y) != (0, 0)]
+        return cs.p[i] + np.array([x * w * u + y * h * v for x, y in grid])
+    if np.isfinite(cs.pad_radius[i]):
+        from fixstiff.geometry.surface import tangent_basis
+
+        t = tangent_basis(N)
+        phi = np.arange(8) * np.pi / 4
+        rim = np.cos(phi)[:, None] * t[0] + np.sin(phi)[:, None] * t[1]
+        return cs.p[i] + cs.pad_radius[i] * rim
+    return np.zeros((0, 3))
+
+
+def _overhanging(fixture: Fixture, cs: ContactSet) -> list[str]:
+    """Pads and line contacts whose footprint leaves their face: the part's surface at a
+    footprint point (its closest point) turns away from the contact's normal or falls off
+    the tangent plane (an edge, a chamfer, a hole under the pad).  The flat-punch and line
+    laws assume the whole footprint on the face; only a part with a surface can tell."""
+    surface = fixture.part.surface
+    if surface is None:
+        return []
+    origin = np.asarray(fixture.part.origin, float)
+    out = []
+    for i in np.flatnonzero(cs.pads | cs.lines):
+        pts = footprint_points(cs, int(i))
+        size = float(np.max(np.linalg.norm(pts - cs.p[i], axis=1)))
+        for q in pts:
+            at = ", ".join(f"{x * 1e3:.4g}" for x in q + origin)
+            try:
+                sp = surface.locate(q + origin, max_distance=np.inf)
+            except FixstiffError:  # at an edge or corner: certainly not on the flat face
+                why = "is over an edge or corner of the part"
+            else:
+                off = abs(float(np.dot(sp.point - origin - cs.p[i], cs.N[i])))
+                turn = float(np.degrees(np.arccos(np.clip(sp.normal @ cs.N[i], -1.0, 1.0))))
+                if turn > FOOTPRINT_ANGLE_DEG:
+                    why = f"is over a part of the surface turned {turn:.3g} deg from the face"
+                elif off > FOOTPRINT_GAP * size:
+                    why = f"has the part's surface {off * 1e3:.3g} mm off the face's plane"
+                else:
+                    continue
+            what = "line contact" if cs.lines[i] else "pad"
+            out.append(
+                f"{cs.names[i]}: the {what}'s footprint leaves its face: its edge point "
+                f"({at}) mm {why}, so the {what} is not all on the face and its stiffness "
+                "is overestimated; move it inward or make it smaller"
+            )
+            break
+    return out
+
+
 def _friction(
     fixture: Fixture, kern: kernel.Kernel, st: kernel.State, forces: np.ndarray
 ) -> tuple[np.ndarray | None, np.ndarray, tuple[FrictionalDeflection, ...]]:
@@ -864,6 +933,7 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
         for f in frictional:
             warnings += _slip_warnings(f)
     warnings += _warnings(results, stab, scaling, tol) + _curved_pads(cs)
+    warnings += _overhanging(fixture, cs)
     warnings += _conformal_lines(fixture, cs, pre.forces, tol)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(

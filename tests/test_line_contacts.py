@@ -280,3 +280,13 @@ def test_a_line_reports_its_tilt_stiffness_pressure_and_edge_margin():
         lifts = any("line contact L1 tilts" in w for w in an.warnings)
         assert lifts == (margins[-1] < 0), an.warnings
     assert margins[0] > 0 > margins[1]
+
+
+def test_a_line_longer_than_its_face_is_named():
+    # the rests' 30 mm lines on the 100 mm face: on it centred; over its end x = 50 mm when
+    # the set-up moves to x = 40 mm (the lines then run from 25 to 55 mm)
+    assert not [w for w in analyze(parse_fixture(FILE).fixture).warnings if "footprint" in w]
+    moved = FILE.replace("point: [0, ", "point: [40 mm, ")
+    named = [w for w in analyze(parse_fixture(moved).fixture).warnings if "footprint" in w]
+    assert [w.split(":")[0] for w in named] == ["R1", "R2"]
+    assert all("the line contact's footprint leaves its face" in w for w in named)

@@ -3,6 +3,8 @@ reference, the point-contact limit, files and errors."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,8 @@ from fixstiff.geometry.shapes import Box
 from fixstiff.io.fixture_file import parse_fixture
 from fixstiff.model import Fixel, Part, Tip
 from helpers import plate
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 
 
 def _block_on_four_pads(a: float, clamp: float = 2000.0):
@@ -159,3 +163,16 @@ def test_a_tilting_load_lifts_a_pad_edge():
         lifted = any("edge lifts" in w for w in an.warnings)
         assert lifted == (margins[-1] < 0)
     assert margins[0] > 0 > margins[1]
+
+
+@pytest.mark.parametrize(("x", "over"), [("-45 mm", False), ("-53.5 mm", False), ("-57 mm", True)])
+def test_a_pad_over_the_edge_of_its_face_is_named(x, over):
+    # rest pad R1 (radius 6 mm) of the shipped block, moved towards the end x = -60 mm:
+    # at -57 mm its rim reaches -63 mm, past the face
+    text = (FIXTURES / "block_on_pads.yaml").read_text(encoding="utf-8")
+    text = text.replace("{name: R1, point: [-45 mm,", "{name: R1, point: [" + x + ",")
+    an = analyze(parse_fixture(text, base_dir=FIXTURES).fixture)
+    named = [w for w in an.warnings if w.startswith("R1: the pad's footprint leaves its face")]
+    assert bool(named) == over, an.warnings
+    if over:
+        assert "is over an edge or corner of the part" in named[0]
