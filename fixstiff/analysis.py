@@ -193,6 +193,8 @@ class Analysis:
     friction : tuple of FrictionalDeflection
         The frictional response to each load, in load order, when ``K_friction`` is
         positive definite (empty otherwise, and without friction).
+    overhanging : tuple of str
+        Pads and line contacts whose footprint leaves its face (each also a warning).
     """
 
     fixture: Fixture
@@ -217,6 +219,7 @@ class Analysis:
     locating: Locating | None = None
     K_friction: np.ndarray | None = None
     friction: tuple[FrictionalDeflection, ...] = ()
+    overhanging: tuple[str, ...] = ()
 
     @property
     def worst_load(self) -> Deflection | None:
@@ -558,11 +561,12 @@ def footprint_points(cs: ContactSet, i: int) -> np.ndarray:
     return np.zeros((0, 3))
 
 
-def _overhanging(fixture: Fixture, cs: ContactSet) -> list[str]:
+def _overhanging(fixture: Fixture, cs: ContactSet) -> list[tuple[str, str]]:
     """Pads and line contacts whose footprint leaves their face: the part's surface at a
     footprint point (its closest point) turns away from the contact's normal or falls off
     the tangent plane (an edge, a chamfer, a hole under the pad).  The flat-punch and line
-    laws assume the whole footprint on the face; only a part with a surface can tell."""
+    laws assume the whole footprint on the face; only a part with a surface can tell.
+    Returns (name, message) per such contact."""
     surface = fixture.part.surface
     if surface is None:
         return []
@@ -588,9 +592,12 @@ def _overhanging(fixture: Fixture, cs: ContactSet) -> list[str]:
                     continue
             what = "line contact" if cs.lines[i] else "pad"
             out.append(
-                f"{cs.names[i]}: the {what}'s footprint leaves its face: its edge point "
-                f"({at}) mm {why}, so the {what} is not all on the face and its stiffness "
-                "is overestimated; move it inward or make it smaller"
+                (
+                    cs.names[i],
+                    f"{cs.names[i]}: the {what}'s footprint leaves its face: its edge point "
+                    f"({at}) mm {why}, so the {what} is not all on the face and its "
+                    "stiffness is overestimated; move it inward or make it smaller",
+                )
             )
             break
     return out
@@ -933,7 +940,8 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
         for f in frictional:
             warnings += _slip_warnings(f)
     warnings += _warnings(results, stab, scaling, tol) + _curved_pads(cs)
-    warnings += _overhanging(fixture, cs)
+    overhanging = _overhanging(fixture, cs)
+    warnings += [msg for _, msg in overhanging]
     warnings += _conformal_lines(fixture, cs, pre.forces, tol)
     if pre.source == "measured" and pre.nullity > 1:
         warnings.append(
@@ -965,6 +973,7 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
         locating=located,
         K_friction=K_friction,
         friction=frictional,
+        overhanging=tuple(name for name, _ in overhanging),
     )
 
 

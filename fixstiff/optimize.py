@@ -155,7 +155,10 @@ def evaluate_fixture(
         return math.nan, UNANALYSABLE, (f"not analysable: {err.message}",), None
     value = objective_value(an, objective)
     failed = tuple(r.rule for r in results if not r.passed)
+    # a pad or line off its face is not the layout its law describes: infeasible
+    failed += tuple(f"{name}: footprint off its face" for name in an.overhanging)
     gaps = sum(rule_violation(r) for r in results) + (0.0 if math.isfinite(value) else NO_OBJECTIVE)
+    gaps += float(len(an.overhanging))
     # squashed below UNANALYSABLE: many failed rules (one per load each) must not rank an
     # analysed layout behind a refused one; 0 stays 0 and the order of gaps is kept
     violation = UNANALYSABLE * gaps / (1.0 + gaps)

@@ -269,6 +269,7 @@ def analysis_to_dict(an) -> dict[str, Any]:
         ],
         "worst_load": None if worst is None else worst.name,
         "max_point_deflection": None if worst is None else json_number(worst.max_point_deflection),
+        "overhanging": list(an.overhanging),
         "warnings": list(an.warnings),
     }
 
