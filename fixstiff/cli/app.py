@@ -17,6 +17,7 @@ from typing import Annotated, Any
 
 import typer
 
+from fixstiff.cli.plain_params import PlainCommand, PlainGroup
 from fixstiff.errors import FixstiffError
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -32,9 +33,13 @@ class _App(typer.Typer):
     catches it itself: stdout is pointed at devnull (so that the interpreter's last flush
     cannot fail again, as the Python docs on SIGPIPE recommend) and the command exits
     :data:`EXIT_CLOSED_PIPE`, or with the code it had already chosen (a failed check).
+    Its commands are :class:`~fixstiff.cli.plain_params.PlainCommand`: no pydantic at
+    start-up.
     """
 
     def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
+        # values coerced without pydantic where its adapter would return them unchanged
+        kwargs.setdefault("cls", PlainCommand)
         register = super().command(*args, **kwargs)
 
         def decorator(fn: Callable[..., Any]) -> Any:
@@ -61,6 +66,7 @@ class _App(typer.Typer):
 
 app = _App(
     name="fixstiff",
+    cls=PlainGroup,
     help="Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004).",
     no_args_is_help=True,
     add_completion=False,
