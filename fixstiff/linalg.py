@@ -5,6 +5,23 @@ from __future__ import annotations
 import numpy as np
 
 
+def generalized_eigh(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and vectors of the symmetric-definite pencil ``a v = w b v``
+    (b symmetric positive definite), normalised so that ``v.T @ b @ v = I``.
+
+    The steps of LAPACK's ``dsygvd``, which ``scipy.linalg.eigh(a, b)`` calls: b = L L^T
+    (Cholesky), the standard problem C = L^-1 a L^-T solved by ``numpy.linalg.eigh``
+    (``dsyevd``), v = L^-T y.  For the 2x2 fundamental forms of a mesh fit it agrees with
+    scipy to ~1e-16 in the eigenvalues (``tests/test_numerics.py``), without importing
+    scipy.linalg (~0.2 s).
+    """
+    lower = np.linalg.cholesky(b)
+    inv = np.linalg.inv(lower)
+    c = inv @ a @ inv.T
+    w, y = np.linalg.eigh(0.5 * (c + c.T))  # symmetric up to rounding: its lower half used
+    return w, inv.T @ y
+
+
 def hat(v: np.ndarray) -> np.ndarray:
     """v_hat : (..., 3, 3) float -- the skew matrix with ``hat(v) @ u == cross(v, u)``."""
     v = np.asarray(v, dtype=float)

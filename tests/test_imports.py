@@ -4,7 +4,9 @@ A fresh ``pip install -e '.[dev]'`` has only the declared dependencies (and thei
 this machine may have more.  Each test here makes every other module unimportable (a
 meta-path finder refuses them and records the attempt; those already imported are taken
 out of ``sys.modules`` for the test), then imports every module of fixstiff and runs the
-mesh loader on good and on damaged files of every format it reads.
+mesh loader on good and on damaged files of every format it reads.  The last tests
+guard the start-up paths: what ``--help``, an analytic ``analyze`` and a mesh ``analyze``
+from the mesh cache must not import.
 """
 
 from __future__ import annotations
@@ -182,3 +184,69 @@ def test_the_cli_starts_without_numpy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+#: What each start-up path must not import (issue 18, BENCHMARKS.md section 2): pydantic
+#: (typer's parameter adapters, fixstiff.cli.plain_params), scipy (the analytic path
+#: needs no scipy; a mesh from the mesh cache searches with numpy's CellGrid and solves
+#: its 2x2 fundamental-form pencils with numpy), trimesh and matplotlib.
+_HEAVY = ("pydantic", "typer._adapters", "scipy", "trimesh", "matplotlib")
+
+_RUN = """
+import json, sys
+heavy = json.loads(sys.argv[2])
+sys.argv = ["fixstiff", *json.loads(sys.argv[1])]
+from fixstiff.cli import main
+code = None
+try:
+    main()
+except SystemExit as done:
+    code = done.code
+sys.stderr.write("LOADED " + json.dumps(sorted(m for m in heavy if m in sys.modules)) + "\\n")
+sys.stderr.write(f"EXIT {code}\\n")
+"""
+
+
+def _loaded_by(args, env=None):
+    import json
+    import subprocess
+
+    out = subprocess.run(
+        [sys.executable, "-c", _RUN, json.dumps(args), json.dumps(_HEAVY)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    lines = {
+        ln.split(" ", 1)[0]: ln.split(" ", 1)[1] for ln in out.stderr.splitlines() if " " in ln
+    }
+    assert lines.get("EXIT") == "0", out.stderr
+    return json.loads(lines["LOADED"])
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--help"],
+        ["analyze", "--help"],
+        ["analyze", "--example", "housing_7fixel"],
+        ["analyze", "--example", "example4_triangle", "--json"],
+        ["analyze", "-e", "example9_four_fingers", "-q"],
+        ["analyze", "-e", "example7_two_fingers", "--preload", "2 kN", "-v"],
+    ],
+)
+def test_analytic_start_up_imports_no_heavy_module(args):
+    assert _loaded_by(args) == []
+
+
+def test_mesh_analyze_from_the_cache_imports_no_scipy(tmp_path):
+    """The shipped mesh example, its cache entry written by a first run: the second run
+    builds its search grids with numpy (no scipy.spatial), fits with numpy (no
+    scipy.linalg), and reads no mesh file (no trimesh)."""
+    import os
+
+    env = {**os.environ, "FIXSTIFF_CACHE_DIR": str(tmp_path)}
+    _loaded_by(["analyze", "--example", "housing_mesh"], env)  # writes the entry
+    assert list(tmp_path.iterdir())
+    assert _loaded_by(["analyze", "--example", "housing_mesh"], env) == []

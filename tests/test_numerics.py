@@ -33,3 +33,46 @@ def test_brent_finds_roots_to_tolerance():
     assert r == pytest.approx(math.log(1e-200), rel=1e-13)
     with pytest.raises(ValueError):
         bracketed_root(np.cos, 0.0, 1.0)
+
+
+def _fundamental_forms(rng, n):
+    """(second, first) pairs as PartMesh._surface_point forms them: first = I + g g^T of a
+    height function's gradient g, second = its Hessian over sqrt(1 + |g|^2)."""
+    for k in range(n):
+        g = rng.normal(size=2) * rng.choice([0.0, 1e-3, 0.1, 1.0])
+        first = np.eye(2) + np.outer(g, g)
+        h = rng.normal(size=3) * rng.choice([1.0, 100.0, 1e4])
+        if k % 5 == 0:  # a nearly flat direction
+            h[2] = h[0] * 1e-9
+        second = -np.array([[h[0], h[1]], [h[1], h[2]]]) / math.sqrt(1.0 + g @ g)
+        yield second, first
+
+
+def test_generalized_eigh_against_scipy():
+    """numpy's Cholesky reduction (LAPACK dsygvd's steps) against scipy.linalg.eigh(a, b):
+    eigenvalues to 2e-15 of the largest, eigenvectors (sign included) to 1e-12 where the
+    eigenvalues are apart, and v^T b v = I, a v = b v w to round-off."""
+    from scipy.linalg import eigh
+
+    from fixstiff.linalg import generalized_eigh
+
+    rng = np.random.default_rng(7)
+    for a, b in _fundamental_forms(rng, 3000):
+        w, v = generalized_eigh(a, b)
+        w0, v0 = eigh(a, b)
+        scale = np.abs(w0).max()
+        assert np.abs(w - w0).max() <= 2e-15 * scale
+        assert np.allclose(v.T @ b @ v, np.eye(2), rtol=0, atol=1e-14)
+        assert np.abs(a @ v - b @ v * w).max() <= 1e-14 * scale * np.abs(v).max()
+        gap = (w0[1] - w0[0]) / scale
+        if gap > 1e-6:
+            assert np.abs(v - v0).max() <= 1e-12 / gap
+
+
+def test_generalized_eigh_of_the_identity_pencil_is_eigh():
+    from fixstiff.linalg import generalized_eigh
+
+    a = np.array([[2.0, 1.0], [1.0, 3.0]])
+    w, v = generalized_eigh(a, np.eye(2))
+    w0, v0 = np.linalg.eigh(a)
+    assert np.array_equal(w, w0) and np.array_equal(v, v0)

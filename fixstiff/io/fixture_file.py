@@ -20,7 +20,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -29,7 +29,6 @@ from fixstiff.errors import FixstiffError, FixtureFileError, Location, MeshError
 from fixstiff.io import schema
 from fixstiff.mechanics.materials import RIGID, get_material
 from fixstiff.model import Fixel, Fixture, Load, Part, Tip
-from fixstiff.study.spec import StudySpec
 from fixstiff.tolerances import DEFAULT
 from fixstiff.units import (
     PLAUSIBLE,
@@ -42,6 +41,9 @@ from fixstiff.units import (
     unit_of_scale,
 )
 from fixstiff.vocabulary import STABILITY_REQUIREMENTS, Curvature, Model, Role, TipType
+
+if TYPE_CHECKING:
+    from fixstiff.study.spec import StudySpec
 
 log = logging.getLogger(__name__)
 
@@ -660,9 +662,16 @@ def _read_step(r: _Reader, spec: dict) -> Any:
     return part
 
 
+def _from_file(spec: Any) -> bool:
+    """The part section names a mesh or STEP file (else the part is an analytic shape)."""
+    return isinstance(spec, Mapping) and any(spec.get(k) is not None for k in ("mesh", "step"))
+
+
 def _check_units(r: _Reader, locator: Any, mass: float | None, spec: dict) -> None:
     """Warn when a part file's size, or its density with ``part.mass``, is implausible for
     the unit it was read in (a file in inches read as millimetres)."""
+    if not _from_file(spec):
+        return  # an analytic shape: no file, no unit (nor the mesh modules' import)
     from fixstiff.geometry.mesh import PartMesh
     from fixstiff.geometry.step import StepPart
 
@@ -687,6 +696,8 @@ def _check_units(r: _Reader, locator: Any, mass: float | None, spec: dict) -> No
 def _part_unit(r: _Reader, locator: Any, spec: Any) -> str | None:
     """Length unit of the part's file, for messages: a STEP file's header unit, a mesh's
     ``scale`` (metres without one); None (millimetres) for analytic shapes."""
+    if not _from_file(spec):
+        return getattr(locator, "unit", None)
     from fixstiff.geometry.mesh import PartMesh
 
     if isinstance(locator, PartMesh):

@@ -46,14 +46,24 @@ from fixstiff.geometry.mesh.fit import (
     noise_level,
 )
 from fixstiff.geometry.mesh.fit import frame as fit_frame
-from fixstiff.geometry.mesh.proximity import BoundedTree, closest_points, segment_distances
+from fixstiff.geometry.mesh.proximity import (
+    BoundedTree,
+    CellGrid,
+    closest_points,
+    segment_distances,
+)
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology, edge_vertices
 from fixstiff.geometry.surface import SurfacePoint
+from fixstiff.linalg import generalized_eigh
 
 log = logging.getLogger(__name__)
 
 _KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
+#: Faces whose distances to a point differ by less than this fraction of the part's size
+#: are equally close (the point is on their common edge or vertex, up to rounding).  The
+#: largest of them is taken (before: whichever scipy's k-d tree listed first).
+CLOSEST_TIE = 1e-12
 
 
 class PartMesh:
@@ -367,6 +377,13 @@ class PartMesh:
         candidates = self._face_tree.within(p, float(d_seed.min()) * (1 + 1e-12))
         ids, pts, dist = self._exact(candidates, p)
         best = int(np.argmin(dist))
+        tied = np.flatnonzero(dist <= dist[best] + CLOSEST_TIE * self.characteristic_length)
+        if len(tied) > 1:
+            # on an edge or a vertex: the largest face there, whose normal the vertices'
+            # noise tilts least (by ~noise / edge length); the fit is framed by its normal
+            tri = self._vertices[self._faces[ids[tied]]]
+            area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+            best = int(tied[np.argmax(area)])
         return int(ids[best]), pts[best], float(dist[best])
 
     def _exact(self, ids: np.ndarray, p: np.ndarray):
@@ -545,7 +562,7 @@ class PartMesh:
         tri = self._vertices[self._faces[face]]
         shortest = float(np.linalg.norm(tri - np.roll(tri, 1, axis=0), axis=1).min())
         k = min(MIN_VERTICES, len(self._vertices))
-        r_k = float(np.atleast_1d(self._vertex_tree.query(x, k=k)[0])[-1])
+        r_k = self._vertex_grid.kth_distance(x, k)
         return max(MIN_EDGES * shortest, r_k)
 
     def _flat_point(
@@ -625,10 +642,8 @@ class PartMesh:
         )
 
     @cached_property
-    def _vertex_tree(self):
-        from scipy.spatial import cKDTree
-
-        return cKDTree(self._vertices, balanced_tree=False, compact_nodes=False)
+    def _vertex_grid(self) -> CellGrid:
+        return CellGrid(self._vertices)
 
     def _surface_point(
         self,
@@ -649,9 +664,8 @@ class PartMesh:
         first = np.array([[1 + gu * gu, gu * gv], [gu * gv, 1 + gv * gv]])
         # second fundamental form against the inward normal: convex -> positive curvature
         second = -np.array([[huu, huv], [huv, hvv]]) / w
-        from scipy.linalg import eigh
-
-        kappa, coef = eigh(second, first)  # coef.T @ first @ coef = I: unit 3-D directions
+        # coef.T @ first @ coef = I: unit 3-D directions
+        kappa, coef = generalized_eigh(second, first)
         dirs = coef.T @ np.vstack([xu, xv])
         sigma = curvature_sigma(fit["hessian_cov"], coef)
         order = np.argsort(-np.abs(kappa))

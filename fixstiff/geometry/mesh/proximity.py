@@ -1,20 +1,152 @@
-"""Spatial search on a mesh: bounded k-d trees, exact closest points, winding numbers."""
+"""Spatial search on a mesh: cell grids, bounded search, exact closest points, winding
+numbers.
+
+The search structures are numpy only: ``import scipy.spatial`` (for its k-d tree) costs
+~0.3 s, more than a whole ``fixstiff analyze`` of the shipped mesh example besides it.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import math
 
 import numpy as np
 
 from fixstiff.geometry.mesh.arrays import INDEX
 
+#: Points per occupied cell the grid aims at, for points on a surface (occupied cells
+#: ~ (extent / cell)^2): a ball query of a few point spacings reads a few dozen cells.
+CELL_POINTS = 4
+#: Largest number of cells along one axis (the cell key stays well inside int64).
+MAX_CELLS = 1 << 20
+#: A ball query is a superset by this relative slack on the radius (its callers filter
+#: by exact distances): no point at the radius is lost to the rounding of squares.
+BALL_SLACK = 1e-9
+
+
+class CellGrid:
+    """Points (n, 3) in a uniform grid of cubic cells, sorted by cell key.
+
+    A query visits the cells its ball's bounding box overlaps: for each row of cells along
+    z one ``searchsorted`` pair on the sorted keys gives the points of the row, whose
+    exact distances then decide.  Where the box has more rows than an eighth of the
+    points, every point is tested instead.  Distances are ``sqrt(dx*dx + dy*dy + dz*dz)``,
+    summed in that order (as scipy's k-d tree does).
+
+    Parameters
+    ----------
+    points : (n, 3) float [m]
+        Held, not copied.
+    """
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = points
+        n = len(points)
+        if n == 0:
+            self.lo, self.cell = np.zeros(3), 1.0
+            self.dims = np.ones(3, dtype=np.int64)
+            self.keys = np.empty(0, dtype=np.int64)
+            self.order = np.empty(0, dtype=INDEX)
+            self.pad = 0.0
+            return
+        self.lo = points.min(axis=0)
+        extent = float((points.max(axis=0) - self.lo).max())
+        per_axis = min(MAX_CELLS, max(1, round(math.sqrt(n / CELL_POINTS))))
+        self.cell = extent / per_axis if extent > 0 else 1.0
+        key = np.zeros(n, dtype=np.int64)
+        dims = []
+        for axis in range(3):  # cell = floor((x - lo) / cell), as _box computes it
+            c = np.subtract(points[:, axis], self.lo[axis])
+            c /= self.cell
+            np.floor(c, out=c)
+            top = int(c.max())
+            dims.append(top + 1)
+            key *= top + 1
+            key += c.astype(np.int64)
+        self.dims = np.array(dims, dtype=np.int64)
+        # the box's pad: rounding of (p -+ r - lo) / cell never drops a point at the edge
+        self.pad = 1e-12 * float(self.dims.max()) * self.cell
+        self.order = np.argsort(key, kind="stable").astype(INDEX)
+        self.keys = key[self.order]
+
+    def _box(self, p: np.ndarray, r: float) -> np.ndarray:
+        """Indices of every point in the cells that the ball (p, r)'s box overlaps (all
+        points when those cells outnumber them), ascending."""
+        n = len(self.order)
+        r = r * (1.0 + BALL_SLACK) + self.pad
+        a = np.floor((p - r - self.lo) / self.cell)
+        b = np.floor((p + r - self.lo) / self.cell)
+        top = self.dims - 1
+        if np.any(b < 0) or np.any(a > top):
+            return np.empty(0, dtype=INDEX)
+        a = np.maximum(a, 0).astype(np.int64)
+        b = np.minimum(b, top).astype(np.int64)
+        span = b - a + 1
+        if int(span[0]) * int(span[1]) >= n // 8:  # rows of cells cost more than testing all
+            return np.arange(n, dtype=INDEX)
+        rows = np.arange(a[0], b[0] + 1)[:, None] * self.dims[1] + np.arange(a[1], b[1] + 1)
+        rows = rows.ravel() * self.dims[2]
+        starts = np.searchsorted(self.keys, rows + a[2], side="left")
+        ends = np.searchsorted(self.keys, rows + b[2], side="right")
+        lengths = ends - starts
+        total = int(lengths.sum())
+        if total == 0:
+            return np.empty(0, dtype=INDEX)
+        offsets = np.repeat(starts - (np.cumsum(lengths) - lengths), lengths)
+        return np.sort(self.order[offsets + np.arange(total)])
+
+    def distances(self, p: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """Euclidean distances (k,) from ``p`` to points ``ids``."""
+        d = self.points[ids] - p
+        return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+
+    def ball(self, p: np.ndarray, r: float) -> np.ndarray:
+        """Indices (ascending) of the points within ``r`` of ``p`` -- and possibly a few
+        within ``r (1 + BALL_SLACK)``: a superset for callers that test exactly."""
+        ids = self._box(p, r)
+        if len(ids) == 0:
+            return ids
+        return ids[self.distances(p, ids) <= r * (1.0 + BALL_SLACK)]
+
+    def _start_radius(self, p: np.ndarray) -> float:
+        """A first search radius: one cell, or the distance to the grid if farther."""
+        outside = np.maximum(self.lo - p, 0.0) + np.maximum(
+            p - (self.lo + self.dims * self.cell), 0.0
+        )
+        return max(self.cell, float(np.sqrt(outside @ outside)))
+
+    def nearest(self, p: np.ndarray) -> int:
+        """Index of the point nearest ``p`` (the lowest index among equally near ones)."""
+        if len(self.order) == 0:
+            raise ValueError("nearest point of an empty grid")
+        r = self._start_radius(p)
+        while True:  # a point found within r: the nearest is within r too, so in the box
+            ids = self._box(p, r)
+            if len(ids):
+                d = self.distances(p, ids)
+                if d.min() <= r:
+                    return int(ids[np.argmin(d)])
+            r *= 2.0
+
+    def kth_distance(self, p: np.ndarray, k: int) -> float:
+        """Distance from ``p`` to its ``k``-th nearest point (k >= 1; inf if fewer)."""
+        n = len(self.order)
+        if k > n:
+            return math.inf
+        r = self._start_radius(p)
+        while True:  # k points within r: the k nearest are within r too
+            ids = self._box(p, r)
+            d = self.distances(p, ids)
+            if len(ids) == n or np.count_nonzero(d <= r) >= k:
+                return float(np.partition(d, k - 1)[k - 1])
+            r *= 2.0
+
 
 class BoundedTree:
     """Primitives with centres and bounding radii; finds all that can lie within a distance.
 
-    Radii are binned by powers of two and each bin has its own k-d tree, so that a few
-    huge CAD triangles do not widen every query.  The centres are held once, sorted by
-    bin (each tree is built on a slice of them, without a copy); :meth:`centres_of` looks
+    Radii are binned by powers of two and each bin has its own :class:`CellGrid`, so that a
+    few huge CAD triangles do not widen every query.  The centres are held once, sorted by
+    bin (each grid is built on a slice of them, without a copy); :meth:`centres_of` looks
     them up by primitive id.
 
     Parameters
@@ -26,9 +158,7 @@ class BoundedTree:
     """
 
     def __init__(self, centres, radii: np.ndarray) -> None:
-        from scipy.spatial import cKDTree
-
-        self.bins: list[tuple[Any, np.ndarray, float]] = []
+        self.bins: list[tuple[CellGrid, np.ndarray, float]] = []
         self._pos = None
         if len(radii) == 0:
             self._centres = np.empty((0, 3))
@@ -51,24 +181,22 @@ class BoundedTree:
             self._pos[order] = np.arange(len(order), dtype=INDEX)
         for lo, hi in zip(np.r_[0, splits], np.r_[splits, len(order)], strict=True):
             ids = order[lo:hi]
-            # unbalanced trees build ~2x faster; queries are few
-            tree = cKDTree(self._centres[lo:hi], balanced_tree=False, compact_nodes=False)
-            self.bins.append((tree, ids, float(radii[ids].max())))
+            self.bins.append((CellGrid(self._centres[lo:hi]), ids, float(radii[ids].max())))
 
     def centres_of(self, ids: np.ndarray) -> np.ndarray:
         """Centres (k, 3) of primitives ``ids``."""
         return self._centres[ids if self._pos is None else self._pos[ids]]
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
-        """Ids of every primitive that may have a point within ``distance`` of ``point``."""
-        found = [
-            ids[tree.query_ball_point(point, distance + rmax)] for tree, ids, rmax in self.bins
-        ]
-        return np.concatenate(found) if found else np.empty(0, dtype=int)
+        """Ids (ascending) of every primitive that may have a point within ``distance`` of
+        ``point`` (a superset: the callers measure exactly; a tie among them goes to the
+        lowest id)."""
+        found = [ids[grid.ball(point, distance + rmax)] for grid, ids, rmax in self.bins]
+        return np.sort(np.concatenate(found)) if found else np.empty(0, dtype=int)
 
     def nearest_centres(self, point: np.ndarray) -> np.ndarray:
         """One id per bin: the primitive whose centre is nearest (an upper-bound seed)."""
-        return np.array([ids[tree.query(point)[1]] for tree, ids, _ in self.bins], dtype=int)
+        return np.array([ids[grid.nearest(point)] for grid, ids, _ in self.bins], dtype=int)
 
 
 def segment_distances(point: np.ndarray, a: np.ndarray, b: np.ndarray):
