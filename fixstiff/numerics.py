@@ -45,18 +45,28 @@ def elliptic_ke(m: float, m1: float) -> tuple[float, float]:
 
 
 def bracketed_root(
-    f: Callable[[float], float], a: float, b: float, *, rtol: float = 1e-14, maxiter: int = 200
+    f: Callable[[float], float],
+    a: float,
+    b: float,
+    *,
+    rtol: float = 1e-14,
+    maxiter: int = 200,
+    fa: float | None = None,
+    fb: float | None = None,
 ) -> float:
     """Root of ``f`` in ``[a, b]`` by Brent's method (f(a) and f(b) of opposite sign).
 
-    Converges to ``|x - root| <= 2 eps |x| + rtol |x|`` (Brent 1973, zero()).
+    Converges to ``|x - root| <= 2 eps |x| + rtol |x|`` (Brent 1973, zero()).  ``fa``,
+    ``fb``: f(a), f(b) if the caller has them already (each evaluation of the lift-off
+    search is a nonlinear solve).
 
     Raises
     ------
     ValueError
         When the bracket holds no sign change or the iteration does not converge.
     """
-    fa, fb = f(a), f(b)
+    fa = f(a) if fa is None else fa
+    fb = f(b) if fb is None else fb
     if fa == 0.0:
         return a
     if fb == 0.0:

@@ -276,7 +276,9 @@ def lift_off_factor(
     h_lo, h_hi = h(lo), h(hi)
     if np.isfinite(h_hi) and h_lo > 0 > h_hi:
         try:
-            return bracketed_root(h, lo, hi, rtol=LIFT_OFF_RTOL)
+            # f(lo), f(hi) as h just gave them: h(lo) again would restart from the state it
+            # converged to, h(hi) from the same guess -- the same solves
+            return bracketed_root(h, lo, hi, rtol=LIFT_OFF_RTOL, fa=h_lo, fb=h_hi)
         except ValueError:  # h is not single-valued on the bracket
             pass
     while hi - lo > LIFT_OFF_RTOL * hi:

@@ -76,3 +76,18 @@ def test_generalized_eigh_of_the_identity_pencil_is_eigh():
     w, v = generalized_eigh(a, np.eye(2))
     w0, v0 = np.linalg.eigh(a)
     assert np.array_equal(w, w0) and np.array_equal(v, v0)
+
+
+def test_brent_with_known_end_values_skips_them_and_finds_the_same_root():
+    calls = []
+
+    def f(x):
+        calls.append(x)
+        return x**3 - 2 * x - 5
+
+    r = bracketed_root(f, 2.0, 3.0, rtol=1e-15)
+    n = len(calls)
+    calls.clear()
+    again = bracketed_root(f, 2.0, 3.0, rtol=1e-15, fa=f(2.0), fb=f(3.0))
+    assert again == r and len(calls) == n  # two given, two fewer inside
+    assert 2.0 not in calls[2:] and 3.0 not in calls[2:]

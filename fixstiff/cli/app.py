@@ -171,11 +171,16 @@ def check_outputs(inputs: list[str], *outputs: Path | None) -> None:
             raise fail(f"{out}: given for two outputs of this run; one would overwrite the other")
 
 
+def examples_dir() -> Path:
+    """The directory of the shipped examples (package data beside the modules; read as
+    files, so the package is installed as files -- ``importlib.resources``, ~5 ms of
+    start-up, would give the same path)."""
+    return Path(__file__).resolve().parent.parent / "examples"
+
+
 def example_path(name: str) -> Path:
     """Path of a shipped example by name (with or without ``.yaml``)."""
-    from importlib.resources import files
-
-    root = Path(str(files("fixstiff") / "examples"))
+    root = examples_dir()
     stem = name[:-5] if name.endswith(".yaml") else name
     p = root / f"{stem}.yaml"
     if not p.exists():

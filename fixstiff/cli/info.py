@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from fixstiff.cli.app import JsonOpt, app, console, write_json
+from fixstiff.cli.app import JsonOpt, app, console, examples_dir, write_json
 
 
 @app.command()
@@ -55,11 +53,9 @@ def materials(json_out: JsonOpt = False) -> None:
 @app.command()
 def examples() -> None:
     """List the shipped example fixtures (run one with `fixstiff analyze --example NAME`)."""
-    from importlib.resources import files
-
     import yaml
 
-    root = Path(str(files("fixstiff") / "examples"))
+    root = examples_dir()
     con = console()
     for p in sorted(root.glob("*.yaml")):
         with open(p, encoding="utf-8") as fh:

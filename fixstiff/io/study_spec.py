@@ -13,7 +13,6 @@ from typing import Any
 from fixstiff.errors import FixtureFileError
 from fixstiff.io.fixture_file import _Reader, _wrong_type
 from fixstiff.model import Fixture
-from fixstiff.study.sampling import TRUNCATION
 from fixstiff.study.spec import Spread, StudySpec, Variable
 from fixstiff.units import parse_quantity
 from fixstiff.vocabulary import Distribution, Scatter
@@ -61,6 +60,8 @@ def read_spread(r: _Reader, raw: Any, field: str, kind: str) -> Spread | None:
             expected="a standard deviation or half-width >= 0",
         )
     if kind != Scatter.POINT:
+        from fixstiff.study.sampling import TRUNCATION  # the sampler, only when it is used
+
         bound = 1.0 / TRUNCATION if dist == Distribution.NORMAL else 1.0
         if width >= bound:
             raise FixtureFileError(

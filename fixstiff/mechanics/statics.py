@@ -24,6 +24,7 @@ leading axis B (loads, clamp-force levels, variants).  Pure numpy; nothing print
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -109,6 +110,13 @@ class ContactModel:
 
         return replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
 
+    @cached_property
+    def tilting(self) -> bool:
+        """Any tilting spring (a pad's, a line's): else the tilt terms of V, its gradient
+        and Hessian are exact zeros and are skipped (a sphere-tipped grasp's loads go
+        through ~50 solves, ~20 % of whose time the zeros took)."""
+        return bool(np.any(self.tilt != 0.0) or np.any(self.tilt_lever > 0.0))
+
     @property
     def displacement_scale(self) -> np.ndarray:
         """(n,) [1/m, 1/rad] -- translations over l_c, rotations as they are."""
@@ -160,12 +168,24 @@ def series_law(
     dF : (..., k) float [N/m]
         ``1 / (1 / f'(u) + s)``.
     """
+    u, F, pos = _series_force(c, p, s, approach)
+    with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
+        inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
+    dF = np.where(pos, 1.0 / (inv + s), 0.0)
+    return u, F, dF
+
+
+def _series_force(
+    c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(u, F, approach > 0) of :func:`series_law` (the energy needs no stiffness)."""
     a = np.asarray(approach, float)
     pos = a > 0.0
     ap = np.where(pos, a, 0.0)
     u = ap.copy()
-    spring = np.broadcast_to(s > 0, a.shape) & pos
-    if np.any(spring):
+    # without any series spring (most fixtures) the overlap is the approach
+    spring = np.broadcast_to(s > 0, a.shape) & pos if np.any(s > 0) else None
+    if spring is not None and np.any(spring):
         cs = np.broadcast_to(c * s, a.shape)
         pp = np.broadcast_to(p, a.shape)
         # phi(u) = u + s c u^p - a is convex and increasing; Newton from an upper bound
@@ -179,17 +199,13 @@ def series_law(
             if np.all(np.abs(step) <= 1e-15 * target):
                 break
         u[spring] = ua
-    F = np.where(pos, c * u**p, 0.0)
-    with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
-        inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
-    dF = np.where(pos, 1.0 / (inv + s), 0.0)
-    return u, F, dF
+    return u, np.where(pos, c * u**p, 0.0), pos
 
 
 def series_energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray) -> np.ndarray:
     """Elastic energy [J] of the series law at ``approach`` (..., k) [m] (eq. 5):
     ``c u^(p+1) / (p+1) + s F^2 / 2``."""
-    u, F, _ = series_law(c, p, s, approach)
+    u, F, _ = _series_force(c, p, s, approach)
     return c * u ** (p + 1.0) / (p + 1.0) + 0.5 * s * F**2
 
 
@@ -217,10 +233,12 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    stiffness = np.zeros_like(a)
-    if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
-        stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
-    tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
+    tilts: np.ndarray | float = 0.0
+    if m.tilting:
+        stiffness = np.zeros_like(a)
+        if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
+            stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
+        tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
     return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
 
 
@@ -236,8 +254,10 @@ def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
     """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
-    tilts = np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
-    return np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T + tilts - w
+    out = np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T
+    if m.tilting:
+        out = out + np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
+    return out - w
 
 
 def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = None) -> np.ndarray:
@@ -245,7 +265,8 @@ def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = N
     Hessians of the reference pose; ``stiffness`` (B, k) replaces the contacts' own."""
     dF = st.stiffness if stiffness is None else stiffness
     H = np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
-    return K1(dF, st.grad) + K2(st.forces, H) + m.D2U + _tilt_matrix(m, st.approach, st.stiffness)
+    J = K1(dF, st.grad) + K2(st.forces, H) + m.D2U
+    return J + _tilt_matrix(m, st.approach, st.stiffness) if m.tilting else J
 
 
 @dataclass(frozen=True)
