@@ -317,6 +317,7 @@ COLD_IMPORTS = (
     "rich.console",
     "typer",
     "pydantic",
+    "typer._adapters",
     "fixstiff.cli",
     "fixstiff.io.fixture_file",
     "fixstiff.analysis",
@@ -333,11 +334,17 @@ def environments(tmp: Path) -> dict[str, dict | None]:
     """The environment as it is, and one with a bytecode cache (``PYTHONPYCACHEPREFIX`` in
     the temp dir, ``PYTHONDONTWRITEBYTECODE`` unset) as an installed package has it.  An
     editable install under ``PYTHONDONTWRITEBYTECODE=1`` compiles fixstiff's sources at
-    every start."""
-    cached = dict(os.environ)
+    every start.  Both use a mesh cache in the temp dir (the warm-up run fills it)."""
+    as_is = {**os.environ, "FIXSTIFF_CACHE_DIR": str(tmp / "mesh-cache")}
+    cached = dict(as_is)
     cached.pop("PYTHONDONTWRITEBYTECODE", None)
     cached["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
-    return {"as is": None, "bytecode cached": cached}
+    return {"as is": as_is, "bytecode cached": cached}
+
+
+#: Issue 18's start-up targets: whole-process wall time over ``python -c 'import
+#: numpy'``'s, medians of the same interleaved rounds.
+STARTUP_TARGETS = {"help": 1.5, "analytic": 2.5, "mesh example": 3.0}
 
 
 def bench_cli(cfg, tmp: Path) -> dict:
@@ -348,19 +355,26 @@ def bench_cli(cfg, tmp: Path) -> dict:
     rep = cfg.process_repeat
     envs = environments(tmp)
     as_is = "as is" if os.environ.get("PYTHONDONTWRITEBYTECODE") else None
+    # (label, command, issue 18 target key or None)
     cases = [
         ("`python -c pass` (interpreter alone)", [py, "-c", "pass"], None),
         ("`python -c 'import numpy'`", [py, "-c", "import numpy"], None),
-        ("`fixstiff --help`", fx_cmd + ["--help"], 0.5),
+        ("`fixstiff --help`", fx_cmd + ["--help"], "help"),
         (
             "`fixstiff analyze --example housing_7fixel` (analytic ellipsoid, 7 fixels, 3-D)",
             fx_cmd + ["analyze", "--example", "housing_7fixel"],
-            0.5,
+            "analytic",
         ),
         (
             "`fixstiff analyze --example example4_triangle` (analytic, planar, 3 fixels)",
             fx_cmd + ["analyze", "--example", "example4_triangle"],
-            0.5,
+            "analytic",
+        ),
+        (
+            "`fixstiff analyze --example housing_mesh` (the shipped 5,120-face STL, 7 fixels; "
+            "mesh cache warm)",
+            fx_cmd + ["analyze", "--example", "housing_mesh"],
+            "mesh example",
         ),
         (
             f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels; mesh cache warm)",
@@ -389,19 +403,35 @@ def bench_cli(cfg, tmp: Path) -> dict:
         timed = time_processes({label: (cmd, env) for label, cmd, _ in cases}, rep)
         runs[env_name] = timed
     cols = list(runs)
+    numpy_label = cases[1][0]
     rows = []
+    status = {}
     for label, _, target in cases:
         row = [label]
         for env_name in cols:
             ps = runs[env_name][label]
-            met = "" if target is None else (" met" if ps.wall.median < target else " **not met**")
-            row.append(ps.wall.fmt() + met)
+            x = ps.wall.median / runs[env_name][numpy_label].wall.median
+            row.append(f"{ps.wall.fmt()} = {x:.2f}x")
+        if target is None:
+            row.append("")
+        else:
+            xs = [runs[c][label].wall.median / runs[c][numpy_label].wall.median for c in cols]
+            goal = STARTUP_TARGETS[target]
+            ok = [x <= goal for x in xs]
+            status[label] = (xs[-1], goal, ok[-1])
+            row.append(
+                f"<= {goal:g}x: "
+                + " / ".join("met" if o else "**not met**" for o in ok)
+                + ("" if len(cols) == 1 else f" ({' / '.join(cols)})")
+            )
         row.append(f"{runs[cols[-1]][label].max_rss_mb:.0f}")
         rows.append(row)
     say(
         f"Whole-process wall time (`{fx_cmd[0]}`; output to /dev/null; {rep} interleaved "
-        "rounds after a warm-up); peak RSS by `/usr/bin/time -f %M`. Target < 0.5 s for "
-        "`--help` and the analytic fixtures. "
+        "rounds after a warm-up) and its multiple of `python -c 'import numpy'`'s in the "
+        "same rounds; peak RSS by `/usr/bin/time -f %M`. Issue 18's targets: `--help` <= "
+        "1.5x, an analytic `analyze` <= 2.5x, the shipped mesh example <= 3x `import "
+        "numpy` (issue 7's was < 0.5 s). "
         + (
             "'as is': this environment sets `PYTHONDONTWRITEBYTECODE=1` and fixstiff is an "
             "editable install, so its modules are compiled from source at every start; "
@@ -413,17 +443,21 @@ def bench_cli(cfg, tmp: Path) -> dict:
     )
     say(
         table(
-            ["command"] + [f"wall, {c}" for c in cols] + ["peak RSS MB"],
+            ["command"] + [f"wall, {c}" for c in cols] + ["target (issue 18)", "peak RSS MB"],
             rows,
-            "l" + "r" * (len(cols) + 1),
+            "l" + "r" * len(cols) + "lr",
         )
     )
     say()
     out = {
         "runs": runs,
+        "numpy": runs[cols[-1]][numpy_label].wall,
         "help": runs[cols[-1]][cases[2][0]].wall,
         "analytic": runs[cols[-1]][cases[3][0]].wall,
-        "mesh": runs[cols[-1]][cases[5][0]].wall,
+        "mesh example": runs[cols[-1]][cases[5][0]].wall,
+        "mesh": runs[cols[-1]][cases[6][0]].wall,
+        "status": {key: status[cases[i][0]] for key, i in (("help", 2), ("analytic", 3))}
+        | {"mesh example": status[cases[5][0]]},
     }
 
     # in-process split of the analytic run: imports vs work
@@ -470,6 +504,9 @@ def bench_cli(cfg, tmp: Path) -> dict:
         "analyze housing_7fixel": entry.format(
             ["fixstiff", "analyze", "--example", "housing_7fixel"]
         ),
+        "analyze --example housing_mesh": entry.format(
+            ["fixstiff", "analyze", "--example", "housing_mesh"]
+        ),
         "analyze housing_mesh.yaml": entry.format(["fixstiff", "analyze", str(mesh_yaml)]),
     }
     cached = envs["bytecode cached"]
@@ -498,6 +535,7 @@ def bench_cli(cfg, tmp: Path) -> dict:
 
     for key, what in (
         ("analyze housing_7fixel", "analyze --example housing_7fixel"),
+        ("analyze --example housing_mesh", "analyze --example housing_mesh"),
         ("analyze housing_mesh.yaml", "analyze housing_mesh.yaml"),
     ):
         roots = sorted((e for e in reports[key][0] if e.depth == 0), key=lambda e: -e.cumulative_us)
@@ -518,25 +556,37 @@ def bench_cli(cfg, tmp: Path) -> dict:
     rows = []
     for mod in COLD_IMPORTS:
         if mod not in cold:
-            rows.append([f"`{mod}`", "not installed", "", "", ""])
+            rows.append([f"`{mod}`", "not installed", "", "", "", ""])
             continue
         rows.append(
             [f"`{mod}`", f"{max(0.0, 1e3 * (cold[mod].wall.median - base)):.0f}"]
             + [
                 "yes" if mod in loaded[k] else "no"
-                for k in ("fixstiff --help", "analyze housing_7fixel", "analyze housing_mesh.yaml")
+                for k in (
+                    "fixstiff --help",
+                    "analyze housing_7fixel",
+                    "analyze --example housing_mesh",
+                    "analyze housing_mesh.yaml",
+                )
             ]
         )
     say(
         "Cold import of single modules in a fresh process (median wall minus the bare "
         "interpreter's, ms, bytecode cached) and whether each is loaded by `--help` / by "
-        "`analyze`:\n"
+        "`analyze` (mesh: the shipped example and the 100k-face fixture, cache warm):\n"
     )
     say(
         table(
-            ["module", "cold import ms", "in --help", "in analyze (analytic)", "in analyze (mesh)"],
+            [
+                "module",
+                "cold import ms",
+                "in --help",
+                "in analyze (analytic)",
+                "in analyze (mesh example)",
+                "in analyze (100k mesh)",
+            ],
             rows,
-            "lrlll",
+            "lrllll",
         )
     )
     say()
@@ -1206,10 +1256,14 @@ def summary(results: dict) -> None:
         )
     if 2 in results:
         r = results[2]
+        st = r["status"]
         lines.append(
-            f"whole process (bytecode cached): `--help` {r['help'].fmt()}, analytic "
-            f"`analyze` {r['analytic'].fmt()}, 100k-face mesh `analyze` "
-            f"{r['mesh'].fmt()}"
+            f"whole process (bytecode cached): `import numpy` {r['numpy'].fmt()}; `--help` "
+            f"{r['help'].fmt()} = {st['help'][0]:.2f}x (target <= 1.5x: "
+            f"{met(st['help'][2])}), analytic `analyze` {r['analytic'].fmt()} = "
+            f"{st['analytic'][0]:.2f}x (<= 2.5x: {met(st['analytic'][2])}), the shipped mesh "
+            f"example {r['mesh example'].fmt()} = {st['mesh example'][0]:.2f}x (<= 3x: "
+            f"{met(st['mesh example'][2])}), 100k-face mesh `analyze` {r['mesh'].fmt()}"
         )
     if results.get(3):
         best = {}

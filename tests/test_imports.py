@@ -207,12 +207,13 @@ sys.stderr.write(f"EXIT {code}\\n")
 """
 
 
-def _loaded_by(args, env=None):
+def _loaded_by(args, env=None, modules=_HEAVY):
+    """Which of ``modules`` the command line ``args`` imports (it must exit 0)."""
     import json
     import subprocess
 
     out = subprocess.run(
-        [sys.executable, "-c", _RUN, json.dumps(args), json.dumps(_HEAVY)],
+        [sys.executable, "-c", _RUN, json.dumps(args), json.dumps(modules)],
         capture_output=True,
         text=True,
         env=env,
@@ -250,3 +251,25 @@ def test_mesh_analyze_from_the_cache_imports_no_scipy(tmp_path):
     _loaded_by(["analyze", "--example", "housing_mesh"], env)  # writes the entry
     assert list(tmp_path.iterdir())
     assert _loaded_by(["analyze", "--example", "housing_mesh"], env) == []
+
+
+def test_each_command_module_registers_the_commands_listed_for_it():
+    """_App.MODULES (what main() imports for a command) against the registered commands."""
+    from typer.main import get_command_name
+
+    from fixstiff.cli import app
+
+    listed = {name: module for module, names in app.MODULES.items() for name in names}
+    found = {}
+    for info in app.registered_commands:
+        name = info.name or get_command_name(info.callback.__name__)
+        found[name] = info.callback.__module__.removeprefix("fixstiff.cli.")
+    assert found == listed
+
+
+def test_a_command_imports_only_its_own_module():
+    modules = [f"fixstiff.cli.{m}" for m in ("analyze", "check", "info", "locate")]
+    modules += [f"fixstiff.cli.{m}" for m in ("optimize", "study", "sweep")]
+    assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == [modules[0]]
+    assert _loaded_by(["examples"], modules=modules) == ["fixstiff.cli.info"]
+    assert _loaded_by(["--help"], modules=modules) == sorted(modules)  # every command listed

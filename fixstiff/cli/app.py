@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import importlib
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -36,6 +37,42 @@ class _App(typer.Typer):
     Its commands are :class:`~fixstiff.cli.plain_params.PlainCommand`: no pydantic at
     start-up.
     """
+
+    #: The command modules (``fixstiff.cli.<name>``) and the commands each registers on
+    #: import.  They are imported when the commands are first read -- by typer building
+    #: the CLI, by a test's CliRunner -- all of them, or only the one of the command being
+    #: run (:meth:`load_only`, from :func:`fixstiff.cli.main`): building the click
+    #: commands of every command costs ~10 ms, importing them ~5 ms more.
+    MODULES = {
+        "analyze": ("analyze",),
+        "check": ("check",),
+        "info": ("schema", "materials", "examples"),
+        "locate": ("locate",),
+        "optimize": ("optimize",),
+        "study": ("study",),
+        "sweep": ("sweep",),
+    }
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._pending: tuple[str, ...] = tuple(self.MODULES)
+        super().__init__(*args, **kwargs)
+
+    @property
+    def registered_commands(self) -> list[Any]:
+        pending, self._pending = self._pending, ()
+        for module in pending:  # each registers its commands here (self._commands)
+            importlib.import_module(f"fixstiff.cli.{module}")
+        return self._commands
+
+    @registered_commands.setter
+    def registered_commands(self, value: list[Any]) -> None:
+        self._commands = value
+
+    def load_only(self, command: str | None) -> None:
+        """Register only ``command``'s module (if it is one, and none is loaded yet)."""
+        for module, names in self.MODULES.items():
+            if command in names and self._pending == tuple(self.MODULES):
+                self._pending = (module,)
 
     def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
         # values coerced without pydantic where its adapter would return them unchanged
