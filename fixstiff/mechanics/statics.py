@@ -104,11 +104,19 @@ class ContactModel:
         entry, (B, k), in a sweep over clamp forces)."""
         from dataclasses import replace
 
-        def take(a: np.ndarray) -> np.ndarray:
+        def per_entry(a: np.ndarray) -> bool:
             # one row per entry; a single row is shared by every entry (broadcast)
-            return a[index] if np.ndim(a) == 2 and len(a) > 1 else a
+            return np.ndim(a) == 2 and len(a) > 1
 
-        return replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
+        if not (per_entry(self.delta0) or per_entry(self.clamp_force)):
+            return self  # nothing per entry: the same model
+        return replace(
+            self,
+            delta0=self.delta0[index] if per_entry(self.delta0) else self.delta0,
+            clamp_force=self.clamp_force[index]
+            if per_entry(self.clamp_force)
+            else self.clamp_force,
+        )
 
     @cached_property
     def tilting(self) -> bool:
@@ -359,6 +367,7 @@ def solve(
     size = np.max(np.abs(q * m.displacement_scale), axis=1)
     q *= np.minimum(1.0, 0.5 * max_displacement / np.where(size > 0, size, 1.0))[:, None]
     ok = np.ones(B, bool)
+    V = None  # V(q), when the line search has just computed it
     for it in range(MAX_ITERATIONS):
         st = state(m, q)
         r = residual(m, st, w)
@@ -371,12 +380,13 @@ def solve(
             dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
         step = _newton_step(m, jacobian(m, st, dF), r)
         step[done] = 0.0
-        q = _line_search(m, q, step, r, w)
+        q, V = _line_search(m, q, step, r, w, V)
         size = np.max(np.abs(q * m.displacement_scale), axis=1)
         gone = size > max_displacement
         if not strict:
             ok &= ~gone
             q[gone] = 0.0
+            V = None
         elif np.any(gone):
             b = int(np.argmax(size))
             raise EquilibriumError(
@@ -414,27 +424,43 @@ def masked(st: ContactState, ok: np.ndarray) -> ContactState:
 
 
 def _line_search(
-    m: ContactModel, q: np.ndarray, step: np.ndarray, r: np.ndarray, w: np.ndarray
-) -> np.ndarray:
-    """Backtracking (Armijo) on V along ``step`` for each batch entry."""
-    V0 = potential(m, q, w)
+    m: ContactModel,
+    q: np.ndarray,
+    step: np.ndarray,
+    r: np.ndarray,
+    w: np.ndarray,
+    V0: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Backtracking (Armijo) on V along ``step`` for each batch entry: the new q, and V
+    there for the next call (``V0``: V(q) if known), or None.
+
+    V is handed on only for a single entry: it is then the very evaluation the next call
+    would make (same function, same (1, n) input); a batch's rows are evaluated in other
+    groupings, which need not round alike.
+    """
+    if V0 is None:
+        V0 = potential(m, q, w)
     slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
     t = np.ones(len(q))
     todo = np.any(step != 0.0, axis=1)
     out = q.copy()
+    V_out = V0.copy() if len(q) == 1 else None
     for _ in range(MAX_HALVINGS):
         if not np.any(todo):
             break
         trial = q[todo] + t[todo, None] * step[todo]
-        ok = potential(m.rows(todo), trial, w[todo]) <= V0[todo] + 1e-4 * t[todo] * slope[todo]
+        V_trial = potential(m.rows(todo), trial, w[todo])
+        ok = V_trial <= V0[todo] + 1e-4 * t[todo] * slope[todo]
         # round-off floor: at the minimum V changes below its own precision
         flat = np.abs(t[todo] * slope[todo]) <= 1e-15 * np.maximum(np.abs(V0[todo]), 1e-300)
         accept = ok | flat
         idx = np.flatnonzero(todo)
         out[idx[accept]] = trial[accept]
+        if V_out is not None:
+            V_out[idx[accept]] = V_trial[accept]
         todo[idx[accept]] = False
         t[todo] *= 0.5
-    return out
+    return out, V_out
 
 
 __all__ = [
