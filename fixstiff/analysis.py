@@ -458,8 +458,6 @@ def pad_tilt_margin(kern: kernel.Kernel, q: np.ndarray, forces: np.ndarray) -> n
       stays >= 0 at the ends while ``|M| <= F L / 6``;
 
     -inf for one without force, NaN for other contacts."""
-    from fixstiff.mechanics.punch import tilt_margin
-
     cs = kern.cs
     F = np.asarray(forces, float)
     tilt = np.einsum("kjn,n->kj", kern.tilt_rows, np.asarray(q, float))
@@ -472,6 +470,8 @@ def pad_tilt_margin(kern: kernel.Kernel, q: np.ndarray, forces: np.ndarray) -> n
             1.0 - 3.0 * np.linalg.norm(M, axis=1) / (F * cs.pad_radius),
         )
     for i in np.flatnonzero(cs.rectangles):
+        from fixstiff.mechanics.punch import tilt_margin  # the BEM module: rectangles only
+
         lever = cs.pad_lever[i]
         assert lever is not None  # every rectangle has its levers (contacts.pad_laws)
         margin[i] = tilt_margin(lever, float(F[i]), M[i])

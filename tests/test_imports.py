@@ -189,8 +189,9 @@ def test_the_cli_starts_without_numpy():
 #: What each start-up path must not import (issue 18, BENCHMARKS.md section 2): pydantic
 #: (typer's parameter adapters, fixstiff.cli.plain_params), scipy (the analytic path
 #: needs no scipy; a mesh from the mesh cache searches with numpy's CellGrid and solves
-#: its 2x2 fundamental-form pencils with numpy), trimesh and matplotlib.
-_HEAVY = ("pydantic", "typer._adapters", "scipy", "trimesh", "matplotlib")
+#: its 2x2 fundamental-form pencils with numpy), numpy.ma (np.unique's import, ~12 ms;
+#: the mesh code uses arrays.unique_ids), trimesh and matplotlib.
+_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib")
 
 _RUN = """
 import json, sys

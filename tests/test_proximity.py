@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from fixstiff.geometry.mesh.arrays import unique_ids
 from fixstiff.geometry.mesh.proximity import BALL_SLACK, BoundedTree, CellGrid
 
 
@@ -100,3 +101,11 @@ def test_bounded_tree_finds_every_primitive_within_reach():
         assert len(seeds) == len(tree.bins)
         for (_, ids, _), s in zip(tree.bins, seeds, strict=True):
             assert _dist(centres[[s]], p)[0] == _dist(centres[ids], p).min()
+
+
+@pytest.mark.parametrize("shape", [(0,), (1,), (2,), (7,), (500,), (40, 3)])
+@pytest.mark.parametrize("dtype", [np.int32, np.int64])
+def test_unique_ids_is_np_unique(shape, dtype):
+    ids = np.random.default_rng(1).integers(-3, 60, size=shape).astype(dtype)
+    got, want = unique_ids(ids), np.unique(ids)
+    assert got.dtype == want.dtype and np.array_equal(got, want)

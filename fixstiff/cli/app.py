@@ -196,9 +196,11 @@ def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
 def check_outputs(inputs: list[str], *outputs: Path | None) -> None:
     """Refuse (exit 2) an output file that is a directory, one of the run's ``inputs``, or
     another output of the same run -- before any work is done."""
+    given = [p for p in outputs if p is not None]
+    if not given:
+        return
     from fixstiff.io.atomic import check_output_path
 
-    given = [p for p in outputs if p is not None]
     for i, out in enumerate(given):
         try:
             check_output_path(out, inputs)

@@ -672,21 +672,20 @@ def _check_units(r: _Reader, locator: Any, mass: float | None, spec: dict) -> No
     the unit it was read in (a file in inches read as millimetres)."""
     if not _from_file(spec):
         return  # an analytic shape: no file, no unit (nor the mesh modules' import)
-    from fixstiff.geometry.mesh import PartMesh
-    from fixstiff.geometry.step import StepPart
-
     unit = _part_unit(r, locator, spec)
-    if isinstance(locator, StepPart):
-        volume, own = locator.volume, []
-    elif isinstance(locator, PartMesh):
+    if spec.get("step") is not None:  # a STEP part (part.step and part.mesh exclude)
+        volume, own, key = locator.volume, [], "part.step"
+    else:
+        from fixstiff.geometry.mesh import PartMesh
+
+        if not isinstance(locator, PartMesh):
+            return
         watertight = locator.n_open_edges == 0 and locator.n_nonmanifold_edges == 0
         volume = float(abs(locator.mesh.volume)) if watertight and mass is not None else None
         own = [w for w in locator.warnings if w.startswith("mesh size")]
-    else:
-        return
+        key = "part.mesh"
     from fixstiff.geometry.sanity import unit_warnings
 
-    key = "part.step" if isinstance(locator, StepPart) else "part.mesh"
     # a mesh reader's own size check may already have spoken
     diagonal = None if own else 2.0 * locator.characteristic_length
     found = unit_warnings(diagonal, volume, mass, unit=unit, key="part.scale")

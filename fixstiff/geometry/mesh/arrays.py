@@ -76,3 +76,18 @@ def centroids(vertices: np.ndarray, faces: np.ndarray, ids: np.ndarray) -> np.nd
 def mm(x: np.ndarray) -> str:
     """A point [m] as ``(x, y, z)`` in mm, for messages."""
     return "(" + ", ".join(f"{v * 1e3:.4g}" for v in x) + ")"
+
+
+def unique_ids(ids: np.ndarray) -> np.ndarray:
+    """The sorted distinct values of an integer array (what ``np.unique`` returns).
+
+    ``np.unique`` (numpy 2.x) asks ``np.ma.is_masked`` of its argument, importing numpy.ma
+    (~12 ms of every mesh run's start-up) for arrays that are never masked.
+    """
+    a = np.sort(ids, axis=None)
+    if len(a) < 2:
+        return a
+    keep = np.empty(len(a), dtype=bool)
+    keep[0] = True
+    np.not_equal(a[1:], a[:-1], out=keep[1:])
+    return a[keep]

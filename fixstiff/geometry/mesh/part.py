@@ -28,7 +28,7 @@ import numpy as np
 
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import GeometryError, MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data, unique_ids
 from fixstiff.geometry.mesh.fit import (
     FIT_CANDIDATES,
     FLAT_SIGMAS,
@@ -486,7 +486,7 @@ class PartMesh:
         try:
             while len(frontier):
                 nb = self._neighbour[frontier].ravel()
-                nb = np.unique(nb[nb >= 0])
+                nb = unique_ids(nb[nb >= 0])
                 nb = nb[~mask[nb]]
                 mask[nb] = True  # visited, whether kept or not
                 visited.append(nb)
@@ -512,7 +512,7 @@ class PartMesh:
         base = self._base_radius(face, x)
         big = base * max(f for _, f in FIT_CANDIDATES)
         faces = self._region(face, x, big)
-        vids = np.unique(self._faces[faces])
+        vids = unique_ids(self._faces[faces])
         rel = self._vertices[vids] - x
         r = np.linalg.norm(rel, axis=1)
         if np.min(self._normals[faces] @ n_out) >= 1.0 - PLANAR_COS:
@@ -544,7 +544,7 @@ class PartMesh:
             # noisy: the flexible fits are noise, the smooth ones biased; larger degree-4
             # neighbourhoods average the noise out at a small bias (NOISY_CANDIDATES)
             faces = self._region(face, x, base * max(f for _, f in NOISY_CANDIDATES))
-            rel = self._vertices[np.unique(self._faces[faces])] - x
+            rel = self._vertices[unique_ids(self._faces[faces])] - x
             r = np.linalg.norm(rel, axis=1)
             local = np.column_stack([rel @ frame[0], rel @ frame[1], rel @ n_out])
             noisy = [fit_height(local, r, deg, base * factor) for deg, factor in NOISY_CANDIDATES]
