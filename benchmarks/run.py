@@ -5,9 +5,10 @@ One run measures, each comparison in the same process and run:
 1. closed-form K (eq. 7) against a central-difference Hessian of the exact elastic energy
    (sphere tips on an ellipsoid, ``tests/helpers/exact_overlap.py``), 7-contact fixture: time
    ratio and agreement;
-2. ``fixstiff analyze`` as a whole process (start-up included) on an analytic example and
-   on a 100k-face mesh fixture, ``fixstiff --help``, and where the start-up time goes
-   (``python -X importtime``, cold imports of the heavy modules);
+2. ``fixstiff analyze`` as a whole process (start-up included) on analytic examples, the
+   shipped mesh example and a 100k-face mesh fixture, ``fixstiff --help``, each as a
+   multiple of ``python -c 'import numpy'`` against issue 18's start-up targets, and where
+   the start-up time goes (``python -X importtime``, cold imports of the heavy modules);
 3. preload sweep: vectorised ``fixstiff.sweep.sweep`` against a loop over ``analyze``;
 4. mesh pipeline (load + 7 fixels) against face count, 10k..1M faces: time, peak memory
    and the fitted growth exponents (``benchmarks/bench_mesh.py``);

@@ -255,10 +255,15 @@ def test_mesh_analyze_from_the_cache_imports_no_scipy(tmp_path):
 
 
 def test_each_command_module_registers_the_commands_listed_for_it():
-    """_App.MODULES (what main() imports for a command) against the registered commands."""
+    """_App.MODULES (what main() imports for a command) against the registered commands
+    of every module of fixstiff.cli (a new command module must be listed there)."""
     from typer.main import get_command_name
 
+    import fixstiff.cli as cli
     from fixstiff.cli import app
+
+    for info in pkgutil.iter_modules(cli.__path__, prefix="fixstiff.cli."):
+        importlib.import_module(info.name)
 
     listed = {name: module for module, names in app.MODULES.items() for name in names}
     found = {}
