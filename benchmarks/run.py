@@ -5,9 +5,10 @@ One run measures, each comparison in the same process and run:
 1. closed-form K (eq. 7) against a central-difference Hessian of the exact elastic energy
    (sphere tips on an ellipsoid, ``tests/helpers/exact_overlap.py``), 7-contact fixture: time
    ratio and agreement;
-2. ``fixstiff analyze`` as a whole process (start-up included) on an analytic example and
-   on a 100k-face mesh fixture, ``fixstiff --help``, and where the start-up time goes
-   (``python -X importtime``, cold imports of the heavy modules);
+2. ``fixstiff analyze`` as a whole process (start-up included) on analytic examples, the
+   shipped mesh example and a 100k-face mesh fixture, ``fixstiff --help``, each as a
+   multiple of ``python -c 'import numpy'`` against issue 18's start-up targets, and where
+   the start-up time goes (``python -X importtime``, cold imports of the heavy modules);
 3. preload sweep: vectorised ``fixstiff.sweep.sweep`` against a loop over ``analyze``;
 4. mesh pipeline (load + 7 fixels) against face count, 10k..1M faces: time, peak memory
    and the fitted growth exponents (``benchmarks/bench_mesh.py``);
@@ -318,6 +319,7 @@ COLD_IMPORTS = (
     "rich.console",
     "typer",
     "pydantic",
+    "typer._adapters",
     "fixstiff.cli",
     "fixstiff.io.fixture_file",
     "fixstiff.analysis",
@@ -334,11 +336,17 @@ def environments(tmp: Path) -> dict[str, dict | None]:
     """The environment as it is, and one with a bytecode cache (``PYTHONPYCACHEPREFIX`` in
     the temp dir, ``PYTHONDONTWRITEBYTECODE`` unset) as an installed package has it.  An
     editable install under ``PYTHONDONTWRITEBYTECODE=1`` compiles fixstiff's sources at
-    every start."""
-    cached = dict(os.environ)
+    every start.  Both use a mesh cache in the temp dir (the warm-up run fills it)."""
+    as_is = {**os.environ, "FIXSTIFF_CACHE_DIR": str(tmp / "mesh-cache")}
+    cached = dict(as_is)
     cached.pop("PYTHONDONTWRITEBYTECODE", None)
     cached["PYTHONPYCACHEPREFIX"] = str(tmp / "pycache")
-    return {"as is": None, "bytecode cached": cached}
+    return {"as is": as_is, "bytecode cached": cached}
+
+
+#: Issue 18's start-up targets: whole-process wall time over ``python -c 'import
+#: numpy'``'s, medians of the same interleaved rounds.
+STARTUP_TARGETS = {"help": 1.5, "analytic": 2.5, "mesh example": 3.0}
 
 
 def bench_cli(cfg, tmp: Path) -> dict:
@@ -349,19 +357,26 @@ def bench_cli(cfg, tmp: Path) -> dict:
     rep = cfg.process_repeat
     envs = environments(tmp)
     as_is = "as is" if os.environ.get("PYTHONDONTWRITEBYTECODE") else None
+    # (label, command, issue 18 target key or None)
     cases = [
         ("`python -c pass` (interpreter alone)", [py, "-c", "pass"], None),
         ("`python -c 'import numpy'`", [py, "-c", "import numpy"], None),
-        ("`fixstiff --help`", fx_cmd + ["--help"], 0.5),
+        ("`fixstiff --help`", fx_cmd + ["--help"], "help"),
         (
             "`fixstiff analyze --example housing_7fixel` (analytic ellipsoid, 7 fixels, 3-D)",
             fx_cmd + ["analyze", "--example", "housing_7fixel"],
-            0.5,
+            "analytic",
         ),
         (
             "`fixstiff analyze --example example4_triangle` (analytic, planar, 3 fixels)",
             fx_cmd + ["analyze", "--example", "example4_triangle"],
-            0.5,
+            "analytic",
+        ),
+        (
+            "`fixstiff analyze --example housing_mesh` (the shipped 5,120-face STL, 7 fixels; "
+            "mesh cache warm)",
+            fx_cmd + ["analyze", "--example", "housing_mesh"],
+            "mesh example",
         ),
         (
             f"`fixstiff analyze housing_mesh.yaml` ({faces:,}-face STL, 7 fixels; mesh cache warm)",
@@ -390,19 +405,35 @@ def bench_cli(cfg, tmp: Path) -> dict:
         timed = time_processes({label: (cmd, env) for label, cmd, _ in cases}, rep)
         runs[env_name] = timed
     cols = list(runs)
+    numpy_label = cases[1][0]
     rows = []
+    status = {}
     for label, _, target in cases:
         row = [label]
         for env_name in cols:
             ps = runs[env_name][label]
-            met = "" if target is None else (" met" if ps.wall.median < target else " **not met**")
-            row.append(ps.wall.fmt() + met)
+            x = ps.wall.median / runs[env_name][numpy_label].wall.median
+            row.append(f"{ps.wall.fmt()} = {x:.2f}x")
+        if target is None:
+            row.append("")
+        else:
+            xs = [runs[c][label].wall.median / runs[c][numpy_label].wall.median for c in cols]
+            goal = STARTUP_TARGETS[target]
+            ok = [x <= goal for x in xs]
+            status[label] = (xs[-1], goal, ok[-1])
+            row.append(
+                f"<= {goal:g}x: "
+                + " / ".join("met" if o else "**not met**" for o in ok)
+                + ("" if len(cols) == 1 else f" ({' / '.join(cols)})")
+            )
         row.append(f"{runs[cols[-1]][label].max_rss_mb:.0f}")
         rows.append(row)
     say(
         f"Whole-process wall time (`{fx_cmd[0]}`; output to /dev/null; {rep} interleaved "
-        "rounds after a warm-up); peak RSS by `/usr/bin/time -f %M`. Target < 0.5 s for "
-        "`--help` and the analytic fixtures. "
+        "rounds after a warm-up) and its multiple of `python -c 'import numpy'`'s in the "
+        "same rounds; peak RSS by `/usr/bin/time -f %M`. Issue 18's targets: `--help` <= "
+        "1.5x, an analytic `analyze` <= 2.5x, the shipped mesh example <= 3x `import "
+        "numpy` (issue 7's was < 0.5 s). "
         + (
             "'as is': this environment sets `PYTHONDONTWRITEBYTECODE=1` and fixstiff is an "
             "editable install, so its modules are compiled from source at every start; "
@@ -414,17 +445,21 @@ def bench_cli(cfg, tmp: Path) -> dict:
     )
     say(
         table(
-            ["command"] + [f"wall, {c}" for c in cols] + ["peak RSS MB"],
+            ["command"] + [f"wall, {c}" for c in cols] + ["target (issue 18)", "peak RSS MB"],
             rows,
-            "l" + "r" * (len(cols) + 1),
+            "l" + "r" * len(cols) + "lr",
         )
     )
     say()
     out = {
         "runs": runs,
+        "numpy": runs[cols[-1]][numpy_label].wall,
         "help": runs[cols[-1]][cases[2][0]].wall,
         "analytic": runs[cols[-1]][cases[3][0]].wall,
-        "mesh": runs[cols[-1]][cases[5][0]].wall,
+        "mesh example": runs[cols[-1]][cases[5][0]].wall,
+        "mesh": runs[cols[-1]][cases[6][0]].wall,
+        "status": {key: status[cases[i][0]] for key, i in (("help", 2), ("analytic", 3))}
+        | {"mesh example": status[cases[5][0]]},
     }
 
     # in-process split of the analytic run: imports vs work
@@ -471,6 +506,9 @@ def bench_cli(cfg, tmp: Path) -> dict:
         "analyze housing_7fixel": entry.format(
             ["fixstiff", "analyze", "--example", "housing_7fixel"]
         ),
+        "analyze --example housing_mesh": entry.format(
+            ["fixstiff", "analyze", "--example", "housing_mesh"]
+        ),
         "analyze housing_mesh.yaml": entry.format(["fixstiff", "analyze", str(mesh_yaml)]),
     }
     cached = envs["bytecode cached"]
@@ -499,6 +537,7 @@ def bench_cli(cfg, tmp: Path) -> dict:
 
     for key, what in (
         ("analyze housing_7fixel", "analyze --example housing_7fixel"),
+        ("analyze --example housing_mesh", "analyze --example housing_mesh"),
         ("analyze housing_mesh.yaml", "analyze housing_mesh.yaml"),
     ):
         roots = sorted((e for e in reports[key][0] if e.depth == 0), key=lambda e: -e.cumulative_us)
@@ -519,25 +558,37 @@ def bench_cli(cfg, tmp: Path) -> dict:
     rows = []
     for mod in COLD_IMPORTS:
         if mod not in cold:
-            rows.append([f"`{mod}`", "not installed", "", "", ""])
+            rows.append([f"`{mod}`", "not installed", "", "", "", ""])
             continue
         rows.append(
             [f"`{mod}`", f"{max(0.0, 1e3 * (cold[mod].wall.median - base)):.0f}"]
             + [
                 "yes" if mod in loaded[k] else "no"
-                for k in ("fixstiff --help", "analyze housing_7fixel", "analyze housing_mesh.yaml")
+                for k in (
+                    "fixstiff --help",
+                    "analyze housing_7fixel",
+                    "analyze --example housing_mesh",
+                    "analyze housing_mesh.yaml",
+                )
             ]
         )
     say(
         "Cold import of single modules in a fresh process (median wall minus the bare "
         "interpreter's, ms, bytecode cached) and whether each is loaded by `--help` / by "
-        "`analyze`:\n"
+        "`analyze` (mesh: the shipped example and the 100k-face fixture, cache warm):\n"
     )
     say(
         table(
-            ["module", "cold import ms", "in --help", "in analyze (analytic)", "in analyze (mesh)"],
+            [
+                "module",
+                "cold import ms",
+                "in --help",
+                "in analyze (analytic)",
+                "in analyze (mesh example)",
+                "in analyze (100k mesh)",
+            ],
             rows,
-            "lrlll",
+            "lrllll",
         )
     )
     say()
@@ -671,7 +722,7 @@ def bench_mesh_growth(cfg, tmp: Path) -> dict:
     say(
         "UV-torus binary STL in mm (`bench_mesh.torus`), `load_mesh(path, scale=0.001)` + the "
         "first 7 `locate` calls (closest point, feature check, curvature fit; the first also "
-        "builds the vertex tree) = total. Peak memory by tracemalloc over load + 7 fixels "
+        "builds the vertex grid) = total. Peak memory by tracemalloc over load + 7 fixels "
         "(separate run). 'mesh MB' = the cleaned vertex and face arrays.\n"
     )
     say(
@@ -1112,11 +1163,11 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "floor": "`numpy.fromfile(stl, uint8)` (the I/O floor)",
         "hash": "SHA-256 of the STL (the key; part of every cached load)",
         "read": "entry mapped, CRC-32 of every array, validated",
-        "restore": "the same + PartMesh with its 3 k-d trees restored",
+        "restore": "the same + PartMesh with its 3 cell grids restored",
         "warm": "`load_mesh` from the entry: hash + read + restore",
         "none": "`load_mesh(stl, 0.001, cache=False)`: read, merge, topology, orient, "
-        "shells, face data, trees",
-        "cold": "`load_mesh` on an empty cache: the same + vertex tree + hash + entry written",
+        "shells, face data, grids",
+        "cold": "`load_mesh` on an empty cache: the same + vertex grid + hash + entry written",
     }
     rows = [
         [
@@ -1130,7 +1181,7 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     say(
         f"### {faces:,} faces\n\n{ref.n_vertices:,} vertices; STL {stl_mb:.0f} MB, cache "
         f"entry {entry_mb:.0f} MB, mesh arrays {own:.0f} MB. Warm load bit-identical to an "
-        f"uncached one (every cached array, trees included): "
+        f"uncached one (every cached array, grids included): "
         f"{'yes' if identical else '**NO**'}.\n"
     )
     say(table(["load", "time", "vs floor", "peak MB (x mesh arrays)"], rows, "lrrr"))
@@ -1294,10 +1345,14 @@ def summary(results: dict) -> None:
         )
     if 2 in results:
         r = results[2]
+        st = r["status"]
         lines.append(
-            f"whole process (bytecode cached): `--help` {r['help'].fmt()}, analytic "
-            f"`analyze` {r['analytic'].fmt()}, 100k-face mesh `analyze` "
-            f"{r['mesh'].fmt()}"
+            f"whole process (bytecode cached): `import numpy` {r['numpy'].fmt()}; `--help` "
+            f"{r['help'].fmt()} = {st['help'][0]:.2f}x (target <= 1.5x: "
+            f"{met(st['help'][2])}), analytic `analyze` {r['analytic'].fmt()} = "
+            f"{st['analytic'][0]:.2f}x (<= 2.5x: {met(st['analytic'][2])}), the shipped mesh "
+            f"example {r['mesh example'].fmt()} = {st['mesh example'][0]:.2f}x (<= 3x: "
+            f"{met(st['mesh example'][2])}), 100k-face mesh `analyze` {r['mesh'].fmt()}"
         )
     if results.get(3):
         best = {}

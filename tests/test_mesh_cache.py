@@ -224,10 +224,6 @@ def _wrong_version(entry: Path) -> None:
     _rewrite(entry, lambda a: None, lambda m: m.update(version=cache.LOADER_VERSION - 1))
 
 
-def _another_scipy(entry: Path) -> None:
-    _rewrite(entry, lambda a: None, lambda m: m.update(scipy="0.1"))
-
-
 def _another_key(entry: Path) -> None:
     _rewrite(entry, lambda a: None, lambda m: m.update(key="0" * 64))
 
@@ -250,23 +246,41 @@ def _not_finite(entry: Path) -> None:
     _rewrite(entry, change)
 
 
-def _tree_child_out_of_range(entry: Path) -> None:
+def _grid_key_out_of_range(entry: Path) -> None:
     def change(a):
-        a["face_tree_nodes"][0, 7] = len(a["face_tree_nodes"])  # the root's _less
+        dims = a["face_tree_dims"][-1]
+        a["face_tree_keys"][-1] = int(np.prod(dims))  # one past the last bin's last cell
 
     _rewrite(entry, change)
 
 
-def _tree_cycle(entry: Path) -> None:
+def _grid_keys_unsorted(entry: Path) -> None:
     def change(a):
-        a["vertex_tree_nodes"][0, 8] = 0  # the root's _greater: itself
+        keys = a["vertex_grid_keys"]
+        assert keys[-1] > keys[0]
+        keys[0] = keys[-1]  # still inside the grid, but out of order
 
     _rewrite(entry, change)
 
 
-def _tree_point_out_of_range(entry: Path) -> None:
+def _grid_point_out_of_range(entry: Path) -> None:
     def change(a):
-        a["vertex_tree_indices"][3] = len(a["vertices"])
+        a["vertex_grid_order"][3] = len(a["vertices"])
+
+    _rewrite(entry, change)
+
+
+def _grid_not_a_permutation(entry: Path) -> None:
+    def change(a):
+        order = a["face_tree_grid_order"]
+        order[1] = order[0]  # a point twice, another never: its queries would miss it
+
+    _rewrite(entry, change)
+
+
+def _grid_frame_not_finite(entry: Path) -> None:
+    def change(a):
+        a["face_tree_frames"][0, 3] = np.inf  # the cell size
 
     _rewrite(entry, change)
 
@@ -292,8 +306,8 @@ def _empty_file(entry: Path) -> None:
         _flip_bit_in("vertices"),
         _flip_bit_in("faces", 0.99),
         _flip_bit_in("normals", 0.0),
-        _flip_bit_in("face_tree_nodes"),
-        _flip_bit_in("vertex_tree_indices"),
+        _flip_bit_in("face_tree_keys"),
+        _flip_bit_in("vertex_grid_order"),
         _flip_bit_in("shell_label"),
         _flip_bit_in_header,
         _wrong_magic,
@@ -303,14 +317,15 @@ def _empty_file(entry: Path) -> None:
         _edit_header(_misaligned_offset),
         _edit_header(_unknown_dtype),
         _wrong_version,
-        _another_scipy,
         _another_key,
         _wrong_dtype,
         _index_out_of_range,
         _not_finite,
-        _tree_child_out_of_range,
-        _tree_cycle,
-        _tree_point_out_of_range,
+        _grid_key_out_of_range,
+        _grid_keys_unsorted,
+        _grid_point_out_of_range,
+        _grid_not_a_permutation,
+        _grid_frame_not_finite,
         _missing_array,
         _not_an_entry,
         _empty_file,
@@ -352,49 +367,34 @@ def test_every_array_is_checked(cache_dir, housing):
     cache.read(entry, entry.stem)  # the undamaged entry reads
 
 
-def test_hit_maps_the_entry_and_restores_the_trees(cache_dir, housing, monkeypatch):
-    """A hit copies no array (read-only views of the mapped file) and builds no k-d tree:
-    the face, feature and vertex trees are restored and answer exactly as built ones."""
-    from fixstiff.geometry.mesh import part, proximity
+def test_hit_maps_the_entry_and_restores_the_grids(cache_dir, housing, monkeypatch):
+    """A hit copies no array (read-only views of the mapped file) and builds no cell
+    grid: the face, feature and vertex grids are restored and answer exactly as built
+    ones."""
+    from fixstiff.geometry.mesh import proximity
 
     _, stl = housing
     cold = load_mesh(stl, 0.001, cache=False)
-    assert cold._vertex_tree is not None  # built now, before building is refused
+    assert cold._vertex_grid is not None  # built now, before building is refused
     load_mesh(stl, 0.001)
 
     def refuse(*a, **k):
-        raise AssertionError("a k-d tree was built, not restored")
+        raise AssertionError("a cell grid was built, not restored")
 
-    monkeypatch.setattr(proximity, "build_tree", refuse)
-    monkeypatch.setattr(part, "build_tree", refuse)
+    monkeypatch.setattr(proximity.CellGrid, "__init__", refuse)
     warm = load_mesh(stl, 0.001)
-    for a in (warm._vertices, warm._faces, warm._normals, warm._face_tree._centres):
+    grid = warm._vertex_grid
+    for a in (warm._vertices, warm._faces, warm._normals, warm._face_tree._centres, grid.keys):
         assert not a.flags.writeable and not a.flags.owndata
     rng = np.random.default_rng(5)
     for p in rng.normal(size=(20, 3)) * 0.05:
         for tc, tw in ((cold._face_tree, warm._face_tree), (cold._feat_tree, warm._feat_tree)):
-            assert np.array_equal(np.sort(tc.within(p, 0.01)), np.sort(tw.within(p, 0.01)))
+            assert np.array_equal(tc.within(p, 0.01), tw.within(p, 0.01))
             assert np.array_equal(tc.nearest_centres(p), tw.nearest_centres(p))
-        dc, ic = cold._vertex_tree.query(p, k=12)
-        dw, iw = warm._vertex_tree.query(p, k=12)
-        assert np.array_equal(dc, dw) and np.array_equal(ic, iw)
-
-
-def test_unstorable_trees_only_warn(cache_dir, housing, monkeypatch, caplog):
-    """A scipy whose k-d tree state this code does not know: no entry, a warning."""
-    from fixstiff.geometry.mesh import part, proximity
-
-    def unknown(tree):
-        raise proximity.TreeStateError("cKDTree.__getstate__ of an unknown layout")
-
-    monkeypatch.setattr(part, "tree_state", unknown)
-    _, stl = housing
-    with caplog.at_level("WARNING", logger="fixstiff.geometry.mesh.cache"):
-        mesh = load_mesh(stl, 0.001)
-    assert "not written" in caplog.text and "unknown layout" in caplog.text
-    assert entries(cache_dir) == []
-    monkeypatch.undo()
-    assert_identical(mesh, load_mesh(stl, 0.001, cache=False))
+        for k in (1, 12):
+            assert cold._vertex_grid.kth_distance(p, k) == grid.kth_distance(p, k)
+        assert cold._vertex_grid.nearest(p) == grid.nearest(p)
+        assert np.array_equal(cold._vertex_grid.ball(p, 0.01), grid.ball(p, 0.01))
 
 
 def test_cache_dir_env_and_user_default(tmp_path, monkeypatch, housing):
@@ -468,52 +468,71 @@ def test_in_range(values, lo, hi, inside):
         assert in_range(np.array(values, dtype=dtype), lo, hi) is inside
 
 
-def _small_tree_state():
-    from fixstiff.geometry.mesh.proximity import build_tree, tree_state
+def _small_grid_state():
+    from fixstiff.geometry.mesh.proximity import CellGrid
 
     pts = np.random.default_rng(2).random((500, 3))
-    return pts, tree_state(build_tree(pts))
+    return pts, CellGrid(pts).state()
 
 
-def _set(column, value, row=0):
+def _put(name, index, value):
     def change(s):
-        s["nodes"][row, column] = value
+        s[name][index] = value
 
     return change
-
-
-def _leaf_row(s):
-    return int(np.flatnonzero(s["nodes"][:, 0] == -1)[0])
 
 
 @pytest.mark.parametrize(
     ("change", "why"),
     [
         (lambda s: None, ""),
-        (lambda s: s["indices"].__setitem__(9, 500), "point index out of range"),
-        (lambda s: s["indices"].__setitem__(9, -1), "point index out of range"),
-        (_set(1, 499), "root does not hold every point"),
-        (_set(0, 3), "split dimension"),
-        (_set(0, -2), "split dimension"),
-        (lambda s: _set(4, 501, _leaf_row(s))(s), "node range"),
-        (lambda s: _set(3, -1, _leaf_row(s))(s), "node range"),
-        (lambda s: _set(1, 7, _leaf_row(s))(s), "node counts"),
-        (_set(7, 0), "child offset"),  # the root's less child: itself (a cycle)
-        (_set(8, 10**6), "child offset"),
-        (lambda s: s.__setitem__("nodes", s["nodes"][:, :8].copy()), "node layout"),
-        (lambda s: s.__setitem__("bounds", s["bounds"] * np.nan), "indices or bounds"),
-        # bounds of 5-D points would let split dimension 4 read past a 3-D point
-        (lambda s: (s.__setitem__("bounds", np.zeros((2, 5))), _set(0, 4)(s)), "indices or bounds"),
+        (lambda s: s.__setitem__("keys", s["keys"][:-1].copy()), "grid shape"),
+        (lambda s: s.__setitem__("frame", s["frame"][:3].copy()), "grid shape"),
+        (lambda s: s.__setitem__("keys", s["keys"].astype(np.int32)), "grid dtype"),
+        (lambda s: s.__setitem__("order", s["order"].astype(np.int64)), "grid dtype"),
+        (_put("frame", 0, np.nan), "grid frame"),
+        (_put("frame", 3, 0.0), "grid frame"),  # a zero cell size
+        (_put("frame", 3, -1.0), "grid frame"),
+        (_put("dims", 1, 0), "grid dimensions"),
+        (_put("dims", 2, (1 << 20) + 2), "grid dimensions"),
+        (_put("keys", 0, -1), "cell key out of range"),
+        (lambda s: _put("keys", -1, int(np.prod(s["dims"])))(s), "cell key out of range"),
+        (lambda s: _put("keys", 0, s["keys"][-1])(s), "cell keys not sorted"),
+        (_put("order", 9, 500), "point index out of range"),
+        (_put("order", 9, -1), "point index out of range"),
+        (lambda s: _put("order", 9, s["order"][10])(s), "points not a permutation"),
     ],
 )
-def test_check_tree_state(change, why):
-    """Every index scipy's C++ follows is checked before a tree is restored."""
-    from fixstiff.geometry.mesh.proximity import check_tree_state
+def test_check_grid_state(change, why):
+    """Every array a grid query indexes with is checked before a grid is restored; a
+    restored grid answers as the built one."""
+    from fixstiff.geometry.mesh.proximity import CellGrid
 
-    pts, state = _small_tree_state()
+    pts, state = _small_grid_state()
     state = {k: v.copy() for k, v in state.items()}
     change(state)
-    assert check_tree_state(state["nodes"], state["indices"], state["bounds"], 500) == why
+    assert CellGrid.check_state(state, 500) == why
+    if why:
+        return
+    built, restored = CellGrid(pts), CellGrid.from_state(pts, state)
+    assert all(np.array_equal(v, restored.state()[k]) for k, v in built.state().items())
+    assert restored.pad == built.pad
+    for p in np.random.default_rng(3).random((20, 3)) * 1.4 - 0.2:
+        assert np.array_equal(built.ball(p, 0.1), restored.ball(p, 0.1))
+        assert built.nearest(p) == restored.nearest(p)
+        assert built.kth_distance(p, 7) == restored.kth_distance(p, 7)
+
+
+def test_empty_grid_state():
+    from fixstiff.geometry.mesh.proximity import BoundedTree, CellGrid
+
+    state = CellGrid(np.empty((0, 3))).state()
+    assert CellGrid.check_state(state, 0) == ""
+    assert CellGrid.check_state(state, 1) == "grid shape"
+    empty = BoundedTree(np.empty((0, 3)), np.empty(0))
+    assert BoundedTree.check_state(empty.state(), 0) == ""
+    restored = BoundedTree.from_state(np.empty((0, 3)), empty.state())
+    assert len(restored.within(np.zeros(3), 1.0)) == 0
 
 
 def test_bounded_tree_round_trip_with_many_bins():
@@ -542,3 +561,9 @@ def test_bounded_tree_round_trip_with_many_bins():
     bad = {k: v.copy() for k, v in state.items()}
     bad["order"][0] = 3000
     assert BoundedTree.check_state(bad, 3000) == "primitive id out of range"
+    bad = {k: v.copy() for k, v in state.items()}
+    bad["keys"][int(bad["splits"][3])] = -1  # bin 3's first cell key
+    assert BoundedTree.check_state(bad, 3000) == "bin 3: cell key out of range"
+    bad = {k: v.copy() for k, v in state.items()}
+    bad["frames"] = bad["frames"][1:]
+    assert BoundedTree.check_state(bad, 3000) == "tree bins"

@@ -24,6 +24,7 @@ leading axis B (loads, clamp-force levels, variants).  Pure numpy; nothing print
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -110,10 +111,15 @@ class ContactModel:
         entry, (B, k), in a sweep over clamp forces; the geometry in a study of variants)."""
         from dataclasses import replace
 
-        def take(a: np.ndarray) -> np.ndarray:
+        def per_entry(a: np.ndarray) -> bool:
             # one row per entry; a single row is shared by every entry (broadcast)
-            return a[index] if np.ndim(a) == 2 and len(a) > 1 else a
+            return np.ndim(a) == 2 and len(a) > 1
 
+        def take(a: np.ndarray) -> np.ndarray:
+            return a[index] if per_entry(a) else a
+
+        if not (self.per_entry or per_entry(self.delta0) or per_entry(self.clamp_force)):
+            return self  # nothing per entry: the same model
         out = replace(self, delta0=take(self.delta0), clamp_force=take(self.clamp_force))
         if not self.per_entry:
             return out
@@ -121,6 +127,13 @@ class ContactModel:
         return replace(
             out, g=self.g[index], H=self.H[index], c=take(self.c), p=take(self.p), scale=scale
         )
+
+    @cached_property
+    def tilting(self) -> bool:
+        """Any tilting spring (a pad's, a line's): else the tilt terms of V, its gradient
+        and Hessian are exact zeros and are skipped (a sphere-tipped grasp's loads go
+        through ~50 solves, ~20 % of whose time the zeros took)."""
+        return bool(np.any(self.tilt != 0.0) or np.any(self.tilt_lever > 0.0))
 
     @property
     def displacement_scale(self) -> np.ndarray:
@@ -173,12 +186,24 @@ def series_law(
     dF : (..., k) float [N/m]
         ``1 / (1 / f'(u) + s)``.
     """
+    u, F, pos = _series_force(c, p, s, approach)
+    with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
+        inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
+    dF = np.where(pos, 1.0 / (inv + s), 0.0)
+    return u, F, dF
+
+
+def _series_force(
+    c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(u, F, approach > 0) of :func:`series_law` (the energy needs no stiffness)."""
     a = np.asarray(approach, float)
     pos = a > 0.0
     ap = np.where(pos, a, 0.0)
     u = ap.copy()
-    spring = np.broadcast_to(s > 0, a.shape) & pos
-    if np.any(spring):
+    # without any series spring (most fixtures) the overlap is the approach
+    spring = np.broadcast_to(s > 0, a.shape) & pos if np.any(s > 0) else None
+    if spring is not None and np.any(spring):
         cs = np.broadcast_to(c * s, a.shape)
         pp = np.broadcast_to(p, a.shape)
         # phi(u) = u + s c u^p - a is convex and increasing; Newton from an upper bound
@@ -192,17 +217,13 @@ def series_law(
             if np.all(np.abs(step) <= 1e-15 * target):
                 break
         u[spring] = ua
-    F = np.where(pos, c * u**p, 0.0)
-    with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
-        inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
-    dF = np.where(pos, 1.0 / (inv + s), 0.0)
-    return u, F, dF
+    return u, np.where(pos, c * u**p, 0.0), pos
 
 
 def series_energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndarray) -> np.ndarray:
     """Elastic energy [J] of the series law at ``approach`` (..., k) [m] (eq. 5):
     ``c u^(p+1) / (p+1) + s F^2 / 2``."""
-    u, F, _ = series_law(c, p, s, approach)
+    u, F, _ = _series_force(c, p, s, approach)
     return c * u ** (p + 1.0) / (p + 1.0) + 0.5 * s * F**2
 
 
@@ -236,18 +257,13 @@ def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
-    V = elastic.sum(axis=1) + clamps.sum(axis=1) + gravity
-    if _tilting(m):
+    tilts: np.ndarray | float = 0.0
+    if m.tilting:
         stiffness = np.zeros_like(a)
         if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
             stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
-        V = V + 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
-    return V - np.sum(w * q, axis=1)
-
-
-def _tilting(m: ContactModel) -> bool:
-    """Any pad or line with a tilting spring (without one its terms are zero and skipped)."""
-    return bool(np.any(m.tilt != 0) or np.any(m.tilt_lever > 0))
+        tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
+    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
 
 
 def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
@@ -262,10 +278,10 @@ def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) 
 
 def residual(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray:
     """grad V : (B, n) float [N, N·m] -- the out-of-balance wrench."""
-    r = np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T
-    if _tilting(m):
-        r = r + np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
-    return r - w
+    out = np.einsum("bk,bki->bi", st.forces, st.grad) + st.q @ m.D2U.T
+    if m.tilting:
+        out = out + np.einsum("bij,bj->bi", _tilt_matrix(m, st.approach, st.stiffness), st.q)
+    return out - w
 
 
 def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = None) -> np.ndarray:
@@ -274,9 +290,7 @@ def jacobian(m: ContactModel, st: ContactState, stiffness: np.ndarray | None = N
     dF = st.stiffness if stiffness is None else stiffness
     H = m.H if m.per_entry else np.broadcast_to(m.H, st.grad.shape[:1] + m.H.shape)
     J = K1(dF, st.grad) + K2(st.forces, H) + m.D2U
-    if _tilting(m):
-        J = J + _tilt_matrix(m, st.approach, st.stiffness)
-    return J
+    return J + _tilt_matrix(m, st.approach, st.stiffness) if m.tilting else J
 
 
 @dataclass(frozen=True)
@@ -369,6 +383,7 @@ def solve(
     size = np.max(np.abs(q * m.displacement_scale), axis=1)
     q *= np.minimum(1.0, 0.5 * max_displacement / np.where(size > 0, size, 1.0))[:, None]
     ok = np.ones(B, bool)
+    V = None  # V(q), when the line search has just computed it
     for it in range(MAX_ITERATIONS):
         st = state(m, q)
         r = residual(m, st, w)
@@ -381,12 +396,13 @@ def solve(
             dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
         step = _newton_step(m, jacobian(m, st, dF), r)
         step[done] = 0.0
-        q = _line_search(m, q, step, r, w)
+        q, V = _line_search(m, q, step, r, w, V)
         size = np.max(np.abs(q * m.displacement_scale), axis=1)
         gone = size > max_displacement
         if not strict:
             ok &= ~gone
             q[gone] = 0.0
+            V = None
         elif np.any(gone):
             b = int(np.argmax(size))
             raise EquilibriumError(
@@ -424,27 +440,43 @@ def masked(st: ContactState, ok: np.ndarray) -> ContactState:
 
 
 def _line_search(
-    m: ContactModel, q: np.ndarray, step: np.ndarray, r: np.ndarray, w: np.ndarray
-) -> np.ndarray:
-    """Backtracking (Armijo) on V along ``step`` for each batch entry."""
-    V0 = potential(m, q, w)
+    m: ContactModel,
+    q: np.ndarray,
+    step: np.ndarray,
+    r: np.ndarray,
+    w: np.ndarray,
+    V0: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Backtracking (Armijo) on V along ``step`` for each batch entry: the new q, and V
+    there for the next call (``V0``: V(q) if known), or None.
+
+    V is handed on only for a single entry: it is then the very evaluation the next call
+    would make (same function, same (1, n) input); a batch's rows are evaluated in other
+    groupings, which need not round alike.
+    """
+    if V0 is None:
+        V0 = potential(m, q, w)
     slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
     t = np.ones(len(q))
     todo = np.any(step != 0.0, axis=1)
     out = q.copy()
+    V_out = V0.copy() if len(q) == 1 else None
     for _ in range(MAX_HALVINGS):
         if not np.any(todo):
             break
         trial = q[todo] + t[todo, None] * step[todo]
-        ok = potential(m.rows(todo), trial, w[todo]) <= V0[todo] + 1e-4 * t[todo] * slope[todo]
+        V_trial = potential(m.rows(todo), trial, w[todo])
+        ok = V_trial <= V0[todo] + 1e-4 * t[todo] * slope[todo]
         # round-off floor: at the minimum V changes below its own precision
         flat = np.abs(t[todo] * slope[todo]) <= 1e-15 * np.maximum(np.abs(V0[todo]), 1e-300)
         accept = ok | flat
         idx = np.flatnonzero(todo)
         out[idx[accept]] = trial[accept]
+        if V_out is not None:
+            V_out[idx[accept]] = V_trial[accept]
         todo[idx[accept]] = False
         t[todo] *= 0.5
-    return out
+    return out, V_out
 
 
 __all__ = [

@@ -1,6 +1,6 @@
 """The cleaned-mesh cache: what :func:`~fixstiff.geometry.mesh.load_mesh` builds from a
 mesh file, kept in one raw file so that the next run of the same file skips the reading,
-merging, topology, orientation, shells, face data and k-d trees.
+merging, topology, orientation, shells, face data and search grids.
 
 An entry is named by a SHA-256 over the file's content (read in blocks; on CPUs with SHA
 instructions it is the faster hash: 1.36 GB/s against BLAKE2b's 0.45 on the benchmark
@@ -8,7 +8,7 @@ machine, BENCHMARKS.md section 8), the scale, the tolerances and :data:`LOADER_V
 (bump it whenever what :func:`load_mesh` builds changes).
 
 Layout (:func:`write_arrays`): a 32-byte prefix (:data:`MAGIC`, the header's length and
-its CRC-32), a JSON header (version, key, scipy's version, warnings, shell notes and, per
+its CRC-32), a JSON header (version, key, warnings, shell notes and, per
 array, dtype, shape, offset and CRC-32) and the arrays' raw bytes, each at a 64-byte
 aligned offset.  :func:`read` memory-maps the file and makes every array a read-only view
 of it: nothing is copied or unpickled.
@@ -17,10 +17,13 @@ of it: nothing is copied or unpickled.
 header's CRC-32, the key, versions and the file's exact size; the CRC-32 of every array
 (every byte a load uses is checked: a flipped bit, a truncated or overwritten file is
 detected); and vectorised sanity checks of what the code indexes with (dtypes, shapes,
-index ranges, finite coordinates, and the k-d trees' node offsets and point indices, so
-that even an entry that passes the CRCs by chance cannot make scipy's C++ read outside
-its arrays).  Anything else -- another version, another scipy (whose node layout the
-trees are in) -- is rebuilt and rewritten.  CRC-32 guards against damage, not against an
+index ranges, finite coordinates, and the cell grids' cell counts, sorted keys inside
+the grid and point orders that are permutations,
+:meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, so that even an entry
+that passes the CRCs by chance cannot make a query index outside its arrays).
+Anything else -- another version, another key -- is rebuilt and rewritten.  The
+grids are numpy arrays: a warm load imports no scipy, and no entry is in a layout of
+scipy's (version 2 stored scipy's k-d tree nodes).  CRC-32 guards against damage, not an
 attacker: whoever can write the cache directory can also write a consistent entry of
 another mesh (as with Python's own ``__pycache__``).  Entries are written atomically
 (:func:`fixstiff.io.atomic.atomic_write`, without ``fsync``: pages lost in a crash fail
@@ -58,8 +61,9 @@ from fixstiff.geometry.mesh.arrays import in_range
 log = logging.getLogger(__name__)
 
 #: Version of what load_mesh builds and of the entry layout; part of every key and
-#: stored in every entry (1: the ``.npz`` entries, without the trees).
-LOADER_VERSION = 2
+#: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
+#: trees; 3: numpy cell grids).
+LOADER_VERSION = 3
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
@@ -133,23 +137,16 @@ def entry_key(digest: str, scale: float, tol: _tolerances.Tolerances) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
 
 
-def _scipy_version() -> str:
-    """The k-d trees' node buffers are in the layout of this scipy."""
-    import scipy
-
-    return str(scipy.__version__)
-
-
 # ------------------------------------------------------------------ validation
-_TREE = {"nodes": ("i8", 2), "indices": ("i8", 1), "bounds": ("f8", 2)}
+_GRID = {"frame": ("f8", 1), "dims": ("i8", 1), "keys": ("i8", 1), "order": ("i4", 1)}
 _BOUNDED = {
     "order": ("i4", 1),
     "splits": ("i8", 1),
     "rmax": ("f8", 1),
-    "node_splits": ("i8", 1),
-    "indices": ("i8", 1),
-    "bounds": ("f8", 3),
-    "nodes": ("i8", 2),
+    "frames": ("f8", 2),
+    "dims": ("i8", 2),
+    "keys": ("i8", 1),
+    "grid_order": ("i4", 1),
 }
 #: dtype kind and number of dimensions of each cached array.
 _LAYOUT = {
@@ -175,7 +172,7 @@ _LAYOUT = {
     "shell_start": ("i8", 1),
     **{f"face_tree_{k}": v for k, v in _BOUNDED.items()},
     **{f"feat_tree_{k}": v for k, v in _BOUNDED.items()},
-    **{f"vertex_tree_{k}": v for k, v in _TREE.items()},
+    **{f"vertex_grid_{k}": v for k, v in _GRID.items()},
 }
 #: The dtypes an entry may declare (any other is refused before a byte is viewed).
 _DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
@@ -199,8 +196,8 @@ def _finite(a: np.ndarray) -> bool:
 def validate(arrays: dict[str, np.ndarray]) -> None:
     """Raise :class:`StaleEntry` unless the arrays have the layout of
     :meth:`PartMesh.cache_state`: dtypes, consistent shapes, indices in range, finite
-    coordinates, k-d trees that scipy can walk safely."""
-    from fixstiff.geometry.mesh.proximity import BoundedTree, check_tree_state
+    coordinates, search grids of sorted keys over permutations of their points."""
+    from fixstiff.geometry.mesh.proximity import BoundedTree, CellGrid
 
     for name, (dtype, ndim) in _LAYOUT.items():
         _check(name in arrays, f"no {name}")
@@ -255,10 +252,9 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
         tree = {name[len(prefix) :]: a for name, a in arrays.items() if name.startswith(prefix)}
         why = BoundedTree.check_state(tree, count)
         _check(not why, f"{prefix[:-1]}: {why}")
-    why = check_tree_state(
-        arrays["vertex_tree_nodes"], arrays["vertex_tree_indices"], arrays["vertex_tree_bounds"], n
-    )
-    _check(not why, f"vertex_tree: {why}")
+    grid = {name[12:]: a for name, a in arrays.items() if name.startswith("vertex_grid_")}
+    why = CellGrid.check_state(grid, n)
+    _check(not why, f"vertex_grid: {why}")
 
 
 # ------------------------------------------------------------------ read and write
@@ -291,7 +287,6 @@ def read(path: Path, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             size = os.fstat(fh.fileno()).st_size
             _check(meta.get("version") == LOADER_VERSION, f"version {meta.get('version')!r}")
             _check(meta.get("key") == key, "another key")
-            _check(meta.get("scipy") == _scipy_version(), f"scipy {meta.get('scipy')!r}")
             for name in ("warnings", "shell_notes"):
                 value = meta.get(name)
                 _check(isinstance(value, list) and all(isinstance(x, str) for x in value), name)
@@ -362,19 +357,13 @@ def write_arrays(path: Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]
 
 def write(path: Path, key: str, mesh) -> None:
     """Store ``mesh`` (a PartMesh) as entry ``path`` for ``key``, atomically."""
-    from fixstiff.geometry.mesh.proximity import TreeStateError
-
     meta = {
         "version": LOADER_VERSION,
         "key": key,
-        "scipy": _scipy_version(),
         "warnings": list(mesh.warnings),
         "shell_notes": list(mesh._shells.notes),
     }
-    try:
-        arrays = mesh.cache_state()
-    except TreeStateError as exc:  # a scipy whose trees this code cannot store
-        raise StaleEntry(str(exc)) from None
+    arrays = mesh.cache_state()
     validate(arrays)  # what is written must read back
     write_arrays(path, meta, arrays)
 
