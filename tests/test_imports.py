@@ -4,7 +4,9 @@ A fresh ``pip install -e '.[dev]'`` has only the declared dependencies (and thei
 this machine may have more.  Each test here makes every other module unimportable (a
 meta-path finder refuses them and records the attempt; those already imported are taken
 out of ``sys.modules`` for the test), then imports every module of fixstiff and runs the
-mesh loader on good and on damaged files of every format it reads.
+mesh loader on good and on damaged files of every format it reads.  The last tests
+guard the start-up paths: what ``--help``, an analytic ``analyze`` and a mesh ``analyze``
+from the mesh cache must not import.
 """
 
 from __future__ import annotations
@@ -182,3 +184,98 @@ def test_the_cli_starts_without_numpy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+#: What each start-up path must not import (issue 18, BENCHMARKS.md section 2): pydantic
+#: (typer's parameter adapters, fixstiff.cli.plain_params), scipy (the analytic path
+#: needs no scipy; a mesh from the mesh cache searches with numpy's CellGrid and solves
+#: its 2x2 fundamental-form pencils with numpy), numpy.ma (np.unique's import, ~12 ms;
+#: the mesh code uses arrays.unique_ids), trimesh and matplotlib.
+_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib")
+
+_RUN = """
+import json, sys
+heavy = json.loads(sys.argv[2])
+sys.argv = ["fixstiff", *json.loads(sys.argv[1])]
+from fixstiff.cli import main
+code = None
+try:
+    main()
+except SystemExit as done:
+    code = done.code
+sys.stderr.write("LOADED " + json.dumps(sorted(m for m in heavy if m in sys.modules)) + "\\n")
+sys.stderr.write(f"EXIT {code}\\n")
+"""
+
+
+def _loaded_by(args, env=None, modules=_HEAVY):
+    """Which of ``modules`` the command line ``args`` imports (it must exit 0)."""
+    import json
+    import subprocess
+
+    out = subprocess.run(
+        [sys.executable, "-c", _RUN, json.dumps(args), json.dumps(modules)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    lines = {
+        ln.split(" ", 1)[0]: ln.split(" ", 1)[1] for ln in out.stderr.splitlines() if " " in ln
+    }
+    assert lines.get("EXIT") == "0", out.stderr
+    return json.loads(lines["LOADED"])
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--help"],
+        ["analyze", "--help"],
+        ["analyze", "--example", "housing_7fixel"],
+        ["analyze", "--example", "example4_triangle", "--json"],
+        ["analyze", "-e", "example9_four_fingers", "-q"],
+        ["analyze", "-e", "example7_two_fingers", "--preload", "2 kN", "-v"],
+    ],
+)
+def test_analytic_start_up_imports_no_heavy_module(args):
+    assert _loaded_by(args) == []
+
+
+def test_mesh_analyze_from_the_cache_imports_no_scipy(tmp_path):
+    """The shipped mesh example, its cache entry written by a first run: the second run
+    builds its search grids with numpy (no scipy.spatial), fits with numpy (no
+    scipy.linalg), and reads no mesh file (no trimesh)."""
+    import os
+
+    env = {**os.environ, "FIXSTIFF_CACHE_DIR": str(tmp_path)}
+    _loaded_by(["analyze", "--example", "housing_mesh"], env)  # writes the entry
+    assert list(tmp_path.iterdir())
+    assert _loaded_by(["analyze", "--example", "housing_mesh"], env) == []
+
+
+def test_each_command_module_registers_the_commands_listed_for_it():
+    """_App.MODULES (what main() imports for a command) against the registered commands
+    of every module of fixstiff.cli (a new command module must be listed there)."""
+    from typer.main import get_command_name
+
+    import fixstiff.cli as cli
+    from fixstiff.cli import app
+
+    for info in pkgutil.iter_modules(cli.__path__, prefix="fixstiff.cli."):
+        importlib.import_module(info.name)
+
+    listed = {name: module for module, names in app.MODULES.items() for name in names}
+    found = {}
+    for info in app.registered_commands:
+        name = info.name or get_command_name(info.callback.__name__)
+        found[name] = info.callback.__module__.removeprefix("fixstiff.cli.")
+    assert found == listed
+
+
+def test_a_command_imports_only_its_own_module():
+    modules = [f"fixstiff.cli.{m}" for m in ("analyze", "check", "info", "locate")]
+    modules += [f"fixstiff.cli.{m}" for m in ("optimize", "study", "sweep")]
+    assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == [modules[0]]
+    assert _loaded_by(["examples"], modules=modules) == ["fixstiff.cli.info"]
+    assert _loaded_by(["--help"], modules=modules) == sorted(modules)  # every command listed

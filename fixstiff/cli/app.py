@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import importlib
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -17,6 +18,7 @@ from typing import Annotated, Any
 
 import typer
 
+from fixstiff.cli.plain_params import PlainCommand, PlainGroup
 from fixstiff.errors import FixstiffError
 
 EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -32,9 +34,49 @@ class _App(typer.Typer):
     catches it itself: stdout is pointed at devnull (so that the interpreter's last flush
     cannot fail again, as the Python docs on SIGPIPE recommend) and the command exits
     :data:`EXIT_CLOSED_PIPE`, or with the code it had already chosen (a failed check).
+    Its commands are :class:`~fixstiff.cli.plain_params.PlainCommand`: no pydantic at
+    start-up.
     """
 
+    #: The command modules (``fixstiff.cli.<name>``) and the commands each registers on
+    #: import.  They are imported when the commands are first read -- by typer building
+    #: the CLI, by a test's CliRunner -- all of them, or only the one of the command being
+    #: run (:meth:`load_only`, from :func:`fixstiff.cli.main`): building the click
+    #: commands of every command costs ~10 ms, importing them ~5 ms more.
+    MODULES = {
+        "analyze": ("analyze",),
+        "check": ("check",),
+        "info": ("schema", "materials", "examples"),
+        "locate": ("locate",),
+        "optimize": ("optimize",),
+        "study": ("study",),
+        "sweep": ("sweep",),
+    }
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._pending: tuple[str, ...] = tuple(self.MODULES)
+        super().__init__(*args, **kwargs)
+
+    @property
+    def registered_commands(self) -> list[Any]:
+        pending, self._pending = self._pending, ()
+        for module in pending:  # each registers its commands here (self._commands)
+            importlib.import_module(f"fixstiff.cli.{module}")
+        return self._commands
+
+    @registered_commands.setter
+    def registered_commands(self, value: list[Any]) -> None:
+        self._commands = value
+
+    def load_only(self, command: str | None) -> None:
+        """Register only ``command``'s module (if it is one, and none is loaded yet)."""
+        for module, names in self.MODULES.items():
+            if command in names and self._pending == tuple(self.MODULES):
+                self._pending = (module,)
+
     def command(self, *args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
+        # values coerced without pydantic where its adapter would return them unchanged
+        kwargs.setdefault("cls", PlainCommand)
         register = super().command(*args, **kwargs)
 
         def decorator(fn: Callable[..., Any]) -> Any:
@@ -61,6 +103,7 @@ class _App(typer.Typer):
 
 app = _App(
     name="fixstiff",
+    cls=PlainGroup,
     help="Stiffness, stability and deflection of fixtures and grasps (Lin, Burdick, Rimon 2004).",
     no_args_is_help=True,
     add_completion=False,
@@ -153,9 +196,11 @@ def guarded(fn: Callable[..., Any], doc=None, path: str | None = None) -> Any:
 def check_outputs(inputs: list[str], *outputs: Path | None) -> None:
     """Refuse (exit 2) an output file that is a directory, one of the run's ``inputs``, or
     another output of the same run -- before any work is done."""
+    given = [p for p in outputs if p is not None]
+    if not given:
+        return
     from fixstiff.io.atomic import check_output_path
 
-    given = [p for p in outputs if p is not None]
     for i, out in enumerate(given):
         try:
             check_output_path(out, inputs)
@@ -165,11 +210,16 @@ def check_outputs(inputs: list[str], *outputs: Path | None) -> None:
             raise fail(f"{out}: given for two outputs of this run; one would overwrite the other")
 
 
+def examples_dir() -> Path:
+    """The directory of the shipped examples (package data beside the modules; read as
+    files, so the package is installed as files -- ``importlib.resources``, ~5 ms of
+    start-up, would give the same path)."""
+    return Path(__file__).resolve().parent.parent / "examples"
+
+
 def example_path(name: str) -> Path:
     """Path of a shipped example by name (with or without ``.yaml``)."""
-    from importlib.resources import files
-
-    root = Path(str(files("fixstiff") / "examples"))
+    root = examples_dir()
     stem = name[:-5] if name.endswith(".yaml") else name
     p = root / f"{stem}.yaml"
     if not p.exists():

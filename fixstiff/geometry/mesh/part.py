@@ -28,7 +28,7 @@ import numpy as np
 
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import GeometryError, MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data, unique_ids
 from fixstiff.geometry.mesh.fit import (
     FIT_CANDIDATES,
     FLAT_SIGMAS,
@@ -48,23 +48,27 @@ from fixstiff.geometry.mesh.fit import (
 from fixstiff.geometry.mesh.fit import frame as fit_frame
 from fixstiff.geometry.mesh.proximity import (
     BoundedTree,
-    build_tree,
+    CellGrid,
     closest_points,
-    restore_tree,
     segment_distances,
-    tree_state,
 )
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology, edge_vertices
 from fixstiff.geometry.surface import SurfacePoint
+from fixstiff.linalg import generalized_eigh
 
 log = logging.getLogger(__name__)
 
 _KIND_SMOOTH, _KIND_SHARP, _KIND_OPEN, _KIND_NONMANIFOLD = 0, 1, 2, 3
+#: Faces whose distances to a point differ by less than this fraction of the part's size
+#: are equally close (the point is on their common edge or vertex, up to rounding).  The
+#: largest of them is taken (before: whichever scipy's k-d tree listed first).
+CLOSEST_TIE = 1e-12
 
 
 def _tree_arrays(state: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
-    """The arrays of one tree in :meth:`PartMesh.cache_state`, without their prefix."""
+    """The arrays of one tree or grid in :meth:`PartMesh.cache_state`, without their
+    prefix."""
     return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
 
 
@@ -209,15 +213,15 @@ class PartMesh:
 
     def cache_state(self) -> dict[str, np.ndarray]:
         """The cleaned mesh as plain arrays (:mod:`.cache`): what :func:`load_mesh` built,
-        the face tree's centroids in its order, and the face, feature-edge and vertex
-        trees (:meth:`BoundedTree.state`, :func:`tree_state`; the vertex tree is built
+        the face tree's centroids in its order, the face and feature-edge trees
+        (:meth:`BoundedTree.state`) and the vertex grid (:meth:`CellGrid.state`; built
         here if no locate has built it yet)."""
         out = {name: getattr(self, attr) for name, attr in self.CACHED.items()}
         out["face_centres"] = self._face_tree._centres
         out.update(self._shells.arrays())
         for prefix, tree in (("face_tree_", self._face_tree), ("feat_tree_", self._feat_tree)):
             out.update({prefix + k: v for k, v in tree.state().items()})
-        out.update({"vertex_tree_" + k: v for k, v in tree_state(self._vertex_tree).items()})
+        out.update({"vertex_grid_" + k: v for k, v in self._vertex_grid.state().items()})
         return out
 
     @classmethod
@@ -240,7 +244,7 @@ class PartMesh:
         self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
         self._shells = Shells.from_arrays(state, shell_notes)
         self._index(state)
-        self._vertex_tree_state = _tree_arrays(state, "vertex_tree_")
+        self._vertex_grid_state = _tree_arrays(state, "vertex_grid_")
         return self
 
     @cached_property
@@ -390,6 +394,13 @@ class PartMesh:
         candidates = self._face_tree.within(p, float(d_seed.min()) * (1 + 1e-12))
         ids, pts, dist = self._exact(candidates, p)
         best = int(np.argmin(dist))
+        tied = np.flatnonzero(dist <= dist[best] + CLOSEST_TIE * self.characteristic_length)
+        if len(tied) > 1:
+            # on an edge or a vertex: the largest face there, whose normal the vertices'
+            # noise tilts least (by ~noise / edge length); the fit is framed by its normal
+            tri = self._vertices[self._faces[ids[tied]]]
+            area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+            best = int(tied[np.argmax(area)])
         return int(ids[best]), pts[best], float(dist[best])
 
     def _exact(self, ids: np.ndarray, p: np.ndarray):
@@ -492,7 +503,7 @@ class PartMesh:
         try:
             while len(frontier):
                 nb = self._neighbour[frontier].ravel()
-                nb = np.unique(nb[nb >= 0])
+                nb = unique_ids(nb[nb >= 0])
                 nb = nb[~mask[nb]]
                 mask[nb] = True  # visited, whether kept or not
                 visited.append(nb)
@@ -518,7 +529,7 @@ class PartMesh:
         base = self._base_radius(face, x)
         big = base * max(f for _, f in FIT_CANDIDATES)
         faces = self._region(face, x, big)
-        vids = np.unique(self._faces[faces])
+        vids = unique_ids(self._faces[faces])
         rel = self._vertices[vids] - x
         r = np.linalg.norm(rel, axis=1)
         if np.min(self._normals[faces] @ n_out) >= 1.0 - PLANAR_COS:
@@ -550,7 +561,7 @@ class PartMesh:
             # noisy: the flexible fits are noise, the smooth ones biased; larger degree-4
             # neighbourhoods average the noise out at a small bias (NOISY_CANDIDATES)
             faces = self._region(face, x, base * max(f for _, f in NOISY_CANDIDATES))
-            rel = self._vertices[np.unique(self._faces[faces])] - x
+            rel = self._vertices[unique_ids(self._faces[faces])] - x
             r = np.linalg.norm(rel, axis=1)
             local = np.column_stack([rel @ frame[0], rel @ frame[1], rel @ n_out])
             noisy = [fit_height(local, r, deg, base * factor) for deg, factor in NOISY_CANDIDATES]
@@ -568,7 +579,7 @@ class PartMesh:
         tri = self._vertices[self._faces[face]]
         shortest = float(np.linalg.norm(tri - np.roll(tri, 1, axis=0), axis=1).min())
         k = min(MIN_VERTICES, len(self._vertices))
-        r_k = float(np.atleast_1d(self._vertex_tree.query(x, k=k)[0])[-1])
+        r_k = self._vertex_grid.kth_distance(x, k)
         return max(MIN_EDGES * shortest, r_k)
 
     def _flat_point(
@@ -647,18 +658,18 @@ class PartMesh:
             fit=info,
         )
 
-    #: The vertex tree's arrays from the mesh cache (:meth:`from_cache_state`), if any.
-    _vertex_tree_state: dict[str, np.ndarray] | None = None
+    #: The vertex grid's arrays from the mesh cache (:meth:`from_cache_state`), if any.
+    _vertex_grid_state: dict[str, np.ndarray] | None = None
 
     @cached_property
-    def _vertex_tree(self):
-        """k-d tree of the vertices, made on first use: restored from the cache entry's
+    def _vertex_grid(self) -> CellGrid:
+        """Cell grid of the vertices, made on first use: restored from the cache entry's
         arrays, else built."""
-        state = self._vertex_tree_state
+        state = self._vertex_grid_state
         if state is None:
-            return build_tree(self._vertices)
-        self._vertex_tree_state = None
-        return restore_tree(self._vertices, state["nodes"], state["indices"], state["bounds"])
+            return CellGrid(self._vertices)
+        self._vertex_grid_state = None
+        return CellGrid.from_state(self._vertices, state)
 
     def _surface_point(
         self,
@@ -679,9 +690,8 @@ class PartMesh:
         first = np.array([[1 + gu * gu, gu * gv], [gu * gv, 1 + gv * gv]])
         # second fundamental form against the inward normal: convex -> positive curvature
         second = -np.array([[huu, huv], [huv, hvv]]) / w
-        from scipy.linalg import eigh
-
-        kappa, coef = eigh(second, first)  # coef.T @ first @ coef = I: unit 3-D directions
+        # coef.T @ first @ coef = I: unit 3-D directions
+        kappa, coef = generalized_eigh(second, first)
         dirs = coef.T @ np.vstack([xu, xv])
         sigma = curvature_sigma(fit["hessian_cov"], coef)
         order = np.argsort(-np.abs(kappa))

@@ -1,116 +1,209 @@
-"""Spatial search on a mesh: bounded k-d trees, exact closest points, winding numbers."""
+"""Spatial search on a mesh: cell grids, bounded search, exact closest points, winding
+numbers.
+
+The search structures are numpy only: ``import scipy.spatial`` (for its k-d tree) costs
+~0.3 s, more than a whole ``fixstiff analyze`` of the shipped mesh example besides it.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import math
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, in_range
+from fixstiff.geometry.mesh.arrays import INDEX, in_range
 
-#: scipy's ``ckdtreenode`` (``ckdtree_decl.h`` in scipy's sources): the node buffer of
-#: ``cKDTree.__getstate__`` is an array of these.  A cache entry records the scipy version
-#: that wrote it and is only restored by the same one.
-#: ``less``/``greater`` are raw pointers, which ``__setstate__`` recomputes from the
-#: ``_less``/``_greater`` offsets; a stored buffer has them zeroed (so that it is the same
-#: bytes from every build).
-TREE_NODE = np.dtype(
-    [
-        ("split_dim", "<i8"),
-        ("children", "<i8"),
-        ("split", "<f8"),
-        ("start_idx", "<i8"),
-        ("end_idx", "<i8"),
-        ("less", "<u8"),
-        ("greater", "<u8"),
-        ("_less", "<i8"),
-        ("_greater", "<i8"),
-    ]
-)
-#: ``leafsize`` of every tree built here (scipy's default).
-LEAFSIZE = 16
+#: Points per occupied cell the grid aims at, for points on a surface (occupied cells
+#: ~ (extent / cell)^2): a ball query of a few point spacings reads a few dozen cells.
+CELL_POINTS = 4
+#: Largest number of cells along one axis (the cell key stays well inside int64).
+MAX_CELLS = 1 << 20
+#: A ball query is a superset by this relative slack on the radius (its callers filter
+#: by exact distances): no point at the radius is lost to the rounding of squares.
+BALL_SLACK = 1e-9
 
 
-class TreeStateError(ValueError):
-    """A k-d tree state that is not what :func:`tree_state` writes (never restored)."""
+class CellGrid:
+    """Points (n, 3) in a uniform grid of cubic cells, sorted by cell key.
 
+    A query visits the cells its ball's bounding box overlaps: for each row of cells along
+    z one ``searchsorted`` pair on the sorted keys gives the points of the row, whose
+    exact distances then decide.  Where the box has more rows than an eighth of the
+    points, every point is tested instead.  Distances are ``sqrt(dx*dx + dy*dy + dz*dz)``,
+    summed in that order (as scipy's k-d tree does).
 
-def tree_state(tree) -> dict[str, np.ndarray]:
-    """The arrays that rebuild ``tree`` (a ``cKDTree``) without its data: ``nodes``
-    (k, 9) int64 (the :data:`TREE_NODE` fields in order, ``split`` as its bits; pointers
-    zeroed), ``indices`` (n,) int64 and ``bounds`` (2, m): mins and maxes.
-    :class:`TreeStateError` for a state of another layout."""
-    state = tree.__getstate__()
-    if len(state) != 10 or state[4] != LEAFSIZE or state[8] is not None:
-        raise TreeStateError("cKDTree.__getstate__ of an unknown layout")
-    buffer, _, n, m, _, maxes, mins, indices = state[:8]
-    raw = np.frombuffer(buffer, dtype=np.uint8)
-    if raw.nbytes % TREE_NODE.itemsize or indices.shape != (n,) or indices.dtype != np.int64:
-        raise TreeStateError("cKDTree node buffer of an unknown layout")
-    # the state's buffer is a fresh copy of the tree's: zeroed in place when writable
-    nodes = raw.view(TREE_NODE) if raw.flags.writeable else raw.view(TREE_NODE).copy()
-    nodes["less"] = nodes["greater"] = 0
-    flat = nodes.view(np.int64).reshape(len(nodes), TREE_NODE.itemsize // 8)
-    return {"nodes": flat, "indices": indices, "bounds": np.stack([mins, maxes])}
+    Parameters
+    ----------
+    points : (n, 3) float [m]
+        Held, not copied.
+    """
 
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = points
+        n = len(points)
+        if n == 0:
+            self.lo, self.cell = np.zeros(3), 1.0
+            self.dims = np.ones(3, dtype=np.int64)
+            self.keys = np.empty(0, dtype=np.int64)
+            self.order = np.empty(0, dtype=INDEX)
+            self.pad = 0.0
+            return
+        self.lo = points.min(axis=0)
+        extent = float((points.max(axis=0) - self.lo).max())
+        per_axis = min(MAX_CELLS, max(1, round(math.sqrt(n / CELL_POINTS))))
+        self.cell = extent / per_axis if extent > 0 else 1.0
+        key = np.zeros(n, dtype=np.int64)
+        dims = []
+        for axis in range(3):  # cell = floor((x - lo) / cell), as _box computes it
+            c = np.subtract(points[:, axis], self.lo[axis])
+            c /= self.cell
+            np.floor(c, out=c)
+            top = int(c.max())
+            dims.append(top + 1)
+            key *= top + 1
+            key += c.astype(np.int64)
+        self.dims = np.array(dims, dtype=np.int64)
+        # the box's pad: rounding of (p -+ r - lo) / cell never drops a point at the edge
+        self.pad = 1e-12 * float(self.dims.max()) * self.cell
+        self.order = np.argsort(key, kind="stable").astype(INDEX)
+        self.keys = key[self.order]
 
-def check_tree_state(nodes: np.ndarray, indices: np.ndarray, bounds: np.ndarray, n: int) -> str:
-    """Why the state cannot be the tree of ``n`` points ("" if it can): every index and
-    offset that scipy's C++ follows is in range, and every child comes after its parent
-    (so that a query walks a finite tree).  Vectorised, block by block (the node rows
-    are read once, while in cache): O(nodes + n)."""
-    if nodes.dtype != np.int64 or nodes.ndim != 2 or nodes.shape[1:] != (9,) or not len(nodes):
-        return "node layout"
-    # every tree here is over 3-D points: the split dimensions index their 3 columns
-    if indices.shape != (n,) or bounds.shape != (2, 3) or not np.all(np.isfinite(bounds)):
-        return "indices or bounds"
-    if not in_range(indices, 0, n):
-        return "point index out of range"
-    if nodes[0, 1] != n:
-        return "root does not hold every point"
-    k, m = len(nodes), bounds.shape[1]
-    for b in blocks(k, 2):
-        rows = nodes[b]
-        dim, start, end = rows[:, 0], rows[:, 3], rows[:, 4]
-        if not in_range(dim, -1, m):
-            return "split dimension"
-        if not (in_range(start, 0, n + 1) and in_range(end, 0, n + 1)):
-            return "node range"
-        if not np.array_equal(rows[:, 1], end - start) or np.any(start > end):
-            return "node counts"
-        own = np.arange(b.start, b.stop)[dim >= 0]
-        for child in (rows[dim >= 0, 7], rows[dim >= 0, 8]):
-            if np.any(child <= own) or not in_range(child, 0, k):
-                return "child offset"
-    return ""
+    def state(self) -> dict[str, np.ndarray]:
+        """The grid as plain arrays (the mesh cache), without its points: ``frame`` (4,)
+        the grid's corner ``lo`` and the cell size, ``dims`` (3,) int64 cells per axis,
+        ``keys`` (n,) int64 the sorted cell keys and ``order`` (n,) the points in key
+        order."""
+        return {
+            "frame": np.r_[self.lo, self.cell],
+            "dims": self.dims,
+            "keys": self.keys,
+            "order": self.order,
+        }
 
+    @staticmethod
+    def check_state(state: dict[str, np.ndarray], n: int) -> str:
+        """Why ``state`` cannot be :meth:`state` of a grid over ``n`` points ("" if it
+        can): shapes, a finite frame of positive cell size, cells per axis as the
+        constructor makes them, keys sorted and inside the grid, and ``order`` a
+        permutation of the points (every index a query follows is in range).
+        Vectorised: O(n)."""
+        frame, dims, keys, order = state["frame"], state["dims"], state["keys"], state["order"]
+        if frame.shape != (4,) or dims.shape != (3,) or keys.shape != (n,) or order.shape != (n,):
+            return "grid shape"
+        if keys.dtype != np.int64 or dims.dtype != np.int64 or order.dtype != INDEX:
+            return "grid dtype"
+        if not (np.all(np.isfinite(frame)) and frame[3] > 0):
+            return "grid frame"
+        # cell = extent / per_axis with per_axis <= MAX_CELLS: at most MAX_CELLS + 1 cells
+        if not in_range(dims, 1, MAX_CELLS + 2):
+            return "grid dimensions"
+        if n == 0:
+            return ""
+        cells = int(dims[0]) * int(dims[1]) * int(dims[2])
+        if not in_range(keys, 0, cells):
+            return "cell key out of range"
+        if np.any(keys[1:] < keys[:-1]):
+            return "cell keys not sorted"
+        if not in_range(order, 0, n):
+            return "point index out of range"
+        seen = np.zeros(n, dtype=bool)
+        seen[order] = True
+        if not seen.all():
+            return "points not a permutation"
+        return ""
 
-def restore_tree(data: np.ndarray, nodes: np.ndarray, indices: np.ndarray, bounds: np.ndarray):
-    """The ``cKDTree`` of :func:`tree_state` over ``data`` (the points it was built on;
-    shared, not copied).  The state must have passed :func:`check_tree_state`."""
-    from scipy.spatial import cKDTree
+    @classmethod
+    def from_state(cls, points: np.ndarray, state: dict[str, np.ndarray]) -> CellGrid:
+        """The grid of :meth:`state` over ``points`` (held, not copied), which must have
+        passed :meth:`check_state`: nothing is sorted again."""
+        self = cls.__new__(cls)
+        self.points = points
+        frame = state["frame"]
+        self.lo, self.cell = frame[:3], float(frame[3])
+        self.dims, self.keys, self.order = state["dims"], state["keys"], state["order"]
+        # as the constructor computes it
+        self.pad = 1e-12 * float(self.dims.max()) * self.cell if len(points) else 0.0
+        return self
 
-    tree = cKDTree.__new__(cKDTree)
-    buffer = np.ascontiguousarray(nodes).view("S1").reshape(-1)  # scipy copies it
-    n, m = data.shape
-    mins, maxes = bounds
-    tree.__setstate__((buffer, data, n, m, LEAFSIZE, maxes, mins, indices, None, None))
-    return tree
+    def _box(self, p: np.ndarray, r: float) -> np.ndarray:
+        """Indices of every point in the cells that the ball (p, r)'s box overlaps (all
+        points when those cells outnumber them), ascending."""
+        n = len(self.order)
+        r = r * (1.0 + BALL_SLACK) + self.pad
+        a = np.floor((p - r - self.lo) / self.cell)
+        b = np.floor((p + r - self.lo) / self.cell)
+        top = self.dims - 1
+        if np.any(b < 0) or np.any(a > top):
+            return np.empty(0, dtype=INDEX)
+        a = np.maximum(a, 0).astype(np.int64)
+        b = np.minimum(b, top).astype(np.int64)
+        span = b - a + 1
+        if int(span[0]) * int(span[1]) >= n // 8:  # rows of cells cost more than testing all
+            return np.arange(n, dtype=INDEX)
+        rows = np.arange(a[0], b[0] + 1)[:, None] * self.dims[1] + np.arange(a[1], b[1] + 1)
+        rows = rows.ravel() * self.dims[2]
+        starts = np.searchsorted(self.keys, rows + a[2], side="left")
+        ends = np.searchsorted(self.keys, rows + b[2], side="right")
+        lengths = ends - starts
+        total = int(lengths.sum())
+        if total == 0:
+            return np.empty(0, dtype=INDEX)
+        offsets = np.repeat(starts - (np.cumsum(lengths) - lengths), lengths)
+        return np.sort(self.order[offsets + np.arange(total)])
 
+    def distances(self, p: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """Euclidean distances (k,) from ``p`` to points ``ids``."""
+        d = self.points[ids] - p
+        return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
 
-def build_tree(points: np.ndarray):
-    """A ``cKDTree`` over ``points``: unbalanced (builds ~2x faster; queries are few)."""
-    from scipy.spatial import cKDTree
+    def ball(self, p: np.ndarray, r: float) -> np.ndarray:
+        """Indices (ascending) of the points within ``r`` of ``p`` -- and possibly a few
+        within ``r (1 + BALL_SLACK)``: a superset for callers that test exactly."""
+        ids = self._box(p, r)
+        if len(ids) == 0:
+            return ids
+        return ids[self.distances(p, ids) <= r * (1.0 + BALL_SLACK)]
 
-    return cKDTree(points, leafsize=LEAFSIZE, balanced_tree=False, compact_nodes=False)
+    def _start_radius(self, p: np.ndarray) -> float:
+        """A first search radius: one cell, or the distance to the grid if farther."""
+        outside = np.maximum(self.lo - p, 0.0) + np.maximum(
+            p - (self.lo + self.dims * self.cell), 0.0
+        )
+        return max(self.cell, float(np.sqrt(outside @ outside)))
+
+    def nearest(self, p: np.ndarray) -> int:
+        """Index of the point nearest ``p`` (the lowest index among equally near ones)."""
+        if len(self.order) == 0:
+            raise ValueError("nearest point of an empty grid")
+        r = self._start_radius(p)
+        while True:  # a point found within r: the nearest is within r too, so in the box
+            ids = self._box(p, r)
+            if len(ids):
+                d = self.distances(p, ids)
+                if d.min() <= r:
+                    return int(ids[np.argmin(d)])
+            r *= 2.0
+
+    def kth_distance(self, p: np.ndarray, k: int) -> float:
+        """Distance from ``p`` to its ``k``-th nearest point (k >= 1; inf if fewer)."""
+        n = len(self.order)
+        if k > n:
+            return math.inf
+        r = self._start_radius(p)
+        while True:  # k points within r: the k nearest are within r too
+            ids = self._box(p, r)
+            d = self.distances(p, ids)
+            if len(ids) == n or np.count_nonzero(d <= r) >= k:
+                return float(np.partition(d, k - 1)[k - 1])
+            r *= 2.0
 
 
 class BoundedTree:
     """Primitives with centres and bounding radii; finds all that can lie within a distance.
 
-    Radii are binned by powers of two and each bin has its own k-d tree, so that a few
-    huge CAD triangles do not widen every query.  The centres are held once, sorted by
-    bin (each tree is built on a slice of them, without a copy); :meth:`centres_of` looks
+    Radii are binned by powers of two and each bin has its own :class:`CellGrid`, so that a
+    few huge CAD triangles do not widen every query.  The centres are held once, sorted by
+    bin (each grid is built on a slice of them, without a copy); :meth:`centres_of` looks
     them up by primitive id.
 
     Parameters
@@ -122,7 +215,7 @@ class BoundedTree:
     """
 
     def __init__(self, centres, radii: np.ndarray) -> None:
-        self.bins: list[tuple[Any, np.ndarray, float]] = []
+        self.bins: list[tuple[CellGrid, np.ndarray, float]] = []
         self._pos = None
         if len(radii) == 0:
             self._centres = np.empty((0, 3))
@@ -145,63 +238,73 @@ class BoundedTree:
             self._pos[order] = np.arange(len(order), dtype=INDEX)
         for lo, hi in zip(np.r_[0, splits], np.r_[splits, len(order)], strict=True):
             ids = order[lo:hi]
-            self.bins.append((build_tree(self._centres[lo:hi]), ids, float(radii[ids].max())))
+            self.bins.append((CellGrid(self._centres[lo:hi]), ids, float(radii[ids].max())))
         self._order, self._splits = order, np.r_[0, splits, len(order)].astype(np.int64)
 
     def state(self) -> dict[str, np.ndarray]:
         """The tree as plain arrays (the mesh cache): ``order`` (n,) primitive ids in bin
         order, ``splits`` (bins + 1,) where each bin starts in it, ``rmax`` (bins,), and
-        the bins' k-d trees (:func:`tree_state`) concatenated: ``nodes``, ``node_splits``
-        (bins + 1,), ``indices`` (n,, each bin's into its slice), ``bounds`` (bins, 2, 3).
-        The centres are not included (:meth:`from_state` takes them)."""
+        the bins' grids (:meth:`CellGrid.state`) stacked: ``frames`` (bins, 4), ``dims``
+        (bins, 3), ``keys`` (n,) and ``grid_order`` (n,, each bin's into its slice).  The
+        centres are not included (:meth:`from_state` takes them)."""
         if not self.bins:
             return {
                 "order": np.empty(0, dtype=INDEX),
                 "splits": np.zeros(1, dtype=np.int64),
                 "rmax": np.empty(0),
-                "nodes": np.empty((0, TREE_NODE.itemsize // 8), dtype=np.int64),
-                "node_splits": np.zeros(1, dtype=np.int64),
-                "indices": np.empty(0, dtype=np.int64),
-                "bounds": np.empty((0, 2, 3)),
+                "frames": np.empty((0, 4)),
+                "dims": np.empty((0, 3), dtype=np.int64),
+                "keys": np.empty(0, dtype=np.int64),
+                "grid_order": np.empty(0, dtype=INDEX),
             }
-        states = [tree_state(tree) for tree, _, _ in self.bins]
+        states = [grid.state() for grid, _, _ in self.bins]
         return {
             "order": self._order,
             "splits": self._splits,
             "rmax": np.array([rmax for _, _, rmax in self.bins]),
-            "nodes": np.concatenate([s["nodes"] for s in states]),
-            "node_splits": np.cumsum([0] + [len(s["nodes"]) for s in states], dtype=np.int64),
-            "indices": np.concatenate([s["indices"] for s in states]),
-            "bounds": np.stack([s["bounds"] for s in states]),
+            "frames": np.stack([s["frame"] for s in states]),
+            "dims": np.stack([s["dims"] for s in states]),
+            "keys": np.concatenate([s["keys"] for s in states]),
+            "grid_order": np.concatenate([s["order"] for s in states]),
+        }
+
+    @staticmethod
+    def _grid_state(state: dict[str, np.ndarray], b: int) -> dict[str, np.ndarray]:
+        """Bin ``b``'s :meth:`CellGrid.state` in the stacked ``state``."""
+        lo, hi = int(state["splits"][b]), int(state["splits"][b + 1])
+        return {
+            "frame": state["frames"][b],
+            "dims": state["dims"][b],
+            "keys": state["keys"][lo:hi],
+            "order": state["grid_order"][lo:hi],
         }
 
     @staticmethod
     def check_state(state: dict[str, np.ndarray], n: int) -> str:
         """Why ``state`` cannot be :meth:`state` of a tree over ``n`` primitives ("" if it
-        can): shapes, bins that partition the ids, and each bin's :func:`check_tree_state`."""
-        order, splits, nsplits = state["order"], state["splits"], state["node_splits"]
+        can): shapes, bins that partition the ids, and each bin's
+        :meth:`CellGrid.check_state`."""
+        order, splits = state["order"], state["splits"]
         bins = len(state["rmax"])
         if n == 0:
             return "" if bins == 0 and len(order) == 0 else "an empty tree with bins"
-        if order.shape != (n,) or state["indices"].shape != (n,) or bins == 0:
+        if bins == 0 or any(state[k].shape != (n,) for k in ("order", "keys", "grid_order")):
             return "tree size"
-        if splits.shape != (bins + 1,) or nsplits.shape != (bins + 1,):
+        if (
+            splits.shape != (bins + 1,)
+            or state["frames"].shape != (bins, 4)
+            or state["dims"].shape != (bins, 3)
+        ):
             return "tree bins"
-        if state["bounds"].shape != (bins, 2, 3) or not np.all(np.isfinite(state["rmax"])):
+        if not np.all(np.isfinite(state["rmax"])):
             return "tree bounds"
-        for cuts, total in ((splits, n), (nsplits, len(state["nodes"]))):
-            if cuts[0] != 0 or cuts[-1] != total or np.any(np.diff(cuts) <= 0):
-                return "tree bin starts"
+        if splits[0] != 0 or splits[-1] != n or np.any(np.diff(splits) <= 0):
+            return "tree bin starts"
         if not in_range(order, 0, n):
             return "primitive id out of range"
+        sizes = np.diff(splits)
         for b in range(bins):
-            lo, hi = int(splits[b]), int(splits[b + 1])
-            why = check_tree_state(
-                state["nodes"][nsplits[b] : nsplits[b + 1]],
-                state["indices"][lo:hi],
-                state["bounds"][b],
-                hi - lo,
-            )
+            why = CellGrid.check_state(BoundedTree._grid_state(state, b), int(sizes[b]))
             if why:
                 return f"bin {b}: {why}"
         return ""
@@ -213,19 +316,14 @@ class BoundedTree:
         self = cls.__new__(cls)
         self._centres, self._order, self._splits = centres, state["order"], state["splits"]
         self.bins, self._pos = [], None
-        order, splits, nsplits = self._order, self._splits, state["node_splits"]
+        order, splits = self._order, self._splits
         if len(splits) > 2:
             self._pos = np.empty(len(order), dtype=INDEX)
             self._pos[order] = np.arange(len(order), dtype=INDEX)
         for b, rmax in enumerate(state["rmax"]):
             lo, hi = int(splits[b]), int(splits[b + 1])
-            tree = restore_tree(
-                centres[lo:hi],
-                state["nodes"][nsplits[b] : nsplits[b + 1]],
-                state["indices"][lo:hi],
-                state["bounds"][b],
-            )
-            self.bins.append((tree, order[lo:hi], float(rmax)))
+            grid = CellGrid.from_state(centres[lo:hi], BoundedTree._grid_state(state, b))
+            self.bins.append((grid, order[lo:hi], float(rmax)))
         return self
 
     def centres_of(self, ids: np.ndarray) -> np.ndarray:
@@ -233,15 +331,15 @@ class BoundedTree:
         return self._centres[ids if self._pos is None else self._pos[ids]]
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
-        """Ids of every primitive that may have a point within ``distance`` of ``point``."""
-        found = [
-            ids[tree.query_ball_point(point, distance + rmax)] for tree, ids, rmax in self.bins
-        ]
-        return np.concatenate(found) if found else np.empty(0, dtype=int)
+        """Ids (ascending) of every primitive that may have a point within ``distance`` of
+        ``point`` (a superset: the callers measure exactly; a tie among them goes to the
+        lowest id)."""
+        found = [ids[grid.ball(point, distance + rmax)] for grid, ids, rmax in self.bins]
+        return np.sort(np.concatenate(found)) if found else np.empty(0, dtype=int)
 
     def nearest_centres(self, point: np.ndarray) -> np.ndarray:
         """One id per bin: the primitive whose centre is nearest (an upper-bound seed)."""
-        return np.array([ids[tree.query(point)[1]] for tree, ids, _ in self.bins], dtype=int)
+        return np.array([ids[grid.nearest(point)] for grid, ids, _ in self.bins], dtype=int)
 
 
 def segment_distances(point: np.ndarray, a: np.ndarray, b: np.ndarray):
