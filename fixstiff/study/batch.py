@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from fixstiff import kernel
+from fixstiff import check, kernel
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.geometry.shapes import Shape
@@ -44,16 +44,10 @@ from fixstiff.study.evaluate import Measure, blank, column
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.vocabulary import Scatter, TipType
 
-#: The requirement keys the batch judges (the others need a whole analysis per sample).
-RULES = (
-    "stability",
-    "min_scaled_eigenvalue",
-    "max_deflection",
-    "max_pressure_ratio",
-    "hertz_valid",
-    "max_clamping_displacement",
-    "loads_held",
-)
+#: The requirement keys the batch judges: check's rules on the stiffness, deflection and
+#: Hertz contacts (its first five), the clamping displacement and loads_held; the others
+#: need a whole analysis per sample.
+RULES = frozenset(check.RULES[:5]) | {"max_clamping_displacement", check.LOADS_HELD}
 
 
 @dataclass(frozen=True)
