@@ -467,3 +467,34 @@ def test_cone_against_closed_forms(z, phi):
     assert math.isinf(sp.radii[1])
     assert same_axis(sp.directions[0], np.cross([0, 0, 1], radial)) <= TOL
     assert_frame(sp)
+
+
+def test_a_study_on_a_step_part_is_batched_its_moved_points_located_one_by_one():
+    # the shipped plate with its clamp a clamp of 150 N (the measured forces dropped):
+    # L1 and L4 scattered on their faces, crowns, moduli, the clamp force and the load
+    from fixstiff.study import run as study_run
+
+    text = (CAD / "plate_hole.yaml").read_text(encoding="utf-8")
+    head, rest = text.split("preload:", 1)
+    text = head + rest.split("\n", 1)[1]
+    text = text.replace("{name: clamp, point:", "{name: clamp, role: clamp, force: 150 N, point:")
+    text += (
+        "study:\n  samples: 6\n  scatter: {tip_radius: 3 %, modulus: 3 %, force: 10 %}\n"
+        "  fixels: {L1: {point: 0.2 mm}, L4: {point: 0.2 mm}}\n  loads: 15 %\n"
+    )
+    doc = parse_fixture(text, base_dir=CAD)
+    job = study_run.make_job(doc.fixture, doc.study, doc.requirements)
+    assert job.batch is not None, job.unbatched
+    a = study_run.run_chunk(job, 0, 6)
+    b = study_run.run_chunk(replace(job, batch=None), 0, 6)
+    assert a.alone == 0 and a.errors == b.errors == ("",) * 6
+    # the clamped state is solved to 1e-12 of the forces, by a batch or alone (sums in
+    # another order): with this layout's soft mode (lambda ~ 1e-3) the smallest scaled
+    # eigenvalue moves by ~1e-11, so it is compared to 1e-9 absolute (K~ is O(1))
+    for m in job.measures:
+        x, y = a.columns[m.name], b.columns[m.name]
+        if m.kind == "float":
+            atol = 1e-9 if m.name == "min_scaled_eigenvalue" else 0.0
+            assert np.allclose(x, y, rtol=1e-9, atol=atol, equal_nan=True), m.name
+        else:
+            assert np.array_equal(x, y), m.name
