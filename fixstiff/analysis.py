@@ -312,14 +312,25 @@ def center_of_mass_offset(fixture: Fixture) -> np.ndarray:
 
 
 def deflection_points(fixture: Fixture, cs: ContactSet) -> np.ndarray:
-    """Points (M, 3) [m] over which the maximal deflection is taken."""
+    """Points (M, 3) [m] over which the maximal deflection is taken: the part's own
+    (:func:`part_deflection_points`), with the contact points unless the part gives
+    ``points``."""
+    part = fixture.part
+    own = part_deflection_points(fixture)
+    if part.points is not None:
+        return own
+    return np.vstack([cs.p + np.asarray(part.origin, float), own])
+
+
+def part_deflection_points(fixture: Fixture) -> np.ndarray:
+    """(M, 3) [m] -- the deflection points that do not depend on the contacts: the part's
+    ``points`` when given, else its surface's sample points (none without a surface)."""
     part = fixture.part
     if part.points is not None:
         return np.asarray(part.points, float)
-    pts = [cs.p + np.asarray(part.origin, float)]
     if part.surface is not None:
-        pts.append(np.asarray(part.surface.sample_points(), float))
-    return np.vstack(pts)
+        return np.asarray(part.surface.sample_points(), float)
+    return np.zeros((0, 3))
 
 
 def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[ContactResult, ...]:
@@ -898,7 +909,7 @@ def _analyze(fixture: Fixture, tol: Tolerances, lift_off_search: bool) -> Analys
             resp = kernel.respond(kern, st, wrenches)
             assert kern.points is not None
             if base is None:
-                base = response_mod.preloaded_state(kern, pre.forces)
+                base = response_mod.preloaded_state(kern, pre.forces, hess)
             for j, ld in enumerate(fixture.loads):
                 nl = response_mod.respond(
                     kern, base, wrenches[j], resp.twist[0, j], search=lift_off_search

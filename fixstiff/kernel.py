@@ -697,14 +697,17 @@ def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray
     return np.where(carry, df, 0.0).sum(axis=-1) / n
 
 
-def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactModel:
+def static_model(
+    kern: Kernel, reference_forces: np.ndarray, hess: np.ndarray | None = None
+) -> statics.ContactModel:
     """The contacts as functions of the part's displacement (:mod:`fixstiff.mechanics.statics`)
     about the reference pose where they carry ``reference_forces`` (k,) [N].
 
     A locator has the approach of its reference force (0 for one touching at zero force,
     the preload overlap of a paper grasp); a spring clamp the preset that gives its force
     at the nominal pose; a force-controlled clamp keeps its force.  The overlap Hessians
-    are those of eqs. (9)-(11) at the reference overlaps.
+    are those of eqs. (9)-(11) at the reference overlaps: ``hess`` when the caller has
+    them already (:attr:`State.hess` of a state at the same forces), else computed here.
     """
     cs = kern.cs
     clamp = np.array([r == Role.CLAMP for r in cs.roles], bool)
@@ -712,7 +715,7 @@ def static_model(kern: Kernel, reference_forces: np.ndarray) -> statics.ContactM
     delta = cs.law.finv(F0)
     return statics.ContactModel(
         g=kern.grad,
-        H=hessians(cs, delta, exact=kern.exact, plan=kern.plan),
+        H=hessians(cs, delta, exact=kern.exact, plan=kern.plan) if hess is None else hess,
         delta0=np.where(cs.controlled, delta, delta + cs.compliance * F0),
         c=cs.law.c,
         p=cs.law.p,

@@ -129,43 +129,40 @@ def clamped_state(kern: kernel.Kernel, gravity: np.ndarray | None) -> BaseState:
     EquilibriumError
         The locators cannot hold the clamps and the weight.
     """
-    cs = kern.cs
-    w = np.zeros(kern.grad.shape[-1]) if gravity is None else np.asarray(gravity, float)
-    model, eq = seat(kern, cs.clamp_force[None], w)
-    st = eq.state
-    return BaseState(
-        model,
-        st.q[0],
-        st,
-        w,
-        (st.forces[0] > 0) & ~cs.controlled,
-        eq.iterations,
-        float(eq.residual[0]),
-    )
+    base, _ = clamped_states(kern, gravity, strict=True)
+    return dc_replace(base, q=base.q[0], wrench=base.wrench[0], in_contact=base.in_contact[0])
 
 
-def clamped_states(kern: kernel.Kernel, gravity: np.ndarray | None) -> tuple[BaseState, np.ndarray]:
+def clamped_states(
+    kern: kernel.Kernel, gravity: np.ndarray | None, *, strict: bool = False
+) -> tuple[BaseState, np.ndarray]:
     """:func:`clamped_state` of a kernel of B variants (its contact set with a leading
-    batch axis and clamp forces ``cs.clamp_force`` (B, k)), each seated on its own; the
-    state's ``q``, ``wrench`` and ``in_contact`` have the batch axis.  Also returns which
-    variants have an equilibrium (B,) (the others' states are NaN)."""
+    batch axis and clamp forces ``cs.clamp_force`` (B, k); one fixture is a batch of
+    one), each seated on its own; the state's ``q``, ``wrench`` and ``in_contact`` have
+    the batch axis and ``residual`` is the largest over the seated entries.  Also returns
+    which variants have an equilibrium (B,) (the others' states are NaN; ``strict``
+    raises the EquilibriumError instead)."""
     cs = kern.cs
     w = np.zeros(kern.grad.shape[-1]) if gravity is None else np.asarray(gravity, float)
     F = np.broadcast_to(cs.clamp_force, cs.p.shape[:-1])
-    model, eq = seat(kern, F, w, strict=False)
+    model, eq = seat(kern, F, w, strict=strict)
     st = eq.state
     W = np.broadcast_to(w, st.q.shape).copy()
     in_contact = (st.forces > 0) & ~cs.controlled
-    return BaseState(model, st.q, st, W, in_contact, eq.iterations, 0.0), eq.ok
+    residual = float(np.max(eq.residual[eq.ok])) if np.any(eq.ok) else np.nan
+    return BaseState(model, st.q, st, W, in_contact, eq.iterations, residual), eq.ok
 
 
-def preloaded_state(kern: kernel.Kernel, forces: np.ndarray) -> BaseState:
+def preloaded_state(
+    kern: kernel.Kernel, forces: np.ndarray, hess: np.ndarray | None = None
+) -> BaseState:
     """A paper grasp at its nominal pose with contact forces ``forces`` (k,) [N]; its
     balance wrench is taken as the external one, so that q = 0 is the equilibrium.
+    ``hess``: the overlap Hessians at those forces when known (``kernel.State.hess``).
 
     A kernel of B variants (its contact set with a leading batch axis) takes ``forces``
     (B, k); the state's ``q``, ``wrench`` and ``in_contact`` then have that axis too."""
-    model = kernel.static_model(kern, forces)
+    model = kernel.static_model(kern, forces, hess)
     F = np.asarray(forces, float)
     B = len(F) if F.ndim == 2 else 1
     st = statics.state(model, np.zeros((B, model.n)))

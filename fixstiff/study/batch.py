@@ -134,7 +134,13 @@ def why_not(fixture: Fixture, requirements: dict, lift_off: bool, variables) -> 
 
 def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFAULT) -> BatchPlan:
     """The :class:`BatchPlan` of a study (its fixture passed :func:`why_not`)."""
-    from fixstiff.analysis import default_length, first_yield_pressure, gravity_load, solve_preload
+    from fixstiff.analysis import (
+        default_length,
+        first_yield_pressure,
+        gravity_load,
+        part_deflection_points,
+        solve_preload,
+    )
     from fixstiff.geometry import contacts
 
     cs = contacts.build(fixture, tol=tol)
@@ -143,12 +149,6 @@ def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFA
     if not fixture.clamps:
         pivot = int(np.argmax(solve_preload(fixture, cs, l_c, tol)[0].forces))
     part = fixture.part
-    if part.points is not None:
-        shared = np.asarray(part.points, float)
-    elif part.surface is not None:
-        shared = np.asarray(part.surface.sample_points(), float)
-    else:
-        shared = np.zeros((0, 3))
     moved = np.zeros(len(fixture.fixels), bool)
     for v in variables:
         if v.kind == Scatter.POINT:
@@ -162,7 +162,7 @@ def plan(fixture: Fixture, frames: np.ndarray, variables, tol: Tolerances = DEFA
         np.array([np.asarray(f.point, float) for f in fixture.fixels]),
         np.asarray(frames, float),
         moved,
-        shared,
+        part_deflection_points(fixture),
         part.points is None,
         np.array([np.nan if y is None else y for y in py], float),
         pivot,
@@ -400,10 +400,10 @@ def _judge(
     hz: HertzMany,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The measures and verdicts of G variants with contacts ``cs`` and l_c (float, or
-    (G,) [m]): a paper grasp with
-    contact ``forces`` (G, k), or (None) a fixture whose clamps seat the part first.  Also
-    returns which variants it decided (G,): all, unless a clamped state has no
-    equilibrium or an overlap reaches a tip's radius (``analyze`` names either)."""
+    (G,) [m]): a paper grasp with contact ``forces`` (G, k), or (None) a fixture whose
+    clamps seat the part first.  Also returns which variants it decided (G,): all, unless
+    a clamped state has no equilibrium or an overlap reaches a tip's radius (``analyze``
+    names either)."""
     from fixstiff import response
     from fixstiff.analysis import fixture_kernel
 
@@ -422,9 +422,9 @@ def _judge(
     decided &= np.all(cs.law.finv(forces) * max_tip_curvature(cs.L_A) < 1.0, axis=1)
     if not decided.all():
         return {}, decided
-    if base is None:
-        base = response.preloaded_state(kern, forces)
     st = kernel.evaluate(kern, forces, grad=grad)
+    if base is None:  # the state's overlap Hessians are the model's at these forces
+        base = response.preloaded_state(kern, forces, st.hess)
     lam, stable = st.eigenvalues[:, 0], st.stable
     out: dict[str, np.ndarray] = {
         "class": np.array(CLASSES, object)[st.cls],
