@@ -216,8 +216,9 @@ def _factors(bp: BatchPlan, variables, values: np.ndarray) -> dict[str, Any]:
 
 def _geometry(bp: BatchPlan, points: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Points, normals, part radii and directions of every variant (B, k, ...) -- moved
-    points located on an analytic part, or kept in their tangent plane where the fixels
-    give their own geometry -- and which variants the bulk locator handled (B,)."""
+    points located on the part (in bulk on a sphere or ellipsoid, one by one on other
+    parts), or kept in their tangent plane where the fixels give their own geometry --
+    and which variants had every point located (B,)."""
     cs, B = bp.cs, len(points)
     surface = bp.fixture.part.surface
     nominal = {
