@@ -16,7 +16,7 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.linalg import dof_indices, length_scaling
+from fixstiff.linalg import dof_indices, length_scaling, outer_packed, pack, packed_indices
 from fixstiff.mechanics import statics
 from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
@@ -27,14 +27,14 @@ from fixstiff.mechanics.overlap import (
     hess_delta_line,
     hess_delta_pad,
     hess_delta_planar,
-    hess_delta_tangent,
+    hessian_coefficients,
     max_tip_curvature,
+    packed_hessians,
     tangent_hessian,
     tilt_rows,
 )
-from fixstiff.mechanics.stability import classify_batch
+from fixstiff.mechanics.stability import classify_stacked
 from fixstiff.mechanics.stiffness import K1 as assemble_K1
-from fixstiff.mechanics.stiffness import K2 as assemble_K2
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.vocabulary import Role
 
@@ -89,6 +89,12 @@ class Kernel:
     plan: HessianPlan
     length: np.ndarray
     """diag(I, I/l_c) over the analysed DOF, (n,) or (B, n) float [1, 1/m]."""
+    grad_outer: np.ndarray
+    """(..., k, P) float -- ``grad grad^T`` of each contact, packed (K1's summands)."""
+    K_g_packed: np.ndarray
+    """(P,) float -- ``K_g`` packed."""
+    full_index: np.ndarray
+    """(n, n) int -- unpacks a packed matrix (:func:`fixstiff.linalg.packed_indices`)."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,11 @@ class HessianPlan:
     springs, controlled, tilting : bool
         Any contact with a series spring, any force-controlled clamp, any tilting spring
         (a pad's or a line's): without them their terms are skipped (they would add 0).
+    coefficients : (..., k, 3, P + 1) float or None
+        Every contact's packed Hessian as a ratio of quadratics in its overlap
+        (:func:`fixstiff.mechanics.overlap.hessian_coefficients`; a pad's or a line's
+        constant Hessian over 1), so that one product gives all k; None: planar, or no
+        tangent form.
     """
 
     kappa_max: np.ndarray
@@ -123,16 +134,15 @@ class HessianPlan:
     springs: bool
     controlled: bool
     tilting: bool
+    coefficients: np.ndarray | None = None
 
 
 def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
     """The :class:`HessianPlan` of a contact set."""
     kappa_max = max_tip_curvature(cs.L_A)
-    flags = dict(
-        springs=bool(np.any(cs.compliance > 0)),
-        controlled=bool(np.any(cs.controlled)),
-        tilting=bool(np.any(cs.tilt != 0) or np.any(cs.lines)),
-    )
+    springs = bool(np.any(cs.compliance > 0))
+    controlled = bool(np.any(cs.controlled))
+    tilting = bool(np.any(cs.tilt != 0) or np.any(cs.lines))
     if cs.planar:
         return HessianPlan(
             kappa_max,
@@ -141,7 +151,9 @@ def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
             None,
             cs.kappa_A_inplane,
             cs.kappa_B_inplane,
-            **flags,
+            springs,
+            controlled,
+            tilting,
         )
     pads, lines = cs.pads, cs.lines
     point = np.flatnonzero(~(pads | lines))
@@ -167,7 +179,19 @@ def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
         cs.L_B[..., point, :, :],
         tol.tangent_operator,
     )
-    return HessianPlan(kappa_max, point, tangent, flat, None, None, **flags)
+    coefficients = None
+    if tangent is not None:
+        coef_pt = hessian_coefficients(tangent)
+        if flat is None:
+            coefficients = coef_pt
+        else:  # pads and lines: their constant Hessian over a denominator of 1
+            coefficients = np.zeros(coef_pt.shape[:-3] + (cs.k,) + coef_pt.shape[-2:])
+            coefficients[..., 0, :-1] = pack(flat)
+            coefficients[..., 0, -1] = 1.0
+            coefficients[..., point, :, :] = coef_pt
+    return HessianPlan(
+        kappa_max, point, tangent, flat, None, None, springs, controlled, tilting, coefficients
+    )
 
 
 def build(
@@ -199,11 +223,13 @@ def build(
     n = len(dof)
     origin = np.zeros(3) if origin is None else np.asarray(origin, float)
     pts = None if points is None else np.asarray(points, float)
+    grad = grad_delta(cs.p, cs.N)[..., dof]
+    K_g = np.zeros((n, n)) if K_g is None else np.asarray(K_g, float)
     return Kernel(
         cs=cs,
         planar=cs.planar,
-        grad=grad_delta(cs.p, cs.N)[..., dof],
-        K_g=np.zeros((n, n)) if K_g is None else np.asarray(K_g, float),
+        grad=grad,
+        K_g=K_g,
         l_c=np.asarray(l_c, float) if np.ndim(l_c) else float(l_c),
         k_c=k_c,
         exact=exact,
@@ -217,6 +243,9 @@ def build(
         tangent_rows=tangent_rows(cs)[..., dof],
         plan=hessian_plan(cs, tol),
         length=length_scaling(cs.planar, l_c if np.ndim(l_c) else float(l_c)),
+        grad_outer=outer_packed(grad),
+        K_g_packed=pack(K_g),
+        full_index=packed_indices(n)[2],
     )
 
 
@@ -312,11 +341,16 @@ def hessians(
     ContactError
         An overlap reaches a fingertip's radius (no overlap contact is possible).
     """
-    d = np.asarray(delta, dtype=float)
     plan = hessian_plan(cs) if plan is None else plan
+    H = _packed_hessians(cs, np.asarray(delta, dtype=float), exact, plan)
+    return H[..., packed_indices(3 if cs.planar else 6)[2]]
+
+
+def _packed_hessians(cs: ContactSet, d: np.ndarray, exact: bool, plan: HessianPlan) -> np.ndarray:
+    """:func:`hessians` as packed upper triangles, (..., k, P)."""
     kappa_max = plan.kappa_max
-    reach = d * kappa_max
-    if (reach >= 1.0).any():
+    if np.maximum.reduce(d * kappa_max, axis=None, initial=0.0) >= 1.0:
+        reach = d * kappa_max
         i = int(np.argmax(np.max(reach.reshape(-1, cs.k), axis=0)))
         r = 1.0 / kappa_max[i]
         raise ContactError(
@@ -328,24 +362,24 @@ def hessians(
             expected="an overlap much smaller than the tip radius",
             hint="lower the preload or use a larger, stiffer tip",
         )
+    if plan.coefficients is not None:  # every contact in one product
+        return packed_hessians(plan.coefficients, d if exact else np.zeros_like(d))
     if cs.planar:
         kA, kB = plan.kappa_A, plan.kappa_B
         assert kA is not None and kB is not None  # a planar plan has them
         kAbar = kA / (1.0 - d * kA) if exact else np.broadcast_to(kA, d.shape)
-        return hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, kB)
+        return pack(hess_delta_planar(cs.p[:, :2], cs.N[:, :2], kAbar, kB))
+    # a curvature with a normal part: eq. (9) as written
     pt = plan.point
     d_pt = d if plan.flat is None else d[..., pt]
-    if plan.tangent is not None:
-        H_pt = hess_delta_tangent(plan.tangent, d_pt, exact=exact)
-    else:  # a curvature with a normal part: eq. (9) as written
-        N = cs.N[pt]
-        L_Abar = finger_curvature_under_load(cs.L_A[pt], N, d_pt, exact=exact)
-        H_pt = hess_delta(cs.p[pt], N, L_Abar, cs.L_B[pt])
+    N = cs.N[pt]
+    L_Abar = finger_curvature_under_load(cs.L_A[pt], N, d_pt, exact=exact)
+    H_pt = hess_delta(cs.p[pt], N, L_Abar, cs.L_B[pt])
     if plan.flat is None:
-        return H_pt
+        return pack(H_pt)
     H = np.array(np.broadcast_to(plan.flat, d.shape + plan.flat.shape[-2:]))
     H[..., pt, :, :] = H_pt
-    return H
+    return pack(H)
 
 
 def contact_stiffness(
@@ -375,36 +409,85 @@ def evaluate(
     and K~1 (for describing modes).  ``grad`` (B, k, n) replaces the reference pose's
     overlap gradients (a displaced part: the clamped state, a loaded state).
     """
-    F = np.atleast_2d(np.asarray(forces, float))
+    F = np.asarray(forces, dtype=float)
+    F = F[None] if F.ndim == 1 else F
     cs, plan = kern.cs, kern.plan
     delta = cs.law.finv(F)
     df = contact_stiffness(cs, delta, plan)
-    hess = hessians(cs, delta, exact=kern.exact, plan=plan)
-    G = kern.grad if grad is None else np.asarray(grad, float)
-    K1 = assemble_K1(df, G)
-    if plan.tilting:
-        K1 = K1 + tilt_stiffness(kern, F, df)
-    K2 = assemble_K2(F, hess)
-    K = K1 + K2 + kern.K_g
-    if not np.isfinite(K).all():
-        raise ContactError(
-            "the stiffness matrix is not finite: a mass, modulus, radius or "
-            "preload is far out of range",
-            field="",
-            value=float(np.max(np.abs(np.nan_to_num(K, nan=np.inf)))),
-        )
-    if kern.k_c:
-        k_c = np.full(F.shape[:1], float(kern.k_c))
+    hess = _packed_hessians(cs, delta, kern.exact, plan)  # (B, k, P)
+    if grad is None:
+        G, GG = kern.grad, kern.grad_outer
     else:
-        k_c = _mean_stiffness(cs, F, df).astype(float)
-    s = np.atleast_2d(kern.length) / np.sqrt(k_c)[:, None]
-    # k_c or l_c far out of range overflows here; classify_batch names it
-    with np.errstate(over="ignore", invalid="ignore"):
-        Ks, K1s, K2s = np.array([K, K1, K2]) * s[:, :, None] * s[:, None, :]
-    lam, vec, lam1, vec1, zero, cls = classify_batch(K1s, Ks, kern.tol, vectors=vectors)
+        G = np.asarray(grad, dtype=float)
+        GG = outer_packed(G)
+    # eq. (7) with every matrix packed, K, K1 and K2 side by side: K1 and K2 one product
+    # each over the contacts
+    B = F.shape[0]
+    packed = np.empty((B, 3, hess.shape[-1]))
+    np.matmul(df[:, None, :], GG, out=packed[:, 1:2])
+    if plan.tilting:
+        packed[:, 1] += pack(tilt_stiffness(kern, F, df))
+    np.matmul(F[:, None, :], hess, out=packed[:, 2:3])
+    np.add(packed[:, 1], packed[:, 2], out=packed[:, 0])
+    packed[:, 0] += kern.K_g_packed
+    if kern.k_c:
+        k_c = np.full(B, float(kern.k_c))
+    else:
+        k_c = _mean_stiffness(cs, F, df, plan.controlled)
+    full = kern.full_index
+    mats = packed[..., full]  # (B, 3, n, n): K, K1, K2
+    s = kern.length / np.sqrt(k_c)[:, None]
+    # k_c or l_c far out of range overflows here, a K out of range is not finite, LAPACK
+    # returns NaN for either: _classify names them
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        ss = s[:, :, None] * s[:, None, :]
+        scaled = mats * ss[:, None]
+        lam, vec, lam1, vec1, zero, cls = _classify(packed[:, 0], scaled, kern.tol, vectors)
     return State(
-        F, delta, df, hess, K1, K2, K, k_c, s, Ks, K1s, K2s, lam, lam1, vec, vec1, zero, cls, G
+        F,
+        delta,
+        df,
+        hess[..., full],
+        mats[:, 1],
+        mats[:, 2],
+        mats[:, 0],
+        k_c,
+        s,
+        scaled[:, 0],
+        scaled[:, 1],
+        scaled[:, 2],
+        lam,
+        lam1,
+        vec,
+        vec1,
+        zero,
+        cls,
+        G,
     )
+
+
+def _classify(
+    K: np.ndarray, scaled: np.ndarray, tol: Tolerances, vectors: bool
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """:func:`classify_stacked` of K~ and K~1 (``scaled[:, :2]``); a K (packed) that is
+    not finite is named first, as the cause of what LAPACK then makes of it."""
+    try:
+        return classify_stacked(scaled[:, :2], tol, vectors=vectors)
+    except ContactError:
+        if not np.isfinite(K).all():
+            raise ContactError(
+                "the stiffness matrix is not finite: a mass, modulus, radius or "
+                "preload is far out of range",
+                field="",
+                value=float(np.max(np.abs(np.nan_to_num(K, nan=np.inf)))),
+            ) from None
+        raise
+
+
+def _contact_sum(weights: np.ndarray, packed: np.ndarray) -> np.ndarray:
+    """(B, P) -- ``sum_i weights_i packed_i`` over the contacts: weights (B, k), packed
+    matrices (k, P) or (B, k, P); the summands of eq. (7)."""
+    return (weights[:, None, :] @ packed)[:, 0]
 
 
 def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
@@ -412,7 +495,8 @@ def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
     (delta_i = 0 in the curvature), (B, n, n) float -- the K~2^0 of Proposition 7.2."""
     if not kern.exact:
         return state.K2
-    return assemble_K2(state.forces, hessians(kern.cs, state.delta, exact=False, plan=kern.plan))
+    hess = _packed_hessians(kern.cs, state.delta, False, kern.plan)
+    return _contact_sum(state.forces, hess)[..., kern.full_index]
 
 
 def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -689,12 +773,15 @@ def _slip_end(
     return SlipPath(holds, float(s), tuple(order), q, float(d[0]), asym)
 
 
-def _mean_stiffness(cs: ContactSet, F: np.ndarray, df: np.ndarray) -> np.ndarray:
+def _mean_stiffness(
+    cs: ContactSet, F: np.ndarray, df: np.ndarray, controlled: bool = True
+) -> np.ndarray:
     """(B,) [N/m] -- the default k_c: mean stiffness of the elastic contacts carrying force
-    (every contact of a paper grasp; a clamp's constant force has no stiffness)."""
-    carry = (F > 0) & ~cs.controlled
-    n = np.maximum(carry.sum(axis=-1), 1)
-    return np.where(carry, df, 0.0).sum(axis=-1) / n
+    (every contact of a paper grasp; a clamp's constant force has no stiffness).
+    ``controlled``: whether any contact is force-controlled (False skips the mask)."""
+    carry = ((F > 0) & ~cs.controlled) if controlled else (F > 0)
+    n = np.maximum(np.add.reduce(carry, axis=-1), 1)
+    return np.add.reduce(np.where(carry, df, 0.0), axis=-1) / n
 
 
 def static_model(

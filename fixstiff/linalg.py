@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
+from functools import cache
+from typing import Any
+
 import numpy as np
 
 
@@ -86,3 +90,68 @@ def length_scaling(planar: bool, l_c: float | np.ndarray) -> np.ndarray:
     if planar:
         return np.array([1.0, 1.0, 1.0 / l_c])
     return np.r_[np.ones(3), np.full(3, 1.0 / l_c)]
+
+
+@cache
+def packed_indices(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index tables of symmetric n x n matrices stored as their upper triangles
+    (``n (n + 1) / 2`` entries, row by row): ``(rows, cols, full)`` with ``A[..., rows,
+    cols]`` the packed form of A and ``Ap[..., full]`` (n, n) the matrix again, so that an
+    unpacked matrix is symmetric to the bit.  Read-only (shared)."""
+    rows, cols = np.triu_indices(n)
+    full = np.empty((n, n), dtype=np.intp)
+    full[rows, cols] = full[cols, rows] = np.arange(len(rows))
+    for a in (rows, cols, full):
+        a.setflags(write=False)
+    return rows, cols, full
+
+
+def pack(a: np.ndarray) -> np.ndarray:
+    """(..., n (n + 1) / 2) float -- the upper triangle of symmetric (..., n, n) ``a``."""
+    rows, cols, _ = packed_indices(a.shape[-1])
+    return a[..., rows, cols]
+
+
+def outer_packed(u: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
+    """(..., n (n + 1) / 2) float -- ``u v^T + v u^T`` packed (``u u^T`` when v is None),
+    of (..., n) vectors."""
+    rows, cols, _ = packed_indices(u.shape[-1])
+    if v is None:
+        return u[..., rows] * u[..., cols]
+    return u[..., rows] * v[..., cols] + v[..., rows] * u[..., cols]
+
+
+def _lapack_gufunc(name: str) -> Any:
+    """numpy's own LAPACK gufunc ``name`` (what ``numpy.linalg.eigvalsh``/``eigh`` call
+    after their argument checks, ~5 us a call on 6x6 matrices), or None where this numpy
+    does not have it."""
+    try:
+        module = importlib.import_module("numpy.linalg._umath_linalg")
+    except ImportError:  # pragma: no cover - every numpy since 1.8 has it
+        return None
+    return getattr(module, name, None)
+
+
+_EIGVALSH_LO = _lapack_gufunc("eigvalsh_lo")
+_EIGH_LO = _lapack_gufunc("eigh_lo")
+
+
+def eigvalsh(a: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.eigvalsh(a)`` of float (..., n, n) ``a`` (lower triangle), the same
+    LAPACK call and bits without its Python checks: where LAPACK fails (a NaN or inf
+    entry) the eigenvalues are NaN and no ``LinAlgError`` is raised (call it under
+    ``np.errstate(over="ignore", invalid="ignore", divide="ignore")``, as numpy.linalg
+    does, to silence the warnings, and check the result)."""
+    if _EIGVALSH_LO is None:  # pragma: no cover
+        return np.linalg.eigvalsh(a)
+    return _EIGVALSH_LO(a, signature="d->d")
+
+
+def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.linalg.eigh(a)`` as :func:`eigvalsh`: eigenvalues (..., n) ascending and
+    unit eigenvectors (..., n, n) (columns), NaN where LAPACK fails."""
+    if _EIGH_LO is None:  # pragma: no cover
+        w, v = np.linalg.eigh(a)
+        return w, v
+    w, v = _EIGH_LO(a, signature="d->dd")
+    return w, v

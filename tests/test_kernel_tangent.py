@@ -2,8 +2,10 @@
 tangent basis") against eqs. (9)-(10) as written (:func:`hess_delta` with
 :func:`finger_curvature_under_load`), which the finite-difference tests check.
 
-The two are the same formula with the 3x3 products reduced to 2x2 ones, so they agree to
-round-off: 1e-12 of each Hessian's largest entry (seen: below 2e-14).
+The two are the same formula, the 3x3 products reduced to closed-form 2x2 ones and those
+written as a ratio of quadratics in the overlap (docs/equations.md "Overlap Hessians as a
+ratio of quadratics"), so they agree to round-off: 1e-12 of each Hessian's largest entry
+(seen: below 4e-14 over 400 random sets of seven contacts).
 """
 
 from __future__ import annotations
@@ -88,8 +90,9 @@ def test_curvature_with_a_normal_part_is_not_planned():
 
 
 def test_kernel_fallback_agrees():
-    """kernel.hessians through the tangent plan and through eq. (9) as written (the
-    fallback) agree on a shipped example, pads and point contacts alike."""
+    """kernel.hessians through the closed form (one product for all contacts) and
+    through eq. (9) as written (the fallback) agree on a shipped example, pads and point
+    contacts alike; the pads' constant Hessians to the bit."""
     import dataclasses
 
     from fixstiff import kernel, load_fixture
@@ -103,9 +106,13 @@ def test_kernel_fallback_agrees():
         assert plan.tangent is not None
         delta = np.geomspace(1e-7, 1e-5, 3)[:, None] * np.ones(cs.k)
         H = kernel.hessians(cs, delta, plan=plan)
-        ref = kernel.hessians(cs, delta, plan=dataclasses.replace(plan, tangent=None))
+        assert plan.coefficients is not None
+        written = dataclasses.replace(plan, tangent=None, coefficients=None)
+        ref = kernel.hessians(cs, delta, plan=written)
         scale = np.abs(ref).max(axis=(-2, -1), keepdims=True)
         assert np.all(np.abs(H - ref) <= RTOL * scale)
+        flat = cs.pads | cs.lines
+        assert np.array_equal(H[:, flat], ref[:, flat])
 
 
 def test_tangent_bases_is_tangent_basis_to_the_bit():

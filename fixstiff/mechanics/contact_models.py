@@ -12,7 +12,7 @@ so one small class serves them all, with arrays ``c`` and ``p`` of one entry per
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +33,9 @@ class StiffnessLaw:
 
     c: np.ndarray
     p: np.ndarray
+    _pc: np.ndarray = field(init=False, repr=False, compare=False)
+    _p_minus_1: np.ndarray = field(init=False, repr=False, compare=False)
+    _inv_p: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         c = np.atleast_1d(np.asarray(self.c, dtype=float))
@@ -43,6 +46,10 @@ class StiffnessLaw:
             raise ContactError("power-law exponent must be >= 1", value=p, expected="p >= 1")
         object.__setattr__(self, "c", c)
         object.__setattr__(self, "p", p)
+        # the exponents' constants, which the kernel would otherwise recompute per call
+        object.__setattr__(self, "_pc", p * c)
+        object.__setattr__(self, "_p_minus_1", p - 1.0)
+        object.__setattr__(self, "_inv_p", 1.0 / p)
 
     def f(self, delta: np.ndarray) -> np.ndarray:
         """F : (..., k) float [N] -- contact force at overlap ``delta`` [m] (eq. 2)."""
@@ -50,11 +57,11 @@ class StiffnessLaw:
 
     def df(self, delta: np.ndarray) -> np.ndarray:
         """f' : (..., k) float [N/m] -- contact stiffness ``df/d delta`` (eq. 7)."""
-        return self.p * self.c * np.asarray(delta, dtype=float) ** (self.p - 1.0)
+        return self._pc * np.asarray(delta, dtype=float) ** self._p_minus_1
 
     def finv(self, force: np.ndarray) -> np.ndarray:
         """delta : (..., k) float [m] -- overlap that carries ``force`` [N] (Section IV-A)."""
-        return (np.asarray(force, dtype=float) / self.c) ** (1.0 / self.p)
+        return (np.asarray(force, dtype=float) / self.c) ** self._inv_p
 
     def energy(self, delta: np.ndarray) -> np.ndarray:
         """Elastic energy [J] of each contact, ``int_0^delta f`` (eq. 5)."""

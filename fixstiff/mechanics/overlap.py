@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import ContactError
-from fixstiff.linalg import hat, sym, tangent_inverse
+from fixstiff.linalg import hat, outer_packed, pack, packed_indices, sym, tangent_inverse
 
 
 def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -174,9 +174,64 @@ def tangent_hessian(
     return TangentHessian(alpha, b, C, E)
 
 
-_EYE2 = np.eye(2)
-#: Signs that turn a symmetric 2x2 matrix reversed along both axes into its adjugate.
-_ADJUGATE_SIGNS = np.array([[1.0, -1.0], [-1.0, 1.0]])
+#: The pairs (r, s), r <= s, of the symmetrised inner matrix of eq. (9) whose entries
+#: multiply ``c_r c_s^T + c_s c_r^T`` (``c_r c_r^T`` on the diagonal); rows 0, 1 of C are
+#: ``[t_j, p x t_j]``, rows 2, 3 ``[0, t_j x N]``.
+_INNER_PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3))
+#: Powers of the overlap in the numerators and the denominator of the closed form.
+_POWERS = np.arange(3.0)
+
+
+def hessian_coefficients(plan: TangentHessian) -> np.ndarray:
+    """(..., k, 3, 22) float -- eqs. (9)-(10) at k point contacts as a ratio of quadratics
+    in the overlap (docs/equations.md "Overlap Hessians as a ratio of quadratics"): with
+    ``D = (1, delta, delta^2)``, ``D @ coefficients`` is the Hessian's packed upper
+    triangle (21 entries, :func:`fixstiff.linalg.packed_indices`) times its denominator,
+    which is the last entry."""
+    alpha, b, C, E = plan.alpha, plan.b, plan.C, plan.E
+    a0, a1 = alpha[..., 0], alpha[..., 1]
+    b00, b01, b11 = b[..., 0, 0], b[..., 0, 1], b[..., 1, 1]
+    detb = b00 * b11 - b01 * b01
+    o, z = np.ones_like(a0), np.zeros_like(a0)
+    # numerators of sym(inner)'s entries (_INNER_PAIRS order) and of det(abar + b), over
+    # the monomials (1, abar_0, abar_1, abar_0 abar_1) (rows)
+    Q = np.stack(
+        [  # X00,   X01,  X11,   X02,  X03,  X12,  X13,  X22,  X23,  X33,  det
+            np.stack([z, z, z, z, z, z, z, b11, -b01, b00, detb], axis=-1),
+            np.stack([-detb, z, z, b11, -b01, z, z, z, z, o, b11], axis=-1),
+            np.stack([z, z, -detb, z, z, -b01, b00, o, z, z, b00], axis=-1),
+            np.stack([-b00, -b01, -b11, o, z, z, o, z, z, z, o], axis=-1),
+        ],
+        axis=-2,
+    )
+    c = [C[..., r, :] for r in range(4)]
+    M = np.stack(
+        [outer_packed(c[r]) if r == s else outer_packed(c[r], c[s]) for r, s in _INNER_PAIRS],
+        axis=-2,
+    )  # (..., k, 10, 21)
+    det = Q[..., 10:]
+    num = Q[..., :10] @ M + det * pack(E)[..., None, :]
+    # abar_j = alpha_j / g_j with g_j = 1 - delta alpha_j: times g_0 g_1 the monomials are
+    # g_0 g_1, alpha_0 g_1, alpha_1 g_0, alpha_0 alpha_1 -- quadratics in delta (rows)
+    p = a0 * a1
+    mono = np.stack(
+        [
+            np.stack([o, a0, a1, p], axis=-1),
+            np.stack([-(a0 + a1), -p, -p, z], axis=-1),
+            np.stack([p, z, z, z], axis=-1),
+        ],
+        axis=-2,
+    )
+    return mono @ np.concatenate([num, det], axis=-1)
+
+
+def packed_hessians(coefficients: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """(..., k, P) float -- packed overlap Hessians at overlaps ``delta`` (..., k) [m] from
+    ``coefficients`` (..., k, 3, P + 1) (:func:`hessian_coefficients`: a numerator
+    quadratic in delta per entry, the denominator last)."""
+    D = np.asarray(delta, dtype=float)[..., None, None] ** _POWERS
+    num = (D @ coefficients)[..., 0, :]
+    return num[..., :-1] / num[..., -1:]
 
 
 def hess_delta_tangent(
@@ -184,28 +239,12 @@ def hess_delta_tangent(
 ) -> np.ndarray:
     """Overlap Hessians (..., k, 6, 6) of eqs. (9)-(10) from a :class:`TangentHessian` at
     overlaps ``delta`` (..., k) [m] -- :func:`hess_delta` with ``L_Abar`` of
-    :func:`finger_curvature_under_load`, its 3x3 products reduced to closed-form 2x2 ones.
-
-    In the fingertip's principal basis ``abar = alpha / (1 - delta alpha)`` (Sec. IV-C)
-    is diagonal; ``z = (abar + b)^-1`` (E4) is the 2x2 adjugate over the determinant and
-    ``y = abar z``, so eq. (9)'s inner matrix is ``[[-y b, y], [y^T, z]]`` and the
-    Hessian ``E + C^T inner C``, symmetrised against round-off.
-    """
+    :func:`finger_curvature_under_load`, in the closed form of
+    :func:`hessian_coefficients` (``exact=False``: the undeformed tip, delta = 0 in
+    L_Abar).  Symmetric to the bit."""
     d = np.asarray(delta, dtype=float)
-    alpha, b = plan.alpha, plan.b
-    a = alpha / (1.0 - d[..., None] * alpha) if exact else np.broadcast_to(alpha, d.shape + (2,))
-    S = b + a[..., None] * _EYE2
-    det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
-    z = S[..., ::-1, ::-1] * _ADJUGATE_SIGNS / det[..., None, None]
-    y = a[..., :, None] * z
-    inner = np.empty(d.shape + (4, 4))
-    inner[..., :2, :2] = -(y @ b)
-    inner[..., :2, 2:] = y
-    inner[..., 2:, :2] = np.swapaxes(y, -1, -2)
-    inner[..., 2:, 2:] = z
-    C = np.broadcast_to(plan.C, d.shape + (4, 6))
-    H = (np.swapaxes(C, -1, -2) @ inner) @ C
-    return sym(H) + plan.E
+    H = packed_hessians(hessian_coefficients(plan), d if exact else np.zeros_like(d))
+    return H[..., packed_indices(6)[2]]
 
 
 def hess_delta_planar(

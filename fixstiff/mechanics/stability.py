@@ -12,12 +12,14 @@ to the matrices themselves, so the verdict does not depend on the choice of k_c 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from fixstiff.errors import ContactError
+from fixstiff.linalg import eigh, eigvalsh
 from fixstiff.tolerances import DEFAULT, Tolerances
 from fixstiff.vocabulary import StabilityClass
 
@@ -96,19 +98,29 @@ def classify_eigenvalues(
         Eigenvalues within ``+-zero`` count as zero (one threshold, or one per case).
     """
     lam = np.asarray(lam)
-    out = np.where(lam < -zero, 2, np.where(lam <= zero, 3, np.where(lam1_min > zero, 0, 1)))
-    return out
+    # the innermost choice is 0 (K~1 definite) or 1 (singular): lam1_min <= zero itself
+    return np.where(lam < -zero, 2, np.where(lam <= zero, 3, np.asarray(lam1_min) <= zero))
 
 
 def classify_batch(
     K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT, *, vectors: bool = False
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-    """Eigen-analysis and class of B grasps from K~1 and K~ = K~1 + K~2.
+    """Eigen-analysis and class of B grasps from K~1 and K~ = K~1 + K~2, (B, n, n) float
+    (dimensionless): :func:`classify_stacked` of the two side by side."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return classify_stacked(np.stack([K_scaled, K1_scaled], axis=1), tol, vectors=vectors)
+
+
+def classify_stacked(
+    both: np.ndarray, tol: Tolerances = DEFAULT, *, vectors: bool = False
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """Eigen-analysis and class of B grasps from K~ and K~1 (scaled stiffness matrices).
 
     Parameters
     ----------
-    K1_scaled, K_scaled : (B, n, n) float
-        Scaled stiffness matrices (dimensionless).
+    both : (B, 2, n, n) float
+        ``both[:, 0]`` K~ and ``both[:, 1]`` K~1 (dimensionless), so that one LAPACK call
+        does both, each matrix on its own.
     vectors : bool
         Also the eigenvectors of K~ and K~1.
 
@@ -130,24 +142,29 @@ def classify_batch(
     Raises
     ------
     ContactError
-        A scaled matrix is not finite (k_c or l_c far out of range).
+        A scaled matrix is not finite (k_c or l_c far out of range): LAPACK's NaN
+        eigenvalues (call it under ``np.errstate(over="ignore", invalid="ignore",
+        divide="ignore")``, as ``numpy.linalg`` does, to silence the warnings they come
+        with).
     """
     vec = vec1 = None
-    both = np.array([K_scaled, K1_scaled])  # one LAPACK call, each matrix on its own
     if vectors:
-        lams, (vec, vec1) = np.linalg.eigh(both)
+        lams, vecs = eigh(both)
+        vec, vec1 = vecs[:, 0], vecs[:, 1]
     else:
-        lams = np.linalg.eigvalsh(both)
-    lam, lam1 = lams
-    if not np.isfinite(lams).all():
+        lams = eigvalsh(both)
+    # zero_threshold of the two at once; a NaN or inf eigenvalue makes it, and so the
+    # largest threshold, not finite (maximum propagates NaN)
+    zero = tol.eig_zero * np.maximum.reduce(np.abs(lams), axis=(-2, -1))
+    if not math.isfinite(np.maximum.reduce(zero, axis=None, initial=0.0)):
         raise ContactError(
             "the scaled stiffness matrix is not finite: k_c or l_c is out of "
             "range for this fixture",
             field="l_c",
-            value=(float(np.nanmax(np.abs(K_scaled))),),
+            value=(float(np.nanmax(np.abs(both[:, 0]))),),
             expected="k_c of the order of the contact stiffnesses and l_c of the part's size",
         )
-    zero = zero_threshold(lam1, lam, tol)
+    lam, lam1 = lams[:, 0], lams[:, 1]
     cls = classify_eigenvalues(lam[..., 0], lam1[..., 0], zero)
     return lam, vec, lam1, vec1, zero, cls
 
