@@ -16,7 +16,15 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.linalg import dof_indices, length_scaling, outer_packed, pack, packed_indices
+from fixstiff.geometry.surface import tangent_bases
+from fixstiff.linalg import (
+    cross,
+    dof_indices,
+    length_scaling,
+    outer_packed,
+    pack,
+    packed_indices,
+)
 from fixstiff.mechanics import statics
 from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
@@ -137,8 +145,11 @@ class HessianPlan:
     coefficients: np.ndarray | None = None
 
 
-def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
-    """The :class:`HessianPlan` of a contact set."""
+def hessian_plan(
+    cs: ContactSet, tol: Tolerances = DEFAULT, bases: np.ndarray | None = None
+) -> HessianPlan:
+    """The :class:`HessianPlan` of a contact set (``bases``: the tangent bases of its
+    normals, :func:`fixstiff.geometry.surface.tangent_bases`, when known)."""
     kappa_max = max_tip_curvature(cs.L_A)
     springs = bool(np.any(cs.compliance > 0))
     controlled = bool(np.any(cs.controlled))
@@ -178,6 +189,7 @@ def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
         cs.L_A[..., point, :, :],
         cs.L_B[..., point, :, :],
         tol.tangent_operator,
+        None if bases is None else bases[..., point, :, :],
     )
     coefficients = None
     if tangent is not None:
@@ -225,6 +237,9 @@ def build(
     pts = None if points is None else np.asarray(points, float)
     grad = grad_delta(cs.p, cs.N)[..., dof]
     K_g = np.zeros((n, n)) if K_g is None else np.asarray(K_g, float)
+    bases = None  # the normals' tangent bases, shared by the plan, tilt and tangent rows
+    if not cs.planar:
+        bases = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
     return Kernel(
         cs=cs,
         planar=cs.planar,
@@ -239,9 +254,9 @@ def build(
         tol=tol,
         tilt_rows=np.zeros((cs.k, 2, n))
         if cs.planar
-        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[..., dof],
-        tangent_rows=tangent_rows(cs)[..., dof],
-        plan=hessian_plan(cs, tol),
+        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis, bases)[..., dof],
+        tangent_rows=tangent_rows(cs, bases)[..., dof],
+        plan=hessian_plan(cs, tol, bases),
         length=length_scaling(cs.planar, l_c if np.ndim(l_c) else float(l_c)),
         grad_outer=outer_packed(grad),
         K_g_packed=pack(K_g),
@@ -249,17 +264,18 @@ def build(
     )
 
 
-def tangent_rows(cs: ContactSet) -> np.ndarray:
+def tangent_rows(cs: ContactSet, bases: np.ndarray | None = None) -> np.ndarray:
     """(..., k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
     displacement ``t_j . (d + theta x p)`` at each contact (docs/equations.md
-    "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row."""
-    from fixstiff.geometry.surface import tangent_bases
-
+    "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row.
+    ``bases``: the normals' :func:`fixstiff.geometry.surface.tangent_bases` when known."""
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
-    else:
+    elif bases is None:
         T = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
-    return np.concatenate([T, np.cross(cs.p[..., None, :], T)], axis=-1)
+    else:
+        T = bases
+    return np.concatenate([T, cross(cs.p[..., None, :], T)], axis=-1)
 
 
 @dataclass(frozen=True)

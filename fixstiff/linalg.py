@@ -40,6 +40,16 @@ def hat(v: np.ndarray) -> np.ndarray:
     )
 
 
+_NEXT, _PREV = (1, 2, 0), (2, 0, 1)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of (..., 3) vectors (broadcast), to the bit -- the same products
+    and differences, ``a1 b2 - a2 b1`` etc. -- as two index gathers instead of
+    ``np.cross``'s Python-level axis handling (~15 us on small arrays)."""
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+
+
 def sym(a: np.ndarray) -> np.ndarray:
     """(A)_s = (A + A^T) / 2 over the last two axes (notation of eq. 9)."""
     return 0.5 * (a + np.swapaxes(a, -1, -2))
@@ -89,7 +99,8 @@ def length_scaling(planar: bool, l_c: float | np.ndarray) -> np.ndarray:
         ]
     if planar:
         return np.array([1.0, 1.0, 1.0 / l_c])
-    return np.r_[np.ones(3), np.full(3, 1.0 / l_c)]
+    r = 1.0 / l_c
+    return np.array([1.0, 1.0, 1.0, r, r, r])
 
 
 @cache

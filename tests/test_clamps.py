@@ -130,8 +130,16 @@ def test_lift_off_factor_against_bisection_on_the_reference():
     lo, hi, q_lo = 0.0, 1.0, q_base
 
     def held(s, q0):
-        q = ref.equilibrium(q0, s)
-        return min(ref.force(q, i) for i in range(6)) > 0, q
+        # the reference's root finder does not say when it fails, and from a start a few
+        # ulps away it can end at a point that is no equilibrium (gradient 1-40 N near
+        # the factor) where all forces happen to be positive: only a converged solve
+        # (gradient below 1e-3 N, seen 1e-7-3e-6) counts; none from the last held pose or
+        # the seated one counts as not held (past lift-off the reference has none)
+        for start in (q0, q_base):
+            q = ref.equilibrium(start, s)
+            if np.abs(ref.gradient(q, s)).max() < 1e-3:
+                return min(ref.force(q, i) for i in range(6)) > 0, q
+        return False, q0
 
     while hi - lo > 1e-7:
         mid = 0.5 * (lo + hi)

@@ -130,3 +130,11 @@ def test_a_stiffness_out_of_range_is_named():
     tiny = dataclasses.replace(kern, k_c=1e-310)
     with pytest.raises(ContactError, match="scaled stiffness matrix is not finite"):
         kernel.evaluate(tiny, F)
+
+
+def test_cross_is_numpy_cross_to_the_bit():
+    rng = np.random.default_rng(9)
+    a = rng.normal(size=(5, 1, 3)) * rng.choice([1e-8, 1.0, 1e6], size=(5, 1, 1))
+    b = rng.normal(size=(4, 3))
+    assert np.array_equal(linalg.cross(a, b), np.cross(a, b))
+    assert np.array_equal(linalg.cross(b, a), np.cross(b, a))

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import ContactError
-from fixstiff.linalg import hat, outer_packed, pack, packed_indices, sym, tangent_inverse
+from fixstiff.linalg import cross, hat, pack, packed_indices, sym, tangent_inverse
 
 
 def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -30,7 +30,7 @@ def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
     (..., k, 6) float [1, m]
         One gradient per row; ``-grad delta_i`` is the unit contact wrench.
     """
-    return -np.concatenate([N, np.cross(p, N)], axis=-1)
+    return -np.concatenate([N, cross(p, N)], axis=-1)
 
 
 def finger_curvature_under_load(
@@ -142,16 +142,22 @@ class TangentHessian:
 
 
 def tangent_hessian(
-    p: np.ndarray, N: np.ndarray, L_A: np.ndarray, L_B: np.ndarray, rtol: float
+    p: np.ndarray,
+    N: np.ndarray,
+    L_A: np.ndarray,
+    L_B: np.ndarray,
+    rtol: float,
+    bases: np.ndarray | None = None,
 ) -> TangentHessian | None:
     """The :class:`TangentHessian` of k contacts (``p, N`` (..., k, 3), ``L_A, L_B``
-    (..., k, 3, 3); leading axes: variants of a fixture), or None when a curvature matrix
-    does not act on the tangent plane alone (``L N != 0`` or not symmetric, to ``rtol`` of
+    (..., k, 3, 3); leading axes: variants of a fixture; ``bases`` their
+    :func:`fixstiff.geometry.surface.tangent_bases` when known), or None when a curvature
+    matrix does not act on the tangent plane alone (``L N != 0`` or not symmetric, to ``rtol`` of
     its norm): :func:`hess_delta` then applies as written."""
     from fixstiff.geometry.surface import tangent_bases
 
     lead = p.shape[:-1]
-    T0 = tangent_bases(N).reshape(lead + (2, 3))
+    T0 = (tangent_bases(N) if bases is None else bases).reshape(lead + (2, 3))
     T0t = np.swapaxes(T0, -1, -2)
     alpha, R = np.linalg.eigh(T0 @ L_A @ T0t)  # principal frame of the fingertip
     T = np.swapaxes(R, -1, -2) @ T0
@@ -166,8 +172,8 @@ def tangent_hessian(
     # rows [t_j, p x t_j] and [0, t_j x N]
     C = np.zeros(lead + (4, 6))
     C[..., :2, :3] = T
-    C[..., :2, 3:] = np.cross(p[..., None, :], T)
-    C[..., 2:, 3:] = np.cross(T, N[..., None, :])
+    C[..., :2, 3:] = cross(p[..., None, :], T)
+    C[..., 2:, 3:] = cross(T, N[..., None, :])
     # P^T [[O, O], [O, X]] P = [[O, O], [O, X]]: P's second block row is [O, I]
     E = np.zeros(lead + (6, 6))
     E[..., 3:, 3:] = sym(np.swapaxes(hat(N), -1, -2) @ hat(p))
@@ -178,6 +184,8 @@ def tangent_hessian(
 #: multiply ``c_r c_s^T + c_s c_r^T`` (``c_r c_r^T`` on the diagonal); rows 0, 1 of C are
 #: ``[t_j, p x t_j]``, rows 2, 3 ``[0, t_j x N]``.
 _INNER_PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3))
+_PAIR_R, _PAIR_S = (np.array(i) for i in zip(*_INNER_PAIRS))
+_PAIR_WEIGHT = np.where(_PAIR_R == _PAIR_S, 0.5, 1.0)[:, None]
 #: Powers of the overlap in the numerators and the denominator of the closed form.
 _POWERS = np.arange(3.0)
 
@@ -204,11 +212,11 @@ def hessian_coefficients(plan: TangentHessian) -> np.ndarray:
         ],
         axis=-2,
     )
-    c = [C[..., r, :] for r in range(4)]
-    M = np.stack(
-        [outer_packed(c[r]) if r == s else outer_packed(c[r], c[s]) for r, s in _INNER_PAIRS],
-        axis=-2,
-    )  # (..., k, 10, 21)
+    # c_r c_s^T + c_s c_r^T of every pair at once, packed: (..., k, 10, 21); the diagonal
+    # pairs' sum is 2 c_r c_r^T, halved exactly
+    rows, cols, _ = packed_indices(6)
+    cr, cs = C[..., _PAIR_R, :], C[..., _PAIR_S, :]
+    M = (cr[..., rows] * cs[..., cols] + cs[..., rows] * cr[..., cols]) * _PAIR_WEIGHT
     det = Q[..., 10:]
     num = Q[..., :10] @ M + det * pack(E)[..., None, :]
     # abar_j = alpha_j / g_j with g_j = 1 - delta alpha_j: times g_0 g_1 the monomials are
@@ -382,7 +390,7 @@ def hess_delta_line(
         return H
     kA, kB = 1.0 / R, np.asarray(kappa_B, float)
     s = kA + kB
-    b = np.cross(N, axis)
+    b = cross(N, axis)
     Ttt = -(kA * kB / s)[:, None, None] * b[:, :, None] * b[:, None, :]
     Ttr = -(kB / s)[:, None, None] * b[:, :, None] * axis[:, None, :]  # (kA/s - 1) b a^T
     Trr = aa / s[:, None, None]
@@ -399,27 +407,31 @@ def hess_delta_line(
 
 
 def tilt_rows(
-    N: np.ndarray, line_axis: np.ndarray | None = None, pad_axis: np.ndarray | None = None
+    N: np.ndarray,
+    line_axis: np.ndarray | None = None,
+    pad_axis: np.ndarray | None = None,
+    bases: np.ndarray | None = None,
 ) -> np.ndarray:
     """(..., k, 2, 6) float -- a contact's tilts as rows over the DOF: a pad's rotations
     about the two tangent axes of its face, ``[0, t_j]`` (a rectangular pad's, ``pad_axis``
     (k, 3) finite: about its side w's direction a and about ``N x a``); a line
     contact's (``line_axis`` (k, 3) finite) one rotation about ``N x a``, the in-plane
     axis across the line, and a zero row (the tilting springs act on them).  ``N`` (...,
-    k, 3): leading axes are variants of a fixture."""
+    k, 3): leading axes are variants of a fixture; ``bases``: their
+    :func:`fixstiff.geometry.surface.tangent_bases` when known."""
     from fixstiff.geometry.surface import tangent_bases
 
-    T = tangent_bases(N).reshape(N.shape[:-1] + (2, 3))
+    T = (tangent_bases(N) if bases is None else bases.copy()).reshape(N.shape[:-1] + (2, 3))
     if pad_axis is not None:
         rect = np.all(np.isfinite(pad_axis), axis=-1)
         if np.any(rect):  # np.cross costs more than the rest: only where there is one
             a = np.nan_to_num(pad_axis)
             T[..., rect, 0, :] = a[rect]
-            T[..., rect, 1, :] = np.cross(N, a)[..., rect, :]
+            T[..., rect, 1, :] = cross(N, a)[..., rect, :]
     if line_axis is not None:
         line = np.all(np.isfinite(line_axis), axis=-1)
         if np.any(line):
-            across = np.cross(N, np.nan_to_num(line_axis))
+            across = cross(N, np.nan_to_num(line_axis))
             T[..., line, 0, :] = across[..., line, :]
             T[..., line, 1, :] = 0.0
     rows = np.zeros(N.shape[:-1] + (2, 6))

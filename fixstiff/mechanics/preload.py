@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import EquilibriumError
-from fixstiff.linalg import length_scaling
+from fixstiff.linalg import cross, length_scaling
 from fixstiff.tolerances import DEFAULT, Tolerances
 
 
@@ -49,7 +49,7 @@ class Preload:
 def unit_wrenches(p: np.ndarray, N: np.ndarray, dof: np.ndarray) -> np.ndarray:
     """W : (n, k) float [1, m] -- generating wrenches ``(N_i, p_i x N_i)`` as columns,
     restricted to the analysed DOF (Lemma 4.2)."""
-    return np.hstack([N, np.cross(p, N)])[:, dof].T
+    return np.hstack([N, cross(p, N)])[:, dof].T
 
 
 def _null_space(Ws: np.ndarray, tol: Tolerances) -> np.ndarray:
