@@ -172,6 +172,7 @@ def bench_closed_form(cfg) -> dict:
 #: Issue 18: one K for seven contacts >= 1000x faster than the FD Hessian, a whole
 #: analytic ``analyze`` >= 100x.
 KERNEL_RATIO_TARGET = 1000.0
+KERNEL_TIME_TARGET = 50e-6  # issue 18: one K of seven contacts [s]
 ANALYZE_RATIO_TARGET = 100.0
 #: Batch of the batched per-K time (the sweep's chunk).
 KERNEL_BATCH = 4096
@@ -183,6 +184,20 @@ def seconds(t: float) -> str:
 
 def met(ok: bool) -> str:
     return "met" if ok else "**NOT met**"
+
+
+def python_calls(fn, n: int) -> float:
+    """Python-level function calls (cProfile's count, C functions included) per call of
+    ``fn``, over n calls."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(n):
+        fn()
+    prof.disable()
+    return pstats.Stats(prof).total_calls / n
 
 
 def bench_kernel_target(cfg) -> dict:
@@ -237,8 +252,9 @@ def bench_kernel_target(cfg) -> dict:
             "`kernel.evaluate`, batch of one",
             t["kernel"].fmt(),
             ratio(t["fd"].median, t["kernel"].median),
-            f">= {KERNEL_RATIO_TARGET:g}x",
-            met(r_kernel >= KERNEL_RATIO_TARGET),
+            f">= {KERNEL_RATIO_TARGET:g}x; <= {KERNEL_TIME_TARGET * 1e6:g} us",
+            f"{met(r_kernel >= KERNEL_RATIO_TARGET)}; "
+            f"{met(t['kernel'].median <= KERNEL_TIME_TARGET)}",
         ],
         [
             f"`kernel.evaluate`, batch of {KERNEL_BATCH}, per K",
@@ -266,7 +282,16 @@ def bench_kernel_target(cfg) -> dict:
     ]
     say(table(["method", "time per K", "FD time / this", "target", ""], rows, "lrrrl"))
     say()
+    # what the load of a shared machine does not change: Python-level calls (cProfile)
+    calls_k = python_calls(lambda: kernel.evaluate(kern, F[None]), 200)
+    calls_u = python_calls(lambda: analyze(unloaded), 20)
+    say(
+        f"Python-level calls (cProfile): {calls_k:.0f} per K (batch of one), "
+        f"{calls_u:.0f} per `analyze` without the loads.\n"
+    )
     return {
+        "calls_kernel": calls_k,
+        "calls_unloaded": calls_u,
         "kernel": t["kernel"],
         "per_k": per_k,
         "analyze": t["analyze"],
