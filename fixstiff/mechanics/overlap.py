@@ -186,6 +186,42 @@ def tangent_hessian(
 _INNER_PAIRS = ((0, 0), (0, 1), (1, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3), (3, 3))
 _PAIR_R, _PAIR_S = (np.array(i) for i in zip(*_INNER_PAIRS))
 _PAIR_WEIGHT = np.where(_PAIR_R == _PAIR_S, 0.5, 1.0)[:, None]
+
+
+def _signed_selection(entries: dict[tuple[int, int], tuple[int, float]], shape) -> np.ndarray:
+    """(m, prod(shape)) float: output (r, c) of a (shape) table is ``sign * x[i]`` of an
+    m-vector x, ``{(r, c): (i, sign)}`` (exact: one nonzero term per output)."""
+    out = np.zeros((5,) + shape)
+    for (r, c), (i, sign) in entries.items():
+        out[i, r, c] = sign
+    return out.reshape(5, -1)
+
+
+# hessian_coefficients' numerators: features (1, b00, b01, b11, det b); rows the monomials
+# (1, abar_0, abar_1, abar_0 abar_1), columns X00 X01 X11 X02 X03 X12 X13 X22 X23 X33 det:
+# z = adj(S)/det, y = abar z, -(y b) = -(abar det b + abar_0 abar_1 b) on the diagonal
+_NUMERATORS = _signed_selection(
+    {
+        (0, 7): (3, 1.0), (0, 8): (2, -1.0), (0, 9): (1, 1.0), (0, 10): (4, 1.0),
+        (1, 0): (4, -1.0), (1, 3): (3, 1.0), (1, 4): (2, -1.0), (1, 9): (0, 1.0),
+        (1, 10): (3, 1.0),
+        (2, 2): (4, -1.0), (2, 5): (2, -1.0), (2, 6): (1, 1.0), (2, 7): (0, 1.0),
+        (2, 10): (1, 1.0),
+        (3, 0): (1, -1.0), (3, 1): (2, -1.0), (3, 2): (3, -1.0), (3, 3): (0, 1.0),
+        (3, 6): (0, 1.0), (3, 10): (0, 1.0),
+    },
+    (4, 11),
+)  # fmt: skip
+# the monomials times g_0 g_1 over (1, delta, delta^2) (rows) from the terms
+# (1, alpha_0, alpha_1, alpha_0 alpha_1, -(alpha_0 + alpha_1))
+_MONOMIALS = _signed_selection(
+    {
+        (0, 0): (0, 1.0), (0, 1): (1, 1.0), (0, 2): (2, 1.0), (0, 3): (3, 1.0),
+        (1, 0): (4, 1.0), (1, 1): (3, -1.0), (1, 2): (3, -1.0),
+        (2, 0): (3, 1.0),
+    },
+    (3, 4),
+)  # fmt: skip
 #: Powers of the overlap in the numerators and the denominator of the closed form.
 _POWERS = np.arange(3.0)
 
@@ -199,19 +235,11 @@ def hessian_coefficients(plan: TangentHessian) -> np.ndarray:
     alpha, b, C, E = plan.alpha, plan.b, plan.C, plan.E
     a0, a1 = alpha[..., 0], alpha[..., 1]
     b00, b01, b11 = b[..., 0, 0], b[..., 0, 1], b[..., 1, 1]
-    detb = b00 * b11 - b01 * b01
-    o, z = np.ones_like(a0), np.zeros_like(a0)
+    o = np.ones_like(a0)
     # numerators of sym(inner)'s entries (_INNER_PAIRS order) and of det(abar + b), over
-    # the monomials (1, abar_0, abar_1, abar_0 abar_1) (rows)
-    Q = np.stack(
-        [  # X00,   X01,  X11,   X02,  X03,  X12,  X13,  X22,  X23,  X33,  det
-            np.stack([z, z, z, z, z, z, z, b11, -b01, b00, detb], axis=-1),
-            np.stack([-detb, z, z, b11, -b01, z, z, z, z, o, b11], axis=-1),
-            np.stack([z, z, -detb, z, z, -b01, b00, o, z, z, b00], axis=-1),
-            np.stack([-b00, -b01, -b11, o, z, z, o, z, z, z, o], axis=-1),
-        ],
-        axis=-2,
-    )
+    # the monomials (1, abar_0, abar_1, abar_0 abar_1): +-1 times one of these features
+    features = np.stack([o, b00, b01, b11, b00 * b11 - b01 * b01], axis=-1)
+    Q = (features @ _NUMERATORS).reshape(features.shape[:-1] + (4, 11))
     # c_r c_s^T + c_s c_r^T of every pair at once, packed: (..., k, 10, 21); the diagonal
     # pairs' sum is 2 c_r c_r^T, halved exactly
     rows, cols, _ = packed_indices(6)
@@ -222,14 +250,8 @@ def hessian_coefficients(plan: TangentHessian) -> np.ndarray:
     # abar_j = alpha_j / g_j with g_j = 1 - delta alpha_j: times g_0 g_1 the monomials are
     # g_0 g_1, alpha_0 g_1, alpha_1 g_0, alpha_0 alpha_1 -- quadratics in delta (rows)
     p = a0 * a1
-    mono = np.stack(
-        [
-            np.stack([o, a0, a1, p], axis=-1),
-            np.stack([-(a0 + a1), -p, -p, z], axis=-1),
-            np.stack([p, z, z, z], axis=-1),
-        ],
-        axis=-2,
-    )
+    terms = np.stack([o, a0, a1, p, -(a0 + a1)], axis=-1)
+    mono = (terms @ _MONOMIALS).reshape(terms.shape[:-1] + (3, 4))
     return mono @ np.concatenate([num, det], axis=-1)
 
 
