@@ -26,18 +26,18 @@ def generalized_eigh(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return w, inv.T @ y
 
 
+#: hat(v)'s entries +v_i (rows, columns) and the i of each; the transposed places hold -v_i.
+_HAT_PLUS = (np.array([0, 1, 2]), np.array([2, 0, 1]))
+_HAT_PLUS_FROM = np.array([1, 2, 0])
+
+
 def hat(v: np.ndarray) -> np.ndarray:
     """v_hat : (..., 3, 3) float -- the skew matrix with ``hat(v) @ u == cross(v, u)``."""
     v = np.asarray(v, dtype=float)
-    z = np.zeros(v.shape[:-1])
-    return np.stack(
-        [
-            np.stack([z, -v[..., 2], v[..., 1]], axis=-1),
-            np.stack([v[..., 2], z, -v[..., 0]], axis=-1),
-            np.stack([-v[..., 1], v[..., 0], z], axis=-1),
-        ],
-        axis=-2,
-    )
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., _HAT_PLUS[0], _HAT_PLUS[1]] = v[..., _HAT_PLUS_FROM]
+    out[..., _HAT_PLUS[1], _HAT_PLUS[0]] = -v[..., _HAT_PLUS_FROM]
+    return out
 
 
 _NEXT, _PREV = (1, 2, 0), (2, 0, 1)

@@ -138,3 +138,12 @@ def test_cross_is_numpy_cross_to_the_bit():
     b = rng.normal(size=(4, 3))
     assert np.array_equal(linalg.cross(a, b), np.cross(a, b))
     assert np.array_equal(linalg.cross(b, a), np.cross(b, a))
+
+
+def test_hat_is_the_cross_product_matrix_to_the_bit():
+    rng = np.random.default_rng(4)
+    v, u = rng.normal(size=(2, 6, 3))
+    H = linalg.hat(v)
+    assert np.array_equal(H, -np.swapaxes(H, -1, -2))
+    assert np.array_equal(np.diagonal(H, axis1=-2, axis2=-1), np.zeros((6, 3)))
+    np.testing.assert_allclose((H @ u[..., None])[..., 0], np.cross(v, u), rtol=0, atol=1e-15)

@@ -141,6 +141,11 @@ class TangentHessian:
     E: np.ndarray
 
 
+def _frobenius(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(a, axis=(-2, -1))`` of real (..., m, n) a, the same sum."""
+    return np.sqrt(np.add.reduce(a * a, axis=(-2, -1)))
+
+
 def tangent_hessian(
     p: np.ndarray,
     N: np.ndarray,
@@ -165,8 +170,8 @@ def tangent_hessian(
     b = T @ L_B @ Tt
     b = 0.5 * (b + np.swapaxes(b, -1, -2))
     for L, m in ((L_A, alpha[..., :, None] * np.eye(2)), (L_B, b)):
-        scale = np.maximum(np.linalg.norm(L, axis=(-2, -1)), np.finfo(float).tiny)
-        if np.any(np.linalg.norm(L - Tt @ m @ T, axis=(-2, -1)) > rtol * scale):
+        scale = np.maximum(_frobenius(L), np.finfo(float).tiny)
+        if (_frobenius(L - Tt @ m @ T) > rtol * scale).any():
             return None
     # C = blockdiag(T, T) M P of eqs. (9)-(10) = [[T, -T p_hat], [O, T N_hat]] (T N = 0):
     # rows [t_j, p x t_j] and [0, t_j x N]
