@@ -440,10 +440,10 @@ def evaluate(
     # each over the contacts
     B = F.shape[0]
     packed = np.empty((B, 3, hess.shape[-1]))
-    np.matmul(df[:, None, :], GG, out=packed[:, 1:2])
+    _contact_sum(df, GG, out=packed[:, 1:2])
     if plan.tilting:
         packed[:, 1] += pack(tilt_stiffness(kern, F, df))
-    np.matmul(F[:, None, :], hess, out=packed[:, 2:3])
+    _contact_sum(F, hess, out=packed[:, 2:3])
     np.add(packed[:, 1], packed[:, 2], out=packed[:, 0])
     packed[:, 0] += kern.K_g_packed
     if kern.k_c:
@@ -500,10 +500,13 @@ def _classify(
         raise
 
 
-def _contact_sum(weights: np.ndarray, packed: np.ndarray) -> np.ndarray:
-    """(B, P) -- ``sum_i weights_i packed_i`` over the contacts: weights (B, k), packed
-    matrices (k, P) or (B, k, P); the summands of eq. (7)."""
-    return (weights[:, None, :] @ packed)[:, 0]
+def _contact_sum(
+    weights: np.ndarray, packed: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """(B, 1, P) -- ``sum_i weights_i packed_i`` over the contacts: weights (B, k), packed
+    matrices (k, P) or (B, k, P); the summands of eq. (7).  ``out`` (B, 1, P): where to
+    write it."""
+    return np.matmul(weights[:, None, :], packed, out=out)
 
 
 def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
@@ -512,7 +515,7 @@ def K2_undeformed(kern: Kernel, state: State) -> np.ndarray:
     if not kern.exact:
         return state.K2
     hess = _packed_hessians(kern.cs, state.delta, False, kern.plan)
-    return _contact_sum(state.forces, hess)[..., kern.full_index]
+    return _contact_sum(state.forces, hess)[:, 0][..., kern.full_index]
 
 
 def displacement(kern: Kernel, twists: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

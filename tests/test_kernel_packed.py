@@ -147,3 +147,13 @@ def test_hat_is_the_cross_product_matrix_to_the_bit():
     assert np.array_equal(H, -np.swapaxes(H, -1, -2))
     assert np.array_equal(np.diagonal(H, axis1=-2, axis2=-1), np.zeros((6, 3)))
     np.testing.assert_allclose((H @ u[..., None])[..., 0], np.cross(v, u), rtol=0, atol=1e-15)
+
+
+def test_undeformed_K2_is_the_state_K2_of_an_inexact_kernel():
+    """K2_undeformed (Proposition 7.2's L_A for L_Abar) equals K2 of a kernel built with
+    exact=False at the same forces, to the bit: one assembly."""
+    kern, F = _kernel("housing_7fixel")
+    st = kernel.evaluate(kern, F)
+    inexact = kernel.evaluate(dataclasses.replace(kern, exact=False), F)
+    assert np.array_equal(kernel.K2_undeformed(kern, st), inexact.K2)
+    assert not np.array_equal(inexact.K2, st.K2)  # L_Abar differs from L_A under load

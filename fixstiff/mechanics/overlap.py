@@ -193,9 +193,12 @@ _PAIR_R, _PAIR_S = (np.array(i) for i in zip(*_INNER_PAIRS))
 _PAIR_WEIGHT = np.where(_PAIR_R == _PAIR_S, 0.5, 1.0)[:, None]
 
 
-def _signed_selection(entries: dict[tuple[int, int], tuple[int, float]], shape) -> np.ndarray:
-    """(m, prod(shape)) float: output (r, c) of a (shape) table is ``sign * x[i]`` of an
-    m-vector x, ``{(r, c): (i, sign)}`` (exact: one nonzero term per output)."""
+def _signed_selection(
+    entries: dict[tuple[int, int], tuple[int, float]], shape: tuple[int, int]
+) -> np.ndarray:
+    """(5, prod(shape)) float: ``x @`` it is a (shape) table whose entry (r, c) is
+    ``sign * x[i]`` of a 5-vector x, ``{(r, c): (i, sign)}``, and 0 elsewhere (exact: one
+    nonzero term per entry)."""
     out = np.zeros((5,) + shape)
     for (r, c), (i, sign) in entries.items():
         out[i, r, c] = sign
@@ -204,7 +207,8 @@ def _signed_selection(entries: dict[tuple[int, int], tuple[int, float]], shape) 
 
 # hessian_coefficients' numerators: features (1, b00, b01, b11, det b); rows the monomials
 # (1, abar_0, abar_1, abar_0 abar_1), columns X00 X01 X11 X02 X03 X12 X13 X22 X23 X33 det:
-# z = adj(S)/det, y = abar z, -(y b) = -(abar det b + abar_0 abar_1 b) on the diagonal
+# z = adj(S)/det, y = abar z, -(y b)_jj = -(abar_j det b + abar_0 abar_1 b_jj) and
+# -(y b)_01 = -abar_0 abar_1 b01 (docs/equations.md)
 _NUMERATORS = _signed_selection(
     {
         (0, 7): (3, 1.0), (0, 8): (2, -1.0), (0, 9): (1, 1.0), (0, 10): (4, 1.0),
