@@ -19,7 +19,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = ROOT / "tests" / "golden" / "mesh_pipeline.npz"
 #: Shipped meshes and their scales to metres.
-SHIPPED = {"housing": ("fixstiff/examples/housing.stl", 0.001), "plate": ("fixstiff/examples/plate.stl", 0.001)}
+SHIPPED = {
+    "housing": ("fixstiff/examples/housing.stl", 0.001),
+    "plate": ("fixstiff/examples/plate.stl", 0.001),
+}
 
 
 def _icosphere(subdivisions: int, radius: float, centre) -> tuple[np.ndarray, np.ndarray]:
@@ -31,11 +34,10 @@ def _icosphere(subdivisions: int, radius: float, centre) -> tuple[np.ndarray, np
 
 def torture_corners(seed: int = 18) -> np.ndarray:
     """Corners (m, 3, 3) [mm] of a part with every defect the loader repairs: an outer
-    sphere with 10 % of its faces flipped, and zeros written as -1e-20 on some faces
-    (vertex merge), a cavity wound inward, a
-    second body (a box) wound inside out but for one side,
-    an open flat patch, duplicate faces, degenerate faces (a repeated corner, three
-    collinear corners); faces shuffled."""
+    sphere with 10 % of its faces flipped and zeros written as -1e-20 on some faces
+    (vertex merge), a cavity wound inward, a second body (a box) wound inside out but
+    for one side, an open flat patch, duplicate faces, degenerate faces (a repeated
+    corner, three collinear corners); faces shuffled."""
     import trimesh
 
     rng = np.random.default_rng(seed)

@@ -11,7 +11,7 @@ import numpy as np
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh import repair
-from fixstiff.geometry.mesh.arrays import INDEX
+from fixstiff.geometry.mesh.arrays import INDEX, bounds
 from fixstiff.geometry.mesh.part import PartMesh
 from fixstiff.geometry.mesh.read import read_mesh_file
 from fixstiff.geometry.mesh.topology import Topology
@@ -85,7 +85,8 @@ def _build(path: Path, scale: float, field: str, tol: _tolerances.Tolerances) ->
     vertices, faces = read_mesh_file(path, field)
     with np.errstate(over="ignore", invalid="ignore"):  # checked just below
         vertices = vertices * float(scale)
-        ext = vertices.max(axis=0) - vertices.min(axis=0)
+        lo, hi = bounds(vertices)
+        ext = hi - lo
         size = float(np.hypot(np.hypot(ext[0], ext[1]), ext[2]))  # no underflow in squares
     repair.check_size(size, scale, field)
     warnings: list[str] = []

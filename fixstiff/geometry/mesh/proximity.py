@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, in_range
+from fixstiff.geometry.mesh.arrays import INDEX, bounds, in_range, sort_keys, take_rows
 
 #: Points per occupied cell the grid aims at, for points on a surface (occupied cells
 #: ~ (extent / cell)^2): a ball query of a few point spacings reads a few dozen cells.
@@ -48,8 +48,8 @@ class CellGrid:
             self.order = np.empty(0, dtype=INDEX)
             self.pad = 0.0
             return
-        self.lo = points.min(axis=0)
-        extent = float((points.max(axis=0) - self.lo).max())
+        self.lo, hi = bounds(points)
+        extent = float((hi - self.lo).max())
         per_axis = min(MAX_CELLS, max(1, round(math.sqrt(n / CELL_POINTS))))
         self.cell = extent / per_axis if extent > 0 else 1.0
         key = np.zeros(n, dtype=np.int64)
@@ -65,8 +65,8 @@ class CellGrid:
         self.dims = np.array(dims, dtype=np.int64)
         # the box's pad: rounding of (p -+ r - lo) / cell never drops a point at the edge
         self.pad = 1e-12 * float(self.dims.max()) * self.cell
-        self.order = np.argsort(key, kind="stable").astype(INDEX)
-        self.keys = key[self.order]
+        self.keys, order = sort_keys(key)
+        self.order = order.astype(INDEX)
 
     def state(self) -> dict[str, np.ndarray]:
         """The grid as plain arrays (the mesh cache), without its points: ``frame`` (4,)
@@ -232,7 +232,7 @@ class BoundedTree:
         if callable(centres):
             self._centres = centres(order)
         else:
-            self._centres = centres[order] if len(splits) else centres
+            self._centres = take_rows(centres, order) if len(splits) else centres
         if len(splits):  # with one bin the ids are in order: no lookup table
             self._pos = np.empty(len(order), dtype=INDEX)
             self._pos[order] = np.arange(len(order), dtype=INDEX)

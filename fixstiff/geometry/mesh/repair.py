@@ -12,7 +12,16 @@ import math
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, face_data, mix, mm, row_vertex
+from fixstiff.geometry.mesh.arrays import (
+    INDEX,
+    blocks,
+    bounds,
+    face_data,
+    mix,
+    mm,
+    row_vertex,
+    take_rows,
+)
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology
 
@@ -99,7 +108,8 @@ def merge_close(
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    diagonal = float(np.linalg.norm(hi - lo))
     radius = relative * diagonal
     if radius == 0.0 or len(vertices) < 2:
         return vertices, faces.astype(INDEX, copy=False), 0
@@ -124,7 +134,7 @@ def merge_close(
     first = np.full(n_groups, n, dtype=np.int64)
     np.minimum.at(first, label, np.arange(n))
     first, inverse = _first_occurrence(first, label)
-    return vertices[first], inverse[faces], n - n_groups
+    return take_rows(vertices, first), inverse[faces], n - n_groups
 
 
 def drop_degenerate(
@@ -291,7 +301,8 @@ def check_size(size: float, scale: float, field: str) -> None:
 
 def check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> None:
     """Warn when the part size [m] looks like the wrong unit."""
-    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    size = float(np.max(hi - lo))
     low, high = PLAUSIBLE_SIZE
     if size > high:
         hint = "set part.scale: 0.001" if scale == 1.0 else "check part.scale"

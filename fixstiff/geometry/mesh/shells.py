@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mm
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, bounds, mm, take_rows
 from fixstiff.geometry.mesh.proximity import winding_numbers
 from fixstiff.geometry.mesh.topology import Topology
 
@@ -93,20 +93,24 @@ class Shells:
         closed[label[topo.other_rows // 3]] = False
         six_v = np.empty(m)
         for b in blocks(m):
-            v0, v1, v2 = (vertices[faces[b, k]] for k in range(3))
+            v0, v1, v2 = (take_rows(vertices, faces[b, k]) for k in range(3))
             six_v[b] = np.einsum("ij,ij->i", v0, np.cross(v1, v2))
         volume = np.bincount(label, weights=six_v, minlength=n) / 6.0
         del six_v
         if n == 1:  # the common case: nothing to sort or nest
-            lo, hi = vertices.min(axis=0)[None], vertices.max(axis=0)[None]
+            lo, hi = (corner[None] for corner in bounds(vertices))
             order, start = np.arange(m, dtype=INDEX), np.array([0, m])
         else:
             order = np.argsort(label, kind="stable").astype(INDEX)
             start = np.searchsorted(label[order], np.arange(n + 1))
-            corner = vertices[faces]
-            lo = np.minimum.reduceat(corner.min(axis=1)[order], start[:-1], axis=0)
-            hi = np.maximum.reduceat(corner.max(axis=1)[order], start[:-1], axis=0)
-            del corner
+            low, high = np.empty((m, 3)), np.empty((m, 3))  # each face's box
+            for b in blocks(m):
+                corner = take_rows(vertices, faces[b])
+                corner.min(axis=1, out=low[b])
+                corner.max(axis=1, out=high[b])
+            lo = np.minimum.reduceat(take_rows(low, order), start[:-1], axis=0)
+            hi = np.maximum.reduceat(take_rows(high, order), start[:-1], axis=0)
+            del low, high
         shells = cls(
             label=label,
             closed=closed,

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 #: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
@@ -118,25 +118,33 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
     """Binary STL read straight into arrays (trimesh's reader is ~5x slower).
 
     STL repeats each shared vertex with identical floats, so corners are merged on their
-    float32 bit patterns (through a 64-bit hash, collisions checked) and only the unique
-    vertices are converted to float64.  The file is read in blocks into the corner array
-    and the hashes; the hashes are then sorted bucket by bucket (their top bits), which
-    numbers the vertices in hash order as one sort would, with small temporaries.
+    float32 bit patterns and only the unique vertices are converted to float64.  The
+    vertices are numbered in the order of a 64-bit hash of those bits (as every earlier
+    version did: the cleaned mesh and its cache entry stay the same).  One sort finds
+    the groups: each corner's hash with its low bits replaced by the corner's index
+    (``np.sort`` of plain integers is ~5x faster than an ``argsort``, and the index rides
+    along); the full hashes, recomputed in sorted order block by block, confirm that
+    order (two hashes alike in their top bits may need a re-sort of those runs) and
+    every corner is compared with its group's first, so no hash collision can merge
+    two corners.
     """
     from fixstiff.geometry.mesh import arrays
 
-    corners = np.empty((3 * count, 3), dtype=np.float32)
-    key = np.empty(3 * count, dtype=np.uint64)
+    n = 3 * count
+    corners = np.empty((n, 3), dtype=np.float32)
+    packed = np.empty(n, dtype=np.uint64)
+    index_bits = max(1, (n - 1).bit_length())
+    low = np.uint64((1 << index_bits) - 1)
     per_block = arrays.BLOCK
     with path.open("rb") as fh:
         fh.seek(84)
         buf = bytearray(per_block * _RECORD.itemsize)
         for block in blocks(count):
-            n = block.stop - block.start
-            view = memoryview(buf)[: n * _RECORD.itemsize]
+            m = block.stop - block.start
+            view = memoryview(buf)[: m * _RECORD.itemsize]
             if fh.readinto(view) != len(view):  # the file shrank while being read
                 raise MeshError("STL file changed while being read", field=field, value=str(path))
-            records = np.frombuffer(buf, dtype=_RECORD, count=n)
+            records = np.frombuffer(buf, dtype=_RECORD, count=m)
             rows = slice(3 * block.start, 3 * block.stop)
             c = corners[rows]
             np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
@@ -147,36 +155,59 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
                     value=str(path),
                     expected="finite coordinates",
                 )
-            key[rows] = _corner_key(c)
+            p = packed[rows]
+            np.bitwise_and(_corner_key(c), ~low, out=p)
+            p |= np.arange(rows.start, rows.stop, dtype=np.uint64)
         del buf, records, view
-    top = (key >> np.uint64(64 - _BUCKET_BITS)).astype(np.uint8)
-    inverse = np.empty(len(key), dtype=INDEX)
-    first, n_groups = [], 0
-    for bucket in range(1 << _BUCKET_BITS):
-        members = np.flatnonzero(top == bucket)
-        if len(members) == 0:
-            continue
-        kb = key[members]
-        order = np.argsort(kb)
-        kb, members = kb[order], members[order]
-        del order
-        new = np.empty(len(kb), dtype=bool)
-        new[0] = True
-        np.not_equal(kb[1:], kb[:-1], out=new[1:])
-        inverse[members] = np.cumsum(new, dtype=INDEX) + (n_groups - 1)
-        first.append(members[new])
-        n_groups += int(np.count_nonzero(new))
-        del kb, members, new
-    del key, top
-    unique = corners[np.concatenate(first)]
-    del first
-    for block in blocks(len(corners), 8):  # a 64-bit hash collision: sort rows
-        if not np.array_equal(unique[inverse[block]], corners[block]):
-            _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-            unique, inverse = corners[first_row], inv.ravel().astype(INDEX)
-            break
+    packed.sort()
+    order = packed.view(np.int64)
+    np.bitwise_and(packed, low, out=packed)  # the corners in (top hash bits, index) order
+    del packed
+    new = _groups(corners, order)
+    if new is None:  # full hashes alike in their top bits, out of order: re-sort those
+        full = np.empty(n, dtype=np.uint64)
+        for b in blocks(n, 8):
+            full[b] = _corner_key(take_rows(corners, order[b]))
+        order = order[np.argsort(full, kind="stable")]  # nearly sorted: ~linear
+        del full
+        new = _groups(corners, order)
+    if new is not None:
+        inverse = np.empty(n, dtype=INDEX)
+        inverse[order] = np.cumsum(new, dtype=INDEX) - 1
+        unique = take_rows(corners, order[new])
+        del new, order
+    else:  # a 64-bit hash collision: sort rows
+        _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
+        unique, inverse = corners[first_row], inv.ravel().astype(INDEX)
     del corners
     return unique.astype(float), inverse.reshape(-1, 3)
+
+
+def _groups(corners: np.ndarray, order: np.ndarray) -> np.ndarray | None:
+    """Where a new vertex starts (n,) bool in ``order`` (corners ordered by their hash),
+    or None if ``order`` is not in full-hash order or two corners of one hash differ
+    (a 64-bit collision)."""
+    n = len(order)
+    new = np.empty(n, dtype=bool)
+    for b in blocks(n, 8):
+        lo = max(b.start - 1, 0)  # the row before the block: its boundary is checked too
+        c = take_rows(corners, order[lo : b.stop])
+        k = _corner_key(c)
+        if np.any(k[1:] < k[:-1]):
+            return None
+        step = np.not_equal(k[1:], k[:-1])
+        bits = c.view(np.uint32)
+        same = bits[1:, 0] == bits[:-1, 0]
+        same &= bits[1:, 1] == bits[:-1, 1]
+        same &= bits[1:, 2] == bits[:-1, 2]
+        if np.any(same == step):  # equal hashes must be equal corners (and vice versa)
+            return None
+        if b.start == 0:
+            new[0] = True
+            new[1 : b.stop] = step
+        else:
+            new[b] = step
+    return new
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:

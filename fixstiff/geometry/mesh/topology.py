@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex, sort_keys
 
 #: Face-edge rows sorted at a time when the edge topology is built: a bucket of this size
 #: sorts ~2x faster than one sort of all rows (cache), and its temporaries stay small.
@@ -37,16 +37,26 @@ class Topology:
     def __init__(self, faces: np.ndarray) -> None:
         m = len(faces)
         n_vertices = int(faces.max()) + 1
-        n_buckets = max(1, min(255, (3 * m) // ROWS_PER_BUCKET))
-        # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
-        # made bucket by bucket (holding them all would double this method's memory)
-        bucket_of = np.empty((m, 3), dtype=np.uint8)
+        n_rows = 3 * m
+        # lower and higher vertex of every face-edge row, computed once (int32, two
+        # face-sized arrays): the buckets below read them with flat, 1-D gathers
+        lower, higher = np.empty(n_rows, dtype=INDEX), np.empty(n_rows, dtype=INDEX)
         for b in blocks(m):
-            f = faces[b].astype(np.int64)
-            for k in range(3):
-                bucket_of[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
-        bucket = bucket_of.ravel()
-        flat = faces.ravel()
+            f = faces[b]
+            after = np.roll(f, -1, axis=1)  # faces[f, (k + 1) % 3]
+            np.minimum(f.ravel(), after.ravel(), out=lower[3 * b.start : 3 * b.stop])
+            np.maximum(f.ravel(), after.ravel(), out=higher[3 * b.start : 3 * b.stop])
+        n_buckets = max(1, min(255, n_rows // ROWS_PER_BUCKET))
+        # rows grouped by buckets of lower-vertex ranges, ascending within each (a radix
+        # sort of the uint8 bucket numbers), so that the edges come out in (lower,
+        # higher) order bucket after bucket as from one sort of all rows
+        bucket = np.empty(n_rows, dtype=np.uint8)
+        for b in blocks(n_rows, 8):
+            bucket[b] = lower[b].astype(np.int64) * n_buckets // n_vertices
+        bounds = np.zeros(n_buckets + 1, dtype=np.int64)
+        np.cumsum(np.bincount(bucket, minlength=n_buckets), out=bounds[1:])
+        by_bucket = np.argsort(bucket, kind="stable").astype(INDEX)
+        del bucket
         parts: dict[str, list[np.ndarray]] = {
             name: []
             for name in ("pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")
@@ -57,15 +67,17 @@ class Topology:
 
         n_edges = 0
         for bk in range(n_buckets):
-            rows = np.flatnonzero(bucket == bk)
+            rows = by_bucket[bounds[bk] : bounds[bk + 1]]
             if len(rows) == 0:
                 continue
-            start_v = row_vertex(flat, rows, 0).astype(np.int64)
-            end_v = row_vertex(flat, rows, 1).astype(np.int64)
-            kb = np.minimum(start_v, end_v) * n_vertices + np.maximum(start_v, end_v)
-            del start_v, end_v
-            order = np.argsort(kb)
-            kb, rows = kb[order], rows[order]
+            lo = lower[rows].astype(np.int64)
+            kb = lo - lo.min()
+            del lo
+            kb *= n_vertices
+            kb += higher[rows]  # ordered as lower * n + higher
+            kb, order = sort_keys(kb)
+            rows = rows[order]
+            del order
             new = np.empty(len(kb), dtype=bool)
             new[0] = True
             np.not_equal(kb[1:], kb[:-1], out=new[1:])
@@ -81,8 +93,8 @@ class Topology:
                 add("other_counts", counts[ids])
                 add("other_rows", rows[np.repeat(~two, counts)])
             n_edges += len(start)
-            del kb, rows, order, new, start, counts, two
-        del bucket, bucket_of
+            del kb, rows, new, start, counts, two
+        del lower, higher, by_bucket
 
         def joined(name: str) -> np.ndarray:
             values = parts.pop(name)
