@@ -28,7 +28,14 @@ import numpy as np
 
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import GeometryError, MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, centroids, face_data, unique_ids
+from fixstiff.geometry.mesh.arrays import (
+    INDEX,
+    blocks,
+    centroids,
+    face_data,
+    take_rows,
+    unique_ids,
+)
 from fixstiff.geometry.mesh.fit import (
     FIT_CANDIDATES,
     FLAT_SIGMAS,
@@ -274,7 +281,9 @@ class PartMesh:
         for b in blocks(len(topo.pairs), 8):
             fe_a, fe_b = topo.pair_a[b], topo.pair_b[b]
             fa, fb = fe_a // 3, fe_b // 3
-            cosang = np.einsum("ij,ij->i", self._normals[fa], self._normals[fb])
+            cosang = np.einsum(
+                "ij,ij->i", take_rows(self._normals, fa), take_rows(self._normals, fb)
+            )
             smooth = cosang >= cos_sharp
             neighbour[fe_a[smooth]] = fb[smooth]
             neighbour[fe_b[smooth]] = fa[smooth]

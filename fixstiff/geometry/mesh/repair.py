@@ -104,20 +104,22 @@ def merge_close(
     vertices : (u, 3) float, faces : (m, 3) int32, merged : int
         The number of vertices merged away.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     lo, hi = bounds(vertices)
     diagonal = float(np.linalg.norm(hi - lo))
     radius = relative * diagonal
     if radius == 0.0 or len(vertices) < 2:
         return vertices, faces.astype(INDEX, copy=False), 0
     proj = vertices @ _SWEEP
+    # the sorted projections alone say whether any pair can exist (most meshes: none);
+    # a sort of floats is ~5x faster than their argsort, needed only if one can
+    if not (np.diff(np.sort(proj)) <= radius).any():
+        return vertices, faces.astype(INDEX, copy=False), 0
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     order = np.argsort(proj)
     close = np.diff(proj[order]) <= radius
-    if not close.any():
-        return vertices, faces.astype(INDEX, copy=False), 0
     member = np.zeros(len(vertices), dtype=bool)
     member[:-1] |= close
     member[1:] |= close

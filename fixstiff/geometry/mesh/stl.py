@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows, unique_ids
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 #: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
@@ -121,12 +121,11 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
     float32 bit patterns and only the unique vertices are converted to float64.  The
     vertices are numbered in the order of a 64-bit hash of those bits (as every earlier
     version did: the cleaned mesh and its cache entry stay the same).  One sort finds
-    the groups: each corner's hash with its low bits replaced by the corner's index
+    the vertices: each corner's hash with its low bits replaced by the corner's index
     (``np.sort`` of plain integers is ~5x faster than an ``argsort``, and the index rides
-    along); the full hashes, recomputed in sorted order block by block, confirm that
-    order (two hashes alike in their top bits may need a re-sort of those runs) and
-    every corner is compared with its group's first, so no hash collision can merge
-    two corners.
+    along; :func:`_merge_sorted`).  Every corner is then compared with its vertex, so
+    no hash collision can merge two corners: if two differ, the full hashes are sorted
+    (:func:`_groups`), and if two corners share a 64-bit hash, the rows themselves.
     """
     from fixstiff.geometry.mesh import arrays
 
@@ -160,54 +159,82 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
             p |= np.arange(rows.start, rows.stop, dtype=np.uint64)
         del buf, records, view
     packed.sort()
-    order = packed.view(np.int64)
-    np.bitwise_and(packed, low, out=packed)  # the corners in (top hash bits, index) order
+    merged = _merge_sorted(corners, packed, index_bits)
     del packed
-    new = _groups(corners, order)
-    if new is None:  # full hashes alike in their top bits, out of order: re-sort those
-        full = np.empty(n, dtype=np.uint64)
-        for b in blocks(n, 8):
-            full[b] = _corner_key(take_rows(corners, order[b]))
-        order = order[np.argsort(full, kind="stable")]  # nearly sorted: ~linear
-        del full
-        new = _groups(corners, order)
-    if new is not None:
-        inverse = np.empty(n, dtype=INDEX)
-        inverse[order] = np.cumsum(new, dtype=INDEX) - 1
-        unique = take_rows(corners, order[new])
-        del new, order
-    else:  # a 64-bit hash collision: sort rows
+    if merged is None:  # a 64-bit hash collision: sort rows
         _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-        unique, inverse = corners[first_row], inv.ravel().astype(INDEX)
+        merged = inv.ravel().astype(INDEX), corners[first_row]
     del corners
+    inverse, unique = merged
     return unique.astype(float), inverse.reshape(-1, 3)
 
 
-def _groups(corners: np.ndarray, order: np.ndarray) -> np.ndarray | None:
-    """Where a new vertex starts (n,) bool in ``order`` (corners ordered by their hash),
-    or None if ``order`` is not in full-hash order or two corners of one hash differ
-    (a 64-bit collision)."""
-    n = len(order)
+def _merge_sorted(
+    corners: np.ndarray, packed: np.ndarray, index_bits: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, in hash order,
+    from the sorted ``packed`` keys (top hash bits, then the corner's index; consumed);
+    None if two different corners have the same 64-bit hash.
+
+    A vertex is first a run of equal top bits: every copy of a corner has the same hash,
+    so a run holds all of them, and the runs come in hash order.  Two different corners
+    alike in the top bits share a run (at 5M faces, 40 top bits: ~3 such pairs); every
+    corner is compared with its run's first (in the corners' order, so that only the
+    small vertex array is read at random), and the runs that hold different corners are
+    split by their full hashes (:func:`_split_runs`).
+    """
+    n = len(packed)
     new = np.empty(n, dtype=bool)
+    new[0] = True
+    shift = np.uint64(index_bits)
+    for b in blocks(n - 1, 8):
+        nxt = slice(b.start + 1, b.stop + 1)
+        np.not_equal(packed[nxt] >> shift, packed[b] >> shift, out=new[nxt])
+    np.bitwise_and(packed, np.uint64((1 << index_bits) - 1), out=packed)
+    order = packed.view(np.int64)
+    inverse = np.empty(n, dtype=INDEX)
+    inverse[order] = np.cumsum(new, dtype=INDEX) - 1
+    unique = take_rows(corners, order[new])
+    del new, order
+    bits = unique.view(np.uint32)
+    mixed = []
     for b in blocks(n, 8):
-        lo = max(b.start - 1, 0)  # the row before the block: its boundary is checked too
-        c = take_rows(corners, order[lo : b.stop])
-        k = _corner_key(c)
-        if np.any(k[1:] < k[:-1]):
-            return None
-        step = np.not_equal(k[1:], k[:-1])
-        bits = c.view(np.uint32)
-        same = bits[1:, 0] == bits[:-1, 0]
-        same &= bits[1:, 1] == bits[:-1, 1]
-        same &= bits[1:, 2] == bits[:-1, 2]
-        if np.any(same == step):  # equal hashes must be equal corners (and vice versa)
-            return None
-        if b.start == 0:
-            new[0] = True
-            new[1 : b.stop] = step
-        else:
-            new[b] = step
-    return new
+        differ = take_rows(bits, inverse[b]) != corners[b].view(np.uint32)
+        wrong = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
+        if len(wrong):
+            mixed.append(inverse[b][wrong])
+    if not mixed:
+        return inverse, unique
+    return _split_runs(corners, inverse, unique, unique_ids(np.concatenate(mixed)))
+
+
+def _split_runs(
+    corners: np.ndarray, inverse: np.ndarray, unique: np.ndarray, runs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
+    hold different corners, split into one vertex per full hash, in hash order (the
+    vertices after them renumbered); None if one full hash holds different corners."""
+    members = np.flatnonzero(np.isin(inverse, runs))
+    run = inverse[members]
+    key = _corner_key(corners[members])
+    order = np.lexsort((key, run))  # by run, then by full hash
+    members, run, key = members[order], run[order], key[order]
+    step = (run[1:] != run[:-1]) | (key[1:] != key[:-1])
+    bits = corners[members].view(np.uint32)
+    if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
+        return None  # a 64-bit collision
+    first = np.r_[True, step]  # a new vertex
+    parts = np.ones(len(unique), dtype=np.int64)  # vertices each run becomes
+    parts[runs] = np.bincount(run[first], minlength=len(unique))[runs]
+    start = np.cumsum(parts) - parts
+    inverse = start.astype(INDEX)[inverse]
+    sub = np.cumsum(first) - 1  # vertex among the split ones ...
+    sub -= sub[np.searchsorted(run, run)]  # ... counted within its run
+    inverse[members] = start[run] + sub
+    out = np.empty((int(parts.sum()), 3), dtype=unique.dtype)
+    out[start] = unique
+    out[inverse[members]] = corners[members]
+    return inverse, out
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:
