@@ -82,11 +82,17 @@ def mix(x: np.ndarray) -> np.ndarray:
     return x ^ (x >> np.uint64(31))
 
 
+#: Offset from face-edge row ``3f + k`` to row ``3f + (k + shift) % 3``, by shift and k.
+_ROW_SHIFT = np.array([[(k + s) % 3 - k for k in range(3)] for s in range(3)], dtype=INDEX)
+
+
 def row_vertex(flat: np.ndarray, rows: np.ndarray, shift: int) -> np.ndarray:
     """Vertex ``shift`` corners after the start of face-edge rows ``rows`` (0: the
     edge's start, 1: its end, 2: the face's third vertex); ``flat`` = faces.ravel()."""
+    if shift == 0:
+        return flat[rows]
     k = rows % 3
-    return flat[rows - k + (k + shift) % 3]
+    return flat[rows + _ROW_SHIFT[shift][k]]
 
 
 def face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:

@@ -214,7 +214,10 @@ def _split_runs(
     """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
     hold different corners, split into one vertex per full hash, in hash order (the
     vertices after them renumbered); None if one full hash holds different corners."""
-    members = np.flatnonzero(np.isin(inverse, runs))
+    split = np.zeros(len(unique), dtype=bool)
+    split[runs] = True
+    members = np.flatnonzero(split[inverse])  # (np.isin sorts all the corners)
+    del split
     run = inverse[members]
     key = _corner_key(corners[members])
     order = np.lexsort((key, run))  # by run, then by full hash

@@ -6,11 +6,12 @@ import numpy as np
 
 from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex, sort_keys
 
-#: Face-edge rows sorted at a time when the edge topology is built.  Each bucket reads
-#: its rows' vertices spread over the whole mesh, so fewer, larger buckets read less
-#: memory (5M faces: 2.0 s at 2^18 rows, 1.4 s at 2^21); a bucket's key and position
-#: must fit one int64 for the packed sort (up to ~10M faces at this size).
-ROWS_PER_BUCKET = 1 << 21
+#: Face-edge rows sorted at a time when the edge topology is built: each bucket holds
+#: ~24 bytes a row of temporaries (at 1M faces the topology's peak is 89 MB at 2^19
+#: rows, 124 MB at 2^20, against the pipeline's 129 MB); at 5M faces 2^19 to 2^21 rows
+#: take the same 1.4-1.9 s here (2^18: 2.0 s).  A bucket's key and position must fit
+#: one int64 for the packed sort (:func:`.arrays.sort_keys`; else a stable argsort).
+ROWS_PER_BUCKET = 1 << 19
 
 
 class Topology:
@@ -39,26 +40,16 @@ class Topology:
     def __init__(self, faces: np.ndarray) -> None:
         m = len(faces)
         n_vertices = int(faces.max()) + 1
-        n_rows = 3 * m
-        # lower and higher vertex of every face-edge row, computed once (int32, two
-        # face-sized arrays): the buckets below read them with flat, 1-D gathers
-        lower, higher = np.empty(n_rows, dtype=INDEX), np.empty(n_rows, dtype=INDEX)
+        n_buckets = max(1, min(255, (3 * m) // ROWS_PER_BUCKET))
+        # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
+        # made bucket by bucket (holding them all would double this method's memory)
+        bucket_of = np.empty((m, 3), dtype=np.uint8)
         for b in blocks(m):
-            f = faces[b]
-            after = np.roll(f, -1, axis=1)  # faces[f, (k + 1) % 3]
-            np.minimum(f.ravel(), after.ravel(), out=lower[3 * b.start : 3 * b.stop])
-            np.maximum(f.ravel(), after.ravel(), out=higher[3 * b.start : 3 * b.stop])
-        n_buckets = max(1, min(255, n_rows // ROWS_PER_BUCKET))
-        # rows grouped by buckets of lower-vertex ranges, ascending within each (a radix
-        # sort of the uint8 bucket numbers), so that the edges come out in (lower,
-        # higher) order bucket after bucket as from one sort of all rows
-        bucket = np.empty(n_rows, dtype=np.uint8)
-        for b in blocks(n_rows, 8):
-            bucket[b] = lower[b].astype(np.int64) * n_buckets // n_vertices
-        bounds = np.zeros(n_buckets + 1, dtype=np.int64)
-        np.cumsum(np.bincount(bucket, minlength=n_buckets), out=bounds[1:])
-        by_bucket = np.argsort(bucket, kind="stable").astype(INDEX)
-        del bucket
+            f = faces[b].astype(np.int64)
+            for k in range(3):
+                bucket_of[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
+        bucket = bucket_of.ravel()
+        flat = faces.ravel()
         parts: dict[str, list[np.ndarray]] = {
             name: []
             for name in ("pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")
@@ -69,14 +60,15 @@ class Topology:
 
         n_edges = 0
         for bk in range(n_buckets):
-            rows = by_bucket[bounds[bk] : bounds[bk + 1]]
+            rows = np.flatnonzero(bucket == bk).astype(INDEX)
             if len(rows) == 0:
                 continue
-            lo = lower[rows].astype(np.int64)
-            kb = lo - lo.min()
-            del lo
+            start_v, end_v = row_vertex(flat, rows, 0), row_vertex(flat, rows, 1)
+            kb = np.minimum(start_v, end_v).astype(np.int64)
+            kb -= kb.min()  # the same order, fewer bits for the packed sort
             kb *= n_vertices
-            kb += higher[rows]  # ordered as lower * n + higher
+            kb += np.maximum(start_v, end_v)  # ordered as lower * n + higher
+            del start_v, end_v
             kb, order = sort_keys(kb)
             rows = rows[order]
             del order
@@ -96,7 +88,7 @@ class Topology:
                 add("other_rows", rows[np.repeat(~two, counts)])
             n_edges += len(start)
             del kb, rows, new, start, counts, two
-        del lower, higher, by_bucket
+        del bucket, bucket_of
 
         def joined(name: str) -> np.ndarray:
             values = parts.pop(name)
