@@ -95,13 +95,20 @@ def row_vertex(flat: np.ndarray, rows: np.ndarray, shift: int) -> np.ndarray:
     return flat[rows + _ROW_SHIFT[shift][k]]
 
 
-def face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:
+def face_data(
+    vertices: np.ndarray, faces: np.ndarray, volumes: bool = False
+) -> dict[str, np.ndarray]:
     """Per face (m faces): ``cross`` (m, 3) [m^2] = e0 x e1 (twice the area, along the
     outward normal), ``longest_sq`` (m,) [m^2] and ``circum`` (m,) [m], the farthest
-    vertex from the centroid (:func:`centroids`; not kept: the face tree holds them).
-    Computed block by block (the temporaries would otherwise be ~12 face arrays)."""
+    vertex from the centroid (:func:`centroids`; not kept: the face tree holds them),
+    and with ``volumes`` ``six_v`` (m,) [m^3] = v0 . (v1 x v2), six times the signed
+    volume of the tetrahedron on the face and the origin (:meth:`.Shells.build`; read
+    here with the corners, which cost more than the arithmetic).  Computed block by
+    block (the temporaries would otherwise be ~12 face arrays)."""
     m = len(faces)
     out = {"cross": np.empty((m, 3)), "longest_sq": np.empty(m), "circum": np.empty(m)}
+    if volumes:
+        out["six_v"] = np.empty(m)
     for b in blocks(m):
         f = faces[b]
         v0, v1, v2 = (take_rows(vertices, f[:, k]) for k in range(3))
@@ -114,7 +121,15 @@ def face_data(vertices: np.ndarray, faces: np.ndarray) -> dict[str, np.ndarray]:
         )
         out["cross"][b] = np.cross(e0, e1)
         out["circum"][b] = np.sqrt(circum_sq)
+        if volumes:
+            out["six_v"][b] = triple(v0, v1, v2)
     return out
+
+
+def triple(v0: np.ndarray, v1: np.ndarray, v2: np.ndarray) -> np.ndarray:
+    """v0 . (v1 x v2) (k,) of rows (k, 3): six times the signed volume of the
+    tetrahedron (origin, v0, v1, v2)."""
+    return np.einsum("ij,ij->i", v0, np.cross(v1, v2))
 
 
 def _max3(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:

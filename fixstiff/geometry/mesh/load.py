@@ -102,7 +102,9 @@ def _build(path: Path, scale: float, field: str, tol: _tolerances.Tolerances) ->
     topo = Topology(faces)
     n_faces = len(faces)
     faces, topo = repair.drop_duplicates(faces, topo, warnings)
-    faces, topo, shells, flipped = repair.orient(vertices, faces, topo, field, warnings)
+    six_v = data.pop("six_v") if len(faces) == n_faces else None  # still these faces?
+    faces, topo, shells, flipped = repair.orient(vertices, faces, topo, field, warnings, six_v)
+    del six_v
     used = np.zeros(len(vertices), dtype=bool)
     used[faces] = True
     if not used.all():  # unreferenced vertices would distort neighbourhoods

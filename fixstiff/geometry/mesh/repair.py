@@ -14,12 +14,10 @@ import numpy as np
 from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh.arrays import (
     INDEX,
-    blocks,
     bounds,
     face_data,
     mix,
     mm,
-    row_vertex,
     take_rows,
 )
 from fixstiff.geometry.mesh.shells import Shells
@@ -143,9 +141,9 @@ def drop_degenerate(
     vertices: np.ndarray, faces: np.ndarray, field: str, warnings: list[str]
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
-    does not depend on units) and their :func:`face_data` (without ``longest_sq``);
-    MeshError if there are none."""
-    data = face_data(vertices, faces)
+    does not depend on units) and their :func:`face_data` (without ``longest_sq``, with
+    ``six_v``); MeshError if there are none."""
+    data = face_data(vertices, faces, volumes=True)
     cross = data["cross"]
     good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
     if not good.any():
@@ -167,11 +165,8 @@ def drop_duplicates(
 ) -> tuple[np.ndarray, Topology]:
     """Remove faces on the same three vertices.  Such faces sit on edges with more than two
     faces, or are the two faces of a manifold edge, so only those are examined."""
-    flat = faces.ravel()
     # the two faces of an edge are twins when their third vertices coincide
-    twin = np.empty(len(topo.pair_a), dtype=bool)
-    for b in blocks(len(twin), 8):
-        twin[b] = row_vertex(flat, topo.pair_a[b], 2) == row_vertex(flat, topo.pair_b[b], 2)
+    twin = topo.pair_twin
     suspects = np.union1d(
         topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3
     )
@@ -209,7 +204,7 @@ def consistent_winding(
     """
     if len(topo.pair_a) == 0:  # no face shares an edge with another: nothing to agree on
         return None
-    agree = np.concatenate([topo.consistent_pairs(faces, b) for b in blocks(len(topo.pair_a), 8)])
+    agree = topo.pair_agree
     if agree.all():
         return None
     from scipy.sparse import coo_matrix
@@ -241,7 +236,12 @@ def consistent_winding(
 
 
 def orient(
-    vertices: np.ndarray, faces: np.ndarray, topo: Topology, field: str, warnings: list[str]
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    topo: Topology,
+    field: str,
+    warnings: list[str],
+    six_v: np.ndarray | None = None,
 ) -> tuple[np.ndarray, Topology, Shells, bool]:
     """Consistent winding, normals out of the part.
 
@@ -250,7 +250,8 @@ def orient(
     cavities nested in them: outermost shells get a positive volume; a nested shell keeps
     its winding relative to the shell around it (CAD exports wind a cavity inward), so it
     is flipped only together with an inside-out outermost shell.  Open shells keep their
-    winding: their inside is what the winding says.
+    winding: their inside is what the winding says.  ``six_v``: the faces'
+    :func:`.arrays.triple` as :func:`face_data` computed them, if still these faces.
     """
     flips = consistent_winding(vertices, faces, topo, field)
     flipped = flips is not None
@@ -259,7 +260,7 @@ def orient(
         faces[flips] = faces[flips, ::-1]
         topo = topo.flip(flips)
         warnings.append(f"face winding was inconsistent: fixed ({int(flips.sum())} faces flipped)")
-    shells = Shells.build(vertices, faces, topo)
+    shells = Shells.build(vertices, faces, topo, six_v if flips is None else None)
     turn = shells.turn_out()
     if turn is not None:
         mask = turn[shells.label]

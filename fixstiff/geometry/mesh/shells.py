@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, bounds, mm, take_rows
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, bounds, mm, take_rows, triple
 from fixstiff.geometry.mesh.proximity import winding_numbers
 from fixstiff.geometry.mesh.topology import Topology
 
@@ -85,16 +85,24 @@ class Shells:
         return len(self.closed)
 
     @classmethod
-    def build(cls, vertices: np.ndarray, faces: np.ndarray, topo: Topology) -> Shells:
-        """Label the shells, measure them and find which closed shells nest or overlap."""
+    def build(
+        cls,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        topo: Topology,
+        six_v: np.ndarray | None = None,
+    ) -> Shells:
+        """Label the shells, measure them and find which closed shells nest or overlap.
+        ``six_v``: the faces' :func:`.arrays.triple` if already computed (by
+        :func:`.arrays.face_data`), else computed here."""
         m = len(faces)
         n, label = topo.shell_labels(m)
         closed = np.ones(n, dtype=bool)
         closed[label[topo.other_rows // 3]] = False
-        six_v = np.empty(m)
-        for b in blocks(m):
-            v0, v1, v2 = (take_rows(vertices, faces[b, k]) for k in range(3))
-            six_v[b] = np.einsum("ij,ij->i", v0, np.cross(v1, v2))
+        if six_v is None:
+            six_v = np.empty(m)
+            for b in blocks(m):
+                six_v[b] = triple(*(take_rows(vertices, faces[b, k]) for k in range(3)))
         volume = np.bincount(label, weights=six_v, minlength=n) / 6.0
         del six_v
         if n == 1:  # the common case: nothing to sort or nest

@@ -28,7 +28,12 @@ class Topology:
     pairs : (k,) int32
         Ids of the manifold edges (two faces), ascending.
     pair_a, pair_b : (k,) int32
-        The two face-edge rows of each manifold edge.
+        The two face-edge rows of each manifold edge (which is which is not defined).
+    pair_agree : (k,) bool
+        The two faces walk the edge in opposite directions (their windings agree; kept
+        up to date by :meth:`flip`): :meth:`consistent_pairs` of all pairs.
+    pair_twin : (k,) bool
+        The two faces have the same third vertex (they are duplicates).
     others : (j,) int32
         Ids of the other edges, ascending: open (one face) or non-manifold (more).
     other_counts : (j,) int32
@@ -52,7 +57,16 @@ class Topology:
         flat = faces.ravel()
         parts: dict[str, list[np.ndarray]] = {
             name: []
-            for name in ("pairs", "pair_a", "pair_b", "others", "other_counts", "other_rows")
+            for name in (
+                "pairs",
+                "pair_a",
+                "pair_b",
+                "pair_agree",
+                "pair_twin",
+                "others",
+                "other_counts",
+                "other_rows",
+            )
         }
 
         def add(name: str, values: np.ndarray) -> None:
@@ -68,9 +82,13 @@ class Topology:
             kb -= kb.min()  # the same order, fewer bits for the packed sort
             kb *= n_vertices
             kb += np.maximum(start_v, end_v)  # ordered as lower * n + higher
+            # read here, in row order, what the repair asks of every pair: the rows'
+            # directions and the faces' third vertices (at random later: ~4x slower)
+            forward = start_v < end_v
+            third = row_vertex(flat, rows, 2)
             del start_v, end_v
             kb, order = sort_keys(kb)
-            rows = rows[order]
+            rows, forward, third = rows[order], forward[order], third[order]
             del order
             new = np.empty(len(kb), dtype=bool)
             new[0] = True
@@ -81,23 +99,28 @@ class Topology:
             add("pairs", n_edges + np.flatnonzero(two))
             add("pair_a", rows[start[two]])
             add("pair_b", rows[start[two] + 1])
+            first, second = start[two], start[two] + 1
+            parts["pair_agree"].append(forward[first] != forward[second])
+            parts["pair_twin"].append(third[first] == third[second])
             if not two.all():
                 ids = np.flatnonzero(~two)
                 add("others", n_edges + ids)
                 add("other_counts", counts[ids])
                 add("other_rows", rows[np.repeat(~two, counts)])
             n_edges += len(start)
-            del kb, rows, new, start, counts, two
+            del kb, rows, forward, third, new, start, counts, two, first, second
         del bucket, bucket_of
 
-        def joined(name: str) -> np.ndarray:
+        def joined(name: str, dtype=INDEX) -> np.ndarray:
             values = parts.pop(name)
-            return np.concatenate(values) if values else np.empty(0, INDEX)
+            return np.concatenate(values) if values else np.empty(0, dtype)
 
         self.n_edges = n_edges
         self.pairs = joined("pairs")
         self.pair_a = joined("pair_a")
         self.pair_b = joined("pair_b")
+        self.pair_agree = joined("pair_agree", bool)
+        self.pair_twin = joined("pair_twin", bool)
         self.others = joined("others")
         self.other_counts = joined("other_counts")
         self.other_rows = joined("other_rows")
@@ -143,6 +166,8 @@ class Topology:
         where the (m,) bool mask ``faces`` is set): the same edges; row ``k`` of a flipped
         face becomes row ``(1, 0, 2)[k]`` (``(a, b)`` is now ``(b, a)``)."""
         new_k = np.array([1, 0, 2], dtype=INDEX)
+        if faces is not None:  # a pair with one face flipped changes its agreement
+            self.pair_agree ^= faces[self.pair_a // 3] ^ faces[self.pair_b // 3]
         for rows in (self.pair_a, self.pair_b, self.other_rows):
             k = rows % 3
             shift = new_k[k] - k
