@@ -20,6 +20,9 @@ from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows, unique_
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 #: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
 _BUCKET_BITS = 4
+#: Runs of one top-bit value holding different corners split with a pass over all
+#: corners per run (more of them: through tables of all vertices).
+_FEW_RUNS = 8
 #: Bytes looked at to tell text from binary data.
 _SNIFF = 4096
 #: Bytes that do not occur in text (control characters other than white space).
@@ -214,10 +217,17 @@ def _split_runs(
     """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
     hold different corners, split into one vertex per full hash, in hash order (the
     vertices after them renumbered); None if one full hash holds different corners."""
-    split = np.zeros(len(unique), dtype=bool)
-    split[runs] = True
-    members = np.flatnonzero(split[inverse])  # (np.isin sorts all the corners)
-    del split
+    few = len(runs) <= _FEW_RUNS  # the usual case: a pass over the corners per run
+    if few:
+        mask = inverse == runs[0]
+        for r in runs[1:]:
+            mask |= inverse == r
+    else:  # (np.isin would sort all the corners)
+        mask = np.zeros(len(unique), dtype=bool)
+        mask[runs] = True
+        mask = mask[inverse]
+    members = np.flatnonzero(mask)
+    del mask
     run = inverse[members]
     key = _corner_key(corners[members])
     order = np.lexsort((key, run))  # by run, then by full hash
@@ -227,15 +237,27 @@ def _split_runs(
     if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
         return None  # a 64-bit collision
     first = np.r_[True, step]  # a new vertex
-    parts = np.ones(len(unique), dtype=np.int64)  # vertices each run becomes
-    parts[runs] = np.bincount(run[first], minlength=len(unique))[runs]
-    start = np.cumsum(parts) - parts
-    inverse = start.astype(INDEX)[inverse]
+    # the vertices after a split run move up by the vertices it gained: a step function
+    # of the few split runs (no table of all vertices read at random for every corner)
+    gained = np.bincount(run[first], minlength=len(unique))[runs] - 1
+    moved = np.r_[0, np.cumsum(gained)]
+    if few:
+        inverse = inverse.copy()
+        for r, g in zip(runs[::-1], gained[::-1], strict=True):
+            np.add(inverse, INDEX(g), out=inverse, where=inverse > r)
+    else:
+        shift = moved[np.searchsorted(runs, np.arange(len(unique)))].astype(INDEX)
+        inverse = inverse + shift[inverse]
+        del shift
+    start = runs + moved[:-1]  # the split runs' first vertices
     sub = np.cumsum(first) - 1  # vertex among the split ones ...
     sub -= sub[np.searchsorted(run, run)]  # ... counted within its run
-    inverse[members] = start[run] + sub
-    out = np.empty((int(parts.sum()), 3), dtype=unique.dtype)
-    out[start] = unique
+    inverse[members] = start[np.searchsorted(runs, run)] + sub
+    out = np.empty((len(unique) + int(moved[-1]), 3), dtype=unique.dtype)
+    kept = np.ones(len(unique), dtype=bool)
+    kept[runs] = False
+    kept = np.flatnonzero(kept)
+    out[kept + moved[np.searchsorted(runs, kept)]] = take_rows(unique, kept)
     out[inverse[members]] = corners[members]
     return inverse, out
 

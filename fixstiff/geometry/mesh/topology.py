@@ -53,7 +53,12 @@ class Topology:
             f = faces[b].astype(np.int64)
             for k in range(3):
                 bucket_of[b, k] = np.minimum(f[:, k], f[:, (k + 1) % 3]) * n_buckets // n_vertices
-        bucket = bucket_of.ravel()
+        # the rows of each bucket, ascending: one radix sort of the uint8 bucket numbers
+        # (a pass of bucket == k for each of up to 255 buckets costs more)
+        bounds = np.zeros(n_buckets + 1, dtype=np.int64)
+        np.cumsum(np.bincount(bucket_of.ravel(), minlength=n_buckets), out=bounds[1:])
+        by_bucket = np.argsort(bucket_of.ravel(), kind="stable").astype(INDEX)
+        del bucket_of
         flat = faces.ravel()
         parts: dict[str, list[np.ndarray]] = {
             name: []
@@ -74,7 +79,7 @@ class Topology:
 
         n_edges = 0
         for bk in range(n_buckets):
-            rows = np.flatnonzero(bucket == bk).astype(INDEX)
+            rows = by_bucket[bounds[bk] : bounds[bk + 1]]
             if len(rows) == 0:
                 continue
             start_v, end_v = row_vertex(flat, rows, 0), row_vertex(flat, rows, 1)
@@ -109,7 +114,7 @@ class Topology:
                 add("other_rows", rows[np.repeat(~two, counts)])
             n_edges += len(start)
             del kb, rows, forward, third, new, start, counts, two, first, second
-        del bucket, bucket_of
+        del by_bucket
 
         def joined(name: str, dtype=INDEX) -> np.ndarray:
             values = parts.pop(name)
