@@ -1081,6 +1081,134 @@ def bench_stream(cfg, tmp: Path) -> dict:
 CACHE_WARM_FLOORS, CACHE_COLD_S, CACHE_COLD_PEAK = 3.0, 5.0, 3.0
 
 
+#: One cold load in a fresh process: ``load_mesh`` of the STL in argv[1] (mm), with the
+#: cache off ("none") or on an empty cache directory ("cold"), timed after the imports;
+#: "peak": the "none" load under tracemalloc.  Prints JSON.
+_COLD_CHILD = """
+import json, sys, time, tracemalloc
+import numpy
+from fixstiff.geometry.mesh import load_mesh
+stl, mode = sys.argv[1], sys.argv[2]
+if mode == "peak":
+    tracemalloc.start()
+t0 = time.perf_counter()
+mesh = load_mesh(stl, 0.001, cache=mode == "cold")
+out = {"t": time.perf_counter() - t0, "own": mesh._vertices.nbytes + mesh._faces.nbytes}
+if mode == "peak":
+    out["peak"] = tracemalloc.get_traced_memory()[1]
+print(json.dumps(out))
+"""
+
+
+def _cold_child(stl: Path, mode: str, baseline: Path | None, cache: Path) -> tuple[dict, float]:
+    """:data:`_COLD_CHILD` once (the code of ``baseline`` if given, else this tree's):
+    its JSON and the process's peak RSS [MiB] (``/usr/bin/time``, NaN without it)."""
+    import json
+    import subprocess
+
+    env = dict(os.environ, FIXSTIFF_CACHE_DIR=str(cache), OPENBLAS_NUM_THREADS="1")
+    if baseline is not None:
+        env["PYTHONPATH"] = str(baseline)
+    shutil.rmtree(cache, ignore_errors=True)
+    cmd = [sys.executable, "-c", _COLD_CHILD, str(stl), mode]
+    gnu_time = Path("/usr/bin/time")
+    with tempfile.NamedTemporaryFile("r", suffix=".rss") as rss:
+        if gnu_time.exists():
+            cmd = [str(gnu_time), "-f", "%M", "-o", rss.name, *cmd]
+        done = subprocess.run(
+            cmd, env=env, capture_output=True, text=True, cwd=tempfile.gettempdir()
+        )
+        if done.returncode:
+            raise RuntimeError(f"cold load failed: {done.stderr[-2000:]}")
+        text = Path(rss.name).read_text().strip().splitlines()
+    peak_rss = float(text[-1]) / 1024 if text else float("nan")
+    return json.loads(done.stdout.strip().splitlines()[-1]), peak_rss
+
+
+def bench_mesh_cold(cfg, tmp: Path, baseline: Path) -> dict:
+    """The cold load (issue 18 goal 1, first run) before and after: this tree against the
+    source tree ``baseline`` (e.g. ``git archive <commit> | tar -x -C DIR``), each load
+    in a fresh process (imports out of the timing), before and after alternately in
+    every round."""
+    say("### 8a. Cold load before and after (issue 18, goal 1: the first run)\n")
+    say(
+        f"`load_mesh(stl, 0.001)` of the section's UV-sphere STL, before = `{baseline}`, "
+        "after = this tree; each load a fresh process (imports not timed, scipy's lazy "
+        "imports in the load are), before and after alternately in each of "
+        f"{cfg.cache_repeat} rounds; `OPENBLAS_NUM_THREADS=1`. Peak: tracemalloc over the "
+        "uncached load (a separate process), and the peak RSS of those processes "
+        "(`/usr/bin/time`). Targets: the first load within "
+        f"{CACHE_COLD_S:g} s, peak <= {CACHE_COLD_PEAK:g}x the mesh arrays.\n"
+    )
+    out = {}
+    for n_faces in cfg.cache_faces:
+        case = tmp / f"cold-{n_faces}"
+        case.mkdir(parents=True)
+        stl = case / "part.stl"
+        mesh = ellipsoid_mesh(n_faces)
+        mesh.export(stl)
+        faces = len(mesh.faces)
+        del mesh
+        sides = {"before": baseline, "after": None}
+        t = {(s, m): [] for s in sides for m in ("none", "cold")}
+        rss = dict.fromkeys(sides, 0.0)
+        for _ in range(cfg.cache_repeat):
+            for mode in ("none", "cold"):
+                for side, tree in sides.items():
+                    got, peak_rss = _cold_child(stl, mode, tree, case / "cache")
+                    t[side, mode].append(got["t"])
+                    if mode == "none":
+                        rss[side] = max(rss[side], peak_rss)
+        peak = {s: _cold_child(stl, "peak", tree, case / "cache")[0] for s, tree in sides.items()}
+        own = peak["after"]["own"]
+        stats = {k: Stats(tuple(v)) for k, v in t.items()}
+
+        def row(name, before, after, ratio):
+            return [name, before, after, ratio]
+
+        rows = [
+            row(
+                f"`load_mesh(..., cache=False)`: {what}",
+                stats["before", mode].fmt(),
+                stats["after", mode].fmt(),
+                f"{stats['before', mode].median / stats['after', mode].median:.2f}x faster",
+            )
+            for mode, what in (
+                ("none", "read, merge, topology, orient, shells, face data, grids"),
+                ("cold", "the same + vertex grid + hash + entry written (cache on, empty)"),
+            )
+        ]
+        rows[1][0] = "`load_mesh` on an empty cache: " + rows[1][0].split(": ", 1)[1]
+        rows.append(
+            row(
+                "peak by tracemalloc, uncached (x mesh arrays)",
+                f"{peak['before']['peak'] / 2**20:.0f} MB ({peak['before']['peak'] / own:.1f}x)",
+                f"{peak['after']['peak'] / 2**20:.0f} MB ({peak['after']['peak'] / own:.1f}x)",
+                "",
+            )
+        )
+        rows.append(
+            row(
+                "peak RSS of the uncached process",
+                f"{rss['before']:.0f} MB",
+                f"{rss['after']:.0f} MB",
+                "",
+            )
+        )
+        first = stats["after", "cold"].median
+        ratio_peak = peak["after"]["peak"] / own
+        say(f"#### {faces:,} faces (mesh arrays {own / 2**20:.0f} MB)\n")
+        say(table(["cold load", "before", "after", "ratio"], rows, "lrrr"))
+        say(
+            f"\nTargets: first load {first:.2f} s (target {CACHE_COLD_S:g} s: "
+            f"{met(first <= CACHE_COLD_S)}), peak {ratio_peak:.1f}x the mesh arrays (target "
+            f"{CACHE_COLD_PEAK:g}x: {met(ratio_peak <= CACHE_COLD_PEAK)}).\n"
+        )
+        out[n_faces] = {"faces": faces, "t": stats, "peak": peak, "rss": rss}
+        shutil.rmtree(case, ignore_errors=True)
+    return out
+
+
 def bench_mesh_cache(cfg, tmp: Path) -> dict:
     say("## 8. Mesh cache: cold and warm loads against `numpy.fromfile` (issue 18, goal 1)\n")
     say(
@@ -1094,8 +1222,11 @@ def bench_mesh_cache(cfg, tmp: Path) -> dict:
         f"{CACHE_COLD_S:g} s with a peak <= {CACHE_COLD_PEAK:g}x the mesh arrays.\n"
     )
     out = {}
-    for n_faces in cfg.cache_faces:
-        out[n_faces] = _mesh_cache_case(cfg, tmp / f"cache-case-{n_faces}", n_faces)
+    if not cfg.cold_only:
+        for n_faces in cfg.cache_faces:
+            out[n_faces] = _mesh_cache_case(cfg, tmp / f"cache-case-{n_faces}", n_faces)
+    if cfg.baseline is not None:
+        out["cold"] = bench_mesh_cold(cfg, tmp, cfg.baseline)
     return out
 
 
@@ -1271,6 +1402,21 @@ def main(argv: list[str] | None = None) -> None:
         default="1,2,3,4,5,6,7,8",
         help="comma-separated sections to run (default all: 1,2,3,4,5,6,7,8)",
     )
+    parser.add_argument(
+        "--baseline",
+        type=Path,
+        help="section 8: a source tree of an earlier fixstiff (git archive COMMIT | tar -x "
+        "-C DIR) whose cold mesh load is timed against this tree's (table 8a)",
+    )
+    parser.add_argument(
+        "--cold-only",
+        action="store_true",
+        help="section 8: only the cold before/after table (needs --baseline)",
+    )
+    parser.add_argument(
+        "--cache-faces",
+        help="section 8: comma-separated face counts (default 1000000,5000000; --quick 300000)",
+    )
     args = parser.parse_args(argv)
     only = {int(s) for s in args.only.split(",") if s.strip()}
     cfg = argparse.Namespace(
@@ -1286,7 +1432,13 @@ def main(argv: list[str] | None = None) -> None:
         process_repeat=3 if args.quick else 5,
         stream_levels=200_000 if args.quick else 1_000_000,
         stream_repeat=1 if args.quick else 3,
-        cache_faces=(300_000,) if args.quick else (1_000_000, 5_000_000),
+        cache_faces=tuple(int(s) for s in args.cache_faces.split(","))
+        if args.cache_faces
+        else (300_000,)
+        if args.quick
+        else (1_000_000, 5_000_000),
+        baseline=args.baseline.resolve() if args.baseline else None,
+        cold_only=args.cold_only,
         cache_repeat=2 if args.quick else 3,
     )
     t0 = time.perf_counter()
@@ -1401,7 +1553,18 @@ def summary(results: dict) -> None:
                 if not k.startswith("API")
             )
         )
-    for r in results.get(8, {}).values():
+    for key, r in results.get(8, {}).items():
+        if key == "cold":
+            for c in r.values():
+                before, after = c["t"]["before", "cold"].median, c["t"]["after", "cold"].median
+                peak = c["peak"]["after"]["peak"] / c["peak"]["after"]["own"]
+                lines.append(
+                    f"cold mesh load, {c['faces']:,} faces: {before:.1f} s before, "
+                    f"{after:.1f} s after ({before / after:.2f}x; target {CACHE_COLD_S:g} s: "
+                    f"{met(after <= CACHE_COLD_S)}), peak {peak:.1f}x the mesh arrays "
+                    f"({met(peak <= CACHE_COLD_PEAK)})"
+                )
+            continue
         t, floor = r["t"], r["t"]["floor"].median
         lines.append(
             f"mesh cache, {r['faces']:,} faces: warm load {t['warm'].median / floor:.2f}x "

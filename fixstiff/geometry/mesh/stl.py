@@ -195,8 +195,11 @@ def _merge_sorted(
         np.not_equal(packed[nxt] >> shift, packed[b] >> shift, out=new[nxt])
     np.bitwise_and(packed, np.uint64((1 << index_bits) - 1), out=packed)
     order = packed.view(np.int64)
+    number = np.cumsum(new, dtype=INDEX)
+    number -= 1
     inverse = np.empty(n, dtype=INDEX)
-    inverse[order] = np.cumsum(new, dtype=INDEX) - 1
+    inverse[order] = number
+    del number
     unique = take_rows(corners, order[new])
     del new, order
     bits = unique.view(np.uint32)

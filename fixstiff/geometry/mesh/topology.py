@@ -12,6 +12,8 @@ from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex, sort_keys
 #: take the same 1.4-1.9 s here (2^18: 2.0 s).  A bucket's key and position must fit
 #: one int64 for the packed sort (:func:`.arrays.sort_keys`; else a stable argsort).
 ROWS_PER_BUCKET = 1 << 19
+#: At least this many buckets, so that a smaller mesh's temporaries stay a fraction of it.
+MIN_BUCKETS = 8
 
 
 class Topology:
@@ -45,7 +47,7 @@ class Topology:
     def __init__(self, faces: np.ndarray) -> None:
         m = len(faces)
         n_vertices = int(faces.max()) + 1
-        n_buckets = max(1, min(255, (3 * m) // ROWS_PER_BUCKET))
+        n_buckets = max(MIN_BUCKETS, min(255, (3 * m) // ROWS_PER_BUCKET))
         # bucket of each row by its lower vertex; the int64 keys lower * n + higher are
         # made bucket by bucket (holding them all would double this method's memory)
         bucket_of = np.empty((m, 3), dtype=np.uint8)
