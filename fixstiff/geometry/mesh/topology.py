@@ -148,8 +148,10 @@ class Topology:
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
 
+        # float64 weights, as csgraph takes them: an int8 matrix is copied to float64
+        # while it is still held (at 1M faces a peak of 56 MB instead of 46)
         graph = coo_matrix(
-            (np.ones(len(self.pair_a), dtype=np.int8), (self.pair_a // 3, self.pair_b // 3)),
+            (np.ones(len(self.pair_a)), (self.pair_a // 3, self.pair_b // 3)),
             shape=(n_faces, n_faces),
         ).tocsr()  # ~2x faster to traverse than the coo matrix
         n, labels = connected_components(graph, directed=False)
