@@ -21,14 +21,17 @@ One run measures, each comparison in the same process and run:
    to a file against the API's time, and the former indented ``--json``; peak memory.
 8. mesh cache (issue 18): cold and warm ``load_mesh`` of the housing fixture's mesh at 1M
    and 5M faces against ``numpy.fromfile`` of the same STL, in-process (with the warm
-   load's parts) and as whole ``analyze`` processes, against issue 18's targets.
+   load's parts) and as whole ``analyze`` processes, against issue 18's targets; with
+   ``--baseline DIR`` (a source tree of an earlier commit) also the cold load before and
+   after, each load a fresh process (8a; ``--cold-only`` runs only that table).
 
 Section 1 also has issue 18's kernel ratio: one K of ``housing_7fixel`` against the FD
 Hessian (target >= 1000x) and the per-K time of a batch of 4096.
 
 Timings are medians of several runs with (min-max) beside them.  Output is Markdown.
 
-Run: ``python benchmarks/run.py [--quick] [--only 1,6,...]``
+Run: ``python benchmarks/run.py [--quick] [--only 1,6,...] [--baseline DIR [--cold-only]]
+[--cache-faces 1000000,5000000]``
 """
 
 from __future__ import annotations
