@@ -12,7 +12,14 @@ import math
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, face_data, mix, mm, row_vertex
+from fixstiff.geometry.mesh.arrays import (
+    INDEX,
+    bounds,
+    face_data,
+    mix,
+    mm,
+    take_rows,
+)
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology
 
@@ -95,19 +102,22 @@ def merge_close(
     vertices : (u, 3) float, faces : (m, 3) int32, merged : int
         The number of vertices merged away.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
-    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    diagonal = float(np.linalg.norm(hi - lo))
     radius = relative * diagonal
     if radius == 0.0 or len(vertices) < 2:
         return vertices, faces.astype(INDEX, copy=False), 0
     proj = vertices @ _SWEEP
+    # the sorted projections alone say whether any pair can exist (most meshes: none);
+    # a sort of floats is ~5x faster than their argsort, needed only if one can
+    if not (np.diff(np.sort(proj)) <= radius).any():
+        return vertices, faces.astype(INDEX, copy=False), 0
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     order = np.argsort(proj)
     close = np.diff(proj[order]) <= radius
-    if not close.any():
-        return vertices, faces.astype(INDEX, copy=False), 0
     member = np.zeros(len(vertices), dtype=bool)
     member[:-1] |= close
     member[1:] |= close
@@ -124,16 +134,16 @@ def merge_close(
     first = np.full(n_groups, n, dtype=np.int64)
     np.minimum.at(first, label, np.arange(n))
     first, inverse = _first_occurrence(first, label)
-    return vertices[first], inverse[faces], n - n_groups
+    return take_rows(vertices, first), inverse[faces], n - n_groups
 
 
 def drop_degenerate(
     vertices: np.ndarray, faces: np.ndarray, field: str, warnings: list[str]
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Faces with area (height above DEGENERATE_HEIGHT of the longest edge, so the test
-    does not depend on units) and their :func:`face_data` (without ``longest_sq``);
-    MeshError if there are none."""
-    data = face_data(vertices, faces)
+    does not depend on units) and their :func:`face_data` (without ``longest_sq``, with
+    ``six_v``); MeshError if there are none."""
+    data = face_data(vertices, faces, volumes=True)
     cross = data["cross"]
     good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
     if not good.any():
@@ -155,11 +165,8 @@ def drop_duplicates(
 ) -> tuple[np.ndarray, Topology]:
     """Remove faces on the same three vertices.  Such faces sit on edges with more than two
     faces, or are the two faces of a manifold edge, so only those are examined."""
-    flat = faces.ravel()
     # the two faces of an edge are twins when their third vertices coincide
-    twin = np.empty(len(topo.pair_a), dtype=bool)
-    for b in blocks(len(twin), 8):
-        twin[b] = row_vertex(flat, topo.pair_a[b], 2) == row_vertex(flat, topo.pair_b[b], 2)
+    twin = topo.pair_twin
     suspects = np.union1d(
         topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3
     )
@@ -197,7 +204,7 @@ def consistent_winding(
     """
     if len(topo.pair_a) == 0:  # no face shares an edge with another: nothing to agree on
         return None
-    agree = np.concatenate([topo.consistent_pairs(faces, b) for b in blocks(len(topo.pair_a), 8)])
+    agree = topo.pair_agree
     if agree.all():
         return None
     from scipy.sparse import coo_matrix
@@ -229,7 +236,12 @@ def consistent_winding(
 
 
 def orient(
-    vertices: np.ndarray, faces: np.ndarray, topo: Topology, field: str, warnings: list[str]
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    topo: Topology,
+    field: str,
+    warnings: list[str],
+    six_v: np.ndarray | None = None,
 ) -> tuple[np.ndarray, Topology, Shells, bool]:
     """Consistent winding, normals out of the part.
 
@@ -238,7 +250,8 @@ def orient(
     cavities nested in them: outermost shells get a positive volume; a nested shell keeps
     its winding relative to the shell around it (CAD exports wind a cavity inward), so it
     is flipped only together with an inside-out outermost shell.  Open shells keep their
-    winding: their inside is what the winding says.
+    winding: their inside is what the winding says.  ``six_v``: the faces'
+    :func:`.arrays.triple` as :func:`face_data` computed them, if still these faces.
     """
     flips = consistent_winding(vertices, faces, topo, field)
     flipped = flips is not None
@@ -247,7 +260,7 @@ def orient(
         faces[flips] = faces[flips, ::-1]
         topo = topo.flip(flips)
         warnings.append(f"face winding was inconsistent: fixed ({int(flips.sum())} faces flipped)")
-    shells = Shells.build(vertices, faces, topo)
+    shells = Shells.build(vertices, faces, topo, six_v if flips is None else None)
     turn = shells.turn_out()
     if turn is not None:
         mask = turn[shells.label]
@@ -291,7 +304,8 @@ def check_size(size: float, scale: float, field: str) -> None:
 
 def check_units(vertices: np.ndarray, scale: float, warnings: list[str]) -> None:
     """Warn when the part size [m] looks like the wrong unit."""
-    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
+    lo, hi = bounds(vertices)
+    size = float(np.max(hi - lo))
     low, high = PLAUSIBLE_SIZE
     if size > high:
         hint = "set part.scale: 0.001" if scale == 1.0 else "check part.scale"

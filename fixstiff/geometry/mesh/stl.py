@@ -15,11 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows, unique_ids
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 #: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
 _BUCKET_BITS = 4
+#: Runs of one top-bit value holding different corners split with a pass over all
+#: corners per run (more of them: through tables of all vertices).
+_FEW_RUNS = 8
 #: Bytes looked at to tell text from binary data.
 _SNIFF = 4096
 #: Bytes that do not occur in text (control characters other than white space).
@@ -118,25 +121,32 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
     """Binary STL read straight into arrays (trimesh's reader is ~5x slower).
 
     STL repeats each shared vertex with identical floats, so corners are merged on their
-    float32 bit patterns (through a 64-bit hash, collisions checked) and only the unique
-    vertices are converted to float64.  The file is read in blocks into the corner array
-    and the hashes; the hashes are then sorted bucket by bucket (their top bits), which
-    numbers the vertices in hash order as one sort would, with small temporaries.
+    float32 bit patterns and only the unique vertices are converted to float64.  The
+    vertices are numbered in the order of a 64-bit hash of those bits (as every earlier
+    version did: the cleaned mesh and its cache entry stay the same).  One sort finds
+    the vertices: each corner's hash with its low bits replaced by the corner's index
+    (``np.sort`` of plain integers is ~5x faster than an ``argsort``, and the index rides
+    along; :func:`_merge_sorted`).  Every corner is then compared with its vertex, so
+    no hash collision can merge two corners: if two differ, the full hashes are sorted
+    (:func:`_groups`), and if two corners share a 64-bit hash, the rows themselves.
     """
     from fixstiff.geometry.mesh import arrays
 
-    corners = np.empty((3 * count, 3), dtype=np.float32)
-    key = np.empty(3 * count, dtype=np.uint64)
+    n = 3 * count
+    corners = np.empty((n, 3), dtype=np.float32)
+    packed = np.empty(n, dtype=np.uint64)
+    index_bits = max(1, (n - 1).bit_length())
+    low = np.uint64((1 << index_bits) - 1)
     per_block = arrays.BLOCK
     with path.open("rb") as fh:
         fh.seek(84)
         buf = bytearray(per_block * _RECORD.itemsize)
         for block in blocks(count):
-            n = block.stop - block.start
-            view = memoryview(buf)[: n * _RECORD.itemsize]
+            m = block.stop - block.start
+            view = memoryview(buf)[: m * _RECORD.itemsize]
             if fh.readinto(view) != len(view):  # the file shrank while being read
                 raise MeshError("STL file changed while being read", field=field, value=str(path))
-            records = np.frombuffer(buf, dtype=_RECORD, count=n)
+            records = np.frombuffer(buf, dtype=_RECORD, count=m)
             rows = slice(3 * block.start, 3 * block.stop)
             c = corners[rows]
             np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
@@ -147,36 +157,112 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
                     value=str(path),
                     expected="finite coordinates",
                 )
-            key[rows] = _corner_key(c)
+            p = packed[rows]
+            np.bitwise_and(_corner_key(c), ~low, out=p)
+            p |= np.arange(rows.start, rows.stop, dtype=np.uint64)
         del buf, records, view
-    top = (key >> np.uint64(64 - _BUCKET_BITS)).astype(np.uint8)
-    inverse = np.empty(len(key), dtype=INDEX)
-    first, n_groups = [], 0
-    for bucket in range(1 << _BUCKET_BITS):
-        members = np.flatnonzero(top == bucket)
-        if len(members) == 0:
-            continue
-        kb = key[members]
-        order = np.argsort(kb)
-        kb, members = kb[order], members[order]
-        del order
-        new = np.empty(len(kb), dtype=bool)
-        new[0] = True
-        np.not_equal(kb[1:], kb[:-1], out=new[1:])
-        inverse[members] = np.cumsum(new, dtype=INDEX) + (n_groups - 1)
-        first.append(members[new])
-        n_groups += int(np.count_nonzero(new))
-        del kb, members, new
-    del key, top
-    unique = corners[np.concatenate(first)]
-    del first
-    for block in blocks(len(corners), 8):  # a 64-bit hash collision: sort rows
-        if not np.array_equal(unique[inverse[block]], corners[block]):
-            _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-            unique, inverse = corners[first_row], inv.ravel().astype(INDEX)
-            break
+    packed.sort()
+    merged = _merge_sorted(corners, packed, index_bits)
+    del packed
+    if merged is None:  # a 64-bit hash collision: sort rows
+        _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
+        merged = inv.ravel().astype(INDEX), corners[first_row]
     del corners
+    inverse, unique = merged
     return unique.astype(float), inverse.reshape(-1, 3)
+
+
+def _merge_sorted(
+    corners: np.ndarray, packed: np.ndarray, index_bits: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, in hash order,
+    from the sorted ``packed`` keys (top hash bits, then the corner's index; consumed);
+    None if two different corners have the same 64-bit hash.
+
+    A vertex is first a run of equal top bits: every copy of a corner has the same hash,
+    so a run holds all of them, and the runs come in hash order.  Two different corners
+    alike in the top bits share a run (at 5M faces, 40 top bits: ~3 such pairs); every
+    corner is compared with its run's first (in the corners' order, so that only the
+    small vertex array is read at random), and the runs that hold different corners are
+    split by their full hashes (:func:`_split_runs`).
+    """
+    n = len(packed)
+    new = np.empty(n, dtype=bool)
+    new[0] = True
+    shift = np.uint64(index_bits)
+    for b in blocks(n - 1, 8):
+        nxt = slice(b.start + 1, b.stop + 1)
+        np.not_equal(packed[nxt] >> shift, packed[b] >> shift, out=new[nxt])
+    np.bitwise_and(packed, np.uint64((1 << index_bits) - 1), out=packed)
+    order = packed.view(np.int64)
+    number = np.cumsum(new, dtype=INDEX)
+    number -= 1
+    inverse = np.empty(n, dtype=INDEX)
+    inverse[order] = number
+    del number
+    unique = take_rows(corners, order[new])
+    del new, order
+    bits = unique.view(np.uint32)
+    mixed = []
+    for b in blocks(n, 8):
+        differ = take_rows(bits, inverse[b]) != corners[b].view(np.uint32)
+        wrong = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
+        if len(wrong):
+            mixed.append(inverse[b][wrong])
+    if not mixed:
+        return inverse, unique
+    return _split_runs(corners, inverse, unique, unique_ids(np.concatenate(mixed)))
+
+
+def _split_runs(
+    corners: np.ndarray, inverse: np.ndarray, unique: np.ndarray, runs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
+    hold different corners, split into one vertex per full hash, in hash order (the
+    vertices after them renumbered); None if one full hash holds different corners."""
+    few = len(runs) <= _FEW_RUNS  # the usual case: a pass over the corners per run
+    if few:
+        mask = inverse == runs[0]
+        for r in runs[1:]:
+            mask |= inverse == r
+    else:  # (np.isin would sort all the corners)
+        mask = np.zeros(len(unique), dtype=bool)
+        mask[runs] = True
+        mask = mask[inverse]
+    members = np.flatnonzero(mask)
+    del mask
+    run = inverse[members]
+    key = _corner_key(corners[members])
+    order = np.lexsort((key, run))  # by run, then by full hash
+    members, run, key = members[order], run[order], key[order]
+    step = (run[1:] != run[:-1]) | (key[1:] != key[:-1])
+    bits = corners[members].view(np.uint32)
+    if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
+        return None  # a 64-bit collision
+    first = np.r_[True, step]  # a new vertex
+    # the vertices after a split run move up by the vertices it gained: a step function
+    # of the few split runs (no table of all vertices read at random for every corner)
+    gained = np.bincount(run[first], minlength=len(unique))[runs] - 1
+    moved = np.r_[0, np.cumsum(gained)]
+    if few:
+        inverse = inverse.copy()
+        for r, g in zip(runs[::-1], gained[::-1], strict=True):
+            np.add(inverse, INDEX(g), out=inverse, where=inverse > r)
+    else:
+        shift = moved[np.searchsorted(runs, np.arange(len(unique)))].astype(INDEX)
+        inverse = inverse + shift[inverse]
+        del shift
+    start = runs + moved[:-1]  # the split runs' first vertices
+    sub = np.cumsum(first) - 1  # vertex among the split ones ...
+    sub -= sub[np.searchsorted(run, run)]  # ... counted within its run
+    inverse[members] = start[np.searchsorted(runs, run)] + sub
+    out = np.empty((len(unique) + int(moved[-1]), 3), dtype=unique.dtype)
+    kept = np.ones(len(unique), dtype=bool)
+    kept[runs] = False
+    kept = np.flatnonzero(kept)
+    out[kept + moved[np.searchsorted(runs, kept)]] = take_rows(unique, kept)
+    out[inverse[members]] = corners[members]
+    return inverse, out
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:
