@@ -21,14 +21,22 @@ import numpy as np
 from fixstiff import kernel
 from fixstiff.errors import EquilibriumError
 from fixstiff.mechanics import statics
-from fixstiff.numerics import bracketed_root
 from fixstiff.vocabulary import Role
 
 #: Largest load factor searched for lift-off; beyond it the fixture is reported as
 #: holding (lift_off_factor None).
 MAX_LOAD_FACTOR = 1e3
-#: Relative accuracy of a lift-off factor (Brent's method on the load scale).
-LIFT_OFF_RTOL = 1e-10
+#: Relative accuracy of a lift-off factor (the Newton iteration's error estimate).
+LIFT_OFF_RTOL = 1e-13
+#: Nonlinear solves the lift-off search may make (it takes 2-6; the safeguard's
+#: bisection to LIFT_OFF_RTOL from [0, 1] takes 44).
+MAX_SEARCH_SOLVES = 100
+#: Relative accuracy of a load factor at which the equilibrium is lost (a limit point, a
+#: snap-through) rather than a contact lifting off: bisection, as before.
+ESCAPE_RTOL = 1e-10
+#: A Newton step of the lift-off search larger than this fraction of the one before is
+#: converging linearly: the next step is a secant instead.
+SECANT_RATIO = 0.05
 #: The linear answer K^-1 w is "close" to the nonlinear one within this relative
 #: difference of the maximal point deflection.
 LINEAR_AGREEMENT = 0.10
@@ -232,6 +240,124 @@ def _solve_at(
     return eq.state
 
 
+@dataclass(frozen=True)
+class _PathPoint:
+    """An equilibrium q(s) on the load path ``w_base + s w``, its tangent and the
+    linearised approaches of the contacts that held at the base (docs/equations.md,
+    "Lift-off factor").
+
+    Attributes
+    ----------
+    s : float
+        Load factor.
+    q : (n,) float [m, rad]
+        The equilibrium, corrected by the Newton step ``-J^-1 r`` of the solve's residual r.
+    tangent : (n,) float [m, rad]
+        ``dq/ds = J^-1 w`` (J the statics Jacobian at q).
+    approach : (m,) float [m]
+        The held contacts' approaches at the corrected q (to first order).
+    rate : (m,) float [m]
+        ``d approach / ds = grad_i(q) . dq/ds``.
+    free, free_rate : (m,) float [m]
+        The approach contact i would have on the path where it carries no force (the
+        path past its lift-off: J without its force's terms, by Woodbury's identity), and
+        its rate in s; approach and rate where that J is not positive definite (the
+        others cannot hold the part without contact i).
+    """
+
+    s: float
+    q: np.ndarray
+    tangent: np.ndarray
+    approach: np.ndarray
+    rate: np.ndarray
+    free: np.ndarray
+    free_rate: np.ndarray
+
+    def predict(self, s: float) -> np.ndarray:
+        """(n,) [m, rad] -- the equilibrium at load factor ``s`` to first order."""
+        return self.q + (s - self.s) * self.tangent
+
+    @property
+    def margin(self) -> float:
+        """Smallest approach [m] of the held contacts (<= 0: one has lifted off)."""
+        return float(np.min(self.approach))
+
+    def crossing(self) -> tuple[float, int] | None:
+        """The Newton prediction of the lift-off: the least ``s + ds`` at which a held
+        contact's approach on its force-free path, ``free_i + free_rate_i ds``, reaches
+        zero while decreasing, and that contact (its index among the held ones); None
+        when none decreases."""
+        down = self.free_rate < 0.0
+        if not np.any(down):
+            return None
+        ds = np.where(down, -self.free / np.where(down, self.free_rate, 1.0), np.inf)
+        i = int(np.argmin(ds))
+        return self.s + float(ds[i]), i
+
+
+def _path_point(
+    base: BaseState, wrench: np.ndarray, s: float, st: statics.ContactState
+) -> _PathPoint | None:
+    """The path point of the equilibrium ``st`` under ``s * wrench`` (None where its
+    Jacobian is singular: no tangent)."""
+    m, held = base.model, base.in_contact
+    J = statics.jacobian(m, st)[0]
+    r = statics.residual(m, st, (base.wrench + s * wrench)[None])[0]
+    G = st.grad[0][held]
+    k = st.stiffness[0][held]
+    # each held contact's terms of J that vanish with its force (docs/equations.md,
+    # "Lift-off factor"): k_i grad_i grad_i^T, and a line's tilting spring
+    # L^2/12 k_i e_i e_i^T (a flat pad's tilting spring stays until its approach is 0)
+    lines = m.tilt_lever[held] > 0.0
+    lever = np.where(st.approach[0][held] > 0.0, m.tilt_lever[held] * k, 0.0)
+    E = m.tilt_rows[held, 0, :][lines]
+    S = np.atleast_2d(m.scale)[0]
+    rhs = np.concatenate([np.stack([wrench, r]), G, E]) * S
+    try:
+        # scaled as the solve's Newton step (torques over l_c), for the conditioning
+        sol = np.linalg.solve(J * S[:, None] * S[None, :], rhs.T).T * S
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(sol)):
+        return None
+    tangent, correction = sol[0], sol[1]
+    JG, JE = sol[2 : 2 + len(k)], sol[2 + len(k) :]
+    a0 = st.approach[0][held]
+    approach_ = a0 - G @ correction
+    rate = G @ tangent
+    q = st.q[0] - correction
+    F = st.forces[0][held] + k * (approach_ - a0)  # at the corrected q
+    b = np.einsum("hn,hn->h", G, JG)  # grad_i^T J^-1 grad_i
+    d = 1.0 - k * b
+    if not np.any(lines):
+        # rank one: (J - k g g^T)^-1 g = J^-1 g / d (Sherman-Morrison)
+        ok = d > 0.0
+        dd = np.where(ok, d, 1.0)
+        free = np.where(ok, approach_ + F * b / dd, approach_)
+        free_rate = np.where(ok, rate / dd, rate)
+        return _PathPoint(s, q, tangent, approach_, rate, free, free_rate)
+    # rank two for a line, U_i = [grad_i, e_i], C_i = diag(k_i, L^2/12 k_i): Woodbury,
+    # (J - U C U^T)^-1 = J^-1 + J^-1 U Z U^T J^-1 with Z = C (I - M C)^-1, M = U^T J^-1 U
+    h = len(k)
+    U = np.zeros((h, 2, len(q)))
+    JU = np.zeros_like(U)
+    U[:, 0], JU[:, 0] = G, JG
+    U[lines, 1], JU[lines, 1] = E, JE
+    C = np.stack([k, lever], axis=-1)
+    M = np.einsum("hjn,hkn->hjk", U, JU)
+    A = np.eye(2) - M * C[:, None, :]
+    ok = np.linalg.det(A) > 0.0  # J without contact i's terms is positive definite
+    Z = C[:, :, None] * np.linalg.inv(np.where(ok[:, None, None], A, np.eye(2)))
+    # contact i's part of the residual, U_i phi_i: its force and a line's tilting moment
+    phi = np.stack([F, lever * np.einsum("hn,n->h", U[:, 1], q)], axis=-1)
+    Mphi = np.einsum("hjk,hk->hj", M, phi)
+    shift = Mphi + np.einsum("hjk,hkl,hl->hj", M, Z, Mphi)
+    free = np.where(ok, approach_ + shift[:, 0], approach_)
+    uw = np.einsum("hjn,n->hj", U, tangent)
+    free_rate = np.where(ok, rate + np.einsum("hjk,hkl,hl->hj", M, Z, uw)[:, 0], rate)
+    return _PathPoint(s, q, tangent, approach_, rate, free, free_rate)
+
+
 def _margin(base: BaseState, st: statics.ContactState | None) -> float:
     """Smallest approach [m] of the contacts that held at the base (< 0: one lifted off;
     -inf: no equilibrium)."""
@@ -252,13 +378,18 @@ def respond(
 ):
     """Nonlinear response to ``wrench`` (n,) [N, N·m], started from the linear twist
     ``linear`` (n,) [m, rad] (K^-1 w at the base state).  ``search=False`` skips the
-    lift-off factor (most of the cost: a root search of nonlinear solves); it is then NaN."""
+    lift-off factor (a root search of nonlinear solves); it is then NaN."""
     eq = full_load(base, wrench, linear)
     st = eq.state if eq.ok[0] else None
-    factor = lift_off_factor(base, wrench, linear, st) if search else np.nan
+    factor, last = _lift_off(base, wrench, st) if search else (np.nan, None)
     first = None
     if factor is not None and not np.isnan(factor):
-        at = _solve_at(base, wrench, factor * (1.0 + 1e-6), base.q + factor * linear)
+        probe = factor * (1.0 + 1e-6)
+        # from the search's last equilibrium along its tangent (a solve of 0-2
+        # iterations), else from the linear guess
+        guess = base.q + factor * linear
+        at = None if last is None else _solve_at(base, wrench, probe, last.predict(probe))
+        at = _solve_at(base, wrench, probe, guess) if at is None else at
         if at is not None:
             gap = np.where(base.in_contact, at.approach[0], np.inf)
             first = int(np.argmin(gap))
@@ -280,52 +411,118 @@ def lift_off_factor(
     at_one: statics.ContactState | None,
 ) -> float | None:
     """Smallest ``s > 0`` at which a contact holding at the base state reaches zero force
-    under ``s * wrench`` (root of the smallest approach in s, Brent's method to
-    :data:`LIFT_OFF_RTOL`); None when none does up to :data:`MAX_LOAD_FACTOR`.
-    ``at_one`` is the state under the whole load, ``_solve_at(base, wrench, 1.0, base.q +
-    linear)`` (None: no equilibrium), which the caller has solved already."""
-    if not np.any(base.in_contact) or not np.any(wrench):
-        return None
-    lo, hi = 0.0, 1.0
-    guess_lo = base.q
-    while True:
-        if hi == 1.0:
-            st = at_one
-        else:
-            st = _solve_at(base, wrench, hi, base.q + hi * linear)
-        if _margin(base, st) <= 0.0:
-            break
-        if hi >= MAX_LOAD_FACTOR:
-            return None
-        assert st is not None
-        lo, guess_lo, hi = hi, st.q[0], min(2.0 * hi, MAX_LOAD_FACTOR)
-    # Brent on the smallest approach where it changes sign between two equilibria;
-    # bisection on "still in contact" where it does not (no equilibrium at the upper end,
-    # or a second equilibrium branch past a snap-through)
-    cache = {"q": guess_lo}
+    under ``s * wrench`` (the root of the smallest approach in s, to :data:`LIFT_OFF_RTOL`
+    relative); None when none does up to :data:`MAX_LOAD_FACTOR`.  ``at_one`` is the state
+    under the whole load, ``_solve_at(base, wrench, 1.0, base.q + linear)`` (None: no
+    equilibrium), which the caller has solved already.  ``linear`` (K^-1 w) is not needed
+    by the search (it takes the statics Jacobian's tangent) and kept for the callers."""
+    del linear
+    return _lift_off(base, wrench, at_one)[0]
 
-    def h(s: float) -> float:
-        st = _solve_at(base, wrench, s, cache["q"])
-        m = _margin(base, st)
-        if st is not None and m > 0:
-            cache["q"] = st.q[0]
-        return m
 
-    h_lo, h_hi = h(lo), h(hi)
-    if np.isfinite(h_hi) and h_lo > 0 > h_hi:
-        try:
-            # f(lo), f(hi) as h just gave them: h(lo) again would restart from the state it
-            # converged to, h(hi) from the same guess -- the same solves
-            return bracketed_root(h, lo, hi, rtol=LIFT_OFF_RTOL, fa=h_lo, fb=h_hi)
-        except ValueError:  # h is not single-valued on the bracket
-            pass
-    while hi - lo > LIFT_OFF_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if h(mid) > 0.0:
-            lo = mid
+def _secant(a: _PathPoint, b: _PathPoint, j: int) -> tuple[float, int] | None:
+    """The zero of contact j's force-free approach by the secant through ``a`` and ``b``
+    (None: it does not fall between them)."""
+    slope = (b.free[j] - a.free[j]) / (b.s - a.s)
+    return (b.s - float(b.free[j] / slope), j) if slope < 0.0 else None
+
+
+def _lift_off(
+    base: BaseState, wrench: np.ndarray, at_one: statics.ContactState | None
+) -> tuple[float | None, _PathPoint | None]:
+    """:func:`lift_off_factor`, and the last equilibrium of the search next to the
+    factor (None: none).
+
+    A safeguarded Newton iteration on the load factor (docs/equations.md, "Lift-off
+    factor"): from an equilibrium q(s) the held contacts' approaches on their force-free
+    paths (:meth:`_PathPoint.crossing`) give the next s; every trial is a nonlinear solve
+    warm-started on the tangent.  The bracket [lo, hi] (lo holds, hi does not: a contact
+    lifted, or no equilibrium) is kept; the step is taken from the end evaluated last,
+    else from the other, and where neither stays inside the bracket it is replaced by the
+    midpoint (bisection on "still held", as before).  A Newton trial without equilibrium
+    (the load passes a limit point, or snaps through) stops the Newton steps until a
+    trial finds a lifted equilibrium; the bisection then ends at :data:`ESCAPE_RTOL`."""
+    held = base.in_contact
+    if not np.any(held) or not np.any(wrench):
+        return None, None
+    lo, hi = 0.0, np.inf  # holds at lo; not at hi
+    # the path points at lo and hi (None: no equilibrium or no tangent there), the
+    # relative Newton step that led to each (inf: none), and which was evaluated last
+    ends: dict[str, _PathPoint | None] = {"lo": _path_point(base, wrench, 0.0, base.state)}
+    ends["hi"] = None
+    steps = {"lo": np.inf, "hi": np.inf}
+    order = ["hi", "lo"]
+    holding = base.q  # the equilibrium at lo
+    lifted = False  # hi is an equilibrium with a held contact lifted (else none there)
+    newton = True  # Newton trials are made
+    previous: _PathPoint | None = None  # the point at lo before the current one
+
+    def evaluate(s: float, st: statics.ContactState | None, step: float) -> bool:
+        """Classify the trial at s (reached by a relative Newton ``step``, inf: none);
+        whether it has an equilibrium."""
+        nonlocal lo, hi, holding, lifted, newton, previous
+        pt = None if st is None else _path_point(base, wrench, s, st)
+        margin = _margin(base, st) if pt is None else pt.margin
+        if margin > 0.0:
+            assert st is not None
+            lo, end = s, "lo"
+            holding = st.q[0] if pt is None else pt.q
         else:
-            hi = mid
-    return hi
+            hi, end, lifted = s, "hi", st is not None
+            newton |= lifted
+        if end == "lo" and ends["lo"] is not None and pt is not None:
+            previous = ends["lo"]
+        elif end == "lo":
+            previous = None
+        ends[end], steps[end] = pt, step
+        order.remove(end)
+        order.append(end)
+        return st is not None
+
+    evaluate(1.0, at_one, np.inf)
+    for _ in range(MAX_SEARCH_SOLVES):
+        if np.isfinite(hi) and hi - lo <= (LIFT_OFF_RTOL if lifted else ESCAPE_RTOL) * hi:
+            return hi, ends["lo"] or ends["hi"]
+        if not np.isfinite(hi) and lo >= MAX_LOAD_FACTOR:
+            return None, ends["lo"]
+        s, step, source = np.nan, np.inf, None
+        for end in reversed(order) if newton else ():
+            pt = ends[end]
+            guess = None if pt is None else pt.crossing()
+            if guess is None:
+                continue
+            assert pt is not None
+            step = abs(guess[0] - pt.s) / abs(guess[0])
+            if end == "lo" and previous is not None and step > SECANT_RATIO * steps["lo"]:
+                # converging linearly (the rate is off: the Jacobian is not exact, or
+                # the others barely hold the part without the lifting contact)
+                guess = _secant(previous, pt, guess[1]) or guess
+                step = abs(guess[0] - pt.s) / abs(guess[0])
+            # the step estimates the error of pt, and step^2 / (the step before) that of
+            # the guess (for quadratic convergence an overestimate; for linear
+            # convergence, as on a line contact's inexact Jacobian, its value)
+            if step <= LIFT_OFF_RTOL or step * step <= LIFT_OFF_RTOL * min(steps[end], 1.0):
+                # (a guess just outside the bracket: see "Lift-off factor" on line contacts)
+                return min(max(guess[0], lo), hi), pt
+            if lo < guess[0] < min(hi, MAX_LOAD_FACTOR):
+                s, source = guess[0], pt
+                break
+        if source is None:
+            step = np.inf
+            if np.isfinite(hi):
+                s = 0.5 * (lo + hi)
+            elif np.isnan(s) or s <= lo:
+                s = min(2.0 * max(lo, 0.5), MAX_LOAD_FACTOR)
+            else:  # predicted past the largest factor searched: is it held there?
+                s = MAX_LOAD_FACTOR
+        start = source or ends["lo"]
+        st = _solve_at(base, wrench, s, holding if start is None else start.predict(s))
+        if st is None:  # from the last state that held, as before
+            st = _solve_at(base, wrench, s, holding)
+        if not evaluate(s, st, step) and source is not None:
+            newton = False
+    # the iteration did not settle: the bracket's upper end, as bisection would give
+    return (hi if np.isfinite(hi) else None), ends["lo"]
 
 
 __all__ = [

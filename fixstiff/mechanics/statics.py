@@ -187,10 +187,16 @@ def series_law(
         ``1 / (1 / f'(u) + s)``.
     """
     u, F, pos = _series_force(c, p, s, approach)
+    return u, F, _series_stiffness(c, p, s, u, pos)
+
+
+def _series_stiffness(
+    c: np.ndarray, p: np.ndarray, s: np.ndarray, u: np.ndarray, pos: np.ndarray
+) -> np.ndarray:
+    """``dF`` of :func:`series_law` from the overlap u and ``approach > 0``."""
     with np.errstate(divide="ignore"):  # f'(0) = 0 for p > 1: a zero stiffness, exactly
         inv = np.where(pos, 1.0 / (p * c * u ** (p - 1.0)), np.inf)
-    dF = np.where(pos, 1.0 / (inv + s), 0.0)
-    return u, F, dF
+    return np.where(pos, 1.0 / (inv + s), 0.0)
 
 
 def _series_force(
@@ -224,6 +230,11 @@ def series_energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, approach: np.ndar
     """Elastic energy [J] of the series law at ``approach`` (..., k) [m] (eq. 5):
     ``c u^(p+1) / (p+1) + s F^2 / 2``."""
     u, F, _ = _series_force(c, p, s, approach)
+    return _energy(c, p, s, u, F)
+
+
+def _energy(c: np.ndarray, p: np.ndarray, s: np.ndarray, u: np.ndarray, F: np.ndarray):
+    """:func:`series_energy` from the overlap and the force."""
     return c * u ** (p + 1.0) / (p + 1.0) + 0.5 * s * F**2
 
 
@@ -239,11 +250,21 @@ def approach(m: ContactModel, q: np.ndarray) -> np.ndarray:
     return m.delta0 + q @ m.g.T + 0.5 * np.einsum("bi,kij,bj->bk", q, m.H, q)
 
 
-def state(m: ContactModel, q: np.ndarray) -> ContactState:
-    """Forces and stiffnesses of every contact at displacements q (B, n)."""
+#: What :func:`potential` computes of the contacts at q on the way, and :func:`state`
+#: needs again at the same q: the approach and :func:`_series_force`'s (u, F, approach > 0).
+_Known = tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def state(m: ContactModel, q: np.ndarray, known: _Known | None = None) -> ContactState:
+    """Forces and stiffnesses of every contact at displacements q (B, n) (``known``: the
+    approach and series law at this very q, from :func:`_potential_parts`)."""
     q = np.atleast_2d(np.asarray(q, float))
-    a = approach(m, q)
-    u, F, dF = series_law(m.c, m.p, m.compliance, a)
+    if known is None:
+        a = approach(m, q)
+        u, F, pos = _series_force(m.c, m.p, m.compliance, a)
+    else:
+        a, (u, F, pos) = known
+    dF = _series_stiffness(m.c, m.p, m.compliance, u, pos)
     F = np.where(m.controlled, m.clamp_force, F)
     dF = np.where(m.controlled, 0.0, dF)
     grad = m.g + np.einsum("bkij,bj->bki" if m.per_entry else "kij,bj->bki", m.H, q)
@@ -252,18 +273,28 @@ def state(m: ContactModel, q: np.ndarray) -> ContactState:
 
 def potential(m: ContactModel, q: np.ndarray, w: np.ndarray) -> np.ndarray:
     """V(q) : (B,) float [J] under external wrenches w (B, n) [N, N·m]."""
+    return _potential_parts(m, q, w)[0]
+
+
+def _potential_parts(m: ContactModel, q: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, _Known]:
+    """:func:`potential`, and the contacts' approach and series law at q (for
+    :func:`state` at the same q: the line search's accepted point is the next iterate)."""
     q = np.atleast_2d(q)
     a = approach(m, q)
-    elastic = np.where(m.controlled, 0.0, series_energy(m.c, m.p, m.compliance, a))
+    law = _series_force(m.c, m.p, m.compliance, a)
+    elastic = np.where(m.controlled, 0.0, _energy(m.c, m.p, m.compliance, law[0], law[1]))
     clamps = np.where(m.controlled, m.clamp_force * a, 0.0)
     gravity = 0.5 * np.einsum("bi,ij,bj->b", q, m.D2U, q)
     tilts: np.ndarray | float = 0.0
     if m.tilting:
         stiffness = np.zeros_like(a)
         if np.any(m.tilt_lever > 0):  # only a line's tilt spring follows its stiffness
-            stiffness = np.where(m.controlled, 0.0, series_law(m.c, m.p, m.compliance, a)[2])
+            stiffness = np.where(
+                m.controlled, 0.0, _series_stiffness(m.c, m.p, m.compliance, law[0], law[2])
+            )
         tilts = 0.5 * np.einsum("bi,bij,bj->b", q, _tilt_matrix(m, a, stiffness), q)
-    return elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
+    V = elastic.sum(axis=1) + clamps.sum(axis=1) + gravity + tilts - np.sum(w * q, axis=1)
+    return V, (a, law)
 
 
 def _tilt_matrix(m: ContactModel, approach_: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
@@ -384,8 +415,9 @@ def solve(
     q *= np.minimum(1.0, 0.5 * max_displacement / np.where(size > 0, size, 1.0))[:, None]
     ok = np.ones(B, bool)
     V = None  # V(q), when the line search has just computed it
+    known = None  # the contacts at q, likewise
     for it in range(MAX_ITERATIONS):
-        st = state(m, q)
+        st = state(m, q, known)
         r = residual(m, st, w)
         err = np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
         done = (err <= rtol) | ~ok
@@ -396,13 +428,13 @@ def solve(
             dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
         step = _newton_step(m, jacobian(m, st, dF), r)
         step[done] = 0.0
-        q, V = _line_search(m, q, step, r, w, V)
+        q, V, known = _line_search(m, q, step, r, w, V)
         size = np.max(np.abs(q * m.displacement_scale), axis=1)
         gone = size > max_displacement
         if not strict:
             ok &= ~gone
             q[gone] = 0.0
-            V = None
+            V = known = None
         elif np.any(gone):
             b = int(np.argmax(size))
             raise EquilibriumError(
@@ -446,26 +478,32 @@ def _line_search(
     r: np.ndarray,
     w: np.ndarray,
     V0: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Backtracking (Armijo) on V along ``step`` for each batch entry: the new q, and V
-    there for the next call (``V0``: V(q) if known), or None.
+) -> tuple[np.ndarray, np.ndarray | None, _Known | None]:
+    """Backtracking (Armijo) on V along ``step`` for each batch entry: the new q, V there
+    for the next call (``V0``: V(q) if known), or None, and the contacts' approach and
+    series law there for :func:`state` when a step was taken, or None.
 
-    V is handed on only for a single entry: it is then the very evaluation the next call
-    would make (same function, same (1, n) input); a batch's rows are evaluated in other
-    groupings, which need not round alike.
+    V and the contacts are handed on only for a single entry: they are then the very
+    evaluations the next call and the next iteration's state would make (same function,
+    same (1, n) input); a batch's rows are evaluated in other groupings, which need not
+    round alike.
     """
+    if len(q) == 1:
+        return _line_search_one(m, q, step, r, w, V0)
     if V0 is None:
         V0 = potential(m, q, w)
     slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
     t = np.ones(len(q))
     todo = np.any(step != 0.0, axis=1)
     out = q.copy()
-    V_out = V0.copy() if len(q) == 1 else None
+    single = len(q) == 1
+    V_out = V0.copy() if single else None
+    known = None
     for _ in range(MAX_HALVINGS):
         if not np.any(todo):
             break
         trial = q[todo] + t[todo, None] * step[todo]
-        V_trial = potential(m.rows(todo), trial, w[todo])
+        V_trial, at_trial = _potential_parts(m.rows(todo), trial, w[todo])
         ok = V_trial <= V0[todo] + 1e-4 * t[todo] * slope[todo]
         # round-off floor: at the minimum V changes below its own precision
         flat = np.abs(t[todo] * slope[todo]) <= 1e-15 * np.maximum(np.abs(V0[todo]), 1e-300)
@@ -474,9 +512,38 @@ def _line_search(
         out[idx[accept]] = trial[accept]
         if V_out is not None:
             V_out[idx[accept]] = V_trial[accept]
+            if accept[0]:
+                known = at_trial
         todo[idx[accept]] = False
         t[todo] *= 0.5
-    return out, V_out
+    return out, V_out, known
+
+
+def _line_search_one(
+    m: ContactModel,
+    q: np.ndarray,
+    step: np.ndarray,
+    r: np.ndarray,
+    w: np.ndarray,
+    V0: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, _Known | None]:
+    """:func:`_line_search` of a single entry: the same operations on the same (1, n)
+    arrays, without the batch's bookkeeping (masks, compaction), which costs more than
+    the arithmetic at this size; so the same bits."""
+    if V0 is None:
+        V0 = potential(m, q, w)
+    slope = np.sum(r * step, axis=1)
+    if not np.any(step != 0.0):
+        return q.copy(), V0.copy(), None
+    t = 1.0
+    floor = 1e-15 * np.maximum(np.abs(V0), 1e-300)
+    for _ in range(MAX_HALVINGS):
+        trial = q + t * step
+        V_trial, known = _potential_parts(m, trial, w)
+        if V_trial[0] <= (V0 + 1e-4 * t * slope)[0] or np.abs(t * slope)[0] <= floor[0]:
+            return trial, V_trial, known
+        t *= 0.5
+    return q.copy(), V0.copy(), None
 
 
 __all__ = [
