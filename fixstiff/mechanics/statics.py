@@ -490,6 +490,18 @@ def _line_search(
     """
     if len(q) == 1:
         return _line_search_one(m, q, step, r, w, V0)
+    return _line_search_batch(m, q, step, r, w, V0)
+
+
+def _line_search_batch(
+    m: ContactModel,
+    q: np.ndarray,
+    step: np.ndarray,
+    r: np.ndarray,
+    w: np.ndarray,
+    V0: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None, _Known | None]:
+    """:func:`_line_search` with the batch's bookkeeping: each entry halves its own step."""
     if V0 is None:
         V0 = potential(m, q, w)
     slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
