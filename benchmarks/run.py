@@ -173,6 +173,9 @@ def bench_closed_form(cfg) -> dict:
 #: analytic ``analyze`` >= 100x.
 KERNEL_RATIO_TARGET = 1000.0
 ANALYZE_RATIO_TARGET = 100.0
+#: The loads' nonlinear solves and lift-off search: a full `analyze` of
+#: ``housing_7fixel`` at most this multiple of the unloaded one (branch `liftoff`).
+LOADS_RATIO_TARGET = 3.0
 #: Batch of the batched per-K time (the sweep's chunk).
 KERNEL_BATCH = 4096
 
@@ -206,6 +209,7 @@ def bench_kernel_target(cfg) -> dict:
     FB = np.geomspace(0.5, 2.0, KERNEL_BATCH)[:, None] * F[None, :]
     H = tfd.fd_stiffness(an, r_A)
     err = tfd.compare(an.K, H)
+    per_load = load_solves(fx)
     t = interleaved(
         {
             "kernel": lambda: kernel.evaluate(kern, F[None]),
@@ -256,11 +260,20 @@ def bench_kernel_target(cfg) -> dict:
         ],
         [
             f"full `analyze` (adds {len(fx.loads)} loads' nonlinear solves and lift-off "
-            f"search: {loads_ms:.3g} ms)",
+            f"search: {loads_ms:.3g} ms; nonlinear solves per load "
+            + ", ".join(str(n) for n in per_load)
+            + ")",
             t["analyze"].fmt(),
             ratio(t["fd"].median, t["analyze"].median),
             "",
             "",
+        ],
+        [
+            "full `analyze` / `analyze` without the loads",
+            ratio(t["analyze"].median, t["unloaded"].median),
+            "",
+            f"<= {LOADS_RATIO_TARGET:g}x",
+            met(t["analyze"].median <= LOADS_RATIO_TARGET * t["unloaded"].median),
         ],
         ["FD Hessian of the exact energy", t["fd"].fmt(), "1x", "", "reference"],
     ]
@@ -276,7 +289,48 @@ def bench_kernel_target(cfg) -> dict:
         "ratio_batch": r_batch,
         "ratio_analyze": r_analyze,
         "err": err,
+        "solves_per_load": per_load,
     }
+
+
+def load_solves(fx) -> list[int]:
+    """Nonlinear solves of each load's `response.respond` in one `analyze` of ``fx``: the
+    whole load, the lift-off search's trials and the probe past its root, each a
+    globalised `statics.solve` or (branch `liftoff`) plain Newton steps from the tangent
+    (`response._corrected`, counted where it reached an equilibrium)."""
+    from fixstiff import response
+    from fixstiff.analysis import analyze
+    from fixstiff.mechanics import statics
+
+    counts: list[int] = []
+    solve, respond = statics.solve, response.respond
+    corrected = getattr(response, "_corrected", None)
+
+    def counted_solve(*a, **k):
+        if counts:
+            counts[-1] += 1
+        return solve(*a, **k)
+
+    def counted_corrected(*a, **k):
+        assert corrected is not None
+        st = corrected(*a, **k)
+        counts[-1] += st is not None
+        return st
+
+    def counted_respond(*a, **k):
+        counts.append(0)
+        return respond(*a, **k)
+
+    statics.solve, response.respond = counted_solve, counted_respond
+    if corrected is not None:
+        response._corrected = counted_corrected
+    try:
+        analyze(fx)
+    finally:
+        statics.solve, response.respond = solve, respond
+        if corrected is not None:
+            response._corrected = corrected
+    return counts
 
 
 # ---------------------------------------------------------------------------------------
@@ -890,7 +944,7 @@ def bench_clamped(cfg) -> dict:
         "presets, the contact state at q*); `statics.solve` for the load on top of the "
         "clamped state from the linear guess (the solve `response.respond` makes at load "
         "factor 1); `response.respond(kern, base, w, K^-1 w)` as `analyze` calls it per "
-        "load (that solve + the lift-off factor search by Brent's method + a probe past "
+        "load (that solve + the lift-off factor search by safeguarded Newton + a probe past "
         "the lift-off), and `response.lift_off_factor` alone; `clamp_sweep(fixture, "
         f"linspace(0.2, 3, {CLAMP_SWEEP_LEVELS}))` as a whole (contacts located once, "
         "batched seated states, K, classes, held / lift-off per load, onsets); a whole "
@@ -937,7 +991,9 @@ def bench_clamped(cfg) -> dict:
                 "respond": lambda kern=kern, base=base, w=w, lin=lin: response.respond(
                     kern, base, w, lin
                 ),
-                "lift_off": lambda base=base, w=w, lin=lin: response.lift_off_factor(base, w, lin),
+                "lift_off": lambda base=base, w=w, lin=lin, at=loaded.state: (
+                    response.lift_off_factor(base, w, lin, at)
+                ),
                 "sweep": lambda fx=fx, levels=levels: clamp_sweep(fx, levels),
                 "analyze": lambda fx=fx: analyze(fx),
             },

@@ -31,6 +31,10 @@ LIFT_OFF_RTOL = 1e-13
 #: Nonlinear solves the lift-off search may make (it takes 2-6; the safeguard's
 #: bisection to LIFT_OFF_RTOL from [0, 1] takes 44).
 MAX_SEARCH_SOLVES = 100
+#: Plain Newton steps of a trial of the lift-off search before it falls back on the
+#: globalised solve, and the balance they reach (the solve's default ``rtol``).
+CORRECTOR_ITERATIONS = 8
+SOLVE_RTOL = 1e-12
 #: Relative accuracy of a load factor at which the equilibrium is lost (a limit point, a
 #: snap-through) rather than a contact lifting off: bisection, as before.
 ESCAPE_RTOL = 1e-10
@@ -240,6 +244,38 @@ def _solve_at(
     return eq.state
 
 
+def _corrected(
+    base: BaseState, wrench: np.ndarray, s: float, guess: np.ndarray
+) -> statics.ContactState | None:
+    """The equilibrium under ``s * wrench`` by plain Newton steps from ``guess`` (a point
+    on the tangent of a nearby equilibrium), to the solve's own criterion (residual below
+    1e-12 of the forces); None unless the residual falls at every step and the Jacobian
+    is positive definite there (a minimum of V, as the globalised solve finds): the search
+    then calls :func:`_solve_at`.  Near the path a Newton step needs no line search, and a
+    step is a third of the globalised solve's cost."""
+    m = base.model
+    W = (base.wrench + s * wrench)[None]
+    S = np.atleast_2d(m.scale)[0]
+    q = guess[None]
+    previous = np.inf
+    for _ in range(CORRECTOR_ITERATIONS):
+        st = statics.state(m, q)
+        r = statics.residual(m, st, W)
+        err = float(statics.balance_error(m, st, r, W)[0])
+        Js = statics.jacobian(m, st)[0] * S[:, None] * S[None, :]
+        try:
+            np.linalg.cholesky(Js)
+        except np.linalg.LinAlgError:
+            return None
+        if err <= SOLVE_RTOL:
+            return st
+        if not err < previous:
+            return None
+        previous = err
+        q = q - S * np.linalg.solve(Js, S * r[0])
+    return None
+
+
 @dataclass(frozen=True)
 class _PathPoint:
     """An equilibrium q(s) on the load path ``w_base + s w``, its tangent and the
@@ -385,10 +421,12 @@ def respond(
     first = None
     if factor is not None and not np.isnan(factor):
         probe = factor * (1.0 + 1e-6)
-        # from the search's last equilibrium along its tangent (a solve of 0-2
-        # iterations), else from the linear guess
+        # from the search's last equilibrium along its tangent (plain Newton, else the
+        # globalised solve), else from the linear guess
         guess = base.q + factor * linear
-        at = None if last is None else _solve_at(base, wrench, probe, last.predict(probe))
+        at = None if last is None else _corrected(base, wrench, probe, last.predict(probe))
+        if at is None and last is not None:
+            at = _solve_at(base, wrench, probe, last.predict(probe))
         at = _solve_at(base, wrench, probe, guess) if at is None else at
         if at is not None:
             gap = np.where(base.in_contact, at.approach[0], np.inf)
@@ -516,8 +554,10 @@ def _lift_off(
             else:  # predicted past the largest factor searched: is it held there?
                 s = MAX_LOAD_FACTOR
         start = source or ends["lo"]
-        st = _solve_at(base, wrench, s, holding if start is None else start.predict(s))
-        if st is None:  # from the last state that held, as before
+        st = None if start is None else _corrected(base, wrench, s, start.predict(s))
+        if st is None:  # the globalised solve: from the tangent, else the last holding state
+            st = _solve_at(base, wrench, s, holding if start is None else start.predict(s))
+        if st is None:
             st = _solve_at(base, wrench, s, holding)
         if not evaluate(s, st, step) and source is not None:
             newton = False

@@ -175,24 +175,32 @@ def test_hertz_lift_off_factor_is_the_root_to_1e13(name):
 
 def test_the_search_takes_few_solves():
     """The housing example's two loads: at most 6 nonlinear solves each in ``respond``
-    (the whole load, 3-4 Newton trials, the probe past the root; Brent took ~20)."""
+    (the whole load, 3-4 Newton trials, the probe past the root; Brent took ~20), of
+    which only the whole load's is the globalised ``statics.solve``: the trials and the
+    probe converge by plain Newton steps from the tangent."""
     _, cases = _bases("housing_7fixel")
     kern = _bases.kern  # type: ignore[attr-defined]
-    solve = statics.solve
+    solve, corrected = statics.solve, response._corrected
     for base, w, linear in cases:
-        calls = []
+        solves, trials = [], []
 
-        def counted(*a, _calls=calls, **k):
-            _calls.append(1)
+        def counted_solve(*a, _n=solves, **k):
+            _n.append(1)
             return solve(*a, **k)
 
-        statics.solve = counted
+        def counted_corrected(*a, _n=trials, **k):
+            st = corrected(*a, **k)
+            _n.append(st is not None)
+            return st
+
+        statics.solve, response._corrected = counted_solve, counted_corrected
         try:
             nl = response.respond(kern, base, w, linear)
         finally:
-            statics.solve = solve
+            statics.solve, response._corrected = solve, corrected
         assert nl.lift_off_factor is not None and nl.first_lift_off is not None
-        assert len(calls) <= 6
+        assert len(solves) == 1 and all(trials)
+        assert len(solves) + len(trials) <= 6
 
 
 def test_lost_equilibrium_is_bracketed_to_the_escape_tolerance():

@@ -349,6 +349,12 @@ def _force_scale(m: ContactModel, st: ContactState, w: np.ndarray) -> np.ndarray
     return np.abs(st.forces).sum(axis=1) + np.linalg.norm(w * m.scale, axis=1) + 1e-300
 
 
+def balance_error(m: ContactModel, st: ContactState, r: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(B,) -- the out-of-balance wrench ``r`` (torques over l_c) over the force scale: the
+    solve's convergence measure (converged at or below its ``rtol``)."""
+    return np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
+
+
 def _newton_step(m: ContactModel, J: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Newton direction with the Hessian's eigenvalues made positive (|lambda|, floored):
     a descent direction of V even where the Hessian is singular or indefinite."""
@@ -419,7 +425,7 @@ def solve(
     for it in range(MAX_ITERATIONS):
         st = state(m, q, known)
         r = residual(m, st, w)
-        err = np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
+        err = balance_error(m, st, r, w)
         done = (err <= rtol) | ~ok
         if np.all(done):
             return Equilibrium(masked(st, ok), np.where(ok, err, np.nan), it, ok)
@@ -563,6 +569,7 @@ __all__ = [
     "ContactState",
     "Equilibrium",
     "approach",
+    "balance_error",
     "jacobian",
     "masked",
     "potential",
