@@ -244,15 +244,20 @@ def _solve_at(
     return eq.state
 
 
+#: What the plain Newton steps of a trial leave for its path point: the equilibrium, the
+#: statics Jacobian there and its out-of-balance wrench.
+_Corrected = tuple[statics.ContactState, np.ndarray, np.ndarray]
+
+
 def _corrected(
     base: BaseState, wrench: np.ndarray, s: float, guess: np.ndarray
-) -> statics.ContactState | None:
+) -> _Corrected | None:
     """The equilibrium under ``s * wrench`` by plain Newton steps from ``guess`` (a point
     on the tangent of a nearby equilibrium), to the solve's own criterion (residual below
-    1e-12 of the forces); None unless the residual falls at every step and the Jacobian
-    is positive definite there (a minimum of V, as the globalised solve finds): the search
-    then calls :func:`_solve_at`.  Near the path a Newton step needs no line search, and a
-    step is a third of the globalised solve's cost."""
+    1e-12 of the forces), with J and the residual there; None unless the residual falls
+    at every step and J is positive definite at the end (a minimum of V, as the
+    globalised solve finds): the search then calls :func:`_solve_at`.  Near the path a
+    Newton step needs no line search, and costs a third of the globalised solve's."""
     m = base.model
     W = (base.wrench + s * wrench)[None]
     S = np.atleast_2d(m.scale)[0]
@@ -262,17 +267,21 @@ def _corrected(
         st = statics.state(m, q)
         r = statics.residual(m, st, W)
         err = float(statics.balance_error(m, st, r, W)[0])
-        Js = statics.jacobian(m, st)[0] * S[:, None] * S[None, :]
-        try:
-            np.linalg.cholesky(Js)
-        except np.linalg.LinAlgError:
-            return None
-        if err <= SOLVE_RTOL:
-            return st
         if not err < previous:
             return None
+        J = statics.jacobian(m, st)[0]
+        Js = J * S[:, None] * S[None, :]
+        if err <= SOLVE_RTOL:
+            try:
+                np.linalg.cholesky(Js)
+            except np.linalg.LinAlgError:
+                return None
+            return st, J, r[0]
         previous = err
-        q = q - S * np.linalg.solve(Js, S * r[0])
+        try:
+            q = q - S * np.linalg.solve(Js, S * r[0])
+        except np.linalg.LinAlgError:
+            return None
     return None
 
 
@@ -332,13 +341,21 @@ class _PathPoint:
 
 
 def _path_point(
-    base: BaseState, wrench: np.ndarray, s: float, st: statics.ContactState
+    base: BaseState,
+    wrench: np.ndarray,
+    s: float,
+    st: statics.ContactState,
+    Jr: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> _PathPoint | None:
     """The path point of the equilibrium ``st`` under ``s * wrench`` (None where its
-    Jacobian is singular: no tangent)."""
+    Jacobian is singular: no tangent); ``Jr``: the statics Jacobian and residual at
+    ``st`` when known."""
     m, held = base.model, base.in_contact
-    J = statics.jacobian(m, st)[0]
-    r = statics.residual(m, st, (base.wrench + s * wrench)[None])[0]
+    if Jr is None:
+        J = statics.jacobian(m, st)[0]
+        r = statics.residual(m, st, (base.wrench + s * wrench)[None])[0]
+    else:
+        J, r = Jr
     G = st.grad[0][held]
     k = st.stiffness[0][held]
     # each held contact's terms of J that vanish with its force (docs/equations.md,
@@ -424,7 +441,8 @@ def respond(
         # from the search's last equilibrium along its tangent (plain Newton, else the
         # globalised solve), else from the linear guess
         guess = base.q + factor * linear
-        at = None if last is None else _corrected(base, wrench, probe, last.predict(probe))
+        near = None if last is None else _corrected(base, wrench, probe, last.predict(probe))
+        at = None if near is None else near[0]
         if at is None and last is not None:
             at = _solve_at(base, wrench, probe, last.predict(probe))
         at = _solve_at(base, wrench, probe, guess) if at is None else at
@@ -495,11 +513,16 @@ def _lift_off(
     newton = True  # Newton trials are made
     previous: _PathPoint | None = None  # the point at lo before the current one
 
-    def evaluate(s: float, st: statics.ContactState | None, step: float) -> bool:
+    def evaluate(
+        s: float,
+        st: statics.ContactState | None,
+        step: float,
+        Jr: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> bool:
         """Classify the trial at s (reached by a relative Newton ``step``, inf: none);
         whether it has an equilibrium."""
         nonlocal lo, hi, holding, lifted, newton, previous
-        pt = None if st is None else _path_point(base, wrench, s, st)
+        pt = None if st is None else _path_point(base, wrench, s, st, Jr)
         margin = _margin(base, st) if pt is None else pt.margin
         if margin > 0.0:
             assert st is not None
@@ -554,12 +577,13 @@ def _lift_off(
             else:  # predicted past the largest factor searched: is it held there?
                 s = MAX_LOAD_FACTOR
         start = source or ends["lo"]
-        st = None if start is None else _corrected(base, wrench, s, start.predict(s))
+        near = None if start is None else _corrected(base, wrench, s, start.predict(s))
+        st, Jr = (None, None) if near is None else (near[0], near[1:])
         if st is None:  # the globalised solve: from the tangent, else the last holding state
             st = _solve_at(base, wrench, s, holding if start is None else start.predict(s))
         if st is None:
             st = _solve_at(base, wrench, s, holding)
-        if not evaluate(s, st, step) and source is not None:
+        if not evaluate(s, st, step, Jr) and source is not None:
             newton = False
     # the iteration did not settle: the bracket's upper end, as bisection would give
     return (hi if np.isfinite(hi) else None), ends["lo"]
