@@ -253,36 +253,13 @@ def _corrected(
     base: BaseState, wrench: np.ndarray, s: float, guess: np.ndarray
 ) -> _Corrected | None:
     """The equilibrium under ``s * wrench`` by plain Newton steps from ``guess`` (a point
-    on the tangent of a nearby equilibrium), to the solve's own criterion (residual below
-    1e-12 of the forces), with J and the residual there; None unless the residual falls
-    at every step and J is positive definite at the end (a minimum of V, as the
-    globalised solve finds): the search then calls :func:`_solve_at`.  Near the path a
-    Newton step needs no line search, and costs a third of the globalised solve's."""
-    m = base.model
+    on the tangent of a nearby equilibrium; :func:`fixstiff.mechanics.statics.polish`),
+    with J and the residual there; None where they do not converge: the search then calls
+    :func:`_solve_at`."""
     W = (base.wrench + s * wrench)[None]
-    S = np.atleast_2d(m.scale)[0]
-    q = guess[None]
-    previous = np.inf
-    for _ in range(CORRECTOR_ITERATIONS):
-        st = statics.state(m, q)
-        r = statics.residual(m, st, W)
-        err = float(statics.balance_error(m, st, r, W)[0])
-        if not err < previous:
-            return None
-        J = statics.jacobian(m, st)[0]
-        Js = J * S[:, None] * S[None, :]
-        if err <= SOLVE_RTOL:
-            try:
-                np.linalg.cholesky(Js)
-            except np.linalg.LinAlgError:
-                return None
-            return st, J, r[0]
-        previous = err
-        try:
-            q = q - S * np.linalg.solve(Js, S * r[0])
-        except np.linalg.LinAlgError:
-            return None
-    return None
+    return statics.polish(
+        base.model, W, guess, rtol=SOLVE_RTOL, max_iterations=CORRECTOR_ITERATIONS
+    )
 
 
 @dataclass(frozen=True)
@@ -364,14 +341,8 @@ def _path_point(
     lines = m.tilt_lever[held] > 0.0
     lever = np.where(st.approach[0][held] > 0.0, m.tilt_lever[held] * k, 0.0)
     E = m.tilt_rows[held, 0, :][lines]
-    S = np.atleast_2d(m.scale)[0]
-    rhs = np.concatenate([np.stack([wrench, r]), G, E]) * S
-    try:
-        # scaled as the solve's Newton step (torques over l_c), for the conditioning
-        sol = np.linalg.solve(J * S[:, None] * S[None, :], rhs.T).T * S
-    except np.linalg.LinAlgError:
-        return None
-    if not np.all(np.isfinite(sol)):
+    sol = statics.jacobian_solve(m, J, np.concatenate([np.stack([wrench, r]), G, E]))
+    if sol is None or not np.all(np.isfinite(sol)):
         return None
     tangent, correction = sol[0], sol[1]
     JG, JE = sol[2 : 2 + len(k)], sol[2 + len(k) :]

@@ -231,7 +231,7 @@ def test_single_entry_line_search_and_state_reuse_are_bit_identical():
     newton = statics._newton_step(m, statics.jacobian(m, st), r)
     for step in (newton, 40.0 * newton, np.zeros_like(newton)):
         q1, V1, known = statics._line_search_one(m, q, step, r, W, None)
-        q2, V2, _ = statics._line_search_batch(m, q, step, r, W, None)
+        q2, V2, _ = statics._line_search(m, q, step, r, W, None)
         assert np.array_equal(q1, q2) and np.array_equal(V1, V2)
         if known is not None:
             fresh, reused = statics.state(m, q1), statics.state(m, q1, known)

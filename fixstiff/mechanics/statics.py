@@ -355,6 +355,50 @@ def balance_error(m: ContactModel, st: ContactState, r: np.ndarray, w: np.ndarra
     return np.linalg.norm(r * m.scale, axis=1) / _force_scale(m, st, w)
 
 
+def jacobian_solve(m: ContactModel, J: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """``J^-1 rhs`` for one entry's Jacobian J (n, n) and right-hand sides ``rhs`` (c, n)
+    as rows, scaled as the Newton step (torques over l_c) for the conditioning; None where
+    J is singular."""
+    S = np.atleast_2d(m.scale)[0]
+    try:
+        return np.linalg.solve(J * S[:, None] * S[None, :], (rhs * S).T).T * S
+    except np.linalg.LinAlgError:
+        return None
+
+
+def polish(
+    m: ContactModel, w: np.ndarray, q0: np.ndarray, *, rtol: float, max_iterations: int
+) -> tuple[ContactState, np.ndarray, np.ndarray] | None:
+    """The equilibrium of one entry under ``w`` (1, n) by plain Newton steps from a start
+    ``q0`` (n,) close to it (a point on the tangent of a nearby equilibrium), to
+    :func:`solve`'s criterion ``rtol``; with the Jacobian (n, n) and residual (n,) there.
+    None unless the residual falls at every step and the Jacobian is positive definite at
+    the end (a minimum of V, as :func:`solve` finds): near the equilibrium a Newton step
+    needs no line search, and costs a third of the globalised solve's."""
+    S = np.atleast_2d(m.scale)[0]
+    q = np.atleast_2d(q0)
+    previous = np.inf
+    for _ in range(max_iterations):
+        st = state(m, q)
+        r = residual(m, st, w)
+        err = float(balance_error(m, st, r, w)[0])
+        if not err < previous:
+            return None
+        J = jacobian(m, st)[0]
+        if err <= rtol:
+            try:
+                np.linalg.cholesky(J * S[:, None] * S[None, :])
+            except np.linalg.LinAlgError:
+                return None
+            return st, J, r[0]
+        previous = err
+        step = jacobian_solve(m, J, r)
+        if step is None:
+            return None
+        q = q - step
+    return None
+
+
 def _newton_step(m: ContactModel, J: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Newton direction with the Hessian's eigenvalues made positive (|lambda|, floored):
     a descent direction of V even where the Hessian is singular or indefinite."""
@@ -434,7 +478,8 @@ def solve(
             dF = np.where(m.controlled, 0.0, np.where(dF > 0, dF, surrogate))
         step = _newton_step(m, jacobian(m, st, dF), r)
         step[done] = 0.0
-        q, V, known = _line_search(m, q, step, r, w, V)
+        search = _line_search_one if len(q) == 1 else _line_search
+        q, V, known = search(m, q, step, r, w, V)
         size = np.max(np.abs(q * m.displacement_scale), axis=1)
         gone = size > max_displacement
         if not strict:
@@ -492,22 +537,8 @@ def _line_search(
     V and the contacts are handed on only for a single entry: they are then the very
     evaluations the next call and the next iteration's state would make (same function,
     same (1, n) input); a batch's rows are evaluated in other groupings, which need not
-    round alike.
+    round alike.  The solve takes :func:`_line_search_one` for a single entry.
     """
-    if len(q) == 1:
-        return _line_search_one(m, q, step, r, w, V0)
-    return _line_search_batch(m, q, step, r, w, V0)
-
-
-def _line_search_batch(
-    m: ContactModel,
-    q: np.ndarray,
-    step: np.ndarray,
-    r: np.ndarray,
-    w: np.ndarray,
-    V0: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray | None, _Known | None]:
-    """:func:`_line_search` with the batch's bookkeeping: each entry halves its own step."""
     if V0 is None:
         V0 = potential(m, q, w)
     slope = np.sum(r * step, axis=1)  # < 0 for a descent direction
@@ -571,7 +602,9 @@ __all__ = [
     "approach",
     "balance_error",
     "jacobian",
+    "jacobian_solve",
     "masked",
+    "polish",
     "potential",
     "residual",
     "series_energy",
