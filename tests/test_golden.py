@@ -13,10 +13,10 @@ exactly; numbers to the last digits a machine may change, and no further:
   well (an analytically zero margin is round-off, 1e-33 on one machine, 1e-46 on another).
 
 ``REL`` is 1e-9: the iterative results (Newton equilibria to 1e-12 of the forces, the
-lift-off root to 1e-13; docs/equations.md "Lift-off factor") agree to that between machines; any change of a formula moves
-them by far more.  No key is ignored: the one machine-dependent value, ``file``, is the
-path as typed, and the command runs from the repository root with ``fixtures/<name>.yaml``
-as the golden files were made.
+lift-off root to 1e-13; docs/equations.md "Lift-off factor") agree to that between
+machines; any change of a formula moves them by far more.  No key is ignored: the one
+machine-dependent value, ``file``, is the path as typed, and the command runs from the
+repository root with ``fixtures/<name>.yaml`` as the golden files were made.
 
 To regenerate one after an intended change of output (say why in the commit), from the
 repository root: ``fixstiff analyze fixtures/<name>.yaml --json > tests/golden/<name>.json``.
