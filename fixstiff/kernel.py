@@ -18,7 +18,7 @@ from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import statics
-from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
+from fixstiff.mechanics.deflection import PointBoxes, full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
     TangentHessian,
     finger_curvature_under_load,
@@ -61,8 +61,9 @@ class Kernel:
     origin : (3,) float [m]
     points : (M, 3) float [m] or None
         Points over which the maximal deflection is taken.
-    features : (10, M) float or None
-        Quadratic features of ``points`` (:func:`fixstiff.mechanics.deflection.point_features`).
+    features : PointBoxes or None
+        ``points`` for the maximal deflection
+        (:func:`fixstiff.mechanics.deflection.point_features`).
     tol : Tolerances
     tilt_rows : (k, 2, n) float
         The tilts of each contact's face (rotations about its tangent axes) over the DOF;
@@ -82,7 +83,7 @@ class Kernel:
     exact: bool
     origin: np.ndarray
     points: np.ndarray | None
-    features: np.ndarray | None
+    features: PointBoxes | None
     tol: Tolerances
     tilt_rows: np.ndarray
     tangent_rows: np.ndarray

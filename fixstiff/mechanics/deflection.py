@@ -12,6 +12,7 @@ bounds the frictional one: the numbers here are conservative when friction is pr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -145,12 +146,135 @@ def point_displacements(twist6: np.ndarray, points: np.ndarray, origin: np.ndarr
     return v + np.cross(w, r)
 
 
-def point_features(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """X : (10, M) float -- quadratic features of the points with ``|v + w x r|^2 =
-    coefficients(t) @ X`` (:func:`_coefficients`), r = points - origin [m]."""
-    r = np.asarray(points, float) - origin
-    x, y, z = r.T
-    return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+#: Cells per axis of the coarse grid (32^3 keys fit in uint16: counted, never sorted).
+COARSE_CELLS = 32
+#: Each coarse cell that survives is split into this many cells per axis.
+SPLIT = 8
+#: Fewer points than this: no grids, every point is a candidate (small point sets are
+#: cheaper to test directly).
+GRID_MIN_POINTS = 4096
+#: Every this-many-th point seeds the lower bound of the grid tests.
+SEED_STRIDE = 64
+#: Twists per block of the pruned maximum in :func:`max_displacement`.
+PRUNE_BLOCK = 128
+#: Slack of the pruning tests, relative to ``(|v| + |w| R)^2`` (R the largest |r|): the
+#: quadratic form of :func:`_coefficients` is exact only to ~1e-15 of that, so near-ties
+#: are kept and decided by the direct formula.
+PRUNE_SLACK = 1e-9
+#: Corners of a box as (x, y, z) picks of (lo, hi).
+_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
+
+
+class PointBoxes:
+    """Deflection points with a two-level grid of boxes, for the exact maximum of
+    :func:`max_displacement` without visiting every point (docs/equations.md, "Maximal
+    deflection without every point").
+
+    Parameters
+    ----------
+    points : (M, 3) float [m]
+        Held, not copied.
+    origin : (3,) float [m]
+
+    On first use, and only for :data:`GRID_MIN_POINTS` points or more, each point's cell
+    in a grid of ``COARSE_CELLS^3`` cubes over the points' bounding box is computed (one
+    O(M) pass; a uint16 key per point, counted, not sorted).  A cell's box is its cube
+    padded by 1e-10 of the grid's size, so it contains its points whatever the rounding
+    of their cells.  No coordinates are copied.
+    """
+
+    def __init__(self, points: np.ndarray, origin: np.ndarray) -> None:
+        self.points = np.asarray(points, float)
+        self.origin = np.asarray(origin, float)
+        if self.points.ndim != 2 or self.points.shape[1] != 3:
+            raise ValueError("deflection points must be an (M, 3) array")
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    @cached_property
+    def radius(self) -> float:
+        """Largest ``|x - origin|`` over the points [m]."""
+        x, y, z = (self.points - self.origin).T
+        return float(np.sqrt(np.max(x * x + y * y + z * z)))
+
+    @cached_property
+    def _grid(self) -> dict[str, Any]:
+        """``lo`` (3,) [m] the points' lowest corner, ``extent`` [m] the longest side of
+        their box, ``pad`` [m], ``R`` [m] the largest |r| over the padded box's corners;
+        with the grid (:data:`GRID_MIN_POINTS` points or more): ``key`` (M,) uint16 each
+        point's coarse cell, ``occupied`` the cells with points."""
+        p = self.points
+        m = len(p)
+        if not m:
+            raise ValueError("no deflection points")
+        lo = np.array([p[:, a].min() for a in range(3)])
+        hi = np.array([p[:, a].max() for a in range(3)])
+        extent = float((hi - lo).max()) or 1.0
+        pad = 1e-10 * (extent + float(np.abs(lo - self.origin).max()))
+        corners = np.where(_CORNERS, hi - self.origin + pad, lo - self.origin - pad)
+        grid: dict[str, Any] = {
+            "lo": lo,
+            "extent": extent,
+            "pad": pad,
+            "R": float(np.sqrt(np.max(np.sum(corners * corners, axis=1)))) or 1.0,
+        }
+        if m < GRID_MIN_POINTS:
+            return grid
+        key = np.zeros(m, dtype=np.uint16)
+        c = np.empty(m)
+        for a in range(3):
+            np.subtract(p[:, a], lo[a], out=c)
+            c *= COARSE_CELLS / extent
+            np.clip(c, 0, COARSE_CELLS - 1, out=c)
+            key *= np.uint16(COARSE_CELLS)
+            key += c.astype(np.uint16)  # truncation: floor of a non-negative number
+        grid["key"] = key
+        grid["occupied"] = np.flatnonzero(np.bincount(key, minlength=COARSE_CELLS**3))
+        return grid
+
+    def cell_of(self, ids: np.ndarray, n: int) -> np.ndarray:
+        """(3, len(ids)) int64 -- the cells of the points ``ids`` in the grid of n cubes per
+        axis over the points' box."""
+        g = self._grid
+        out = np.empty((3, len(ids)), dtype=np.int64)
+        for a in range(3):
+            c = (self.points[ids, a] - g["lo"][a]) * (n / g["extent"])
+            out[a] = np.clip(c, 0, n - 1)  # truncation: floor of a non-negative number
+        return out
+
+    def upper2(self, c: np.ndarray, u: np.ndarray, ijk: np.ndarray, n: int) -> np.ndarray:
+        """(nt, len) -- an upper bound of ``|v + w x r|^2`` over the boxes of the cells
+        ``ijk`` (3, len) of the grid of n cubes per axis, for unit twists u (nt, 6) with
+        coefficients c (:func:`_coefficients`).
+
+        For r = m + s in the box of centre m and half-size h (|s_k| <= h): ``q(r) = q(m)
+        + g . s + s^T A s`` with ``g = 2 v x w + 2 (|w|^2 m - w (w . m))`` and ``A = |w|^2 I
+        - w w^T <= |w|^2 I``, so ``q(r) <= q(m) + h |g|_1 + 3 h^2 |w|^2``."""
+        g = self._grid
+        size = g["extent"] / n
+        h = 0.5 * size + g["pad"]
+        m = (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * size  # (3, len)
+        x, y, z = m
+        qm = c @ np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+        w = u[:, 3:]
+        w2 = np.sum(w * w, axis=1)[:, None]
+        wm = w @ m
+        slope = np.zeros_like(qm)
+        for k in range(3):
+            slope += np.abs(c[:, 1 + k, None] + 2.0 * (w2 * m[k] - w[:, k, None] * wm))
+        return qm + h * slope + 3.0 * h * h * w2
+
+    def features(self, ids: np.ndarray) -> np.ndarray:
+        """X : (10, len(ids)) float -- quadratic features of the points ``ids`` with
+        ``|v + w x r|^2 = coefficients(t) @ X`` (:func:`_coefficients`)."""
+        x, y, z = (self.points[ids] - self.origin).T
+        return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+
+
+def point_features(points: np.ndarray, origin: np.ndarray) -> PointBoxes:
+    """The points (M, 3) [m] and origin (3,) [m] as :func:`max_displacement` takes them."""
+    return PointBoxes(points, origin)
 
 
 def _coefficients(t6: np.ndarray) -> np.ndarray:
@@ -173,63 +297,99 @@ def _coefficients(t6: np.ndarray) -> np.ndarray:
     )
 
 
-#: Twists per block of the pruned maximum in :func:`max_displacement`.
-PRUNE_BLOCK = 128
-#: Relative slack of the pruning test: the quadratic form of :func:`_coefficients` is
-#: exact only to round-off, so near-ties are kept and decided by the direct formula.
-PRUNE_SLACK = 1e-9
-
-
-def max_displacement(t6: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.ndarray]:
     """Exact ``max_m |v + w x r_m|`` over the points for twists t6 (n, 6) [m, rad].
 
     Parameters
     ----------
     t6 : (n, 6) float [m, rad]
-    X : (10, M) float
-        :func:`point_features` of the points (rows 1-3 are r = x - origin).
+    pts : PointBoxes
+        The points and the origin (:func:`point_features`).
 
     Returns
     -------
     d : (n,) float [m]
-        The maximal displacement.
+        The maximal displacement, ``|v + w x r|`` as :func:`point_displacements` and
+        ``numpy.linalg.norm`` compute it.
     index : (n,) int
-        The point where it occurs (the first of exact ties).
+        The point where it occurs (the first of exact ties, as ``numpy.argmax``).
 
-    ``d_m(t) = |B_m t|`` with ``B_m = [I, -r_m^]`` is a seminorm, so for unit twists u, u0
-    (rotations weighted by ``l = max |r|``) ``|d_m(u) - d_m(u0)| <= ||B_m|| |u - u0|`` and
-    ``||B_m|| = sqrt(1 + |r_m|^2 / l^2)``.  In a block of twists around u0 a point can be
-    the farthest only if ``d_m(u0) + ||B_m|| eps >= min_i d_m*(u_i)`` (m* the farthest at
-    u0, eps the block's largest ``|u_i - u0|``); the maximum is then taken over those
-    candidates with the direct formula ``|v + w x r|``.
+    Branch and bound (docs/equations.md, "Maximal deflection without every point"), per
+    block of twists, on unit twists u (rotations weighted by R):
+
+    1. The grids of :class:`PointBoxes`: ``|v + w x r|`` is convex in r, so over a
+       cell's box it is largest at one of the 8 corners; a cell is dropped when, for every
+       twist, that bound is below the best point found (every :data:`SEED_STRIDE`-th
+       point; then also the first point of each fine cell); the coarse cells first, then
+       the fine cells of the points they keep.
+    2. The surviving points: ``d_m(u) <= d_m(u0) + ||B_m|| |u - u0|`` (a seminorm,
+       ``||B_m|| = sqrt(1 + |r_m|^2 / R^2)``) against the farthest point at u0, then per
+       twist by the quadratic form, and the near-ties by the direct formula.
+
+    Each test keeps anything within ``PRUNE_SLACK (|v| + |w| R)^2`` (in squares), far
+    above the quadratic form's round-off, so the result is the brute force's, bit for bit.
     """
     t6 = np.atleast_2d(np.asarray(t6, float))
-    r = X[1:4].T
-    r2 = X[4] + X[5] + X[6]
-    ell = float(np.sqrt(r2.max())) or 1.0
-    L = np.sqrt(1.0 + r2 / ell**2)
-    wt = np.r_[np.ones(3), np.full(3, ell)]
+    R = pts._grid["R"]
+    wt = np.r_[np.ones(3), np.full(3, R)]
     out = np.empty(len(t6))
     arg = np.empty(len(t6), dtype=np.intp)
     for i in range(0, len(t6), PRUNE_BLOCK):
         t = t6[i : i + PRUNE_BLOCK]
         size = np.linalg.norm(t * wt, axis=1)
         u = t / np.where(size > 0, size, 1.0)[:, None]
-        u0 = u[len(u) // 2]
-        d0 = np.sqrt(np.maximum(_coefficients(u0[None]) @ X, 0.0))[0]
-        eps = float(np.max(np.linalg.norm((u - u0) * wt, axis=1)))
-        m_star = int(np.argmax(d0))
-        lower = np.sqrt(np.maximum(_coefficients(u) @ X[:, m_star], 0.0)).min()
-        keep = np.flatnonzero(d0 + L * eps >= lower * (1.0 - PRUNE_SLACK))
-        q = _coefficients(t) @ X[:, keep]
-        near = (q >= q.max(axis=1, keepdims=True) * (1.0 - PRUNE_SLACK)).any(axis=0)
-        keep = keep[near]
-        disp = t[:, None, :3] + np.cross(t[:, None, 3:], r[keep][None, :, :])
+        scale = np.linalg.norm(u[:, :3], axis=1) + R * np.linalg.norm(u[:, 3:], axis=1)
+        tol2 = PRUNE_SLACK * scale**2
+        c = _coefficients(u)
+        cand = _candidates(pts, u, c, tol2)
+        # 2. the seminorm bound around u0, then per twist
+        X = pts.features(cand)
+        j0 = len(u) // 2
+        q0 = c[j0] @ X
+        star = X[:, int(np.argmax(q0))]
+        lower = np.sqrt(np.maximum(c @ star - tol2, 0.0)).min()
+        eps = float(np.max(np.linalg.norm((u - u[j0]) * wt, axis=1)))
+        lip = np.sqrt(1.0 + (X[4] + X[5] + X[6]) / R**2)
+        near = np.sqrt(np.maximum(q0, 0.0) + tol2[j0]) + lip * eps >= lower
+        cand, X = cand[near], X[:, near]
+        q = c @ X
+        cand = cand[(q >= (q.max(axis=1) - 2 * tol2)[:, None]).any(axis=0)]
+        r = pts.points[cand] - pts.origin
+        disp = t[:, None, :3] + np.cross(t[:, None, 3:], r[None, :, :])
         d = np.linalg.norm(disp, axis=-1)
         j = np.argmax(d, axis=1)
         out[i : i + PRUNE_BLOCK] = d[np.arange(len(t)), j]
-        arg[i : i + PRUNE_BLOCK] = keep[j]
+        arg[i : i + PRUNE_BLOCK] = cand[j]
     return out, arg
+
+
+def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray) -> np.ndarray:
+    """Indices (ascending) of the points in the grid cells that step 1 of
+    :func:`max_displacement` keeps for unit twists u (nt, 6) of coefficients c."""
+    grid = pts._grid
+    if "key" not in grid:
+        return np.arange(len(pts))
+    lower2 = (c @ pts.features(np.arange(0, len(pts), SEED_STRIDE))).max(axis=1)
+    floor = (lower2 - 2 * tol2)[:, None]
+    n = COARSE_CELLS
+    coarse = grid["occupied"]
+    ijk = np.stack(np.unravel_index(coarse, (n, n, n)))
+    alive = coarse[(pts.upper2(c, u, ijk, n) >= floor).any(axis=0)]
+    rank = np.full(n**3, -1, dtype=np.int64)
+    rank[alive] = np.arange(len(alive))
+    ids = np.flatnonzero(rank[grid["key"]] >= 0)
+    # the surviving cells split SPLIT^3 ways: a point's sub-cell within its coarse cell
+    key = grid["key"][ids]
+    parent = np.stack(np.unravel_index(key, (n, n, n)))
+    sub = np.clip(pts.cell_of(ids, n * SPLIT) - parent * SPLIT, 0, SPLIT - 1)
+    cell = ((rank[key] * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
+    occupied = np.flatnonzero(np.bincount(cell, minlength=len(alive) * SPLIT**3))
+    top, rest = np.divmod(occupied, SPLIT**3)
+    ijk = np.stack(np.unravel_index(rest, (SPLIT,) * 3))
+    ijk += np.stack(np.unravel_index(alive[top], (n, n, n))) * SPLIT
+    keep = np.zeros(len(alive) * SPLIT**3, dtype=bool)
+    keep[occupied[(pts.upper2(c, u, ijk, n * SPLIT) >= floor).any(axis=0)]] = True
+    return ids[keep[cell]]
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:

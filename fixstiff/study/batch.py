@@ -553,7 +553,7 @@ def _reach(kern: kernel.Kernel, p: np.ndarray) -> np.ndarray:
     """(G,) [m] -- the largest distance from the origin of any deflection point: the
     kernel's shared points and each variant's contacts ``p`` (G, k, 3)."""
     assert kern.features is not None  # built with points
-    shared = float(np.sqrt(np.max(kern.features[4] + kern.features[5] + kern.features[6])))
+    shared = kern.features.radius
     return np.maximum(shared, np.linalg.norm(p, axis=-1).max(axis=-1))
 
 

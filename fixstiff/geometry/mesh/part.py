@@ -382,8 +382,11 @@ class PartMesh:
         A point's displacement ``|v + omega x r|`` is convex in r, so its maximum over the
         part is at a vertex of the convex hull -- one of the mesh's vertices.  Taking them
         all is exact and, at ~2 ms a load, much cheaper than building the hull (0.5 s at
-        100k faces)."""
-        return self._vertices.copy()
+        100k faces).  A read-only view: copying 2.5M vertices costs more than the maximum
+        (:func:`fixstiff.mechanics.deflection.max_displacement`) takes over them."""
+        view = self._vertices.view()
+        view.flags.writeable = False
+        return view
 
     # ---------------------------------------------------------------- closest point
 

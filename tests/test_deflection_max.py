@@ -1,0 +1,132 @@
+"""The maximal point deflection by branch and bound over boxes
+(fixstiff.mechanics.deflection.max_displacement) is the brute force's, bit for bit: the
+same maximum and the same arg-max index (numpy.argmax's first of exact ties), on random
+point clouds, mesh vertices, exact ties and sweep-like and scattered twists."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fixstiff.mechanics.deflection import (
+    PRUNE_BLOCK,
+    PointBoxes,
+    max_displacement,
+    point_displacements,
+    point_features,
+)
+
+
+def brute(t6: np.ndarray, points: np.ndarray, origin: np.ndarray):
+    d = np.linalg.norm(point_displacements(t6, points, origin), axis=-1)
+    return d.max(axis=1), np.argmax(d, axis=1)
+
+
+def check(t6, points, origin):
+    got_d, got_i = max_displacement(t6, point_features(points, origin))
+    ref_d, ref_i = brute(t6, points, origin)
+    np.testing.assert_array_equal(got_i, ref_i)
+    np.testing.assert_array_equal(got_d, ref_d)  # exact, not approximate
+
+
+def twists(rng, n, kind):
+    if kind == "scattered":  # analyze's load cases: unrelated directions
+        return rng.normal(size=(n, 6)) * np.r_[1e-6 * np.ones(3), 1e-5 * np.ones(3)]
+    if kind == "sweep":  # a preload sweep: neighbouring twists close
+        base = rng.normal(size=(2, 6)) * 1e-5
+        s = np.linspace(0, 1, n)[:, None]
+        return (1 - s) * base[0] + s * base[1] + 1e-9 * rng.normal(size=(n, 6))
+    if kind == "rotation":  # pure rotations: many points equally far from the axis
+        t = np.zeros((n, 6))
+        t[:, 3:] = rng.normal(size=(n, 3))
+        return t
+    raise AssertionError(kind)
+
+
+def ellipsoid_vertices(n_faces: int) -> np.ndarray:
+    import trimesh
+
+    n = max(8, int(round(np.sqrt(n_faces / 4.0))))
+    sphere = trimesh.creation.uv_sphere(radius=1.0, count=[n, n])
+    return np.asarray(sphere.vertices) * np.r_[0.05, 0.03, 0.02]
+
+
+@pytest.mark.parametrize("kind", ["scattered", "sweep", "rotation"])
+@pytest.mark.parametrize("m", [1, 7, 300, 5000, 60_000])
+def test_random_clouds_equal_the_brute_force(kind, m):
+    rng = np.random.default_rng(m)
+    points = rng.normal(size=(m, 3)) * np.r_[0.1, 0.05, 0.02] + np.r_[0.3, -0.1, 0.05]
+    origin = rng.normal(size=3) * 0.05
+    check(twists(rng, 2 * PRUNE_BLOCK + 9, kind), points, origin)
+
+
+@pytest.mark.parametrize("kind", ["scattered", "sweep", "rotation"])
+def test_mesh_vertices_equal_the_brute_force(kind):
+    rng = np.random.default_rng(4)
+    points = ellipsoid_vertices(100_000)
+    check(twists(rng, 40, kind), points, np.r_[0.01, 0.0, -0.005])
+
+
+def test_exact_ties_keep_the_first_index():
+    """Integer lattice (exact arithmetic): a rotation about z has whole rings of points at
+    the same distance, a pure translation moves every point alike; duplicated points tie
+    too.  numpy.argmax takes the first of them, and so must the pruned maximum."""
+    g = np.arange(-4, 5, dtype=float)
+    lattice = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    rng = np.random.default_rng(0)
+    points = np.vstack([lattice[rng.permutation(len(lattice))], lattice[::7]])
+    t = np.array(
+        [
+            [0, 0, 0, 0, 0, 1.0],  # about z: the 4 x 9 ... corners of the square rings
+            [0, 0, 0, 1.0, 1.0, 0],
+            [1.0, 2.0, 0.5, 0, 0, 0],  # translation: all tie, index 0
+            [0, 0, 0, 0, 0, 0],  # no motion: all 0, index 0
+            [0, 0, 1.0, 0, 0, 2.0],  # a screw about z
+        ]
+    )
+    check(t, points, np.zeros(3))
+    d, i = max_displacement(t[2:4], point_features(points, np.zeros(3)))
+    assert list(i) == [0, 0]
+
+
+def test_degenerate_clouds():
+    """All points on a line, in a plane, at one place."""
+    rng = np.random.default_rng(3)
+    line = np.outer(rng.uniform(-1, 1, 2000), [0.3, 0.1, 0.0])
+    plane = np.c_[rng.uniform(-1, 1, (2000, 2)), np.zeros(2000)]
+    one = np.tile([[0.2, 0.1, 0.3]], (500, 1))
+    for pts in (line, plane, one):
+        check(twists(rng, 50, "scattered"), pts, np.zeros(3))
+
+
+def test_radius_is_the_largest_distance_from_the_origin():
+    rng = np.random.default_rng(5)
+    points = rng.normal(size=(1000, 3))
+    origin = np.r_[0.1, 0.2, 0.3]
+    r = points - origin
+    assert PointBoxes(points, origin).radius == float(np.sqrt(np.max(np.sum(r * r, axis=1))))
+
+
+def test_cell_bounds_hold_over_their_points():
+    """The bound of :meth:`PointBoxes.upper2` over each grid cell is at least the
+    quadratic form at every point of the cell (the premise of the pruning), on both grids,
+    and a cell's points are exactly those that :meth:`PointBoxes.cell_of` puts in it."""
+    from fixstiff.mechanics.deflection import COARSE_CELLS, SPLIT, _coefficients
+
+    rng = np.random.default_rng(6)
+    points = ellipsoid_vertices(50_000) + 1e-3 * rng.normal(size=(1, 3))
+    pb = PointBoxes(points, np.r_[0.01, 0.02, 0.0])
+    u = twists(rng, 20, "scattered")
+    u /= np.linalg.norm(u * np.r_[1, 1, 1, [pb._grid["R"]] * 3], axis=1)[:, None]
+    c = _coefficients(u)
+    q = c @ pb.features(np.arange(len(points)))
+    for n in (COARSE_CELLS, COARSE_CELLS * SPLIT):
+        ijk = pb.cell_of(np.arange(len(points)), n)
+        cells, which = np.unique(np.ravel_multi_index(tuple(ijk), (n, n, n)), return_inverse=True)
+        bound = pb.upper2(c, u, np.stack(np.unravel_index(cells, (n, n, n))), n)
+        assert np.all(bound[:, which.ravel()] >= q)
+        assert len(cells) > 1
+    key = np.ravel_multi_index(
+        tuple(pb.cell_of(np.arange(len(points)), COARSE_CELLS)), (COARSE_CELLS,) * 3
+    )
+    np.testing.assert_array_equal(key, pb._grid["key"])
