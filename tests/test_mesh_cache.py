@@ -7,7 +7,6 @@ keeps the whole suite out of the user's cache).
 
 import json
 import shutil
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -148,7 +147,7 @@ def _trailing_bytes(entry: Path) -> None:
 
 
 def _flip_bit_in(name: str, where: float = 0.5):
-    """One bit inside array ``name`` (its CRC-32 no longer matches)."""
+    """One bit inside array ``name`` (its checksum no longer matches)."""
 
     def corrupt(entry: Path) -> None:
         _, header, base = _layout(entry)
@@ -176,7 +175,7 @@ def _huge_header_length(entry: Path) -> None:
 
 
 def _edit_header(change):
-    """A header changed (its CRC-32 recomputed): only the table's checks can refuse it."""
+    """A header changed (its checksum recomputed): only the table's checks can refuse it."""
 
     def corrupt(entry: Path) -> None:
         data = entry.read_bytes()
@@ -185,7 +184,7 @@ def _edit_header(change):
         raw = json.dumps(header, separators=(",", ":")).encode()  # shorter than written
         assert cache._aligned(cache._PREFIX.size + len(raw)) <= base  # the data stays put
         raw = raw.ljust(base - cache._PREFIX.size, b" ")  # JSON ignores the padding
-        prefix = cache._PREFIX.pack(cache.MAGIC, len(raw), zlib.crc32(raw))
+        prefix = cache._PREFIX.pack(cache.MAGIC, len(raw), cache.checksum(raw))
         entry.write_bytes(prefix + raw + data[base:])
 
     corrupt.__name__ = change.__name__
@@ -193,8 +192,8 @@ def _edit_header(change):
 
 
 def _huge_shape(header):
-    # 0 elements in int64 arithmetic, whose CRC-32 is 0
-    header["arrays"]["vertices"][1:4:2] = [[2**62, 2**62, 3], 0]
+    # 0 elements in int64 arithmetic, with the checksum of no bytes
+    header["arrays"]["vertices"][1:4:2] = [[2**62, 2**62, 3], cache.checksum(b"").hex()]
 
 
 def _offset_beyond_the_end(header):
@@ -210,7 +209,7 @@ def _unknown_dtype(header):
 
 
 def _rewrite(entry: Path, change, change_meta=None) -> None:
-    """A consistent entry (valid CRCs) of changed arrays: only validation can refuse it."""
+    """A consistent entry (valid checksums) of changed arrays: only validation can refuse it."""
     arrays, meta = cache.read(entry, entry.stem)
     arrays = {k: np.array(v) for k, v in arrays.items()}  # writable copies of the map
     meta = {k: v for k, v in meta.items() if k not in ("arrays", "data")}
@@ -350,7 +349,7 @@ def test_corrupt_or_stale_entry_is_rebuilt(cache_dir, housing, corrupt, caplog):
 
 
 def test_every_array_is_checked(cache_dir, housing):
-    """A flipped bit anywhere in any array's bytes is refused (CRC-32 of each array)."""
+    """A flipped bit anywhere in any array's bytes is refused (checksum of each array)."""
     _, stl = housing
     load_mesh(stl, 0.001)
     (entry,) = entries(cache_dir)

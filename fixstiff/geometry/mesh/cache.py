@@ -2,32 +2,35 @@
 mesh file, kept in one raw file so that the next run of the same file skips the reading,
 merging, topology, orientation, shells, face data and search grids.
 
-An entry is named by a SHA-256 over the file's content (read in blocks; on CPUs with SHA
-instructions it is the faster hash: 1.36 GB/s against BLAKE2b's 0.45 on the benchmark
-machine, BENCHMARKS.md section 8), the scale, the tolerances and :data:`LOADER_VERSION`
-(bump it whenever what :func:`load_mesh` builds changes).
+An entry is named by a hash over the file's content, the scale, the tolerances and
+:data:`LOADER_VERSION` (bump it whenever what :func:`load_mesh` builds changes).  The
+content hash and every checksum of an entry are XXH3-128 (:func:`checksum`, the
+``xxhash`` package): 6-7 GB/s on the benchmark machine against SHA-256's 0.6-1.4 and
+CRC-32's 0.9-3 (BENCHMARKS.md section 8), so hashing the mesh file and checking the
+entry cost a fraction of reading them.
 
-Layout (:func:`write_arrays`): a 32-byte prefix (:data:`MAGIC`, the header's length and
-its CRC-32), a JSON header (version, key, warnings, shell notes and, per
-array, dtype, shape, offset and CRC-32) and the arrays' raw bytes, each at a 64-byte
+Layout (:func:`write_arrays`): a 48-byte prefix (:data:`MAGIC`, the header's length and
+its checksum), a JSON header (version, key, warnings, shell notes and, per
+array, dtype, shape, offset and checksum) and the arrays' raw bytes, each at a 64-byte
 aligned offset.  :func:`read` memory-maps the file and makes every array a read-only view
 of it: nothing is copied or unpickled.
 
 "Never trusted": an entry is used only when it is whole and consistent -- the magic, the
-header's CRC-32, the key, versions and the file's exact size; the CRC-32 of every array
+header's checksum, the key, versions and the file's exact size; the checksum of every
+array
 (every byte a load uses is checked: a flipped bit, a truncated or overwritten file is
 detected); and vectorised sanity checks of what the code indexes with (dtypes, shapes,
 index ranges, finite coordinates, and the cell grids' cell counts, sorted keys inside
 the grid and point orders that are permutations,
 :meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, so that even an entry
-that passes the CRCs by chance cannot make a query index outside its arrays).
+that passes the checksums by chance cannot make a query index outside its arrays).
 Anything else -- another version, another key -- is rebuilt and rewritten.  The
 grids are numpy arrays: a warm load imports no scipy, and no entry is in a layout of
-scipy's (version 2 stored scipy's k-d tree nodes).  CRC-32 guards against damage, not an
+scipy's (version 2 stored scipy's k-d tree nodes).  XXH3 guards against damage, not an
 attacker: whoever can write the cache directory can also write a consistent entry of
 another mesh (as with Python's own ``__pycache__``).  Entries are written atomically
 (:func:`fixstiff.io.atomic.atomic_write`, without ``fsync``: pages lost in a crash fail
-the CRCs); a cache directory that cannot be written only logs a warning.
+the checksums); a cache directory that cannot be written only logs a warning.
 
 Directory: ``$FIXSTIFF_CACHE_DIR`` if set, else the user cache directory
 (``$XDG_CACHE_HOME/fixstiff``, default ``~/.cache/fixstiff``; ``~/Library/Caches/fixstiff``
@@ -48,12 +51,12 @@ import mmap
 import os
 import struct
 import sys
-import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import xxhash
 
 from fixstiff import tolerances as _tolerances
 from fixstiff.geometry.mesh.arrays import in_range
@@ -62,18 +65,19 @@ log = logging.getLogger(__name__)
 
 #: Version of what load_mesh builds and of the entry layout; part of every key and
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
-#: trees; 3: numpy cell grids).
-LOADER_VERSION = 3
+#: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
+#: CRC-32).
+LOADER_VERSION = 4
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
-HASH_BLOCK = 1 << 20
+HASH_BLOCK = 1 << 22
 #: Suffix of an entry's file name (after the key).
 SUFFIX = ".fxmesh"
 #: First bytes of every entry.
 MAGIC = b"fixstiff-mesh\x00\x00\x00"
-#: The prefix: magic, header length (uint64), header CRC-32 (uint32), 4 bytes padding.
-_PREFIX = struct.Struct("<16sQI4x")
+#: The prefix: magic, header length (uint64), header checksum (16 bytes), 8 bytes padding.
+_PREFIX = struct.Struct("<16sQ16s8x")
 #: Offsets of the arrays (and of the data after the header) are multiples of this.
 ALIGN = 64
 #: Largest header accepted (a damaged length must not allocate gigabytes).
@@ -117,12 +121,19 @@ def cache_dir() -> Path:
     return (Path(env).expanduser() if env else user_cache_dir()) / "meshes"
 
 
+def checksum(data) -> bytes:
+    """XXH3-128 (16 bytes) of a bytes-like object: the entry's checksums."""
+    return xxhash.xxh3_128_digest(data)
+
+
 def file_digest(path: Path) -> str:
-    """SHA-256 (hex) of a file's content, read in blocks of :data:`HASH_BLOCK`."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        while block := fh.read(HASH_BLOCK):
-            h.update(block)
+    """XXH3-128 (hex) of a file's content, read in blocks of :data:`HASH_BLOCK` into one
+    reused buffer."""
+    h = xxhash.xxh3_128()
+    buf = bytearray(HASH_BLOCK)
+    with open(path, "rb", buffering=0) as fh, memoryview(buf) as mv:
+        while n := fh.readinto(mv):
+            h.update(mv[:n])
     return h.hexdigest()
 
 
@@ -282,7 +293,7 @@ def read(path: Path, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             _check(magic == MAGIC, "not a mesh cache entry")
             _check(length <= MAX_HEADER, "header length")
             raw = fh.read(length)
-            _check(len(raw) == length and zlib.crc32(raw) == crc, "header damaged")
+            _check(len(raw) == length and checksum(raw) == crc, "header damaged")
             meta = _header_of(raw)
             size = os.fstat(fh.fileno()).st_size
             _check(meta.get("version") == LOADER_VERSION, f"version {meta.get('version')!r}")
@@ -307,7 +318,7 @@ def read(path: Path, key: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
 
 def _array(view: mmap.mmap, base: int, data_len: int, name: str, spec: Any) -> np.ndarray:
     """Array ``name`` of the table: a read-only view of the mapped file, once its place
-    is inside the data and its CRC-32 matches."""
+    is inside the data and its checksum (hex) matches."""
     _check(isinstance(spec, list) and len(spec) == 4, f"{name}: table entry")
     dtype, shape, offset, crc = spec
     _check(dtype in _DTYPES, f"{name}: dtype {dtype!r}")
@@ -321,7 +332,7 @@ def _array(view: mmap.mmap, base: int, data_len: int, name: str, spec: Any) -> n
     nbytes = count * dt.itemsize
     _check(offset + nbytes <= data_len, f"{name}: beyond the end")
     with memoryview(view) as whole, whole[base + offset : base + offset + nbytes] as part:
-        _check(zlib.crc32(part) == crc, f"{name}: CRC-32 does not match (damaged)")
+        _check(checksum(part).hex() == crc, f"{name}: checksum does not match (damaged)")
     if count == 0:
         a = np.empty(shape, dtype=dt)
         a.flags.writeable = False
@@ -338,16 +349,16 @@ def write_arrays(path: Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]
     for name, a in arrays.items():
         a = np.ascontiguousarray(a)
         raw_bytes = a.reshape(-1).view(np.uint8)
-        table[name] = [a.dtype.str, list(a.shape), offset, zlib.crc32(raw_bytes.data)]
+        table[name] = [a.dtype.str, list(a.shape), offset, checksum(raw_bytes.data).hex()]
         parts.append((offset, raw_bytes))
         offset = _aligned(offset + a.nbytes)
     raw = json.dumps({**meta, "arrays": table, "data": offset}).encode("utf-8")
     base = _aligned(_PREFIX.size + len(raw))
     path.parent.mkdir(parents=True, exist_ok=True)
     # no fsync (~1 s per GB): after a crash, a renamed entry with lost pages fails its
-    # CRC-32s or its size and is rebuilt
+    # checksums or its size and is rebuilt
     with atomic_write(path, "wb", sync=False) as fh:
-        fh.write(_PREFIX.pack(MAGIC, len(raw), zlib.crc32(raw)))
+        fh.write(_PREFIX.pack(MAGIC, len(raw), checksum(raw)))
         fh.write(raw)
         for at, a in parts:
             fh.write(b"\0" * (base + at - fh.tell()))
@@ -408,6 +419,7 @@ __all__ = [
     "StaleEntry",
     "cache_dir",
     "cached_load",
+    "checksum",
     "disabled",
     "enabled",
     "entry_key",

@@ -96,8 +96,13 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     coef = pinv @ s[:, 2]
     resid = s[:, 2] - a @ coef
     # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P
-    m = np.eye(n) - a @ pinv
-    var = float(wts @ resid**2) / float(wts @ (m * m).sum(axis=1))
+    # M = I - A P in place (n x n, n up to ~2000): -x then 1 + (-x) are exactly 0 - x
+    # and 1 - x, so no identity and no second n x n temporary, and the same bits
+    m = a @ pinv
+    m *= -1.0
+    m.flat[:: n + 1] += 1.0
+    m *= m
+    var = float(wts @ resid**2) / float(wts @ m.sum(axis=1))
     cov = var * (pinv @ pinv.T)
     idx = {t: k for k, t in enumerate(terms)}
     # h = radius * f(u / radius, v / radius): h_uu = f_ss / radius etc.

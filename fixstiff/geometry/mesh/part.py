@@ -72,6 +72,14 @@ def _tree_arrays(state: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndar
     return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
 
 
+def _half_diagonal(vertices: np.ndarray) -> float:
+    """Half the bounding-box diagonal [m] of vertices (n, 3): column by column, as
+    ``min(axis=0)`` of an (n, 3) array runs ~8x slower (0.1 s at 2.5M vertices)."""
+    lo = np.array([vertices[:, a].min() for a in range(3)])
+    hi = np.array([vertices[:, a].max() for a in range(3)])
+    return 0.5 * float(np.linalg.norm(hi - lo))
+
+
 class PartMesh:
     """A cleaned part mesh that places fixels and fits the local surface geometry.
 
@@ -156,8 +164,7 @@ class PartMesh:
         self.tol = tol or _tolerances.DEFAULT
         self.field = field
         self._vertices, self._faces = vertices, faces
-        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-        self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
+        self.characteristic_length = _half_diagonal(vertices)
         data = parts.pop("face_data", None) or face_data(vertices, faces)
         normals = data["cross"]  # normalised in place: no second (m, 3) array
         normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
@@ -240,8 +247,7 @@ class PartMesh:
         self.tol, self.field = tol, field
         for name, attr in cls.CACHED.items():
             setattr(self, attr, state[name])
-        lo, hi = self._vertices.min(axis=0), self._vertices.max(axis=0)
-        self.characteristic_length = 0.5 * float(np.linalg.norm(hi - lo))
+        self.characteristic_length = _half_diagonal(self._vertices)
         self._shells = Shells.from_arrays(state, shell_notes)
         self._index(state)
         self._vertex_grid_state = _tree_arrays(state, "vertex_grid_")
