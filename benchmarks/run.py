@@ -1102,9 +1102,17 @@ def bench_mesh_cache(cfg, tmp: Path) -> dict:
 def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     import tracemalloc
 
+    from fixstiff import analyze, load_fixture
+    from fixstiff.geometry import contacts
     from fixstiff.geometry.mesh import cache as mesh_cache
     from fixstiff.geometry.mesh import load_mesh
     from fixstiff.geometry.mesh.part import PartMesh
+    from fixstiff.mechanics.deflection import (
+        full_twist,
+        max_displacement,
+        point_displacements,
+        point_features,
+    )
     from fixstiff.tolerances import DEFAULT
 
     tmp.mkdir(parents=True)
@@ -1134,6 +1142,21 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         for k in ref_state
     )
     del same, ref_state
+    # the warm analysis' size-dependent steps: the contacts (7 fixels) and the maximal
+    # deflection over every vertex, brute force against the branch and bound
+    fixture = load_fixture(yaml_path).fixture
+    vertices = fixture.part.surface.sample_points()
+    twist = full_twist(analyze(fixture).loads[0].twist, False)[None]
+    origin = np.asarray(fixture.part.origin, float)
+
+    def brute():
+        d = np.linalg.norm(point_displacements(twist, vertices, origin), axis=-1)
+        return d.max(axis=1), np.argmax(d, axis=1)
+
+    def bounded():
+        return max_displacement(twist, point_features(vertices, origin))
+
+    same_max = all(np.array_equal(a, b) for a, b in zip(brute(), bounded(), strict=True))
     t = interleaved(
         {
             "floor": lambda: np.fromfile(stl, dtype=np.uint8),
@@ -1143,9 +1166,12 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
             "warm": warm,
             "none": lambda: load_mesh(stl, 0.001, cache=False),
             "cold": cold,
+            "locate": lambda: contacts.build(fixture),
+            "brute": brute,
+            "bounded": bounded,
         },
         cfg.cache_repeat,
-        number={"floor": 3, "hash": 3, "read": 2, "restore": 2, "warm": 2},
+        number={"floor": 3, "hash": 3, "read": 2, "restore": 2, "warm": 2, "bounded": 3},
         warmup=0,
     )
     peaks = {}
@@ -1161,13 +1187,16 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     floor = t["floor"].median
     what = {
         "floor": "`numpy.fromfile(stl, uint8)` (the I/O floor)",
-        "hash": "SHA-256 of the STL (the key; part of every cached load)",
-        "read": "entry mapped, CRC-32 of every array, validated",
+        "hash": "XXH3-128 of the STL (the key; part of every cached load)",
+        "read": "entry mapped, XXH3-128 of every array, validated",
         "restore": "the same + PartMesh with its 3 cell grids restored",
         "warm": "`load_mesh` from the entry: hash + read + restore",
         "none": "`load_mesh(stl, 0.001, cache=False)`: read, merge, topology, orient, "
         "shells, face data, grids",
         "cold": "`load_mesh` on an empty cache: the same + vertex grid + hash + entry written",
+        "locate": "warm `analyze`'s contacts: the 7 fixels located, surfaces fitted",
+        "brute": "maximal deflection of one load over every vertex, brute force",
+        "bounded": "the same by branch and bound (`max_displacement`, grid built)",
     }
     rows = [
         [
@@ -1182,7 +1211,8 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         f"### {faces:,} faces\n\n{ref.n_vertices:,} vertices; STL {stl_mb:.0f} MB, cache "
         f"entry {entry_mb:.0f} MB, mesh arrays {own:.0f} MB. Warm load bit-identical to an "
         f"uncached one (every cached array, grids included): "
-        f"{'yes' if identical else '**NO**'}.\n"
+        f"{'yes' if identical else '**NO**'}. Branch-and-bound maximal deflection equal to "
+        f"the brute force's (value and vertex): {'yes' if same_max else '**NO**'}.\n"
     )
     say(table(["load", "time", "vs floor", "peak MB (x mesh arrays)"], rows, "lrrr"))
     say()
@@ -1197,23 +1227,29 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "warm": f"`fixstiff analyze` of the {faces:,}-face fixture, cache warm",
         "none": "the same with `--no-cache`",
     }
+    # bytecode cached (as an installed package runs), the mesh cache filled above
+    env = {
+        **environments(tmp)["bytecode cached"],
+        mesh_cache.ENV: str(mesh_cache.cache_dir().parent),
+    }
     procs = time_processes(
         {
             names["floor"]: (
                 [py, "-c", f"import numpy; numpy.fromfile({str(stl)!r}, numpy.uint8)"],
-                None,
+                env,
             ),
-            names["startup"]: ([*fx_cmd, "analyze", "--example", "housing_mesh"], None),
-            names["warm"]: (analyze, None),
-            names["none"]: ([*analyze, "--no-cache"], None),
+            names["startup"]: ([*fx_cmd, "analyze", "--example", "housing_mesh"], env),
+            names["warm"]: (analyze, env),
+            names["none"]: ([*analyze, "--no-cache"], env),
         },
         cfg.cache_repeat,
     )
     startup = procs[names["startup"]].wall.median
     budget = startup + CACHE_WARM_FLOORS * floor
     say(
-        "Whole processes (`analyze` loads the fixture and its mesh, locates 7 fixels, "
-        "analyses; a warm process's RSS counts the mapped entry's pages it touched):\n"
+        "Whole processes, bytecode cached (`analyze` loads the fixture and its mesh, "
+        "locates 7 fixels, analyses; a warm process's RSS counts the mapped entry's pages "
+        "it touched):\n"
     )
     say(
         table(
@@ -1250,6 +1286,7 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "t": t,
         "procs": procs,
         "identical": identical,
+        "same_max": same_max,
         "warm_wall": warm_wall,
         "budget": budget,
         "cold_peak": cold_peak,

@@ -146,10 +146,12 @@ def point_displacements(twist6: np.ndarray, points: np.ndarray, origin: np.ndarr
     return v + np.cross(w, r)
 
 
-#: Cells per axis of the coarse grid (32^3 keys fit in uint16: counted, never sorted).
-COARSE_CELLS = 32
-#: Each coarse cell that survives is split into this many cells per axis.
+#: Cells per axis of the coarse grid (a uint32 key per point: counted, never sorted).
+COARSE_CELLS = 64
+#: Each cell that survives is split into this many cells per axis for the next level.
 SPLIT = 8
+#: Grid levels: 64, 512 and 4096 cells per axis.
+LEVELS = 3
 #: Fewer points than this: no grids, every point is a candidate (small point sets are
 #: cheaper to test directly).
 GRID_MIN_POINTS = 4096
@@ -178,7 +180,7 @@ class PointBoxes:
 
     On first use, and only for :data:`GRID_MIN_POINTS` points or more, each point's cell
     in a grid of ``COARSE_CELLS^3`` cubes over the points' bounding box is computed (one
-    O(M) pass; a uint16 key per point, counted, not sorted).  A cell's box is its cube
+    O(M) pass; a uint32 key per point, counted, not sorted).  A cell's box is its cube
     padded by 1e-10 of the grid's size, so it contains its points whatever the rounding
     of their cells.  No coordinates are copied.
     """
@@ -202,7 +204,7 @@ class PointBoxes:
     def _grid(self) -> dict[str, Any]:
         """``lo`` (3,) [m] the points' lowest corner, ``extent`` [m] the longest side of
         their box, ``pad`` [m], ``R`` [m] the largest |r| over the padded box's corners;
-        with the grid (:data:`GRID_MIN_POINTS` points or more): ``key`` (M,) uint16 each
+        with the grid (:data:`GRID_MIN_POINTS` points or more): ``key`` (M,) uint32 each
         point's coarse cell, ``occupied`` the cells with points."""
         p = self.points
         m = len(p)
@@ -221,14 +223,14 @@ class PointBoxes:
         }
         if m < GRID_MIN_POINTS:
             return grid
-        key = np.zeros(m, dtype=np.uint16)
+        key = np.zeros(m, dtype=np.uint32)
         c = np.empty(m)
         for a in range(3):
             np.subtract(p[:, a], lo[a], out=c)
             c *= COARSE_CELLS / extent
             np.clip(c, 0, COARSE_CELLS - 1, out=c)
-            key *= np.uint16(COARSE_CELLS)
-            key += c.astype(np.uint16)  # truncation: floor of a non-negative number
+            key *= np.uint32(COARSE_CELLS)
+            key += c.astype(np.uint32)  # truncation: floor of a non-negative number
         grid["key"] = key
         grid["occupied"] = np.flatnonzero(np.bincount(key, minlength=COARSE_CELLS**3))
         return grid
@@ -320,8 +322,7 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
     1. The grids of :class:`PointBoxes`: ``|v + w x r|`` is convex in r, so over a
        cell's box it is largest at one of the 8 corners; a cell is dropped when, for every
        twist, that bound is below the best point found (every :data:`SEED_STRIDE`-th
-       point; then also the first point of each fine cell); the coarse cells first, then
-       the fine cells of the points they keep.
+       point); the coarse cells first, then the finer cells of the points they keep.
     2. The surviving points: ``d_m(u) <= d_m(u0) + ||B_m|| |u - u0|`` (a seminorm,
        ``||B_m|| = sqrt(1 + |r_m|^2 / R^2)``) against the farthest point at u0, then per
        twist by the quadratic form, and the near-ties by the direct formula.
@@ -365,31 +366,38 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
 
 def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray) -> np.ndarray:
     """Indices (ascending) of the points in the grid cells that step 1 of
-    :func:`max_displacement` keeps for unit twists u (nt, 6) of coefficients c."""
+    :func:`max_displacement` keeps for unit twists u (nt, 6) of coefficients c: the
+    coarse cells, then :data:`LEVELS` - 1 times the cells of the survivors split
+    :data:`SPLIT` ways per axis."""
     grid = pts._grid
     if "key" not in grid:
         return np.arange(len(pts))
     lower2 = (c @ pts.features(np.arange(0, len(pts), SEED_STRIDE))).max(axis=1)
     floor = (lower2 - 2 * tol2)[:, None]
     n = COARSE_CELLS
-    coarse = grid["occupied"]
-    ijk = np.stack(np.unravel_index(coarse, (n, n, n)))
-    alive = coarse[(pts.upper2(c, u, ijk, n) >= floor).any(axis=0)]
-    rank = np.full(n**3, -1, dtype=np.int64)
-    rank[alive] = np.arange(len(alive))
-    ids = np.flatnonzero(rank[grid["key"]] >= 0)
-    # the surviving cells split SPLIT^3 ways: a point's sub-cell within its coarse cell
-    key = grid["key"][ids]
-    parent = np.stack(np.unravel_index(key, (n, n, n)))
-    sub = np.clip(pts.cell_of(ids, n * SPLIT) - parent * SPLIT, 0, SPLIT - 1)
-    cell = ((rank[key] * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
-    occupied = np.flatnonzero(np.bincount(cell, minlength=len(alive) * SPLIT**3))
-    top, rest = np.divmod(occupied, SPLIT**3)
-    ijk = np.stack(np.unravel_index(rest, (SPLIT,) * 3))
-    ijk += np.stack(np.unravel_index(alive[top], (n, n, n))) * SPLIT
-    keep = np.zeros(len(alive) * SPLIT**3, dtype=bool)
-    keep[occupied[(pts.upper2(c, u, ijk, n * SPLIT) >= floor).any(axis=0)]] = True
-    return ids[keep[cell]]
+    cells = grid["occupied"]
+    ijk = np.stack(np.unravel_index(cells, (n, n, n)))
+    alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
+    rank = np.full(n**3, -1, dtype=np.int32)
+    rank[cells[alive]] = np.arange(int(alive.sum()))
+    parent = rank[grid["key"]]
+    ids = np.flatnonzero(parent >= 0)
+    parent, ijk = parent[ids], ijk[:, alive]
+    for _ in range(LEVELS - 1):
+        # a point's cell among its parent's SPLIT^3, numbered compactly by parent rank
+        n *= SPLIT
+        sub = np.clip(pts.cell_of(ids, n) - ijk[:, parent] * SPLIT, 0, SPLIT - 1)
+        cell = ((parent * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
+        cells = np.flatnonzero(np.bincount(cell, minlength=ijk.shape[1] * SPLIT**3))
+        top, rest = np.divmod(cells, SPLIT**3)
+        ijk = ijk[:, top] * SPLIT + np.stack(np.unravel_index(rest, (SPLIT,) * 3))
+        alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
+        rank = np.full(len(cells) and int(cells[-1]) + 1, -1, dtype=np.int64)
+        rank[cells[alive]] = np.arange(int(alive.sum()))
+        parent = rank[cell]
+        kept = parent >= 0
+        ids, parent, ijk = ids[kept], parent[kept], ijk[:, alive]
+    return ids
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:
