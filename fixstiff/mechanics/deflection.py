@@ -168,7 +168,7 @@ _CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=b
 
 
 class PointBoxes:
-    """Deflection points with a two-level grid of boxes, for the exact maximum of
+    """Deflection points with grids of boxes, for the exact maximum of
     :func:`max_displacement` without visiting every point (docs/equations.md, "Maximal
     deflection without every point").
 
@@ -180,9 +180,10 @@ class PointBoxes:
 
     On first use, and only for :data:`GRID_MIN_POINTS` points or more, each point's cell
     in a grid of ``COARSE_CELLS^3`` cubes over the points' bounding box is computed (one
-    O(M) pass; a uint32 key per point, counted, not sorted).  A cell's box is its cube
-    padded by 1e-10 of the grid's size, so it contains its points whatever the rounding
-    of their cells.  No coordinates are copied.
+    O(M) pass; a uint32 key per point, counted, not sorted); the finer levels are cut per
+    query from the points that survive.  A cell's box is its cube padded by 1e-10 of the
+    grid's size, so it contains its points whatever the rounding of their cells.  No
+    coordinates are copied.
     """
 
     def __init__(self, points: np.ndarray, origin: np.ndarray) -> None:
@@ -319,10 +320,11 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
     Branch and bound (docs/equations.md, "Maximal deflection without every point"), per
     block of twists, on unit twists u (rotations weighted by R):
 
-    1. The grids of :class:`PointBoxes`: ``|v + w x r|`` is convex in r, so over a
-       cell's box it is largest at one of the 8 corners; a cell is dropped when, for every
-       twist, that bound is below the best point found (every :data:`SEED_STRIDE`-th
-       point); the coarse cells first, then the finer cells of the points they keep.
+    1. The grids of :class:`PointBoxes`: ``q = |v + w x r|^2`` is a convex quadratic in
+       r, bounded over a cell's cube by its value and gradient at the centre
+       (:meth:`PointBoxes.upper2`); a cell is dropped when, for every twist, that bound
+       is below the best point found (every :data:`SEED_STRIDE`-th point); the coarse
+       cells first, then the finer cells of the points they keep.
     2. The surviving points: ``d_m(u) <= d_m(u0) + ||B_m|| |u - u0|`` (a seminorm,
        ``||B_m|| = sqrt(1 + |r_m|^2 / R^2)``) against the farthest point at u0, then per
        twist by the quadratic form, and the near-ties by the direct formula.
