@@ -130,3 +130,43 @@ def test_cell_bounds_hold_over_their_points():
         tuple(pb.cell_of(np.arange(len(points)), COARSE_CELLS)), (COARSE_CELLS,) * 3
     )
     np.testing.assert_array_equal(key, pb._grid["key"])
+
+
+def test_analyze_of_the_mesh_example_takes_the_brute_force_maximum():
+    """analyze's maximal deflection of each load of the shipped 5,120-face mesh example
+    (through the kernel, as sweep and the study take it) is the brute force's over
+    analysis.deflection_points, value and point."""
+    from pathlib import Path
+
+    from fixstiff import analyze, load_fixture
+    from fixstiff.analysis import deflection_points
+    from fixstiff.geometry import contacts
+    from fixstiff.geometry.mesh import cache
+    from fixstiff.mechanics.deflection import full_twist
+
+    path = Path(__file__).parent.parent / "fixstiff" / "examples" / "housing_mesh.yaml"
+    with cache.disabled():
+        fixture = load_fixture(path).fixture
+        result = analyze(fixture)
+        points = deflection_points(fixture, contacts.build(fixture))
+    assert len(points) >= 2560
+    origin = np.asarray(fixture.part.origin, float)
+    for load in result.loads:
+        d, i = brute(full_twist(load.twist, False)[None], points, origin)
+        assert load.max_point_deflection == d[0]
+        np.testing.assert_array_equal(load.max_point, points[i[0]])
+
+
+def test_mesh_sample_points_are_a_read_only_view():
+    from pathlib import Path
+
+    from fixstiff.geometry.mesh import cache, load_mesh
+
+    stl = Path(__file__).parent.parent / "fixstiff" / "examples" / "housing.stl"
+    with cache.disabled():
+        mesh = load_mesh(stl, 0.001)
+    pts = mesh.sample_points()
+    assert not pts.flags.writeable
+    assert np.shares_memory(pts, mesh._vertices)
+    with pytest.raises(ValueError):
+        pts[0, 0] = 1.0

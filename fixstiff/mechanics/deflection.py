@@ -258,8 +258,7 @@ class PointBoxes:
         size = g["extent"] / n
         h = 0.5 * size + g["pad"]
         m = (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * size  # (3, len)
-        x, y, z = m
-        qm = c @ np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+        qm = c @ _quadratic(*m)
         w = u[:, 3:]
         w2 = np.sum(w * w, axis=1)[:, None]
         wm = w @ m
@@ -271,8 +270,13 @@ class PointBoxes:
     def features(self, ids: np.ndarray) -> np.ndarray:
         """X : (10, len(ids)) float -- quadratic features of the points ``ids`` with
         ``|v + w x r|^2 = coefficients(t) @ X`` (:func:`_coefficients`)."""
-        x, y, z = (self.points[ids] - self.origin).T
-        return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+        return _quadratic(*(self.points[ids] - self.origin).T)
+
+
+def _quadratic(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """(10, n) -- the features ``(1, x, y, z, x^2, y^2, z^2, xy, xz, yz)`` of
+    :func:`_coefficients`'s quadratic form."""
+    return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
 
 
 def point_features(points: np.ndarray, origin: np.ndarray) -> PointBoxes:
