@@ -1196,7 +1196,7 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "cold": "`load_mesh` on an empty cache: the same + vertex grid + hash + entry written",
         "locate": "warm `analyze`'s contacts: the 7 fixels located, surfaces fitted",
         "brute": "maximal deflection of one load over every vertex, brute force",
-        "bounded": "the same by branch and bound (`max_displacement`, grid built)",
+        "bounded": "the same by branch and bound (`max_displacement`, its grid built)",
     }
     rows = [
         [

@@ -52,7 +52,7 @@ def ellipsoid_vertices(n_faces: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("kind", ["scattered", "sweep", "rotation"])
-@pytest.mark.parametrize("m", [1, 7, 300, 5000, 60_000])
+@pytest.mark.parametrize("m", [1, 7, 300, 5000, 20_000, 60_000])
 def test_random_clouds_equal_the_brute_force(kind, m):
     rng = np.random.default_rng(m)
     points = rng.normal(size=(m, 3)) * np.r_[0.1, 0.05, 0.02] + np.r_[0.3, -0.1, 0.05]
@@ -60,11 +60,12 @@ def test_random_clouds_equal_the_brute_force(kind, m):
     check(twists(rng, 2 * PRUNE_BLOCK + 9, kind), points, origin)
 
 
+@pytest.mark.parametrize("n", [3, 40])  # cells tested per twist / at the block's middle
 @pytest.mark.parametrize("kind", ["scattered", "sweep", "rotation"])
-def test_mesh_vertices_equal_the_brute_force(kind):
+def test_mesh_vertices_equal_the_brute_force(kind, n):
     rng = np.random.default_rng(4)
     points = ellipsoid_vertices(100_000)
-    check(twists(rng, 40, kind), points, np.r_[0.01, 0.0, -0.005])
+    check(twists(rng, n, kind), points, np.r_[0.01, 0.0, -0.005])
 
 
 def test_exact_ties_keep_the_first_index():

@@ -154,9 +154,13 @@ SPLIT = 8
 LEVELS = 3
 #: Fewer points than this: no grids, every point is a candidate (small point sets are
 #: cheaper to test directly).
-GRID_MIN_POINTS = 4096
+GRID_MIN_POINTS = 16384
 #: Every this-many-th point seeds the lower bound of the grid tests.
 SEED_STRIDE = 64
+#: Blocks of up to this many twists (an analyze's load cases) go through the grids, each
+#: cell tested per twist; a larger block (a sweep's neighbouring load levels) is pruned
+#: by step 2 of :func:`max_displacement` alone, over every point.
+PER_TWIST = 16
 #: Twists per block of the pruned maximum in :func:`max_displacement`.
 PRUNE_BLOCK = 128
 #: Slack of the pruning tests, relative to ``(|v| + |w| R)^2`` (R the largest |r|): the
@@ -267,6 +271,16 @@ class PointBoxes:
             slope += np.abs(c[:, 1 + k, None] + 2.0 * (w2 * m[k] - w[:, k, None] * wm))
         return qm + h * slope + 3.0 * h * h * w2
 
+    @cached_property
+    def all_features(self) -> np.ndarray:
+        """(10, M) features of every point (built when a block of twists needs them)."""
+        return self.features(np.arange(len(self)))
+
+    @cached_property
+    def seeds(self) -> np.ndarray:
+        """(10, ~M / SEED_STRIDE) features of every :data:`SEED_STRIDE`-th point."""
+        return self.features(np.arange(0, len(self), SEED_STRIDE))
+
     def features(self, ids: np.ndarray) -> np.ndarray:
         """X : (10, len(ids)) float -- quadratic features of the points ``ids`` with
         ``|v + w x r|^2 = coefficients(t) @ X`` (:func:`_coefficients`)."""
@@ -324,11 +338,12 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
     Branch and bound (docs/equations.md, "Maximal deflection without every point"), per
     block of twists, on unit twists u (rotations weighted by R):
 
-    1. The grids of :class:`PointBoxes`: ``q = |v + w x r|^2`` is a convex quadratic in
-       r, bounded over a cell's cube by its value and gradient at the centre
-       (:meth:`PointBoxes.upper2`); a cell is dropped when, for every twist, that bound
-       is below the best point found (every :data:`SEED_STRIDE`-th point); the coarse
-       cells first, then the finer cells of the points they keep.
+    1. Blocks of up to :data:`PER_TWIST` twists: the grids of :class:`PointBoxes`.
+       ``q = |v + w x r|^2`` is a convex quadratic in r, bounded over a cell's cube by
+       its value and gradient at the centre (:meth:`PointBoxes.upper2`); a cell is
+       dropped when, for every twist, that bound is below the best point found (every
+       :data:`SEED_STRIDE`-th point); the coarse cells first, then the finer cells of
+       the points they keep.  Larger blocks start at step 2 with every point.
     2. The surviving points: ``d_m(u) <= d_m(u0) + ||B_m|| |u - u0|`` (a seminorm,
        ``||B_m|| = sqrt(1 + |r_m|^2 / R^2)``) against the farthest point at u0, then per
        twist by the quadratic form, and the near-ties by the direct formula.
@@ -348,14 +363,17 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
         scale = np.linalg.norm(u[:, :3], axis=1) + R * np.linalg.norm(u[:, 3:], axis=1)
         tol2 = PRUNE_SLACK * scale**2
         c = _coefficients(u)
-        cand = _candidates(pts, u, c, tol2)
-        # 2. the seminorm bound around u0, then per twist
-        X = pts.features(cand)
         j0 = len(u) // 2
+        eps = float(np.max(np.linalg.norm((u - u[j0]) * wt, axis=1)))
+        if len(u) <= PER_TWIST and "key" in pts._grid:
+            cand = _candidates(pts, u, c, tol2)
+            X = pts.features(cand)
+        else:  # a sweep's block of neighbouring twists: step 2 alone prunes well
+            cand, X = np.arange(len(pts)), pts.all_features
+        # 2. the seminorm bound around u0, then per twist
         q0 = c[j0] @ X
         star = X[:, int(np.argmax(q0))]
         lower = np.sqrt(np.maximum(c @ star - tol2, 0.0)).min()
-        eps = float(np.max(np.linalg.norm((u - u[j0]) * wt, axis=1)))
         lip = np.sqrt(1.0 + (X[4] + X[5] + X[6]) / R**2)
         near = np.sqrt(np.maximum(q0, 0.0) + tol2[j0]) + lip * eps >= lower
         cand, X = cand[near], X[:, near]
@@ -372,19 +390,16 @@ def max_displacement(t6: np.ndarray, pts: PointBoxes) -> tuple[np.ndarray, np.nd
 
 def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray) -> np.ndarray:
     """Indices (ascending) of the points in the grid cells that step 1 of
-    :func:`max_displacement` keeps for unit twists u (nt, 6) of coefficients c: the
-    coarse cells, then :data:`LEVELS` - 1 times the cells of the survivors split
-    :data:`SPLIT` ways per axis."""
+    :func:`max_displacement` keeps for unit twists u (nt, 6) of coefficients c, each cell
+    tested per twist: the coarse cells, then :data:`LEVELS` - 1 times the cells of the
+    survivors split :data:`SPLIT` ways per axis."""
     grid = pts._grid
-    if "key" not in grid:
-        return np.arange(len(pts))
-    lower2 = (c @ pts.features(np.arange(0, len(pts), SEED_STRIDE))).max(axis=1)
-    floor = (lower2 - 2 * tol2)[:, None]
+    floor = ((c @ pts.seeds).max(axis=1) - 2 * tol2)[:, None]
     n = COARSE_CELLS
     cells = grid["occupied"]
     ijk = np.stack(np.unravel_index(cells, (n, n, n)))
     alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
-    rank = np.full(n**3, -1, dtype=np.int32)
+    rank = np.full(n**3, -1, dtype=np.int64)
     rank[cells[alive]] = np.arange(int(alive.sum()))
     parent = rank[grid["key"]]
     ids = np.flatnonzero(parent >= 0)
@@ -394,13 +409,12 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
         n *= SPLIT
         sub = np.clip(pts.cell_of(ids, n) - ijk[:, parent] * SPLIT, 0, SPLIT - 1)
         cell = ((parent * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
-        cells = np.flatnonzero(np.bincount(cell, minlength=ijk.shape[1] * SPLIT**3))
+        cells, which = np.unique(cell, return_inverse=True)
         top, rest = np.divmod(cells, SPLIT**3)
         ijk = ijk[:, top] * SPLIT + np.stack(np.unravel_index(rest, (SPLIT,) * 3))
         alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
-        rank = np.full(len(cells) and int(cells[-1]) + 1, -1, dtype=np.int64)
-        rank[cells[alive]] = np.arange(int(alive.sum()))
-        parent = rank[cell]
+        rank = np.where(alive, np.cumsum(alive) - 1, -1)
+        parent = rank[which.ravel()]
         kept = parent >= 0
         ids, parent, ijk = ids[kept], parent[kept], ijk[:, alive]
     return ids
