@@ -26,7 +26,7 @@ from fixstiff.linalg import (
     packed_indices,
 )
 from fixstiff.mechanics import statics
-from fixstiff.mechanics.deflection import full_twist, max_displacement, point_features
+from fixstiff.mechanics.deflection import PointBoxes, full_twist, max_displacement, point_features
 from fixstiff.mechanics.overlap import (
     TangentHessian,
     finger_curvature_under_load,
@@ -69,8 +69,9 @@ class Kernel:
     origin : (3,) float [m]
     points : (M, 3) float [m] or None
         Points over which the maximal deflection is taken.
-    features : (10, M) float or None
-        Quadratic features of ``points`` (:func:`fixstiff.mechanics.deflection.point_features`).
+    features : PointBoxes or None
+        ``points`` for the maximal deflection
+        (:func:`fixstiff.mechanics.deflection.point_features`).
     tol : Tolerances
     tilt_rows : (k, 2, n) float
         The tilts of each contact's face (rotations about its tangent axes) over the DOF;
@@ -90,7 +91,7 @@ class Kernel:
     exact: bool
     origin: np.ndarray
     points: np.ndarray | None
-    features: np.ndarray | None
+    features: PointBoxes | None
     tol: Tolerances
     tilt_rows: np.ndarray
     tangent_rows: np.ndarray
