@@ -21,6 +21,7 @@ from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
 from fixstiff.mechanics.deflection import Deflection, FrictionalDeflection, describe_motion
+from fixstiff.mechanics.hertz import contact_ellipses
 from fixstiff.mechanics.locating import Locating, locate
 from fixstiff.mechanics.materials import effective_modulus
 from fixstiff.mechanics.overlap import tilt_rows
@@ -344,14 +345,21 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
     k_tilt = _tilt_springs(cs, df)
     tilts = not cs.planar and bool(np.any(cs.pads | cs.lines))
     rows = tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, 3:] if tilts else None
+    # the Hertz contacts' ellipses and pressures in one pass, not one call per contact
+    hertz = [i for i, hz in enumerate(cs.hertz or ()) if hz is not None]
+    ellipse: dict[int, tuple[np.ndarray, float]] = {}
+    if hertz:
+        assert cs.hertz is not None
+        ab, p_max = contact_ellipses(tuple(cs.hertz[i] for i in hertz), delta[hertz])
+        ellipse = {i: (ab[j], float(p_max[j])) for j, i in enumerate(hertz)}
     for i, sp in enumerate(cs.surface):
         axes = dirs = p0 = py = None
         tilting = not cs.planar and bool(cs.pads[i] or cs.lines[i])
         hz = None if cs.hertz is None else cs.hertz[i]
         if hz is not None:
-            axes = hz.semi_axes(delta[i])
+            axes, p0 = ellipse[i]
             dirs = hz.directions
-            p0 = float(hz.max_pressure(delta[i])) if delta[i] > 0 else 0.0
+            p0 = p0 if delta[i] > 0 else 0.0
             py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
         elif cs.lines[i]:
             p0, py = line_pressure(fixture, cs, i, float(pre.forces[i]))

@@ -302,19 +302,26 @@ def _locate_many(fixture: Fixture) -> ManyPoints | None:
     return locator.locate_many(P)
 
 
-def _tip_curvature(fixel: Fixel, sp: SurfacePoint, field: str) -> np.ndarray:
-    radii = np.asarray(fixel.tip.radii, float)
-    if np.any(radii == 0) or np.any(np.isnan(radii)):
-        raise ContactError(
-            "tip radius must be non-zero",
-            field=f"{field}.tip.radius",
-            value=radii.tolist(),
-            expected="a radius > 0, or .inf for a flat pad",
-        )
-    if fixel.tip.directions is None:
-        dirs = sp.directions
-    else:
-        dirs = _orthonormal_directions(fixel.tip.directions, sp.normal, f"{field}.tip.directions")
+def _tip_curvatures(fixture: Fixture, surfaces) -> np.ndarray:
+    """(k, 3, 3) [1/m] -- every fingertip's curvature matrix ``sum d_k d_k^T / r_k``
+    (Section III-B) in one :func:`curvature_matrix` call: the tip's own directions, else
+    the part's at the contact (the same products as one call per tip, so the same bits)."""
+    radii = np.array([fx.tip.radii for fx in fixture.fixels], float)
+    bad = np.any((radii == 0) | np.isnan(radii), axis=1)
+    dirs = np.empty((len(radii), 2, 3))
+    for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
+        if bad[i]:  # in fixel order with the directions' errors, as checked one by one
+            raise ContactError(
+                "tip radius must be non-zero",
+                field=f"fixels[{i}].tip.radius",
+                value=radii[i].tolist(),
+                expected="a radius > 0, or .inf for a flat pad",
+            )
+        if fx.tip.directions is None:
+            dirs[i] = sp.directions
+        else:
+            field = f"fixels[{i}].tip.directions"
+            dirs[i] = _orthonormal_directions(fx.tip.directions, sp.normal, field)
     return curvature_matrix(radii, dirs)
 
 
@@ -753,13 +760,11 @@ def build(
         np.any(np.abs(N[:, 2]) > tol.unit_normal) or np.any(np.abs(p[:, 2]) > 0)
     ):
         raise GeometryError("planar fixtures need in-plane points and normals", field="fixels")
-    L_B = np.array([sp.curvature_matrix for sp in surfaces])
-    L_A = np.array(
-        [
-            _tip_curvature(fx, sp, f"fixels[{i}]")
-            for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces))
-        ]
+    L_B = curvature_matrix(  # batched: the same products as each SurfacePoint's own
+        np.array([sp.radii for sp in surfaces], float),
+        np.array([sp.directions for sp in surfaces], float),
     )
+    L_A = _tip_curvatures(fixture, surfaces)
     pads = pad_laws(fixture, surfaces, tol)
     is_pad = np.isfinite(pads.radius) | np.isfinite(pads.size[:, 0])
     if fixture.planar and np.any(is_pad):

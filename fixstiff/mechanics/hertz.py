@@ -267,6 +267,22 @@ class HertzGeometry:
         return _max_pressure_of(self.c, self.semi_axes(delta), delta)
 
 
+def contact_ellipses(
+    geoms: tuple[HertzGeometry, ...], delta: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Semi-axes (k, 2) [m] and peak pressures (k,) [Pa] of k Hertz contacts at overlaps
+    ``delta`` (k,) [m] in one pass: :meth:`HertzGeometry.semi_axes` and
+    :meth:`HertzGeometry.max_pressure` of each (Johnson ch. 4, docs/equations.md E3), the
+    same elementwise operations on arrays, so the same bits."""
+    r_e = np.array([g.r_e for g in geoms], float)
+    factor = np.array([g.axes_factor for g in geoms], float)
+    m1 = np.array([g.m1 for g in geoms], float)
+    c = np.array([g.c for g in geoms], float)
+    d = np.asarray(delta, dtype=float)
+    ab = _semi_axes_of(r_e, factor, m1, d)
+    return ab, _max_pressure_of(c, ab, d)
+
+
 def relative_curvature(
     L_A: np.ndarray, L_B: np.ndarray, normal: np.ndarray, *, field: str | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
