@@ -208,3 +208,52 @@ def test_bad_points_are_refused(bad):
         with pytest.raises(GeometryError, match="points") as err:
             shape.locate_many(bad)
         assert err.value.field == "points"
+
+
+def test_polish_many_is_the_scalar_walk_to_the_bit():
+    """``_polish_many`` (G on a grid of floats around each iterate) returns what the
+    scalar ``_polish`` walk returns, exactly: iterates at the root and up to 24 ulps off
+    it either side (walks of every length, and none finding a sign change within 16),
+    positive and negative s, iterates below the grid's threshold (the scalar per entry)
+    and s = 0."""
+    from fixstiff.geometry.shapes import _POLISH_GRID_MIN, _polish, _polish_many
+
+    rng = np.random.default_rng(21)
+    r = np.array([9.0, 4.0, 1.0])
+    z = np.abs(rng.normal(size=(400, 3))) * rng.uniform(0.5, 1.5, (400, 1))
+    g = np.sum(z * z, axis=1) - 1.0
+    s = np.array([_newton_root(r, zi, gi) for zi, gi in zip(z, g.tolist())])
+    off = rng.integers(-24, 25, size=s.size)
+    s = np.array([float(np.nextafter(x, np.inf * np.sign(k))) if k else x for x, k in zip(s, off)])
+    for _ in range(3):  # move some further: nextafter steps of several ulps
+        k = off != 0
+        s[k] = np.nextafter(s[k], np.inf * np.sign(off[k]))
+    s[:5] = [0.0, _POLISH_GRID_MIN / 2, -_POLISH_GRID_MIN / 3, 1e-12, -1e-12]
+    n = r * z
+    got = _polish_many(n, r, s)
+    want = np.array(
+        [_polish(tuple(zip(ni.tolist(), r.tolist())), float(si)) for ni, si in zip(n, s)]
+    )
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))
+    assert (s > 0).any() and (s < 0).any()
+    assert np.sum(got != s) > 100  # walks that moved the iterate
+
+
+@pytest.mark.parametrize("semi_axes", SEMI_AXES)
+def test_ellipsoid_small_batch_is_the_scalar_locate_to_the_bit(semi_axes):
+    """Below SMALL_BATCH the roots are Newton per point and one array polish: every
+    number equals the scalar ``locate``'s exactly."""
+    rng = np.random.default_rng(22)
+    shape = Ellipsoid(semi_axes, center=[0.004, -0.01, 0.02])
+    band = min(3e-3, 0.5 * min(semi_axes))
+    for _ in range(30):
+        P = near_surface(shape, 7, rng, band)
+        many = shape.locate_many(P)
+        assert many.ok.all()
+        for i in np.flatnonzero(many.ok):
+            sp = shape.locate(P[i], max_distance=math.inf, edge_margin=-math.inf)
+            assert np.array_equal(many.point[i], sp.point)
+            assert np.array_equal(many.normal[i], sp.normal)
+            assert np.array_equal(many.radii[i], sp.radii)
+            assert np.array_equal(many.directions[i], sp.directions)
+            assert many.distance[i] == sp.distance

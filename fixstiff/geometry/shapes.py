@@ -496,7 +496,16 @@ class Ellipsoid(Shape):
         g = (z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1] + z[:, 2] * z[:, 2]) - 1.0
         r = (e / e[-1]) ** 2
         if len(p) < SMALL_BATCH:  # the scalar iteration per point: the same root, faster
-            s = np.array([_newton_root(r, zi, gi) for zi, gi in zip(z, g.tolist())])
+            # Newton per point in floats, the polish of all of them in one array pass
+            it = [_newton_iterate(r, zi, gi) for zi, gi in zip(z, g.tolist())]
+            newton = np.array([x is not None for x in it])
+            s = np.array(
+                [
+                    _bisect_root(r, zi, gi) if x is None else x
+                    for x, zi, gi in zip(it, z, g.tolist())
+                ]
+            )
+            s[newton] = _polish_many(r * z[newton], r, s[newton])
         else:
             s, converged = _newton_roots(r, z, g)
             ok &= converged | (g == 0.0)
@@ -959,15 +968,19 @@ def _newton_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
     iterates rise monotonically to the root without passing it; they stop when a step no
     longer moves s (a few ulps from the bisection's root).  Bisection takes over should
     round-off ever push an iterate out of the bracket."""
+    s = _newton_iterate(r, z, g)
+    if s is None:
+        return _bisect_root(r, z, g)
+    return _polish(tuple(zip((r * z).tolist(), r.tolist())), s)
+
+
+def _newton_iterate(r: np.ndarray, z: np.ndarray, g: float) -> float | None:
+    """:func:`_newton_root`'s Newton iterate before the polish, or None where the
+    bisection takes over (an iterate out of the bracket, no settling)."""
     n = r * z
-    s0 = float(z[-1]) - 1.0
     s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
     terms = tuple(zip(n.tolist(), r.tolist()))
-
-    def G(s: float) -> float:  # as _bisect_root sums it, so that the two agree in sign
-        return sum((ni / (s + ri)) ** 2 for ni, ri in terms) - 1.0
-
-    s = s0
+    s = float(z[-1]) - 1.0
     for _ in range(_MAX_NEWTON):
         Gs, dG = -1.0, 0.0
         for ni, ri in terms:
@@ -976,15 +989,21 @@ def _newton_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
             dG -= 2.0 * u * u / (s + ri)
         nxt = s - Gs / dG if Gs > 0.0 and dG < 0.0 else s
         if nxt == s:
-            break
+            return s
         if not s < nxt <= s1:
-            return _bisect_root(r, z, g)
+            return None
         s = nxt
-    else:
-        return _bisect_root(r, z, g)
-    # polish: the adjacent floats where G changes sign, whose midpoint the bisection
-    # returns -- the same float wherever G is monotone over floats near the root and
-    # resolves them
+    return None
+
+
+def _polish(terms: tuple[tuple[float, float], ...], s: float) -> float:
+    """The adjacent floats near Newton's iterate ``s`` where G changes sign, whose
+    midpoint the bisection returns -- the same float wherever G is monotone over floats
+    near the root and resolves them (``terms``: the pairs (n_i, r_i))."""
+
+    def G(s: float) -> float:  # as _bisect_root sums it, so that the two agree in sign
+        return sum((ni / (s + ri)) ** 2 for ni, ri in terms) - 1.0
+
     Gs = G(s)
     if Gs == 0.0:
         return s
@@ -1004,6 +1023,50 @@ def _newton_root(r: np.ndarray, z: np.ndarray, g: float) -> float:
     # ulps are far finer than G's resolution), and every such float is a root as good as
     # the bisection's
     return s
+
+
+#: |s| from which _polish_many steps over floats by their bit patterns: 16 ulps from
+#: there neither reach 0 (the patterns' order turns at the sign) nor the subnormals.
+_POLISH_GRID_MIN = 1e-290
+
+
+def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """:func:`_polish` of k Newton iterates ``s`` (k,) at once (``n`` (k, 3), ``r`` (3,)):
+    G on the 2 _MAX_POLISH + 1 floats around each iterate in one evaluation (the floats
+    by their bit patterns, consecutive integers for floats of one sign), then the scalar
+    walk's answer read off: the first float in G's direction at s where G reaches 0 or
+    changes sign.  The same G (:func:`_G_many`) at the same floats, so the same roots;
+    an iterate below ``_POLISH_GRID_MIN`` or not finite is polished by :func:`_polish`."""
+    s = np.asarray(s, dtype=float)
+    root = s.copy()
+    grid = np.isfinite(s) & (np.abs(s) >= _POLISH_GRID_MIN)
+    for i in np.flatnonzero(~grid):
+        root[i] = _polish(tuple(zip(n[i].tolist(), r.tolist())), float(s[i]))
+    idx = np.flatnonzero(grid)
+    if idx.size == 0:
+        return root
+    si = s[idx]
+    steps = np.arange(-_MAX_POLISH, _MAX_POLISH + 1)
+    # one ulp up is pattern + 1 for positive floats, pattern - 1 for negative ones
+    bits = si.view(np.int64)[:, None] + np.where(si > 0.0, 1, -1)[:, None] * steps
+    F = bits.view(np.float64)  # (m, 33): F[:, _MAX_POLISH + j] is j ulps above s
+    t = pow_many(n[idx][:, None, :] / (F[..., None] + r), 2.0)
+    G = ((t[..., 0] + t[..., 1]) + t[..., 2]) - 1.0
+    c = _MAX_POLISH
+    G0 = G[:, c]
+    up = G0 > 0.0
+    # the walk's j-th float (j = 1..16) and the one before it, in its direction
+    at = np.where(up[:, None], F[:, c + 1 :], F[:, c - 1 :: -1])
+    prev = np.where(up[:, None], F[:, c:-1], F[:, c:0:-1])
+    Gat = np.where(up[:, None], G[:, c + 1 :], G[:, c - 1 :: -1])
+    stop = np.where(up[:, None], Gat <= 0.0, Gat >= 0.0)
+    j = np.argmax(stop, axis=1)
+    rows = np.arange(idx.size)
+    a, b, Gj = at[rows, j], prev[rows, j], Gat[rows, j]
+    lo, hi = np.where(up, b, a), np.where(up, a, b)
+    found = np.where(Gj == 0.0, a, 0.5 * (lo + hi))
+    root[idx] = np.where(G0 == 0.0, si, np.where(stop[rows, j], found, si))
+    return root
 
 
 def _G_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -1053,24 +1116,9 @@ def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarr
             else:
                 sa = nxt
         ok[idx] = False  # not settled in _MAX_NEWTON steps
-        # polish to where G changes sign, as _newton_root (the direction is G's sign at s)
-        Gs = _G_many(n, r, s)
+        # polish to where G changes sign, as _newton_root
         root = s.copy()
-        idx = np.flatnonzero(ok & (Gs != 0.0))
-        up, lo, hi, na = Gs[idx] > 0.0, s[idx], s[idx], n[idx]
-        for _ in range(_MAX_POLISH):
-            if idx.size == 0:
-                break
-            lo, hi = (
-                np.where(up, hi, np.nextafter(lo, -math.inf)),
-                np.where(up, np.nextafter(hi, math.inf), lo),
-            )
-            at = np.where(up, hi, lo)
-            G_new = _G_many(na, r, at)
-            stop = np.where(up, G_new <= 0.0, G_new >= 0.0)
-            root[idx[stop]] = np.where(G_new == 0.0, at, 0.5 * (lo + hi))[stop]
-            keep = ~stop
-            idx, up, lo, hi, na = idx[keep], up[keep], lo[keep], hi[keep], na[keep]
+        root[ok] = _polish_many(n[ok], r, s[ok])
     return root, ok
 
 
