@@ -175,3 +175,25 @@ def test_bad_shapes_are_refused(field):
     with pytest.raises(ContactError) as err:
         hertz_many(args["L_A"], args["L_B"], args["N"], 1e11)
     assert err.value.field == field
+
+
+def test_geometry_of_an_entry_is_the_scalar_hertz_geometry_to_the_bit():
+    """``HertzMany.geometry(j)`` carries the batch's r_e, c and axes factor instead of
+    computing them on first use; on batches of a fixture's size (below SMALL_BATCH, the
+    scalar iterations per entry) they are the scalar ``hertz_geometry``'s exactly, and
+    so are its semi-axes and peak pressure."""
+    rng = np.random.default_rng(23)
+    checked = 0
+    for _ in range(40):
+        LA, LB, N, E = random_contacts(7, rng)
+        h = hertz_many(LA, LB, N, E)
+        for j in np.flatnonzero(h.ok):
+            got, ref = h.geometry(int(j)), hertz_geometry(LA[j], LB[j], N[j], E[j])
+            for name in ("m", "m1", "beta", "E_star", "r_e", "c", "axes_factor"):
+                assert getattr(got, name) == getattr(ref, name), name
+            assert np.array_equal(got.radii, ref.radii)
+            delta = 1e-6
+            assert np.array_equal(got.semi_axes(delta), ref.semi_axes(delta))
+            assert got.max_pressure(delta) == ref.max_pressure(delta)
+            checked += 1
+    assert checked > 200

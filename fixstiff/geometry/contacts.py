@@ -679,18 +679,7 @@ def _hertz_many(
         return {}
     N = np.array([surfaces[i].normal for i in index])
     hz = hertz_many(L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol)
-    return {
-        int(i): HertzGeometry(
-            radii=hz.radii[j].copy(),
-            directions=hz.directions[j].copy(),
-            m=float(hz.m[j]),
-            m1=float(hz.m1[j]),
-            beta=float(hz.beta[j]),
-            E_star=float(E[j]),
-        )
-        for j, i in enumerate(index)
-        if hz.ok[j]
-    }
+    return {int(i): hz.geometry(j) for j, i in enumerate(index) if hz.ok[j]}
 
 
 def _own_law(fixture: Fixture, s, field: str) -> tuple[float, float]:

@@ -399,6 +399,24 @@ class HertzMany:
     E_star: np.ndarray
     ok: np.ndarray
 
+    def geometry(self, j: int) -> HertzGeometry:
+        """Entry ``j`` (of a one-dimensional batch, ``ok``) as a :class:`HertzGeometry`,
+        its derived values (``r_e``, ``c``, ``axes_factor``) taken from the batch instead
+        of being computed again on first use: each equals the scalar's to the bit."""
+        g = HertzGeometry(
+            radii=self.radii[j].copy(),
+            directions=self.directions[j].copy(),
+            m=float(self.m[j]),
+            m1=float(self.m1[j]),
+            beta=float(self.beta[j]),
+            E_star=float(self.E_star[j]),
+        )
+        # the cached_property slots: a frozen dataclass keeps them in its __dict__
+        g.__dict__.update(
+            r_e=float(self.r_e[j]), c=float(self.c[j]), axes_factor=float(self.axes_factor[j])
+        )
+        return g
+
     def semi_axes(self, delta: np.ndarray) -> np.ndarray:
         """(a, b) : (..., 2) float [m] at overlaps delta (...) [m]: the formula of
         :meth:`HertzGeometry.semi_axes`, entry by entry."""
