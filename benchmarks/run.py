@@ -233,11 +233,12 @@ def bench_kernel_target(cfg) -> dict:
             "kernel": lambda: kernel.evaluate(kern, F[None]),
             "batch": lambda: kernel.evaluate(kern, FB),
             "unloaded": lambda: analyze(unloaded),
+            "contacts": lambda: contacts.build(unloaded),
             "analyze": lambda: analyze(fx),
             "fd": lambda: tfd.fd_stiffness(an, r_A),
         },
         cfg.repeat,
-        number={"kernel": 200, "unloaded": 20, "analyze": 5},
+        number={"kernel": 200, "unloaded": 20, "contacts": 50, "analyze": 5},
     )
     per_k = t["batch"].per(KERNEL_BATCH)
     r_kernel = t["fd"].median / t["kernel"].median
@@ -278,6 +279,13 @@ def bench_kernel_target(cfg) -> dict:
             met(r_analyze >= ANALYZE_RATIO_TARGET),
         ],
         [
+            "of it: `contacts.build` (locate, curvatures, Hertz laws; branch `contacts3`)",
+            t["contacts"].fmt(),
+            ratio(t["fd"].median, t["contacts"].median),
+            "",
+            "",
+        ],
+        [
             f"full `analyze` (adds {len(fx.loads)} loads' nonlinear solves and lift-off "
             f"search: {loads_ms:.3g} ms; nonlinear solves per load "
             + ", ".join(str(n) for n in per_load)
@@ -312,6 +320,7 @@ def bench_kernel_target(cfg) -> dict:
         "per_k": per_k,
         "analyze": t["analyze"],
         "unloaded": t["unloaded"],
+        "contacts": t["contacts"],
         "fd": t["fd"],
         "ratio": r_kernel,
         "ratio_batch": r_batch,

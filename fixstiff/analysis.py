@@ -359,7 +359,6 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
         if hz is not None:
             axes, p0 = ellipse[i]
             dirs = hz.directions
-            p0 = p0 if delta[i] > 0 else 0.0
             py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
         elif cs.lines[i]:
             p0, py = line_pressure(fixture, cs, i, float(pre.forces[i]))

@@ -280,3 +280,24 @@ def test_elliptic_ke_fixed_point_stop_changes_no_bit():
     for e in rng.uniform(1, 300, 1000).tolist():  # m1 tiny, given separately
         m1 = 10.0**-e
         assert numerics.elliptic_ke(1.0 - m1, m1) == _elliptic_ke_before(1.0 - m1, m1)
+
+
+def test_overridden_fixels_take_the_per_fixel_path(scalar):
+    """The bulk acceptance (``Shape.accepted_many``) takes only fixels that override
+    nothing: a given normal (a few degrees off the located one) and given part radii
+    are applied as the per-fixel path applies them, to the bit."""
+    sp = contacts.locate(HOUSING)
+    tilted = sp[1].normal + 0.05 * sp[1].directions[0]
+    fixture = _moved(
+        HOUSING,
+        {
+            1: {"normal": tilted / np.linalg.norm(tilted), "part_radii": (0.04, 0.04)},
+            3: {"part_radii": (0.05, 0.05)},
+        },
+    )
+    bulk = contacts.build(fixture)
+    assert bulk.surface[1].source.endswith("+normal+radii")
+    assert bulk.surface[3].source.endswith("+radii")
+    assert bulk.surface[0].source == "shape:ellipsoid"
+    scalar()
+    _same(bulk, contacts.build(fixture))

@@ -197,3 +197,26 @@ def test_geometry_of_an_entry_is_the_scalar_hertz_geometry_to_the_bit():
             assert got.max_pressure(delta) == ref.max_pressure(delta)
             checked += 1
     assert checked > 200
+
+
+def test_contact_ellipses_are_the_per_contact_semi_axes_and_pressures():
+    """``contact_ellipses`` of k contacts equals each HertzGeometry's semi_axes and
+    max_pressure to the bit; a contact without overlap has pressure 0 (no 0/0 warning)."""
+    import warnings
+
+    from fixstiff.mechanics.hertz import contact_ellipses
+
+    rng = np.random.default_rng(24)
+    LA, LB, N, E = random_contacts(9, rng)
+    geoms = tuple(hertz_geometry(LA[j], LB[j], N[j], E[j]) for j in range(9))
+    delta = rng.uniform(1e-7, 3e-5, 9)
+    delta[[0, 4]] = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ab, p0 = contact_ellipses(geoms, delta)
+    for j, g in enumerate(geoms):
+        if delta[j] > 0:
+            assert np.array_equal(ab[j], g.semi_axes(delta[j]))
+            assert p0[j] == float(g.max_pressure(delta[j]))
+        else:
+            assert p0[j] == 0.0

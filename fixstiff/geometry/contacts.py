@@ -266,14 +266,25 @@ def locate(fixture: Fixture, tol: Tolerances = DEFAULT) -> list[SurfacePoint]:
     than ``tol.on_surface`` part sizes are refused), or explicit."""
     locator = fixture.part.surface
     many = _locate_many(fixture)
+    limit = None if locator is None else tol.on_surface * locator.characteristic_length
+    accepted: list[SurfacePoint | None] = [None] * len(fixture.fixels)
+    if many is not None and limit is not None and not fixture.planar:
+        assert isinstance(locator, Shape)
+        # the distance and edge checks of every fixel at once; a fixel that fails one, or
+        # whose geometry is overridden, takes the per-fixel path (which raises or answers)
+        accepted = locator.accepted_many(many, limit)
     out = []
     for i, fixel in enumerate(fixture.fixels):
         field = f"fixels[{i}]"
         if locator is None:
             out.append(explicit_surface(fixel, fixture.planar, field))
             continue
+        sp_i = accepted[i]
+        if sp_i is not None and _plain(fixel):
+            out.append(sp_i)  # what _with_overrides returns for a fixel without overrides
+            continue
         point = np.asarray(fixel.point, float)
-        limit = tol.on_surface * locator.characteristic_length
+        assert limit is not None
         if many is not None:
             assert isinstance(locator, Shape)
             sp = locator.locate_entry(many, i, point, field=f"{field}.point", max_distance=limit)
@@ -281,6 +292,11 @@ def locate(fixture: Fixture, tol: Tolerances = DEFAULT) -> list[SurfacePoint]:
             sp = locator.locate(point, field=f"{field}.point", max_distance=limit)
         out.append(_with_overrides(sp, fixel, fixture.planar, field))
     return out
+
+
+def _plain(fixel: Fixel) -> bool:
+    """A fixel that overrides none of the located geometry (normal, radii, directions)."""
+    return fixel.normal is None and fixel.part_radii is None and fixel.part_directions is None
 
 
 def _locate_many(fixture: Fixture) -> ManyPoints | None:

@@ -128,6 +128,9 @@ class Shape(ABC):
     #: True where :meth:`locate_many` computes with arrays (not a loop over ``locate``):
     #: worth calling for a handful of points.
     bulk: ClassVar[bool] = False
+    #: True where the surface has edges, corners or vertices (:meth:`_feature` may name
+    #: one); False for the smooth closed surfaces.
+    edges: ClassVar[bool] = True
     center: np.ndarray
 
     @property
@@ -257,6 +260,31 @@ class Shape(ABC):
             distance=dist,
             source=f"shape:{self.type_name}",
         )
+
+    def accepted_many(self, many: ManyPoints, max_distance: float) -> list[SurfacePoint | None]:
+        """:meth:`locate_entry`'s SurfacePoint of every entry of a one-dimensional
+        :meth:`locate_many` answer that passes its checks, found by one vectorised test
+        (``ok``, within ``max_distance``, on a shape without edges); None where
+        :meth:`locate_entry` must look at the entry (it answers or raises).  The same
+        numbers (rows of ``many``'s arrays) and source."""
+        if self.edges:
+            return [None] * len(many.ok)
+        good = (many.ok & (many.distance <= max_distance)).tolist()
+        source = f"shape:{self.type_name}"
+        dist = many.distance.tolist()
+        return [
+            SurfacePoint(
+                point=many.point[i],
+                normal=many.normal[i],
+                radii=many.radii[i],
+                directions=many.directions[i],
+                distance=dist[i],
+                source=source,
+            )
+            if g
+            else None
+            for i, g in enumerate(good)
+        ]
 
     def locate_entry(
         self,
@@ -397,6 +425,7 @@ class Sphere(Shape):
     type_name = ShapeType.SPHERE
     planar = False
     bulk = True
+    edges = False
 
     def __init__(self, radius: Any, center: Any = None) -> None:
         self.radius = _positive_length(radius, "radius")
@@ -455,6 +484,7 @@ class Ellipsoid(Shape):
     type_name = ShapeType.ELLIPSOID
     planar = False
     bulk = True
+    edges = False
 
     def __init__(self, semi_axes: Any, center: Any = None) -> None:
         self.semi_axes = _positive_lengths(semi_axes, 3, "semi_axes")

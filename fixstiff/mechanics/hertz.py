@@ -273,14 +273,17 @@ def contact_ellipses(
     """Semi-axes (k, 2) [m] and peak pressures (k,) [Pa] of k Hertz contacts at overlaps
     ``delta`` (k,) [m] in one pass: :meth:`HertzGeometry.semi_axes` and
     :meth:`HertzGeometry.max_pressure` of each (Johnson ch. 4, docs/equations.md E3), the
-    same elementwise operations on arrays, so the same bits."""
+    same elementwise operations on arrays, so the same bits.  A contact without overlap
+    (``delta <= 0``) has no pressure: 0, not the formula's 0/0."""
     r_e = np.array([g.r_e for g in geoms], float)
     factor = np.array([g.axes_factor for g in geoms], float)
     m1 = np.array([g.m1 for g in geoms], float)
     c = np.array([g.c for g in geoms], float)
     d = np.asarray(delta, dtype=float)
     ab = _semi_axes_of(r_e, factor, m1, d)
-    return ab, _max_pressure_of(c, ab, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p0 = np.where(d > 0.0, _max_pressure_of(c, ab, d), 0.0)
+    return ab, p0
 
 
 def relative_curvature(
