@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import sys
+
 from fixstiff.cli.app import (
+    PLAIN_WIDTH,
     ExampleOpt,
     FileArg,
     HtmlOpt,
@@ -47,8 +50,6 @@ def analyze(
     from fixstiff.analysis import analyze as run
     from fixstiff.cli.progress import Progress, wanted
     from fixstiff.io.serialize import analysis_to_dict
-    from fixstiff.render.report import render
-    from fixstiff.units import format_quantity as q
 
     show = wanted(quiet or json_out)
     with Progress("reading and analysing the fixture", enabled=show):
@@ -70,7 +71,27 @@ def analyze(
         out["warnings"] = warnings
         write_json(out)
         return
-    con = console()
+    plain = plain_output()
+    if plain:  # without rich where its bytes are certain (fixstiff.render.plain)
+        from fixstiff.render.plain import NeedsRich, PlainConsole
+
+        text = PlainConsole(PLAIN_WIDTH)
+        try:
+            _report(an, doc, path, text, quiet=quiet, verbose=verbose, plain=True)
+        except NeedsRich:
+            pass
+        else:
+            sys.stdout.write(text.text())
+            return
+    _report(an, doc, path, console(), quiet=quiet, verbose=verbose, plain=plain)
+
+
+def _report(an, doc, path: str, con, *, quiet: bool, verbose: bool, plain: bool) -> None:
+    """The report (or with ``quiet`` its one line) on ``con``, a rich console or a
+    :class:`~fixstiff.render.plain.PlainConsole`."""
+    from fixstiff.render.report import render
+    from fixstiff.units import format_quantity as q
+
     if quiet:
         worst = an.worst_load
         tail = (
@@ -80,7 +101,7 @@ def analyze(
         )
         con.print(f"{path}: {an.stability.cls}{tail}", markup=False)
         return
-    render(an, con, source=path, verbose=verbose, plain=plain_output())
+    render(an, con, source=path, verbose=verbose, plain=plain)
     for w in doc.warnings:
         con.print(f"warning: {w}", markup=False)
 

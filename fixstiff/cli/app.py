@@ -158,6 +158,11 @@ def _console_class():
     return QuietPipeConsole
 
 
+#: The plain console's width (pipes, NO_COLOR): wide enough for the reports' tables, so
+#: that they are not wrapped (:mod:`fixstiff.render.plain` draws them at the same width).
+PLAIN_WIDTH = 160
+
+
 def console(stderr: bool = False):
     stream = sys.stderr if stderr else sys.stdout
     plain = plain_output(stream)
@@ -167,7 +172,7 @@ def console(stderr: bool = False):
         highlight=False,
         emoji=False,  # names as written: ":ok:" in a fixel name stays ":ok:"
         soft_wrap=plain,
-        width=160 if plain else None,
+        width=PLAIN_WIDTH if plain else None,
         force_terminal=False if plain else None,
     )
 

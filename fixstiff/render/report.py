@@ -49,13 +49,38 @@ def _stability_style(cls: str) -> str:
     }[cls]
 
 
+def _kit(console):
+    """The table class and markup escape for ``console``: rich's, or those of the plain
+    writer (:mod:`fixstiff.render.plain`, the same bytes without importing rich)."""
+    from fixstiff.render import plain
+
+    if isinstance(console, plain.PlainConsole):
+        return plain.PlainTable, plain.escape
+    from rich.markup import escape
+    from rich.table import Table
+
+    return Table, escape
+
+
+def _box(console, plain: bool):
+    from fixstiff.render.plain import PlainConsole
+
+    if isinstance(console, PlainConsole):
+        return None  # PlainTable draws box.ASCII2
+    from rich import box
+
+    return box.ASCII2 if plain else box.SIMPLE_HEAVY
+
+
 def render(an, console, *, source: str = "", verbose: bool = False, plain: bool = False) -> None:
     """Write the report of an analysis to a rich console.
 
     Parameters
     ----------
     an : Analysis
-    console : rich.console.Console
+    console : rich.console.Console or fixstiff.render.plain.PlainConsole
+        A plain console raises :class:`~fixstiff.render.plain.NeedsRich` where only rich
+        can give the report's bytes (then render on rich's console).
     source : str
         File the fixture came from (shown in the header).
     verbose : bool
@@ -63,11 +88,8 @@ def render(an, console, *, source: str = "", verbose: bool = False, plain: bool 
     plain : bool
         ASCII tables without colour (pipes, NO_COLOR).
     """
-    from rich import box
-    from rich.markup import escape
-    from rich.table import Table
-
-    bx = box.ASCII2 if plain else box.SIMPLE_HEAVY
+    Table, escape = _kit(console)
+    bx = _box(console, plain)
     fx, sc, st = an.fixture, an.scaling, an.stability
     title = escape(fx.name or source or "fixture")
     console.print(f"[bold]{title}[/bold]" + (f"  ({escape(source)})" if source and fx.name else ""))
@@ -237,8 +259,7 @@ def locating_line(loc) -> str:
 def _render_load_forces(an, console, bx) -> None:
     """Contact forces under each load case (the nonlinear equilibrium of the unilateral
     contacts, :mod:`fixstiff.response`); zero is a fixel that lifts off."""
-    from rich.markup import escape
-    from rich.table import Table
+    Table, escape = _kit(console)
 
     loads = [d for d in an.loads if d.contact_forces is not None]
     if not loads:
@@ -264,8 +285,7 @@ def _render_friction(an, console, bx) -> None:
     """The frictional response to each load ((K + K_t)^-1 w, no slip; docs/equations.md
     "Friction"): deflection and slip factor per load, then the slip margin of every
     frictional contact under each load."""
-    from rich.markup import escape
-    from rich.table import Table
+    Table, escape = _kit(console)
 
     if not an.friction:
         return
@@ -300,8 +320,7 @@ def _render_friction(an, console, bx) -> None:
 
 
 def _render_verbose(an, console, bx) -> None:
-    from rich.markup import escape
-    from rich.table import Table
+    Table, escape = _kit(console)
 
     for label, M in (
         ("K1 (first order)", an.K1),
