@@ -190,8 +190,10 @@ def test_the_cli_starts_without_numpy():
 #: (typer's parameter adapters, fixstiff.cli.plain_params), scipy (the analytic path
 #: needs no scipy; a mesh from the mesh cache searches with numpy's CellGrid and solves
 #: its 2x2 fundamental-form pencils with numpy), numpy.ma (np.unique's import, ~12 ms;
-#: the mesh code uses arrays.unique_ids), trimesh and matplotlib.
-_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib")
+#: the mesh code uses arrays.unique_ids), trimesh and matplotlib; and rich (~45 ms of
+#: imports and ~35 ms of table layout: a piped report is written by
+#: fixstiff.render.plain, tests/test_render_plain.py).
+_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib", "rich")
 
 _RUN = """
 import json, sys

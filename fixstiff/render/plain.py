@@ -7,9 +7,10 @@ Importing rich's console and table and laying out the tables is ~80 ms of CPU in
 ``analyze`` whose piped report is a few ASCII tables that fit the width (BENCHMARKS.md,
 "Start-up", branch ``startup2``).  Anything this module cannot reproduce exactly -- a
 markup bracket or backslash, a character whose cell width is not one, a control
-character, a table wider than the console (rich would shrink and wrap its columns), a
-title wider than its table, a table without rows -- raises :class:`NeedsRich` before
-anything is written, and the caller renders with rich instead.
+character, blanks at the ends of a text or cell, a table wider than the console (rich
+would shrink and wrap its columns), a title wider than its table, a table without rows
+-- raises :class:`NeedsRich` before anything is written, and the caller renders with
+rich instead.
 """
 
 from __future__ import annotations
@@ -30,7 +31,9 @@ class NeedsRich(Exception):
 
 
 def _checked(text: str) -> str:
-    if not _ONE_CELL.fullmatch(text):
+    # rich strips the blanks at a justified cell's ends (and of lines it wraps): leading
+    # or trailing blanks are left to it
+    if not _ONE_CELL.fullmatch(text) or text != text.strip(" "):
         raise NeedsRich(text)
     return text
 
@@ -113,10 +116,7 @@ class PlainConsole:
         if isinstance(obj, PlainTable):
             self._lines.extend(obj.lines(self.width))
             return
-        text = _checked(_from_markup(obj) if markup else obj)
-        if text != text.rstrip():  # trailing blanks: leave rich's handling to rich
-            raise NeedsRich(text)
-        self._lines.append(text)
+        self._lines.append(_checked(_from_markup(obj) if markup else obj))
 
     def text(self) -> str:
         return "".join(line + "\n" for line in self._lines)
