@@ -555,6 +555,7 @@ def bench_cli(cfg, tmp: Path) -> dict:
         f"In-process, after the imports, loading and analysing `housing_7fixel` takes "
         f"{t_work.fmt()}: the rest of the process is interpreter start-up and imports.\n"
     )
+    out["report"] = bench_plain_report(rep)
     import trimesh  # noqa: F401 - imported before timing, as the process imports it
 
     from fixstiff.geometry.mesh import cache as mesh_cache
@@ -677,6 +678,49 @@ def bench_cli(cfg, tmp: Path) -> dict:
     out["work"] = t_work
     out["packages"] = packages
     return out
+
+
+def bench_plain_report(rep: int) -> tuple[Stats, Stats]:
+    """The piped report of `housing_7fixel` in-process: rich's plain console against the
+    rich-free writer the CLI uses where its bytes are certain (fixstiff.render.plain);
+    the bytes are compared, and the process-level gain includes rich's imports too."""
+    import importlib
+    import io
+
+    from fixstiff import analyze, load_fixture
+    from fixstiff.cli import example_path
+    from fixstiff.render.plain import PlainConsole
+    from fixstiff.render.report import render
+
+    cli_app = importlib.import_module("fixstiff.cli.app")
+    path = example_path("housing_7fixel")
+    an = analyze(load_fixture(path).fixture)
+    old_stdout = sys.stdout
+
+    def with_rich() -> str:
+        sys.stdout = buf = io.StringIO()  # console() picks the piped (plain) console
+        try:
+            render(an, cli_app.console(), source=str(path), plain=True)
+        finally:
+            sys.stdout = old_stdout
+        return buf.getvalue()
+
+    def without_rich() -> str:
+        con = PlainConsole(cli_app.PLAIN_WIDTH)
+        render(an, con, source=str(path), plain=True)
+        return con.text()
+
+    if with_rich() != without_rich():
+        raise SystemExit("the plain writer's report differs from rich's")
+    t_rich = measure(with_rich, rep, number=10)
+    t_plain = measure(without_rich, rep, number=10)
+    say(
+        f"The piped report of `housing_7fixel` in-process (after the imports, the same "
+        f"bytes): rich's console {t_rich.fmt()}, the plain writer {t_plain.fmt()} "
+        f"({t_rich.median / t_plain.median:.0f}x); the process also no longer imports "
+        f"rich (see the tables below).\n"
+    )
+    return t_rich, t_plain
 
 
 def _importable(module: str) -> bool:

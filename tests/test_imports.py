@@ -281,3 +281,11 @@ def test_a_command_imports_only_its_own_module():
     assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == [modules[0]]
     assert _loaded_by(["examples"], modules=modules) == ["fixstiff.cli.info"]
     assert _loaded_by(["--help"], modules=modules) == sorted(modules)  # every command listed
+
+
+def test_a_text_report_imports_no_json_serializer():
+    """`analyze` without --json neither builds nor imports the JSON object (json and
+    fixstiff.io.serialize, ~7 ms); with --json it does."""
+    modules = ["json", "fixstiff.io.serialize"]
+    assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == []
+    assert _loaded_by(["analyze", "-e", "example4_triangle", "--json"], modules=modules) == modules

@@ -49,7 +49,6 @@ def analyze(
         )
     from fixstiff.analysis import analyze as run
     from fixstiff.cli.progress import Progress, wanted
-    from fixstiff.io.serialize import analysis_to_dict
 
     show = wanted(quiet or json_out)
     with Progress("reading and analysing the fixture", enabled=show):
@@ -66,6 +65,8 @@ def analyze(
         with Progress(f"writing {html.name}", enabled=show):
             _write_html(an, doc, path, warnings, html)
     if json_out:
+        from fixstiff.io.serialize import analysis_to_dict  # json only: ~7 ms of imports
+
         out = analysis_to_dict(an)
         out["file"] = path
         out["warnings"] = warnings
