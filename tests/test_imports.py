@@ -190,8 +190,10 @@ def test_the_cli_starts_without_numpy():
 #: (typer's parameter adapters, fixstiff.cli.plain_params), scipy (the analytic path
 #: needs no scipy; a mesh from the mesh cache searches with numpy's CellGrid and solves
 #: its 2x2 fundamental-form pencils with numpy), numpy.ma (np.unique's import, ~12 ms;
-#: the mesh code uses arrays.unique_ids), trimesh and matplotlib.
-_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib")
+#: the mesh code uses arrays.unique_ids), trimesh and matplotlib; and rich (~45 ms of
+#: imports and ~35 ms of table layout: a piped report is written by
+#: fixstiff.render.plain, tests/test_render_plain.py).
+_HEAVY = ("pydantic", "typer._adapters", "scipy", "numpy.ma", "trimesh", "matplotlib", "rich")
 
 _RUN = """
 import json, sys
@@ -279,3 +281,11 @@ def test_a_command_imports_only_its_own_module():
     assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == [modules[0]]
     assert _loaded_by(["examples"], modules=modules) == ["fixstiff.cli.info"]
     assert _loaded_by(["--help"], modules=modules) == sorted(modules)  # every command listed
+
+
+def test_a_text_report_imports_no_json_serializer():
+    """`analyze` without --json neither builds nor imports the JSON object
+    (fixstiff.io.serialize and json, ~7 ms; json itself is loaded by this test's runner)."""
+    modules = ["fixstiff.io.serialize"]
+    assert _loaded_by(["analyze", "-e", "example4_triangle"], modules=modules) == []
+    assert _loaded_by(["analyze", "-e", "example4_triangle", "--json"], modules=modules) == modules
