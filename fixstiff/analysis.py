@@ -20,7 +20,12 @@ from fixstiff.geometry import contacts as contacts_mod
 from fixstiff.geometry.contacts import ContactSet
 from fixstiff.linalg import dof_indices, length_scaling
 from fixstiff.mechanics import preload as preload_mod
-from fixstiff.mechanics.deflection import Deflection, FrictionalDeflection, describe_motion
+from fixstiff.mechanics.deflection import (
+    CoarseGrid,
+    Deflection,
+    FrictionalDeflection,
+    describe_motion,
+)
 from fixstiff.mechanics.locating import Locating, locate
 from fixstiff.mechanics.materials import effective_modulus
 from fixstiff.mechanics.overlap import tilt_rows
@@ -243,6 +248,10 @@ def fixture_kernel(
     dof = dof_indices(fixture.planar)
     K_g = None
     mass, g = fixture.part.mass, fixture.gravity
+    grid = None
+    if points is None and (fixture.loads or fixture.clamps):
+        points = deflection_points(fixture, cs)
+        grid = part_deflection_grid(fixture)
     if gravity_load(fixture) is not None and mass is not None and g is not None:
         K_g = gravity_hessian(mass, g, center_of_mass_offset(fixture))[np.ix_(dof, dof)]
     return kernel.build(
@@ -252,10 +261,9 @@ def fixture_kernel(
         k_c=fixture.k_c,
         exact=fixture.curvature == "exact",
         origin=np.asarray(fixture.part.origin, float),
-        points=points
-        if points is not None
-        else (deflection_points(fixture, cs) if fixture.loads or fixture.clamps else None),
+        points=points,
         tol=tol,
+        grid=grid,
     )
 
 
@@ -320,6 +328,16 @@ def deflection_points(fixture: Fixture, cs: ContactSet) -> np.ndarray:
     if part.points is not None:
         return own
     return np.vstack([cs.p + np.asarray(part.origin, float), own])
+
+
+def part_deflection_grid(fixture: Fixture) -> CoarseGrid | None:
+    """The coarse grid (:class:`~fixstiff.mechanics.deflection.PointBoxes`) of
+    :func:`part_deflection_points` when the part keeps one (a mesh's, built once and
+    held in the mesh cache), else None: they are the last of :func:`deflection_points`."""
+    part = fixture.part
+    if part.points is not None or part.surface is None:
+        return None
+    return getattr(part.surface, "deflection_grid", None)
 
 
 def part_deflection_points(fixture: Fixture) -> np.ndarray:

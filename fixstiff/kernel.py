@@ -26,7 +26,13 @@ from fixstiff.linalg import (
     packed_indices,
 )
 from fixstiff.mechanics import statics
-from fixstiff.mechanics.deflection import PointBoxes, full_twist, max_displacement, point_features
+from fixstiff.mechanics.deflection import (
+    CoarseGrid,
+    PointBoxes,
+    full_twist,
+    max_displacement,
+    point_features,
+)
 from fixstiff.mechanics.overlap import (
     TangentHessian,
     finger_curvature_under_load,
@@ -217,6 +223,7 @@ def build(
     origin: np.ndarray | None = None,
     points: np.ndarray | None = None,
     tol: Tolerances = DEFAULT,
+    grid: CoarseGrid | None = None,
 ) -> Kernel:
     """A :class:`Kernel` of the contact set ``cs``.
 
@@ -231,6 +238,9 @@ def build(
     origin : (3,) float [m] or None
     points : (M, 3) float [m] or None
         Deflection points (needed by :func:`deflections`).
+    grid : CoarseGrid or None
+        The coarse grid of the last ``len(grid)`` of ``points``, built beforehand
+        (:class:`fixstiff.mechanics.deflection.PointBoxes`).
     """
     dof = dof_indices(cs.planar)
     n = len(dof)
@@ -251,7 +261,7 @@ def build(
         exact=exact,
         origin=origin,
         points=pts,
-        features=None if pts is None else point_features(pts, origin),
+        features=None if pts is None else point_features(pts, origin, grid),
         tol=tol,
         tilt_rows=np.zeros((cs.k, 2, n))
         if cs.planar

@@ -171,3 +171,108 @@ def test_mesh_sample_points_are_a_read_only_view():
     assert np.shares_memory(pts, mesh._vertices)
     with pytest.raises(ValueError):
         pts[0, 0] = 1.0
+
+
+def _head_and_tail(rng):
+    """A mesh's vertices (the tail, with its coarse grid built beforehand) after seven
+    'contacts' (the head): on the surface, far outside the tail's box, and copies of tail
+    points (exact ties that the head's lower index must win)."""
+    tail = ellipsoid_vertices(100_000)
+    far = np.argmax(np.sum(tail * tail, axis=1))
+    head = np.vstack(
+        [
+            tail[[5, 17]],
+            [[0.2, -0.1, 0.05]],  # outside the tail's box: the box of all points is larger
+            tail[[far, far]],  # ties with the tail's farthest point
+            rng.normal(size=(2, 3)) * 0.01,
+        ]
+    )
+    return head, tail
+
+
+@pytest.mark.parametrize("kind", ["scattered", "rotation"])
+@pytest.mark.parametrize("n", [3, 40])
+def test_a_grid_given_for_the_last_points_equals_the_brute_force(kind, n):
+    """A grid built beforehand over the last points (a mesh part's vertices, restored from
+    the mesh cache) with the contacts before them: the same value and index as the brute
+    force and as the grid built over all points."""
+    from fixstiff.mechanics.deflection import CoarseGrid
+
+    rng = np.random.default_rng(8)
+    head, tail = _head_and_tail(rng)
+    points = np.vstack([head, tail])
+    origin = np.r_[0.01, 0.0, -0.005]
+    t = twists(rng, n, kind)
+    pb = PointBoxes(points, origin, CoarseGrid.build(tail))
+    assert pb._grid["first"] == len(head) and len(pb._grid["key"]) == len(tail)
+    got_d, got_i = max_displacement(t, pb)
+    ref_d, ref_i = brute(t, points, origin)
+    np.testing.assert_array_equal(got_i, ref_i)
+    np.testing.assert_array_equal(got_d, ref_d)
+    all_d, all_i = max_displacement(t, point_features(points, origin))
+    np.testing.assert_array_equal(all_i, ref_i)
+    np.testing.assert_array_equal(all_d, ref_d)
+    # R (the pruning's scale) is that of the box of every point, head included
+    assert pb._grid["R"] == PointBoxes(points, origin)._grid["R"]
+    # a translation moves every point alike: all tie, and the first (a head point) wins
+    d, i = max_displacement(np.array([[1e-6, 2e-6, 5e-7, 0, 0, 0]]), pb)
+    assert (
+        list(i) == [0]
+        and d[0] == brute(np.array([[1e-6, 2e-6, 5e-7, 0, 0, 0]]), points, origin)[0][0]
+    )
+
+
+def test_cell_bounds_of_a_given_grid_hold_over_its_points():
+    """With a grid given for the last points, its cells (in its own frame, not the box of
+    every point) bound the quadratic form at each of its points."""
+    from fixstiff.mechanics.deflection import COARSE_CELLS, SPLIT, CoarseGrid, _coefficients
+
+    rng = np.random.default_rng(9)
+    head, tail = _head_and_tail(rng)
+    pb = PointBoxes(np.vstack([head, tail]), np.r_[0.01, 0.02, 0.0], CoarseGrid.build(tail))
+    u = twists(rng, 20, "scattered")
+    u /= np.linalg.norm(u * np.r_[1, 1, 1, [pb._grid["R"]] * 3], axis=1)[:, None]
+    c = _coefficients(u)
+    ids = np.arange(len(tail))
+    q = c @ pb.features(ids + len(head))
+    for n in (COARSE_CELLS, COARSE_CELLS * SPLIT):
+        ijk = pb.cell_of(ids, n)
+        cells, which = np.unique(np.ravel_multi_index(tuple(ijk), (n, n, n)), return_inverse=True)
+        bound = pb.upper2(c, u, np.stack(np.unravel_index(cells, (n, n, n))), n)
+        assert np.all(bound[:, which.ravel()] >= q)
+    key = np.ravel_multi_index(tuple(pb.cell_of(ids, COARSE_CELLS)), (COARSE_CELLS,) * 3)
+    np.testing.assert_array_equal(key, pb._grid["key"])
+
+
+def test_coarse_grid_is_the_one_point_boxes_builds_and_its_state_is_checked():
+    """CoarseGrid.build is the grid PointBoxes builds over all points (same box and
+    keys); its state round-trips, and check_state refuses what could index outside."""
+    from fixstiff.mechanics.deflection import COARSE_CELLS, CoarseGrid
+
+    points = ellipsoid_vertices(50_000)
+    grid = CoarseGrid.build(points)
+    pb = PointBoxes(points, np.zeros(3))
+    np.testing.assert_array_equal(grid.key, pb._grid["key"])
+    np.testing.assert_array_equal(grid.lo, pb._grid["lo"])
+    assert grid.extent == pb._grid["extent"] and pb._grid["first"] == 0
+    state = grid.state()
+    assert CoarseGrid.check_state(state, len(points)) == ""
+    back = CoarseGrid.from_state(state)
+    for a, b in ((back.lo, grid.lo), (back.hi, grid.hi), (back.key, grid.key)):
+        np.testing.assert_array_equal(a, b)
+    bad_key = state["key"].copy()
+    bad_key[3] = COARSE_CELLS**3
+    bad_box = state["box"].copy()
+    bad_box[4] = np.nan
+    flipped = state["box"][[3, 4, 5, 0, 1, 2]]
+    cases = [
+        ({**state, "key": bad_key}, "deflection cell key out of range"),
+        ({**state, "key": state["key"][:-1]}, "deflection grid shape"),
+        ({**state, "key": state["key"].astype(np.int64)}, "deflection grid dtype"),
+        ({**state, "box": bad_box}, "deflection grid box"),
+        ({**state, "box": flipped}, "deflection grid box"),
+    ]
+    for bad, why in cases:
+        assert CoarseGrid.check_state(bad, len(points)) == why
+    with pytest.raises(ValueError):
+        PointBoxes(points[:10], np.zeros(3), grid)  # more grid points than points

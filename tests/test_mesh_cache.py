@@ -284,6 +284,20 @@ def _grid_frame_not_finite(entry: Path) -> None:
     _rewrite(entry, change)
 
 
+def _deflection_key_out_of_range(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_key"][5] = 64**3  # one past the coarse grid's last cell
+
+    _rewrite(entry, change)
+
+
+def _deflection_box_not_finite(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_box"][4] = np.nan
+
+    _rewrite(entry, change)
+
+
 def _missing_array(entry: Path) -> None:
     _rewrite(entry, lambda a: a.pop("neighbour"))
 
@@ -325,6 +339,9 @@ def _empty_file(entry: Path) -> None:
         _grid_point_out_of_range,
         _grid_not_a_permutation,
         _grid_frame_not_finite,
+        _flip_bit_in("defl_grid_key"),
+        _deflection_key_out_of_range,
+        _deflection_box_not_finite,
         _missing_array,
         _not_an_entry,
         _empty_file,
@@ -394,6 +411,25 @@ def test_hit_maps_the_entry_and_restores_the_grids(cache_dir, housing, monkeypat
             assert cold._vertex_grid.kth_distance(p, k) == grid.kth_distance(p, k)
         assert cold._vertex_grid.nearest(p) == grid.nearest(p)
         assert np.array_equal(cold._vertex_grid.ball(p, 0.01), grid.ball(p, 0.01))
+
+
+def test_hit_restores_the_deflection_grid(cache_dir, housing, monkeypatch):
+    """The vertices' coarse deflection grid comes from the entry (not built), the same
+    box and keys as built, as read-only views of the mapped file."""
+    from fixstiff.mechanics import deflection
+
+    _, stl = housing
+    built = load_mesh(stl, 0.001, cache=False).deflection_grid
+    load_mesh(stl, 0.001)
+
+    def refuse(*a, **k):
+        raise AssertionError("the deflection grid was built, not restored")
+
+    monkeypatch.setattr(deflection.CoarseGrid, "build", refuse)
+    grid = load_mesh(stl, 0.001).deflection_grid
+    assert not grid.key.flags.writeable and not grid.key.flags.owndata
+    for a, b in ((grid.lo, built.lo), (grid.hi, built.hi), (grid.key, built.key)):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
 
 
 def test_cache_dir_env_and_user_default(tmp_path, monkeypatch, housing):

@@ -171,6 +171,85 @@ PRUNE_SLACK = 1e-9
 _CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
 
 
+@dataclass(frozen=True)
+class CoarseGrid:
+    """The coarse grid of :class:`PointBoxes` over a set of points, without the origin
+    (so that a part's share can be built once and kept with the part: the mesh cache).
+
+    Attributes
+    ----------
+    lo, hi : (3,) float [m]
+        The points' bounding box.
+    key : (M,) uint32
+        Each point's cell among ``COARSE_CELLS^3`` cubes of side ``extent / COARSE_CELLS``
+        from ``lo`` (``extent`` the box's longest side, 1 if zero), x-major:
+        ``floor((x - lo) COARSE_CELLS / extent)`` clipped to the grid.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    key: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.key)
+
+    @property
+    def extent(self) -> float:
+        """The box's longest side [m] (1 for a single point)."""
+        return float((self.hi - self.lo).max()) or 1.0
+
+    @classmethod
+    def build(cls, points: np.ndarray) -> CoarseGrid:
+        """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis."""
+        p = points
+        m = len(p)
+        # column by column: min(axis=0) of an (M, 3) array is ~8x slower
+        lo = np.array([p[:, a].min() for a in range(3)])
+        hi = np.array([p[:, a].max() for a in range(3)])
+        grid = cls(lo, hi, np.zeros(m, dtype=np.uint32))
+        extent, key = grid.extent, grid.key
+        c = np.empty(m)
+        for a in range(3):
+            np.subtract(p[:, a], lo[a], out=c)
+            c *= COARSE_CELLS / extent
+            np.clip(c, 0, COARSE_CELLS - 1, out=c)
+            key *= np.uint32(COARSE_CELLS)
+            key += c.astype(np.uint32)  # truncation: floor of a non-negative number
+        return grid
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The grid as plain arrays (the mesh cache): ``box`` (6,) ``lo`` then ``hi``,
+        ``key`` (M,) uint32."""
+        return {"box": np.r_[self.lo, self.hi], "key": self.key}
+
+    @staticmethod
+    def check_state(state: dict[str, np.ndarray], m: int) -> str:
+        """Why ``state`` cannot be :meth:`state` of a grid over ``m`` points ("" if it can).
+
+        What each check proves: the shapes and dtypes, that :class:`PointBoxes` reads
+        exactly M keys and a box; a finite box with ``lo <= hi``, that the cell sizes and
+        bounds are finite numbers; every key below ``COARSE_CELLS^3`` (one pass over the
+        keys seen as unsigned), that the rank table every key indexes is never read
+        outside.  That each key is its point's cell (which the exact maximum relies on)
+        is the entry's checksum's to guarantee, as for every cached array."""
+        box, key = state["box"], state["key"]
+        if box.shape != (6,) or key.shape != (m,) or box.dtype != np.float64:
+            return "deflection grid shape"
+        if key.dtype != np.uint32:
+            return "deflection grid dtype"
+        if not (np.all(np.isfinite(box)) and np.all(box[:3] <= box[3:])):
+            return "deflection grid box"
+        if m and int(key.max()) >= COARSE_CELLS**3:
+            return "deflection cell key out of range"
+        return ""
+
+    @classmethod
+    def from_state(cls, state: dict[str, np.ndarray]) -> CoarseGrid:
+        """The grid of :meth:`state` (which must have passed :meth:`check_state`)."""
+        box = state["box"]
+        return cls(box[:3], box[3:], state["key"])
+
+
 class PointBoxes:
     """Deflection points with grids of boxes, for the exact maximum of
     :func:`max_displacement` without visiting every point (docs/equations.md, "Maximal
@@ -181,20 +260,29 @@ class PointBoxes:
     points : (M, 3) float [m]
         Held, not copied.
     origin : (3,) float [m]
+    grid : CoarseGrid, optional
+        The coarse grid of the *last* ``len(grid)`` points, built beforehand (a mesh
+        part's vertices after the contacts, :func:`fixstiff.analysis.deflection_points`);
+        the points before them (the few contacts) are then candidates of every query.
 
     On first use, and only for :data:`GRID_MIN_POINTS` points or more, each point's cell
     in a grid of ``COARSE_CELLS^3`` cubes over the points' bounding box is computed (one
-    O(M) pass; a uint32 key per point, counted, not sorted); the finer levels are cut per
-    query from the points that survive.  A cell's box is its cube padded by 1e-10 of the
-    grid's size, so it contains its points whatever the rounding of their cells.  No
-    coordinates are copied.
+    O(M) pass; a uint32 key per point, counted, not sorted) unless ``grid`` gives it; the
+    finer levels are cut per query from the points that survive.  A cell's box is its
+    cube padded by 1e-10 of the grid's size, so it contains its points whatever the
+    rounding of their cells.  No coordinates are copied.
     """
 
-    def __init__(self, points: np.ndarray, origin: np.ndarray) -> None:
+    def __init__(
+        self, points: np.ndarray, origin: np.ndarray, grid: CoarseGrid | None = None
+    ) -> None:
         self.points = np.asarray(points, float)
         self.origin = np.asarray(origin, float)
         if self.points.ndim != 2 or self.points.shape[1] != 3:
             raise ValueError("deflection points must be an (M, 3) array")
+        if grid is not None and not 0 < len(grid) <= len(self.points):
+            raise ValueError("a deflection grid of more points than there are, or none")
+        self._given = grid
 
     def __len__(self) -> int:
         return len(self.points)
@@ -207,46 +295,49 @@ class PointBoxes:
 
     @cached_property
     def _grid(self) -> dict[str, Any]:
-        """``lo`` (3,) [m] the points' lowest corner, ``extent`` [m] the longest side of
-        their box, ``pad`` [m], ``R`` [m] the largest |r| over the padded box's corners;
-        with the grid (:data:`GRID_MIN_POINTS` points or more): ``key`` (M,) uint32 each
-        point's coarse cell, ``occupied`` the cells with points."""
+        """``R`` [m] the largest |r| over the corners of the points' bounding box padded
+        by 1e-10 of its size; with the grid (:data:`GRID_MIN_POINTS` points or more):
+        ``first`` the points before it (candidates of every query), ``lo`` (3,) [m] and
+        ``extent`` [m] its frame (its points' lowest corner, their box's longest side),
+        ``pad`` [m] its cubes' padding, ``key`` (M - first,) uint32 each point's coarse
+        cell, ``occupied`` the cells with points."""
         p = self.points
         m = len(p)
         if not m:
             raise ValueError("no deflection points")
-        lo = np.array([p[:, a].min() for a in range(3)])
-        hi = np.array([p[:, a].max() for a in range(3)])
-        extent = float((hi - lo).max()) or 1.0
-        pad = 1e-10 * (extent + float(np.abs(lo - self.origin).max()))
-        corners = np.where(_CORNERS, hi - self.origin + pad, lo - self.origin - pad)
-        grid: dict[str, Any] = {
-            "lo": lo,
-            "extent": extent,
-            "pad": pad,
-            "R": float(np.sqrt(np.max(np.sum(corners * corners, axis=1)))) or 1.0,
-        }
-        if m < GRID_MIN_POINTS:
-            return grid
-        key = np.zeros(m, dtype=np.uint32)
-        c = np.empty(m)
-        for a in range(3):
-            np.subtract(p[:, a], lo[a], out=c)
-            c *= COARSE_CELLS / extent
-            np.clip(c, 0, COARSE_CELLS - 1, out=c)
-            key *= np.uint32(COARSE_CELLS)
-            key += c.astype(np.uint32)  # truncation: floor of a non-negative number
-        grid["key"] = key
-        grid["occupied"] = np.flatnonzero(np.bincount(key, minlength=COARSE_CELLS**3))
-        return grid
+        given = self._given
+        first = 0 if given is None else m - len(given)
+        grid = given if given is not None or m < GRID_MIN_POINTS else CoarseGrid.build(p)
+        if grid is None:  # few points: the box of them all, no grid
+            lo = np.array([p[:, a].min() for a in range(3)])
+            hi = np.array([p[:, a].max() for a in range(3)])
+        else:  # the box of every point: the grid's, with the points before it
+            lo, hi = grid.lo, grid.hi
+            if first:
+                lo = np.minimum(lo, p[:first].min(axis=0))
+                hi = np.maximum(hi, p[:first].max(axis=0))
+        out: dict[str, Any] = {"R": _box_radius(lo, hi, self.origin)}
+        if grid is None or m < GRID_MIN_POINTS:
+            return out
+        extent = grid.extent
+        out.update(
+            first=first,
+            lo=grid.lo,
+            extent=extent,
+            pad=_pad(grid.lo, extent, self.origin),
+            key=grid.key,
+            occupied=np.flatnonzero(np.bincount(grid.key, minlength=COARSE_CELLS**3)),
+        )
+        return out
 
     def cell_of(self, ids: np.ndarray, n: int) -> np.ndarray:
-        """(3, len(ids)) int64 -- the cells of the points ``ids`` in the grid of n cubes per
-        axis over the points' box."""
+        """(3, len(ids)) int64 -- the cells of the grid's points ``ids`` (counted from
+        its first point) in the grid of n cubes per axis over the grid's box."""
         g = self._grid
         out = np.empty((3, len(ids)), dtype=np.int64)
+        at = ids + g["first"] if g["first"] else ids
         for a in range(3):
-            c = (self.points[ids, a] - g["lo"][a]) * (n / g["extent"])
+            c = (self.points[at, a] - g["lo"][a]) * (n / g["extent"])
             out[a] = np.clip(c, 0, n - 1)  # truncation: floor of a non-negative number
         return out
 
@@ -293,9 +384,26 @@ def _quadratic(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
 
 
-def point_features(points: np.ndarray, origin: np.ndarray) -> PointBoxes:
-    """The points (M, 3) [m] and origin (3,) [m] as :func:`max_displacement` takes them."""
-    return PointBoxes(points, origin)
+def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
+    """The padding [m] of a grid's cubes: 1e-10 of the grid's size and offset from the
+    origin, far above the rounding of ``(x - lo) n / extent``."""
+    return 1e-10 * (extent + float(np.abs(lo - origin).max()))
+
+
+def _box_radius(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray) -> float:
+    """R [m]: the largest |r| over the corners of the box (lo, hi) padded by
+    :func:`_pad` (1 for a box at the origin)."""
+    pad = _pad(lo, float((hi - lo).max()) or 1.0, origin)
+    corners = np.where(_CORNERS, hi - origin + pad, lo - origin - pad)
+    return float(np.sqrt(np.max(np.sum(corners * corners, axis=1)))) or 1.0
+
+
+def point_features(
+    points: np.ndarray, origin: np.ndarray, grid: CoarseGrid | None = None
+) -> PointBoxes:
+    """The points (M, 3) [m] and origin (3,) [m] as :func:`max_displacement` takes them;
+    ``grid`` the coarse grid of the last points when built beforehand (:class:`PointBoxes`)."""
+    return PointBoxes(points, origin, grid)
 
 
 def _coefficients(t6: np.ndarray) -> np.ndarray:
@@ -417,7 +525,8 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
         parent = rank[which.ravel()]
         kept = parent >= 0
         ids, parent, ijk = ids[kept], parent[kept], ijk[:, alive]
-    return ids
+    first = grid["first"]
+    return np.r_[np.arange(first), ids + first] if first else ids
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:

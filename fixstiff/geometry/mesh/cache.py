@@ -66,8 +66,8 @@ log = logging.getLogger(__name__)
 #: Version of what load_mesh builds and of the entry layout; part of every key and
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
 #: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
-#: CRC-32).
-LOADER_VERSION = 4
+#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``).
+LOADER_VERSION = 5
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
@@ -184,6 +184,8 @@ _LAYOUT = {
     **{f"face_tree_{k}": v for k, v in _BOUNDED.items()},
     **{f"feat_tree_{k}": v for k, v in _BOUNDED.items()},
     **{f"vertex_grid_{k}": v for k, v in _GRID.items()},
+    "defl_grid_box": ("f8", 1),
+    "defl_grid_key": ("u4", 1),
 }
 #: The dtypes an entry may declare (any other is refused before a byte is viewed).
 _DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
@@ -209,6 +211,7 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     :meth:`PartMesh.cache_state`: dtypes, consistent shapes, indices in range, finite
     coordinates, search grids of sorted keys over permutations of their points."""
     from fixstiff.geometry.mesh.proximity import BoundedTree, CellGrid
+    from fixstiff.mechanics.deflection import CoarseGrid
 
     for name, (dtype, ndim) in _LAYOUT.items():
         _check(name in arrays, f"no {name}")
@@ -266,6 +269,9 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     grid = {name[12:]: a for name, a in arrays.items() if name.startswith("vertex_grid_")}
     why = CellGrid.check_state(grid, n)
     _check(not why, f"vertex_grid: {why}")
+    defl = {"box": arrays["defl_grid_box"], "key": arrays["defl_grid_key"]}
+    why = CoarseGrid.check_state(defl, n)
+    _check(not why, f"defl_grid: {why}")
 
 
 # ------------------------------------------------------------------ read and write

@@ -63,6 +63,7 @@ from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology, edge_vertices
 from fixstiff.geometry.surface import SurfacePoint
 from fixstiff.linalg import generalized_eigh
+from fixstiff.mechanics.deflection import CoarseGrid
 
 log = logging.getLogger(__name__)
 
@@ -236,6 +237,7 @@ class PartMesh:
         for prefix, tree in (("face_tree_", self._face_tree), ("feat_tree_", self._feat_tree)):
             out.update({prefix + k: v for k, v in tree.state().items()})
         out.update({"vertex_grid_" + k: v for k, v in self._vertex_grid.state().items()})
+        out.update({"defl_grid_" + k: v for k, v in self.deflection_grid.state().items()})
         return out
 
     @classmethod
@@ -258,6 +260,7 @@ class PartMesh:
         self._shells = Shells.from_arrays(state, shell_notes)
         self._index(state)
         self._vertex_grid_state = _tree_arrays(state, "vertex_grid_")
+        self._deflection_grid_state = _tree_arrays(state, "defl_grid_")
         return self
 
     @cached_property
@@ -688,6 +691,20 @@ class PartMesh:
             return CellGrid(self._vertices)
         self._vertex_grid_state = None
         return CellGrid.from_state(self._vertices, state)
+
+    #: The deflection grid's arrays from the mesh cache (:meth:`from_cache_state`), if any.
+    _deflection_grid_state: dict[str, np.ndarray] | None = None
+
+    @cached_property
+    def deflection_grid(self) -> CoarseGrid:
+        """The coarse grid of :meth:`sample_points` (the vertices) for the maximal
+        deflection (:class:`~fixstiff.mechanics.deflection.PointBoxes`): restored from the
+        cache entry, else built (~0.1 s at 2.5M vertices, once per mesh, not per run)."""
+        state = self._deflection_grid_state
+        if state is None:
+            return CoarseGrid.build(self._vertices)
+        self._deflection_grid_state = None
+        return CoarseGrid.from_state(state)
 
     def _surface_point(
         self,
