@@ -411,6 +411,12 @@ def test_hit_maps_the_entry_and_restores_the_grids(cache_dir, housing, monkeypat
             assert cold._vertex_grid.kth_distance(p, k) == grid.kth_distance(p, k)
         assert cold._vertex_grid.nearest(p) == grid.nearest(p)
         assert np.array_equal(cold._vertex_grid.ball(p, 0.01), grid.ball(p, 0.01))
+    # the face tree's centres by id (recomputed, no inverse of its order) are the ones
+    # it holds in bin order, to the bit
+    for tree in (cold._face_tree, warm._face_tree):
+        assert tree._pos is None
+        at = rng.integers(0, len(tree._order), 200)
+        assert np.array_equal(tree.centres_of(tree._order[at]), tree._centres[at])
 
 
 def test_hit_restores_the_deflection_grid(cache_dir, housing, monkeypatch):

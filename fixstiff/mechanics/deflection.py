@@ -203,14 +203,11 @@ class CoarseGrid:
         """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis."""
         p = points
         m = len(p)
-        # column by column: min(axis=0) of an (M, 3) array is ~8x slower
-        lo = np.array([p[:, a].min() for a in range(3)])
-        hi = np.array([p[:, a].max() for a in range(3)])
-        grid = cls(lo, hi, np.zeros(m, dtype=np.uint32))
+        grid = cls(*_bounds(p), np.zeros(m, dtype=np.uint32))
         extent, key = grid.extent, grid.key
         c = np.empty(m)
         for a in range(3):
-            np.subtract(p[:, a], lo[a], out=c)
+            np.subtract(p[:, a], grid.lo[a], out=c)
             c *= COARSE_CELLS / extent
             np.clip(c, 0, COARSE_CELLS - 1, out=c)
             key *= np.uint32(COARSE_CELLS)
@@ -309,8 +306,7 @@ class PointBoxes:
         first = 0 if given is None else m - len(given)
         grid = given if given is not None or m < GRID_MIN_POINTS else CoarseGrid.build(p)
         if grid is None:  # few points: the box of them all, no grid
-            lo = np.array([p[:, a].min() for a in range(3)])
-            hi = np.array([p[:, a].max() for a in range(3)])
+            lo, hi = _bounds(p)
         else:  # the box of every point: the grid's, with the points before it
             lo, hi = grid.lo, grid.hi
             if first:
@@ -336,8 +332,10 @@ class PointBoxes:
         g = self._grid
         out = np.empty((3, len(ids)), dtype=np.int64)
         at = ids + g["first"] if g["first"] else ids
+        # whole rows gathered at once (``points[at, a]`` per column is ~3x slower)
+        rows = np.take(self.points, at, axis=0)
         for a in range(3):
-            c = (self.points[at, a] - g["lo"][a]) * (n / g["extent"])
+            c = (rows[:, a] - g["lo"][a]) * (n / g["extent"])
             out[a] = np.clip(c, 0, n - 1)  # truncation: floor of a non-negative number
         return out
 
@@ -382,6 +380,13 @@ def _quadratic(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     """(10, n) -- the features ``(1, x, y, z, x^2, y^2, z^2, xy, xz, yz)`` of
     :func:`_coefficients`'s quadratic form."""
     return np.vstack([np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, x * z, y * z])
+
+
+def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corners (3,), (3,) of the bounding box of ``points`` (M, 3), column by column
+    (``min(axis=0)`` of an (M, 3) array is ~8x slower)."""
+    columns = [points[:, a] for a in range(3)]
+    return np.array([c.min() for c in columns]), np.array([c.max() for c in columns])
 
 
 def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
@@ -507,11 +512,14 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
     cells = grid["occupied"]
     ijk = np.stack(np.unravel_index(cells, (n, n, n)))
     alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
+    # the one pass over every point reads a bool per cell (a table that stays in cache),
+    # the survivors' ranks only for them
+    kept = np.zeros(n**3, dtype=bool)
+    kept[cells[alive]] = True
+    ids = np.flatnonzero(kept.take(grid["key"]))  # take: ~1.5x faster than kept[key]
     rank = np.full(n**3, -1, dtype=np.int64)
     rank[cells[alive]] = np.arange(int(alive.sum()))
-    parent = rank[grid["key"]]
-    ids = np.flatnonzero(parent >= 0)
-    parent, ijk = parent[ids], ijk[:, alive]
+    parent, ijk = rank[grid["key"][ids]], ijk[:, alive]
     for _ in range(LEVELS - 1):
         # a point's cell among its parent's SPLIT^3, numbered compactly by parent rank
         n *= SPLIT

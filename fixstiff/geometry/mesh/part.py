@@ -31,6 +31,7 @@ from fixstiff.errors import GeometryError, MeshError
 from fixstiff.geometry.mesh.arrays import (
     INDEX,
     blocks,
+    bounds,
     centroids,
     face_data,
     take_rows,
@@ -80,11 +81,8 @@ def _tree_arrays(state: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndar
     return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
 
 
-def _half_diagonal(vertices: np.ndarray) -> float:
-    """Half the bounding-box diagonal [m] of vertices (n, 3): column by column, as
-    ``min(axis=0)`` of an (n, 3) array runs ~8x slower (0.1 s at 2.5M vertices)."""
-    lo = np.array([vertices[:, a].min() for a in range(3)])
-    hi = np.array([vertices[:, a].max() for a in range(3)])
+def _half_diagonal(lo: np.ndarray, hi: np.ndarray) -> float:
+    """Half the diagonal [m] of the vertices' bounding box (lo, hi) (3,), (3,)."""
     return 0.5 * float(np.linalg.norm(hi - lo))
 
 
@@ -172,7 +170,7 @@ class PartMesh:
         self.tol = tol or _tolerances.DEFAULT
         self.field = field
         self._vertices, self._faces = vertices, faces
-        self.characteristic_length = _half_diagonal(vertices)
+        self.characteristic_length = _half_diagonal(*bounds(vertices))
         data = parts.pop("face_data", None) or face_data(vertices, faces)
         normals = data["cross"]  # normalised in place: no second (m, 3) array
         normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
@@ -205,12 +203,14 @@ class PartMesh:
         self.n_sharp_edges = int((self._feat_kind == _KIND_SHARP).sum())
         self.n_open_edges = int((self._feat_kind == _KIND_OPEN).sum())
         self.n_nonmanifold_edges = int((self._feat_kind == _KIND_NONMANIFOLD).sum())
+        # the centres by id computed again (as the tree's were: the same bits) rather than
+        # looked up through an inverse of its order, an O(n) scatter on every warm load
+        centres = lambda ids: centroids(vertices, faces, ids)  # noqa: E731
         if state is None:
-            centres = lambda ids: centroids(vertices, faces, ids)  # noqa: E731
-            self._face_tree = BoundedTree(centres, self._circum)
+            self._face_tree = BoundedTree(centres, self._circum, lookup=centres)
         else:
             face = _tree_arrays(state, "face_tree_")
-            self._face_tree = BoundedTree.from_state(state["face_centres"], face)
+            self._face_tree = BoundedTree.from_state(state["face_centres"], face, centres)
         self._mask = np.zeros(len(faces), dtype=bool)  # BFS scratch, kept all-False
 
     #: What :meth:`cache_state` returns and :meth:`from_cache_state` takes: name -> the
@@ -256,11 +256,13 @@ class PartMesh:
         self.tol, self.field = tol, field
         for name, attr in cls.CACHED.items():
             setattr(self, attr, state[name])
-        self.characteristic_length = _half_diagonal(self._vertices)
         self._shells = Shells.from_arrays(state, shell_notes)
         self._index(state)
         self._vertex_grid_state = _tree_arrays(state, "vertex_grid_")
+        # the vertices' box from the deflection grid's: no pass over the vertices
         self._deflection_grid_state = _tree_arrays(state, "defl_grid_")
+        box = self._deflection_grid_state["box"]
+        self.characteristic_length = _half_diagonal(box[:3], box[3:])
         return self
 
     @cached_property

@@ -83,10 +83,21 @@ class CellGrid:
     @staticmethod
     def check_state(state: dict[str, np.ndarray], n: int) -> str:
         """Why ``state`` cannot be :meth:`state` of a grid over ``n`` points ("" if it
-        can): shapes, a finite frame of positive cell size, cells per axis as the
-        constructor makes them, keys sorted and inside the grid, and ``order`` a
-        permutation of the points (every index a query follows is in range).
-        Vectorised: O(n)."""
+        can).  The checksums of the mesh cache guarantee that the arrays are the ones
+        written; these checks guarantee that even arrays that got past them cannot make
+        a query fail or read outside, each proving:
+
+        - shapes and dtypes: a query reads n keys and n point indices of the expected
+          width;
+        - a finite frame of positive cell size, cells per axis in [1, MAX_CELLS + 1]:
+          a query's cell range is finite and its row keys fit in int64;
+        - keys sorted (one vectorised comparison of neighbours): ``searchsorted`` gives
+          ``starts <= ends``, so no negative run length; and, being sorted, all inside
+          the grid when the first and the last are (no pass of their own);
+        - ``order`` in range (one pass over it seen as unsigned): every point index a
+          query follows is valid; and a permutation (one scatter into a bool array, no
+          sort, no int64 temporary): no point is lost to a query or found twice.
+        """
         frame, dims, keys, order = state["frame"], state["dims"], state["keys"], state["order"]
         if frame.shape != (4,) or dims.shape != (3,) or keys.shape != (n,) or order.shape != (n,):
             return "grid shape"
@@ -100,10 +111,10 @@ class CellGrid:
         if n == 0:
             return ""
         cells = int(dims[0]) * int(dims[1]) * int(dims[2])
-        if not in_range(keys, 0, cells):
-            return "cell key out of range"
         if np.any(keys[1:] < keys[:-1]):
             return "cell keys not sorted"
+        if keys[0] < 0 or keys[-1] >= cells:
+            return "cell key out of range"
         if not in_range(order, 0, n):
             return "point index out of range"
         seen = np.zeros(n, dtype=bool)
@@ -212,11 +223,16 @@ class BoundedTree:
         (called once for all primitives, in bin order: no unsorted copy is ever held)
     radii : (n,) float [m]
         Every point of primitive ``i`` is within ``radii[i]`` of ``centres[i]``.
+    lookup : function of primitive ids (k,) giving their centres (k, 3), optional
+        What :meth:`centres_of` answers with (the same numbers as ``centres``): without
+        it, a table of each id's place in bin order (n int32, an O(n) scatter per tree
+        built or restored, ~20 ms at 5M faces) is made instead.
     """
 
-    def __init__(self, centres, radii: np.ndarray) -> None:
+    def __init__(self, centres, radii: np.ndarray, lookup=None) -> None:
         self.bins: list[tuple[CellGrid, np.ndarray, float]] = []
         self._pos = None
+        self._lookup = lookup
         if len(radii) == 0:
             self._centres = np.empty((0, 3))
             return
@@ -233,9 +249,8 @@ class BoundedTree:
             self._centres = centres(order)
         else:
             self._centres = take_rows(centres, order) if len(splits) else centres
-        if len(splits):  # with one bin the ids are in order: no lookup table
-            self._pos = np.empty(len(order), dtype=INDEX)
-            self._pos[order] = np.arange(len(order), dtype=INDEX)
+        if len(splits) and lookup is None:  # with one bin the ids are in order
+            self._pos = _places(order)
         for lo, hi in zip(np.r_[0, splits], np.r_[splits, len(order)], strict=True):
             ids = order[lo:hi]
             self.bins.append((CellGrid(self._centres[lo:hi]), ids, float(radii[ids].max())))
@@ -310,16 +325,18 @@ class BoundedTree:
         return ""
 
     @classmethod
-    def from_state(cls, centres: np.ndarray, state: dict[str, np.ndarray]) -> BoundedTree:
+    def from_state(
+        cls, centres: np.ndarray, state: dict[str, np.ndarray], lookup=None
+    ) -> BoundedTree:
         """The tree of :meth:`state` over ``centres`` (in bin order, as the tree held
-        them), which must have passed :meth:`check_state`."""
+        them), which must have passed :meth:`check_state`; ``lookup`` as in the
+        constructor."""
         self = cls.__new__(cls)
         self._centres, self._order, self._splits = centres, state["order"], state["splits"]
-        self.bins, self._pos = [], None
+        self.bins, self._pos, self._lookup = [], None, lookup
         order, splits = self._order, self._splits
-        if len(splits) > 2:
-            self._pos = np.empty(len(order), dtype=INDEX)
-            self._pos[order] = np.arange(len(order), dtype=INDEX)
+        if len(splits) > 2 and lookup is None:
+            self._pos = _places(order)
         for b, rmax in enumerate(state["rmax"]):
             lo, hi = int(splits[b]), int(splits[b + 1])
             grid = CellGrid.from_state(centres[lo:hi], BoundedTree._grid_state(state, b))
@@ -328,6 +345,8 @@ class BoundedTree:
 
     def centres_of(self, ids: np.ndarray) -> np.ndarray:
         """Centres (k, 3) of primitives ``ids``."""
+        if self._lookup is not None:
+            return self._lookup(ids)
         return self._centres[ids if self._pos is None else self._pos[ids]]
 
     def within(self, point: np.ndarray, distance: float) -> np.ndarray:
@@ -340,6 +359,13 @@ class BoundedTree:
     def nearest_centres(self, point: np.ndarray) -> np.ndarray:
         """One id per bin: the primitive whose centre is nearest (an upper-bound seed)."""
         return np.array([ids[grid.nearest(point)] for grid, ids, _ in self.bins], dtype=int)
+
+
+def _places(order: np.ndarray) -> np.ndarray:
+    """The inverse (n,) of the permutation ``order``: each id's place in it."""
+    places = np.empty(len(order), dtype=INDEX)
+    places[order] = np.arange(len(order), dtype=INDEX)
+    return places
 
 
 def segment_distances(point: np.ndarray, a: np.ndarray, b: np.ndarray):
