@@ -22,8 +22,10 @@ One run measures, each comparison in the same process and run:
 8. mesh cache (issue 18): cold and warm ``load_mesh`` of the housing fixture's mesh at 1M
    and 5M faces against ``numpy.fromfile`` of the same STL, in-process (with the warm
    load's parts) and as whole ``analyze`` processes, against issue 18's targets; with
-   ``--baseline DIR`` (a source tree of an earlier commit) also the cold load before and
-   after, each load a fresh process (8a; ``--cold-only`` runs only that table).
+   ``--baseline DIR`` (a source tree of an earlier commit) also the warm processes
+   before (start-up and the repeat ``analyze``, in the same interleaved rounds) and the
+   cold load before and after, each load a fresh process (8a; ``--cold-only`` runs only
+   that table).
 
 Section 1 also has issue 18's kernel ratio: one K of ``housing_7fixel`` against the FD
 Hessian (target >= 1000x) and the per-K time of a batch of 4096.
@@ -1371,7 +1373,16 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     def bounded():
         return max_displacement(twist, point_features(vertices, origin))
 
-    same_max = all(np.array_equal(a, b) for a, b in zip(brute(), bounded(), strict=True))
+    # the grid a warm analyze takes: restored from the entry with the mesh
+    grid = fixture.part.surface.deflection_grid
+
+    def restored():
+        return max_displacement(twist, point_features(vertices, origin, grid))
+
+    same_max = all(
+        np.array_equal(a, b) and np.array_equal(a, c)
+        for a, b, c in zip(brute(), bounded(), restored(), strict=True)
+    )
     t = interleaved(
         {
             "floor": lambda: np.fromfile(stl, dtype=np.uint8),
@@ -1384,9 +1395,18 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
             "locate": lambda: contacts.build(fixture),
             "brute": brute,
             "bounded": bounded,
+            "restored": restored,
         },
         cfg.cache_repeat,
-        number={"floor": 3, "hash": 3, "read": 2, "restore": 2, "warm": 2, "bounded": 3},
+        number={
+            "floor": 3,
+            "hash": 3,
+            "read": 2,
+            "restore": 2,
+            "warm": 2,
+            "bounded": 3,
+            "restored": 3,
+        },
         warmup=0,
     )
     peaks = {}
@@ -1412,6 +1432,7 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "locate": "warm `analyze`'s contacts: the 7 fixels located, surfaces fitted",
         "brute": "maximal deflection of one load over every vertex, brute force",
         "bounded": "the same by branch and bound (`max_displacement`, its grid built)",
+        "restored": "the same with the mesh's deflection grid (restored from the entry)",
     }
     rows = [
         [
@@ -1447,6 +1468,20 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         **environments(tmp)["bytecode cached"],
         mesh_cache.ENV: str(mesh_cache.cache_dir().parent),
     }
+    baseline_runs = {}
+    if cfg.baseline is not None:  # the code before, in the same rounds (its own entry)
+        old_env = {
+            **env,
+            "PYTHONPATH": str(cfg.baseline),
+            "PYTHONPYCACHEPREFIX": str(tmp / "pycache-baseline"),
+            mesh_cache.ENV: str(tmp / "mesh-cache-baseline"),
+        }
+        names["startup_before"] = f"{names['startup']}, before (`{cfg.baseline.name}`)"
+        names["warm_before"] = f"{names['warm']}, before"
+        baseline_runs = {
+            names["startup_before"]: ([*fx_cmd, "analyze", "--example", "housing_mesh"], old_env),
+            names["warm_before"]: (analyze, old_env),
+        }
     procs = time_processes(
         {
             names["floor"]: (
@@ -1456,11 +1491,16 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
             names["startup"]: ([*fx_cmd, "analyze", "--example", "housing_mesh"], env),
             names["warm"]: (analyze, env),
             names["none"]: ([*analyze, "--no-cache"], env),
+            **baseline_runs,
         },
         cfg.cache_repeat,
     )
     startup = procs[names["startup"]].wall.median
     budget = startup + CACHE_WARM_FLOORS * floor
+    # each side's repeat analyze over its own start-up
+    startups = {names["warm"]: startup, names["none"]: startup}
+    if baseline_runs:
+        startups[names["warm_before"]] = procs[names["startup_before"]].wall.median
     say(
         "Whole processes, bytecode cached (`analyze` loads the fixture and its mesh, "
         "locates 7 fixels, analyses; a warm process's RSS counts the mapped entry's pages "
@@ -1473,12 +1513,8 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
                 [
                     k,
                     p.wall.fmt(),
-                    f"{p.wall.median - startup:.2f} s"
-                    if k in (names["warm"], names["none"])
-                    else "",
-                    f"{(p.wall.median - startup) / floor:.2f}x"
-                    if k in (names["warm"], names["none"])
-                    else "",
+                    f"{p.wall.median - startups[k]:.2f} s" if k in startups else "",
+                    f"{(p.wall.median - startups[k]) / floor:.2f}x" if k in startups else "",
                     f"{p.max_rss_mb:.0f}",
                 ]
                 for k, p in procs.items()

@@ -608,3 +608,22 @@ def test_bounded_tree_round_trip_with_many_bins():
     bad = {k: v.copy() for k, v in state.items()}
     bad["frames"] = bad["frames"][1:]
     assert BoundedTree.check_state(bad, 3000) == "tree bins"
+
+
+def test_file_digest_of_mapped_and_empty_files(tmp_path, monkeypatch):
+    """The content key is XXH3-128 of the file's bytes, whether hashed from a mapping or
+    (an empty file, or where mapping fails) read in blocks."""
+    import xxhash
+
+    data = np.random.default_rng(2).integers(0, 256, 3 * cache.HASH_BLOCK + 17).astype(np.uint8)
+    big, empty = tmp_path / "big.bin", tmp_path / "empty.bin"
+    big.write_bytes(data.tobytes())
+    empty.write_bytes(b"")
+    assert cache.file_digest(big) == xxhash.xxh3_128(data.tobytes()).hexdigest()
+    assert cache.file_digest(empty) == xxhash.xxh3_128(b"").hexdigest()
+
+    def unmappable(*a, **k):
+        raise OSError("no mapping here")
+
+    monkeypatch.setattr(cache.mmap, "mmap", unmappable)
+    assert cache.file_digest(big) == xxhash.xxh3_128(data.tobytes()).hexdigest()
