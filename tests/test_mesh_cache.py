@@ -284,6 +284,20 @@ def _grid_frame_not_finite(entry: Path) -> None:
     _rewrite(entry, change)
 
 
+def _deflection_key_out_of_range(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_key"][5] = 64**3  # one past the coarse grid's last cell
+
+    _rewrite(entry, change)
+
+
+def _deflection_box_not_finite(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_box"][4] = np.nan
+
+    _rewrite(entry, change)
+
+
 def _missing_array(entry: Path) -> None:
     _rewrite(entry, lambda a: a.pop("neighbour"))
 
@@ -325,6 +339,9 @@ def _empty_file(entry: Path) -> None:
         _grid_point_out_of_range,
         _grid_not_a_permutation,
         _grid_frame_not_finite,
+        _flip_bit_in("defl_grid_key"),
+        _deflection_key_out_of_range,
+        _deflection_box_not_finite,
         _missing_array,
         _not_an_entry,
         _empty_file,
@@ -394,6 +411,31 @@ def test_hit_maps_the_entry_and_restores_the_grids(cache_dir, housing, monkeypat
             assert cold._vertex_grid.kth_distance(p, k) == grid.kth_distance(p, k)
         assert cold._vertex_grid.nearest(p) == grid.nearest(p)
         assert np.array_equal(cold._vertex_grid.ball(p, 0.01), grid.ball(p, 0.01))
+    # the face tree's centres by id (recomputed, no inverse of its order) are the ones
+    # it holds in bin order, to the bit
+    for tree in (cold._face_tree, warm._face_tree):
+        assert tree._pos is None
+        at = rng.integers(0, len(tree._order), 200)
+        assert np.array_equal(tree.centres_of(tree._order[at]), tree._centres[at])
+
+
+def test_hit_restores_the_deflection_grid(cache_dir, housing, monkeypatch):
+    """The vertices' coarse deflection grid comes from the entry (not built), the same
+    box and keys as built, as read-only views of the mapped file."""
+    from fixstiff.mechanics import deflection
+
+    _, stl = housing
+    built = load_mesh(stl, 0.001, cache=False).deflection_grid
+    load_mesh(stl, 0.001)
+
+    def refuse(*a, **k):
+        raise AssertionError("the deflection grid was built, not restored")
+
+    monkeypatch.setattr(deflection.CoarseGrid, "build", refuse)
+    grid = load_mesh(stl, 0.001).deflection_grid
+    assert not grid.key.flags.writeable and not grid.key.flags.owndata
+    for a, b in ((grid.lo, built.lo), (grid.hi, built.hi), (grid.key, built.key)):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
 
 
 def test_cache_dir_env_and_user_default(tmp_path, monkeypatch, housing):
@@ -566,3 +608,22 @@ def test_bounded_tree_round_trip_with_many_bins():
     bad = {k: v.copy() for k, v in state.items()}
     bad["frames"] = bad["frames"][1:]
     assert BoundedTree.check_state(bad, 3000) == "tree bins"
+
+
+def test_file_digest_of_mapped_and_empty_files(tmp_path, monkeypatch):
+    """The content key is XXH3-128 of the file's bytes, whether hashed from a mapping or
+    (an empty file, or where mapping fails) read in blocks."""
+    import xxhash
+
+    data = np.random.default_rng(2).integers(0, 256, 3 * cache.HASH_BLOCK + 17).astype(np.uint8)
+    big, empty = tmp_path / "big.bin", tmp_path / "empty.bin"
+    big.write_bytes(data.tobytes())
+    empty.write_bytes(b"")
+    assert cache.file_digest(big) == xxhash.xxh3_128(data.tobytes()).hexdigest()
+    assert cache.file_digest(empty) == xxhash.xxh3_128(b"").hexdigest()
+
+    def unmappable(*a, **k):
+        raise OSError("no mapping here")
+
+    monkeypatch.setattr(cache.mmap, "mmap", unmappable)
+    assert cache.file_digest(big) == xxhash.xxh3_128(data.tobytes()).hexdigest()

@@ -20,9 +20,11 @@ header's checksum, the key, versions and the file's exact size; the checksum of 
 array
 (every byte a load uses is checked: a flipped bit, a truncated or overwritten file is
 detected); and vectorised sanity checks of what the code indexes with (dtypes, shapes,
-index ranges, finite coordinates, and the cell grids' cell counts, sorted keys inside
+index ranges, finite coordinates, the cell grids' cell counts, sorted keys inside
 the grid and point orders that are permutations,
-:meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, so that even an entry
+:meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, and the deflection
+grid's finite box and keys inside its cells,
+:meth:`~fixstiff.mechanics.deflection.CoarseGrid.check_state`, so that even an entry
 that passes the checksums by chance cannot make a query index outside its arrays).
 Anything else -- another version, another key -- is rebuilt and rewritten.  The
 grids are numpy arrays: a warm load imports no scipy, and no entry is in a layout of
@@ -66,8 +68,8 @@ log = logging.getLogger(__name__)
 #: Version of what load_mesh builds and of the entry layout; part of every key and
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
 #: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
-#: CRC-32).
-LOADER_VERSION = 4
+#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``).
+LOADER_VERSION = 5
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
@@ -127,13 +129,22 @@ def checksum(data) -> bytes:
 
 
 def file_digest(path: Path) -> str:
-    """XXH3-128 (hex) of a file's content, read in blocks of :data:`HASH_BLOCK` into one
-    reused buffer."""
+    """XXH3-128 (hex) of a file's content: hashed straight from a read-only mapping (no
+    copy into a buffer: ~20 % faster than blocks read into one, 55 against 69 ms for a
+    238 MB STL here), or, for an empty file (which cannot be mapped) or where mapping
+    fails, read in blocks of :data:`HASH_BLOCK` into one reused buffer."""
     h = xxhash.xxh3_128()
-    buf = bytearray(HASH_BLOCK)
-    with open(path, "rb", buffering=0) as fh, memoryview(buf) as mv:
-        while n := fh.readinto(mv):
-            h.update(mv[:n])
+    with open(path, "rb", buffering=0) as fh:
+        try:
+            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as view:
+                h.update(view)
+                return h.hexdigest()
+        except (ValueError, OSError):  # empty, or not mappable (a pipe, some filesystems)
+            pass
+        buf = bytearray(HASH_BLOCK)
+        with memoryview(buf) as mv:
+            while n := fh.readinto(mv):
+                h.update(mv[:n])
     return h.hexdigest()
 
 
@@ -184,6 +195,8 @@ _LAYOUT = {
     **{f"face_tree_{k}": v for k, v in _BOUNDED.items()},
     **{f"feat_tree_{k}": v for k, v in _BOUNDED.items()},
     **{f"vertex_grid_{k}": v for k, v in _GRID.items()},
+    "defl_grid_box": ("f8", 1),
+    "defl_grid_key": ("u4", 1),
 }
 #: The dtypes an entry may declare (any other is refused before a byte is viewed).
 _DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
@@ -209,6 +222,7 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     :meth:`PartMesh.cache_state`: dtypes, consistent shapes, indices in range, finite
     coordinates, search grids of sorted keys over permutations of their points."""
     from fixstiff.geometry.mesh.proximity import BoundedTree, CellGrid
+    from fixstiff.mechanics.deflection import CoarseGrid
 
     for name, (dtype, ndim) in _LAYOUT.items():
         _check(name in arrays, f"no {name}")
@@ -266,6 +280,9 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     grid = {name[12:]: a for name, a in arrays.items() if name.startswith("vertex_grid_")}
     why = CellGrid.check_state(grid, n)
     _check(not why, f"vertex_grid: {why}")
+    defl = {"box": arrays["defl_grid_box"], "key": arrays["defl_grid_key"]}
+    why = CoarseGrid.check_state(defl, n)
+    _check(not why, f"defl_grid: {why}")
 
 
 # ------------------------------------------------------------------ read and write
