@@ -58,7 +58,7 @@ def atomic_write(
     sync : bool
         ``fsync`` the data before the rename, so that after a crash the target is the old
         file or the whole new one.  False for files whose damage is detected on reading
-        (the mesh cache's CRC-32s): the rename is still atomic for other processes.
+        (the mesh cache's XXH3-128 checksums): the rename is still atomic for other processes.
 
     On any exception (KeyboardInterrupt and SystemExit included) the temporary file is
     removed and the target is left as it was.  A symbolic link is written through (the
