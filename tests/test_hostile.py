@@ -422,6 +422,9 @@ def test_a_signal_mid_write_keeps_the_previous_file(tmp_path):
                 time.sleep(60)
 
             os.fsync = stalled_fsync
+            # Ctrl-C as at a terminal: a runner started in the background without job
+            # control (SIGINT ignored, so Python installs no handler) would pass that on
+            signal.signal(signal.SIGINT, signal.default_int_handler)
 
         pid = _fork_cli([*map(str, args), str(work / out)], stall)
         deadline = time.monotonic() + 60
