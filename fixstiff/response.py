@@ -262,6 +262,28 @@ def _corrected(
     )
 
 
+def _trial(
+    base: BaseState,
+    wrench: np.ndarray,
+    s: float,
+    start: _PathPoint | None,
+    fallback: np.ndarray,
+) -> tuple[statics.ContactState | None, tuple[np.ndarray, np.ndarray] | None]:
+    """The equilibrium under ``s * wrench`` (None: none found) and, where plain Newton
+    steps reached it, J and the residual there: the steps from ``start``'s tangent
+    (:func:`_corrected`), else the globalised solve from that tangent, else the
+    globalised solve from ``fallback`` (n,) [m, rad]."""
+    if start is not None:
+        guess = start.predict(s)
+        near = _corrected(base, wrench, s, guess)
+        if near is not None:
+            return near[0], near[1:]
+        st = _solve_at(base, wrench, s, guess)
+        if st is not None:
+            return st, None
+    return _solve_at(base, wrench, s, fallback), None
+
+
 @dataclass(frozen=True)
 class _PathPoint:
     """An equilibrium q(s) on the load path ``w_base + s w``, its tangent and the
@@ -409,14 +431,8 @@ def respond(
     first = None
     if factor is not None and not np.isnan(factor):
         probe = factor * (1.0 + 1e-6)
-        # from the search's last equilibrium along its tangent (plain Newton, else the
-        # globalised solve), else from the linear guess
-        guess = base.q + factor * linear
-        near = None if last is None else _corrected(base, wrench, probe, last.predict(probe))
-        at = None if near is None else near[0]
-        if at is None and last is not None:
-            at = _solve_at(base, wrench, probe, last.predict(probe))
-        at = _solve_at(base, wrench, probe, guess) if at is None else at
+        # from the search's last equilibrium along its tangent, else the linear guess
+        at, _ = _trial(base, wrench, probe, last, base.q + factor * linear)
         if at is not None:
             gap = np.where(base.in_contact, at.approach[0], np.inf)
             first = int(np.argmin(gap))
@@ -547,13 +563,7 @@ def _lift_off(
                 s = min(2.0 * max(lo, 0.5), MAX_LOAD_FACTOR)
             else:  # predicted past the largest factor searched: is it held there?
                 s = MAX_LOAD_FACTOR
-        start = source or ends["lo"]
-        near = None if start is None else _corrected(base, wrench, s, start.predict(s))
-        st, Jr = (None, None) if near is None else (near[0], near[1:])
-        if st is None:  # the globalised solve: from the tangent, else the last holding state
-            st = _solve_at(base, wrench, s, holding if start is None else start.predict(s))
-        if st is None:
-            st = _solve_at(base, wrench, s, holding)
+        st, Jr = _trial(base, wrench, s, source or ends["lo"], holding)
         if not evaluate(s, st, step, Jr) and source is not None:
             newton = False
     # the iteration did not settle: the bracket's upper end, as bisection would give

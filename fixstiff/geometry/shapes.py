@@ -1080,8 +1080,7 @@ def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     # one ulp up is pattern + 1 for positive floats, pattern - 1 for negative ones
     bits = si.view(np.int64)[:, None] + np.where(si > 0.0, 1, -1)[:, None] * steps
     F = bits.view(np.float64)  # (m, 33): F[:, _MAX_POLISH + j] is j ulps above s
-    t = pow_many(n[idx][:, None, :] / (F[..., None] + r), 2.0)
-    G = ((t[..., 0] + t[..., 1]) + t[..., 2]) - 1.0
+    G = _G_many(n[idx][:, None, :], r, F)
     c = _MAX_POLISH
     G0 = G[:, c]
     up = G0 > 0.0
@@ -1100,10 +1099,11 @@ def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def _G_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """G(s) of k entries as :func:`_newton_root`'s ``G`` sums it (left to right, each
-    term by libm's pow as Python's ``** 2``: x * x differs from it by an ulp at times)."""
-    t = pow_many(n / (s[:, None] + r), 2.0)
-    return ((t[:, 0] + t[:, 1]) + t[:, 2]) - 1.0
+    """G(s) as :func:`_polish`'s ``G`` sums it (left to right, each term by libm's pow as
+    Python's ``** 2``: x * x differs from it by an ulp at times), for ``s`` (...) and
+    ``n`` (..., 3) broadcasting against it."""
+    t = pow_many(n / (s[..., None] + r), 2.0)
+    return ((t[..., 0] + t[..., 1]) + t[..., 2]) - 1.0
 
 
 def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
