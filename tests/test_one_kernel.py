@@ -33,7 +33,7 @@ FORBIDDEN_CALLS = {
     "assemble_K2",
 }
 FORBIDDEN_IMPORTS = {
-    "fixstiff.mechanics.stability": {"classify_batch", "classify_eigenvalues", "zero_threshold"},
+    "fixstiff.mechanics.stability": {"classify_stacked", "classify_eigenvalues", "zero_threshold"},
     "fixstiff.mechanics.deflection": {"max_displacement", "point_features", "point_displacements"},
     "fixstiff.mechanics.stiffness": {"K1"},
 }

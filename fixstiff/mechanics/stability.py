@@ -102,15 +102,6 @@ def classify_eigenvalues(
     return np.where(lam < -zero, 2, np.where(lam <= zero, 3, np.asarray(lam1_min) <= zero))
 
 
-def classify_batch(
-    K1_scaled: np.ndarray, K_scaled: np.ndarray, tol: Tolerances = DEFAULT, *, vectors: bool = False
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-    """Eigen-analysis and class of B grasps from K~1 and K~ = K~1 + K~2, (B, n, n) float
-    (dimensionless): :func:`classify_stacked` of the two side by side."""
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return classify_stacked(np.stack([K_scaled, K1_scaled], axis=1), tol, vectors=vectors)
-
-
 def classify_stacked(
     both: np.ndarray, tol: Tolerances = DEFAULT, *, vectors: bool = False
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
@@ -203,7 +194,7 @@ def stability(
     tol: Tolerances = DEFAULT,
     describe: Callable[[np.ndarray], str] | None = None,
 ) -> Stability:
-    """The :class:`Stability` verdict of one grasp from its entry of :func:`classify_batch`.
+    """The :class:`Stability` verdict of one grasp from its entry of :func:`classify_stacked`.
 
     ``lam``, ``lam1`` : (n,); ``vec`` : (n, n); ``describe`` maps a scaled eigenvector to
     words (for the reason line).
