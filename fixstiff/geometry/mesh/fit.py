@@ -10,6 +10,7 @@ first and second fundamental forms (:meth:`PartMesh._surface_point`).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -57,6 +58,55 @@ def _monomials(degree: int) -> list[tuple[int, int]]:
     return [(i, d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
 
 
+@functools.cache
+def _terms(degree: int) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
+    """The monomials of one degree, their total degrees and the Jacobian (3, p) of the
+    unit-radius Hessian (f_ss, f_st, f_tt) in the coefficients."""
+    terms = _monomials(degree)
+    idx = {t: k for k, t in enumerate(terms)}
+    jac = np.zeros((3, len(terms)))
+    jac[0, idx[(2, 0)]], jac[1, idx[(1, 1)]], jac[2, idx[(0, 2)]] = 2.0, 1.0, 2.0
+    deg = np.array([i + j for i, j in terms])
+    jac.flags.writeable = deg.flags.writeable = False  # shared by every call
+    return terms, deg, jac
+
+
+def _pinv_svd(design: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.linalg.pinv(design)`` (p, rows) by the same operations, bit for bit (its
+    default cutoff, 1e-15 of the largest singular value), and the left singular vectors
+    (rows, r) of the r singular values it keeps."""
+    u, sv, vt = np.linalg.svd(design, full_matrices=False)
+    large = sv > 1e-15 * np.amax(sv, axis=-1, keepdims=True)
+    sv = np.divide(1, sv, where=large, out=sv)
+    sv[~large] = 0
+    return np.matmul(np.transpose(vt), np.multiply(sv[..., np.newaxis], np.transpose(u))), u[
+        :, large
+    ]
+
+
+def residual_trace(u: np.ndarray, wts: np.ndarray) -> float:
+    """``tr(M^T W M)`` of a weighted fit's residual operator ``M = I - A P`` in O(n r^2),
+    without the n x n matrix and without ``P`` (docs/equations.md "Mesh fits: the residual's
+    trace without the hat matrix").
+
+    With the (ridged) design ``[S A; R] = U Sigma V^T`` (``S = W^(1/2)``) and ``U_1`` its
+    first n rows (the kept singular values' columns), ``A P = S^-1 U_1 U_1^T S``, so
+    ``tr(M^T W M) = tr W - 2 sum_i w_i |u_i|^2 + tr(K U_1^T W U_1)``, ``K = U_1^T U_1``.
+    Every term is built of orthonormal columns: no cancellation grows with the design's
+    condition (expanding ``I - A P`` through ``P`` loses ~cond * eps).
+
+    Parameters
+    ----------
+    u : (n, r) float
+        ``U_1``.
+    wts : (n,) float
+        The weights ``w_i``.
+    """
+    uw = u * wts[:, None]
+    k = u.T @ u
+    return float(wts.sum() - 2.0 * np.einsum("ij,ij->", uw, u) + np.einsum("ij,ij->", k, u.T @ uw))
+
+
 def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> dict | None:
     """Weighted least-squares height fit ``h(u, v)`` of one degree on one neighbourhood.
 
@@ -79,42 +129,43 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
         (largest Hessian standard error); None if the neighbourhood is too small.
     """
     inside = r <= radius
-    terms = _monomials(degree)
+    terms, deg, jac0 = _terms(degree)
     n, p = int(inside.sum()), len(terms)
     if n < p + 5:
         return None
     s = local[inside] / radius  # dimensionless: coefficients of similar size
     wts = np.exp(-2.0 * (r[inside] / radius) ** 2)
-    a = np.column_stack([s[:, 0] ** i * s[:, 1] ** j for i, j in terms])
+    # each power of u and v once (the same operations on the same views as one power per
+    # monomial: the same bits)
+    su = [s[:, 0] ** i for i in range(degree + 1)]
+    sv = [s[:, 1] ** j for j in range(degree + 1)]
+    design = np.empty((n + p, p))
+    a = design[:n].copy()
+    for k, (i, j) in enumerate(terms):
+        np.multiply(su[i], sv[j], out=a[:, k])
     sw = np.sqrt(wts)
     # tiny ridge growing with the degree: pins coefficients the data cannot see (CAD
     # cylinders have vertices on two rims only) to zero, i.e. to "straight" there
-    deg = np.array([i + j for i, j in terms])
     ridge = np.where(deg >= 2, 1e-6 * math.sqrt(wts.sum()) * 10.0 ** (deg - 2), 0.0)
-    design = np.vstack([a * sw[:, None], np.diag(ridge)])
-    pinv = np.linalg.pinv(design)[:, :n] * sw  # coefficients = pinv @ h
+    np.multiply(a, sw[:, None], out=design[:n])
+    design[n:] = np.diag(ridge)
+    full, u = _pinv_svd(design)
+    pinv = full[:, :n] * sw  # coefficients = pinv @ h
     coef = pinv @ s[:, 2]
     resid = s[:, 2] - a @ coef
-    # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P
-    # M = I - A P in place (n x n, n up to ~2000): -x then 1 + (-x) are exactly 0 - x
-    # and 1 - x, so no identity and no second n x n temporary, and the same bits
-    m = a @ pinv
-    m *= -1.0
-    m.flat[:: n + 1] += 1.0
-    m *= m
-    var = float(wts @ resid**2) / float(wts @ m.sum(axis=1))
-    cov = var * (pinv @ pinv.T)
-    idx = {t: k for k, t in enumerate(terms)}
+    # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P,
+    # from the design's singular vectors, no n x n matrix (:func:`residual_trace`)
+    gram = pinv @ pinv.T
+    var = float(wts @ resid**2) / residual_trace(u[:n], wts)
+    cov = var * gram
     # h = radius * f(u / radius, v / radius): h_uu = f_ss / radius etc.
-    jac = np.zeros((3, p))
-    jac[0, idx[(2, 0)]], jac[1, idx[(1, 1)]], jac[2, idx[(0, 2)]] = 2.0, 1.0, 2.0
-    jac /= radius
+    jac = jac0 / radius
     hess = jac @ coef
     hcov = jac @ cov @ jac.T
-    grad_ids = [idx[(1, 0)], idx[(0, 1)]]  # h_u = f_s: slopes are scale-free
     return {
-        "gradient": (float(coef[idx[(1, 0)]]), float(coef[idx[(0, 1)]])),
-        "gradient_cov": cov[np.ix_(grad_ids, grad_ids)],
+        # h_u = f_s: slopes are scale-free (terms 1 and 2 are u and v)
+        "gradient": (float(coef[1]), float(coef[2])),
+        "gradient_cov": cov[1:3, 1:3].copy(),
         "hessian": tuple(float(h) for h in hess),
         "hessian_cov": hcov,
         "sigma": float(np.sqrt(np.max(np.diag(hcov)))),

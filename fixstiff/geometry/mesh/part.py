@@ -515,29 +515,38 @@ class PartMesh:
 
     def _region(self, face: int, x: np.ndarray, radius: float) -> np.ndarray:
         """Faces reachable from ``face`` across smooth edges, within ``radius`` of ``x``
-        and within NORMAL_WINDOW_DEG of its normal."""
+        and within NORMAL_WINDOW_DEG of its normal: breadth first, each ring ascending.
+
+        Whether a face may join (its circumscribed ball reaches the ball (x, radius) and
+        its normal is in the window) does not depend on the path, so it is decided once
+        for every face the face tree finds near the ball (a superset: the tree's bound
+        radii are the circumradii) and the walk only follows that mask; the rings are
+        those of a walk that tests each face as it reaches it (the same faces in the same
+        order, the test on the same numbers)."""
         n0 = self._normals[face]
         cos_window = math.cos(math.radians(NORMAL_WINDOW_DEG))
-        mask = self._mask
-        mask[face] = True
+        # the tree's test is |c - x| <= r + rmax; the slack keeps every face whose own
+        # test, |c - x| - circum <= radius, passes by a rounding
+        near = self._face_tree.within(x, radius * (1.0 + 1e-9))
+        joins = (
+            np.linalg.norm(self._face_tree.centres_of(near) - x, axis=1) - self._circum[near]
+        ) <= radius
+        joins &= self._normals[near] @ n0 >= cos_window
+        allowed = near[joins]
+        open_ = self._mask  # scratch, all-False between calls: may join, not yet reached
+        open_[allowed] = True
+        open_[face] = False
         kept = [np.array([face])]
-        visited = [kept[0]]
         frontier = kept[0]
         try:
             while len(frontier):
                 nb = self._neighbour[frontier].ravel()
-                nb = unique_ids(nb[nb >= 0])
-                nb = nb[~mask[nb]]
-                mask[nb] = True  # visited, whether kept or not
-                visited.append(nb)
-                near = (
-                    np.linalg.norm(self._face_tree.centres_of(nb) - x, axis=1) - self._circum[nb]
-                ) <= radius
-                facing = self._normals[nb] @ n0 >= cos_window
-                frontier = nb[near & facing]
+                nb = nb[nb >= 0]
+                frontier = unique_ids(nb[open_[nb]])
+                open_[frontier] = False
                 kept.append(frontier)
         finally:
-            mask[np.concatenate(visited)] = False  # scratch stays all-False between calls
+            open_[allowed] = False
         return np.concatenate(kept)
 
     # ---------------------------------------------------------------- fitting

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, bounds, in_range, sort_keys, take_rows
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, bounds, in_range, sort_keys, take_rows
 
 #: Points per occupied cell the grid aims at, for points on a surface (occupied cells
 #: ~ (extent / cell)^2): a ball query of a few point spacings reads a few dozen cells.
@@ -95,8 +95,8 @@ class CellGrid:
           ``starts <= ends``, so no negative run length; and, being sorted, all inside
           the grid when the first and the last are (no pass of their own);
         - ``order`` in range (one pass over it seen as unsigned): every point index a
-          query follows is valid; and a permutation (one scatter into a bool array, no
-          sort, no int64 temporary): no point is lost to a query or found twice.
+          query follows is valid; and a permutation (:func:`_is_permutation`): no point is
+          lost to a query or found twice.
         """
         frame, dims, keys, order = state["frame"], state["dims"], state["keys"], state["order"]
         if frame.shape != (4,) or dims.shape != (3,) or keys.shape != (n,) or order.shape != (n,):
@@ -117,9 +117,7 @@ class CellGrid:
             return "cell key out of range"
         if not in_range(order, 0, n):
             return "point index out of range"
-        seen = np.zeros(n, dtype=bool)
-        seen[order] = True
-        if not seen.all():
+        if not _is_permutation(order):
             return "points not a permutation"
         return ""
 
@@ -359,6 +357,25 @@ class BoundedTree:
     def nearest_centres(self, point: np.ndarray) -> np.ndarray:
         """One id per bin: the primitive whose centre is nearest (an upper-bound seed)."""
         return np.array([ids[grid.nearest(point)] for grid, ids, _ in self.bins], dtype=int)
+
+
+def _is_permutation(order: np.ndarray) -> bool:
+    """Whether ``order`` (n,), already known to be in [0, n), holds every index once: n
+    indices in range cover [0, n) exactly when none repeats.  One scatter into a bool
+    array, block by block through one reused index buffer: numpy scatters through intp
+    indices, and converting all of an int32 ``order`` at once writes (and page-faults) an
+    8n-byte temporary -- by blocks the scatter takes half the time (BENCHMARKS.md, "The
+    repeat analyze: the fits without the hat matrix")."""
+    n = len(order)
+    seen = np.zeros(n, dtype=bool)
+    buf = None
+    for part in blocks(n):
+        if buf is None:  # the first block is the largest
+            buf = np.empty(part.stop - part.start, dtype=np.intp)
+        ids = buf[: part.stop - part.start]
+        ids[...] = order[part]
+        seen[ids] = True
+    return bool(seen.all())
 
 
 def _places(order: np.ndarray) -> np.ndarray:
