@@ -627,3 +627,24 @@ def test_file_digest_of_mapped_and_empty_files(tmp_path, monkeypatch):
 
     monkeypatch.setattr(cache.mmap, "mmap", unmappable)
     assert cache.file_digest(big) == xxhash.xxh3_128(data.tobytes()).hexdigest()
+
+
+@pytest.mark.parametrize("block", [1, 3, 7, 1 << 15])
+def test_permutation_check_by_blocks(monkeypatch, block):
+    """The grids' permutation test, block by block: every permutation passes, one index
+    repeated anywhere (within a block, across a block boundary, at the ends) fails."""
+    from fixstiff.geometry.mesh import arrays
+    from fixstiff.geometry.mesh.proximity import _is_permutation
+
+    monkeypatch.setattr(arrays, "BLOCK", block)
+    rng = np.random.default_rng(block)
+    for n in (1, 2, 7, 8, 50):
+        order = rng.permutation(n).astype(np.int32)
+        assert _is_permutation(order)
+        for i, j in {(0, n - 1), (n - 1, 0), (0, 1), (block - 1, block), (n // 2, n // 3)}:
+            if i == j or not (0 <= i < n and 0 <= j < n):
+                continue
+            bad = order.copy()
+            bad[i] = bad[j]
+            assert not _is_permutation(bad)
+    assert _is_permutation(np.empty(0, dtype=np.int32))

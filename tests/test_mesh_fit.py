@@ -382,3 +382,46 @@ def test_residual_trace_against_the_hat_matrix_in_extended_precision():
         assert got == pytest.approx(exact, rel=1e-14, abs=0)
         # the trace of an unridged weighted fit is tr W - tr(W A P) ~ tr W - p
         assert abs(exact - (wts.sum() - a.shape[1])) < a.shape[1]
+
+
+# ------------------------------------------------------------------ the neighbourhood
+
+
+def _walk_testing_each_face(part, face, x, radius):
+    """main 7814ed2's ``PartMesh._region``: breadth first, each face tested as reached."""
+    from fixstiff.geometry.mesh.arrays import unique_ids
+
+    n0 = part._normals[face]
+    cos_window = math.cos(math.radians(fit_mod.NORMAL_WINDOW_DEG))
+    seen = np.zeros(part.n_faces, dtype=bool)
+    seen[face] = True
+    kept = [np.array([face])]
+    frontier = kept[0]
+    while len(frontier):
+        nb = part._neighbour[frontier].ravel()
+        nb = unique_ids(nb[nb >= 0])
+        nb = nb[~seen[nb]]
+        seen[nb] = True
+        near = (
+            np.linalg.norm(part._face_tree.centres_of(nb) - x, axis=1) - part._circum[nb]
+        ) <= radius
+        frontier = nb[near & (part._normals[nb] @ n0 >= cos_window)]
+        kept.append(frontier)
+    return np.concatenate(kept)
+
+
+@pytest.mark.parametrize("case", ["housing_mesh", "ico4-noise0.0002", "torus"])
+def test_region_as_the_walk_testing_each_face(located, case):
+    """The neighbourhood: the same faces in the same order as the walk that tests each
+    face as it reaches it, at random points and radii from a face to most of the part
+    (the normal window and the radius both bounding it); the scratch mask left clear."""
+    part = located[case][2]
+    rng = np.random.default_rng(5)
+    for face in rng.integers(0, part.n_faces, 40):
+        tri = part._vertices[part._faces[face]]
+        x = rng.dirichlet([1.0, 1.0, 1.0]) @ tri
+        for radius in part.characteristic_length * np.array([0.0, 0.01, 0.1, 0.5, 3.0]):
+            want = _walk_testing_each_face(part, int(face), x, radius)
+            got = part._region(int(face), x, radius)
+            assert got.dtype == want.dtype and np.array_equal(got, want)
+            assert not part._mask.any()
