@@ -9,6 +9,8 @@ One run measures, each comparison in the same process and run:
    shipped mesh example and a 100k-face mesh fixture, ``fixstiff --help``, each as a
    multiple of ``python -c 'import numpy'`` against issue 18's start-up targets, and where
    the start-up time goes (``python -X importtime``, cold imports of the heavy modules);
+   with ``--baseline DIR`` the analytic and shipped-mesh examples of DIR's code in the
+   same rounds;
 3. preload sweep: vectorised ``fixstiff.sweep.sweep`` against a loop over ``analyze``;
 4. mesh pipeline (load + 7 fixels) against face count, 10k..1M faces: time, peak memory
    and the fitted growth exponents (``benchmarks/bench_mesh.py``);
@@ -482,6 +484,17 @@ def bench_cli(cfg, tmp: Path) -> dict:
             None,
         ),
     ]
+    # the code before (section 8's --baseline tree) in the same rounds, its own mesh cache
+    # and bytecode: the rows whose multiples the issue's start-up targets are about
+    before: dict[str, dict[str, str]] = {}
+    if cfg.baseline is not None:
+        for label, cmd, _ in [cases[1 + k] for k in (2, 4)]:
+            name = f"{label}, before (`{cfg.baseline.name}`)"
+            cases.append((name, cmd, None))
+            before[name] = {
+                "PYTHONPATH": str(cfg.baseline),
+                "FIXSTIFF_CACHE_DIR": str(tmp / "mesh-cache-baseline"),
+            }
     on_path = shutil.which("fixstiff")
     if on_path and Path(on_path).resolve() != Path(fx_cmd[0]).resolve():
         cases.append(
@@ -495,7 +508,16 @@ def bench_cli(cfg, tmp: Path) -> dict:
     for env_name, env in envs.items():
         if env_name == "as is" and as_is is None:
             continue  # bytecode is written here anyway: one column suffices
-        timed = time_processes({label: (cmd, env) for label, cmd, _ in cases}, rep)
+
+        def env_of(label, env=env, env_name=env_name):
+            if label not in before:
+                return env
+            extra = dict(before[label])
+            if "PYTHONPYCACHEPREFIX" in env:
+                extra["PYTHONPYCACHEPREFIX"] = str(tmp / f"pycache-baseline-{env_name}")
+            return {**env, **extra}
+
+        timed = time_processes({label: (cmd, env_of(label)) for label, cmd, _ in cases}, rep)
         runs[env_name] = timed
     cols = list(runs)
     numpy_label = cases[1][0]
@@ -1369,6 +1391,53 @@ def bench_mesh_cache(cfg, tmp: Path) -> dict:
     return out
 
 
+def _fit_replay(fixture, baseline: Path | None) -> tuple[dict, dict]:
+    """The height fits of locating ``fixture``'s fixels, recorded and replayed: what a
+    warm ``analyze`` spends in ``fit_height``, and, with ``baseline``, the same calls by
+    the baseline's ``fit.py`` (loaded alone: it imports numpy only) and how far its
+    results are from this tree's (coefficients exactly, covariances relative)."""
+    import importlib.util
+
+    from fixstiff.geometry import contacts
+    from fixstiff.geometry.mesh import fit, part
+
+    calls = []
+    original = part.fit_height
+
+    def record(*args):
+        calls.append(args)
+        return original(*args)
+
+    part.fit_height = record
+    try:
+        contacts.build(fixture)
+    finally:
+        part.fit_height = original
+    info = {"n": len(calls), "largest": max(int((c[1] <= c[3]).sum()) for c in calls)}
+    jobs = {"fits": lambda: [fit.fit_height(*c) for c in calls]}
+    source = None if baseline is None else baseline / "fixstiff/geometry/mesh/fit.py"
+    if source is not None and source.exists():
+        spec = importlib.util.spec_from_file_location("_baseline_fit", source)
+        assert spec is not None and spec.loader is not None
+        old = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(old)
+        jobs["fits_before"] = lambda: [old.fit_height(*c) for c in calls]
+        exact, rel = True, 0.0
+        for c in calls:
+            a, b = old.fit_height(*c), fit.fit_height(*c)
+            if a is None or b is None:
+                exact &= a is b
+                continue
+            for k in ("gradient", "hessian", "offset", "residual", "n_vertices", "degree"):
+                exact &= a[k] == b[k]
+            for k in ("gradient_cov", "hessian_cov", "sigma"):
+                x, y = np.asarray(a[k], float), np.asarray(b[k], float)
+                if not np.array_equal(x, y):
+                    rel = max(rel, float(np.max(np.abs(x - y) / np.abs(x))))
+        info.update(exact=exact, rel=rel)
+    return info, jobs
+
+
 def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     import tracemalloc
 
@@ -1436,8 +1505,10 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         np.array_equal(a, b) and np.array_equal(a, c)
         for a, b, c in zip(brute(), bounded(), restored(), strict=True)
     )
+    fits, fit_jobs = _fit_replay(fixture, cfg.baseline)
     t = interleaved(
         {
+            **fit_jobs,
             "floor": lambda: np.fromfile(stl, dtype=np.uint8),
             "hash": lambda: mesh_cache.file_digest(stl),
             "read": lambda: mesh_cache.read(entry, key),
@@ -1486,7 +1557,11 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         "brute": "maximal deflection of one load over every vertex, brute force",
         "bounded": "the same by branch and bound (`max_displacement`, its grid built)",
         "restored": "the same with the mesh's deflection grid (restored from the entry)",
+        "fits": f"the contacts' {fits['n']} height fits alone (`fit_height`, largest "
+        f"n = {fits['largest']:,} vertices), replayed",
     }
+    if "fits_before" in t:
+        what["fits_before"] = f"the same by `{cfg.baseline.name}`'s `fit_height`"
     rows = [
         [
             desc,
@@ -1501,7 +1576,15 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         f"entry {entry_mb:.0f} MB, mesh arrays {own:.0f} MB. Warm load bit-identical to an "
         f"uncached one (every cached array, grids included): "
         f"{'yes' if identical else '**NO**'}. Branch-and-bound maximal deflection equal to "
-        f"the brute force's (value and vertex): {'yes' if same_max else '**NO**'}.\n"
+        f"the brute force's (value and vertex): {'yes' if same_max else '**NO**'}."
+        + (
+            f" Height fits against `{cfg.baseline.name}`'s: coefficients, offsets and "
+            f"residuals {'bit for bit' if fits['exact'] else '**NOT** bit for bit'}, "
+            f"covariances and sigma within {fits['rel']:.1e} relative."
+            if "rel" in fits
+            else ""
+        )
+        + "\n"
     )
     say(table(["load", "time", "vs floor", "peak MB (x mesh arrays)"], rows, "lrrr"))
     say()
@@ -1615,8 +1698,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--baseline",
         type=Path,
-        help="section 8: a source tree of an earlier fixstiff (git archive COMMIT | tar -x "
-        "-C DIR) whose cold mesh load is timed against this tree's (table 8a)",
+        help="sections 2 and 8: a source tree of an earlier fixstiff (git archive COMMIT | "
+        "tar -x -C DIR) whose start-up (2: the analytic and shipped-mesh examples), warm "
+        "and cold mesh loads and fits (8) are timed against this tree's in the same rounds",
     )
     parser.add_argument(
         "--cold-only",
