@@ -10,7 +10,7 @@ icospheres (the noisy-mesh tests' meshes, ``Tolerances.mesh_noise`` path include
 
 - the coefficients and everything made of them (gradient, Hessian, offset, residual) and
   the neighbourhoods are bit for bit the same; the variance-derived outputs (covariances,
-  ``sigma``, curvature standard errors) agree to 1e-12 relative (measured <= 1.4e-15);
+  ``sigma``, curvature standard errors) agree to 1e-12 relative (measured <= 1.0e-15);
 - every decision (Lepski's walk on the Hessian and on the slope, Goldenshluger-Lepski,
   the noise test, "flat") is the same, also at near ties: each decision's constant moved
   by bisection to within 1e-12 (relative) of where the reference's decision flips, the

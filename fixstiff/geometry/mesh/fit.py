@@ -102,9 +102,8 @@ def residual_trace(u: np.ndarray, wts: np.ndarray) -> float:
     wts : (n,) float
         The weights ``w_i``.
     """
-    uw = u * wts[:, None]
-    k = u.T @ u
-    return float(wts.sum() - 2.0 * np.einsum("ij,ij->", uw, u) + np.einsum("ij,ij->", k, u.T @ uw))
+    g = u.T @ (u * wts[:, None])  # U_1^T W U_1, whose trace is sum_i w_i |u_i|^2
+    return float(wts.sum() - 2.0 * np.trace(g) + np.vdot(u.T @ u, g))
 
 
 def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> dict | None:
@@ -156,7 +155,8 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     # unbiased noise variance of a weighted fit: E[r^T W r] = var * tr(M^T W M), M = I - A P,
     # from the design's singular vectors, no n x n matrix (:func:`residual_trace`)
     gram = pinv @ pinv.T
-    var = float(wts @ resid**2) / residual_trace(u[:n], wts)
+    rss = float(wts @ resid**2)
+    var = rss / residual_trace(u[:n], wts)
     cov = var * gram
     # h = radius * f(u / radius, v / radius): h_uu = f_ss / radius etc.
     jac = jac0 / radius
@@ -166,11 +166,11 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
         # h_u = f_s: slopes are scale-free (terms 1 and 2 are u and v)
         "gradient": (float(coef[1]), float(coef[2])),
         "gradient_cov": cov[1:3, 1:3].copy(),
-        "hessian": tuple(float(h) for h in hess),
+        "hessian": tuple(hess.tolist()),
         "hessian_cov": hcov,
         "sigma": float(np.sqrt(np.max(np.diag(hcov)))),
         "offset": float(coef[0] * radius),
-        "residual": float(math.sqrt(wts @ resid**2 / wts.sum()) * radius),
+        "residual": math.sqrt(rss / float(wts.sum())) * radius,
         "radius": float(radius),
         "n_vertices": n,
         "degree": degree,
