@@ -534,11 +534,11 @@ class PartMesh:
         joins &= self._normals[near] @ n0 >= cos_window
         allowed = near[joins]
         open_ = self._mask  # scratch, all-False between calls: may join, not yet reached
-        open_[allowed] = True
-        open_[face] = False
         kept = [np.array([face])]
         frontier = kept[0]
         try:
+            open_[allowed] = True
+            open_[face] = False
             while len(frontier):
                 nb = self._neighbour[frontier].ravel()
                 nb = nb[nb >= 0]
