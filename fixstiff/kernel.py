@@ -16,7 +16,6 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.geometry.surface import tangent_bases
 from fixstiff.linalg import (
     cross,
     dof_indices,
@@ -250,7 +249,7 @@ def build(
     K_g = np.zeros((n, n)) if K_g is None else np.asarray(K_g, float)
     bases = None  # the normals' tangent bases, shared by the plan, tilt and tangent rows
     if not cs.planar:
-        bases = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
+        bases = cs.tangent
     return Kernel(
         cs=cs,
         planar=cs.planar,
@@ -283,7 +282,7 @@ def tangent_rows(cs: ContactSet, bases: np.ndarray | None = None) -> np.ndarray:
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
     elif bases is None:
-        T = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
+        T = cs.tangent
     else:
         T = bases
     return np.concatenate([T, cross(cs.p[..., None, :], T)], axis=-1)

@@ -301,3 +301,16 @@ def test_overridden_fixels_take_the_per_fixel_path(scalar):
     assert bulk.surface[0].source == "shape:ellipsoid"
     scalar()
     _same(bulk, contacts.build(fixture))
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_contact_set_tangent_is_the_normals_bases_to_the_bit(shape):
+    """build() hands its Hertz solve's tangent bases to the kernel (ContactSet.tangent):
+    tangent_bases of the normals themselves, and recomputed for a replaced contact set."""
+    from fixstiff.geometry.surface import tangent_bases
+
+    cs = contacts.build(_variant(np.random.default_rng(5), shape, 9))
+    assert np.array_equal(cs.tangent, tangent_bases(cs.N))
+    flipped = dataclasses.replace(cs, N=-cs.N)
+    assert np.array_equal(flipped.tangent, tangent_bases(-cs.N))
+    assert not np.array_equal(flipped.tangent, cs.tangent)

@@ -6,6 +6,8 @@ same per-entry stopping rule, the AGM with elliptic_ke's stopping rule, beta and
 axes factor through libm's pow as the scalar's ``**``), so it agrees with it to the bit
 (seen: every entry identical); the tests allow 1e-13 relative."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -220,3 +222,20 @@ def test_contact_ellipses_are_the_per_contact_semi_axes_and_pressures():
             assert p0[j] == float(g.max_pressure(delta[j]))
         else:
             assert p0[j] == 0.0
+
+
+def test_given_tangent_bases_change_no_bit():
+    """hertz_many(bases=...) (the contact set's shared bases) gives what it computes
+    itself, bad entries (not finite, zero normal) included."""
+    from fixstiff.geometry.surface import tangent_bases
+
+    rng = np.random.default_rng(23)
+    LA, LB, N, E = random_contacts(200, rng)
+    N[3] = np.nan
+    N[7] = 0.0
+    with np.errstate(invalid="ignore"):
+        T = tangent_bases(N)
+    own, given = hertz_many(LA, LB, N, E), hertz_many(LA, LB, N, E, bases=T)
+    assert not own.ok[3] and not own.ok[7]
+    for f in dataclasses.fields(own):
+        assert np.array_equal(getattr(own, f.name), getattr(given, f.name), equal_nan=True)

@@ -8,12 +8,19 @@ This is the preload-independent half of the pipeline; :mod:`fixstiff.analysis` a
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from fixstiff.errors import ContactError, GeometryError, MaterialError
 from fixstiff.geometry.shapes import Shape
-from fixstiff.geometry.surface import ManyPoints, SurfacePoint, curvature_matrix, tangent_basis
+from fixstiff.geometry.surface import (
+    ManyPoints,
+    SurfacePoint,
+    curvature_matrix,
+    tangent_bases,
+    tangent_basis,
+)
 from fixstiff.mechanics import contact_models
 from fixstiff.mechanics.hertz import (
     HertzGeometry,
@@ -110,6 +117,14 @@ class ContactSet:
     pad_size: np.ndarray
     pad_axis: np.ndarray
     pad_lever: tuple[np.ndarray | None, ...]
+
+    @cached_property
+    def tangent(self) -> np.ndarray:
+        """(..., k, 2, 3) float -- the normals' tangent bases
+        (:func:`fixstiff.geometry.surface.tangent_bases`), computed once and shared by the
+        Hertz geometry, the overlap Hessians' plan and the tilt and tangent rows
+        (:func:`build` fills it with the bases its Hertz solve used)."""
+        return tangent_bases(self.N).reshape(self.N.shape[:-1] + (2, 3))
 
     @property
     def frictional(self) -> np.ndarray:
@@ -627,6 +642,7 @@ def _law(
     tol: Tolerances,
     pad_k: np.ndarray,
     line_c: np.ndarray,
+    bases: np.ndarray,
 ):
     """Stiffness laws F = c delta^p per contact: a pad's flat punch or a cylinder's
     Palmgren law (unless the linear or power model gives it a stiffness), Hertz, or the
@@ -641,7 +657,7 @@ def _law(
         and not np.isfinite(line_c[i])
         for i, (fx, pad) in enumerate(zip(fixture.fixels, pads))
     ]
-    many = _hertz_many(fixture, surfaces, L_A, L_B, tol, np.flatnonzero(point))
+    many = _hertz_many(fixture, surfaces, L_A, L_B, tol, np.flatnonzero(point), bases)
     for i, (fx, sp) in enumerate(zip(fixture.fixels, surfaces)):
         if pads[i] and (fixture.model == "hertz" or fx.stiffness is None):
             c[i], p[i] = pad_k[i], 1.0
@@ -680,13 +696,13 @@ def _law(
 
 
 def _hertz_many(
-    fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, index: np.ndarray
+    fixture: Fixture, surfaces, L_A, L_B, tol: Tolerances, index: np.ndarray, bases: np.ndarray
 ) -> dict[int, HertzGeometry]:
     """The Hertz geometry of the point contacts ``index`` at once (:func:`hertz_many`, the
     scalar :func:`hertz_geometry` to the bit), by fixel; the contacts off its branch are
     left out (the caller's scalar solve answers or names what is wrong), and so are all of
     them when a fixel's material has no effective modulus (the caller raises that
-    fixel's MaterialError in fixel order)."""
+    fixel's MaterialError in fixel order); ``bases``: the normals' tangent bases (k, 2, 3)."""
     if len(index) < 2:  # one contact: the scalar solve is as fast
         return {}
     try:
@@ -694,7 +710,7 @@ def _hertz_many(
     except MaterialError:
         return {}
     N = np.array([surfaces[i].normal for i in index])
-    hz = hertz_many(L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol)
+    hz = hertz_many(L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol, bases=bases[index])
     return {int(i): hz.geometry(j) for j, i in enumerate(index) if hz.ok[j]}
 
 
@@ -787,9 +803,10 @@ def build(
             L_A[i] = np.outer(across, across) / fx.tip.cylinder_radius
     if not fixture.planar and fixture.model != "hertz":
         _check_point_contacts(fixture, surfaces, L_A, L_B)
-    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pads.normal, line_c)
+    bases = tangent_bases(N)  # once: Hertz, the kernel's plan, tilt and tangent rows
+    law, hz = _law(fixture, surfaces, L_A, L_B, tol, pads.normal, line_c, bases)
     mu, g_star, k_t = friction_laws(fixture)
-    return ContactSet(
+    cs = ContactSet(
         names=tuple(fx.name for fx in fixture.fixels),
         surface=tuple(surfaces),
         p=p,
@@ -816,3 +833,5 @@ def build(
         pad_axis=pads.axis,
         pad_lever=pads.lever,
     )
+    cs.__dict__["tangent"] = bases  # the cached_property's slot: tangent_bases(N) itself
+    return cs

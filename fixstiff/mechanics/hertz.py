@@ -485,6 +485,7 @@ def hertz_many(
     E_star: np.ndarray,
     *,
     xtol: float = DEFAULT.eccentricity_xtol,
+    bases: np.ndarray | None = None,
 ) -> HertzMany:
     """:func:`hertz_geometry` of many contacts as arrays (eqs. 3-4): the batched relative
     curvature, Newton's method for eq. (3) from Hamrock and Brewe's guess on all entries
@@ -499,6 +500,9 @@ def hertz_many(
         Contact normals.
     E_star : (...) float [Pa]
         Effective moduli.  The leading dimensions broadcast together.
+    bases : (..., 2, 3) float or None
+        The normals' :func:`fixstiff.geometry.surface.tangent_bases` when the caller has
+        them (:attr:`fixstiff.geometry.contacts.ContactSet.tangent`): not computed again.
 
     Returns
     -------
@@ -531,7 +535,12 @@ def hertz_many(
     LA = np.where(finite[:, None, None], LA, 0.0)
     LB = np.where(finite[:, None, None], LB, 0.0)
     # relative_curvature, batched
-    T = tangent_bases(Nv)
+    if bases is None:
+        T = tangent_bases(Nv)
+    else:  # the rows tangent_bases gives, the stand-in normal's where an input is bad
+        T = np.broadcast_to(_as_batch(bases, (2, 3), "bases"), lead + (2, 3)).reshape(-1, 2, 3)
+        if not finite.all():
+            T = np.where(finite[:, None, None], T, tangent_bases(Nv))
     Tt = np.swapaxes(T, -1, -2)
     L2 = T @ (LA + LB) @ Tt
     kappa, vec = np.linalg.eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
