@@ -9,6 +9,7 @@ kernel (:mod:`fixstiff.kernel`) evaluated with a batch of one -- the same code t
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -361,7 +362,9 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
         chi = curvature_indicator(r_A, r_B, scaling)
     out = []
     k_tilt = _tilt_springs(cs, df)
-    tilts = not cs.planar and bool(np.any(cs.pads | cs.lines))
+    # the contact set's per-contact masks once, not per contact (each is a few numpy calls)
+    pads, lines, frictional = cs.pads.tolist(), cs.lines.tolist(), cs.frictional.tolist()
+    tilts = not cs.planar and (any(pads) or any(lines))
     rows = tilt_rows(cs.N, cs.line_axis, cs.pad_axis)[:, :, 3:] if tilts else None
     # the Hertz contacts' ellipses and pressures in one pass, not one call per contact
     hertz = [i for i, hz in enumerate(cs.hertz or ()) if hz is not None]
@@ -370,15 +373,22 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
         assert cs.hertz is not None
         ab, p_max = contact_ellipses(tuple(cs.hertz[i] for i in hertz), delta[hertz])
         ellipse = {i: (ab[j], float(p_max[j])) for j, i in enumerate(hertz)}
+    yields: dict[int, float | None] = {}  # first-yield pressure by fixel material
+    forces, gamma, overlap, stiff = (
+        v.tolist() for v in (pre.forces, pre.gamma, np.asarray(delta, float), np.asarray(df))
+    )
     for i, sp in enumerate(cs.surface):
         axes = dirs = p0 = py = None
-        tilting = not cs.planar and bool(cs.pads[i] or cs.lines[i])
+        tilting = not cs.planar and (pads[i] or lines[i])
         hz = None if cs.hertz is None else cs.hertz[i]
         if hz is not None:
             axes, p0 = ellipse[i]
             dirs = hz.directions
-            py = first_yield_pressure(fixture.fixels[i].material, fixture.part.material)
-        elif cs.lines[i]:
+            material = fixture.fixels[i].material
+            if id(material) not in yields:
+                yields[id(material)] = first_yield_pressure(material, fixture.part.material)
+            py = yields[id(material)]
+        elif lines[i]:
             p0, py = line_pressure(fixture, cs, i, float(pre.forces[i]))
         out.append(
             ContactResult(
@@ -387,10 +397,10 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
                 normal=sp.normal,
                 part_radii=sp.radii,
                 tip_radii=cs.tip_radii[i],
-                force=float(pre.forces[i]),
-                gamma=float(pre.gamma[i]),
-                overlap=float(delta[i]),
-                stiffness=float(df[i]),
+                force=forces[i],
+                gamma=gamma[i],
+                overlap=overlap[i],
+                stiffness=stiff[i],
                 semi_axes=axes,
                 axis_directions=dirs,
                 max_pressure=p0,
@@ -401,7 +411,7 @@ def _contact_results(fixture, cs, pre, delta, df, scaling, k_t) -> tuple[Contact
                 role=cs.roles[i],
                 tip_type=str(fixture.fixels[i].tip.kind),
                 tilt_stiffness=float(_tilt_reported(cs, k_tilt, i)) if tilting else None,
-                tangential_stiffness=float(k_t[i]) if cs.frictional[i] else None,
+                tangential_stiffness=float(k_t[i]) if frictional[i] else None,
                 tilt_stiffnesses=k_tilt[i].copy() if tilting else None,
                 tilt_axes=rows[i].copy() if tilting and rows is not None else None,
             )
@@ -471,8 +481,10 @@ def hertz_size_ratio(contact: ContactResult, l_c: float) -> float | None:
     """
     if contact.semi_axes is None:
         return None
-    radii = np.abs(np.r_[contact.part_radii, contact.tip_radii])
-    return float(contact.semi_axes[0] / min(radii.min(), l_c))
+    # floats, not a 4-element array (~4 us of numpy per contact): the same min, NaN-first
+    radii = [abs(r) for r in contact.part_radii.tolist() + contact.tip_radii.tolist()]
+    smallest = math.nan if any(r != r for r in radii) else min(radii)
+    return float(contact.semi_axes[0] / min(smallest, l_c))
 
 
 def _tilt_springs(cs: ContactSet, df: np.ndarray) -> np.ndarray:
