@@ -239,3 +239,16 @@ def test_given_tangent_bases_change_no_bit():
     assert not own.ok[3] and not own.ok[7]
     for f in dataclasses.fields(own):
         assert np.array_equal(getattr(own, f.name), getattr(given, f.name), equal_nan=True)
+
+
+def test_overflowing_curvatures_are_not_ok_and_warn_nothing():
+    """The relative curvature's eigenproblem is LAPACK's call without numpy.linalg's
+    checks: curvatures whose products overflow give NaN there, and the entry goes to the
+    scalar hertz_geometry (which raises for it), with no RuntimeWarning on the way."""
+    rng = np.random.default_rng(24)
+    LA, LB, N, E = random_contacts(5, rng)
+    LA[2] *= 1e306
+    h = hertz_many(LA, LB, N, E)
+    assert not h.ok[2] and h.ok[[0, 1, 3, 4]].all()
+    assert np.isnan(h.c[2]) and np.isnan(h.radii[2]).all()
+    assert assert_matches_scalar(LA, LB, N, E, h) == 4

@@ -23,6 +23,7 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.surface import tangent_bases, tangent_basis
+from fixstiff.linalg import eigh
 from fixstiff.numerics import (
     SMALL_BATCH,
     bracketed_root,
@@ -520,64 +521,69 @@ def hertz_many(
     Nv = _as_batch(N, (3,), "N")
     E = np.asarray(E_star, dtype=float)
     lead = np.broadcast_shapes(LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape)
-    LA = np.broadcast_to(LA, lead + (3, 3)).reshape(-1, 3, 3)
-    LB = np.broadcast_to(LB, lead + (3, 3)).reshape(-1, 3, 3)
-    Nv = np.broadcast_to(Nv, lead + (3,)).reshape(-1, 3)
-    E = np.broadcast_to(E, lead).reshape(-1)
-    finite = (
-        np.all(np.isfinite(LA), axis=(1, 2))
-        & np.all(np.isfinite(LB), axis=(1, 2))
-        & np.all(np.isfinite(Nv), axis=1)
-        & np.isfinite(E)
-        & np.any(Nv != 0.0, axis=1)
+    LA, LB, Nv, E = (  # broadcast only what needs it (each broadcast_to costs ~4 us)
+        (v if v.shape == lead + tail else np.broadcast_to(v, lead + tail)).reshape((-1,) + tail)
+        for v, tail in ((LA, (3, 3)), (LB, (3, 3)), (Nv, (3,)), (E, ()))
     )
-    Nv = np.where(finite[:, None], Nv, [0.0, 0.0, 1.0])
-    LA = np.where(finite[:, None, None], LA, 0.0)
-    LB = np.where(finite[:, None, None], LB, 0.0)
+    finite = (
+        np.isfinite(LA).all(axis=(1, 2))
+        & np.isfinite(LB).all(axis=(1, 2))
+        & np.isfinite(Nv).all(axis=1)
+        & np.isfinite(E)
+        & (Nv != 0.0).any(axis=1)
+    )
+    fine = bool(finite.all())
+    if not fine:  # stand-ins where an input is bad (their entries are not ok)
+        Nv = np.where(finite[:, None], Nv, [0.0, 0.0, 1.0])
+        LA = np.where(finite[:, None, None], LA, 0.0)
+        LB = np.where(finite[:, None, None], LB, 0.0)
     # relative_curvature, batched
     if bases is None:
         T = tangent_bases(Nv)
     else:  # the rows tangent_bases gives, the stand-in normal's where an input is bad
         T = np.broadcast_to(_as_batch(bases, (2, 3), "bases"), lead + (2, 3)).reshape(-1, 2, 3)
-        if not finite.all():
+        if not fine:
             T = np.where(finite[:, None, None], T, tangent_bases(Nv))
     Tt = np.swapaxes(T, -1, -2)
     L2 = T @ (LA + LB) @ Tt
-    kappa, vec = np.linalg.eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
     scale = np.maximum(
         np.maximum(np.abs(T @ LA @ Tt).max(axis=(1, 2)), np.abs(T @ LB @ Tt).max(axis=(1, 2))),
         1e-300,
     )
-    ok = finite & ~(kappa[:, 0] <= 1e-12 * scale)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # numpy.linalg.eigh's LAPACK call without its checks: where it fails (curvatures
+        # that overflow) kappa is NaN, the ratio below not finite and the entry not ok
+        kappa, vec = eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
+        ok = finite & ~(kappa[:, 0] <= 1e-12 * scale)
         radii = 1.0 / kappa
         ratio = np.where(ok, radii[:, 0] / radii[:, 1], 2.0)
-    directions = np.swapaxes(Tt @ vec, -1, -2)
-    ok &= np.isfinite(ratio) & (ratio >= 1.0)
-    # eccentricity: circular, Newton's branch, or left to the scalar
-    circular = ok & (ratio - 1.0 <= 4 * np.finfo(float).eps)
-    newton = ok & ~circular & (ratio < _LARGE_RATIO)
-    m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
-    ok &= circular | (newton & conv)
-    m = np.where(circular, 0.0, m_n)
-    m = np.where(ok, m, 0.5)  # stand-ins, reset to NaN at the end
-    m1 = 1.0 - m
-    big_k, big_e = elliptic_ke_many(m, m1)
-    with np.errstate(divide="ignore", invalid="ignore"):  # m = 0: the circular constants
-        k_minus_e = (big_k - big_e) / m
+        directions = np.swapaxes(Tt @ vec, -1, -2)
+        ok &= np.isfinite(ratio) & (ratio >= 1.0)
+        # eccentricity: circular, Newton's branch, or left to the scalar
+        circular = ok & (ratio - 1.0 <= 4 * np.finfo(float).eps)
+        newton = ok & ~circular & (ratio < _LARGE_RATIO)
+        m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
+        ok &= circular | (newton & conv)
+        m = np.where(circular, 0.0, m_n)
+        m = np.where(ok, m, 0.5)  # stand-ins, reset to NaN at the end
+        m1 = 1.0 - m
+        big_k, big_e = elliptic_ke_many(m, m1)
+        k_minus_e = (big_k - big_e) / m  # m = 0: the circular constants below
         d_minus_k = (big_e / m1 - big_k) / m
-    beta_ = np.where(circular, beta(0.0, 1.0), _beta_of(big_k, k_minus_e, d_minus_k, pow_many))
-    axes = np.where(
-        circular,
-        _axes_factor(0.0, 1.0),
-        _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many),
-    )
-    radii = np.where(ok[:, None], radii, 1.0)  # stand-ins, reset to NaN at the end
+        beta_ = _beta_of(big_k, k_minus_e, d_minus_k, pow_many)
+        axes = _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many)
+    if circular.any():
+        beta_ = np.where(circular, beta(0.0, 1.0), beta_)
+        axes = np.where(circular, _axes_factor(0.0, 1.0), axes)
+    every = bool(ok.all())
+    if not every:
+        radii = np.where(ok[:, None], radii, 1.0)  # stand-ins, reset to NaN at the end
     r_e = np.sqrt(radii[:, 0] * radii[:, 1])
     c = _force_coefficient(beta_, E, r_e)
 
     def out(v: np.ndarray) -> np.ndarray:
-        v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+        if not every:
+            v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
         return v.reshape(lead + v.shape[1:])
 
     return HertzMany(
