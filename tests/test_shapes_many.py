@@ -257,3 +257,16 @@ def test_ellipsoid_small_batch_is_the_scalar_locate_to_the_bit(semi_axes):
             assert np.array_equal(many.radii[i], sp.radii)
             assert np.array_equal(many.directions[i], sp.directions)
             assert many.distance[i] == sp.distance
+
+
+def test_bracket_upper_ends_are_the_scalar_robust_lengths_to_the_bit():
+    """The small batch's bracket ends, computed for all points at once, are each point's
+    ``_robust_length(n) - 1`` (0 inside), as the scalar Newton iterate takes them."""
+    from fixstiff.geometry.shapes import _robust_length, _upper_ends
+
+    rng = np.random.default_rng(31)
+    n = rng.normal(size=(4000, 3)) * np.exp(rng.uniform(-30, 30, size=(4000, 1)))
+    n[:5] = 0.0
+    g = rng.uniform(-1, 1, 4000)
+    ref = [0.0 if gi < 0.0 else _robust_length(ni) - 1.0 for ni, gi in zip(n, g)]
+    assert np.array_equal(_upper_ends(n, g), ref)

@@ -35,6 +35,7 @@ from fixstiff.geometry.surface import (
     tangent_bases,
     tangent_basis,
 )
+from fixstiff.linalg import eigh
 from fixstiff.numerics import SMALL_BATCH, pow_many
 from fixstiff.tolerances import DEFAULT
 from fixstiff.vocabulary import ShapeType
@@ -526,16 +527,17 @@ class Ellipsoid(Shape):
         g = (z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1] + z[:, 2] * z[:, 2]) - 1.0
         r = (e / e[-1]) ** 2
         if len(p) < SMALL_BATCH:  # the scalar iteration per point: the same root, faster
-            # Newton per point in floats, the polish of all of them in one array pass
-            it = [_newton_iterate(r, zi, gi) for zi, gi in zip(z, g.tolist())]
-            newton = np.array([x is not None for x in it])
-            s = np.array(
-                [
-                    _bisect_root(r, zi, gi) if x is None else x
-                    for x, zi, gi in zip(it, z, g.tolist())
-                ]
-            )
-            s[newton] = _polish_many(r * z[newton], r, s[newton])
+            # Newton and the polish per point in floats (for a handful of points the
+            # array polish's ~25 numpy calls cost more than 2-3 evaluations of G each),
+            # the bracket's ends of all points at once
+            n = r * z
+            rl = r.tolist()
+            roots = []
+            for ni, zi, gi, hi in zip(n.tolist(), z, g.tolist(), _upper_ends(n, g).tolist()):
+                terms = tuple(zip(ni, rl))
+                it = _newton_steps(terms, float(zi[-1]) - 1.0, hi)
+                roots.append(_bisect_root(r, zi, gi) if it is None else _polish(terms, it))
+            s = np.array(roots)
         else:
             s, converged = _newton_roots(r, z, g)
             ok &= converged | (g == 0.0)
@@ -588,7 +590,9 @@ def _principal_many(shape_op: np.ndarray, normal: np.ndarray) -> tuple[np.ndarra
     and directions (k, 2, 3), by the same operations batched (stacked matmul, eigh)."""
     t = tangent_bases(normal)
     m = t @ shape_op @ np.swapaxes(t, -1, -2)
-    kappa, vecs = np.linalg.eigh(0.5 * (m + np.swapaxes(m, -1, -2)))
+    # numpy.linalg.eigh's LAPACK call without its checks (~5 us): locate_many's shape
+    # operators are finite (stand-ins where a point is bad)
+    kappa, vecs = eigh(0.5 * (m + np.swapaxes(m, -1, -2)))
     # argsort(-|kappa|) of two: swap only when the second is strictly larger (it is stable)
     swap = np.abs(kappa[:, 1]) > np.abs(kappa[:, 0])
     kappa = np.where(swap[:, None], kappa[:, ::-1], kappa)
@@ -1009,8 +1013,12 @@ def _newton_iterate(r: np.ndarray, z: np.ndarray, g: float) -> float | None:
     bisection takes over (an iterate out of the bracket, no settling)."""
     n = r * z
     s1 = 0.0 if g < 0.0 else _robust_length(n) - 1.0
-    terms = tuple(zip(n.tolist(), r.tolist()))
-    s = float(z[-1]) - 1.0
+    return _newton_steps(tuple(zip(n.tolist(), r.tolist())), float(z[-1]) - 1.0, s1)
+
+
+def _newton_steps(terms: tuple[tuple[float, float], ...], s: float, s1: float) -> float | None:
+    """:func:`_newton_iterate`'s iteration in floats from ``s`` in the bracket ``[s, s1]``
+    (``terms``: the pairs (n_i, r_i))."""
     for _ in range(_MAX_NEWTON):
         Gs, dG = -1.0, 0.0
         for ni, ri in terms:
@@ -1106,6 +1114,15 @@ def _G_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     return ((t[..., 0] + t[..., 1]) + t[..., 2]) - 1.0
 
 
+def _upper_ends(n: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """(k,) -- the right ends ``|n| - 1`` of Eberly's brackets (0 inside, ``g < 0``), as
+    :func:`_robust_length` computes them per point (``_norms`` sums as its
+    ``np.linalg.norm`` does), for ``n = r z`` (k, 3)."""
+    mx = np.max(np.abs(n), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(g < 0.0, 0.0, np.where(mx == 0.0, 0.0, mx * _norms(n / mx[:, None])) - 1.0)
+
+
 def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`_newton_root` of k entries at once: ``r`` (3,) the shape's, ``z`` (k, 3) and
     ``g`` (k,) the points'.  Every entry takes the same operations as the scalar
@@ -1115,9 +1132,7 @@ def _newton_roots(r: np.ndarray, z: np.ndarray, g: np.ndarray) -> tuple[np.ndarr
     n = r * z
     k = len(g)
     s = z[:, -1] - 1.0
-    mx = np.max(np.abs(n), axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s1 = np.where(g < 0.0, 0.0, np.where(mx == 0.0, 0.0, mx * _norms(n / mx[:, None])) - 1.0)
+    s1 = _upper_ends(n, g)
     ok = np.ones(k, dtype=bool)
     # the entries still iterating, compacted (idx: where they are in the output)
     idx = np.arange(k)

@@ -156,22 +156,21 @@ def _norms(v: np.ndarray) -> np.ndarray:
 
 def tangent_bases(normals: np.ndarray) -> np.ndarray:
     """(k, 2, 3) -- :func:`tangent_basis` of each of k normals (k, 3) in one pass, to the
-    bit (the same operations on whole columns)."""
+    bit (the same operations on whole columns, written into one array: ``np.stack`` costs
+    ~4 us a call on a handful of rows)."""
     N = np.asarray(normals, dtype=float).reshape(-1, 3)
     n = N / _norms(N)[:, None]
-    zero = np.zeros(len(n))
-    t1 = np.where(
-        (np.abs(n[:, 0]) < 0.9)[:, None],
-        np.stack([zero, -n[:, 2], n[:, 1]], axis=-1),
-        np.stack([n[:, 2], zero, -n[:, 0]], axis=-1),
-    )
-    t1 = t1 / _norms(t1)[:, None]
-    t2 = np.stack(
-        [
-            n[:, 1] * t1[:, 2] - n[:, 2] * t1[:, 1],
-            n[:, 2] * t1[:, 0] - n[:, 0] * t1[:, 2],
-            n[:, 0] * t1[:, 1] - n[:, 1] * t1[:, 0],
-        ],
-        axis=-1,
-    )
-    return np.stack([t1, t2], axis=1)
+    n0, n1, n2 = n[:, 0], n[:, 1], n[:, 2]
+    out = np.empty((len(n), 2, 3))
+    t1 = out[:, 0]
+    # helper x crossed with n, [0, -n2, n1]; helper y's [n2, 0, -n0] where |n0| >= 0.9
+    x = np.abs(n0) < 0.9
+    t1[:, 0] = np.where(x, 0.0, n2)
+    t1[:, 1] = np.where(x, -n2, 0.0)
+    t1[:, 2] = np.where(x, n1, -n0)
+    t1 /= _norms(t1)[:, None]
+    a0, a1, a2 = t1[:, 0], t1[:, 1], t1[:, 2]
+    out[:, 1, 0] = n1 * a2 - n2 * a1
+    out[:, 1, 1] = n2 * a0 - n0 * a2
+    out[:, 1, 2] = n0 * a1 - n1 * a0
+    return out

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import ContactError
-from fixstiff.linalg import cross, hat, pack, packed_indices, sym, tangent_inverse
+from fixstiff.linalg import cross, eigh, hat, pack, packed_indices, sym, tangent_inverse
 
 
 def grad_delta(p: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -164,7 +164,9 @@ def tangent_hessian(
     lead = p.shape[:-1]
     T0 = (tangent_bases(N) if bases is None else bases).reshape(lead + (2, 3))
     T0t = np.swapaxes(T0, -1, -2)
-    alpha, R = np.linalg.eigh(T0 @ L_A @ T0t)  # principal frame of the fingertip
+    # the principal frame of the fingertip; numpy.linalg.eigh's LAPACK call without its
+    # checks: the contacts' L_A passed them in Hertz's or the point-contact check already
+    alpha, R = eigh(T0 @ L_A @ T0t)
     T = np.swapaxes(R, -1, -2) @ T0
     Tt = np.swapaxes(T, -1, -2)
     b = T @ L_B @ Tt
