@@ -39,6 +39,8 @@ _SERIES_M = 0.05
 _LARGE_RATIO = 50.0
 # Newton's iterations for eq. (3) (from Hamrock-Brewe's guess: 3-5 to 1e-14).
 _MAX_NEWTON = 30
+# A ratio within 4 eps of 1 is a circular contact (m = 0).
+_CIRCULAR = 4 * float(np.finfo(float).eps)
 
 
 @lru_cache(maxsize=1)
@@ -150,7 +152,7 @@ def eccentricity(
             value=ratio,
             expected="radii of real bodies",
         )
-    if ratio - 1.0 <= 4 * np.finfo(float).eps:
+    if ratio - 1.0 <= _CIRCULAR:
         return 0.0, 1.0
     if ratio < _LARGE_RATIO:
         m_newton = _newton_eccentricity(ratio, xtol)
@@ -176,11 +178,15 @@ def beta(m: float, m1: float) -> float:
     return float(_beta_of(*_elliptic_parts(m, m1), pow))
 
 
-def _beta_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+def _beta_of(
+    big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any, phi4_over_e: Any = None
+) -> Any:
     """The arithmetic of :func:`beta` from K, (K - E)/m, (E/m1 - K)/m; ``power`` is
     Python's ``pow`` for floats, :func:`fixstiff.numerics.pow_many` for arrays (libm's
-    pow either way, so the two agree to the bit)."""
-    phi4_over_e = power(k_minus_e * d_minus_k, 0.25)  # Phi^(1/4) / e, finite at e = 0
+    pow either way, so the two agree to the bit); ``phi4_over_e``: the first step's
+    ``power(k_minus_e * d_minus_k, 0.25)`` when the caller has it."""
+    if phi4_over_e is None:  # Phi^(1/4) / e, finite at e = 0
+        phi4_over_e = power(k_minus_e * d_minus_k, 0.25)
     return np.pi * phi4_over_e / (np.sqrt(2.0) * power(big_k, 1.5))
 
 
@@ -189,9 +195,13 @@ def _axes_factor(m: float, m1: float) -> float:
     return float(_axes_factor_of(*_elliptic_parts(m, m1), pow))
 
 
-def _axes_factor_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+def _axes_factor_of(
+    big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any, phi4_over_e: Any = None
+) -> Any:
     """The arithmetic of :func:`_axes_factor`, for floats or arrays (as :func:`_beta_of`)."""
-    return power(k_minus_e * d_minus_k, 0.25) / np.sqrt(big_k)
+    if phi4_over_e is None:
+        phi4_over_e = power(k_minus_e * d_minus_k, 0.25)
+    return phi4_over_e / np.sqrt(big_k)
 
 
 def _force_coefficient(beta: Any, E_star: Any, r_e: Any) -> Any:
@@ -520,7 +530,8 @@ def hertz_many(
     LB = _as_batch(L_B, (3, 3), "L_B")
     Nv = _as_batch(N, (3,), "N")
     E = np.asarray(E_star, dtype=float)
-    lead = np.broadcast_shapes(LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape)
+    shapes = {LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape}
+    lead = shapes.pop() if len(shapes) == 1 else np.broadcast_shapes(*shapes)
     LA, LB, Nv, E = (  # broadcast only what needs it (each broadcast_to costs ~4 us)
         (v if v.shape == lead + tail else np.broadcast_to(v, lead + tail)).reshape((-1,) + tail)
         for v, tail in ((LA, (3, 3)), (LB, (3, 3)), (Nv, (3,)), (E, ()))
@@ -541,7 +552,10 @@ def hertz_many(
     if bases is None:
         T = tangent_bases(Nv)
     else:  # the rows tangent_bases gives, the stand-in normal's where an input is bad
-        T = np.broadcast_to(_as_batch(bases, (2, 3), "bases"), lead + (2, 3)).reshape(-1, 2, 3)
+        T = _as_batch(bases, (2, 3), "bases")
+        if T.shape != lead + (2, 3):
+            T = np.broadcast_to(T, lead + (2, 3))
+        T = T.reshape(-1, 2, 3)
         if not fine:
             T = np.where(finite[:, None, None], T, tangent_bases(Nv))
     Tt = np.swapaxes(T, -1, -2)
@@ -560,7 +574,7 @@ def hertz_many(
         directions = np.swapaxes(Tt @ vec, -1, -2)
         ok &= np.isfinite(ratio) & (ratio >= 1.0)
         # eccentricity: circular, Newton's branch, or left to the scalar
-        circular = ok & (ratio - 1.0 <= 4 * np.finfo(float).eps)
+        circular = ok & (ratio - 1.0 <= _CIRCULAR)
         newton = ok & ~circular & (ratio < _LARGE_RATIO)
         m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
         ok &= circular | (newton & conv)
@@ -570,8 +584,10 @@ def hertz_many(
         big_k, big_e = elliptic_ke_many(m, m1)
         k_minus_e = (big_k - big_e) / m  # m = 0: the circular constants below
         d_minus_k = (big_e / m1 - big_k) / m
-        beta_ = _beta_of(big_k, k_minus_e, d_minus_k, pow_many)
-        axes = _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many)
+        # Phi^(1/4) / e once: beta and the axes factor both start from it
+        phi4 = pow_many(k_minus_e * d_minus_k, 0.25)
+        beta_ = _beta_of(big_k, k_minus_e, d_minus_k, pow_many, phi4)
+        axes = _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many, phi4)
     if circular.any():
         beta_ = np.where(circular, beta(0.0, 1.0), beta_)
         axes = np.where(circular, _axes_factor(0.0, 1.0), axes)
