@@ -122,4 +122,66 @@ def test_newton_eccentricity_is_the_bracketed_root(ratio):
     # each root is within the resolution 8 eps ratio / f' (and a float of m) of the true one
     resolution = 8 * eps * ratio / slope + ulp
     assert abs(m - m_brent) <= xtol * m_brent + 2 * resolution
-    assert abs(radius_ratio(m, 1.0 - m) - ratio) <= slope * resolution
+    # |f| at the root is eq. (3)'s evaluation noise, not 8 eps: measured 4-50 eps of the
+    # ratio from m = 0.8 down to 0.07 (radius_ratio at 600 floats around m against its
+    # tangent); over 3000 random ratios Newton's residual is at most 53 eps (68 eps from
+    # Hamrock and Brewe's start, before branch `contacts4`)
+    assert abs(radius_ratio(m, 1.0 - m) - ratio) <= 64 * eps * ratio
+
+
+def _bisected_root(ratio):
+    """eq. (3)'s root by bisection on [0, 1) down to adjacent floats: the reference."""
+    lo, hi = 0.0, 1.0 - 1e-12
+    while True:
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            return mid
+        if radius_ratio(mid, 1.0 - mid) < ratio:
+            lo = mid
+        else:
+            hi = mid
+
+
+def test_eccentricity_start_is_within_3e_9_of_the_root():
+    """Newton's start for eq. (3) (docs/equations.md "A closer start for eq. (3)") over
+    the Newton branch's ratios, against bisection: within 3e-9 (the fit's 2.3e-9)."""
+    from fixstiff.mechanics.hertz import _eccentricity_start
+
+    rng = np.random.default_rng(41)
+    ratios = np.exp(rng.uniform(np.log(1.03), np.log(50.0), 400))
+    for r in np.r_[ratios, 1.03, 50.0]:
+        ref = _bisected_root(r)
+        assert abs(_eccentricity_start(r) - ref) <= 3e-9 * ref
+
+
+def test_eccentricity_start_fit_is_the_least_squares_fit_of_the_roots():
+    """The fit's coefficients are what docs/equations.md says: the degree-10 Chebyshev
+    least-squares fit of h(u) = -ln(1 - m)/u at 64 Chebyshev nodes of [ln 1.03, ln 50]."""
+    from fixstiff.mechanics.hertz import _START_FIT, _START_U
+
+    lo, hi = _START_U
+    x = np.cos(np.pi * (np.arange(64) + 0.5) / 64)
+    u = x * (hi - lo) / 2 + (hi + lo) / 2
+    h = [-np.log1p(-_bisected_root(np.exp(ui))) / ui for ui in u]
+    fit = np.polynomial.chebyshev.chebfit(x, h, 10)
+    np.testing.assert_allclose(_START_FIT, fit, rtol=0, atol=1e-12)
+
+
+def test_newton_from_the_start_takes_two_evaluations(monkeypatch):
+    """From within 3e-9 the first step leaves ~1e-17 (quadratic convergence), so the
+    second step stops the iteration (below xtol m); at the round-off floor of eq. (3)
+    (m ~ 0.07-0.2, where its evaluation is 10-50 eps noisy) the steps after the first are
+    noise, and the iteration stops when they no longer shrink: 3-5 evaluations (Hamrock
+    and Brewe's start took 4-5 everywhere)."""
+    from fixstiff.mechanics import hertz
+
+    calls: list[float] = []
+    real = hertz._ratio_and_slope
+    monkeypatch.setattr(hertz, "_ratio_and_slope", lambda m: calls.append(m) or real(m))
+    counts = []
+    for r in np.geomspace(1.05, 49.9, 400):
+        calls.clear()
+        if hertz._newton_eccentricity(float(r), 1e-14) is not None:
+            assert 2 <= len(calls) <= 5, (r, len(calls))
+            counts.append(len(calls))
+    assert len(counts) > 380 and np.mean(np.array(counts) == 2) >= 0.95

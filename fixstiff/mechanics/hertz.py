@@ -37,10 +37,28 @@ from fixstiff.tolerances import DEFAULT
 _SERIES_M = 0.05
 # Ratios r1/r2 above this are solved for log(m1) instead of m (e very near 1).
 _LARGE_RATIO = 50.0
-# Newton's iterations for eq. (3) (from Hamrock-Brewe's guess: 3-5 to 1e-14).
+# Newton's iterations for eq. (3) (from _eccentricity_start: 2 to 1e-14, 3-5 at round-off).
 _MAX_NEWTON = 30
 # A ratio within 4 eps of 1 is a circular contact (m = 0).
 _CIRCULAR = 4 * float(np.finfo(float).eps)
+# Newton's start for eq. (3) (docs/equations.md "A closer start for eq. (3)"): Chebyshev
+# coefficients of h(u) = -ln(1 - m) / u, u = ln(ratio), over u in [ln 1.03, ln 50] (the
+# Newton branch), fitted by least squares to the bisection's roots at 64 Chebyshev nodes;
+# m = -expm1(-u h(u)) is then within 2.3e-9 (relative) of the root.
+_START_U = (math.log(1.03), math.log(50.0))
+_START_FIT = (
+    1.308053274432676,
+    -0.03126872346927688,
+    -0.004622996100732411,
+    0.0013466710489933342,
+    -6.534549960386787e-05,
+    -3.346173318534649e-05,
+    7.75582786053722e-06,
+    -7.330697639911303e-08,
+    -2.870374030002584e-07,
+    5.396740785330928e-08,
+    2.064751042113921e-09,
+)
 
 
 @lru_cache(maxsize=1)
@@ -102,10 +120,24 @@ def _ratio_and_slope_of(m: Any, m1: Any, big_k: Any, big_e: Any) -> tuple[Any, A
     return D / B, (dD * B - D * dB) / (B * B)
 
 
+def _eccentricity_start(ratio: float) -> float:
+    """Newton's first iterate for eq. (3): m = -expm1(-u h(u)), u = ln(ratio), h by
+    Clenshaw's recurrence over ``_START_FIT`` (within 2.3e-9 of the root for ratios in
+    [1.03, 50]; a start, so any error only costs Newton steps)."""
+    u = math.log(ratio)
+    lo, hi = _START_U
+    x = (2.0 * u - (lo + hi)) / (hi - lo)
+    b1 = b2 = 0.0
+    for c in _START_FIT[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + c, b1
+    return -math.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+
+
 def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
-    """m = e^2 solving eq. (3) by Newton's method from Hamrock and Brewe's approximation
-    ``a/b ~ 1.0339 ratio^0.636`` (J. Lubr. Technol. 105, 1983), for roots at
-    ``m >= _SERIES_M``; None (the caller brackets instead) for smaller ones, where f is
+    """m = e^2 solving eq. (3) by Newton's method from :func:`_eccentricity_start`
+    (docs/equations.md "A closer start for eq. (3)"), for roots at ``m >= _SERIES_M`` as
+    Hamrock and Brewe's approximation ``a/b ~ 1.0339 ratio^0.636`` (J. Lubr. Technol.
+    105, 1983) decides them; None (the caller brackets instead) for smaller ones, where f is
     too flat for m to be determined to xtol, or should an iterate leave ``[_SERIES_M, 1)``.
     Stops when a step is below ``xtol m``: the step after it would be below
     ``(xtol m)^2 f''/f'``, so m is the root to xtol -- or when a step no longer shrinks:
@@ -115,6 +147,8 @@ def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     m = 1.0 - (1.0339 * ratio**0.636) ** -2.0
     if m < 2.0 * _SERIES_M or _series_ratio() >= ratio:
         return None
+    # Hamrock and Brewe's guess decides the branch, as before; Newton starts closer
+    m = _eccentricity_start(ratio)
     last = math.inf
     for _ in range(_MAX_NEWTON):
         r, slope = _ratio_and_slope(m)
@@ -468,8 +502,9 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
         return np.array([0.5 if r is None else r for r in roots]), ok
     m = 1.0 - pow_many(1.0339 * pow_many(ratio, 0.636), -2.0)
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
-    m = np.where(ok, m, 0.5)  # stand-ins, never used
     idx = np.flatnonzero(ok)
+    m = np.full(len(m), 0.5)  # stand-ins, never used
+    m[idx] = [_eccentricity_start(x) for x in ratio[idx].tolist()]  # as the scalar starts
     last = np.full(len(m), np.inf)
     for _ in range(_MAX_NEWTON):
         if idx.size == 0:
