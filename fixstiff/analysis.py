@@ -866,7 +866,12 @@ def locating_accuracy(fixture: Fixture, kern: kernel.Kernel, tol: Tolerances = D
     cs = kern.cs
     mask = np.array([r != Role.CLAMP for r in cs.roles], bool)
     t = np.array([np.nan if fx.tolerance is None else fx.tolerance for fx in fixture.fixels])
-    points = kern.points if kern.points is not None else deflection_points(fixture, cs)
+    points = kern.points
+    if points is None:
+        # the point errors need every locator's tolerance: without one no point is used
+        # (the part's 4,000-odd sample points are not gathered for nothing)
+        untoleranced = bool(np.isnan(t[mask]).any())
+        points = np.zeros((0, 3)) if untoleranced else deflection_points(fixture, cs)
     return locate(
         kern.grad[mask],
         [n for n, m in zip(cs.names, mask) if m],

@@ -157,9 +157,11 @@ def hessian_plan(
     """The :class:`HessianPlan` of a contact set (``bases``: the tangent bases of its
     normals, :func:`fixstiff.geometry.surface.tangent_bases`, when known)."""
     kappa_max = max_tip_curvature(cs.L_A)
-    springs = bool(np.any(cs.compliance > 0))
-    controlled = bool(np.any(cs.controlled))
-    tilting = bool(np.any(cs.tilt != 0) or np.any(cs.lines))
+    # array methods: np.any's Python dispatch costs as much again as the test (~2 us)
+    springs = bool((cs.compliance > 0).any())
+    controlled = bool(cs.controlled.any())
+    lines = cs.lines
+    tilting = bool((cs.tilt != 0).any() or lines.any())
     if cs.planar:
         return HessianPlan(
             kappa_max,
@@ -172,14 +174,15 @@ def hessian_plan(
             controlled,
             tilting,
         )
-    pads, lines = cs.pads, cs.lines
-    point = np.flatnonzero(~(pads | lines))
+    pads = cs.pads
+    flats = pads | lines
+    point = np.flatnonzero(~flats)
     flat = None
-    if np.any(pads | lines):
+    if flats.any():
         flat = np.zeros((cs.k, 6, 6))
-        if np.any(pads):
+        if pads.any():
             flat[pads] = hess_delta_pad(cs.p[pads], cs.N[pads])
-        if np.any(lines):
+        if lines.any():
             rows = np.flatnonzero(lines)
             flat[rows] = hess_delta_line(
                 cs.p[rows],

@@ -7,6 +7,7 @@ This is the preload-independent half of the pipeline; :mod:`fixstiff.analysis` a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -651,10 +652,11 @@ def _law(
     c, p = np.empty(k), np.empty(k)
     geoms: list[HertzGeometry | None] = []
     pads = [fx.tip.kind == TipType.PAD for fx in fixture.fixels]
+    lined = np.isfinite(line_c).tolist()  # once, not a numpy call per fixel
     point = [
         fixture.model == "hertz"
         and not (pad and (fixture.model == "hertz" or fx.stiffness is None))
-        and not np.isfinite(line_c[i])
+        and not lined[i]
         for i, (fx, pad) in enumerate(zip(fixture.fixels, pads))
     ]
     many = _hertz_many(fixture, surfaces, L_A, L_B, tol, np.flatnonzero(point), bases)
@@ -663,7 +665,7 @@ def _law(
             c[i], p[i] = pad_k[i], 1.0
             geoms.append(None)
             continue
-        if np.isfinite(line_c[i]):
+        if lined[i]:
             c[i], p[i] = line_c[i], PALMGREN_P
             geoms.append(None)
             continue
@@ -678,7 +680,7 @@ def _law(
                     field=f"fixels[{i}]",
                     xtol=tol.eccentricity_xtol,
                 )
-            if not (np.isfinite(g.c) and g.c > 0):
+            if not (math.isfinite(g.c) and g.c > 0):
                 raise ContactError(
                     f"{fx.name}: the Hertz coefficient 4/3 beta E* sqrt(r_e) = "
                     f"{g.c:.3g} is not a usable stiffness (radii or moduli out "
@@ -710,7 +712,12 @@ def _hertz_many(
     except MaterialError:
         return {}
     N = np.array([surfaces[i].normal for i in index])
-    hz = hertz_many(L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol, bases=bases[index])
+    if len(index) == len(L_A):  # every contact, in order: no fancy-indexed copies
+        hz = hertz_many(L_A, L_B, N, E, xtol=tol.eccentricity_xtol, bases=bases)
+    else:
+        hz = hertz_many(
+            L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol, bases=bases[index]
+        )
     return {int(i): hz.geometry(j) for j, i in enumerate(index) if hz.ok[j]}
 
 

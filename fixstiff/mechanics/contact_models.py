@@ -39,10 +39,12 @@ class StiffnessLaw:
 
     def __post_init__(self) -> None:
         c = np.atleast_1d(np.asarray(self.c, dtype=float))
-        p = np.broadcast_to(np.asarray(self.p, dtype=float), c.shape).copy()
-        if not np.all(np.isfinite(c)) or np.any(c <= 0):
+        p = np.asarray(self.p, dtype=float)
+        p = p.copy() if p.shape == c.shape else np.broadcast_to(p, c.shape).copy()
+        # array methods, not np.all/np.any (their dispatch costs as much as the test)
+        if not np.isfinite(c).all() or (c <= 0).any():
             raise ContactError("stiffness coefficient must be finite and > 0", value=c)
-        if not np.all(np.isfinite(p)) or np.any(p < 1):
+        if not np.isfinite(p).all() or (p < 1).any():
             raise ContactError("power-law exponent must be >= 1", value=p, expected="p >= 1")
         object.__setattr__(self, "c", c)
         object.__setattr__(self, "p", p)

@@ -456,14 +456,14 @@ def tilt_rows(
 
     T = (tangent_bases(N) if bases is None else bases.copy()).reshape(N.shape[:-1] + (2, 3))
     if pad_axis is not None:
-        rect = np.all(np.isfinite(pad_axis), axis=-1)
-        if np.any(rect):  # np.cross costs more than the rest: only where there is one
+        rect = np.isfinite(pad_axis).all(axis=-1)
+        if rect.any():  # np.cross costs more than the rest: only where there is one
             a = np.nan_to_num(pad_axis)
             T[..., rect, 0, :] = a[rect]
             T[..., rect, 1, :] = cross(N, a)[..., rect, :]
     if line_axis is not None:
-        line = np.all(np.isfinite(line_axis), axis=-1)
-        if np.any(line):
+        line = np.isfinite(line_axis).all(axis=-1)
+        if line.any():
             across = cross(N, np.nan_to_num(line_axis))
             T[..., line, 0, :] = across[..., line, :]
             T[..., line, 1, :] = 0.0
