@@ -527,17 +527,19 @@ class Ellipsoid(Shape):
         g = (z[:, 0] * z[:, 0] + z[:, 1] * z[:, 1] + z[:, 2] * z[:, 2]) - 1.0
         r = (e / e[-1]) ** 2
         if len(p) < SMALL_BATCH:  # the scalar iteration per point: the same root, faster
-            # Newton and the polish per point in floats (for a handful of points the
-            # array polish's ~25 numpy calls cost more than 2-3 evaluations of G each),
-            # the bracket's ends of all points at once
+            # Newton per point in floats, with the brackets' ends of all points at once;
+            # the polish of all of them in one array pass (the scalar walk takes ~14
+            # evaluations of G per point here, more than the array pass's ~25 calls)
             n = r * z
             rl = r.tolist()
-            roots = []
+            roots, newton = [], []
             for ni, zi, gi, hi in zip(n.tolist(), z, g.tolist(), _upper_ends(n, g).tolist()):
-                terms = tuple(zip(ni, rl))
-                it = _newton_steps(terms, float(zi[-1]) - 1.0, hi)
-                roots.append(_bisect_root(r, zi, gi) if it is None else _polish(terms, it))
+                it = _newton_steps(tuple(zip(ni, rl)), float(zi[-1]) - 1.0, hi)
+                newton.append(it is not None)
+                roots.append(_bisect_root(r, zi, gi) if it is None else it)
             s = np.array(roots)
+            if any(newton):
+                s[newton] = _polish_many(n[newton], r, s[newton])
         else:
             s, converged = _newton_roots(r, z, g)
             ok &= converged | (g == 0.0)
