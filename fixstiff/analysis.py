@@ -492,7 +492,11 @@ def _tilt_springs(cs: ContactSet, df: np.ndarray) -> np.ndarray:
     ``cs.tilt``, a line's ``L^2 / 12 f'`` (its series stiffness ``df``) about the axis
     across it (docs/equations.md "Line contacts")."""
     k_t = np.array(cs.tilt, float, copy=True)
-    k_t[:, 0] += cs.tilt_lever * np.asarray(df, float)
+    df = np.asarray(df, float)
+    # without line contacts the lever is 0 and the sum adds exact zeros (unless df is
+    # NaN, which the sum keeps)
+    if cs.lines.any() or not np.isfinite(df).all():
+        k_t[:, 0] += cs.tilt_lever * df
     return k_t
 
 

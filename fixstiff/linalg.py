@@ -145,6 +145,7 @@ def _lapack_gufunc(name: str) -> Any:
 
 _EIGVALSH_LO = _lapack_gufunc("eigvalsh_lo")
 _EIGH_LO = _lapack_gufunc("eigh_lo")
+_SVD_F = _lapack_gufunc("svd_f")
 
 
 def eigvalsh(a: np.ndarray) -> np.ndarray:
@@ -166,3 +167,16 @@ def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return w, v
     w, v = _EIGH_LO(a, signature="d->dd")
     return w, v
+
+
+def svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``numpy.linalg.svd(a)`` (full matrices) of a finite float (..., m, n) ``a``: the
+    same LAPACK call and bits without its Python checks and error state (~8 us a call on
+    a 6 x 7 matrix); LinAlgError where LAPACK does not converge, as numpy raises."""
+    if _SVD_F is None:  # pragma: no cover
+        u, s, vt = np.linalg.svd(a)
+        return u, s, vt
+    u, s, vt = _SVD_F(a, signature="d->ddd")
+    if not np.isfinite(s).all():
+        raise np.linalg.LinAlgError("SVD did not converge")
+    return u, s, vt

@@ -1068,6 +1068,8 @@ def _polish(terms: tuple[tuple[float, float], ...], s: float) -> float:
 #: |s| from which _polish_many steps over floats by their bit patterns: 16 ulps from
 #: there neither reach 0 (the patterns' order turns at the sign) nor the subnormals.
 _POLISH_GRID_MIN = 1e-290
+#: The ulp offsets of _polish_many's grid.
+_POLISH_STEPS = np.arange(-_MAX_POLISH, _MAX_POLISH + 1)
 
 
 def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -1080,17 +1082,20 @@ def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     s = np.asarray(s, dtype=float)
     root = s.copy()
     grid = np.isfinite(s) & (np.abs(s) >= _POLISH_GRID_MIN)
-    for i in np.flatnonzero(~grid):
-        root[i] = _polish(tuple(zip(n[i].tolist(), r.tolist())), float(s[i]))
-    idx = np.flatnonzero(grid)
-    if idx.size == 0:
-        return root
-    si = s[idx]
-    steps = np.arange(-_MAX_POLISH, _MAX_POLISH + 1)
+    idx: slice | np.ndarray = slice(None)
+    if grid.all():  # the usual case: no scalar walks, no gathers
+        si, ni = s, n
+    else:
+        for i in np.flatnonzero(~grid):
+            root[i] = _polish(tuple(zip(n[i].tolist(), r.tolist())), float(s[i]))
+        idx = np.flatnonzero(grid)
+        if not grid.any():
+            return root
+        si, ni = s[idx], n[idx]
     # one ulp up is pattern + 1 for positive floats, pattern - 1 for negative ones
-    bits = si.view(np.int64)[:, None] + np.where(si > 0.0, 1, -1)[:, None] * steps
+    bits = si.view(np.int64)[:, None] + np.where(si > 0.0, 1, -1)[:, None] * _POLISH_STEPS
     F = bits.view(np.float64)  # (m, 33): F[:, _MAX_POLISH + j] is j ulps above s
-    G = _G_many(n[idx][:, None, :], r, F)
+    G = _G_many(ni[:, None, :], r, F)
     c = _MAX_POLISH
     G0 = G[:, c]
     up = G0 > 0.0
@@ -1100,7 +1105,7 @@ def _polish_many(n: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     Gat = np.where(up[:, None], G[:, c + 1 :], G[:, c - 1 :: -1])
     stop = np.where(up[:, None], Gat <= 0.0, Gat >= 0.0)
     j = np.argmax(stop, axis=1)
-    rows = np.arange(idx.size)
+    rows = np.arange(len(si))
     a, b, Gj = at[rows, j], prev[rows, j], Gat[rows, j]
     lo, hi = np.where(up, b, a), np.where(up, a, b)
     found = np.where(Gj == 0.0, a, 0.5 * (lo + hi))

@@ -27,7 +27,7 @@ from typing import Literal
 
 import numpy as np
 
-from fixstiff.linalg import length_scaling
+from fixstiff.linalg import length_scaling, svd
 from fixstiff.mechanics.deflection import (
     describe_motion,
     full_twist,
@@ -166,7 +166,7 @@ def locate(
     points = np.asarray(points, float)
     length = length_scaling(planar, l_c)
     # dimensionless columns (the moments p x N over l_c) so that the threshold is relative
-    U, s, Vt = np.linalg.svd(J * length[None, :], full_matrices=True)
+    U, s, Vt = svd(J * length[None, :])  # numpy.linalg.svd(full_matrices=True)'s call
     rank = int(np.sum(s > tol.locating_rank * s[0])) if s.size and s[0] > 0 else 0
     free = tuple(describe_motion(v * length, planar, origin, l_c) for v in Vt[rank:])
     base = Locating(tuple(names), J, s, rank, rank == n, free, t, distribution)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fixstiff.errors import EquilibriumError
-from fixstiff.linalg import cross, length_scaling
+from fixstiff.linalg import cross, length_scaling, svd
 from fixstiff.tolerances import DEFAULT, Tolerances
 
 
@@ -53,7 +53,7 @@ def unit_wrenches(p: np.ndarray, N: np.ndarray, dof: np.ndarray) -> np.ndarray:
 
 
 def _null_space(Ws: np.ndarray, tol: Tolerances) -> np.ndarray:
-    u, s, vt = np.linalg.svd(Ws)
+    u, s, vt = svd(Ws)
     smax = s[0] if s.size else 1.0
     rank = int(np.sum(s > tol.rank * smax))
     return vt[rank:].T
@@ -124,11 +124,15 @@ def _escape(Ws: np.ndarray, scale: np.ndarray, names: list[str]) -> str:
 def _coincident(Ws: np.ndarray, names: list[str], tol: Tolerances) -> EquilibriumError | None:
     """Two fixels with the same contact wrench (one placed on the other, or on its line of
     action, same direction): their split of the force is not fixed by anything."""
-    size = max(float(np.linalg.norm(Ws, axis=0).max()), 1e-300)
+    # numpy.linalg.norm's sums without its wrapper: sqrt(add.reduce(x * x)) over the axis
+    size = max(float(np.sqrt(np.add.reduce(Ws * Ws, axis=0)).max()), 1e-300)
     # all pairs at once: k^2 n numbers (a fixture has tens of fixels); scipy's k-d tree
     # would cost a quarter second of import on every analysis for this one check
-    gap = np.linalg.norm(Ws.T[:, None, :] - Ws.T[None, :, :], axis=-1)
-    j_all, i_all = np.nonzero(np.tril(gap <= tol.rank * size, k=-1))
+    d = Ws.T[:, None, :] - Ws.T[None, :, :]
+    gap = np.sqrt(np.add.reduce(d * d, axis=-1))
+    j_all, i_all = np.nonzero(gap <= tol.rank * size)
+    below = j_all > i_all  # the strict lower triangle (np.tril(..., k=-1)), in its order
+    j_all, i_all = j_all[below], i_all[below]
     if len(j_all) == 0:
         return None
     j, i = min(zip(j_all.tolist(), i_all.tolist()))  # the first fixel that repeats one

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fixstiff.linalg import hat, length_scaling, sym, tangent_inverse, tangent_projector
+from fixstiff.linalg import hat, length_scaling, svd, sym, tangent_inverse, tangent_projector
 
 
 @dataclass(frozen=True)
@@ -181,7 +181,7 @@ def margins(
         ``K~2^0`` -- K~2 evaluated with ``L_A`` in place of ``L_Abar`` (delta_i = 0).
     """
     Gamma = (grad * length_scaling(planar, scaling.l_c)).T  # (n, k)
-    u, sv, _ = np.linalg.svd(Gamma)
+    u, sv, _ = svd(Gamma)
     n = Gamma.shape[0]
     nonzero = sv[sv > rank_tol * sv[0]]
     s_min = sv[n - 1] if sv.size >= n else 0.0
