@@ -255,7 +255,9 @@ def fixture_kernel(
         points = deflection_points(fixture, cs)
         grid = part_deflection_grid(fixture)
     if gravity_load(fixture) is not None and mass is not None and g is not None:
-        K_g = gravity_hessian(mass, g, center_of_mass_offset(fixture))[np.ix_(dof, dof)]
+        K_g = gravity_hessian(mass, g, center_of_mass_offset(fixture))
+        if fixture.planar:  # 3-D fixtures keep all six DOF
+            K_g = K_g[np.ix_(dof, dof)]
     return kernel.build(
         cs,
         l_c=l_c,

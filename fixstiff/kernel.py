@@ -192,14 +192,17 @@ def hessian_plan(
                 cs.line_kappa_B[rows],
                 cs.line_length[rows],
             )
-    tangent = tangent_hessian(
-        cs.p[..., point, :],
-        cs.N[..., point, :],
-        cs.L_A[..., point, :, :],
-        cs.L_B[..., point, :, :],
-        tol.tangent_operator,
-        None if bases is None else bases[..., point, :, :],
-    )
+    if flat is None:  # every contact a point contact: the arrays themselves, no gathers
+        tangent = tangent_hessian(cs.p, cs.N, cs.L_A, cs.L_B, tol.tangent_operator, bases)
+    else:
+        tangent = tangent_hessian(
+            cs.p[..., point, :],
+            cs.N[..., point, :],
+            cs.L_A[..., point, :, :],
+            cs.L_B[..., point, :, :],
+            tol.tangent_operator,
+            None if bases is None else bases[..., point, :, :],
+        )
     coefficients = None
     if tangent is not None:
         coef_pt = hessian_coefficients(tangent)
