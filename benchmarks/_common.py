@@ -88,9 +88,11 @@ def interleaved(
     *,
     number: dict[str, int] | None = None,
     warmup: int = 1,
+    timer: Callable[[], float] = time.perf_counter,
 ) -> dict[str, Stats]:
     """Time several alternatives side by side: each round runs every one of them once
-    (``number[name]`` calls), so drifts of a shared machine hit them alike."""
+    (``number[name]`` calls), so drifts of a shared machine hit them alike; ``timer``
+    (wall clock by default; ``time.process_time`` for this process's CPU time)."""
     number = number or {}
     times: dict[str, list[float]] = {k: [] for k in fns}
     for _ in range(warmup):
@@ -99,10 +101,10 @@ def interleaved(
     for _ in range(repeat):
         for name, fn in fns.items():
             n = number.get(name, 1)
-            t0 = time.perf_counter()
+            t0 = timer()
             for _ in range(n):
                 fn()
-            times[name].append((time.perf_counter() - t0) / n)
+            times[name].append((timer() - t0) / n)
     return {k: Stats(tuple(v)) for k, v in times.items()}
 
 

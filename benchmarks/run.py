@@ -242,6 +242,15 @@ def bench_kernel_target(cfg) -> dict:
         cfg.repeat,
         number={"kernel": 200, "unloaded": 20, "contacts": 50, "analyze": 5},
     )
+    # CPU time of this process, the same interleaving: waiting for a core (a shared
+    # machine's load) does not count, so the ratio swings less than the wall clock's
+    cpu = interleaved(
+        {"unloaded": lambda: analyze(unloaded), "fd": lambda: tfd.fd_stiffness(an, r_A)},
+        cfg.repeat,
+        number={"unloaded": 20},
+        timer=time.process_time,
+    )
+    r_cpu = cpu["fd"].median / cpu["unloaded"].median
     per_k = t["batch"].per(KERNEL_BATCH)
     r_kernel = t["fd"].median / t["kernel"].median
     r_batch = t["fd"].median / per_k.median
@@ -281,6 +290,13 @@ def bench_kernel_target(cfg) -> dict:
             met(r_analyze >= ANALYZE_RATIO_TARGET),
         ],
         [
+            "`analyze` without the loads, CPU time (`time.process_time`)",
+            cpu["unloaded"].fmt(),
+            ratio(cpu["fd"].median, cpu["unloaded"].median),
+            f">= {ANALYZE_RATIO_TARGET:g}x",
+            met(r_cpu >= ANALYZE_RATIO_TARGET),
+        ],
+        [
             "of it: `contacts.build` (locate, curvatures, Hertz laws; branch `contacts3`)",
             t["contacts"].fmt(),
             ratio(t["fd"].median, t["contacts"].median),
@@ -305,6 +321,7 @@ def bench_kernel_target(cfg) -> dict:
             met(t["analyze"].median <= LOADS_RATIO_TARGET * t["unloaded"].median),
         ],
         ["FD Hessian of the exact energy", t["fd"].fmt(), "1x", "", "reference"],
+        ["FD Hessian of the exact energy, CPU time", cpu["fd"].fmt(), "1x", "", "reference"],
     ]
     say(table(["method", "time per K", "FD time / this", "target", ""], rows, "lrrrl"))
     say()
@@ -327,6 +344,9 @@ def bench_kernel_target(cfg) -> dict:
         "ratio": r_kernel,
         "ratio_batch": r_batch,
         "ratio_analyze": r_analyze,
+        "unloaded_cpu": cpu["unloaded"],
+        "fd_cpu": cpu["fd"],
+        "ratio_analyze_cpu": r_cpu,
         "err": err,
         "solves_per_load": per_load,
     }
