@@ -16,7 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fixstiff.linalg import hat, length_scaling, svd, sym, tangent_inverse, tangent_projector
+from fixstiff.linalg import (
+    eigvalsh,
+    hat,
+    length_scaling,
+    svd,
+    sym,
+    tangent_inverse,
+    tangent_projector,
+)
 
 
 @dataclass(frozen=True)
@@ -152,8 +160,10 @@ class Margins:
 
 
 def spectral_norm(L: np.ndarray) -> np.ndarray:
-    """(k,) float [1/m] -- spectral norms of symmetric curvature matrices L (k, 3, 3)."""
-    return np.abs(np.linalg.eigvalsh(L)).max(axis=-1)
+    """(k,) float [1/m] -- spectral norms of symmetric curvature matrices L (k, 3, 3), finite
+    (a contact set's: the Hertz and point-contact checks passed them); numpy.linalg's
+    eigvalsh call without its wrapper (:func:`fixstiff.linalg.eigvalsh`)."""
+    return np.abs(eigvalsh(np.asarray(L, float))).max(axis=-1)
 
 
 def margins(
