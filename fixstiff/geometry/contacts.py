@@ -718,7 +718,8 @@ def _hertz_many(
         hz = hertz_many(
             L_A[index], L_B[index], N, E, xtol=tol.eccentricity_xtol, bases=bases[index]
         )
-    return {int(i): hz.geometry(j) for j, i in enumerate(index) if hz.ok[j]}
+    ok = np.flatnonzero(hz.ok)
+    return dict(zip(index[ok].tolist(), hz.geometries(ok)))
 
 
 def _own_law(fixture: Fixture, s, field: str) -> tuple[float, float]:

@@ -451,19 +451,25 @@ class HertzMany:
         """Entry ``j`` (of a one-dimensional batch, ``ok``) as a :class:`HertzGeometry`,
         its derived values (``r_e``, ``c``, ``axes_factor``) taken from the batch instead
         of being computed again on first use: each equals the scalar's to the bit."""
-        g = HertzGeometry(
-            radii=self.radii[j].copy(),
-            directions=self.directions[j].copy(),
-            m=float(self.m[j]),
-            m1=float(self.m1[j]),
-            beta=float(self.beta[j]),
-            E_star=float(self.E_star[j]),
-        )
-        # the cached_property slots: a frozen dataclass keeps them in its __dict__
-        g.__dict__.update(
-            r_e=float(self.r_e[j]), c=float(self.c[j]), axes_factor=float(self.axes_factor[j])
-        )
-        return g
+        return self.geometries([j])[0]
+
+    def geometries(self, index: Any) -> list[HertzGeometry]:
+        """:meth:`geometry` of the entries ``index`` (of a one-dimensional batch, ``ok``),
+        the batch's numbers read out once (``tolist``: the same floats as ``float(v[j])``)
+        rather than entry by entry."""
+        idx = list(index)
+        radii, dirs = self.radii[idx], self.directions[idx]  # copies, a row per entry
+        m, m1, beta_, E = (v[idx].tolist() for v in (self.m, self.m1, self.beta, self.E_star))
+        r_e, c, axes = (v[idx].tolist() for v in (self.r_e, self.c, self.axes_factor))
+        out = []
+        for n in range(len(idx)):
+            g = HertzGeometry(
+                radii=radii[n], directions=dirs[n], m=m[n], m1=m1[n], beta=beta_[n], E_star=E[n]
+            )
+            # the cached_property slots: a frozen dataclass keeps them in its __dict__
+            g.__dict__.update(r_e=r_e[n], c=c[n], axes_factor=axes[n])
+            out.append(g)
+        return out
 
     def semi_axes(self, delta: np.ndarray) -> np.ndarray:
         """(a, b) : (..., 2) float [m] at overlaps delta (...) [m]: the formula of
