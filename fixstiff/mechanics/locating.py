@@ -22,7 +22,7 @@ Pure numpy; everything is SI (m, rad).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -169,20 +169,20 @@ def locate(
     U, s, Vt = svd(J * length[None, :])  # numpy.linalg.svd(full_matrices=True)'s call
     rank = int(np.sum(s > tol.locating_rank * s[0])) if s.size and s[0] > 0 else 0
     free = tuple(describe_motion(v * length, planar, origin, l_c) for v in Vt[rank:])
-    base = Locating(tuple(names), J, s, rank, rank == n, free, t, distribution)
+    base = (tuple(names), J, s, rank, rank == n, free, t, distribution)
     if rank < n:
-        return base
+        return Locating(*base)
     # J = J_s D^-1 with full column rank: J^+ = D J_s^+ (D = diag(length))
     A = length[:, None] * ((Vt.T / s[None, :]) @ U[:, :n].T)
-    if np.any(np.isnan(t)):
-        return replace(base, sensitivity=A)
+    if np.isnan(t).any():
+        return Locating(*base, sensitivity=A)
     worst, where, exact = worst_point_error(A, t, points, origin, planar)
     sigma = t * SIGMA_PER_TOLERANCE[distribution]
     C = (A * sigma[None, :] ** 2) @ A.T
     rms = rms_point_errors(C, points, origin, planar)
     j = int(np.argmax(rms))
-    return replace(
-        base,
+    return Locating(
+        *base,
         sensitivity=A,
         worst_twist=np.abs(A) @ t,
         worst_point_error=worst,
