@@ -185,3 +185,13 @@ def test_newton_from_the_start_takes_two_evaluations(monkeypatch):
             assert 2 <= len(calls) <= 5, (r, len(calls))
             counts.append(len(calls))
     assert len(counts) > 380 and np.mean(np.array(counts) == 2) >= 0.95
+
+
+def test_eccentricity_start_of_arrays_is_the_scalar_start_to_the_bit():
+    """The batched Newton (SMALL_BATCH entries and more) starts where the scalar does."""
+    from fixstiff.mechanics.hertz import _eccentricity_start, _eccentricity_start_many
+
+    rng = np.random.default_rng(42)
+    ratios = np.exp(rng.uniform(np.log(1.03), np.log(50.0), 20000))
+    ref = [_eccentricity_start(r) for r in ratios.tolist()]
+    assert np.array_equal(_eccentricity_start_many(ratios), ref)

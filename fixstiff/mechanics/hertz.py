@@ -133,6 +133,20 @@ def _eccentricity_start(ratio: float) -> float:
     return -math.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
 
 
+def _eccentricity_start_many(ratio: np.ndarray) -> np.ndarray:
+    """:func:`_eccentricity_start` of an array of ratios: the same operations in the same
+    order, numpy's log and expm1 for math's (libm's either way where numpy has no SIMD
+    loop of its own for them, as :func:`fixstiff.numerics.pow_many` assumes of pow:
+    ``tests/test_hertz.py`` checks the two agree to the bit)."""
+    u = np.log(ratio)
+    lo, hi = _START_U
+    x = (2.0 * u - (lo + hi)) / (hi - lo)
+    b1 = b2 = np.zeros_like(u)
+    for c in _START_FIT[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + c, b1
+    return -np.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+
+
 def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     """m = e^2 solving eq. (3) by Newton's method from :func:`_eccentricity_start`
     (docs/equations.md "A closer start for eq. (3)"), for roots at ``m >= _SERIES_M`` as
@@ -510,7 +524,7 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
     idx = np.flatnonzero(ok)
     m = np.full(len(m), 0.5)  # stand-ins, never used
-    m[idx] = [_eccentricity_start(x) for x in ratio[idx].tolist()]  # as the scalar starts
+    m[idx] = _eccentricity_start_many(ratio[idx])  # as the scalar starts
     last = np.full(len(m), np.inf)
     for _ in range(_MAX_NEWTON):
         if idx.size == 0:
