@@ -16,7 +16,6 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.contacts import ContactSet
-from fixstiff.geometry.surface import tangent_bases
 from fixstiff.linalg import (
     cross,
     dof_indices,
@@ -158,9 +157,11 @@ def hessian_plan(
     """The :class:`HessianPlan` of a contact set (``bases``: the tangent bases of its
     normals, :func:`fixstiff.geometry.surface.tangent_bases`, when known)."""
     kappa_max = max_tip_curvature(cs.L_A)
-    springs = bool(np.any(cs.compliance > 0))
-    controlled = bool(np.any(cs.controlled))
-    tilting = bool(np.any(cs.tilt != 0) or np.any(cs.lines))
+    # array methods: np.any's Python dispatch costs as much again as the test (~2 us)
+    springs = bool((cs.compliance > 0).any())
+    controlled = bool(cs.controlled.any())
+    lines = cs.lines
+    tilting = bool((cs.tilt != 0).any() or lines.any())
     if cs.planar:
         return HessianPlan(
             kappa_max,
@@ -173,14 +174,15 @@ def hessian_plan(
             controlled,
             tilting,
         )
-    pads, lines = cs.pads, cs.lines
-    point = np.flatnonzero(~(pads | lines))
+    pads = cs.pads
+    flats = pads | lines
+    point = np.flatnonzero(~flats)
     flat = None
-    if np.any(pads | lines):
+    if flats.any():
         flat = np.zeros((cs.k, 6, 6))
-        if np.any(pads):
+        if pads.any():
             flat[pads] = hess_delta_pad(cs.p[pads], cs.N[pads])
-        if np.any(lines):
+        if lines.any():
             rows = np.flatnonzero(lines)
             flat[rows] = hess_delta_line(
                 cs.p[rows],
@@ -190,14 +192,17 @@ def hessian_plan(
                 cs.line_kappa_B[rows],
                 cs.line_length[rows],
             )
-    tangent = tangent_hessian(
-        cs.p[..., point, :],
-        cs.N[..., point, :],
-        cs.L_A[..., point, :, :],
-        cs.L_B[..., point, :, :],
-        tol.tangent_operator,
-        None if bases is None else bases[..., point, :, :],
-    )
+    if flat is None:  # every contact a point contact: the arrays themselves, no gathers
+        tangent = tangent_hessian(cs.p, cs.N, cs.L_A, cs.L_B, tol.tangent_operator, bases)
+    else:
+        tangent = tangent_hessian(
+            cs.p[..., point, :],
+            cs.N[..., point, :],
+            cs.L_A[..., point, :, :],
+            cs.L_B[..., point, :, :],
+            tol.tangent_operator,
+            None if bases is None else bases[..., point, :, :],
+        )
     coefficients = None
     if tangent is not None:
         coef_pt = hessian_coefficients(tangent)
@@ -250,7 +255,7 @@ def build(
     K_g = np.zeros((n, n)) if K_g is None else np.asarray(K_g, float)
     bases = None  # the normals' tangent bases, shared by the plan, tilt and tangent rows
     if not cs.planar:
-        bases = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
+        bases = cs.tangent
     return Kernel(
         cs=cs,
         planar=cs.planar,
@@ -283,7 +288,7 @@ def tangent_rows(cs: ContactSet, bases: np.ndarray | None = None) -> np.ndarray:
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
     elif bases is None:
-        T = tangent_bases(cs.N).reshape(cs.N.shape[:-1] + (2, 3))
+        T = cs.tangent
     else:
         T = bases
     return np.concatenate([T, cross(cs.p[..., None, :], T)], axis=-1)

@@ -23,6 +23,7 @@ import numpy as np
 
 from fixstiff.errors import ContactError
 from fixstiff.geometry.surface import tangent_bases, tangent_basis
+from fixstiff.linalg import eigh
 from fixstiff.numerics import (
     SMALL_BATCH,
     bracketed_root,
@@ -36,8 +37,28 @@ from fixstiff.tolerances import DEFAULT
 _SERIES_M = 0.05
 # Ratios r1/r2 above this are solved for log(m1) instead of m (e very near 1).
 _LARGE_RATIO = 50.0
-# Newton's iterations for eq. (3) (from Hamrock-Brewe's guess: 3-5 to 1e-14).
+# Newton's iterations for eq. (3) (from _eccentricity_start: 2 to 1e-14, 3-5 at round-off).
 _MAX_NEWTON = 30
+# A ratio within 4 eps of 1 is a circular contact (m = 0).
+_CIRCULAR = 4 * float(np.finfo(float).eps)
+# Newton's start for eq. (3) (docs/equations.md "A closer start for eq. (3)"): Chebyshev
+# coefficients of h(u) = -ln(1 - m) / u, u = ln(ratio), over u in [ln 1.03, ln 50] (the
+# Newton branch), fitted by least squares to the bisection's roots at 64 Chebyshev nodes;
+# m = -expm1(-u h(u)) is then within 2.3e-9 (relative) of the root.
+_START_U = (math.log(1.03), math.log(50.0))
+_START_FIT = (
+    1.308053274432676,
+    -0.03126872346927688,
+    -0.004622996100732411,
+    0.0013466710489933342,
+    -6.534549960386787e-05,
+    -3.346173318534649e-05,
+    7.75582786053722e-06,
+    -7.330697639911303e-08,
+    -2.870374030002584e-07,
+    5.396740785330928e-08,
+    2.064751042113921e-09,
+)
 
 
 @lru_cache(maxsize=1)
@@ -99,10 +120,38 @@ def _ratio_and_slope_of(m: Any, m1: Any, big_k: Any, big_e: Any) -> tuple[Any, A
     return D / B, (dD * B - D * dB) / (B * B)
 
 
+def _eccentricity_start(ratio: float) -> float:
+    """Newton's first iterate for eq. (3): m = -expm1(-u h(u)), u = ln(ratio), h by
+    Clenshaw's recurrence over ``_START_FIT`` (within 2.3e-9 of the root for ratios in
+    [1.03, 50]; a start, so any error only costs Newton steps)."""
+    u = math.log(ratio)
+    lo, hi = _START_U
+    x = (2.0 * u - (lo + hi)) / (hi - lo)
+    b1 = b2 = 0.0
+    for c in _START_FIT[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + c, b1
+    return -math.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+
+
+def _eccentricity_start_many(ratio: np.ndarray) -> np.ndarray:
+    """:func:`_eccentricity_start` of an array of ratios: the same operations in the same
+    order, numpy's log and expm1 for math's (libm's either way where numpy has no SIMD
+    loop of its own for them, as :func:`fixstiff.numerics.pow_many` assumes of pow:
+    ``tests/test_hertz.py`` checks the two agree to the bit)."""
+    u = np.log(ratio)
+    lo, hi = _START_U
+    x = (2.0 * u - (lo + hi)) / (hi - lo)
+    b1 = b2 = np.zeros_like(u)
+    for c in _START_FIT[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + c, b1
+    return -np.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+
+
 def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
-    """m = e^2 solving eq. (3) by Newton's method from Hamrock and Brewe's approximation
-    ``a/b ~ 1.0339 ratio^0.636`` (J. Lubr. Technol. 105, 1983), for roots at
-    ``m >= _SERIES_M``; None (the caller brackets instead) for smaller ones, where f is
+    """m = e^2 solving eq. (3) by Newton's method from :func:`_eccentricity_start`
+    (docs/equations.md "A closer start for eq. (3)"), for roots at ``m >= _SERIES_M`` as
+    Hamrock and Brewe's approximation ``a/b ~ 1.0339 ratio^0.636`` (J. Lubr. Technol.
+    105, 1983) decides them; None (the caller brackets instead) for smaller ones, where f is
     too flat for m to be determined to xtol, or should an iterate leave ``[_SERIES_M, 1)``.
     Stops when a step is below ``xtol m``: the step after it would be below
     ``(xtol m)^2 f''/f'``, so m is the root to xtol -- or when a step no longer shrinks:
@@ -112,6 +161,8 @@ def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     m = 1.0 - (1.0339 * ratio**0.636) ** -2.0
     if m < 2.0 * _SERIES_M or _series_ratio() >= ratio:
         return None
+    # Hamrock and Brewe's guess decides the branch, as before; Newton starts closer
+    m = _eccentricity_start(ratio)
     last = math.inf
     for _ in range(_MAX_NEWTON):
         r, slope = _ratio_and_slope(m)
@@ -149,7 +200,7 @@ def eccentricity(
             value=ratio,
             expected="radii of real bodies",
         )
-    if ratio - 1.0 <= 4 * np.finfo(float).eps:
+    if ratio - 1.0 <= _CIRCULAR:
         return 0.0, 1.0
     if ratio < _LARGE_RATIO:
         m_newton = _newton_eccentricity(ratio, xtol)
@@ -175,11 +226,15 @@ def beta(m: float, m1: float) -> float:
     return float(_beta_of(*_elliptic_parts(m, m1), pow))
 
 
-def _beta_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+def _beta_of(
+    big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any, phi4_over_e: Any = None
+) -> Any:
     """The arithmetic of :func:`beta` from K, (K - E)/m, (E/m1 - K)/m; ``power`` is
     Python's ``pow`` for floats, :func:`fixstiff.numerics.pow_many` for arrays (libm's
-    pow either way, so the two agree to the bit)."""
-    phi4_over_e = power(k_minus_e * d_minus_k, 0.25)  # Phi^(1/4) / e, finite at e = 0
+    pow either way, so the two agree to the bit); ``phi4_over_e``: the first step's
+    ``power(k_minus_e * d_minus_k, 0.25)`` when the caller has it."""
+    if phi4_over_e is None:  # Phi^(1/4) / e, finite at e = 0
+        phi4_over_e = power(k_minus_e * d_minus_k, 0.25)
     return np.pi * phi4_over_e / (np.sqrt(2.0) * power(big_k, 1.5))
 
 
@@ -188,9 +243,13 @@ def _axes_factor(m: float, m1: float) -> float:
     return float(_axes_factor_of(*_elliptic_parts(m, m1), pow))
 
 
-def _axes_factor_of(big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any) -> Any:
+def _axes_factor_of(
+    big_k: Any, k_minus_e: Any, d_minus_k: Any, power: Any, phi4_over_e: Any = None
+) -> Any:
     """The arithmetic of :func:`_axes_factor`, for floats or arrays (as :func:`_beta_of`)."""
-    return power(k_minus_e * d_minus_k, 0.25) / np.sqrt(big_k)
+    if phi4_over_e is None:
+        phi4_over_e = power(k_minus_e * d_minus_k, 0.25)
+    return phi4_over_e / np.sqrt(big_k)
 
 
 def _force_coefficient(beta: Any, E_star: Any, r_e: Any) -> Any:
@@ -406,19 +465,25 @@ class HertzMany:
         """Entry ``j`` (of a one-dimensional batch, ``ok``) as a :class:`HertzGeometry`,
         its derived values (``r_e``, ``c``, ``axes_factor``) taken from the batch instead
         of being computed again on first use: each equals the scalar's to the bit."""
-        g = HertzGeometry(
-            radii=self.radii[j].copy(),
-            directions=self.directions[j].copy(),
-            m=float(self.m[j]),
-            m1=float(self.m1[j]),
-            beta=float(self.beta[j]),
-            E_star=float(self.E_star[j]),
-        )
-        # the cached_property slots: a frozen dataclass keeps them in its __dict__
-        g.__dict__.update(
-            r_e=float(self.r_e[j]), c=float(self.c[j]), axes_factor=float(self.axes_factor[j])
-        )
-        return g
+        return self.geometries([j])[0]
+
+    def geometries(self, index: Any) -> list[HertzGeometry]:
+        """:meth:`geometry` of the entries ``index`` (of a one-dimensional batch, ``ok``),
+        the batch's numbers read out once (``tolist``: the same floats as ``float(v[j])``)
+        rather than entry by entry."""
+        idx = list(index)
+        radii, dirs = self.radii[idx], self.directions[idx]  # copies, a row per entry
+        m, m1, beta_, E = (v[idx].tolist() for v in (self.m, self.m1, self.beta, self.E_star))
+        r_e, c, axes = (v[idx].tolist() for v in (self.r_e, self.c, self.axes_factor))
+        out = []
+        for n in range(len(idx)):
+            g = HertzGeometry(
+                radii=radii[n], directions=dirs[n], m=m[n], m1=m1[n], beta=beta_[n], E_star=E[n]
+            )
+            # the cached_property slots: a frozen dataclass keeps them in its __dict__
+            g.__dict__.update(r_e=r_e[n], c=c[n], axes_factor=axes[n])
+            out.append(g)
+        return out
 
     def semi_axes(self, delta: np.ndarray) -> np.ndarray:
         """(a, b) : (..., 2) float [m] at overlaps delta (...) [m]: the formula of
@@ -457,8 +522,9 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
         return np.array([0.5 if r is None else r for r in roots]), ok
     m = 1.0 - pow_many(1.0339 * pow_many(ratio, 0.636), -2.0)
     ok = ~(m < 2.0 * _SERIES_M) & ~(_series_ratio() >= ratio)
-    m = np.where(ok, m, 0.5)  # stand-ins, never used
     idx = np.flatnonzero(ok)
+    m = np.full(len(m), 0.5)  # stand-ins, never used
+    m[idx] = _eccentricity_start_many(ratio[idx])  # as the scalar starts
     last = np.full(len(m), np.inf)
     for _ in range(_MAX_NEWTON):
         if idx.size == 0:
@@ -485,6 +551,7 @@ def hertz_many(
     E_star: np.ndarray,
     *,
     xtol: float = DEFAULT.eccentricity_xtol,
+    bases: np.ndarray | None = None,
 ) -> HertzMany:
     """:func:`hertz_geometry` of many contacts as arrays (eqs. 3-4): the batched relative
     curvature, Newton's method for eq. (3) from Hamrock and Brewe's guess on all entries
@@ -499,6 +566,9 @@ def hertz_many(
         Contact normals.
     E_star : (...) float [Pa]
         Effective moduli.  The leading dimensions broadcast together.
+    bases : (..., 2, 3) float or None
+        The normals' :func:`fixstiff.geometry.surface.tangent_bases` when the caller has
+        them (:attr:`fixstiff.geometry.contacts.ContactSet.tangent`): not computed again.
 
     Returns
     -------
@@ -515,60 +585,76 @@ def hertz_many(
     LB = _as_batch(L_B, (3, 3), "L_B")
     Nv = _as_batch(N, (3,), "N")
     E = np.asarray(E_star, dtype=float)
-    lead = np.broadcast_shapes(LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape)
-    LA = np.broadcast_to(LA, lead + (3, 3)).reshape(-1, 3, 3)
-    LB = np.broadcast_to(LB, lead + (3, 3)).reshape(-1, 3, 3)
-    Nv = np.broadcast_to(Nv, lead + (3,)).reshape(-1, 3)
-    E = np.broadcast_to(E, lead).reshape(-1)
-    finite = (
-        np.all(np.isfinite(LA), axis=(1, 2))
-        & np.all(np.isfinite(LB), axis=(1, 2))
-        & np.all(np.isfinite(Nv), axis=1)
-        & np.isfinite(E)
-        & np.any(Nv != 0.0, axis=1)
+    shapes = {LA.shape[:-2], LB.shape[:-2], Nv.shape[:-1], E.shape}
+    lead = shapes.pop() if len(shapes) == 1 else np.broadcast_shapes(*shapes)
+    LA, LB, Nv, E = (  # broadcast only what needs it (each broadcast_to costs ~4 us)
+        (v if v.shape == lead + tail else np.broadcast_to(v, lead + tail)).reshape((-1,) + tail)
+        for v, tail in ((LA, (3, 3)), (LB, (3, 3)), (Nv, (3,)), (E, ()))
     )
-    Nv = np.where(finite[:, None], Nv, [0.0, 0.0, 1.0])
-    LA = np.where(finite[:, None, None], LA, 0.0)
-    LB = np.where(finite[:, None, None], LB, 0.0)
+    finite = (
+        np.isfinite(LA).all(axis=(1, 2))
+        & np.isfinite(LB).all(axis=(1, 2))
+        & np.isfinite(Nv).all(axis=1)
+        & np.isfinite(E)
+        & (Nv != 0.0).any(axis=1)
+    )
+    fine = bool(finite.all())
+    if not fine:  # stand-ins where an input is bad (their entries are not ok)
+        Nv = np.where(finite[:, None], Nv, [0.0, 0.0, 1.0])
+        LA = np.where(finite[:, None, None], LA, 0.0)
+        LB = np.where(finite[:, None, None], LB, 0.0)
     # relative_curvature, batched
-    T = tangent_bases(Nv)
+    if bases is None:
+        T = tangent_bases(Nv)
+    else:  # the rows tangent_bases gives, the stand-in normal's where an input is bad
+        T = _as_batch(bases, (2, 3), "bases")
+        if T.shape != lead + (2, 3):
+            T = np.broadcast_to(T, lead + (2, 3))
+        T = T.reshape(-1, 2, 3)
+        if not fine:
+            T = np.where(finite[:, None, None], T, tangent_bases(Nv))
     Tt = np.swapaxes(T, -1, -2)
     L2 = T @ (LA + LB) @ Tt
-    kappa, vec = np.linalg.eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
     scale = np.maximum(
         np.maximum(np.abs(T @ LA @ Tt).max(axis=(1, 2)), np.abs(T @ LB @ Tt).max(axis=(1, 2))),
         1e-300,
     )
-    ok = finite & ~(kappa[:, 0] <= 1e-12 * scale)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # numpy.linalg.eigh's LAPACK call without its checks: where it fails (curvatures
+        # that overflow) kappa is NaN, the ratio below not finite and the entry not ok
+        kappa, vec = eigh(0.5 * (L2 + np.swapaxes(L2, -1, -2)))
+        ok = finite & ~(kappa[:, 0] <= 1e-12 * scale)
         radii = 1.0 / kappa
         ratio = np.where(ok, radii[:, 0] / radii[:, 1], 2.0)
-    directions = np.swapaxes(Tt @ vec, -1, -2)
-    ok &= np.isfinite(ratio) & (ratio >= 1.0)
-    # eccentricity: circular, Newton's branch, or left to the scalar
-    circular = ok & (ratio - 1.0 <= 4 * np.finfo(float).eps)
-    newton = ok & ~circular & (ratio < _LARGE_RATIO)
-    m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
-    ok &= circular | (newton & conv)
-    m = np.where(circular, 0.0, m_n)
-    m = np.where(ok, m, 0.5)  # stand-ins, reset to NaN at the end
-    m1 = 1.0 - m
-    big_k, big_e = elliptic_ke_many(m, m1)
-    with np.errstate(divide="ignore", invalid="ignore"):  # m = 0: the circular constants
-        k_minus_e = (big_k - big_e) / m
+        directions = np.swapaxes(Tt @ vec, -1, -2)
+        ok &= np.isfinite(ratio) & (ratio >= 1.0)
+        # eccentricity: circular, Newton's branch, or left to the scalar
+        circular = ok & (ratio - 1.0 <= _CIRCULAR)
+        newton = ok & ~circular & (ratio < _LARGE_RATIO)
+        m_n, conv = _newton_eccentricity_many(np.where(newton, ratio, 2.0), xtol)
+        ok &= circular | (newton & conv)
+        m = np.where(circular, 0.0, m_n)
+        m = np.where(ok, m, 0.5)  # stand-ins, reset to NaN at the end
+        m1 = 1.0 - m
+        big_k, big_e = elliptic_ke_many(m, m1)
+        k_minus_e = (big_k - big_e) / m  # m = 0: the circular constants below
         d_minus_k = (big_e / m1 - big_k) / m
-    beta_ = np.where(circular, beta(0.0, 1.0), _beta_of(big_k, k_minus_e, d_minus_k, pow_many))
-    axes = np.where(
-        circular,
-        _axes_factor(0.0, 1.0),
-        _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many),
-    )
-    radii = np.where(ok[:, None], radii, 1.0)  # stand-ins, reset to NaN at the end
+        # Phi^(1/4) / e once: beta and the axes factor both start from it
+        phi4 = pow_many(k_minus_e * d_minus_k, 0.25)
+        beta_ = _beta_of(big_k, k_minus_e, d_minus_k, pow_many, phi4)
+        axes = _axes_factor_of(big_k, k_minus_e, d_minus_k, pow_many, phi4)
+    if circular.any():
+        beta_ = np.where(circular, beta(0.0, 1.0), beta_)
+        axes = np.where(circular, _axes_factor(0.0, 1.0), axes)
+    every = bool(ok.all())
+    if not every:
+        radii = np.where(ok[:, None], radii, 1.0)  # stand-ins, reset to NaN at the end
     r_e = np.sqrt(radii[:, 0] * radii[:, 1])
     c = _force_coefficient(beta_, E, r_e)
 
     def out(v: np.ndarray) -> np.ndarray:
-        v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+        if not every:
+            v = np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
         return v.reshape(lead + v.shape[1:])
 
     return HertzMany(

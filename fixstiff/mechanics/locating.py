@@ -22,12 +22,12 @@ Pure numpy; everything is SI (m, rad).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from fixstiff.linalg import length_scaling
+from fixstiff.linalg import length_scaling, svd
 from fixstiff.mechanics.deflection import (
     describe_motion,
     full_twist,
@@ -166,23 +166,23 @@ def locate(
     points = np.asarray(points, float)
     length = length_scaling(planar, l_c)
     # dimensionless columns (the moments p x N over l_c) so that the threshold is relative
-    U, s, Vt = np.linalg.svd(J * length[None, :], full_matrices=True)
+    U, s, Vt = svd(J * length[None, :])  # numpy.linalg.svd(full_matrices=True)'s call
     rank = int(np.sum(s > tol.locating_rank * s[0])) if s.size and s[0] > 0 else 0
     free = tuple(describe_motion(v * length, planar, origin, l_c) for v in Vt[rank:])
-    base = Locating(tuple(names), J, s, rank, rank == n, free, t, distribution)
+    base = (tuple(names), J, s, rank, rank == n, free, t, distribution)
     if rank < n:
-        return base
+        return Locating(*base)
     # J = J_s D^-1 with full column rank: J^+ = D J_s^+ (D = diag(length))
     A = length[:, None] * ((Vt.T / s[None, :]) @ U[:, :n].T)
-    if np.any(np.isnan(t)):
-        return replace(base, sensitivity=A)
+    if np.isnan(t).any():
+        return Locating(*base, sensitivity=A)
     worst, where, exact = worst_point_error(A, t, points, origin, planar)
     sigma = t * SIGMA_PER_TOLERANCE[distribution]
     C = (A * sigma[None, :] ** 2) @ A.T
     rms = rms_point_errors(C, points, origin, planar)
     j = int(np.argmax(rms))
-    return replace(
-        base,
+    return Locating(
+        *base,
         sensitivity=A,
         worst_twist=np.abs(A) @ t,
         worst_point_error=worst,

@@ -16,7 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fixstiff.linalg import hat, length_scaling, sym, tangent_inverse, tangent_projector
+from fixstiff.linalg import (
+    eigvalsh,
+    hat,
+    length_scaling,
+    svd,
+    sym,
+    tangent_inverse,
+    tangent_projector,
+)
 
 
 @dataclass(frozen=True)
@@ -152,8 +160,10 @@ class Margins:
 
 
 def spectral_norm(L: np.ndarray) -> np.ndarray:
-    """(k,) float [1/m] -- spectral norms of symmetric curvature matrices L (k, 3, 3)."""
-    return np.abs(np.linalg.eigvalsh(L)).max(axis=-1)
+    """(k,) float [1/m] -- spectral norms of symmetric curvature matrices L (k, 3, 3), finite
+    (a contact set's: the Hertz and point-contact checks passed them); numpy.linalg's
+    eigvalsh call without its wrapper (:func:`fixstiff.linalg.eigvalsh`)."""
+    return np.abs(eigvalsh(np.asarray(L, float))).max(axis=-1)
 
 
 def margins(
@@ -181,7 +191,7 @@ def margins(
         ``K~2^0`` -- K~2 evaluated with ``L_A`` in place of ``L_Abar`` (delta_i = 0).
     """
     Gamma = (grad * length_scaling(planar, scaling.l_c)).T  # (n, k)
-    u, sv, _ = np.linalg.svd(Gamma)
+    u, sv, _ = svd(Gamma)
     n = Gamma.shape[0]
     nonzero = sv[sv > rank_tol * sv[0]]
     s_min = sv[n - 1] if sv.size >= n else 0.0
