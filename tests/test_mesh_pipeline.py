@@ -87,9 +87,10 @@ def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_b
     corners (the pass-per-run and the table paths) and are split by the full hashes; a
     24-bit hash in the low bits (the packed sort keeps 11 of them) splits many runs; a
     4-bit one collides (rows sorted instead).  The vertices are still exactly the
-    distinct corners, each corner maps to its own, and without collisions the vertices
-    are in hash order."""
-    from fixstiff.geometry.mesh import arrays, stl
+    distinct corners, each corner maps to its own, and the vertices are numbered in the
+    order of their first corners: the ASCII reader's :func:`.repair.merge_exact` of the
+    same corners, bit for bit."""
+    from fixstiff.geometry.mesh import arrays, repair, stl
 
     strong = stl._corner_key
     if low_bits:
@@ -113,11 +114,58 @@ def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_b
     assert vertices.dtype == np.float64 and faces.dtype == np.int32
     assert np.array_equal(vertices[faces.ravel()], corners.astype(float))
     assert len(np.unique(vertices, axis=0)) == len(vertices) == len(np.unique(corners, axis=0))
-    keys = stl._corner_key(vertices.astype(np.float32))
-    if len(np.unique(keys)) == len(keys):
-        assert np.all(keys[1:] > keys[:-1])
+    ref_v, ref_f = repair.merge_exact(
+        corners.astype(float), np.arange(len(corners), dtype=np.int32).reshape(-1, 3)
+    )
+    assert ref_v.tobytes() == vertices.tobytes()
+    assert ref_f.tobytes() == faces.tobytes()
+
+
+@pytest.mark.parametrize(("top_bits", "runs"), [(64, 0), (12, 4), (8, 55), (3, None)])
+def test_stl_vertices_in_first_occurrence_order(tmp_path, monkeypatch, top_bits, runs):
+    """Corners of a mesh with many shared, repeated and -0.0 coordinates, faces shuffled:
+    the binary reader numbers the vertices by their first corner in the file (vertex k's
+    first corner comes before vertex k + 1's), with hashes weakened to their top bits
+    (and 12 low bits, below the corner index in the packed sort): 4 runs of one top-bit
+    value hold different corners (a pass per new vertex), 55 (the tables), or a 3-bit
+    hash collides (rows sorted)."""
+    from fixstiff.geometry.mesh import stl
+
+    rng = np.random.default_rng(11)
+    grid = rng.integers(-3, 4, size=(400, 3)).astype(np.float32)
+    grid[rng.random(grid.shape) < 0.2] = -0.0
+    tri = grid[rng.integers(0, len(grid), size=(3000, 3))]
+    path = tmp_path / "grid.stl"
+    mesh_zoo.write_stl(path, tri)
+    corners = tri.reshape(-1, 3) + np.float32(0.0)
+    expected = np.unique(corners, axis=0, return_index=True)[1]
+    strong = stl._corner_key
+    if top_bits < 64:
+        top, low = np.uint64(64 - top_bits), np.uint64((1 << 12) - 1)
+        low = low if runs is not None else np.uint64(0)
+        monkeypatch.setattr(
+            stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low)
+        )
+    split, found = stl._split_runs, []
+
+    def counted(*args):
+        result = split(*args)
+        found.append((len(args[3]), result is None))
+        return result
+
+    monkeypatch.setattr(stl, "_split_runs", counted)
+    vertices, faces = stl.read_stl(path, "part.mesh")
+    if runs == 0:
+        assert found == []
+    elif runs is None:
+        assert len(found) == 1 and found[0][1]
     else:
-        assert hash_bits == 4
+        assert found == [(runs, False)]
+    first = np.full(len(vertices), faces.size)
+    np.minimum.at(first, faces.ravel(), np.arange(faces.size))
+    assert np.all(np.diff(first) > 0)
+    np.testing.assert_array_equal(first, np.sort(expected))
+    assert np.array_equal(vertices[faces.ravel()], corners.astype(float))
 
 
 def test_topology_pair_flags(monkeypatch):
@@ -150,3 +198,73 @@ def test_topology_pair_flags(monkeypatch):
     rebuilt = topology.Topology(flipped)
     np.testing.assert_array_equal(topo.pairs, rebuilt.pairs)
     np.testing.assert_array_equal(topo.pair_agree, rebuilt.pair_agree)
+
+
+def test_binary_and_ascii_stl_build_the_same_mesh(meshes):
+    """Both STL readers number the vertices by their first corners (the binary one merges
+    float32 bit patterns, the ASCII one float64 values of the same numbers), so the two
+    copies of the torture mesh clean into the same arrays, bit for bit."""
+    binary = mesh_zoo.built(*meshes["torture.stl"])
+    text = mesh_zoo.built(*meshes["torture_ascii.stl"])
+    assert set(binary) == set(text)
+    for key in sorted(binary):
+        assert binary[key].tobytes() == text[key].tobytes(), key
+
+
+@pytest.mark.parametrize("shuffle", [False, True])
+def test_components_are_scipys(shuffle):
+    """:func:`.arrays.components` against scipy's ``connected_components`` (the labels
+    the shells and the winding had before): a mesh's face graph in file order and
+    shuffled (more hooking rounds), with isolated nodes, a graph of many small
+    components, and no edges."""
+    import trimesh
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from fixstiff.geometry.mesh.arrays import components
+    from fixstiff.geometry.mesh.topology import Topology
+
+    rng = np.random.default_rng(5)
+    ico = trimesh.creation.icosphere(subdivisions=4)
+    faces = np.asarray(ico.faces, dtype=np.int32)
+    faces = np.vstack([faces, faces[:300] + len(ico.vertices)])  # an open second shell
+    if shuffle:
+        faces = faces[rng.permutation(len(faces))]
+    topo = Topology(faces)
+    graphs = [(len(faces) + 7, topo.pair_a // 3, topo.pair_b // 3)]
+    a = rng.integers(0, 5000, 3000)
+    graphs.append((5000, a, np.minimum(a + rng.integers(0, 3, 3000), 4999)))
+    graphs.append((10, np.empty(0, np.int32), np.empty(0, np.int32)))
+    for n, a, b in graphs:
+        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+        count, label = connected_components(graph, directed=False)
+        got_count, got = components(n, a, b)
+        assert got_count == count
+        assert got.dtype == np.int32
+        np.testing.assert_array_equal(got, label)
+
+
+@pytest.mark.parametrize("spread", [1e-3, 1e-9])
+def test_close_pairs_are_the_k_d_trees(monkeypatch, spread):
+    """The vertex merge's pairs within the radius, by passes over the sorted projections,
+    against scipy's ``query_pairs``: clusters of 1-6 points, some pairs exactly at the
+    radius along an axis; with clusters so tight that the passes give up to the tree
+    (``_MAX_OFFSET`` lowered)."""
+    from scipy.spatial import cKDTree
+
+    from fixstiff.geometry.mesh import repair
+
+    rng = np.random.default_rng(9)
+    centres = rng.random((400, 3))
+    points = np.repeat(centres, rng.integers(1, 7, 400), axis=0)
+    points = points + rng.normal(scale=spread, size=points.shape)
+    radius = 2e-3
+    edge = points[:5] + [radius, 0.0, 0.0]  # at the radius (x only: exact)
+    points = np.vstack([points, edge])
+    ref = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    for limit in (repair._MAX_OFFSET, 2):
+        monkeypatch.setattr(repair, "_MAX_OFFSET", limit)
+        got = repair._close_pairs(points, points @ repair._SWEEP, radius)
+        assert len(got) > len(centres)
+        key = lambda p: np.unique(p[:, 0] * len(points) + p[:, 1])  # noqa: E731
+        np.testing.assert_array_equal(key(got), key(np.sort(ref, axis=1)))

@@ -4,8 +4,12 @@
 mesh cache stores: vertices, faces in order, normals, neighbours, feature edges, shells,
 the face, edge and vertex grids) and the warnings of each mesh below, as the load
 pipeline of commit cafc542 built them (before the cold pipeline was rewritten for
-issue 18).  Regenerate only after an intended change of what ``load_mesh`` builds (and
-bump ``cache.LOADER_VERSION`` then): ``python tests/helpers/mesh_zoo.py``.
+issue 18), with the STL readers' vertices renumbered in first-occurrence order
+(``LOADER_VERSION`` 6, branch ``meshcold2``: vertices, faces, feature edges and the
+vertex-indexed grids permuted, nothing else; the torture meshes' merged vertices
+represented by their first corner's copy, 1e-23 m from the former).  Regenerate
+only after an intended change of what ``load_mesh`` builds (and bump
+``cache.LOADER_VERSION`` then): ``python tests/helpers/mesh_zoo.py``.
 """
 
 from __future__ import annotations

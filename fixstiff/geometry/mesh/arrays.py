@@ -73,6 +73,43 @@ def sort_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return key, position
 
 
+def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the undirected graph on nodes ``range(n)`` with edges
+    ``a[i]``-``b[i]``: (count, (n,) int32 label of each node), the components numbered in
+    the order of their lowest nodes -- the labels of scipy's ``connected_components``
+    (which numbers a component when its traversal reaches its first unlabelled node).
+
+    Hooking and pointer jumping in numpy (Shiloach and Vishkin's scheme, without its
+    stagnation rule): every node points to a node of its component no higher than
+    itself; in each round the edges whose ends lie in different trees hook the higher
+    root under the lower (any one of them when several do: it stays a forest, as every
+    pointer goes down), the pointers are then followed until each reaches its root, and
+    the edges inside one tree are dropped.  The roots left are the lowest nodes of the
+    components.  A mesh's faces in file order take a few rounds (one for the benchmark's
+    spheres), shuffled ones ~8 at 1M faces.
+    """
+    label = np.arange(n, dtype=INDEX)
+    a, b = a.astype(INDEX, copy=False), b.astype(INDEX, copy=False)
+    while len(a):
+        la, lb = label[a], label[b]
+        apart = np.flatnonzero(la != lb)
+        if len(apart) == 0:
+            break
+        a, b, la, lb = a[apart], b[apart], la[apart], lb[apart]
+        label[np.maximum(la, lb)] = np.minimum(la, lb)
+        del la, lb, apart
+        while True:
+            up = label[label]
+            if np.array_equal(up, label):
+                break
+            label = up
+    root = label == np.arange(n, dtype=INDEX)
+    count = int(np.count_nonzero(root))
+    number = np.cumsum(root, dtype=INDEX)
+    number -= 1
+    return count, number[label]
+
+
 def mix(x: np.ndarray) -> np.ndarray:
     """splitmix64 finaliser: a well-spread 64-bit hash of uint64 keys."""
     x = x ^ (x >> np.uint64(30))

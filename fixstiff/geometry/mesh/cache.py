@@ -68,8 +68,9 @@ log = logging.getLogger(__name__)
 #: Version of what load_mesh builds and of the entry layout; part of every key and
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
 #: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
-#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``).
-LOADER_VERSION = 5
+#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``; 6: a binary STL's
+#: vertices numbered in first-occurrence order, not in hash order).
+LOADER_VERSION = 6
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.

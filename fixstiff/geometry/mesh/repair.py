@@ -1,7 +1,8 @@
 """Mesh repair at load: merge coincident vertices, drop degenerate and duplicate faces,
 make the winding consistent and the normals point out of the part.
 
-Everything here is numpy/scipy: no trimesh repair function is used (``fix_winding`` and
+Everything here is numpy (scipy's k-d tree only for a cluster of many vertices to
+merge): no trimesh repair function is used (``fix_winding`` and
 ``fix_normals`` need networkx, which fixstiff does not depend on).
 """
 
@@ -15,6 +16,7 @@ from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh.arrays import (
     INDEX,
     bounds,
+    components,
     face_data,
     mix,
     mm,
@@ -39,8 +41,9 @@ _SWEEP = np.array([0.5410027, 0.6201943, 0.5681234]) / np.linalg.norm(
 )
 
 
-def _first_occurrence(first: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Renumber groups so that they appear in the order of their first member."""
+def first_occurrence(first: np.ndarray, inverse: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Groups renumbered in the order of their first members: ``first`` (k,) the first
+    member of each group, ``inverse`` each member's group; both in the new numbers."""
     order = np.argsort(first, kind="stable")
     rank = np.empty(len(order), dtype=INDEX)
     rank[order] = np.arange(len(order), dtype=INDEX)
@@ -63,7 +66,7 @@ def merge_exact(corners: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.
     rows = corners + 0.0
     bits = rows.view(np.uint64)
     key = mix(mix(mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
-    order = np.argsort(key)
+    order = np.argsort(key, kind="stable")  # a group's first member first
     ks = key[order]
     new = np.empty(len(ks), dtype=bool)
     new[0], new[1:] = True, ks[1:] != ks[:-1]
@@ -73,7 +76,7 @@ def merge_exact(corners: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.
     if not np.array_equal(rows[first][inverse], rows):  # a 64-bit hash collision
         _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
         inverse = inverse.ravel()
-    first, inverse = _first_occurrence(first, inverse)
+    first, inverse = first_occurrence(first, inverse)
     return rows[first], inverse[faces].astype(INDEX)
 
 
@@ -87,8 +90,9 @@ def merge_close(
     with nothing to merge comes back as it was.  A rounding grid would split pairs that
     straddle a cell boundary (0.0 vs -2.7e-16 does, on any grid).  The pairs: two
     vertices within ``r`` have projections on any direction within ``r``, so only the
-    vertices in runs of sorted projections with gaps <= ``r`` can pair; a k-d tree finds
-    the pairs among those (on a generic direction, none at all for most meshes).
+    vertices in runs of sorted projections with gaps <= ``r`` can pair (on a generic
+    direction, none at all for most meshes); :func:`_close_pairs` finds the pairs among
+    those and :func:`.arrays.components` the groups (no scipy import on a cold load).
 
     Parameters
     ----------
@@ -112,29 +116,65 @@ def merge_close(
     # a sort of floats is ~5x faster than their argsort, needed only if one can
     if not (np.diff(np.sort(proj)) <= radius).any():
         return vertices, faces.astype(INDEX, copy=False), 0
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     order = np.argsort(proj)
     close = np.diff(proj[order]) <= radius
     member = np.zeros(len(vertices), dtype=bool)
     member[:-1] |= close
     member[1:] |= close
     candidates = np.sort(order[member])
-    del proj, order, close, member
-    pairs = cKDTree(vertices[candidates]).query_pairs(radius, output_type="ndarray")
+    del order, close, member
+    pairs = _close_pairs(vertices[candidates], proj[candidates], radius)
+    del proj
     if len(pairs) == 0:
         return vertices, faces.astype(INDEX, copy=False), 0
     pairs = candidates[pairs]
     n = len(vertices)
-    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), (n, n))
-    n_groups, label = connected_components(graph, directed=False)
+    n_groups, label = components(n, pairs[:, 0], pairs[:, 1])
     # the lowest vertex of each group represents it
     first = np.full(n_groups, n, dtype=np.int64)
     np.minimum.at(first, label, np.arange(n))
-    first, inverse = _first_occurrence(first, label)
+    first, inverse = first_occurrence(first, label)
     return take_rows(vertices, first), inverse[faces], n - n_groups
+
+
+#: Candidate pairs per point, in the order of the projections, beyond which
+#: :func:`_close_pairs` takes scipy's k-d tree (a cluster of many vertices within the
+#: merge distance: the pass per offset would be quadratic in its size).
+_MAX_OFFSET = 32
+
+
+def _close_pairs(points: np.ndarray, proj: np.ndarray, radius: float) -> np.ndarray:
+    """Index pairs (k, 2), i < j, of the rows of ``points`` (n, 3) at most ``radius``
+    apart (``|x_i - x_j|^2 <= radius^2``, summed x, y, z as scipy's ``query_pairs``
+    does); ``proj`` (n,): their projections on :data:`_SWEEP`.
+
+    Two points within ``radius`` have projections within it, so in the order of the
+    projections each point is paired with the next ones while they are that close: one
+    vectorised pass per offset, as many passes as the largest run of close projections
+    (the candidates of :func:`merge_close` come in pairs and triples).  Beyond
+    :data:`_MAX_OFFSET` the k-d tree finds them (the same pairs).
+    """
+    order = np.argsort(proj, kind="stable")
+    p = proj[order]
+    found = []
+    for offset in range(1, len(p)):
+        near = np.flatnonzero(p[offset:] - p[:-offset] <= radius)
+        if len(near) == 0:
+            break
+        if offset > _MAX_OFFSET:
+            from scipy.spatial import cKDTree
+
+            pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+            return pairs.astype(np.int64).reshape(-1, 2)
+        i, j = order[near], order[near + offset]
+        d = points[i] - points[j]
+        within = np.flatnonzero(
+            d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2] <= radius * radius
+        )
+        found.append(np.column_stack([np.minimum(i, j), np.maximum(i, j)])[within])
+    if not found:
+        return np.empty((0, 2), dtype=np.int64)
+    return np.concatenate(found).astype(np.int64)
 
 
 def drop_degenerate(
@@ -207,16 +247,14 @@ def consistent_winding(
     agree = topo.pair_agree
     if agree.all():
         return None
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     m = len(faces)
     fa, fb = topo.pair_a // 3, topo.pair_b // 3
     cross = np.where(agree, 0, m).astype(INDEX)  # a disagreeing edge crosses to the copies
     rows = np.concatenate([fa, fa + m])
     cols = np.concatenate([fb + cross, (fb + m - cross)])
-    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), (2 * m, 2 * m))
-    _, label = connected_components(graph, directed=False)
+    del fa, fb, cross
+    _, label = components(2 * m, rows, cols)
+    del rows, cols
     plus, minus = label[:m], label[m:]
     twisted = plus == minus
     if twisted.any():

@@ -122,13 +122,14 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
 
     STL repeats each shared vertex with identical floats, so corners are merged on their
     float32 bit patterns and only the unique vertices are converted to float64.  The
-    vertices are numbered in the order of a 64-bit hash of those bits (as every earlier
-    version did: the cleaned mesh and its cache entry stay the same).  One sort finds
-    the vertices: each corner's hash with its low bits replaced by the corner's index
-    (``np.sort`` of plain integers is ~5x faster than an ``argsort``, and the index rides
-    along; :func:`_merge_sorted`).  Every corner is then compared with its vertex, so
-    no hash collision can merge two corners: if two differ, the full hashes are sorted
-    (:func:`_groups`), and if two corners share a 64-bit hash, the rows themselves.
+    vertices are numbered in the order their first corner appears in the file (as the
+    ASCII, OBJ and OFF readers number them), so that every later pass over the faces
+    reads the vertices nearly in order.  One sort finds the vertices: each corner's hash
+    with its low bits replaced by the corner's index (``np.sort`` of plain integers is
+    ~5x faster than an ``argsort``, and the index rides along; :func:`_merge_sorted`).
+    Every corner is then compared with its vertex, so no hash collision can merge two
+    corners: if two differ, they are told apart by the full hashes (:func:`_split_runs`),
+    and if two corners share a 64-bit hash, by the rows themselves.
     """
     from fixstiff.geometry.mesh import arrays
 
@@ -165,8 +166,11 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
     merged = _merge_sorted(corners, packed, index_bits)
     del packed
     if merged is None:  # a 64-bit hash collision: sort rows
+        from fixstiff.geometry.mesh.repair import first_occurrence
+
         _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-        merged = inv.ravel().astype(INDEX), corners[first_row]
+        first_row, inv = first_occurrence(first_row, inv.ravel())
+        merged = inv, corners[first_row]
     del corners
     inverse, unique = merged
     return unique.astype(float), inverse.reshape(-1, 3)
@@ -175,16 +179,19 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
 def _merge_sorted(
     corners: np.ndarray, packed: np.ndarray, index_bits: int
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, in hash order,
-    from the sorted ``packed`` keys (top hash bits, then the corner's index; consumed);
-    None if two different corners have the same 64-bit hash.
+    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, numbered in the
+    order of their first corners, from the sorted ``packed`` keys (top hash bits, then
+    the corner's index; consumed); None if two different corners have the same 64-bit
+    hash.
 
     A vertex is first a run of equal top bits: every copy of a corner has the same hash,
-    so a run holds all of them, and the runs come in hash order.  Two different corners
-    alike in the top bits share a run (at 5M faces, 40 top bits: ~3 such pairs); every
-    corner is compared with its run's first (in the corners' order, so that only the
-    small vertex array is read at random), and the runs that hold different corners are
-    split by their full hashes (:func:`_split_runs`).
+    so a run holds all of them, and its first key holds its first corner (the index is
+    the key's low bits).  Marking those corners in a corner-sized mask numbers the runs
+    in first-occurrence order by a running count, and takes the vertices out of the
+    corners in order (no gather).  Two different corners alike in the top bits share a
+    run (at 5M faces, 40 top bits: ~3 such pairs); every corner is compared with its
+    run's first, and the runs that hold different corners are split by their full
+    hashes (:func:`_split_runs`).
     """
     n = len(packed)
     new = np.empty(n, dtype=bool)
@@ -195,13 +202,20 @@ def _merge_sorted(
         np.not_equal(packed[nxt] >> shift, packed[b] >> shift, out=new[nxt])
     np.bitwise_and(packed, np.uint64((1 << index_bits) - 1), out=packed)
     order = packed.view(np.int64)
-    number = np.cumsum(new, dtype=INDEX)
+    first = order[new]  # each run's first corner, runs in hash order
+    is_first = np.zeros(n, dtype=bool)
+    is_first[first] = True
+    rank = np.cumsum(is_first, dtype=INDEX)  # 1 + vertex number, at the first corners
+    number = rank[first]  # 1 + the number of each run
+    del first, rank
     number -= 1
     inverse = np.empty(n, dtype=INDEX)
-    inverse[order] = number
-    del number
-    unique = take_rows(corners, order[new])
-    del new, order
+    # the runs' numbers repeated over their keys, without a key-sized run index
+    starts = np.flatnonzero(new)
+    del new
+    inverse[order] = np.repeat(number, np.diff(starts, append=n))
+    del number, starts, order
+    unique = corners[is_first]  # in corner order: first occurrence
     bits = unique.view(np.uint32)
     mixed = []
     for b in blocks(n, 8):
@@ -211,58 +225,56 @@ def _merge_sorted(
             mixed.append(inverse[b][wrong])
     if not mixed:
         return inverse, unique
-    return _split_runs(corners, inverse, unique, unique_ids(np.concatenate(mixed)))
+    return _split_runs(corners, inverse, is_first, unique_ids(np.concatenate(mixed)))
 
 
 def _split_runs(
-    corners: np.ndarray, inverse: np.ndarray, unique: np.ndarray, runs: np.ndarray
+    corners: np.ndarray, inverse: np.ndarray, is_first: np.ndarray, runs: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
-    hold different corners, split into one vertex per full hash, in hash order (the
-    vertices after them renumbered); None if one full hash holds different corners."""
+    hold different corners, split into one vertex per full hash, all still numbered by
+    their first corners (the vertices after a new one move up); None if one full hash
+    holds different corners.  ``is_first``: (n,) the vertices' first corners (updated)."""
     few = len(runs) <= _FEW_RUNS  # the usual case: a pass over the corners per run
     if few:
         mask = inverse == runs[0]
         for r in runs[1:]:
             mask |= inverse == r
     else:  # (np.isin would sort all the corners)
-        mask = np.zeros(len(unique), dtype=bool)
-        mask[runs] = True
-        mask = mask[inverse]
-    members = np.flatnonzero(mask)
+        table = np.zeros(int(is_first.sum()), dtype=bool)
+        table[runs] = True
+        mask = table[inverse]
+        del table
+    members = np.flatnonzero(mask)  # ascending: in corner order
     del mask
     run = inverse[members]
     key = _corner_key(corners[members])
-    order = np.lexsort((key, run))  # by run, then by full hash
+    order = np.lexsort((key, run))  # by run, then by full hash; stable: corner order
     members, run, key = members[order], run[order], key[order]
     step = (run[1:] != run[:-1]) | (key[1:] != key[:-1])
     bits = corners[members].view(np.uint32)
     if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
         return None  # a 64-bit collision
-    first = np.r_[True, step]  # a new vertex
-    # the vertices after a split run move up by the vertices it gained: a step function
-    # of the few split runs (no table of all vertices read at random for every corner)
-    gained = np.bincount(run[first], minlength=len(unique))[runs] - 1
-    moved = np.r_[0, np.cumsum(gained)]
-    if few:
-        inverse = inverse.copy()
-        for r, g in zip(runs[::-1], gained[::-1], strict=True):
-            np.add(inverse, INDEX(g), out=inverse, where=inverse > r)
+    group = np.cumsum(np.r_[0, step])  # sub-vertex of each member
+    head = np.flatnonzero(np.r_[True, step])
+    group_first = members[head]  # each sub-vertex's first corner
+    # the sub-vertices' first corners that are not yet a vertex's: new vertices
+    added = np.sort(group_first[~is_first[group_first]])
+    old_first = np.flatnonzero(is_first)  # vertex v's first corner is old_first[v]
+    # a vertex moves up by the new vertices whose first corner comes before its own
+    at = np.searchsorted(old_first, added)  # the first old vertex after each new one
+    inverse = inverse.copy()
+    if len(added) <= _FEW_RUNS:
+        for a in at[::-1]:  # from the last: each bound is in the old numbers
+            np.add(inverse, INDEX(1), out=inverse, where=inverse >= a)
     else:
-        shift = moved[np.searchsorted(runs, np.arange(len(unique)))].astype(INDEX)
-        inverse = inverse + shift[inverse]
-        del shift
-    start = runs + moved[:-1]  # the split runs' first vertices
-    sub = np.cumsum(first) - 1  # vertex among the split ones ...
-    sub -= sub[np.searchsorted(run, run)]  # ... counted within its run
-    inverse[members] = start[np.searchsorted(runs, run)] + sub
-    out = np.empty((len(unique) + int(moved[-1]), 3), dtype=unique.dtype)
-    kept = np.ones(len(unique), dtype=bool)
-    kept[runs] = False
-    kept = np.flatnonzero(kept)
-    out[kept + moved[np.searchsorted(runs, kept)]] = take_rows(unique, kept)
-    out[inverse[members]] = corners[members]
-    return inverse, out
+        moved = np.searchsorted(at, np.arange(len(old_first)), side="right").astype(INDEX)
+        inverse += moved[inverse]
+        del moved
+    is_first[added] = True
+    new_first = np.flatnonzero(is_first)
+    inverse[members] = np.searchsorted(new_first, group_first)[group].astype(INDEX)
+    return inverse, corners[is_first]
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:

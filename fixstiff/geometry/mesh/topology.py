@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, row_vertex, sort_keys
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, components, row_vertex, sort_keys
 
 #: Face-edge rows sorted at a time when the edge topology is built: each bucket holds
 #: ~24 bytes a row of temporaries (at 1M faces the topology's peak is 89 MB at 2^19
@@ -144,18 +144,9 @@ class Topology:
 
     def shell_labels(self, n_faces: int) -> tuple[int, np.ndarray]:
         """Connected components of the faces across manifold edges: (count, (m,) int32
-        label of each face).  A shell is one such component."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        # float64 weights, as csgraph takes them: an int8 matrix is copied to float64
-        # while it is still held (at 1M faces a peak of 56 MB instead of 46)
-        graph = coo_matrix(
-            (np.ones(len(self.pair_a)), (self.pair_a // 3, self.pair_b // 3)),
-            shape=(n_faces, n_faces),
-        ).tocsr()  # ~2x faster to traverse than the coo matrix
-        n, labels = connected_components(graph, directed=False)
-        return int(n), labels.astype(INDEX)
+        label of each face), numbered in the order of their lowest faces
+        (:func:`.arrays.components`).  A shell is one such component."""
+        return components(n_faces, self.pair_a // 3, self.pair_b // 3)
 
     @property
     def watertight(self) -> bool:
