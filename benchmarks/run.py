@@ -1228,15 +1228,46 @@ import json, sys, time, tracemalloc
 import numpy
 from fixstiff.geometry.mesh import load_mesh
 stl, mode = sys.argv[1], sys.argv[2]
-if mode == "peak":
+stages = []
+if mode == "stages":  # each stage of the uncached load timed, its tracemalloc peak
+    from fixstiff.geometry.mesh import load, repair
+    from fixstiff.geometry.mesh.part import PartMesh
+
+    def wrap(owner, name, label):
+        fn = getattr(owner, name)
+        def timed(*args, **kw):
+            tracemalloc.reset_peak()
+            held = tracemalloc.get_traced_memory()[0]
+            t = time.perf_counter()
+            result = fn(*args, **kw)
+            took = time.perf_counter() - t
+            stages.append([label, took, held, tracemalloc.get_traced_memory()[1]])
+            return result
+        setattr(owner, name, timed)
+
+    for owner, name, label in _STAGES:
+        wrap({"load": load, "repair": repair, "PartMesh": PartMesh}[owner], name, label)
+if mode in ("peak", "stages"):
     tracemalloc.start()
 t0 = time.perf_counter()
 mesh = load_mesh(stl, 0.001, cache=mode == "cold")
 out = {"t": time.perf_counter() - t0, "own": mesh._vertices.nbytes + mesh._faces.nbytes}
-if mode == "peak":
+if mode in ("peak", "stages"):
     out["peak"] = tracemalloc.get_traced_memory()[1]
+out["stages"] = stages
 print(json.dumps(out))
 """
+#: The stages of an uncached ``load_mesh`` that the "stages" child times: (module or
+#: class, attribute, row name); the names exist in the baseline trees too.
+_STAGES = (
+    ("load", "read_mesh_file", "read: STL records, corners merged"),
+    ("repair", "merge_close", "vertices closer than the merge distance merged"),
+    ("repair", "drop_degenerate", "degenerate faces dropped, face data"),
+    ("load", "Topology", "edge topology"),
+    ("repair", "drop_duplicates", "duplicate faces"),
+    ("repair", "orient", "winding, shells (labels, volumes, nesting)"),
+    ("PartMesh", "_from_arrays", "PartMesh: normals, edge tables, face and edge grids"),
+)
 
 
 def _cold_child(stl: Path, mode: str, baseline: Path | None, cache: Path) -> tuple[dict, float]:
@@ -1249,7 +1280,8 @@ def _cold_child(stl: Path, mode: str, baseline: Path | None, cache: Path) -> tup
     if baseline is not None:
         env["PYTHONPATH"] = str(baseline)
     shutil.rmtree(cache, ignore_errors=True)
-    cmd = [sys.executable, "-c", _COLD_CHILD, str(stl), mode]
+    child = _COLD_CHILD.replace("_STAGES", repr(_STAGES))
+    cmd = [sys.executable, "-c", child, str(stl), mode]
     gnu_time = Path("/usr/bin/time")
     with tempfile.NamedTemporaryFile("r", suffix=".rss") as rss:
         if gnu_time.exists():
@@ -1343,9 +1375,36 @@ def bench_mesh_cold(cfg, tmp: Path, baseline: Path) -> dict:
             f"{met(first <= CACHE_COLD_S)}), peak {ratio_peak:.1f}x the mesh arrays (target "
             f"{CACHE_COLD_PEAK:g}x: {met(ratio_peak <= CACHE_COLD_PEAK)}).\n"
         )
-        out[n_faces] = {"faces": faces, "t": stats, "peak": peak, "rss": rss}
+        staged = {
+            s: _cold_child(stl, "stages", tree, case / "cache")[0] for s, tree in sides.items()
+        }
+        say(_stage_table(staged, own))
+        out[n_faces] = {"faces": faces, "t": stats, "peak": peak, "rss": rss, "stages": staged}
         shutil.rmtree(case, ignore_errors=True)
     return out
+
+
+def _stage_table(staged: dict, own: int) -> str:
+    """Stage by stage, before and after (one uncached load each under tracemalloc, so
+    slower than the timed rounds): time, the memory held when the stage began and its
+    peak, as MB and multiples of the mesh arrays."""
+    rows = []
+    by_side = {side: {row[0]: row for row in got["stages"]} for side, got in staged.items()}
+    for _, _, label in _STAGES:
+        cells = [label]
+        for side in ("before", "after"):
+            row = by_side[side].get(label)
+            if row is None:
+                cells += ["", ""]
+                continue
+            _, t, held, peak = row
+            cells += [
+                f"{t:.2f} s",
+                f"{held / 2**20:.0f} -> {peak / 2**20:.0f} MB ({peak / own:.1f}x)",
+            ]
+        rows.append(cells)
+    head = ["stage (tracemalloc on)", "before", "held -> peak", "after", "held -> peak"]
+    return "\n" + table(head, rows, "lrrrr") + "\n"
 
 
 def bench_mesh_cache(cfg, tmp: Path) -> dict:

@@ -76,41 +76,53 @@ def _corners(meshes) -> np.ndarray:
     return records["v"].reshape(-1, 3) + np.float32(0.0)
 
 
-@pytest.mark.parametrize(
-    ("hash_bits", "low_bits", "runs"),
-    [(17, 12, 4), (15, 12, 18), (24, 0, None), (4, 0, None)],
-)
-def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_bits, runs):
-    """The binary STL merge with weak hashes: the top ``hash_bits`` of the hash and its
-    ``low_bits`` (below the corner index in the packed sort, so only the split sees
-    them).  17 + 12 and 15 + 12: 4 and 18 runs of one top-bit value hold different
-    corners (the pass-per-run and the table paths) and are split by the full hashes; a
-    24-bit hash in the low bits (the packed sort keeps 11 of them) splits many runs; a
-    4-bit one collides (rows sorted instead).  The vertices are still exactly the
-    distinct corners, each corner maps to its own, and the vertices are numbered in the
-    order of their first corners: the ASCII reader's :func:`.repair.merge_exact` of the
-    same corners, bit for bit."""
-    from fixstiff.geometry.mesh import arrays, repair, stl
+def _split_counter(monkeypatch) -> list[int]:
+    """The new vertices :func:`.stl._split_runs` splits off, per call."""
+    from fixstiff.geometry.mesh import stl
 
-    strong = stl._corner_key
-    if low_bits:
-        top, low = np.uint64(64 - hash_bits), np.uint64((1 << low_bits) - 1)
-        monkeypatch.setattr(
-            stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low)
-        )
-    else:
-        monkeypatch.setattr(stl, "_corner_key", lambda c: strong(c) >> np.uint64(64 - hash_bits))
-    monkeypatch.setattr(arrays, "BLOCK", 64)  # block boundaries in the group checks
     split, found = stl._split_runs, []
 
-    def counted(*args):
-        found.append(len(args[3]))
-        return split(*args)
+    def counted(corners, inverse, unique, wrong):
+        found.append(len(np.unique(corners[wrong], axis=0)))
+        return split(corners, inverse, unique, wrong)
 
     monkeypatch.setattr(stl, "_split_runs", counted)
+    return found
+
+
+def _weaken(monkeypatch, top_bits: int, low_bits: int) -> None:
+    """The corner hash cut to its top ``top_bits`` and low ``low_bits`` (below the corner
+    index in the packed sort, so the runs never see them)."""
+    from fixstiff.geometry.mesh import stl
+
+    strong = stl._corner_key
+    top, low = np.uint64(64 - top_bits), np.uint64((1 << low_bits) - 1)
+    monkeypatch.setattr(stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low))
+
+
+@pytest.mark.parametrize(
+    ("hash_bits", "low_bits", "path"),
+    [(64, 0, None), (17, 12, "few"), (15, 12, "many"), (4, 0, "many")],
+)
+def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_bits, path):
+    """The binary STL merge with weak hashes (:func:`_weaken`): 17 and 15 top bits put
+    different corners in one run a few times (new vertices moved in by a pass each) and
+    more than ``_FEW_NEW`` times (through a table), 4 bits almost all of them.  The
+    vertices are still exactly the distinct corners, each corner maps to its own, and
+    the vertices are numbered in the order of their first corners: the ASCII reader's
+    :func:`.repair.merge_exact` of the same corners, bit for bit."""
+    from fixstiff.geometry.mesh import arrays, repair, stl
+
+    if hash_bits < 64:
+        _weaken(monkeypatch, hash_bits, low_bits)
+    monkeypatch.setattr(arrays, "BLOCK", 64)  # block boundaries in the group checks
+    found = _split_counter(monkeypatch)
     corners = _corners(meshes)
     vertices, faces = stl.read_stl(meshes["torture.stl"][0], "part.mesh")
-    assert len(found) == 1 and (runs is None or found[0] == runs)
+    if path is None:
+        assert found == []
+    else:
+        assert len(found) == 1 and (found[0] <= stl._FEW_NEW) == (path == "few")
     assert vertices.dtype == np.float64 and faces.dtype == np.int32
     assert np.array_equal(vertices[faces.ravel()], corners.astype(float))
     assert len(np.unique(vertices, axis=0)) == len(vertices) == len(np.unique(corners, axis=0))
@@ -121,46 +133,31 @@ def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_b
     assert ref_f.tobytes() == faces.tobytes()
 
 
-@pytest.mark.parametrize(("top_bits", "runs"), [(64, 0), (12, 4), (8, 55), (3, None)])
-def test_stl_vertices_in_first_occurrence_order(tmp_path, monkeypatch, top_bits, runs):
+@pytest.mark.parametrize(("top_bits", "path"), [(64, None), (12, "few"), (8, "many"), (3, "many")])
+def test_stl_vertices_in_first_occurrence_order(tmp_path, monkeypatch, top_bits, path):
     """Corners of a mesh with many shared, repeated and -0.0 coordinates, faces shuffled:
     the binary reader numbers the vertices by their first corner in the file (vertex k's
     first corner comes before vertex k + 1's), with hashes weakened to their top bits
-    (and 12 low bits, below the corner index in the packed sort): 4 runs of one top-bit
-    value hold different corners (a pass per new vertex), 55 (the tables), or a 3-bit
-    hash collides (rows sorted)."""
+    and 12 low bits (:func:`_weaken`; new vertices split off by a pass each, or through
+    the table)."""
     from fixstiff.geometry.mesh import stl
 
     rng = np.random.default_rng(11)
     grid = rng.integers(-3, 4, size=(400, 3)).astype(np.float32)
     grid[rng.random(grid.shape) < 0.2] = -0.0
     tri = grid[rng.integers(0, len(grid), size=(3000, 3))]
-    path = tmp_path / "grid.stl"
-    mesh_zoo.write_stl(path, tri)
+    file = tmp_path / "grid.stl"
+    mesh_zoo.write_stl(file, tri)
     corners = tri.reshape(-1, 3) + np.float32(0.0)
     expected = np.unique(corners, axis=0, return_index=True)[1]
-    strong = stl._corner_key
     if top_bits < 64:
-        top, low = np.uint64(64 - top_bits), np.uint64((1 << 12) - 1)
-        low = low if runs is not None else np.uint64(0)
-        monkeypatch.setattr(
-            stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low)
-        )
-    split, found = stl._split_runs, []
-
-    def counted(*args):
-        result = split(*args)
-        found.append((len(args[3]), result is None))
-        return result
-
-    monkeypatch.setattr(stl, "_split_runs", counted)
-    vertices, faces = stl.read_stl(path, "part.mesh")
-    if runs == 0:
+        _weaken(monkeypatch, top_bits, 12)
+    found = _split_counter(monkeypatch)
+    vertices, faces = stl.read_stl(file, "part.mesh")
+    if path is None:
         assert found == []
-    elif runs is None:
-        assert len(found) == 1 and found[0][1]
     else:
-        assert found == [(runs, False)]
+        assert len(found) == 1 and (found[0] <= stl._FEW_NEW) == (path == "few")
     first = np.full(len(vertices), faces.size)
     np.minimum.at(first, faces.ravel(), np.arange(faces.size))
     assert np.all(np.diff(first) > 0)

@@ -82,27 +82,32 @@ def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
     Hooking and pointer jumping in numpy (Shiloach and Vishkin's scheme, without its
     stagnation rule): every node points to a node of its component no higher than
     itself; in each round the edges whose ends lie in different trees hook the higher
-    root under the lower (any one of them when several do: it stays a forest, as every
-    pointer goes down), the pointers are then followed until each reaches its root, and
-    the edges inside one tree are dropped.  The roots left are the lowest nodes of the
+    root under the lowest of them (it stays a forest, as every pointer goes down), the
+    pointers are then followed until each reaches its root, and the edges inside one
+    tree are dropped.  The roots left are the lowest nodes of the
     components.  A mesh's faces in file order take a few rounds (one for the benchmark's
     spheres), shuffled ones ~8 at 1M faces.
     """
     label = np.arange(n, dtype=INDEX)
-    a, b = a.astype(INDEX, copy=False), b.astype(INDEX, copy=False)
-    while len(a):
-        la, lb = label[a], label[b]
-        apart = np.flatnonzero(la != lb)
-        if len(apart) == 0:
+    la, lb = a, b  # the first round's labels: every node its own root
+    while True:
+        apart = la != lb
+        if not apart.any():
             break
-        a, b, la, lb = a[apart], b[apart], la[apart], lb[apart]
-        label[np.maximum(la, lb)] = np.minimum(la, lb)
-        del la, lb, apart
-        while True:
+        if not apart.all():  # (the first round: all of a mesh's pairs, kept uncopied)
+            a, b, la, lb = a[apart], b[apart], la[apart], lb[apart]
+        del apart
+        high, low = np.maximum(la, lb), np.minimum(la, lb)
+        del la, lb
+        np.minimum.at(label, high, low)
+        del high, low
+        while True:  # pointer jumping (a pass over all nodes: cheaper than a shrinking set)
             up = label[label]
             if np.array_equal(up, label):
                 break
             label = up
+        del up
+        la, lb = label[a], label[b]
     root = label == np.arange(n, dtype=INDEX)
     count = int(np.count_nonzero(root))
     number = np.cumsum(root, dtype=INDEX)

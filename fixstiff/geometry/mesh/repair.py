@@ -21,6 +21,7 @@ from fixstiff.geometry.mesh.arrays import (
     mix,
     mm,
     take_rows,
+    unique_ids,
 )
 from fixstiff.geometry.mesh.shells import Shells
 from fixstiff.geometry.mesh.topology import Topology
@@ -112,17 +113,22 @@ def merge_close(
     if radius == 0.0 or len(vertices) < 2:
         return vertices, faces.astype(INDEX, copy=False), 0
     proj = vertices @ _SWEEP
-    # the sorted projections alone say whether any pair can exist (most meshes: none);
-    # a sort of floats is ~5x faster than their argsort, needed only if one can
-    if not (np.diff(np.sort(proj)) <= radius).any():
+    # the sorted projections alone say whether any pair can exist (most meshes: none),
+    # and which values the candidates have: a sort of floats is ~5x faster than their
+    # argsort, and the few candidates are found by their values (a vertex whose
+    # projection equals a candidate's is one: a gap of 0)
+    ordered = np.sort(proj)
+    close = np.diff(ordered) <= radius
+    if not close.any():
         return vertices, faces.astype(INDEX, copy=False), 0
-    order = np.argsort(proj)
-    close = np.diff(proj[order]) <= radius
     member = np.zeros(len(vertices), dtype=bool)
     member[:-1] |= close
     member[1:] |= close
-    candidates = np.sort(order[member])
-    del order, close, member
+    values = ordered[member]  # ascending
+    del ordered, close, member
+    at = np.minimum(np.searchsorted(values, proj), len(values) - 1)
+    candidates = np.flatnonzero(values[at] == proj)  # ascending
+    del values, at
     pairs = _close_pairs(vertices[candidates], proj[candidates], radius)
     del proj
     if len(pairs) == 0:
@@ -207,8 +213,11 @@ def drop_duplicates(
     faces, or are the two faces of a manifold edge, so only those are examined."""
     # the two faces of an edge are twins when their third vertices coincide
     twin = topo.pair_twin
-    suspects = np.union1d(
-        topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3
+    # (unique_ids, not np.union1d: np.unique imports numpy.ma, ~12 ms of every cold load)
+    suspects = unique_ids(
+        np.concatenate(
+            [topo.nonmanifold_faces(), np.concatenate([topo.pair_a[twin], topo.pair_b[twin]]) // 3]
+        )
     )
     if len(suspects) == 0:
         return faces, topo

@@ -15,14 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows, unique_ids
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
-#: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
-_BUCKET_BITS = 4
-#: Runs of one top-bit value holding different corners split with a pass over all
-#: corners per run (more of them: through tables of all vertices).
-_FEW_RUNS = 8
+#: New vertices split off runs of one top-bit value (:func:`_split_runs`) up to which the
+#: vertices after them are moved up by a pass over all corners per new vertex (more:
+#: through a table of all vertices).
+_FEW_NEW = 8
 #: Bytes looked at to tell text from binary data.
 _SNIFF = 4096
 #: Bytes that do not occur in text (control characters other than white space).
@@ -128,8 +127,8 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
     with its low bits replaced by the corner's index (``np.sort`` of plain integers is
     ~5x faster than an ``argsort``, and the index rides along; :func:`_merge_sorted`).
     Every corner is then compared with its vertex, so no hash collision can merge two
-    corners: if two differ, they are told apart by the full hashes (:func:`_split_runs`),
-    and if two corners share a 64-bit hash, by the rows themselves.
+    corners: those that differ from it become vertices of their own
+    (:func:`_split_runs`).
     """
     from fixstiff.geometry.mesh import arrays
 
@@ -150,7 +149,9 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
             records = np.frombuffer(buf, dtype=_RECORD, count=m)
             rows = slice(3 * block.start, 3 * block.stop)
             c = corners[rows]
-            np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
+            # -0.0 -> 0.0; into the (m, 3, 3) view of the block: the records' field
+            # cannot be reshaped to rows without a copy
+            np.add(records["v"], np.float32(0.0), out=c.reshape(m, 3, 3))
             if not np.all(np.isfinite(c)):
                 raise MeshError(
                     "mesh has non-finite vertex coordinates",
@@ -163,35 +164,26 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
             p |= np.arange(rows.start, rows.stop, dtype=np.uint64)
         del buf, records, view
     packed.sort()
-    merged = _merge_sorted(corners, packed, index_bits)
-    del packed
-    if merged is None:  # a 64-bit hash collision: sort rows
-        from fixstiff.geometry.mesh.repair import first_occurrence
-
-        _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-        first_row, inv = first_occurrence(first_row, inv.ravel())
-        merged = inv, corners[first_row]
-    del corners
-    inverse, unique = merged
+    inverse, unique = _merge_sorted(corners, packed, index_bits)
+    del packed, corners
     return unique.astype(float), inverse.reshape(-1, 3)
 
 
 def _merge_sorted(
     corners: np.ndarray, packed: np.ndarray, index_bits: int
-) -> tuple[np.ndarray, np.ndarray] | None:
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, numbered in the
     order of their first corners, from the sorted ``packed`` keys (top hash bits, then
-    the corner's index; consumed); None if two different corners have the same 64-bit
-    hash.
+    the corner's index; consumed).
 
     A vertex is first a run of equal top bits: every copy of a corner has the same hash,
     so a run holds all of them, and its first key holds its first corner (the index is
     the key's low bits).  Marking those corners in a corner-sized mask numbers the runs
     in first-occurrence order by a running count, and takes the vertices out of the
     corners in order (no gather).  Two different corners alike in the top bits share a
-    run (at 5M faces, 40 top bits: ~3 such pairs); every corner is compared with its
-    run's first, and the runs that hold different corners are split by their full
-    hashes (:func:`_split_runs`).
+    run (at 5M faces, 40 top bits: ~3 such pairs): every corner is compared with its
+    run's first, bit for bit, and those that differ are split off
+    (:func:`_split_runs`).
     """
     n = len(packed)
     new = np.empty(n, dtype=bool)
@@ -205,7 +197,9 @@ def _merge_sorted(
     first = order[new]  # each run's first corner, runs in hash order
     is_first = np.zeros(n, dtype=bool)
     is_first[first] = True
-    rank = np.cumsum(is_first, dtype=INDEX)  # 1 + vertex number, at the first corners
+    # 1 + vertex number, at the first corners (a running sum of bytes: of bools it is
+    # ~2x slower)
+    rank = np.cumsum(is_first.view(np.uint8), dtype=INDEX)
     number = rank[first]  # 1 + the number of each run
     del first, rank
     number -= 1
@@ -215,72 +209,70 @@ def _merge_sorted(
     del new
     inverse[order] = np.repeat(number, np.diff(starts, append=n))
     del number, starts, order
-    unique = corners[is_first]  # in corner order: first occurrence
+    unique = np.compress(is_first, corners, axis=0)  # in corner order: first occurrence
     bits = unique.view(np.uint32)
-    mixed = []
+    wrong = []
     for b in blocks(n, 8):
         differ = take_rows(bits, inverse[b]) != corners[b].view(np.uint32)
-        wrong = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
-        if len(wrong):
-            mixed.append(inverse[b][wrong])
-    if not mixed:
+        w = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
+        if len(w):
+            wrong.append(w + b.start)
+    if not wrong:
         return inverse, unique
-    return _split_runs(corners, inverse, is_first, unique_ids(np.concatenate(mixed)))
+    return _split_runs(corners, inverse, is_first, np.concatenate(wrong))
 
 
 def _split_runs(
-    corners: np.ndarray, inverse: np.ndarray, is_first: np.ndarray, runs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
-    hold different corners, split into one vertex per full hash, all still numbered by
-    their first corners (the vertices after a new one move up); None if one full hash
-    holds different corners.  ``is_first``: (n,) the vertices' first corners (updated)."""
-    few = len(runs) <= _FEW_RUNS  # the usual case: a pass over the corners per run
-    if few:
-        mask = inverse == runs[0]
-        for r in runs[1:]:
-            mask |= inverse == r
-    else:  # (np.isin would sort all the corners)
-        table = np.zeros(int(is_first.sum()), dtype=bool)
-        table[runs] = True
-        mask = table[inverse]
-        del table
-    members = np.flatnonzero(mask)  # ascending: in corner order
-    del mask
-    run = inverse[members]
-    key = _corner_key(corners[members])
-    order = np.lexsort((key, run))  # by run, then by full hash; stable: corner order
-    members, run, key = members[order], run[order], key[order]
-    step = (run[1:] != run[:-1]) | (key[1:] != key[:-1])
-    bits = corners[members].view(np.uint32)
-    if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
-        return None  # a 64-bit collision
-    group = np.cumsum(np.r_[0, step])  # sub-vertex of each member
-    head = np.flatnonzero(np.r_[True, step])
-    group_first = members[head]  # each sub-vertex's first corner
-    # the sub-vertices' first corners that are not yet a vertex's: new vertices
-    added = np.sort(group_first[~is_first[group_first]])
-    old_first = np.flatnonzero(is_first)  # vertex v's first corner is old_first[v]
-    # a vertex moves up by the new vertices whose first corner comes before its own
-    at = np.searchsorted(old_first, added)  # the first old vertex after each new one
-    inverse = inverse.copy()
-    if len(added) <= _FEW_RUNS:
+    corners: np.ndarray, inverse: np.ndarray, is_first: np.ndarray, wrong: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The vertex of each corner and the vertices as :func:`_merge_sorted` returns
+    them, from its ``inverse`` and ``is_first`` (the vertices' first corners; both
+    updated) with the corners ``wrong`` (ascending), which differ from their runs' first
+    corners, made vertices of their own, all still numbered by their first corners (the
+    vertices after a new one move up).  Two wrong corners are the same vertex exactly
+    when their bits are equal (equal corners have equal hashes, so they are in the same
+    run): the few wrong corners are grouped by their rows, each group's first corner is
+    a new vertex's."""
+    _, head, group = np.unique(
+        corners[wrong].view(np.uint32), axis=0, return_index=True, return_inverse=True
+    )
+    added = wrong[head]  # each new vertex's first corner (np.unique: the first in ``wrong``)
+    by_corner = np.argsort(added)
+    added = added[by_corner]
+    new_number = np.empty(len(added), dtype=np.int64)
+    new_number[by_corner] = np.arange(len(added))  # group -> rank among the new vertices
+    # the old vertices before each new one: numbered by first occurrence, the corners
+    # before corner c hold exactly vertices 0 .. max(inverse[:c]) (a wrong corner's run
+    # began before it), so a running maximum over the segments between them
+    segments = np.maximum.reduceat(inverse[: added[-1]], np.r_[0, added[:-1]])
+    at = np.maximum.accumulate(segments).astype(np.int64) + 1
+    del segments
+    if len(added) <= _FEW_NEW:
         for a in at[::-1]:  # from the last: each bound is in the old numbers
             np.add(inverse, INDEX(1), out=inverse, where=inverse >= a)
     else:
-        moved = np.searchsorted(at, np.arange(len(old_first)), side="right").astype(INDEX)
+        n_old = np.count_nonzero(is_first)
+        moved = np.searchsorted(at, np.arange(n_old), side="right").astype(INDEX)
         inverse += moved[inverse]
         del moved
+    inverse[wrong] = (at + np.arange(len(added)))[new_number[group.ravel()]].astype(INDEX)
     is_first[added] = True
-    new_first = np.flatnonzero(is_first)
-    inverse[members] = np.searchsorted(new_first, group_first)[group].astype(INDEX)
-    return inverse, corners[is_first]
+    return inverse, np.compress(is_first, corners, axis=0)
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:
-    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns."""
-    bits = corners.view(np.uint32).astype(np.uint64)
-    return mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ mix(bits[:, 2] + np.uint64(1))
+    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns: the
+    splitmix64 finaliser of ``x | y << 32`` (the first 8 bytes of a row, read in place)
+    xor ``z`` times the golden ratio's 64 bits -- one finaliser per corner.  Only the
+    runs of :func:`_merge_sorted` depend on it (not the numbering), and any collision
+    is caught there."""
+    n = len(corners)
+    c = np.ascontiguousarray(corners)
+    xy = np.ndarray((n,), dtype="<u8", buffer=c, strides=(12,))
+    z = c[:, 2].view(np.uint32).astype(np.uint64)
+    z *= np.uint64(0x9E3779B97F4A7C15)
+    z ^= xy
+    return mix(z)
 
 
 def _line(data: bytes, pos: int) -> int:

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, components, row_vertex, sort_keys
+from fixstiff.geometry.mesh.arrays import (
+    INDEX,
+    blocks,
+    components,
+    row_vertex,
+    sort_keys,
+    unique_ids,
+)
 
 #: Face-edge rows sorted at a time when the edge topology is built: each bucket holds
 #: ~24 bytes a row of temporaries (at 1M faces the topology's peak is 89 MB at 2^19
@@ -159,7 +166,7 @@ class Topology:
     def nonmanifold_faces(self) -> np.ndarray:
         """Faces on the edges shared by more than two faces."""
         member = np.repeat(self.other_counts > 2, self.other_counts)
-        return np.unique(self.other_rows[member] // 3)
+        return unique_ids(self.other_rows[member] // 3)
 
     def flip(self, faces: np.ndarray | None = None) -> Topology:
         """The topology after faces ``(a, b, c)`` became ``(c, b, a)`` (all faces, or those
