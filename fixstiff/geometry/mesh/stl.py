@@ -197,18 +197,23 @@ def _merge_sorted(
     first = order[new]  # each run's first corner, runs in hash order
     is_first = np.zeros(n, dtype=bool)
     is_first[first] = True
-    # 1 + vertex number, at the first corners (a running sum of bytes: of bools it is
-    # ~2x slower)
-    rank = np.cumsum(is_first.view(np.uint8), dtype=INDEX)
-    number = rank[first]  # 1 + the number of each run
-    del first, rank
-    number -= 1
-    inverse = np.empty(n, dtype=INDEX)
-    # the runs' numbers repeated over their keys, without a key-sized run index
-    starts = np.flatnonzero(new)
+    # one corner-sized buffer for three uses (each fresh one costs its page faults:
+    # ~15 ms per 60 MB here): 1 + vertex number at the first corners (a running sum of
+    # bytes: of bools it is ~2x slower), ...
+    scratch = np.cumsum(is_first.view(np.uint8), dtype=INDEX)
+    number = np.empty(len(first) + 1, dtype=INDEX)
+    number[0] = -1
+    number[1:] = scratch[first]  # 1 + each run's vertex, at 1 + the run's index
+    number[1:] -= 1
+    del first
+    # ... 1 + the run of each sorted key, and the vertex of each corner
+    np.cumsum(new.view(np.uint8), dtype=INDEX, out=scratch)
     del new
-    inverse[order] = np.repeat(number, np.diff(starts, append=n))
-    del number, starts, order
+    vertex = number[scratch]
+    del number
+    inverse = scratch
+    inverse[order] = vertex  # (order is a permutation: every entry written)
+    del vertex, order
     unique = np.compress(is_first, corners, axis=0)  # in corner order: first occurrence
     bits = unique.view(np.uint32)
     wrong = []
