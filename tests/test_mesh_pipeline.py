@@ -265,3 +265,18 @@ def test_close_pairs_are_the_k_d_trees(monkeypatch, spread):
         assert len(got) > len(centres)
         key = lambda p: np.unique(p[:, 0] * len(points) + p[:, 1])  # noqa: E731
         np.testing.assert_array_equal(key(got), key(np.sort(ref, axis=1)))
+
+
+def test_row_products_are_numpys():
+    """:func:`.arrays.dot_rows` and :func:`.arrays.cross_rows` against ``np.einsum`` and
+    ``np.cross``, bit for bit, on rows of every magnitude and sign (the face data of the
+    pinned meshes are built with them)."""
+    from fixstiff.geometry.mesh.arrays import cross_rows, dot_rows
+
+    rng = np.random.default_rng(4)
+    for n in (1, 7, 1000, 40000):
+        a = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-8, 8, size=(n, 1))
+        b = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-8, 8, size=(n, 1))
+        assert dot_rows(a, b).tobytes() == np.einsum("ij,ij->i", a, b).tobytes()
+        assert dot_rows(a, a).tobytes() == np.einsum("ij,ij->i", a, a).tobytes()
+        assert cross_rows(a, b).tobytes() == np.cross(a, b).tobytes()

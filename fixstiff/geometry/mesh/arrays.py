@@ -156,11 +156,9 @@ def face_data(
         v0, v1, v2 = (take_rows(vertices, f[:, k]) for k in range(3))
         e0, e1, e2 = v1 - v0, v2 - v1, v0 - v2
         # pairwise maxima: np.maximum.reduce of a list would stack the three first
-        out["longest_sq"][b] = _max3(*(np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)))
+        out["longest_sq"][b] = _max3(*(dot_rows(e, e) for e in (e0, e1, e2)))
         centroid = (v0 + v1 + v2) / 3.0
-        circum_sq = _max3(
-            *(np.einsum("ij,ij->i", d, d) for d in (v0 - centroid, v1 - centroid, v2 - centroid))
-        )
+        circum_sq = _max3(*(dot_rows(d, d) for d in (v0 - centroid, v1 - centroid, v2 - centroid)))
         cross_rows(e0, e1, out=out["cross"][b])
         out["circum"][b] = np.sqrt(circum_sq)
         if volumes:
@@ -171,7 +169,18 @@ def face_data(
 def triple(v0: np.ndarray, v1: np.ndarray, v2: np.ndarray) -> np.ndarray:
     """v0 . (v1 x v2) (k,) of rows (k, 3): six times the signed volume of the
     tetrahedron (origin, v0, v1, v2)."""
-    return np.einsum("ij,ij->i", v0, cross_rows(v1, v2))
+    return dot_rows(v0, cross_rows(v1, v2))
+
+
+def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products (k,) of rows (k, 3): ``(a0 b0 + a2 b2) + a1 b1``, the bits of
+    ``np.einsum("ij,ij->i", a, b)`` as numpy sums rows of three here (its two-lane
+    loop; tests/test_mesh_pipeline.py checks the equality), ~2.5x faster on a block of
+    32,768 rows, and the same on every machine whatever einsum's SIMD dispatch."""
+    p = a * b
+    out = p[:, 0] + p[:, 2]
+    out += p[:, 1]
+    return out
 
 
 def cross_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

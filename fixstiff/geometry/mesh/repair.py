@@ -17,6 +17,7 @@ from fixstiff.geometry.mesh.arrays import (
     INDEX,
     bounds,
     components,
+    dot_rows,
     face_data,
     mix,
     mm,
@@ -191,7 +192,7 @@ def drop_degenerate(
     ``six_v``); MeshError if there are none."""
     data = face_data(vertices, faces, volumes=True)
     cross = data["cross"]
-    good = np.einsum("ij,ij->i", cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
+    good = dot_rows(cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
     if not good.any():
         raise MeshError(
             "mesh has only degenerate (zero-area) faces",
