@@ -15,6 +15,7 @@ import numpy as np
 from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh.arrays import (
     INDEX,
+    blocks,
     bounds,
     components,
     dot_rows,
@@ -191,8 +192,13 @@ def drop_degenerate(
     does not depend on units) and their :func:`face_data` (without ``longest_sq``, with
     ``six_v``); MeshError if there are none."""
     data = face_data(vertices, faces, volumes=True)
-    cross = data["cross"]
-    good = dot_rows(cross, cross) > DEGENERATE_HEIGHT**2 * data.pop("longest_sq") ** 2
+    cross, longest_sq = data["cross"], data.pop("longest_sq")
+    good = np.empty(len(faces), dtype=bool)
+    for b in blocks(len(faces)):  # (whole, the products would be a face-sized temporary)
+        np.greater(
+            dot_rows(cross[b], cross[b]), DEGENERATE_HEIGHT**2 * longest_sq[b] ** 2, out=good[b]
+        )
+    del longest_sq
     if not good.any():
         raise MeshError(
             "mesh has only degenerate (zero-area) faces",
