@@ -208,18 +208,23 @@ def test_binary_and_ascii_stl_build_the_same_mesh(meshes):
         assert binary[key].tobytes() == text[key].tobytes(), key
 
 
-@pytest.mark.parametrize("shuffle", [False, True])
-def test_components_are_scipys(shuffle):
+@pytest.mark.parametrize(("shuffle", "block"), [(False, None), (True, None), (True, 16)])
+def test_components_are_scipys(monkeypatch, shuffle, block):
     """:func:`.arrays.components` against scipy's ``connected_components`` (the labels
     the shells and the winding had before): a mesh's face graph in file order and
     shuffled (more hooking rounds), with isolated nodes, a graph of many small
-    components, and no edges."""
+    components, and no edges; in blocks of 128 edges too (a block's hooks then meet
+    ends that earlier blocks took off their roots)."""
     import trimesh
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
+    from fixstiff.geometry.mesh import arrays
     from fixstiff.geometry.mesh.arrays import components
     from fixstiff.geometry.mesh.topology import Topology
+
+    if block is not None:
+        monkeypatch.setattr(arrays, "BLOCK", block)
 
     rng = np.random.default_rng(5)
     ico = trimesh.creation.icosphere(subdivisions=4)

@@ -53,22 +53,27 @@ def in_range(a: np.ndarray, lo: int, hi: int) -> bool:
 
 
 def sort_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``key`` (k,) int64 >= 0 sorted, and the positions (k,) int64 that sort it, ties
-    in ascending position (what ``np.argsort(key, kind="stable")`` gives).  ``key`` is
-    consumed (sorted in place, or replaced).
+    """``key`` (k,) int64 >= 0 sorted, and the positions (k,) that sort it, ties in
+    ascending position (what ``np.argsort(key, kind="stable")`` gives; int32 unless k
+    exceeds 2^31).  ``key`` is consumed (sorted in place, or replaced).
 
     One ``np.sort`` of the keys with their positions in the low bits, ~5x faster than an
     argsort (numpy's sort of plain integers is vectorised, its argsort is not), when both
-    fit in 63 bits; the stable argsort otherwise.
+    fit in 63 bits; the stable argsort otherwise.  The positions go in and come out
+    block by block (no key-sized temporary besides the result).
     """
     bits = (len(key) - 1).bit_length() if len(key) > 1 else 0
     if len(key) == 0 or int(key.max()).bit_length() + bits > 63:
         order = np.argsort(key, kind="stable")
         return key[order], order
     key <<= bits
-    key |= np.arange(len(key), dtype=np.int64)
+    for b in blocks(len(key), 8):
+        key[b] |= np.arange(b.start, b.stop, dtype=np.int64)
     key.sort()
-    position = key & ((1 << bits) - 1)
+    mask = (1 << bits) - 1
+    position = np.empty(len(key), dtype=INDEX if len(key) <= 1 << 31 else np.int64)
+    for b in blocks(len(key), 8):
+        np.bitwise_and(key[b], mask, out=position[b])
     key >>= bits
     return key, position
 
@@ -89,25 +94,33 @@ def components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
     spheres), shuffled ones ~8 at 1M faces.
     """
     label = np.arange(n, dtype=INDEX)
-    la, lb = a, b  # the first round's labels: every node its own root
+    first = True  # every node its own root: the labels of the ends are the ends
     while True:
-        apart = la != lb
+        if first:
+            apart = a != b
+        else:  # (block by block: the ends' labels would be two edge-sized temporaries)
+            apart = np.empty(len(a), dtype=bool)
+            for blk in blocks(len(a), 8):
+                np.not_equal(label[a[blk]], label[b[blk]], out=apart[blk])
         if not apart.any():
             break
-        if not apart.all():  # (the first round: all of a mesh's pairs, kept uncopied)
-            a, b, la, lb = a[apart], b[apart], la[apart], lb[apart]
+        if not apart.all():
+            a, b = a[apart], b[apart]
         del apart
-        high, low = np.maximum(la, lb), np.minimum(la, lb)
-        del la, lb
-        np.minimum.at(label, high, low)
-        del high, low
+        for blk in blocks(len(a), 8):
+            # a block's hooks see the labels the blocks before it lowered: an end may no
+            # longer be a root then, and its tree loses it to the lower one -- its edge to
+            # the tree is still apart, so a later round joins them (each round lowers at
+            # least one root, so the rounds end)
+            la, lb = (a[blk], b[blk]) if first else (label[a[blk]], label[b[blk]])
+            np.minimum.at(label, np.maximum(la, lb), np.minimum(la, lb))
+        first = False
         while True:  # pointer jumping (a pass over all nodes: cheaper than a shrinking set)
             up = label[label]
             if np.array_equal(up, label):
                 break
             label = up
         del up
-        la, lb = label[a], label[b]
     root = label == np.arange(n, dtype=INDEX)
     count = int(np.count_nonzero(root))
     number = np.cumsum(root, dtype=INDEX)

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from fixstiff.geometry.mesh.arrays import INDEX, bounds, in_range, sort_keys, take_rows
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, bounds, in_range, sort_keys, take_rows
 
 #: Points per occupied cell the grid aims at, for points on a surface (occupied cells
 #: ~ (extent / cell)^2): a ball query of a few point spacings reads a few dozen cells.
@@ -52,21 +52,24 @@ class CellGrid:
         extent = float((hi - self.lo).max())
         per_axis = min(MAX_CELLS, max(1, round(math.sqrt(n / CELL_POINTS))))
         self.cell = extent / per_axis if extent > 0 else 1.0
-        key = np.zeros(n, dtype=np.int64)
-        dims = []
-        for axis in range(3):  # cell = floor((x - lo) / cell), as _box computes it
-            c = np.subtract(points[:, axis], self.lo[axis])
-            c /= self.cell
-            np.floor(c, out=c)
-            top = int(c.max())
-            dims.append(top + 1)
-            key *= top + 1
-            key += c.astype(np.int64)
+        # cell = floor((x - lo) / cell), as _box computes it; monotone in x, so the last
+        # cell along an axis is the highest point's (no pass for the maxima)
+        dims = [int(np.floor((hi[axis] - self.lo[axis]) / self.cell)) + 1 for axis in range(3)]
         self.dims = np.array(dims, dtype=np.int64)
+        key = np.empty(n, dtype=np.int64)
+        for b in blocks(n, 8):  # block by block: no point-sized float temporaries
+            kb = key[b]
+            kb[:] = 0
+            for axis in range(3):
+                c = np.subtract(points[b, axis], self.lo[axis])
+                c /= self.cell
+                np.floor(c, out=c)
+                kb *= dims[axis]
+                kb += c.astype(np.int64)
         # the box's pad: rounding of (p -+ r - lo) / cell never drops a point at the edge
         self.pad = 1e-12 * float(self.dims.max()) * self.cell
         self.keys, order = sort_keys(key)
-        self.order = order.astype(INDEX)
+        self.order = order.astype(INDEX, copy=False)
 
     def state(self) -> dict[str, np.ndarray]:
         """The grid as plain arrays (the mesh cache), without its points: ``frame`` (4,)
