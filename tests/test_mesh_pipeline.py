@@ -285,3 +285,51 @@ def test_row_products_are_numpys():
         assert dot_rows(a, b).tobytes() == np.einsum("ij,ij->i", a, b).tobytes()
         assert dot_rows(a, a).tobytes() == np.einsum("ij,ij->i", a, a).tobytes()
         assert cross_rows(a, b).tobytes() == np.cross(a, b).tobytes()
+
+
+def test_steady_heap_sets_and_restores_glibcs_thresholds(monkeypatch):
+    """:func:`.arrays.steady_heap`: trimming off and 32 MiB blocks from the heap while a
+    mesh is built, then glibc's settled thresholds and the free memory given back --
+    also when the build raises; a no-op without glibc.  (Every pinned mesh above is
+    built inside it: the results do not depend on it.)"""
+    from fixstiff.geometry.mesh import arrays
+
+    calls = []
+
+    class Libc:
+        def mallopt(self, param, value):
+            calls.append(("mallopt", param, value))
+            return 1
+
+        def malloc_trim(self, pad):
+            calls.append(("malloc_trim", pad))
+            return 1
+
+    monkeypatch.setattr(arrays, "_glibc", Libc)
+    with pytest.raises(RuntimeError), arrays.steady_heap():
+        assert calls == [("mallopt", -3, 32 << 20), ("mallopt", -1, 1 << 30)]
+        raise RuntimeError
+    assert calls[2:] == [("mallopt", -1, 64 << 20), ("malloc_trim", 0)]
+    monkeypatch.setattr(arrays, "_glibc", lambda: None)
+    calls.clear()
+    with arrays.steady_heap():
+        pass
+    assert calls == []
+
+
+def test_glibc_found_where_it_is():
+    """On a glibc system :func:`.arrays._glibc` gives its mallopt (which accepts the
+    thresholds: 1 = success), elsewhere None."""
+    import os
+
+    from fixstiff.geometry.mesh import arrays
+
+    try:
+        glibc = bool(os.confstr("CS_GNU_LIBC_VERSION"))
+    except (AttributeError, ValueError, OSError):
+        glibc = False
+    libc = arrays._glibc()
+    assert (libc is not None) == glibc
+    if libc is not None:
+        assert libc.mallopt(arrays._M_MMAP_THRESHOLD, arrays._HEAP_MMAP) == 1
+        assert libc.mallopt(arrays._M_TRIM_THRESHOLD, arrays._HEAP_TRIM) == 1

@@ -6,6 +6,8 @@ loading and locating on a 1M-face STL peaks at ~3x the mesh's own arrays (BENCHM
 
 from __future__ import annotations
 
+import contextlib
+import os
 from collections.abc import Iterator
 
 import numpy as np
@@ -16,6 +18,59 @@ import numpy as np
 BLOCK = 1 << 15
 #: Vertex and face indices are stored as int32 (half the bytes of int64).
 INDEX = np.int32
+
+
+#: glibc's ``mallopt`` parameters (malloc.h) and the values :func:`steady_heap` sets: no
+#: trimming of the heap's top while a mesh is built; afterwards what glibc's own dynamic
+#: thresholds settle at once a 32 MiB block has been freed (mmap threshold 32 MiB, its
+#: maximum on 64-bit, trim threshold twice that).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_HEAP_BUILD_TRIM, _HEAP_MMAP, _HEAP_TRIM = 1 << 30, 32 << 20, 64 << 20
+
+
+@contextlib.contextmanager
+def steady_heap() -> Iterator[None]:
+    """Keep freed memory in the process's heap while a mesh is built (glibc only; a
+    no-op elsewhere).
+
+    The block-wise passes free and allocate the same ~1-10 MB of temporaries per block.
+    glibc returns the top of its heap to the system whenever more than its trim
+    threshold is free there (128 KiB, or twice its adaptive mmap threshold), so every
+    block faults the same pages in again: at 5M faces ~160,000 page faults and 1.0-1.4 s
+    of system time, a quarter of the load (BENCHMARKS.md 8b).  With trimming off during
+    the build (and blocks up to 32 MiB from the heap) the pages are reused; on leaving,
+    the free memory is given back (``malloc_trim``) and the thresholds set where glibc's
+    own adaptation ends up.  Allocation policy only: no result depends on it.
+    """
+    libc = _glibc()
+    if libc is None:
+        yield
+        return
+    libc.mallopt(_M_MMAP_THRESHOLD, _HEAP_MMAP)
+    libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_BUILD_TRIM)
+    try:
+        yield
+    finally:
+        libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_TRIM)
+        libc.malloc_trim(0)
+
+
+def _glibc():  # -> ctypes.CDLL | None
+    """The process's C library if it is glibc (``mallopt``, ``malloc_trim``), else None."""
+    try:
+        if not os.confstr("CS_GNU_LIBC_VERSION"):
+            return None
+    except (AttributeError, ValueError, OSError):  # not Unix, or no such name: not glibc
+        return None
+    import ctypes  # (only here: ~2 ms, for mesh loads)
+
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+        libc.malloc_trim.argtypes = (ctypes.c_size_t,)
+    except (OSError, AttributeError):
+        return None
+    return libc
 
 
 def take_rows(a: np.ndarray, ids: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ import numpy as np
 from fixstiff import tolerances as _tolerances
 from fixstiff.errors import MeshError
 from fixstiff.geometry.mesh import repair
-from fixstiff.geometry.mesh.arrays import INDEX, bounds
+from fixstiff.geometry.mesh.arrays import INDEX, bounds, steady_heap
 from fixstiff.geometry.mesh.part import PartMesh
 from fixstiff.geometry.mesh.read import read_mesh_file
 from fixstiff.geometry.mesh.topology import Topology
@@ -72,12 +72,15 @@ def load_mesh(
     tol = tol or _tolerances.DEFAULT
     path = Path(path)
     if not cache:
-        return _build(path, float(scale), field, tol)
+        with steady_heap():
+            return _build(path, float(scale), field, tol)
     from fixstiff.geometry.mesh import cache as mesh_cache
 
-    return mesh_cache.cached_load(
-        path, float(scale), tol, field, lambda: _build(path, float(scale), field, tol)
-    )
+    def build() -> PartMesh:
+        with steady_heap():  # (a warm load allocates little: the heap as it is)
+            return _build(path, float(scale), field, tol)
+
+    return mesh_cache.cached_load(path, float(scale), tol, field, build)
 
 
 def _build(path: Path, scale: float, field: str, tol: _tolerances.Tolerances) -> PartMesh:
