@@ -1,7 +1,9 @@
-"""Array helpers shared by the mesh modules: index type, block-wise loops, a 64-bit hash.
+"""Array helpers shared by the mesh modules: index type, block-wise loops, a 64-bit hash,
+row products, connected components, the heap while a mesh is built.
 
 Memory: indices are int32 and large per-face arrays are computed block by block, so that
-loading and locating on a 1M-face STL peaks at ~3x the mesh's own arrays (BENCHMARKS.md).
+no stage of a cold load rises much above the :class:`PartMesh` it returns (which holds
+~4.8x the mesh's own vertices and faces; the load peaks at ~5.1x: BENCHMARKS.md 8b).
 """
 
 from __future__ import annotations
