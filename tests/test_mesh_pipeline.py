@@ -76,48 +76,93 @@ def _corners(meshes) -> np.ndarray:
     return records["v"].reshape(-1, 3) + np.float32(0.0)
 
 
-@pytest.mark.parametrize(
-    ("hash_bits", "low_bits", "runs"),
-    [(17, 12, 4), (15, 12, 18), (24, 0, None), (4, 0, None)],
-)
-def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_bits, runs):
-    """The binary STL merge with weak hashes: the top ``hash_bits`` of the hash and its
-    ``low_bits`` (below the corner index in the packed sort, so only the split sees
-    them).  17 + 12 and 15 + 12: 4 and 18 runs of one top-bit value hold different
-    corners (the pass-per-run and the table paths) and are split by the full hashes; a
-    24-bit hash in the low bits (the packed sort keeps 11 of them) splits many runs; a
-    4-bit one collides (rows sorted instead).  The vertices are still exactly the
-    distinct corners, each corner maps to its own, and without collisions the vertices
-    are in hash order."""
-    from fixstiff.geometry.mesh import arrays, stl
+def _split_counter(monkeypatch) -> list[int]:
+    """The new vertices :func:`.stl._split_runs` splits off, per call."""
+    from fixstiff.geometry.mesh import stl
 
-    strong = stl._corner_key
-    if low_bits:
-        top, low = np.uint64(64 - hash_bits), np.uint64((1 << low_bits) - 1)
-        monkeypatch.setattr(
-            stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low)
-        )
-    else:
-        monkeypatch.setattr(stl, "_corner_key", lambda c: strong(c) >> np.uint64(64 - hash_bits))
-    monkeypatch.setattr(arrays, "BLOCK", 64)  # block boundaries in the group checks
     split, found = stl._split_runs, []
 
-    def counted(*args):
-        found.append(len(args[3]))
-        return split(*args)
+    def counted(corners, inverse, unique, wrong):
+        found.append(len(np.unique(corners[wrong], axis=0)))
+        return split(corners, inverse, unique, wrong)
 
     monkeypatch.setattr(stl, "_split_runs", counted)
+    return found
+
+
+def _weaken(monkeypatch, top_bits: int, low_bits: int) -> None:
+    """The corner hash cut to its top ``top_bits`` and low ``low_bits`` (below the corner
+    index in the packed sort, so the runs never see them)."""
+    from fixstiff.geometry.mesh import stl
+
+    strong = stl._corner_key
+    top, low = np.uint64(64 - top_bits), np.uint64((1 << low_bits) - 1)
+    monkeypatch.setattr(stl, "_corner_key", lambda c: (strong(c) >> top << top) | (strong(c) & low))
+
+
+@pytest.mark.parametrize(
+    ("hash_bits", "low_bits", "path"),
+    [(64, 0, None), (17, 12, "few"), (15, 12, "many"), (4, 0, "many")],
+)
+def test_stl_corner_merge_with_weak_hashes(meshes, monkeypatch, hash_bits, low_bits, path):
+    """The binary STL merge with weak hashes (:func:`_weaken`): 17 and 15 top bits put
+    different corners in one run a few times (new vertices moved in by a pass each) and
+    more than ``_FEW_NEW`` times (through a table), 4 bits almost all of them.  The
+    vertices are still exactly the distinct corners, each corner maps to its own, and
+    the vertices are numbered in the order of their first corners: the ASCII reader's
+    :func:`.repair.merge_exact` of the same corners, bit for bit."""
+    from fixstiff.geometry.mesh import arrays, repair, stl
+
+    if hash_bits < 64:
+        _weaken(monkeypatch, hash_bits, low_bits)
+    monkeypatch.setattr(arrays, "BLOCK", 64)  # block boundaries in the group checks
+    found = _split_counter(monkeypatch)
     corners = _corners(meshes)
     vertices, faces = stl.read_stl(meshes["torture.stl"][0], "part.mesh")
-    assert len(found) == 1 and (runs is None or found[0] == runs)
+    if path is None:
+        assert found == []
+    else:
+        assert len(found) == 1 and (found[0] <= stl._FEW_NEW) == (path == "few")
     assert vertices.dtype == np.float64 and faces.dtype == np.int32
     assert np.array_equal(vertices[faces.ravel()], corners.astype(float))
     assert len(np.unique(vertices, axis=0)) == len(vertices) == len(np.unique(corners, axis=0))
-    keys = stl._corner_key(vertices.astype(np.float32))
-    if len(np.unique(keys)) == len(keys):
-        assert np.all(keys[1:] > keys[:-1])
+    ref_v, ref_f = repair.merge_exact(
+        corners.astype(float), np.arange(len(corners), dtype=np.int32).reshape(-1, 3)
+    )
+    assert ref_v.tobytes() == vertices.tobytes()
+    assert ref_f.tobytes() == faces.tobytes()
+
+
+@pytest.mark.parametrize(("top_bits", "path"), [(64, None), (12, "few"), (8, "many"), (3, "many")])
+def test_stl_vertices_in_first_occurrence_order(tmp_path, monkeypatch, top_bits, path):
+    """Corners of a mesh with many shared, repeated and -0.0 coordinates, faces shuffled:
+    the binary reader numbers the vertices by their first corner in the file (vertex k's
+    first corner comes before vertex k + 1's), with hashes weakened to their top bits
+    and 12 low bits (:func:`_weaken`; new vertices split off by a pass each, or through
+    the table)."""
+    from fixstiff.geometry.mesh import stl
+
+    rng = np.random.default_rng(11)
+    grid = rng.integers(-3, 4, size=(400, 3)).astype(np.float32)
+    grid[rng.random(grid.shape) < 0.2] = -0.0
+    tri = grid[rng.integers(0, len(grid), size=(3000, 3))]
+    file = tmp_path / "grid.stl"
+    mesh_zoo.write_stl(file, tri)
+    corners = tri.reshape(-1, 3) + np.float32(0.0)
+    expected = np.unique(corners, axis=0, return_index=True)[1]
+    if top_bits < 64:
+        _weaken(monkeypatch, top_bits, 12)
+    found = _split_counter(monkeypatch)
+    vertices, faces = stl.read_stl(file, "part.mesh")
+    if path is None:
+        assert found == []
     else:
-        assert hash_bits == 4
+        assert len(found) == 1 and (found[0] <= stl._FEW_NEW) == (path == "few")
+    first = np.full(len(vertices), faces.size)
+    np.minimum.at(first, faces.ravel(), np.arange(faces.size))
+    assert np.all(np.diff(first) > 0)
+    np.testing.assert_array_equal(first, np.sort(expected))
+    assert np.array_equal(vertices[faces.ravel()], corners.astype(float))
 
 
 def test_topology_pair_flags(monkeypatch):
@@ -150,3 +195,141 @@ def test_topology_pair_flags(monkeypatch):
     rebuilt = topology.Topology(flipped)
     np.testing.assert_array_equal(topo.pairs, rebuilt.pairs)
     np.testing.assert_array_equal(topo.pair_agree, rebuilt.pair_agree)
+
+
+def test_binary_and_ascii_stl_build_the_same_mesh(meshes):
+    """Both STL readers number the vertices by their first corners (the binary one merges
+    float32 bit patterns, the ASCII one float64 values of the same numbers), so the two
+    copies of the torture mesh clean into the same arrays, bit for bit."""
+    binary = mesh_zoo.built(*meshes["torture.stl"])
+    text = mesh_zoo.built(*meshes["torture_ascii.stl"])
+    assert set(binary) == set(text)
+    for key in sorted(binary):
+        assert binary[key].tobytes() == text[key].tobytes(), key
+
+
+@pytest.mark.parametrize(("shuffle", "block"), [(False, None), (True, None), (True, 16)])
+def test_components_are_scipys(monkeypatch, shuffle, block):
+    """:func:`.arrays.components` against scipy's ``connected_components`` (the labels
+    the shells and the winding had before): a mesh's face graph in file order and
+    shuffled (more hooking rounds), with isolated nodes, a graph of many small
+    components, and no edges; in blocks of 128 edges too (a block's hooks then meet
+    ends that earlier blocks took off their roots)."""
+    import trimesh
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from fixstiff.geometry.mesh import arrays
+    from fixstiff.geometry.mesh.arrays import components
+    from fixstiff.geometry.mesh.topology import Topology
+
+    if block is not None:
+        monkeypatch.setattr(arrays, "BLOCK", block)
+
+    rng = np.random.default_rng(5)
+    ico = trimesh.creation.icosphere(subdivisions=4)
+    faces = np.asarray(ico.faces, dtype=np.int32)
+    faces = np.vstack([faces, faces[:300] + len(ico.vertices)])  # an open second shell
+    if shuffle:
+        faces = faces[rng.permutation(len(faces))]
+    topo = Topology(faces)
+    graphs = [(len(faces) + 7, topo.pair_a // 3, topo.pair_b // 3)]
+    a = rng.integers(0, 5000, 3000)
+    graphs.append((5000, a, np.minimum(a + rng.integers(0, 3, 3000), 4999)))
+    graphs.append((10, np.empty(0, np.int32), np.empty(0, np.int32)))
+    for n, a, b in graphs:
+        graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+        count, label = connected_components(graph, directed=False)
+        got_count, got = components(n, a, b)
+        assert got_count == count
+        assert got.dtype == np.int32
+        np.testing.assert_array_equal(got, label)
+
+
+@pytest.mark.parametrize("spread", [1e-3, 1e-9])
+def test_close_pairs_are_the_k_d_trees(monkeypatch, spread):
+    """The vertex merge's pairs within the radius, by passes over the sorted projections,
+    against scipy's ``query_pairs``: clusters of 1-6 points, some pairs exactly at the
+    radius along an axis; with clusters so tight that the passes give up to the tree
+    (``_MAX_OFFSET`` lowered)."""
+    from scipy.spatial import cKDTree
+
+    from fixstiff.geometry.mesh import repair
+
+    rng = np.random.default_rng(9)
+    centres = rng.random((400, 3))
+    points = np.repeat(centres, rng.integers(1, 7, 400), axis=0)
+    points = points + rng.normal(scale=spread, size=points.shape)
+    radius = 2e-3
+    edge = points[:5] + [radius, 0.0, 0.0]  # at the radius (x only: exact)
+    points = np.vstack([points, edge])
+    ref = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    for limit in (repair._MAX_OFFSET, 2):
+        monkeypatch.setattr(repair, "_MAX_OFFSET", limit)
+        got = repair._close_pairs(points, points @ repair._SWEEP, radius)
+        assert len(got) > len(centres)
+        key = lambda p: np.unique(p[:, 0] * len(points) + p[:, 1])  # noqa: E731
+        np.testing.assert_array_equal(key(got), key(np.sort(ref, axis=1)))
+
+
+def test_row_products_are_numpys():
+    """:func:`.arrays.dot_rows` and :func:`.arrays.cross_rows` against ``np.einsum`` and
+    ``np.cross``, bit for bit, on rows of every magnitude and sign (the face data of the
+    pinned meshes are built with them)."""
+    from fixstiff.geometry.mesh.arrays import cross_rows, dot_rows
+
+    rng = np.random.default_rng(4)
+    for n in (1, 7, 1000, 40000):
+        a = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-8, 8, size=(n, 1))
+        b = rng.normal(size=(n, 3)) * 10.0 ** rng.integers(-8, 8, size=(n, 1))
+        assert dot_rows(a, b).tobytes() == np.einsum("ij,ij->i", a, b).tobytes()
+        assert dot_rows(a, a).tobytes() == np.einsum("ij,ij->i", a, a).tobytes()
+        assert cross_rows(a, b).tobytes() == np.cross(a, b).tobytes()
+
+
+def test_steady_heap_sets_and_restores_glibcs_thresholds(monkeypatch):
+    """:func:`.arrays.steady_heap`: trimming off and 32 MiB blocks from the heap while a
+    mesh is built, then glibc's settled thresholds and the free memory given back --
+    also when the build raises; a no-op without glibc.  (Every pinned mesh above is
+    built inside it: the results do not depend on it.)"""
+    from fixstiff.geometry.mesh import arrays
+
+    calls = []
+
+    class Libc:
+        def mallopt(self, param, value):
+            calls.append(("mallopt", param, value))
+            return 1
+
+        def malloc_trim(self, pad):
+            calls.append(("malloc_trim", pad))
+            return 1
+
+    monkeypatch.setattr(arrays, "_glibc", Libc)
+    with pytest.raises(RuntimeError), arrays.steady_heap():
+        assert calls == [("mallopt", -3, 32 << 20), ("mallopt", -1, 1 << 30)]
+        raise RuntimeError
+    assert calls[2:] == [("mallopt", -1, 64 << 20), ("malloc_trim", 0)]
+    monkeypatch.setattr(arrays, "_glibc", lambda: None)
+    calls.clear()
+    with arrays.steady_heap():
+        pass
+    assert calls == []
+
+
+def test_glibc_found_where_it_is():
+    """On a glibc system :func:`.arrays._glibc` gives its mallopt (which accepts the
+    thresholds: 1 = success), elsewhere None."""
+    import os
+
+    from fixstiff.geometry.mesh import arrays
+
+    try:
+        glibc = bool(os.confstr("CS_GNU_LIBC_VERSION"))
+    except (AttributeError, ValueError, OSError):
+        glibc = False
+    libc = arrays._glibc()
+    assert (libc is not None) == glibc
+    if libc is not None:
+        assert libc.mallopt(arrays._M_MMAP_THRESHOLD, arrays._HEAP_MMAP) == 1
+        assert libc.mallopt(arrays._M_TRIM_THRESHOLD, arrays._HEAP_TRIM) == 1

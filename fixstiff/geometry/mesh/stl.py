@@ -15,14 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from fixstiff.errors import MeshError
-from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows, unique_ids
+from fixstiff.geometry.mesh.arrays import INDEX, blocks, mix, take_rows
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
-#: Hash buckets (top bits of the corner hash) sorted one at a time by the binary reader.
-_BUCKET_BITS = 4
-#: Runs of one top-bit value holding different corners split with a pass over all
-#: corners per run (more of them: through tables of all vertices).
-_FEW_RUNS = 8
+#: New vertices split off runs of one top-bit value (:func:`_split_runs`) up to which the
+#: vertices after them are moved up by a pass over all corners per new vertex (more:
+#: through a table of all vertices).
+_FEW_NEW = 8
 #: Bytes looked at to tell text from binary data.
 _SNIFF = 4096
 #: Bytes that do not occur in text (control characters other than white space).
@@ -122,13 +121,14 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
 
     STL repeats each shared vertex with identical floats, so corners are merged on their
     float32 bit patterns and only the unique vertices are converted to float64.  The
-    vertices are numbered in the order of a 64-bit hash of those bits (as every earlier
-    version did: the cleaned mesh and its cache entry stay the same).  One sort finds
-    the vertices: each corner's hash with its low bits replaced by the corner's index
-    (``np.sort`` of plain integers is ~5x faster than an ``argsort``, and the index rides
-    along; :func:`_merge_sorted`).  Every corner is then compared with its vertex, so
-    no hash collision can merge two corners: if two differ, the full hashes are sorted
-    (:func:`_groups`), and if two corners share a 64-bit hash, the rows themselves.
+    vertices are numbered in the order their first corner appears in the file (as the
+    ASCII, OBJ and OFF readers number them), so that every later pass over the faces
+    reads the vertices nearly in order.  One sort finds the vertices: each corner's hash
+    with its low bits replaced by the corner's index (``np.sort`` of plain integers is
+    ~5x faster than an ``argsort``, and the index rides along; :func:`_merge_sorted`).
+    Every corner is then compared with its vertex, so no hash collision can merge two
+    corners: those that differ from it become vertices of their own
+    (:func:`_split_runs`).
     """
     from fixstiff.geometry.mesh import arrays
 
@@ -149,7 +149,9 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
             records = np.frombuffer(buf, dtype=_RECORD, count=m)
             rows = slice(3 * block.start, 3 * block.stop)
             c = corners[rows]
-            np.add(records["v"].reshape(-1, 3), np.float32(0.0), out=c)  # -0.0 -> 0.0
+            # -0.0 -> 0.0; into the (m, 3, 3) view of the block: the records' field
+            # cannot be reshaped to rows without a copy
+            np.add(records["v"], np.float32(0.0), out=c.reshape(m, 3, 3))
             if not np.all(np.isfinite(c)):
                 raise MeshError(
                     "mesh has non-finite vertex coordinates",
@@ -162,29 +164,26 @@ def _read_binary(path: Path, count: int, field: str) -> tuple[np.ndarray, np.nda
             p |= np.arange(rows.start, rows.stop, dtype=np.uint64)
         del buf, records, view
     packed.sort()
-    merged = _merge_sorted(corners, packed, index_bits)
-    del packed
-    if merged is None:  # a 64-bit hash collision: sort rows
-        _, first_row, inv = np.unique(corners, axis=0, return_index=True, return_inverse=True)
-        merged = inv.ravel().astype(INDEX), corners[first_row]
-    del corners
-    inverse, unique = merged
+    inverse, unique = _merge_sorted(corners, packed, index_bits)
+    del packed, corners
     return unique.astype(float), inverse.reshape(-1, 3)
 
 
 def _merge_sorted(
     corners: np.ndarray, packed: np.ndarray, index_bits: int
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, in hash order,
-    from the sorted ``packed`` keys (top hash bits, then the corner's index; consumed);
-    None if two different corners have the same 64-bit hash.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex of each corner (n,) int32 and the vertices (u, 3) float32, numbered in the
+    order of their first corners, from the sorted ``packed`` keys (top hash bits, then
+    the corner's index; consumed).
 
     A vertex is first a run of equal top bits: every copy of a corner has the same hash,
-    so a run holds all of them, and the runs come in hash order.  Two different corners
-    alike in the top bits share a run (at 5M faces, 40 top bits: ~3 such pairs); every
-    corner is compared with its run's first (in the corners' order, so that only the
-    small vertex array is read at random), and the runs that hold different corners are
-    split by their full hashes (:func:`_split_runs`).
+    so a run holds all of them, and its first key holds its first corner (the index is
+    the key's low bits).  Marking those corners in a corner-sized mask numbers the runs
+    in first-occurrence order by a running count, and takes the vertices out of the
+    corners in order (no gather).  Two different corners alike in the top bits share a
+    run (at 5M faces, 40 top bits: ~3 such pairs): every corner is compared with its
+    run's first, bit for bit, and those that differ are split off
+    (:func:`_split_runs`).
     """
     n = len(packed)
     new = np.empty(n, dtype=bool)
@@ -195,80 +194,90 @@ def _merge_sorted(
         np.not_equal(packed[nxt] >> shift, packed[b] >> shift, out=new[nxt])
     np.bitwise_and(packed, np.uint64((1 << index_bits) - 1), out=packed)
     order = packed.view(np.int64)
-    number = np.cumsum(new, dtype=INDEX)
-    number -= 1
-    inverse = np.empty(n, dtype=INDEX)
-    inverse[order] = number
+    first = order[new]  # each run's first corner, runs in hash order
+    is_first = np.zeros(n, dtype=bool)
+    is_first[first] = True
+    # one corner-sized buffer for three uses (each fresh one costs its page faults:
+    # ~15 ms per 60 MB here): 1 + vertex number at the first corners (a running sum of
+    # bytes: of bools it is ~2x slower), ...
+    scratch = np.cumsum(is_first.view(np.uint8), dtype=INDEX)
+    number = np.empty(len(first) + 1, dtype=INDEX)
+    number[0] = -1
+    number[1:] = scratch[first]  # 1 + each run's vertex, at 1 + the run's index
+    number[1:] -= 1
+    del first
+    # ... 1 + the run of each sorted key, and the vertex of each corner
+    np.cumsum(new.view(np.uint8), dtype=INDEX, out=scratch)
+    del new
+    vertex = number[scratch]
     del number
-    unique = take_rows(corners, order[new])
-    del new, order
+    inverse = scratch
+    inverse[order] = vertex  # (order is a permutation: every entry written)
+    del vertex, order
+    unique = np.compress(is_first, corners, axis=0)  # in corner order: first occurrence
     bits = unique.view(np.uint32)
-    mixed = []
+    wrong = []
     for b in blocks(n, 8):
         differ = take_rows(bits, inverse[b]) != corners[b].view(np.uint32)
-        wrong = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
-        if len(wrong):
-            mixed.append(inverse[b][wrong])
-    if not mixed:
+        w = np.flatnonzero(differ[:, 0] | differ[:, 1] | differ[:, 2])
+        if len(w):
+            wrong.append(w + b.start)
+    if not wrong:
         return inverse, unique
-    return _split_runs(corners, inverse, unique, unique_ids(np.concatenate(mixed)))
+    return _split_runs(corners, inverse, is_first, np.concatenate(wrong))
 
 
 def _split_runs(
-    corners: np.ndarray, inverse: np.ndarray, unique: np.ndarray, runs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`_merge_sorted`'s vertices with the vertices ``runs`` (ascending), which
-    hold different corners, split into one vertex per full hash, in hash order (the
-    vertices after them renumbered); None if one full hash holds different corners."""
-    few = len(runs) <= _FEW_RUNS  # the usual case: a pass over the corners per run
-    if few:
-        mask = inverse == runs[0]
-        for r in runs[1:]:
-            mask |= inverse == r
-    else:  # (np.isin would sort all the corners)
-        mask = np.zeros(len(unique), dtype=bool)
-        mask[runs] = True
-        mask = mask[inverse]
-    members = np.flatnonzero(mask)
-    del mask
-    run = inverse[members]
-    key = _corner_key(corners[members])
-    order = np.lexsort((key, run))  # by run, then by full hash
-    members, run, key = members[order], run[order], key[order]
-    step = (run[1:] != run[:-1]) | (key[1:] != key[:-1])
-    bits = corners[members].view(np.uint32)
-    if not np.array_equal(bits[1:][~step], bits[:-1][~step]):
-        return None  # a 64-bit collision
-    first = np.r_[True, step]  # a new vertex
-    # the vertices after a split run move up by the vertices it gained: a step function
-    # of the few split runs (no table of all vertices read at random for every corner)
-    gained = np.bincount(run[first], minlength=len(unique))[runs] - 1
-    moved = np.r_[0, np.cumsum(gained)]
-    if few:
-        inverse = inverse.copy()
-        for r, g in zip(runs[::-1], gained[::-1], strict=True):
-            np.add(inverse, INDEX(g), out=inverse, where=inverse > r)
+    corners: np.ndarray, inverse: np.ndarray, is_first: np.ndarray, wrong: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The vertex of each corner and the vertices as :func:`_merge_sorted` returns
+    them, from its ``inverse`` and ``is_first`` (the vertices' first corners; both
+    updated) with the corners ``wrong`` (ascending), which differ from their runs' first
+    corners, made vertices of their own, all still numbered by their first corners (the
+    vertices after a new one move up).  Two wrong corners are the same vertex exactly
+    when their bits are equal (equal corners have equal hashes, so they are in the same
+    run): the few wrong corners are grouped by their rows, each group's first corner is
+    a new vertex's."""
+    _, head, group = np.unique(
+        corners[wrong].view(np.uint32), axis=0, return_index=True, return_inverse=True
+    )
+    added = wrong[head]  # each new vertex's first corner (np.unique: the first in ``wrong``)
+    by_corner = np.argsort(added)
+    added = added[by_corner]
+    new_number = np.empty(len(added), dtype=np.int64)
+    new_number[by_corner] = np.arange(len(added))  # group -> rank among the new vertices
+    # the old vertices before each new one: numbered by first occurrence, the corners
+    # before corner c hold exactly vertices 0 .. max(inverse[:c]) (a wrong corner's run
+    # began before it), so a running maximum over the segments between them
+    segments = np.maximum.reduceat(inverse[: added[-1]], np.r_[0, added[:-1]])
+    at = np.maximum.accumulate(segments).astype(np.int64) + 1
+    del segments
+    if len(added) <= _FEW_NEW:
+        for a in at[::-1]:  # from the last: each bound is in the old numbers
+            np.add(inverse, INDEX(1), out=inverse, where=inverse >= a)
     else:
-        shift = moved[np.searchsorted(runs, np.arange(len(unique)))].astype(INDEX)
-        inverse = inverse + shift[inverse]
-        del shift
-    start = runs + moved[:-1]  # the split runs' first vertices
-    sub = np.cumsum(first) - 1  # vertex among the split ones ...
-    sub -= sub[np.searchsorted(run, run)]  # ... counted within its run
-    inverse[members] = start[np.searchsorted(runs, run)] + sub
-    out = np.empty((len(unique) + int(moved[-1]), 3), dtype=unique.dtype)
-    kept = np.ones(len(unique), dtype=bool)
-    kept[runs] = False
-    kept = np.flatnonzero(kept)
-    out[kept + moved[np.searchsorted(runs, kept)]] = take_rows(unique, kept)
-    out[inverse[members]] = corners[members]
-    return inverse, out
+        n_old = np.count_nonzero(is_first)
+        moved = np.searchsorted(at, np.arange(n_old), side="right").astype(INDEX)
+        inverse += moved[inverse]
+        del moved
+    inverse[wrong] = (at + np.arange(len(added)))[new_number[group.ravel()]].astype(INDEX)
+    is_first[added] = True
+    return inverse, np.compress(is_first, corners, axis=0)
 
 
 def _corner_key(corners: np.ndarray) -> np.ndarray:
-    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns."""
-    bits = corners.view(np.uint32).astype(np.uint64)
-    return mix((bits[:, 0] << np.uint64(32)) | bits[:, 1]) ^ mix(bits[:, 2] + np.uint64(1))
+    """64-bit hash (n,) of float32 corners (n, 3) through their bit patterns: the
+    splitmix64 finaliser of ``x | y << 32`` (the first 8 bytes of a row, read in place)
+    xor ``z`` times the golden ratio's 64 bits -- one finaliser per corner.  Only the
+    runs of :func:`_merge_sorted` depend on it (not the numbering), and any collision
+    is caught there."""
+    n = len(corners)
+    c = np.ascontiguousarray(corners)
+    xy = np.ndarray((n,), dtype="<u8", buffer=c, strides=(12,))
+    z = c[:, 2].view(np.uint32).astype(np.uint64)
+    z *= np.uint64(0x9E3779B97F4A7C15)
+    z ^= xy
+    return mix(z)
 
 
 def _line(data: bytes, pos: int) -> int:
