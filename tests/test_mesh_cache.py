@@ -277,6 +277,14 @@ def _grid_not_a_permutation(entry: Path) -> None:
     _rewrite(entry, change)
 
 
+def _tree_not_a_permutation(entry: Path) -> None:
+    def change(a):
+        order = a["face_tree_order"]
+        order[1] = order[0]  # a face twice, another never: no closest-face query finds it
+
+    _rewrite(entry, change)
+
+
 def _grid_frame_not_finite(entry: Path) -> None:
     def change(a):
         a["face_tree_frames"][0, 3] = np.inf  # the cell size
@@ -338,6 +346,7 @@ def _empty_file(entry: Path) -> None:
         _grid_keys_unsorted,
         _grid_point_out_of_range,
         _grid_not_a_permutation,
+        _tree_not_a_permutation,
         _grid_frame_not_finite,
         _flip_bit_in("defl_grid_key"),
         _deflection_key_out_of_range,
@@ -648,3 +657,24 @@ def test_permutation_check_by_blocks(monkeypatch, block):
             bad[i] = bad[j]
             assert not _is_permutation(bad)
     assert _is_permutation(np.empty(0, dtype=np.int32))
+
+
+@pytest.mark.parametrize("radii", [np.full(40, 0.5), np.geomspace(1e-3, 1.0, 40)])
+def test_check_tree_order_is_a_permutation(radii):
+    """A tree's primitive ids must hold each id once, in one bin (the ascending test) and
+    in several (the scatter): a repeated id is refused, whichever bin it lands in."""
+    from fixstiff.geometry.mesh.proximity import BoundedTree
+
+    rng = np.random.default_rng(7)
+    tree = BoundedTree(rng.uniform(-1, 1, (40, 3)), radii)
+    state = tree.state()
+    assert (len(tree.bins) == 1) == (radii.min() == radii.max())
+    assert BoundedTree.check_state(state, 40) == ""
+    for i, j in [(1, 0), (39, 0), (20, 21), (0, 39)]:
+        bad = {k: v.copy() for k, v in state.items()}
+        bad["order"][i] = bad["order"][j]
+        assert BoundedTree.check_state(bad, 40) == "primitive ids not a permutation"
+    if len(tree.bins) == 1:  # one bin's order is the ids ascending: a swap is refused too
+        swapped = {k: v.copy() for k, v in state.items()}
+        swapped["order"][[0, 1]] = swapped["order"][[1, 0]]
+        assert BoundedTree.check_state(swapped, 40) == "primitive ids not a permutation"

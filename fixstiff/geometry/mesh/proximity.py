@@ -298,8 +298,8 @@ class BoundedTree:
     @staticmethod
     def check_state(state: dict[str, np.ndarray], n: int) -> str:
         """Why ``state`` cannot be :meth:`state` of a tree over ``n`` primitives ("" if it
-        can): shapes, bins that partition the ids, and each bin's
-        :meth:`CellGrid.check_state`."""
+        can): shapes, bins that partition the ids (``order`` a permutation of them), and
+        each bin's :meth:`CellGrid.check_state`."""
         order, splits = state["order"], state["splits"]
         bins = len(state["rmax"])
         if n == 0:
@@ -318,6 +318,9 @@ class BoundedTree:
             return "tree bin starts"
         if not in_range(order, 0, n):
             return "primitive id out of range"
+        whole = _is_ascending(order) if bins == 1 else _is_permutation(order)
+        if not whole:  # an id twice and another never: every query would miss that one
+            return "primitive ids not a permutation"
         sizes = np.diff(splits)
         for b in range(bins):
             why = CellGrid.check_state(BoundedTree._grid_state(state, b), int(sizes[b]))
@@ -379,6 +382,14 @@ def _is_permutation(order: np.ndarray) -> bool:
         ids[...] = order[part]
         seen[ids] = True
     return bool(seen.all())
+
+
+def _is_ascending(order: np.ndarray) -> bool:
+    """Whether ``order`` (n,), already known to be in [0, n), is ``arange(n)``: n strictly
+    ascending indices in [0, n) are exactly those.  A one-bin tree's order is that (its
+    stable sort of equal levels), and this test is cheaper than :func:`_is_permutation`'s
+    scatter."""
+    return bool(np.all(order[1:] > order[:-1]))
 
 
 def _places(order: np.ndarray) -> np.ndarray:
