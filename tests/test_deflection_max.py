@@ -276,3 +276,68 @@ def test_coarse_grid_is_the_one_point_boxes_builds_and_its_state_is_checked():
         assert CoarseGrid.check_state(bad, len(points)) == why
     with pytest.raises(ValueError):
         PointBoxes(points[:10], np.zeros(3), grid)  # more grid points than points
+
+
+@pytest.mark.parametrize("size", [1, 700, 40_000, 3_000_000])
+def test_split_cells_is_numpy_unique_by_either_route(size):
+    """_split_cells' table (a range of at most TABLE_CELLS_PER_POINT cells a point) and
+    its numpy.unique route give numpy.unique's cells and, for any alive mask, each point's
+    alive cell's rank (-1 where dead): the same arrays, exactly."""
+    from fixstiff.mechanics.deflection import TABLE_CELLS_PER_POINT, _split_cells
+
+    rng = np.random.default_rng(size)
+    cell = rng.integers(0, size, 20_000)
+    cell[:3] = size - 1, 0, size - 1  # the range's ends, repeated
+    ref_cells, which = np.unique(cell, return_inverse=True)
+    cells, rank_of = _split_cells(cell, size)
+    assert (size <= TABLE_CELLS_PER_POINT * len(cell)) == (size <= 320_000)
+    np.testing.assert_array_equal(cells, ref_cells)
+    assert cells.dtype == ref_cells.dtype
+    for alive in (
+        rng.random(len(cells)) < 0.3,
+        np.ones(len(cells), bool),
+        np.zeros(len(cells), bool),
+    ):
+        rank = np.full(len(cells), -1)
+        rank[alive] = np.arange(alive.sum())
+        got = rank_of(alive)
+        np.testing.assert_array_equal(got, rank[which.ravel()])
+        assert got.dtype == np.int64
+
+
+def test_candidates_are_the_same_with_the_coarse_cells_made_once():
+    """PointBoxes.coarse (the occupied coarse cells' centres and features, made once) and
+    _candidates' table route: the candidates of repeated queries are those of the cells'
+    bounds recomputed per query by upper2 (the same cells kept), and the maximum the
+    brute force's."""
+    from fixstiff.mechanics.deflection import COARSE_CELLS, _candidates, _coefficients
+
+    rng = np.random.default_rng(11)
+    points = ellipsoid_vertices(60_000)
+    origin = np.r_[0.01, -0.02, 0.005]
+    pb = PointBoxes(points, origin)
+    n = COARSE_CELLS
+    ijk, m, X = pb.coarse
+    fresh = np.stack(np.unravel_index(pb._grid["occupied"], (n, n, n)))
+    np.testing.assert_array_equal(ijk, fresh)
+    for _ in range(3):
+        u = twists(rng, 2, "scattered")
+        u /= np.linalg.norm(u * np.r_[1, 1, 1, [pb._grid["R"]] * 3], axis=1)[:, None]
+        c = _coefficients(u)
+        np.testing.assert_array_equal(pb._upper2_at(c, u, m, X, n), pb.upper2(c, u, fresh, n))
+        ids = _candidates(pb, u, c, np.full(len(u), 1e-12))
+        assert np.all(np.diff(ids) > 0)
+        check(u * 1e-6, points, origin)
+
+
+@pytest.mark.parametrize("per_point", [0, 10**9])
+def test_maximum_is_the_brute_forces_through_either_split_route(monkeypatch, per_point):
+    """Every split by numpy.unique (0) or every split by a table (10^9): the maximum and
+    its index are the brute force's, bit for bit, either way."""
+    from fixstiff.mechanics import deflection
+
+    monkeypatch.setattr(deflection, "TABLE_CELLS_PER_POINT", per_point)
+    rng = np.random.default_rng(12)
+    points = ellipsoid_vertices(80_000)
+    for kind in ("scattered", "rotation"):
+        check(twists(rng, 3, kind), points, np.r_[0.003, 0.0, -0.01])

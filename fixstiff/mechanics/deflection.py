@@ -347,11 +347,24 @@ class PointBoxes:
         For r = m + s in the box of centre m and half-size h (|s_k| <= h): ``q(r) = q(m)
         + g . s + s^T A s`` with ``g = 2 v x w + 2 (|w|^2 m - w (w . m))`` and ``A = |w|^2 I
         - w w^T <= |w|^2 I``, so ``q(r) <= q(m) + h |g|_1 + 3 h^2 |w|^2``."""
+        m = self._centres(ijk, n)
+        return self._upper2_at(c, u, m, _quadratic(*m), n)
+
+    def _centres(self, ijk: np.ndarray, n: int) -> np.ndarray:
+        """(3, len) [m] -- the centres, relative to the origin, of the cells ``ijk``
+        (3, len) of the grid of n cubes per axis."""
+        g = self._grid
+        return (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * (g["extent"] / n)
+
+    def _upper2_at(
+        self, c: np.ndarray, u: np.ndarray, m: np.ndarray, X: np.ndarray, n: int
+    ) -> np.ndarray:
+        """:meth:`upper2` of the cells of centres m (:meth:`_centres`) and features X
+        (``_quadratic(*m)``), given: the coarse cells' are the same for every query."""
         g = self._grid
         size = g["extent"] / n
         h = 0.5 * size + g["pad"]
-        m = (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * size  # (3, len)
-        qm = c @ _quadratic(*m)
+        qm = c @ X
         w = u[:, 3:]
         w2 = np.sum(w * w, axis=1)[:, None]
         wm = w @ m
@@ -359,6 +372,15 @@ class PointBoxes:
         for k in range(3):
             slope += np.abs(c[:, 1 + k, None] + 2.0 * (w2 * m[k] - w[:, k, None] * wm))
         return qm + h * slope + 3.0 * h * h * w2
+
+    @cached_property
+    def coarse(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The occupied coarse cells' ``(ijk (3, k) int64, centres (3, k) [m],
+        features (10, k))`` (:meth:`_centres`), the same for every query: made once."""
+        n = COARSE_CELLS
+        ijk = np.stack(np.unravel_index(self._grid["occupied"], (n, n, n)))
+        m = self._centres(ijk, n)
+        return ijk, m, _quadratic(*m)
 
     @cached_property
     def all_features(self) -> np.ndarray:
@@ -510,8 +532,8 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
     floor = ((c @ pts.seeds).max(axis=1) - 2 * tol2)[:, None]
     n = COARSE_CELLS
     cells = grid["occupied"]
-    ijk = np.stack(np.unravel_index(cells, (n, n, n)))
-    alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
+    ijk, m, X = pts.coarse
+    alive = (pts._upper2_at(c, u, m, X, n) >= floor).any(axis=0)
     # the one pass over every point reads a bool per cell (a table that stays in cache),
     # the survivors' ranks only for them
     kept = np.zeros(n**3, dtype=bool)
@@ -523,18 +545,53 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
     for _ in range(LEVELS - 1):
         # a point's cell among its parent's SPLIT^3, numbered compactly by parent rank
         n *= SPLIT
-        sub = np.clip(pts.cell_of(ids, n) - ijk[:, parent] * SPLIT, 0, SPLIT - 1)
+        sub = pts.cell_of(ids, n)
+        sub -= np.take(ijk * SPLIT, parent, axis=1)
+        np.clip(sub, 0, SPLIT - 1, out=sub)
         cell = ((parent * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
-        cells, which = np.unique(cell, return_inverse=True)
+        cells, rank_of = _split_cells(cell, ijk.shape[1] * SPLIT**3)
         top, rest = np.divmod(cells, SPLIT**3)
         ijk = ijk[:, top] * SPLIT + np.stack(np.unravel_index(rest, (SPLIT,) * 3))
         alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
-        rank = np.where(alive, np.cumsum(alive) - 1, -1)
-        parent = rank[which.ravel()]
+        parent = rank_of(alive)
         kept = parent >= 0
         ids, parent, ijk = ids[kept], parent[kept], ijk[:, alive]
     first = grid["first"]
     return np.r_[np.arange(first), ids + first] if first else ids
+
+
+#: :func:`_split_cells` marks cells in a table when their range is at most this many
+#: times the number of points (a few passes over the table are then cheaper than a sort).
+TABLE_CELLS_PER_POINT = 16
+
+
+def _split_cells(cell: np.ndarray, size: int):
+    """``(cells, rank_of)`` for the cells (int64, in ``[0, size)``) of some points:
+    ``cells`` ascending, each once (``numpy.unique``'s), and ``rank_of(alive)`` (alive
+    a bool per cell) each point's cell's rank among the alive cells, -1 where it is not.
+
+    Two exact routes to the same arrays: for a range of at most
+    :data:`TABLE_CELLS_PER_POINT` cells a point (the first split), a table over the
+    range (a bool per cell seen, then each alive cell's rank, read at every point: no
+    sort, ~4x faster than ``numpy.unique`` at 33,000 points); else ``numpy.unique``'s
+    inverse."""
+    if size <= TABLE_CELLS_PER_POINT * len(cell):
+        seen = np.zeros(size, dtype=bool)
+        seen[cell] = True
+        cells = np.flatnonzero(seen)
+
+        def from_table(alive: np.ndarray) -> np.ndarray:
+            table = np.full(size, -1, dtype=np.int64)
+            table[cells[alive]] = np.arange(int(np.count_nonzero(alive)))
+            return table[cell]
+
+        return cells, from_table
+    cells, which = np.unique(cell, return_inverse=True)
+
+    def from_inverse(alive: np.ndarray) -> np.ndarray:
+        return np.where(alive, np.cumsum(alive) - 1, -1)[which.ravel()]
+
+    return cells, from_inverse
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:
