@@ -260,8 +260,18 @@ def test_coarse_grid_is_the_one_point_boxes_builds_and_its_state_is_checked():
     back = CoarseGrid.from_state(state)
     for a, b in ((back.lo, grid.lo), (back.hi, grid.hi), (back.key, grid.key)):
         np.testing.assert_array_equal(a, b)
+    # the cells: each key once, ascending, what PointBoxes queries
+    np.testing.assert_array_equal(grid.cells, np.unique(grid.key))
+    assert grid.cells.dtype == np.uint32 and back.cells is state["cells"]
+    np.testing.assert_array_equal(pb._grid["occupied"], np.unique(grid.key))
     bad_key = state["key"].copy()
     bad_key[3] = COARSE_CELLS**3
+    cells = state["cells"]
+    unlisted = state["key"].copy()  # a key in range, its cell not among the cells
+    unlisted[7] = np.setdiff1d(np.arange(COARSE_CELLS**3, dtype=np.uint32), cells)[0]
+    missing = np.delete(cells, len(cells) // 2)  # a point's cell left out
+    extra = np.union1d(cells, [np.setdiff1d(np.arange(10, dtype=np.uint32), cells)[0]])
+    assert CoarseGrid.check_state({**state, "cells": extra}, len(points)) == ""
     bad_box = state["box"].copy()
     bad_box[4] = np.nan
     flipped = state["box"][[3, 4, 5, 0, 1, 2]]
@@ -271,6 +281,13 @@ def test_coarse_grid_is_the_one_point_boxes_builds_and_its_state_is_checked():
         ({**state, "key": state["key"].astype(np.int64)}, "deflection grid dtype"),
         ({**state, "box": bad_box}, "deflection grid box"),
         ({**state, "box": flipped}, "deflection grid box"),
+        ({**state, "key": unlisted}, "deflection cell key not among the cells"),
+        ({**state, "cells": missing}, "deflection cell key not among the cells"),
+        ({**state, "cells": cells[::-1].copy()}, "deflection grid cells"),
+        ({**state, "cells": np.r_[cells, cells[-1]]}, "deflection grid cells"),
+        ({**state, "cells": np.r_[cells, np.uint32(COARSE_CELLS**3)]}, "deflection grid cells"),
+        ({**state, "cells": cells.astype(np.int64)}, "deflection grid dtype"),
+        ({**state, "cells": cells[None]}, "deflection grid dtype"),
     ]
     for bad, why in cases:
         assert CoarseGrid.check_state(bad, len(points)) == why

@@ -291,6 +291,20 @@ def _deflection_key_out_of_range(entry: Path) -> None:
     _rewrite(entry, change)
 
 
+def _deflection_cell_left_out(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_cells"] = a["defl_grid_cells"][1:]  # the first occupied cell
+
+    _rewrite(entry, change)
+
+
+def _deflection_cells_unsorted(entry: Path) -> None:
+    def change(a):
+        a["defl_grid_cells"] = a["defl_grid_cells"][::-1].copy()
+
+    _rewrite(entry, change)
+
+
 def _deflection_box_not_finite(entry: Path) -> None:
     def change(a):
         a["defl_grid_box"][4] = np.nan
@@ -342,6 +356,9 @@ def _empty_file(entry: Path) -> None:
         _flip_bit_in("defl_grid_key"),
         _deflection_key_out_of_range,
         _deflection_box_not_finite,
+        _flip_bit_in("defl_grid_cells"),
+        _deflection_cell_left_out,
+        _deflection_cells_unsorted,
         _missing_array,
         _not_an_entry,
         _empty_file,
@@ -434,8 +451,14 @@ def test_hit_restores_the_deflection_grid(cache_dir, housing, monkeypatch):
     monkeypatch.setattr(deflection.CoarseGrid, "build", refuse)
     grid = load_mesh(stl, 0.001).deflection_grid
     assert not grid.key.flags.writeable and not grid.key.flags.owndata
-    for a, b in ((grid.lo, built.lo), (grid.hi, built.hi), (grid.key, built.key)):
+    for a, b in (
+        (grid.lo, built.lo),
+        (grid.hi, built.hi),
+        (grid.key, built.key),
+        (grid.cells, built.cells),
+    ):
         assert a.dtype == b.dtype and np.array_equal(a, b)
+    assert not grid.cells.flags.writeable and not grid.cells.flags.owndata
 
 
 def test_cache_dir_env_and_user_default(tmp_path, monkeypatch, housing):

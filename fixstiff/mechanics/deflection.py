@@ -184,11 +184,15 @@ class CoarseGrid:
         Each point's cell among ``COARSE_CELLS^3`` cubes of side ``extent / COARSE_CELLS``
         from ``lo`` (``extent`` the box's longest side, 1 if zero), x-major:
         ``floor((x - lo) COARSE_CELLS / extent)`` clipped to the grid.
+    cells : (k,) uint32
+        The cells with points, ascending (each key once): kept with the keys so that a
+        restored grid needs no count over every point (~2.6 ms at 500k points).
     """
 
     lo: np.ndarray
     hi: np.ndarray
     key: np.ndarray
+    cells: np.ndarray
 
     def __len__(self) -> int:
         return len(self.key)
@@ -196,28 +200,30 @@ class CoarseGrid:
     @property
     def extent(self) -> float:
         """The box's longest side [m] (1 for a single point)."""
-        return float((self.hi - self.lo).max()) or 1.0
+        return _extent(self.lo, self.hi)
 
     @classmethod
     def build(cls, points: np.ndarray) -> CoarseGrid:
         """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis."""
         p = points
         m = len(p)
-        grid = cls(*_bounds(p), np.zeros(m, dtype=np.uint32))
-        extent, key = grid.extent, grid.key
+        lo, hi = _bounds(p)
+        extent = _extent(lo, hi)
+        key = np.zeros(m, dtype=np.uint32)
         c = np.empty(m)
         for a in range(3):
-            np.subtract(p[:, a], grid.lo[a], out=c)
+            np.subtract(p[:, a], lo[a], out=c)
             c *= COARSE_CELLS / extent
             np.clip(c, 0, COARSE_CELLS - 1, out=c)
             key *= np.uint32(COARSE_CELLS)
             key += c.astype(np.uint32)  # truncation: floor of a non-negative number
-        return grid
+        cells = np.flatnonzero(np.bincount(key, minlength=COARSE_CELLS**3))
+        return cls(lo, hi, key, cells.astype(np.uint32))
 
     def state(self) -> dict[str, np.ndarray]:
         """The grid as plain arrays (the mesh cache): ``box`` (6,) ``lo`` then ``hi``,
-        ``key`` (M,) uint32."""
-        return {"box": np.r_[self.lo, self.hi], "key": self.key}
+        ``key`` (M,) uint32, ``cells`` (k,) uint32."""
+        return {"box": np.r_[self.lo, self.hi], "key": self.key, "cells": self.cells}
 
     @staticmethod
     def check_state(state: dict[str, np.ndarray], m: int) -> str:
@@ -225,26 +231,41 @@ class CoarseGrid:
 
         What each check proves: the shapes and dtypes, that :class:`PointBoxes` reads
         exactly M keys and a box; a finite box with ``lo <= hi``, that the cell sizes and
-        bounds are finite numbers; every key below ``COARSE_CELLS^3`` (one pass over the
-        keys seen as unsigned), that the rank table every key indexes is never read
-        outside.  That each key is its point's cell (which the exact maximum relies on)
-        is the entry's checksum's to guarantee, as for every cached array."""
-        box, key = state["box"], state["key"]
+        bounds are finite numbers; the cells strictly ascending and the last below
+        ``COARSE_CELLS^3``, that they are distinct cells of the grid; every key below
+        ``COARSE_CELLS^3`` and among the cells (one gather of a bool per key from a table
+        of the cells, numpy's bounds check of the gather being the range test), that the
+        rank table every key indexes is never read outside and that no point's cell is
+        left out of the queries (a cell listed without points is only tested in vain).
+        That each key is its point's cell (which the exact maximum relies on) is the
+        entry's checksum's to guarantee, as for every cached array."""
+        box, key, cells = state["box"], state["key"], state["cells"]
         if box.shape != (6,) or key.shape != (m,) or box.dtype != np.float64:
             return "deflection grid shape"
-        if key.dtype != np.uint32:
+        if key.dtype != np.uint32 or cells.dtype != np.uint32 or cells.ndim != 1:
             return "deflection grid dtype"
         if not (np.all(np.isfinite(box)) and np.all(box[:3] <= box[3:])):
             return "deflection grid box"
-        if m and int(key.max()) >= COARSE_CELLS**3:
-            return "deflection cell key out of range"
+        if len(cells) and not (
+            int(cells[-1]) < COARSE_CELLS**3 and bool(np.all(cells[1:] > cells[:-1]))
+        ):
+            return "deflection grid cells"
+        if m:
+            listed = np.zeros(COARSE_CELLS**3, dtype=bool)
+            listed[cells] = True
+            try:
+                keyed = listed.take(key)
+            except IndexError:
+                return "deflection cell key out of range"
+            if not keyed.all():
+                return "deflection cell key not among the cells"
         return ""
 
     @classmethod
     def from_state(cls, state: dict[str, np.ndarray]) -> CoarseGrid:
         """The grid of :meth:`state` (which must have passed :meth:`check_state`)."""
         box = state["box"]
-        return cls(box[:3], box[3:], state["key"])
+        return cls(box[:3], box[3:], state["key"], state["cells"])
 
 
 class PointBoxes:
@@ -322,7 +343,7 @@ class PointBoxes:
             extent=extent,
             pad=_pad(grid.lo, extent, self.origin),
             key=grid.key,
-            occupied=np.flatnonzero(np.bincount(grid.key, minlength=COARSE_CELLS**3)),
+            occupied=grid.cells.astype(np.intp),
         )
         return out
 
@@ -411,6 +432,11 @@ def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array([c.min() for c in columns]), np.array([c.max() for c in columns])
 
 
+def _extent(lo: np.ndarray, hi: np.ndarray) -> float:
+    """A box's longest side [m], 1 if zero (:attr:`CoarseGrid.extent`)."""
+    return float((hi - lo).max()) or 1.0
+
+
 def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
     """The padding [m] of a grid's cubes: 1e-10 of the grid's size and offset from the
     origin, far above the rounding of ``(x - lo) n / extent``."""
@@ -420,7 +446,7 @@ def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
 def _box_radius(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray) -> float:
     """R [m]: the largest |r| over the corners of the box (lo, hi) padded by
     :func:`_pad` (1 for a box at the origin)."""
-    pad = _pad(lo, float((hi - lo).max()) or 1.0, origin)
+    pad = _pad(lo, _extent(lo, hi), origin)
     corners = np.where(_CORNERS, hi - origin + pad, lo - origin - pad)
     return float(np.sqrt(np.max(np.sum(corners * corners, axis=1)))) or 1.0
 

@@ -198,6 +198,7 @@ _LAYOUT = {
     **{f"vertex_grid_{k}": v for k, v in _GRID.items()},
     "defl_grid_box": ("f8", 1),
     "defl_grid_key": ("u4", 1),
+    "defl_grid_cells": ("u4", 1),
 }
 #: The dtypes an entry may declare (any other is refused before a byte is viewed).
 _DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
@@ -281,7 +282,7 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     grid = {name[12:]: a for name, a in arrays.items() if name.startswith("vertex_grid_")}
     why = CellGrid.check_state(grid, n)
     _check(not why, f"vertex_grid: {why}")
-    defl = {"box": arrays["defl_grid_box"], "key": arrays["defl_grid_key"]}
+    defl = {name[10:]: a for name, a in arrays.items() if name.startswith("defl_grid_")}
     why = CoarseGrid.check_state(defl, n)
     _check(not why, f"defl_grid: {why}")
 
