@@ -23,7 +23,7 @@ detected); and vectorised sanity checks of what the code indexes with (dtypes, s
 index ranges, finite coordinates, the cell grids' cell counts, sorted keys inside
 the grid and point orders that are permutations,
 :meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, and the deflection
-grid's finite box and keys inside its cells,
+grid's finite box, its listed cells ascending inside the grid and every key among them,
 :meth:`~fixstiff.mechanics.deflection.CoarseGrid.check_state`, so that even an entry
 that passes the checksums by chance cannot make a query index outside its arrays).
 Anything else -- another version, another key -- is rebuilt and rewritten.  The
@@ -67,7 +67,9 @@ log = logging.getLogger(__name__)
 #: Version of what load_mesh builds and of the entry layout; part of every key and
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
 #: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
-#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``).
+#: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``, and since branch
+#: ``warm3`` its occupied cells, ``defl_grid_cells``: a version-5 entry without them is
+#: refused by :func:`validate` and rebuilt).
 LOADER_VERSION = 5
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
