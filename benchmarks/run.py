@@ -1458,6 +1458,65 @@ def _fit_replay(fixture, baseline: Path | None) -> tuple[dict, dict]:
     return info, jobs
 
 
+def _deflection_replay(fixture, baseline: Path | None) -> tuple[dict, dict]:
+    """The maximal deflections of a warm ``analyze`` of ``fixture``, recorded and replayed
+    each on a new point set (as every ``analyze`` makes one: its coarse cells and seeds
+    included), and, with ``baseline``, the same by the baseline's ``deflection.py``
+    (loaded alone: it imports numpy only) on a point set of its own over the same points
+    and grid keys, and whether the two give the same maxima and vertices."""
+    import importlib.util
+    import sys
+
+    from fixstiff import analyze, kernel
+    from fixstiff.mechanics import deflection
+
+    calls = []
+    original = kernel.max_displacement
+
+    def record(t6, pts):
+        calls.append((np.array(t6, copy=True), pts.points, pts.origin, pts._given))
+        return original(t6, pts)
+
+    kernel.max_displacement = record
+    try:
+        analyze(fixture)
+    finally:
+        kernel.max_displacement = original
+
+    def replay(mod, grid_of):
+        def run():
+            out, made = [], {}
+            for t6, points, origin, grid in calls:
+                key = id(points)  # one point set per analyze, shared by its calls
+                if key not in made:
+                    made[key] = mod.PointBoxes(points, origin, grid_of(grid))
+                out.append(mod.max_displacement(t6, made[key]))
+            return out
+
+        return run
+
+    info = {"n": len(calls), "twists": sum(len(np.atleast_2d(c[0])) for c in calls)}
+    jobs = {"defl": replay(deflection, lambda g: g)}
+    source = None if baseline is None else baseline / "fixstiff/mechanics/deflection.py"
+    if source is not None and source.exists():
+        spec = importlib.util.spec_from_file_location("_baseline_deflection", source)
+        assert spec is not None and spec.loader is not None
+        old = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = old  # its dataclasses look their module up
+        spec.loader.exec_module(old)
+
+        def old_grid(g):
+            return None if g is None else old.CoarseGrid(g.lo, g.hi, g.key)
+
+        jobs["defl_before"] = replay(old, old_grid)
+        info["same"] = all(
+            np.array_equal(x, y)
+            for a, b in zip(jobs["defl"](), jobs["defl_before"](), strict=True)
+            for x, y in zip(a, b, strict=True)
+        )
+    return info, jobs
+
+
 def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     import tracemalloc
 
@@ -1526,9 +1585,11 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
         for a, b, c in zip(brute(), bounded(), restored(), strict=True)
     )
     fits, fit_jobs = _fit_replay(fixture, cfg.baseline)
+    defl, defl_jobs = _deflection_replay(fixture, cfg.baseline)
     t = interleaved(
         {
             **fit_jobs,
+            **defl_jobs,
             "floor": lambda: np.fromfile(stl, dtype=np.uint8),
             "hash": lambda: mesh_cache.file_digest(stl),
             "read": lambda: mesh_cache.read(entry, key),
@@ -1582,6 +1643,12 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
     }
     if "fits_before" in t:
         what["fits_before"] = f"the same by `{cfg.baseline.name}`'s `fit_height`"
+    what["defl"] = (
+        f"warm `analyze`'s {defl['n']} maximal deflections ({defl['twists']} twists, a new "
+        "point set as each `analyze` makes, grid from the entry), replayed"
+    )
+    if "defl_before" in t:
+        what["defl_before"] = f"the same by `{cfg.baseline.name}`'s `max_displacement`"
     rows = [
         [
             desc,
@@ -1602,6 +1669,12 @@ def _mesh_cache_case(cfg, tmp: Path, n_faces: int) -> dict:
             f"residuals {'bit for bit' if fits['exact'] else '**NOT** bit for bit'}, "
             f"covariances and sigma within {fits['rel']:.1e} relative."
             if "rel" in fits
+            else ""
+        )
+        + (
+            f" Maximal deflections against `{cfg.baseline.name}`'s: the same maxima and "
+            f"vertices: {'yes' if defl['same'] else '**NO**'}."
+            if "same" in defl
             else ""
         )
         + "\n"

@@ -358,3 +358,26 @@ def test_maximum_is_the_brute_forces_through_either_split_route(monkeypatch, per
     points = ellipsoid_vertices(80_000)
     for kind in ("scattered", "rotation"):
         check(twists(rng, 3, kind), points, np.r_[0.003, 0.0, -0.01])
+
+
+def test_coarse_grid_check_reads_every_block_of_keys(monkeypatch):
+    """check_state gathers the keys block by block (CHECK_BLOCK): a key out of range or
+    not among the cells is found in any block, the last and partial one included."""
+    from fixstiff.mechanics import deflection
+    from fixstiff.mechanics.deflection import COARSE_CELLS, CoarseGrid
+
+    monkeypatch.setattr(deflection, "CHECK_BLOCK", 8)
+    state = CoarseGrid.build(ellipsoid_vertices(2_000)).state()
+    m = len(state["key"])
+    assert m % 8 and CoarseGrid.check_state(state, m) == ""
+    free = np.setdiff1d(np.arange(COARSE_CELLS**3, dtype=np.uint32), state["cells"])[0]
+    for at in (0, 7, 8, m // 2, m - 1):
+        for value, why in (
+            (COARSE_CELLS**3, "deflection cell key out of range"),
+            (free, "deflection cell key not among the cells"),
+        ):
+            key = state["key"].copy()
+            key[at] = value
+            assert CoarseGrid.check_state({**state, "key": key}, m) == why
+    empty = {"box": state["box"], "key": state["key"][:0], "cells": state["cells"][:0]}
+    assert CoarseGrid.check_state(empty, 0) == ""

@@ -167,6 +167,10 @@ PRUNE_BLOCK = 128
 #: quadratic form of :func:`_coefficients` is exact only to ~1e-15 of that, so near-ties
 #: are kept and decided by the direct formula.
 PRUNE_SLACK = 1e-9
+#: Keys per block of :meth:`CoarseGrid.check_state`'s gather: its intp index copy (256
+#: kB) and output are reused block after block instead of ~5 MB of fresh pages at 500k
+#: keys (3.9 -> 0.9 ms in a new process, whose first touch of each page faults).
+CHECK_BLOCK = 1 << 15
 #: Corners of a box as (x, y, z) picks of (lo, hi).
 _CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
 
@@ -250,14 +254,17 @@ class CoarseGrid:
             int(cells[-1]) < COARSE_CELLS**3 and bool(np.all(cells[1:] > cells[:-1]))
         ):
             return "deflection grid cells"
-        if m:
-            listed = np.zeros(COARSE_CELLS**3, dtype=bool)
-            listed[cells] = True
+        listed = np.zeros(COARSE_CELLS**3, dtype=bool)
+        listed[cells] = True
+        keyed = np.empty(min(m, CHECK_BLOCK), dtype=bool)
+        for at in range(0, m, CHECK_BLOCK):
+            block = key[at : at + CHECK_BLOCK]
+            out = keyed[: len(block)]
             try:
-                keyed = listed.take(key)
+                listed.take(block, out=out)
             except IndexError:
                 return "deflection cell key out of range"
-            if not keyed.all():
+            if not out.all():
                 return "deflection cell key not among the cells"
         return ""
 
