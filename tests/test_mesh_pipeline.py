@@ -19,9 +19,18 @@ def meshes(tmp_path_factory):
     return mesh_zoo.zoo(tmp_path_factory.mktemp("zoo"))
 
 
+#: Arrays the reference may predate, checked against their definition from referenced
+#: ones instead: the deflection grid's occupied cells (branch warm3), its keys' distinct
+#: values ascending.
+DERIVED = {"defl_grid_cells": lambda s: np.unique(s["defl_grid_key"])}
+
+
 def _assert_same(name: str, state: dict[str, np.ndarray]) -> None:
     keys = {k.split("/", 1)[1] for k in REFERENCE.files if k.startswith(name + "/")}
-    assert set(state) == keys
+    assert set(state) == keys | DERIVED.keys()
+    for key, of in DERIVED.items():
+        want = of(state)
+        assert state[key].dtype == want.dtype and state[key].tobytes() == want.tobytes(), key
     for key in sorted(keys):
         ref, got = REFERENCE[f"{name}/{key}"], state[key]
         assert got.dtype == ref.dtype, key

@@ -208,7 +208,8 @@ class CoarseGrid:
 
     @classmethod
     def build(cls, points: np.ndarray) -> CoarseGrid:
-        """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis."""
+        """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis, and one
+        count of the keys for the occupied cells."""
         p = points
         m = len(p)
         lo, hi = _bounds(p)
