@@ -167,6 +167,10 @@ PRUNE_BLOCK = 128
 #: quadratic form of :func:`_coefficients` is exact only to ~1e-15 of that, so near-ties
 #: are kept and decided by the direct formula.
 PRUNE_SLACK = 1e-9
+#: Keys per block of :meth:`CoarseGrid.check_state`'s gather: its intp index copy (256
+#: kB) and output are reused block after block instead of ~5 MB of fresh pages at 500k
+#: keys (3.9 -> 0.9 ms in a new process, whose first touch of each page faults).
+CHECK_BLOCK = 1 << 15
 #: Corners of a box as (x, y, z) picks of (lo, hi).
 _CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)], dtype=bool)
 
@@ -184,11 +188,15 @@ class CoarseGrid:
         Each point's cell among ``COARSE_CELLS^3`` cubes of side ``extent / COARSE_CELLS``
         from ``lo`` (``extent`` the box's longest side, 1 if zero), x-major:
         ``floor((x - lo) COARSE_CELLS / extent)`` clipped to the grid.
+    cells : (k,) uint32
+        The cells with points, ascending (each key once): kept with the keys so that a
+        restored grid needs no count over every point (~2.6 ms at 500k points).
     """
 
     lo: np.ndarray
     hi: np.ndarray
     key: np.ndarray
+    cells: np.ndarray
 
     def __len__(self) -> int:
         return len(self.key)
@@ -196,28 +204,31 @@ class CoarseGrid:
     @property
     def extent(self) -> float:
         """The box's longest side [m] (1 for a single point)."""
-        return float((self.hi - self.lo).max()) or 1.0
+        return _extent(self.lo, self.hi)
 
     @classmethod
     def build(cls, points: np.ndarray) -> CoarseGrid:
-        """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis."""
+        """The grid of ``points`` (M, 3) [m], M >= 1: one O(M) pass per axis, and one
+        count of the keys for the occupied cells."""
         p = points
         m = len(p)
-        grid = cls(*_bounds(p), np.zeros(m, dtype=np.uint32))
-        extent, key = grid.extent, grid.key
+        lo, hi = _bounds(p)
+        extent = _extent(lo, hi)
+        key = np.zeros(m, dtype=np.uint32)
         c = np.empty(m)
         for a in range(3):
-            np.subtract(p[:, a], grid.lo[a], out=c)
+            np.subtract(p[:, a], lo[a], out=c)
             c *= COARSE_CELLS / extent
             np.clip(c, 0, COARSE_CELLS - 1, out=c)
             key *= np.uint32(COARSE_CELLS)
             key += c.astype(np.uint32)  # truncation: floor of a non-negative number
-        return grid
+        cells = np.flatnonzero(np.bincount(key, minlength=COARSE_CELLS**3))
+        return cls(lo, hi, key, cells.astype(np.uint32))
 
     def state(self) -> dict[str, np.ndarray]:
         """The grid as plain arrays (the mesh cache): ``box`` (6,) ``lo`` then ``hi``,
-        ``key`` (M,) uint32."""
-        return {"box": np.r_[self.lo, self.hi], "key": self.key}
+        ``key`` (M,) uint32, ``cells`` (k,) uint32."""
+        return {"box": np.r_[self.lo, self.hi], "key": self.key, "cells": self.cells}
 
     @staticmethod
     def check_state(state: dict[str, np.ndarray], m: int) -> str:
@@ -225,26 +236,44 @@ class CoarseGrid:
 
         What each check proves: the shapes and dtypes, that :class:`PointBoxes` reads
         exactly M keys and a box; a finite box with ``lo <= hi``, that the cell sizes and
-        bounds are finite numbers; every key below ``COARSE_CELLS^3`` (one pass over the
-        keys seen as unsigned), that the rank table every key indexes is never read
-        outside.  That each key is its point's cell (which the exact maximum relies on)
-        is the entry's checksum's to guarantee, as for every cached array."""
-        box, key = state["box"], state["key"]
+        bounds are finite numbers; the cells strictly ascending and the last below
+        ``COARSE_CELLS^3``, that they are distinct cells of the grid; every key below
+        ``COARSE_CELLS^3`` and among the cells (one gather of a bool per key from a table
+        of the cells, numpy's bounds check of the gather being the range test), that the
+        rank table every key indexes is never read outside and that no point's cell is
+        left out of the queries (a cell listed without points is only tested in vain).
+        That each key is its point's cell (which the exact maximum relies on) is the
+        entry's checksum's to guarantee, as for every cached array."""
+        box, key, cells = state["box"], state["key"], state["cells"]
         if box.shape != (6,) or key.shape != (m,) or box.dtype != np.float64:
             return "deflection grid shape"
-        if key.dtype != np.uint32:
+        if key.dtype != np.uint32 or cells.dtype != np.uint32 or cells.ndim != 1:
             return "deflection grid dtype"
         if not (np.all(np.isfinite(box)) and np.all(box[:3] <= box[3:])):
             return "deflection grid box"
-        if m and int(key.max()) >= COARSE_CELLS**3:
-            return "deflection cell key out of range"
+        if len(cells) and not (
+            int(cells[-1]) < COARSE_CELLS**3 and bool(np.all(cells[1:] > cells[:-1]))
+        ):
+            return "deflection grid cells"
+        listed = np.zeros(COARSE_CELLS**3, dtype=bool)
+        listed[cells] = True
+        keyed = np.empty(min(m, CHECK_BLOCK), dtype=bool)
+        for at in range(0, m, CHECK_BLOCK):
+            block = key[at : at + CHECK_BLOCK]
+            out = keyed[: len(block)]
+            try:
+                listed.take(block, out=out)
+            except IndexError:
+                return "deflection cell key out of range"
+            if not out.all():
+                return "deflection cell key not among the cells"
         return ""
 
     @classmethod
     def from_state(cls, state: dict[str, np.ndarray]) -> CoarseGrid:
         """The grid of :meth:`state` (which must have passed :meth:`check_state`)."""
         box = state["box"]
-        return cls(box[:3], box[3:], state["key"])
+        return cls(box[:3], box[3:], state["key"], state["cells"])
 
 
 class PointBoxes:
@@ -322,7 +351,7 @@ class PointBoxes:
             extent=extent,
             pad=_pad(grid.lo, extent, self.origin),
             key=grid.key,
-            occupied=np.flatnonzero(np.bincount(grid.key, minlength=COARSE_CELLS**3)),
+            occupied=grid.cells.astype(np.intp),
         )
         return out
 
@@ -347,11 +376,24 @@ class PointBoxes:
         For r = m + s in the box of centre m and half-size h (|s_k| <= h): ``q(r) = q(m)
         + g . s + s^T A s`` with ``g = 2 v x w + 2 (|w|^2 m - w (w . m))`` and ``A = |w|^2 I
         - w w^T <= |w|^2 I``, so ``q(r) <= q(m) + h |g|_1 + 3 h^2 |w|^2``."""
+        m = self._centres(ijk, n)
+        return self._upper2_at(c, u, m, _quadratic(*m), n)
+
+    def _centres(self, ijk: np.ndarray, n: int) -> np.ndarray:
+        """(3, len) [m] -- the centres, relative to the origin, of the cells ``ijk``
+        (3, len) of the grid of n cubes per axis."""
+        g = self._grid
+        return (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * (g["extent"] / n)
+
+    def _upper2_at(
+        self, c: np.ndarray, u: np.ndarray, m: np.ndarray, X: np.ndarray, n: int
+    ) -> np.ndarray:
+        """:meth:`upper2` of the cells of centres m (:meth:`_centres`) and features X
+        (``_quadratic(*m)``), given: the coarse cells' are the same for every query."""
         g = self._grid
         size = g["extent"] / n
         h = 0.5 * size + g["pad"]
-        m = (g["lo"] - self.origin)[:, None] + (ijk + 0.5) * size  # (3, len)
-        qm = c @ _quadratic(*m)
+        qm = c @ X
         w = u[:, 3:]
         w2 = np.sum(w * w, axis=1)[:, None]
         wm = w @ m
@@ -359,6 +401,15 @@ class PointBoxes:
         for k in range(3):
             slope += np.abs(c[:, 1 + k, None] + 2.0 * (w2 * m[k] - w[:, k, None] * wm))
         return qm + h * slope + 3.0 * h * h * w2
+
+    @cached_property
+    def coarse(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The occupied coarse cells' ``(ijk (3, k) int64, centres (3, k) [m],
+        features (10, k))`` (:meth:`_centres`), the same for every query: made once."""
+        n = COARSE_CELLS
+        ijk = np.stack(np.unravel_index(self._grid["occupied"], (n, n, n)))
+        m = self._centres(ijk, n)
+        return ijk, m, _quadratic(*m)
 
     @cached_property
     def all_features(self) -> np.ndarray:
@@ -389,6 +440,11 @@ def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array([c.min() for c in columns]), np.array([c.max() for c in columns])
 
 
+def _extent(lo: np.ndarray, hi: np.ndarray) -> float:
+    """A box's longest side [m], 1 if zero (:attr:`CoarseGrid.extent`)."""
+    return float((hi - lo).max()) or 1.0
+
+
 def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
     """The padding [m] of a grid's cubes: 1e-10 of the grid's size and offset from the
     origin, far above the rounding of ``(x - lo) n / extent``."""
@@ -398,7 +454,7 @@ def _pad(lo: np.ndarray, extent: float, origin: np.ndarray) -> float:
 def _box_radius(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray) -> float:
     """R [m]: the largest |r| over the corners of the box (lo, hi) padded by
     :func:`_pad` (1 for a box at the origin)."""
-    pad = _pad(lo, float((hi - lo).max()) or 1.0, origin)
+    pad = _pad(lo, _extent(lo, hi), origin)
     corners = np.where(_CORNERS, hi - origin + pad, lo - origin - pad)
     return float(np.sqrt(np.max(np.sum(corners * corners, axis=1)))) or 1.0
 
@@ -510,8 +566,8 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
     floor = ((c @ pts.seeds).max(axis=1) - 2 * tol2)[:, None]
     n = COARSE_CELLS
     cells = grid["occupied"]
-    ijk = np.stack(np.unravel_index(cells, (n, n, n)))
-    alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
+    ijk, m, X = pts.coarse
+    alive = (pts._upper2_at(c, u, m, X, n) >= floor).any(axis=0)
     # the one pass over every point reads a bool per cell (a table that stays in cache),
     # the survivors' ranks only for them
     kept = np.zeros(n**3, dtype=bool)
@@ -523,18 +579,53 @@ def _candidates(pts: PointBoxes, u: np.ndarray, c: np.ndarray, tol2: np.ndarray)
     for _ in range(LEVELS - 1):
         # a point's cell among its parent's SPLIT^3, numbered compactly by parent rank
         n *= SPLIT
-        sub = np.clip(pts.cell_of(ids, n) - ijk[:, parent] * SPLIT, 0, SPLIT - 1)
+        sub = pts.cell_of(ids, n)
+        sub -= np.take(ijk * SPLIT, parent, axis=1)
+        np.clip(sub, 0, SPLIT - 1, out=sub)
         cell = ((parent * SPLIT + sub[0]) * SPLIT + sub[1]) * SPLIT + sub[2]
-        cells, which = np.unique(cell, return_inverse=True)
+        cells, rank_of = _split_cells(cell, ijk.shape[1] * SPLIT**3)
         top, rest = np.divmod(cells, SPLIT**3)
         ijk = ijk[:, top] * SPLIT + np.stack(np.unravel_index(rest, (SPLIT,) * 3))
         alive = (pts.upper2(c, u, ijk, n) >= floor).any(axis=0)
-        rank = np.where(alive, np.cumsum(alive) - 1, -1)
-        parent = rank[which.ravel()]
+        parent = rank_of(alive)
         kept = parent >= 0
         ids, parent, ijk = ids[kept], parent[kept], ijk[:, alive]
     first = grid["first"]
     return np.r_[np.arange(first), ids + first] if first else ids
+
+
+#: :func:`_split_cells` marks cells in a table when their range is at most this many
+#: times the number of points (a few passes over the table are then cheaper than a sort).
+TABLE_CELLS_PER_POINT = 16
+
+
+def _split_cells(cell: np.ndarray, size: int):
+    """``(cells, rank_of)`` for the cells (int64, in ``[0, size)``) of some points:
+    ``cells`` ascending, each once (``numpy.unique``'s), and ``rank_of(alive)`` (alive
+    a bool per cell) each point's cell's rank among the alive cells, -1 where it is not.
+
+    Two exact routes to the same arrays: for a range of at most
+    :data:`TABLE_CELLS_PER_POINT` cells a point (the first split), a table over the
+    range (a bool per cell seen, then each alive cell's rank, read at every point: no
+    sort: 0.36 against 1.0 ms at 33,000 points in 174,080 cells); else ``numpy.unique``'s
+    inverse."""
+    if size <= TABLE_CELLS_PER_POINT * len(cell):
+        seen = np.zeros(size, dtype=bool)
+        seen[cell] = True
+        cells = np.flatnonzero(seen)
+
+        def from_table(alive: np.ndarray) -> np.ndarray:
+            table = np.full(size, -1, dtype=np.int64)
+            table[cells[alive]] = np.arange(int(np.count_nonzero(alive)))
+            return table[cell]
+
+        return cells, from_table
+    cells, which = np.unique(cell, return_inverse=True)
+
+    def from_inverse(alive: np.ndarray) -> np.ndarray:
+        return np.where(alive, np.cumsum(alive) - 1, -1)[which.ravel()]
+
+    return cells, from_inverse
 
 
 def describe_motion(twist: np.ndarray, planar: bool, origin: np.ndarray, l_c: float) -> str:

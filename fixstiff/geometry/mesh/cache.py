@@ -23,7 +23,7 @@ detected); and vectorised sanity checks of what the code indexes with (dtypes, s
 index ranges, finite coordinates, the cell grids' cell counts, sorted keys inside
 the grid and point orders that are permutations,
 :meth:`~fixstiff.geometry.mesh.proximity.CellGrid.check_state`, and the deflection
-grid's finite box and keys inside its cells,
+grid's finite box, its listed cells ascending inside the grid and every key among them,
 :meth:`~fixstiff.mechanics.deflection.CoarseGrid.check_state`, so that even an entry
 that passes the checksums by chance cannot make a query index outside its arrays).
 Anything else -- another version, another key -- is rebuilt and rewritten.  The
@@ -68,8 +68,9 @@ log = logging.getLogger(__name__)
 #: stored in every entry (1: the ``.npz`` entries, without the trees; 2: scipy's k-d
 #: trees; 3: numpy cell grids; 4: XXH3-128 content key and checksums, not SHA-256 and
 #: CRC-32; 5: the vertices' coarse deflection grid, ``defl_grid_*``; 6: a binary STL's
-#: vertices numbered in first-occurrence order, not in hash order).
-LOADER_VERSION = 6
+#: vertices numbered in first-occurrence order, not in hash order; 7: the deflection
+#: grid's occupied cells, ``defl_grid_cells``).
+LOADER_VERSION = 7
 #: Environment variable naming the cache directory.
 ENV = "FIXSTIFF_CACHE_DIR"
 #: Bytes read at a time when hashing a mesh file.
@@ -199,6 +200,7 @@ _LAYOUT = {
     **{f"vertex_grid_{k}": v for k, v in _GRID.items()},
     "defl_grid_box": ("f8", 1),
     "defl_grid_key": ("u4", 1),
+    "defl_grid_cells": ("u4", 1),
 }
 #: The dtypes an entry may declare (any other is refused before a byte is viewed).
 _DTYPES = {np.dtype(d).str for d, _ in _LAYOUT.values()}
@@ -282,7 +284,7 @@ def validate(arrays: dict[str, np.ndarray]) -> None:
     grid = {name[12:]: a for name, a in arrays.items() if name.startswith("vertex_grid_")}
     why = CellGrid.check_state(grid, n)
     _check(not why, f"vertex_grid: {why}")
-    defl = {"box": arrays["defl_grid_box"], "key": arrays["defl_grid_key"]}
+    defl = {name[10:]: a for name, a in arrays.items() if name.startswith("defl_grid_")}
     why = CoarseGrid.check_state(defl, n)
     _check(not why, f"defl_grid: {why}")
 
