@@ -1318,7 +1318,13 @@ def _cold_child(stl: Path, mode: str, baseline: Path | None, cache: Path) -> tup
     import json
     import subprocess
 
-    env = dict(os.environ, FIXSTIFF_CACHE_DIR=str(cache), OPENBLAS_NUM_THREADS="1")
+    # FIXSTIFF_STEADY_HEAP as the fixstiff command sets it: the first run is the command's
+    env = dict(
+        os.environ,
+        FIXSTIFF_CACHE_DIR=str(cache),
+        OPENBLAS_NUM_THREADS="1",
+        FIXSTIFF_STEADY_HEAP="1",
+    )
     if baseline is not None:
         env["PYTHONPATH"] = str(baseline)
     shutil.rmtree(cache, ignore_errors=True)

@@ -5,6 +5,8 @@ buckets small enough that every block and bucket boundary is crossed."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -296,41 +298,129 @@ def test_row_products_are_numpys():
         assert cross_rows(a, b).tobytes() == np.cross(a, b).tobytes()
 
 
-def test_steady_heap_sets_and_restores_glibcs_thresholds(monkeypatch):
-    """:func:`.arrays.steady_heap`: trimming off and 32 MiB blocks from the heap while a
-    mesh is built, then glibc's settled thresholds and the free memory given back --
-    also when the build raises; a no-op without glibc.  (Every pinned mesh above is
-    built inside it: the results do not depend on it.)"""
+class _Libc:
+    """A stand-in for glibc that records its calls."""
+
+    def __init__(self):
+        self.calls = []
+
+    def mallopt(self, param, value):
+        self.calls.append(("mallopt", param, value))
+        return 1
+
+    def malloc_trim(self, pad):
+        self.calls.append(("malloc_trim", pad))
+        return 1
+
+
+def test_steady_heap_holds_the_heap_while_building_then_settles_it(monkeypatch):
+    """:func:`.arrays.steady_heap` (opted in): trimming off and 32 MiB blocks from the
+    heap while a mesh is built, then glibc's settled thresholds and the free memory given
+    back -- also when the build raises; a no-op without glibc.  (Every pinned mesh above
+    is built inside it or not, as the environment says: the results do not depend on it.)"""
     from fixstiff.geometry.mesh import arrays
 
-    calls = []
-
-    class Libc:
-        def mallopt(self, param, value):
-            calls.append(("mallopt", param, value))
-            return 1
-
-        def malloc_trim(self, pad):
-            calls.append(("malloc_trim", pad))
-            return 1
-
-    monkeypatch.setattr(arrays, "_glibc", Libc)
+    libc = _Libc()
+    monkeypatch.setattr(arrays, "_glibc", lambda: libc)
+    monkeypatch.setenv(arrays.HEAP_ENV, "1")
+    for name in arrays._USER_MALLOC_ENV:
+        monkeypatch.delenv(name, raising=False)
     with pytest.raises(RuntimeError), arrays.steady_heap():
-        assert calls == [("mallopt", -3, 32 << 20), ("mallopt", -1, 1 << 30)]
+        assert libc.calls == [("mallopt", -3, 32 << 20), ("mallopt", -1, 1 << 30)]
         raise RuntimeError
-    assert calls[2:] == [("mallopt", -1, 64 << 20), ("malloc_trim", 0)]
+    assert libc.calls[2:] == [("mallopt", -1, 64 << 20), ("malloc_trim", 0)]
     monkeypatch.setattr(arrays, "_glibc", lambda: None)
-    calls.clear()
+    libc.calls.clear()
     with arrays.steady_heap():
         pass
-    assert calls == []
+    assert libc.calls == []
+
+
+def test_steady_heap_nested_and_threads_settle_once_at_the_outermost_exit(monkeypatch):
+    """Nested or concurrent builds: the thresholds are set when the first enters and
+    settled (with one trim) when the last leaves, not while another still builds."""
+    import threading
+
+    from fixstiff.geometry.mesh import arrays
+
+    libc = _Libc()
+    monkeypatch.setattr(arrays, "_glibc", lambda: libc)
+    monkeypatch.setenv(arrays.HEAP_ENV, "1")
+    for name in arrays._USER_MALLOC_ENV:
+        monkeypatch.delenv(name, raising=False)
+    with arrays.steady_heap():
+        with arrays.steady_heap():
+            pass
+        assert len(libc.calls) == 2  # the inner exit left the build's settings alone
+    assert [c[0] for c in libc.calls] == ["mallopt", "mallopt", "mallopt", "malloc_trim"]
+    libc.calls.clear()
+    inside, leave = threading.Barrier(3), threading.Event()
+
+    def build():
+        with arrays.steady_heap():
+            inside.wait()
+            leave.wait()
+
+    workers = [threading.Thread(target=build) for _ in range(2)]
+    for w in workers:
+        w.start()
+    inside.wait()
+    assert len(libc.calls) == 2  # set once for both
+    leave.set()
+    for w in workers:
+        w.join()
+    assert [c[0] for c in libc.calls] == ["mallopt", "mallopt", "mallopt", "malloc_trim"]
+
+
+@pytest.mark.parametrize(
+    ("env", "wanted"),
+    [
+        ({}, False),  # the library's default: the host's allocator left alone
+        ({"FIXSTIFF_STEADY_HEAP": "0"}, False),
+        ({"FIXSTIFF_STEADY_HEAP": "1"}, True),
+        ({"FIXSTIFF_STEADY_HEAP": "1", "GLIBC_TUNABLES": "glibc.malloc.trim_threshold=0"}, False),
+        ({"FIXSTIFF_STEADY_HEAP": "1", "MALLOC_TRIM_THRESHOLD_": "0"}, False),
+    ],
+)
+def test_steady_heap_only_where_opted_in_and_not_tuned_by_the_user(monkeypatch, env, wanted):
+    from fixstiff.geometry.mesh import arrays
+
+    libc = _Libc()
+    monkeypatch.setattr(arrays, "_glibc", lambda: libc)
+    for name in (arrays.HEAP_ENV, *arrays._USER_MALLOC_ENV):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    with arrays.steady_heap():
+        pass
+    assert bool(libc.calls) == wanted
+
+
+def test_the_command_opts_in_to_the_steady_heap(tmp_path):
+    """``fixstiff`` sets $FIXSTIFF_STEADY_HEAP to "1" unless the user gave it (the CLI
+    names it literally: importing the mesh modules would cost its start-up)."""
+    import subprocess
+    import sys
+
+    from fixstiff.geometry.mesh import arrays
+
+    code = (
+        "import os, sys; from fixstiff import cli; sys.argv = ['fixstiff', '--version']\n"
+        "try:\n    cli.main()\nexcept SystemExit:\n    pass\n"
+        f"print(os.environ.get({arrays.HEAP_ENV!r}))"
+    )
+    env = {k: v for k, v in os.environ.items() if k != arrays.HEAP_ENV}
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.stdout.strip().splitlines()[-1] == "1", run.stderr
+    env[arrays.HEAP_ENV] = "0"
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.stdout.strip().splitlines()[-1] == "0", run.stderr
 
 
 def test_glibc_found_where_it_is():
-    """On a glibc system :func:`.arrays._glibc` gives its mallopt (which accepts the
-    thresholds: 1 = success), elsewhere None."""
-    import os
-
+    """On a glibc system :func:`.arrays._glibc` gives its ``mallopt`` and ``malloc_trim``
+    (``malloc_trim`` called: it only gives free memory back; ``mallopt`` is not, as it
+    would change this test process's allocator for the rest of the run), elsewhere None."""
     from fixstiff.geometry.mesh import arrays
 
     try:
@@ -340,5 +430,5 @@ def test_glibc_found_where_it_is():
     libc = arrays._glibc()
     assert (libc is not None) == glibc
     if libc is not None:
-        assert libc.mallopt(arrays._M_MMAP_THRESHOLD, arrays._HEAP_MMAP) == 1
-        assert libc.mallopt(arrays._M_TRIM_THRESHOLD, arrays._HEAP_TRIM) == 1
+        assert callable(libc.mallopt)
+        assert libc.malloc_trim(0) in (0, 1)

@@ -32,6 +32,9 @@ def main() -> None:
     # SIGTERM (a CI timeout, kill) unwinds like Ctrl-C, so atomic_write removes its
     # temporary file and the previous output stays; the default action would just die
     signal.signal(signal.SIGTERM, _terminated)
+    # the command owns its process, so a mesh build may keep its heap steady (far fewer
+    # page faults); the library alone leaves the host's allocator as it is
+    os.environ.setdefault("FIXSTIFF_STEADY_HEAP", "1")
     app.load_only(_command_named(sys.argv[1:]))
     try:
         app(standalone_mode=True)

@@ -9,7 +9,9 @@ no stage of a cold load rises much above the :class:`PartMesh` it returns (which
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
+import threading
 from collections.abc import Iterator
 
 import numpy as np
@@ -28,35 +30,69 @@ INDEX = np.int32
 #: maximum on 64-bit, trim threshold twice that).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 _HEAP_BUILD_TRIM, _HEAP_MMAP, _HEAP_TRIM = 1 << 30, 32 << 20, 64 << 20
+#: Environment variable that turns :func:`steady_heap` on ("1") or off ("0").  Unset, it
+#: is off: a library does not change its host process's allocator; the ``fixstiff``
+#: command, which owns its process, sets it to "1" unless the user gave it.
+HEAP_ENV = "FIXSTIFF_STEADY_HEAP"
+#: The user's own glibc allocator settings: when any is given, they are left alone.
+_USER_MALLOC_ENV = (
+    "GLIBC_TUNABLES",
+    "MALLOC_TRIM_THRESHOLD_",
+    "MALLOC_MMAP_THRESHOLD_",
+    "MALLOC_TOP_PAD_",
+    "MALLOC_MMAP_MAX_",
+)
+_heap_lock = threading.Lock()
+_heap_depth = 0
 
 
 @contextlib.contextmanager
 def steady_heap() -> Iterator[None]:
-    """Keep freed memory in the process's heap while a mesh is built (glibc only; a
-    no-op elsewhere).
+    """Keep freed memory in the process's heap while a mesh is built (glibc only, and only
+    where ``$FIXSTIFF_STEADY_HEAP`` is "1" -- the ``fixstiff`` command's default -- and
+    the user has set no glibc allocator variable; else a no-op).
 
     The block-wise passes free and allocate the same ~1-10 MB of temporaries per block.
     glibc returns the top of its heap to the system whenever more than its trim
     threshold is free there (128 KiB, or twice its adaptive mmap threshold), so every
     block faults the same pages in again: at 5M faces ~160,000 page faults and 1.0-1.4 s
     of system time, a quarter of the load (BENCHMARKS.md 8b).  With trimming off during
-    the build (and blocks up to 32 MiB from the heap) the pages are reused; on leaving,
-    the free memory is given back (``malloc_trim``) and the thresholds set where glibc's
-    own adaptation ends up.  Allocation policy only: no result depends on it.
+    the build (and blocks up to 32 MiB from the heap) the pages are reused; when the
+    outermost of nested or concurrent builds (threads) leaves, the free memory is given
+    back (``malloc_trim``) and the thresholds set where glibc's own adaptation ends up --
+    but fixed from then on (glibc cannot report or restore its adaptive state), which is
+    why a library leaves this to a process that opts in.  Allocation policy only: no
+    result depends on it.
     """
-    libc = _glibc()
+    global _heap_depth
+    libc = _glibc() if _heap_wanted() else None
     if libc is None:
         yield
         return
-    libc.mallopt(_M_MMAP_THRESHOLD, _HEAP_MMAP)
-    libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_BUILD_TRIM)
+    with _heap_lock:
+        _heap_depth += 1
+        if _heap_depth == 1:
+            libc.mallopt(_M_MMAP_THRESHOLD, _HEAP_MMAP)
+            libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_BUILD_TRIM)
     try:
         yield
     finally:
-        libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_TRIM)
-        libc.malloc_trim(0)
+        with _heap_lock:
+            _heap_depth -= 1
+            if _heap_depth == 0:
+                libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_TRIM)
+                libc.malloc_trim(0)
 
 
+def _heap_wanted() -> bool:
+    """Whether :func:`steady_heap` may change the allocator: opted in, and the user has
+    not tuned glibc's allocator themselves."""
+    if os.environ.get(HEAP_ENV) != "1":
+        return False
+    return not any(name in os.environ for name in _USER_MALLOC_ENV)
+
+
+@functools.cache
 def _glibc():  # -> ctypes.CDLL | None
     """The process's C library if it is glibc (``mallopt``, ``malloc_trim``), else None."""
     try:
