@@ -97,13 +97,28 @@ def test_eccentricity_slope_against_differences():
         assert slope == pytest.approx(fd, rel=1e-6)
 
 
-@pytest.mark.parametrize("ratio", np.geomspace(1.0, 49.99, 60))
+#: eq. (3)'s evaluation noise, as a multiple of eps times the ratio: radius_ratio at floats
+#: around its root scatters by up to ~70 eps near m = 0.05 (the Newton branch's low end,
+#: ratios 1.039-1.07), 4-50 eps from m = 0.07 to 0.8; Newton's residual measured at most
+#: 69 eps over 6,000 random ratios, 3,000 of them in [1.039, 1.2] (105 eps before the
+#: iteration stopped without taking a step that grew)
+_EQ3_NOISE = 96
+
+
+@pytest.mark.parametrize(
+    "ratio",
+    np.r_[
+        np.geomspace(1.0, 49.99, 60),
+        np.geomspace(1.0392, 1.2, 40),  # the noisiest stretch, m ~ 0.05-0.2
+        1.0392386136131906,  # 105 eps with a step that grew taken (review of contacts4)
+        1.04174,
+    ],
+)
 def test_newton_eccentricity_is_the_bracketed_root(ratio):
     """Newton's m agrees with Brent's on the whole bracket [0, 1) within xtol (1e-14)
-    plus the resolution of eq. (3) in double precision: |f| at either is a few ulps of the
-    ratio, which moves the root by up to 8 eps ratio / f' (and m has its own float
-    spacing; seen: 3.2e-14 of m at m = 0.07, below 1e-14 from m = 0.19 on); roots too near
-    0 are left to the bracket."""
+    plus the resolution of eq. (3) in double precision: |f| at either is up to
+    ``_EQ3_NOISE`` eps of the ratio, which moves the root by up to that over f' (and m has
+    its own float spacing); roots too near 0 are left to the bracket."""
     from fixstiff.mechanics.hertz import _newton_eccentricity, _ratio_and_slope
     from fixstiff.numerics import bracketed_root
     from fixstiff.tolerances import DEFAULT
@@ -119,14 +134,11 @@ def test_newton_eccentricity_is_the_bracketed_root(ratio):
     assert eccentricity(ratio) == (m, 1.0 - m)
     eps, ulp = np.finfo(float).eps, np.spacing(m)
     _, slope = _ratio_and_slope(m)
-    # each root is within the resolution 8 eps ratio / f' (and a float of m) of the true one
-    resolution = 8 * eps * ratio / slope + ulp
+    noise = _EQ3_NOISE * eps * ratio
+    # each root is within the resolution noise / f' (and a float of m) of the true one
+    resolution = noise / slope + ulp
     assert abs(m - m_brent) <= xtol * m_brent + 2 * resolution
-    # |f| at the root is eq. (3)'s evaluation noise, not 8 eps: measured 4-50 eps of the
-    # ratio from m = 0.8 down to 0.07 (radius_ratio at 600 floats around m against its
-    # tangent); over 3000 random ratios Newton's residual is at most 53 eps (68 eps from
-    # Hamrock and Brewe's start, before branch `contacts4`)
-    assert abs(radius_ratio(m, 1.0 - m) - ratio) <= 64 * eps * ratio
+    assert abs(radius_ratio(m, 1.0 - m) - ratio) <= noise
 
 
 def _bisected_root(ratio):

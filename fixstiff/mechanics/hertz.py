@@ -154,10 +154,11 @@ def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     105, 1983) decides them; None (the caller brackets instead) for smaller ones, where f is
     too flat for m to be determined to xtol, or should an iterate leave ``[_SERIES_M, 1)``.
     Stops when a step is below ``xtol m``: the step after it would be below
-    ``(xtol m)^2 f''/f'``, so m is the root to xtol -- or when a step no longer shrinks:
-    the iterates then circle between floats a few 1e-15 apart, the round-off floor of
-    eq. (3)'s ratio (near m = 0.15, with ``(K - E)/m`` cancelling), where no method
-    resolves the root further (docs/equations.md "Eccentricity by Newton's method")."""
+    ``(xtol m)^2 f''/f'``, so m is the root to xtol -- or, without taking it, at a step
+    that does not shrink: the iterates then circle between floats a few 1e-15 apart, the
+    round-off floor of eq. (3)'s ratio (near m = 0.05-0.15, with ``(K - E)/m``
+    cancelling), where no method resolves the root further and a step that grew is
+    noise, not progress (docs/equations.md "Eccentricity by Newton's method")."""
     m = 1.0 - (1.0339 * ratio**0.636) ** -2.0
     if m < 2.0 * _SERIES_M or _series_ratio() >= ratio:
         return None
@@ -167,10 +168,12 @@ def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
     for _ in range(_MAX_NEWTON):
         r, slope = _ratio_and_slope(m)
         step = (r - ratio) / slope
+        if abs(step) >= last:
+            return m
         m -= step
         if not _SERIES_M <= m < 1.0:
             return None
-        if abs(step) <= xtol * m or abs(step) >= last:
+        if abs(step) <= xtol * m:
             return m
         last = abs(step)
     return None
@@ -532,12 +535,13 @@ def _newton_eccentricity_many(ratio: np.ndarray, xtol: float) -> tuple[np.ndarra
         mi = m[idx]
         r, slope = _ratio_and_slope_of(mi, 1.0 - mi, *elliptic_ke_many(mi, 1.0 - mi))
         step = (r - ratio[idx]) / slope
-        mi = mi - step
+        size = np.abs(step)
+        grew = size >= last[idx]  # at round-off: the iterate before this step is kept
+        mi = np.where(grew, mi, mi - step)
         m[idx] = mi
         left = ~((_SERIES_M <= mi) & (mi < 1.0))
         ok[idx[left]] = False
-        size = np.abs(step)
-        done = (size <= xtol * mi) | (size >= last[idx])  # converged, or at round-off
+        done = grew | (size <= xtol * mi)
         last[idx] = size
         idx = idx[~left & ~done]
     ok[idx] = False  # no convergence in _MAX_NEWTON steps
