@@ -221,10 +221,12 @@ def test_per_entry_statics_equal_the_solves_one_by_one():
     for b in range(B):
         alone_model = replace(one, g=g[b], H=H[b], c=c[b], p=one.p, delta0=delta0[b])
         alone = statics.solve(alone_model, w[b : b + 1])
-        # to 1e-14 of the twist's largest component: a tiny one (1.6e-8 of 3.7e-4 here)
-        # carries the batch's and the single solve's round-off relative to the others
+        # to 1e-14 of the largest translation [m] and of the largest rotation [rad]: a
+        # tiny component (1.6e-8 of 3.7e-4 here) carries the batch's and the single
+        # solve's round-off relative to the others of its kind
         q = alone.state.q[0]
-        assert np.allclose(eq.state.q[b], q, rtol=0, atol=1e-14 * np.abs(q).max())
+        scale = np.repeat([np.abs(q[:3]).max(), np.abs(q[3:]).max()], 3)
+        assert np.all(np.abs(eq.state.q[b] - q) <= 1e-14 * scale)
         assert np.allclose(eq.state.forces[b], alone.state.forces[0], rtol=1e-13, atol=0)
 
 

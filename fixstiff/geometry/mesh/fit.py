@@ -139,7 +139,7 @@ def fit_height(local: np.ndarray, r: np.ndarray, degree: int, radius: float) -> 
     su = [s[:, 0] ** i for i in range(degree + 1)]
     sv = [s[:, 1] ** j for j in range(degree + 1)]
     design = np.empty((n + p, p))
-    a = design[:n].copy()
+    a = np.empty((n, p))
     for k, (i, j) in enumerate(terms):
         np.multiply(su[i], sv[j], out=a[:, k])
     sw = np.sqrt(wts)

@@ -86,6 +86,13 @@ def _half_diagonal(lo: np.ndarray, hi: np.ndarray) -> float:
     return 0.5 * float(np.linalg.norm(hi - lo))
 
 
+#: Relative slack on the face tree's search radius in a contact's neighbourhood: the
+#: tree tests |c - x| <= r + rmax, and the slack keeps every face whose own test,
+#: |c - x| - circum <= radius, passes by a rounding (enough while circumradii stay below
+#: ~1e7 times the fit radius).
+_REGION_SLACK = 1e-9
+
+
 class PartMesh:
     """A cleaned part mesh that places fixels and fits the local surface geometry.
 
@@ -111,6 +118,12 @@ class PartMesh:
     characteristic_length : float [m]
         Half the bounding-box diagonal.
     n_vertices, n_faces : int
+
+    Notes
+    -----
+    Not thread-safe: a contact's neighbourhood walk uses a scratch mask held by the mesh,
+    so two threads fitting contacts on one ``PartMesh`` must each have their own (studies
+    run their workers as processes, each with its own mesh).
     """
 
     def __init__(
@@ -525,9 +538,7 @@ class PartMesh:
         order, the test on the same numbers)."""
         n0 = self._normals[face]
         cos_window = math.cos(math.radians(NORMAL_WINDOW_DEG))
-        # the tree's test is |c - x| <= r + rmax; the slack keeps every face whose own
-        # test, |c - x| - circum <= radius, passes by a rounding
-        near = self._face_tree.within(x, radius * (1.0 + 1e-9))
+        near = self._face_tree.within(x, radius * (1.0 + _REGION_SLACK))
         joins = (
             np.linalg.norm(self._face_tree.centres_of(near) - x, axis=1) - self._circum[near]
         ) <= radius
