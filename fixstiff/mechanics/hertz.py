@@ -124,13 +124,7 @@ def _eccentricity_start(ratio: float) -> float:
     """Newton's first iterate for eq. (3): m = -expm1(-u h(u)), u = ln(ratio), h by
     Clenshaw's recurrence over ``_START_FIT`` (within 2.3e-9 of the root for ratios in
     [1.03, 50]; a start, so any error only costs Newton steps)."""
-    u = math.log(ratio)
-    lo, hi = _START_U
-    x = (2.0 * u - (lo + hi)) / (hi - lo)
-    b1 = b2 = 0.0
-    for c in _START_FIT[:0:-1]:
-        b1, b2 = 2.0 * x * b1 - b2 + c, b1
-    return -math.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+    return float(_eccentricity_start_of(ratio, math.log, math.expm1))
 
 
 def _eccentricity_start_many(ratio: np.ndarray) -> np.ndarray:
@@ -138,13 +132,19 @@ def _eccentricity_start_many(ratio: np.ndarray) -> np.ndarray:
     order, numpy's log and expm1 for math's (libm's either way where numpy has no SIMD
     loop of its own for them, as :func:`fixstiff.numerics.pow_many` assumes of pow:
     ``tests/test_hertz.py`` checks the two agree to the bit)."""
-    u = np.log(ratio)
+    return _eccentricity_start_of(ratio, np.log, np.expm1)
+
+
+def _eccentricity_start_of(ratio: Any, log: Any, expm1: Any) -> Any:
+    """The arithmetic of :func:`_eccentricity_start` for floats (``math``'s log and expm1)
+    or arrays (numpy's), as :func:`_beta_of` takes its ``power``."""
+    u = log(ratio)
     lo, hi = _START_U
     x = (2.0 * u - (lo + hi)) / (hi - lo)
-    b1 = b2 = np.zeros_like(u)
+    b1 = b2 = 0.0
     for c in _START_FIT[:0:-1]:
         b1, b2 = 2.0 * x * b1 - b2 + c, b1
-    return -np.expm1(-u * (x * b1 - b2 + _START_FIT[0]))
+    return -expm1(-u * (x * b1 - b2 + _START_FIT[0]))
 
 
 def _newton_eccentricity(ratio: float, xtol: float) -> float | None:
