@@ -151,11 +151,9 @@ class HessianPlan:
     coefficients: np.ndarray | None = None
 
 
-def hessian_plan(
-    cs: ContactSet, tol: Tolerances = DEFAULT, bases: np.ndarray | None = None
-) -> HessianPlan:
-    """The :class:`HessianPlan` of a contact set (``bases``: the tangent bases of its
-    normals, :func:`fixstiff.geometry.surface.tangent_bases`, when known)."""
+def hessian_plan(cs: ContactSet, tol: Tolerances = DEFAULT) -> HessianPlan:
+    """The :class:`HessianPlan` of a contact set (its normals' tangent bases from
+    :attr:`~fixstiff.geometry.contacts.ContactSet.tangent`, computed once per set)."""
     kappa_max = max_tip_curvature(cs.L_A)
     # array methods: np.any's Python dispatch costs as much again as the test (~2 us)
     springs = bool((cs.compliance > 0).any())
@@ -193,7 +191,7 @@ def hessian_plan(
                 cs.line_length[rows],
             )
     if flat is None:  # every contact a point contact: the arrays themselves, no gathers
-        tangent = tangent_hessian(cs.p, cs.N, cs.L_A, cs.L_B, tol.tangent_operator, bases)
+        tangent = tangent_hessian(cs.p, cs.N, cs.L_A, cs.L_B, tol.tangent_operator, cs.tangent)
     else:
         tangent = tangent_hessian(
             cs.p[..., point, :],
@@ -201,7 +199,7 @@ def hessian_plan(
             cs.L_A[..., point, :, :],
             cs.L_B[..., point, :, :],
             tol.tangent_operator,
-            None if bases is None else bases[..., point, :, :],
+            cs.tangent[..., point, :, :],
         )
     coefficients = None
     if tangent is not None:
@@ -253,9 +251,6 @@ def build(
     pts = None if points is None else np.asarray(points, float)
     grad = grad_delta(cs.p, cs.N)[..., dof]
     K_g = np.zeros((n, n)) if K_g is None else np.asarray(K_g, float)
-    bases = None  # the normals' tangent bases, shared by the plan, tilt and tangent rows
-    if not cs.planar:
-        bases = cs.tangent
     return Kernel(
         cs=cs,
         planar=cs.planar,
@@ -270,9 +265,9 @@ def build(
         tol=tol,
         tilt_rows=np.zeros((cs.k, 2, n))
         if cs.planar
-        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis, bases)[..., dof],
-        tangent_rows=tangent_rows(cs, bases)[..., dof],
-        plan=hessian_plan(cs, tol, bases),
+        else tilt_rows(cs.N, cs.line_axis, cs.pad_axis, cs.tangent)[..., dof],
+        tangent_rows=tangent_rows(cs)[..., dof],
+        plan=hessian_plan(cs, tol),
         length=length_scaling(cs.planar, l_c if np.ndim(l_c) else float(l_c)),
         grad_outer=outer_packed(grad),
         K_g_packed=pack(K_g),
@@ -280,17 +275,15 @@ def build(
     )
 
 
-def tangent_rows(cs: ContactSet, bases: np.ndarray | None = None) -> np.ndarray:
+def tangent_rows(cs: ContactSet) -> np.ndarray:
     """(..., k, 2, 6) float [1, m] -- rows ``[t_j, p x t_j]``: the part's tangential
     displacement ``t_j . (d + theta x p)`` at each contact (docs/equations.md
-    "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row.
-    ``bases``: the normals' :func:`fixstiff.geometry.surface.tangent_bases` when known."""
+    "Friction"); planar fixtures have the one in-plane tangent ``ez x N`` and a zero row;
+    3-D ones the normals' tangent bases (:attr:`ContactSet.tangent`)."""
     if cs.planar:
         T = np.stack([cs.tangents, np.zeros_like(cs.N)], axis=1)
-    elif bases is None:
-        T = cs.tangent
     else:
-        T = bases
+        T = cs.tangent
     return np.concatenate([T, cross(cs.p[..., None, :], T)], axis=-1)
 
 
