@@ -71,14 +71,14 @@ def load_mesh(
         )
     tol = tol or _tolerances.DEFAULT
     path = Path(path)
-    if not cache:
-        with steady_heap():
-            return _build(path, float(scale), field, tol)
-    from fixstiff.geometry.mesh import cache as mesh_cache
 
     def build() -> PartMesh:
         with steady_heap():  # (a warm load allocates little: the heap as it is)
             return _build(path, float(scale), field, tol)
+
+    if not cache:
+        return build()
+    from fixstiff.geometry.mesh import cache as mesh_cache
 
     return mesh_cache.cached_load(path, float(scale), tol, field, build)
 
